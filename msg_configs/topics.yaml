@@ -1,0 +1,163 @@
+# The topic contract of rotor_rub_sim: every node, the recorder, the direct
+# bag writer and the offline analyser load this file (rotor_rub_sim.contract).
+# Standard common_interfaces types only, so any Jazzy install, Foxglove and
+# rosbags read them without a custom interface package.
+#
+# Units: SI (m, m/s, N, rad, rad/s, s) unless a field name says otherwise.
+# Stamps: simulated time. Frame ids: `rotor` is the casing-fixed frame with
+# z along the shaft (origin at the compressor disc), x horizontal, y up
+# (towards the convex points).
+#
+# qos: reliability (reliable|best_effort), durability (volatile|transient_local),
+# depth (keep_last).
+version: 1
+frame_id: rotor
+
+topics:
+  probes:
+    name: /rotor/probes
+    type: sensor_msgs/msg/PointCloud2
+    rate: publish_rate          # one message per publish period
+    qos: {reliability: reliable, durability: volatile, depth: 200}
+    description: >
+      Proximity-probe displacements at full sample rate, one "point" per
+      sample (height 1, width = samples in the block). header.stamp is the
+      time of the first sample; field t carries each sample's time, so the
+      sample period is t[1]-t[0] (= 1/sample_rate).
+    fields:                     # name: [datatype, unit]; all float64, packed in this order
+      - [t, s]
+      - [x_compressor, m]
+      - [y_compressor, m]
+      - [x_support1, m]
+      - [y_support1, m]
+      - [x_support2, m]
+      - [y_support2, m]
+      - [x_turbine, m]
+      - [y_turbine, m]
+  contact_forces:
+    name: /rotor/contact/forces
+    type: sensor_msgs/msg/PointCloud2
+    rate: publish_rate
+    qos: {reliability: reliable, durability: volatile, depth: 200}
+    description: >
+      Ground truth at full sample rate: normal force (>= 0, pushes the disc
+      towards -y), friction force (along x, on the disc) and in-contact flag
+      (1.0 or 0.0) of each convex point.
+    fields:
+      - [t, s]
+      - [normal_1, N]
+      - [friction_1, N]
+      - [contact_1, "1"]
+      - [normal_2, N]
+      - [friction_2, N]
+      - [contact_2, "1"]
+  keyphasor:
+    name: /rotor/keyphasor
+    type: sensor_msgs/msg/TimeReference
+    rate: once per revolution
+    qos: {reliability: reliable, durability: volatile, depth: 100}
+    description: >
+      Once-per-revolution mark at shaft angle 0 (compressor unbalance along +x).
+      time_ref and header.stamp are the simulated time of the mark; source is
+      "keyphasor".
+  speed:
+    name: /rotor/speed
+    type: sensor_msgs/msg/JointState
+    rate: publish_rate
+    qos: {reliability: reliable, durability: volatile, depth: 50}
+    description: >
+      Shaft state at the last sample of the block: name ["shaft"], position
+      [shaft angle, rad, wrapped to [0, 2pi)], velocity [running speed, rad/s],
+      effort [angular acceleration, rad/s^2].
+  orbit_compressor:
+    name: /rotor/orbit/compressor
+    type: geometry_msgs/msg/PointStamped
+    rate: publish_rate
+    qos: {reliability: best_effort, durability: volatile, depth: 10}
+    description: Compressor disc centre (x, y in m; z its axial position) at the block's last sample.
+  orbit_turbine:
+    name: /rotor/orbit/turbine
+    type: geometry_msgs/msg/PointStamped
+    rate: publish_rate
+    qos: {reliability: best_effort, durability: volatile, depth: 10}
+    description: Turbine disc centre at the block's last sample.
+  wrench_1:
+    name: /rotor/contact/point1/wrench
+    type: geometry_msgs/msg/WrenchStamped
+    rate: publish_rate
+    qos: {reliability: best_effort, durability: volatile, depth: 10}
+    description: >
+      Force of convex point 1 on the compressor disc at the block's sample of
+      peak normal force (force.x friction, force.y = -normal); stamp of that sample.
+  wrench_2:
+    name: /rotor/contact/point2/wrench
+    type: geometry_msgs/msg/WrenchStamped
+    rate: publish_rate
+    qos: {reliability: best_effort, durability: volatile, depth: 10}
+    description: Same for convex point 2 on the turbine disc.
+  clock:
+    name: /clock
+    type: rosgraph_msgs/msg/Clock
+    rate: publish_rate
+    qos: {reliability: reliable, durability: volatile, depth: 10}
+    description: Simulated time, at the end of each published block.
+  diagnostics:
+    name: /diagnostics
+    type: diagnostic_msgs/msg/DiagnosticArray
+    rate: 1 Hz (simulator), diagnosis publish_rate (diagnosis node)
+    qos: {reliability: reliable, durability: volatile, depth: 50}
+    description: >
+      Simulator status (hardware_id rotor_sim: realtime factor, lag, samples),
+      and one status per disc from the diagnosis node (hardware_id
+      rotor_diagnosis).
+  spectrum_compressor:
+    name: /rotor/diagnosis/spectrum/compressor
+    type: sensor_msgs/msg/PointCloud2
+    rate: diagnosis publish_rate
+    qos: {reliability: reliable, durability: volatile, depth: 10}
+    description: Amplitude spectrum of the compressor disc probes, one point per frequency bin.
+    fields:
+      - [frequency, Hz]
+      - [order, "1"]
+      - [amplitude_x, um]
+      - [amplitude_y, um]
+      - [forward, um]
+      - [backward, um]
+  spectrum_turbine:
+    name: /rotor/diagnosis/spectrum/turbine
+    type: sensor_msgs/msg/PointCloud2
+    rate: diagnosis publish_rate
+    qos: {reliability: reliable, durability: volatile, depth: 10}
+    description: Same for the turbine disc.
+    fields:
+      - [frequency, Hz]
+      - [order, "1"]
+      - [amplitude_x, um]
+      - [amplitude_y, um]
+      - [forward, um]
+      - [backward, um]
+  poincare_compressor:
+    name: /rotor/diagnosis/poincare/compressor
+    type: sensor_msgs/msg/PointCloud2
+    rate: diagnosis publish_rate
+    qos: {reliability: reliable, durability: volatile, depth: 10}
+    description: Keyphasor-synchronous samples of the compressor disc in the window.
+    fields:
+      - [t, s]
+      - [x, m]
+      - [y, m]
+  poincare_turbine:
+    name: /rotor/diagnosis/poincare/turbine
+    type: sensor_msgs/msg/PointCloud2
+    rate: diagnosis publish_rate
+    qos: {reliability: reliable, durability: volatile, depth: 10}
+    description: Same for the turbine disc.
+    fields:
+      - [t, s]
+      - [x, m]
+      - [y, m]
+
+# What the recorder takes by default (the simulator's output; the diagnosis
+# topics are added with --all).
+record_default: [probes, contact_forces, keyphasor, speed, orbit_compressor,
+                 orbit_turbine, wrench_1, wrench_2, clock, diagnostics]
