@@ -1,0 +1,12 @@
+"""Analysis of time histories: spectra, Poincaré sections, motion classification.
+
+Pure numpy/scipy, no ROS import and no plotting, so the offline sweeps, the
+command line and the live diagnosis node all call the same code:
+
+- :mod:`.spectrum` -- windowed amplitude spectrum, full (forward/backward whirl)
+  spectrum, dominant lines, synchronous-order amplitude and phase;
+- :mod:`.poincare` -- section times of the shaft angle, cubic / Hermite
+  interpolation of sampled signals, Poincaré points, keyphasor sampling;
+- :mod:`.classify` -- the one classifier (nT periodic / quasi-periodic /
+  chaotic / unknown), described in ``docs/classification.md``.
+"""

@@ -1,0 +1,1 @@
+"""Pure physics core: FE model, contact laws, integrator. Imports no ROS."""

@@ -1,0 +1,38 @@
+"""Closed-form steady state of the linear rotor under unbalance (frequency domain).
+
+For constant speed Omega the unbalance load is Re(F Omega^2 e^{i Omega t}) and the
+linear response is u(t) = Re(U e^{i Omega t}) with
+(K - Omega^2 M + i Omega (C + Omega G)) U = Omega^2 F. This is the reference the
+time-domain integrator is checked against when contact is off.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .fe import RotorModel
+
+
+def unbalance_response(model: RotorModel, speed: float) -> np.ndarray:
+    """Complex displacement amplitudes U (m, rad) at running speed ``speed`` (rad/s)."""
+    w = float(speed)
+    D = model.K - w**2 * model.M + 1j * w * (model.C + w * model.G)
+    return np.linalg.solve(D, w**2 * model.unbalance_loads())
+
+
+def steady_state(model: RotorModel, speed: float, t: np.ndarray):
+    """Displacements and velocities (len(t), ndof) of the linear steady state at times t."""
+    U = unbalance_response(model, speed)
+    ph = np.exp(1j * speed * np.asarray(t, float))[:, None]
+    return np.real(U[None, :] * ph), np.real(1j * speed * U[None, :] * ph)
+
+
+def disc_orbit_radius(model: RotorModel, speed: float) -> dict[str, float]:
+    """Peak radial displacement (m) of each disc centre in the linear steady state."""
+    U = unbalance_response(model, speed)
+    out = {}
+    for name in model.disc_node:
+        ix, iy = model.disc_dofs(name)
+        fwd = abs(U[ix] + 1j * U[iy]) / 2  # forward-whirl half of the ellipse
+        bwd = abs(np.conj(U[ix]) + 1j * np.conj(U[iy])) / 2
+        out[name] = fwd + bwd
+    return out

@@ -1,0 +1,423 @@
+"""The hot loop: ETD2 exponential integrator with located contact events (numba).
+
+One call advances ``n_steps`` main steps of size h at a constant (speed, accel)
+segment. Within a main step the state moves in binary sub-steps h/2^k taken from
+precomputed tables (see :mod:`propagator`); a sub-step is accepted only if no
+contact opens or closes inside it, otherwise it is halved. At the finest level
+(h/2^levels) the contact mode switches, so each onset is located to within
+h/2^levels in time (the paper's Eqs. 13-15 do the same by linear interpolation,
+to a displacement tolerance; two simultaneous onsets are handled by the same
+rule: the earliest one stops the sub-step). The impact velocity of an episode is
+the disc's y-velocity at that located first touch. Shaft-phase stops (Poincare
+sections) are reached the same way, so they are exact, not interpolated.
+
+Contact forces at the end of a sub-step depend on the end state (implicit):
+the small system over the contact outputs is solved by fixed-point iteration.
+
+Arrays (N = 2 ndof + 2, P contact points, m = 2P inputs):
+  pt_int  (P, 4) int64: enabled, y row, y' row, x' row (rows of z)
+  pt_real (P, 3): clearance (m), Hertz stiffness (N/m^1.5), disc radius (m)
+  glob    (5,): c_e, mu, k_lin (N/m), impact-velocity floor (m/s), friction regularisation (m/s)
+  cstate  (P, 2): in-contact flag (0/1), impact velocity of the episode (m/s)
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+MAX_FP_ITER = 60
+FP_RTOL = 1e-11   # relative tolerance of the implicit end force (N)
+
+
+@njit(cache=True)
+def _forces(law, o, pt_int, pt_real, glob, cstate, speed_now, f_out):
+    """Contact inputs f (2 per point: friction x, -normal y) from outputs o (3 per point)."""
+    P = pt_int.shape[0]
+    for j in range(P):
+        f_out[2 * j] = 0.0
+        f_out[2 * j + 1] = 0.0
+        if pt_int[j, 0] == 0 or cstate[j, 0] == 0.0:
+            continue
+        y = o[3 * j]
+        ydot = o[3 * j + 1]
+        xdot = o[3 * j + 2]
+        fn = law(y - pt_real[j, 0], ydot, y, cstate[j, 1], pt_real[j, 1], glob[0], glob[2])
+        # Coulomb friction opposing the sliding velocity of the disc surface at the
+        # contact point (top of the disc): v = x' - Omega R; regularised near v = 0.
+        v = xdot - speed_now * pt_real[j, 2]
+        vr = glob[4]
+        sgn = v / vr if abs(v) < vr else (1.0 if v > 0 else -1.0)
+        f_out[2 * j] = -glob[1] * fn * sgn
+        f_out[2 * j + 1] = -fn
+
+
+@njit(cache=True)
+def _outputs(z, pt_int, o):
+    for j in range(pt_int.shape[0]):
+        o[3 * j] = z[pt_int[j, 1]]
+        o[3 * j + 1] = z[pt_int[j, 2]]
+        o[3 * j + 2] = z[pt_int[j, 3]]
+
+
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def _propagate(Phi, Gd, lv, z, f0, z1):
+    """z1 = Phi z + Gd f0 (row reductions; reassociation lets LLVM vectorise them)."""
+    N = z.shape[0]
+    m = f0.shape[0]
+    for i in range(N):
+        acc = 0.0
+        for k in range(N):
+            acc += Phi[lv, i, k] * z[k]
+        z1[i] = acc
+    loaded = False
+    for k in range(m):
+        if f0[k] != 0.0:
+            loaded = True
+    if loaded:
+        for i in range(N):
+            acc = 0.0
+            for k in range(m):
+                acc += Gd[lv, i, k] * f0[k]
+            z1[i] += acc
+
+
+@njit(cache=True)
+def _substep(law, lv, z, f0, z1, f1, Phi, Gd, G1, pt_int, pt_real, glob, cstate,
+             speed_end, work, stats, fdot, tau):
+    """One ETD2 sub-step at level lv from (z, f0) to (z1, f1).
+
+    Gd = Gam0 - Gam1 and G1 = Gam1 (see :mod:`propagator`).
+    ``work``: scratch of length >= 6P + m. ``fdot``: force rate of the last accepted
+    sub-step, for the initial guess f1 = f0 + fdot tau of the fixed point.
+    """
+    N = z.shape[0]
+    m = f0.shape[0]
+    stats[4] += 1
+    _propagate(Phi, Gd, lv, z, f0, z1)
+    any_contact = False
+    for j in range(pt_int.shape[0]):
+        if pt_int[j, 0] != 0 and cstate[j, 0] != 0.0:
+            any_contact = True
+    if not any_contact:
+        for k in range(m):
+            f1[k] = 0.0
+        return
+    # implicit end forces: o = o_free + C Gam1 f1, solved for f1 by fixed point
+    no = 3 * pt_int.shape[0]
+    ofree = work[0:no]
+    o = work[no:2 * no]
+    fnew = work[2 * no:2 * no + m]
+    _outputs(z1, pt_int, ofree)
+    for k in range(m):
+        f1[k] = f0[k] + fdot[k] * tau
+    it = 0
+    for it in range(MAX_FP_ITER):
+        for j in range(pt_int.shape[0]):
+            for c in range(3):
+                r = pt_int[j, 1 + c]
+                acc = ofree[3 * j + c]
+                for k in range(m):
+                    acc += G1[lv, r, k] * f1[k]
+                o[3 * j + c] = acc
+        _forces(law, o, pt_int, pt_real, glob, cstate, speed_end, fnew)
+        err = 0.0
+        scale = 1e-9
+        for k in range(m):
+            d = abs(fnew[k] - f1[k])
+            if d > err:
+                err = d
+            if abs(fnew[k]) > scale:
+                scale = abs(fnew[k])
+            f1[k] = fnew[k]
+        if err <= FP_RTOL * scale + 1e-12:
+            break
+    stats[3] += it + 1
+    if it == MAX_FP_ITER - 1:
+        stats[1] += 1
+    if it + 1 > stats[2]:
+        stats[2] = it + 1
+    for i in range(N):
+        acc = 0.0
+        for k in range(m):
+            acc += G1[lv, i, k] * f1[k]
+        z1[i] += acc
+
+
+@njit(cache=True)
+def _hermite_extreme(y0, y1, d0, d1, want_max):
+    """Interior extreme of the cubic Hermite through (0,y0,d0),(1,y1,d1) (slopes per unit s)."""
+    # p(s) = a s^3 + b s^2 + d0 s + y0
+    a = 2 * y0 - 2 * y1 + d0 + d1
+    b = -3 * y0 + 3 * y1 - 2 * d0 - d1
+    best = max(y0, y1) if want_max else min(y0, y1)
+    # p'(s) = 3a s^2 + 2b s + d0 = 0
+    if abs(a) < 1e-300:
+        roots = np.array([-d0 / (2 * b)]) if abs(b) > 1e-300 else np.empty(0)
+    else:
+        disc = 4 * b * b - 12 * a * d0
+        if disc < 0:
+            roots = np.empty(0)
+        else:
+            sq = np.sqrt(disc)
+            roots = np.array([(-2 * b + sq) / (6 * a), (-2 * b - sq) / (6 * a)])
+    for s in roots:
+        if 0.0 < s < 1.0:
+            v = ((a * s + b) * s + d0) * s + y0
+            if want_max and v > best:
+                best = v
+            if (not want_max) and v < best:
+                best = v
+    return best
+
+
+@njit(cache=True)
+def _hermite_first_root(y0, y1, d0, d1, rising):
+    """First s in (0, 1] where the Hermite cubic reaches 0 (rising: from below).
+
+    Bisection on the bracket [0, s_hi], s_hi = 1 or the interior extreme (grazing).
+    """
+    a = 2 * y0 - 2 * y1 + d0 + d1
+    b = -3 * y0 + 3 * y1 - 2 * d0 - d1
+    sgn = 1.0 if rising else -1.0
+    hi = 1.0
+    if sgn * y1 < 0.0:
+        # grazing: the crossing lies before the interior extreme
+        disc = 4 * b * b - 12 * a * d0
+        if abs(a) > 1e-300 and disc >= 0.0:
+            sq = np.sqrt(disc)
+            r1 = (-2 * b + sq) / (6 * a)
+            r2 = (-2 * b - sq) / (6 * a)
+            hi = 1.0
+            for r in (r1, r2):
+                if 0.0 < r < hi:
+                    v = ((a * r + b) * r + d0) * r + y0
+                    if sgn * v >= 0.0:
+                        hi = r
+        elif abs(b) > 1e-300:
+            hi = min(1.0, max(0.0, -d0 / (2 * b)))
+    lo = 0.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        v = ((a * mid + b) * mid + d0) * mid + y0
+        if sgn * v >= 0.0:
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+@njit(cache=True)
+def _event_hint(z, z1, tau, pt_int, pt_real, cstate, flags):
+    """Earliest event position (fraction of the sub-step) from the Hermite interpolant."""
+    best = 1.0
+    for j in range(pt_int.shape[0]):
+        if flags[j] == 0:
+            continue
+        yr = pt_int[j, 1]
+        vr = pt_int[j, 2]
+        c0 = pt_real[j, 0]
+        s = _hermite_first_root(z[yr] - c0, z1[yr] - c0, z[vr] * tau, z1[vr] * tau,
+                                cstate[j, 0] == 0.0)
+        if s < best:
+            best = s
+    return best
+
+
+@njit(cache=True)
+def _events(z, z1, tau, pt_int, pt_real, cstate, flags):
+    """flags[j] = 1 if contact j opens (free -> contact) or closes inside the sub-step."""
+    found = False
+    for j in range(pt_int.shape[0]):
+        flags[j] = 0
+        if pt_int[j, 0] == 0:
+            continue
+        yr = pt_int[j, 1]
+        vr = pt_int[j, 2]
+        c0 = pt_real[j, 0]
+        y0 = z[yr] - c0
+        y1 = z1[yr] - c0
+        d0 = z[vr] * tau
+        d1 = z1[vr] * tau
+        if cstate[j, 0] == 0.0:
+            hit = y1 >= 0.0
+            if not hit and d0 > 0.0 and d1 < 0.0:
+                hit = _hermite_extreme(y0, y1, d0, d1, True) >= 0.0
+        else:
+            hit = y1 < 0.0
+            if not hit and d0 < 0.0 and d1 > 0.0:
+                hit = _hermite_extreme(y0, y1, d0, d1, False) < 0.0
+        if hit:
+            flags[j] = 1
+            found = True
+    return found
+
+
+@njit(cache=True)
+def _poincare_time(theta0, speed, accel, target, h):
+    """Smallest tau in (0, h] with theta0 + speed tau + accel tau^2/2 = target, else -1."""
+    dth = target - theta0
+    disc = speed * speed + 2.0 * accel * dth
+    if disc < 0.0:
+        return -1.0
+    den = speed + np.sqrt(disc)   # stable form of the smaller positive root
+    if den <= 0.0:
+        return -1.0
+    tau = 2.0 * dth / den
+    if tau <= 0.0 or tau > h:
+        return -1.0
+    return tau
+
+
+@njit(cache=True)
+def _level_of(size, levels):
+    if size == (np.int64(1) << levels):
+        return 0
+    lvl = levels
+    s = np.int64(1)
+    while s < size:
+        s <<= 1
+        lvl -= 1
+    return lvl
+
+
+@njit(cache=True)
+def _switch_modes(z, flags, cstate, pt_int, glob, t_ev, ev_buf, n_ev, stats):
+    """Open / close the contacts flagged; log (time, point, kind, y-velocity) events."""
+    for j in range(pt_int.shape[0]):
+        if flags[j] == 0:
+            continue
+        v = z[pt_int[j, 2]]
+        if cstate[j, 0] == 0.0:
+            cstate[j, 0] = 1.0
+            cstate[j, 1] = v if v > glob[3] else glob[3]
+            kind = 1.0
+        else:
+            cstate[j, 0] = 0.0
+            kind = 0.0
+        if n_ev < ev_buf.shape[0]:
+            ev_buf[n_ev, 0] = t_ev
+            ev_buf[n_ev, 1] = j
+            ev_buf[n_ev, 2] = kind
+            ev_buf[n_ev, 3] = v
+            n_ev += 1
+        stats[0] += 1
+    return n_ev
+
+
+@njit(cache=True)
+def run_segment(law, n_steps, steps_per_sample, levels, hstep, z, f, cstate, t0, theta0,
+                speed, accel, next_target, Phi, Gd, G1, pt_int, pt_real, glob, rec_rows,
+                rec, rec_force, rec_flag, n_rec0, pc_buf, pc_t, n_pc0, ev_buf, n_ev0,
+                stats, step_counter):
+    """Advance ``n_steps`` main steps of size ``hstep`` (s) starting at time t0 (s).
+
+    Times inside the call are ``t0 + k hstep`` (no round-off drift). A sample is
+    recorded every ``steps_per_sample`` main steps (phase kept in the persistent
+    ``step_counter[0]``): rec = z[rec_rows], rec_force = (normal, friction) per point,
+    rec_flag = in-contact. Poincare stops where the shaft angle reaches
+    ``next_target[0]`` (then it moves on by 2 pi): pc_t, pc_buf (full state). Contact
+    events go to ev_buf rows (time, point, kind 1 onset / 0 separation, y-velocity).
+    stats: [events, fixed-point non-convergences, max fixed-point iterations,
+    total fixed-point iterations, sub-steps].
+    Returns (n_rec, n_pc, n_ev).
+    """
+    N = z.shape[0]
+    m = f.shape[0]
+    P = pt_int.shape[0]
+    ndof = (N - 2) // 2
+    unit_total = np.int64(1) << levels
+    unit = hstep / unit_total
+    z1 = np.empty(N)
+    f1 = np.empty(m)
+    work_o = np.empty(3 * P)
+    work = np.empty(9 * P + 2 * m)
+    fdot = np.zeros(m)
+    flags = np.zeros(P, np.int64)
+    n_rec = n_rec0
+    n_pc = n_pc0
+    n_ev = n_ev0
+    for step in range(n_steps):
+        t_rel0 = step * hstep
+        t_start = t0 + t_rel0
+        tau_s = _poincare_time(theta0 + speed * t_rel0 + 0.5 * accel * t_rel0 * t_rel0,
+                               speed + accel * t_rel0, accel, next_target[0], hstep)
+        stop_unit = np.int64(-1)
+        if tau_s > 0.0:
+            stop_unit = np.int64(np.floor(tau_s / unit))
+        pos = np.int64(0)
+        cap = unit_total
+        ev_stop = np.int64(-1)   # predicted event position (Hermite hint)
+        hinted = False           # one hint per event; then plain bisection
+        while pos < unit_total:
+            if stop_unit == pos:
+                # Poincare state; the sub-unit remainder is added to positions to first order
+                rem = tau_s - pos * unit
+                if n_pc < pc_buf.shape[0]:
+                    for i in range(N):
+                        pc_buf[n_pc, i] = z[i]
+                    for i in range(ndof):
+                        pc_buf[n_pc, i] += z[ndof + i] * rem
+                    pc_t[n_pc] = t_start + tau_s
+                    n_pc += 1
+                next_target[0] += 2.0 * np.pi
+                stop_unit = np.int64(-1)
+                continue
+            size = unit_total if pos == 0 else (pos & (-pos))
+            limit = unit_total - pos
+            if stop_unit > pos and stop_unit - pos < limit:
+                limit = stop_unit - pos
+            if ev_stop > pos and ev_stop - pos < limit:
+                limit = ev_stop - pos
+            if cap < limit:
+                limit = cap
+            if ev_stop == pos:
+                limit = 1
+                ev_stop = np.int64(-1)
+            while size > limit:
+                size >>= 1
+            lvl = _level_of(size, levels)
+            t_end = t_start + (pos + size) * unit
+            tau = size * unit
+            _substep(law, lvl, z, f, z1, f1, Phi, Gd, G1, pt_int, pt_real, glob, cstate,
+                     speed + accel * (t_end - t0), work, stats, fdot, tau)
+            if _events(z, z1, tau, pt_int, pt_real, cstate, flags):
+                if size > 1:
+                    if not hinted:
+                        # jump to the unit the cubic Hermite puts the event in
+                        hinted = True
+                        s = _event_hint(z, z1, tau, pt_int, pt_real, cstate, flags)
+                        ev_stop = pos + min(size - 1, np.int64(np.floor(s * size)))
+                    else:
+                        cap = size >> 1   # bisect: the event lies in this sub-step
+                    continue
+                # finest level: switch modes here, then take the sub-step in the new mode
+                t_ev = t_start + pos * unit
+                n_ev = _switch_modes(z, flags, cstate, pt_int, glob, t_ev, ev_buf, n_ev, stats)
+                _outputs(z, pt_int, work_o)
+                _forces(law, work_o, pt_int, pt_real, glob, cstate,
+                        speed + accel * (t_ev - t0), f)
+                for k in range(m):
+                    fdot[k] = 0.0
+                _substep(law, levels, z, f, z1, f1, Phi, Gd, G1, pt_int, pt_real, glob,
+                         cstate, speed + accel * (t_end - t0), work, stats, fdot, tau)
+                cap = unit_total
+                hinted = False
+                ev_stop = np.int64(-1)
+            for i in range(N):
+                z[i] = z1[i]
+            for k in range(m):
+                fdot[k] = (f1[k] - f[k]) / tau
+                f[k] = f1[k]
+            pos += size
+        step_counter[0] += 1
+        if step_counter[0] >= steps_per_sample:
+            step_counter[0] = 0
+            if n_rec < rec.shape[0]:
+                for c in range(rec_rows.shape[0]):
+                    rec[n_rec, c] = z[rec_rows[c]]
+                for j in range(P):
+                    rec_force[n_rec, 2 * j] = -f[2 * j + 1]
+                    rec_force[n_rec, 2 * j + 1] = f[2 * j]
+                    rec_flag[n_rec, j] = cstate[j, 0]
+                n_rec += 1
+    return n_rec, n_pc, n_ev

@@ -1,0 +1,101 @@
+"""Modal analysis: damped natural frequencies, damping ratios, whirl direction,
+Campbell diagram and critical speeds of the linear rotor (no contact).
+
+>>> from rotor_rub_sim.core.params import default_params
+>>> from rotor_rub_sim.core.fe import RotorModel
+>>> m = RotorModel.from_params(default_params())
+>>> [round(md.frequency, 1) for md in modes(m, 0.0)[:2]]
+[409.9, 409.9]
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .fe import RotorModel
+
+
+@dataclass(frozen=True)
+class Mode:
+    frequency: float      # damped natural frequency, rad/s
+    damping_ratio: float  # -Re(lambda)/|lambda|
+    whirl: str            # "forward" | "backward"
+    shape: np.ndarray     # complex eigenvector, displacement DOFs
+
+    def as_dict(self) -> dict:
+        return {"frequency": self.frequency, "whirl": self.whirl,
+                "damping_ratio": self.damping_ratio}
+
+
+def _whirl(model: RotorModel, vec: np.ndarray) -> str:
+    """Forward if the disc/node orbits turn from +x to +y (x = cos, y = sin).
+
+    For the e^{+i w t} eigenvector, forward whirl has y = -i x at every node, so
+    Im(conj(x) y) < 0; the sign is summed over nodes, weighted by amplitude.
+    """
+    nodes = model.ndof // 4
+    x = vec[0::4][:nodes]
+    y = vec[2::4][:nodes]
+    s = np.sum(np.imag(np.conj(x) * y))
+    return "forward" if s < 0 else "backward"
+
+
+def modes(model: RotorModel, speed: float, n_modes: int | None = None) -> list[Mode]:
+    """Lateral modes at running speed ``speed`` (rad/s), ascending by frequency.
+
+    Only oscillatory modes (Im lambda > 0) are returned; overdamped roots are dropped.
+    """
+    A = model.state_matrix(speed)
+    lam, vecs = np.linalg.eig(A)
+    keep = lam.imag > 1e-6 * max(1.0, np.abs(lam).max() * 1e-9)
+    lam, vecs = lam[keep], vecs[:, keep]
+    order = np.argsort(lam.imag)
+    out = []
+    n = model.ndof
+    for k in order[: n_modes or len(order)]:
+        v = vecs[:n, k]
+        out.append(Mode(float(lam[k].imag), float(-lam[k].real / abs(lam[k])),
+                        _whirl(model, v), v))
+    return out
+
+
+def campbell(model: RotorModel, speeds, n_modes: int = 6) -> dict:
+    """Frequencies (rad/s) of the first ``n_modes`` modes over ``speeds``.
+
+    Returns ``{"speeds": (S,), "frequency": (S, n), "whirl": (S, n) str, "damping_ratio"}``.
+    """
+    speeds = np.asarray(speeds, float)
+    freq = np.zeros((len(speeds), n_modes))
+    zeta = np.zeros_like(freq)
+    whirl = np.empty(freq.shape, dtype=object)
+    for i, w in enumerate(speeds):
+        ms = modes(model, w, n_modes)
+        freq[i] = [m.frequency for m in ms]
+        zeta[i] = [m.damping_ratio for m in ms]
+        whirl[i] = [m.whirl for m in ms]
+    return {"speeds": speeds, "frequency": freq, "whirl": whirl, "damping_ratio": zeta}
+
+
+def _forward_frequencies(model: RotorModel, speed: float, n: int) -> np.ndarray:
+    return np.array([m.frequency for m in modes(model, speed) if m.whirl == "forward"][:n])
+
+
+def critical_speeds(model: RotorModel, n: int = 2, max_speed: float = 5000.0,
+                    grid: int = 200) -> list[float]:
+    """Forward synchronous critical speeds (rad/s): Omega with omega_k(Omega) = Omega.
+
+    Each forward branch k is followed on a grid up to ``max_speed`` and the crossing
+    refined by Brent's method.
+    """
+    out = []
+    speeds = np.linspace(0.0, max_speed, grid)
+    for k in range(n):
+        g = [(_forward_frequencies(model, s, k + 1)[-1] - s) for s in speeds]
+        for a, b, ga, gb in zip(speeds[:-1], speeds[1:], g[:-1], g[1:]):
+            if ga > 0 >= gb:
+                out.append(brentq(lambda s: _forward_frequencies(model, s, k + 1)[-1] - s,
+                                  a, b, xtol=1e-9))
+                break
+    return out

@@ -1,0 +1,391 @@
+"""Time-domain simulation of the rubbing rotor: a stateful :class:`Simulator` that
+advances in blocks of samples (what the ROS node calls), and :func:`simulate`
+(settle, then record; what the CLI and the sweeps call). Both use the same kernel.
+
+Sample k of a run is at exactly ``t = k / sample_rate`` (integer counter), so
+blocks of any size join with no gap or overlap. The integrator's main step is
+``1 / (sample_rate * steps_per_sample)`` with steps_per_sample chosen so the step
+is <= ``max_step``: the step follows the output rate and the contact physics.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import frequency
+from .contact import get_law, hertz_stiffness
+from .fe import RotorModel
+from .kernel import run_segment
+from .params import DISC_NAMES, apply_overrides, validate
+from .propagator import build_tables
+
+PROBE_CHANNELS = ("x_compressor", "y_compressor", "x_support1", "y_support1",
+                  "x_support2", "y_support2", "x_turbine", "y_turbine")
+DEFAULT_MAX_STEP = 1.0e-4      # s; contact episodes last ~1-5 ms at 200-800 rad/s
+DEFAULT_LEVELS = 12            # contact onset located to max_step / 2**12 (24 ns at 1e-4 s)
+RAMP_SEGMENT_DSPEED = 0.5      # rad/s: linear-part tables are rebuilt after this speed change
+RAMP_SEGMENT_MAX = 0.02        # s
+
+
+@dataclass
+class SampleBlock:
+    """Samples from one :meth:`Simulator.advance` call (n samples).
+
+    t (n,) s; theta (n,) rad (unwrapped); speed (n,) rad/s; u, v (n, n_rec) the recorded
+    DOF displacements (m, rad) and velocities; probes = u[:, :8] in PROBE_CHANNELS order;
+    normal, friction (n, 2) N; contact (n, 2) bool; poincare_t (k,), poincare_z (k, N) the
+    full state at the shaft phase; keyphasor (j,) times of theta = 0 mod 2 pi;
+    events (e, 4): time, point, kind (1 onset, 0 separation), y-velocity (m/s).
+    """
+
+    t: np.ndarray
+    theta: np.ndarray
+    speed: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    normal: np.ndarray
+    friction: np.ndarray
+    contact: np.ndarray
+    poincare_t: np.ndarray
+    poincare_z: np.ndarray
+    keyphasor: np.ndarray
+    events: np.ndarray
+    accel: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def probes(self) -> np.ndarray:
+        return self.u[:, :8]
+
+    @property
+    def probe_velocities(self) -> np.ndarray:
+        return self.v[:, :8]
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+def concat_blocks(blocks: list[SampleBlock]) -> SampleBlock:
+    """Join consecutive blocks into one."""
+    names = [f for f in SampleBlock.__dataclass_fields__]
+    return SampleBlock(**{n: np.concatenate([getattr(b, n) for b in blocks]) for n in names})
+
+
+class Simulator:
+    """The rotor with its contact state, advanced in blocks.
+
+    >>> from rotor_rub_sim.core.params import default_params
+    >>> sim = Simulator(default_params(), speed=250.0, sample_rate=10_000.0)
+    >>> blk = sim.advance(100)
+    >>> len(blk), round(float(blk.t[-1]), 4)
+    (100, 0.0099)
+    """
+
+    def __init__(self, params: dict, speed: float, sample_rate: float = 10_000.0,
+                 elements_per_segment: int = 1, max_step: float = DEFAULT_MAX_STEP,
+                 levels: int = DEFAULT_LEVELS, record: str = "probes",
+                 initial: str = "linear", poincare_phase: float = 0.0):
+        if not (sample_rate > 0 and math.isfinite(sample_rate)):
+            raise ValueError(f"sample_rate = {sample_rate!r}: must be > 0 (Hz)")
+        if not (max_step > 0):
+            raise ValueError(f"max_step = {max_step!r}: must be > 0 (s)")
+        if speed < 0 or not math.isfinite(speed):
+            raise ValueError(f"speed = {speed!r}: must be >= 0 (rad/s)")
+        if initial not in ("linear", "rest"):
+            raise ValueError(f"initial = {initial!r}: must be 'linear' or 'rest'")
+        self.sample_rate = float(sample_rate)
+        self.steps_per_sample = max(1, math.ceil(1.0 / (sample_rate * max_step) - 1e-9))
+        self.h = 1.0 / (self.sample_rate * self.steps_per_sample)
+        self.levels = int(levels)
+        self.elements_per_segment = elements_per_segment
+        self._record_mode = record
+        self.speed = float(speed)
+        self.target_speed = float(speed)
+        self.ramp_rate = 0.0
+        self.sample_index = 0
+        self.theta = 0.0
+        self.poincare_phase = float(poincare_phase)
+        self._next_target = np.array([self.poincare_phase + 2 * np.pi * math.floor(
+            (0.0 - self.poincare_phase) / (2 * np.pi) + 1.0)])
+        self._step_counter = np.zeros(1, np.int64)
+        self.stats = np.zeros(5, np.int64)
+        self._tables: dict = {}
+        self._configure(validate(params))
+        N = 2 * self.model.ndof + 2
+        self.z = np.zeros(N)
+        self.z[2 * self.model.ndof] = 1.0   # cos(theta), sin(theta) at theta = 0
+        if initial == "linear":
+            u, v = frequency.steady_state(self.model, self.speed, np.array([0.0]))
+            self.z[:self.model.ndof] = u[0]
+            self.z[self.model.ndof:2 * self.model.ndof] = v[0]
+        self.f = np.zeros(2 * len(self.points))
+        self.cstate = np.zeros((len(self.points), 2))
+        self._init_contact_mode()
+
+    # ---- configuration ---------------------------------------------------------------
+    def _configure(self, params: dict) -> None:
+        self.params = params
+        self.model = RotorModel.from_params(params, self.elements_per_segment)
+        self.law = get_law(params["contact"]["law"]).normal_force
+        c = params["contact"]
+        coat = c["coating"]
+        self.points = c["convex_points"]
+        P = len(self.points)
+        n = self.model.ndof
+        self.pt_int = np.zeros((P, 4), np.int64)
+        self.pt_real = np.zeros((P, 3))
+        self.input_dofs = []
+        for j, cp in enumerate(self.points):
+            ix, iy = self.model.disc_dofs(cp["disc"])
+            R1 = params["discs"][cp["disc"]]["radius"]
+            self.pt_int[j] = (1 if cp["enabled"] else 0, iy, n + iy, n + ix)
+            self.pt_real[j] = (cp["clearance"],
+                               hertz_stiffness(coat["youngs_modulus"], coat["poisson_ratio"],
+                                               coat["youngs_modulus"], coat["poisson_ratio"],
+                                               R1, cp["curvature_radius"]), R1)
+            self.input_dofs += [ix, iy]
+        self.glob = np.array([c["restitution"], c["friction"], c["linear_stiffness"],
+                              c["impact_velocity_floor"], c["friction_regularisation"]])
+        if self._record_mode == "all":
+            rows = np.arange(2 * n)
+        else:
+            pd = self.model.probe_dofs
+            rows = np.concatenate([pd, n + pd])
+        self.rec_rows = rows.astype(np.int64)
+        self._tables.clear()
+
+    def _init_contact_mode(self) -> None:
+        """Start in contact where the initial state already penetrates (impact velocity floored)."""
+        for j in range(len(self.points)):
+            y = self.z[self.pt_int[j, 1]]
+            if self.pt_int[j, 0] and y > self.pt_real[j, 0]:
+                self.cstate[j] = (1.0, max(self.z[self.pt_int[j, 2]], self.glob[3]))
+
+    def update_params(self, overrides: dict) -> None:
+        """Apply dotted-path overrides atomically (ParamError leaves everything unchanged)."""
+        new = apply_overrides(self.params, overrides)
+        self._configure(new)
+        for j in range(len(self.points)):
+            if not self.pt_int[j, 0]:
+                self.cstate[j] = 0.0
+
+    def set_speed(self, target: float, ramp_rate: float | None = None) -> None:
+        """Go to ``target`` rad/s, at ``ramp_rate`` rad/s^2 (None or 0: at once)."""
+        if target < 0 or not math.isfinite(target):
+            raise ValueError(f"speed = {target!r}: must be >= 0 (rad/s)")
+        if ramp_rate is not None and (ramp_rate < 0 or not math.isfinite(ramp_rate)):
+            raise ValueError(f"ramp_rate = {ramp_rate!r}: must be >= 0 (rad/s^2)")
+        self.target_speed = float(target)
+        self.ramp_rate = float(ramp_rate or 0.0)
+        if not self.ramp_rate:
+            self.speed = self.target_speed
+
+    @property
+    def time(self) -> float:
+        return self.sample_index / self.sample_rate
+
+    def tables(self, speed: float, accel: float):
+        key = (round(speed, 9), round(accel, 9))
+        tab = self._tables.get(key)
+        if tab is None:
+            if len(self._tables) > 64:
+                self._tables.clear()
+            tab = build_tables(self.model, speed, accel, self.h, self.levels, self.input_dofs)
+            self._tables[key] = tab
+        return tab
+
+    # ---- stepping --------------------------------------------------------------------
+    def _segment_plan(self, n_samples: int):
+        """Split n samples into (samples, start speed, accel) segments of constant accel."""
+        out = []
+        left = n_samples
+        speed = self.speed
+        while left > 0:
+            gap = self.target_speed - speed
+            if self.ramp_rate == 0.0 or gap == 0.0:
+                out.append((left, speed, 0.0))
+                break
+            accel = math.copysign(self.ramp_rate, gap)
+            t_reach = abs(gap) / self.ramp_rate
+            t_seg = min(RAMP_SEGMENT_MAX, RAMP_SEGMENT_DSPEED / self.ramp_rate, t_reach)
+            k = max(1, min(left, int(round(t_seg * self.sample_rate))))
+            if k / self.sample_rate >= t_reach:
+                # finish the ramp on the sample grid: end exactly at the target
+                k = max(1, min(left, int(math.ceil(t_reach * self.sample_rate - 1e-9))))
+                accel = gap / (k / self.sample_rate)
+            out.append((k, speed, accel))
+            speed = speed + accel * k / self.sample_rate
+            if abs(speed - self.target_speed) < 1e-12:
+                speed = self.target_speed
+            left -= k
+        return out
+
+    def advance(self, n_samples: int, record: bool = True, max_poincare: int | None = None
+                ) -> SampleBlock:
+        """Advance by ``n_samples`` samples; return what was recorded (empty arrays if not)."""
+        n_samples = int(n_samples)
+        if n_samples < 0:
+            raise ValueError(f"n_samples = {n_samples}: must be >= 0")
+        N = self.z.shape[0]
+        P = len(self.points)
+        cap = n_samples if record else 0
+        rec = np.empty((cap, len(self.rec_rows)))
+        rec_force = np.empty((cap, 2 * P))
+        rec_flag = np.empty((cap, P))
+        dur = n_samples / self.sample_rate
+        n_pc_max = max_poincare if max_poincare is not None else int(
+            (self.speed + self.ramp_rate * dur + abs(self.target_speed - self.speed))
+            * dur / (2 * np.pi)) + 4
+        if not record:
+            n_pc_max = 0
+        pc_buf = np.empty((n_pc_max, N))
+        pc_t = np.empty(n_pc_max)
+        ev_buf = np.empty((8 * (n_pc_max + 4) * P + 64, 4)) if record else np.empty((0, 4))
+        theta_parts, speed_parts, accel_parts, keys = [], [], [], []
+        n_rec = n_pc = n_ev = 0
+        for k, speed0, accel in self._segment_plan(n_samples):
+            s_mid = speed0 + 0.5 * accel * k / self.sample_rate
+            tab = self.tables(s_mid, accel)
+            self.z[-2] = math.cos(self.theta)
+            self.z[-1] = math.sin(self.theta)
+            t0 = self.sample_index / self.sample_rate
+            n_rec, n_pc, n_ev = run_segment(
+                self.law, k * self.steps_per_sample, self.steps_per_sample, self.levels, self.h,
+                self.z, self.f, self.cstate, t0, self.theta, speed0, accel, self._next_target,
+                tab.Phi, tab.Gd, tab.Gam1, self.pt_int, self.pt_real, self.glob, self.rec_rows,
+                rec, rec_force, rec_flag, n_rec, pc_buf, pc_t, n_pc, ev_buf, n_ev,
+                self.stats, self._step_counter)
+            if record:
+                ts = (np.arange(1, k + 1)) / self.sample_rate
+                theta_parts.append(self.theta + speed0 * ts + 0.5 * accel * ts**2)
+                speed_parts.append(speed0 + accel * ts)
+                accel_parts.append(np.full(k, accel))
+            keys.append(self._keyphasor_times(t0, k / self.sample_rate, speed0, accel))
+            T = k / self.sample_rate
+            self.theta += speed0 * T + 0.5 * accel * T * T
+            self.speed = speed0 + accel * T
+            self.sample_index += k
+            if n_pc >= n_pc_max and record:
+                # keep the Poincare target in step with the shaft if the buffer ran out
+                self._resync_target()
+        if abs(self.speed - self.target_speed) < 1e-9:
+            self.speed = self.target_speed
+        if not record:
+            self._resync_target()
+        t = (self.sample_index - n_samples + np.arange(1, n_samples + 1)) / self.sample_rate
+        cat = (lambda parts: np.concatenate(parts) if parts else np.zeros(0))
+        nr = len(self.rec_rows) // 2
+        return SampleBlock(
+            t=t[:n_rec] if record else np.zeros(0), theta=cat(theta_parts),
+            speed=cat(speed_parts), u=rec[:n_rec, :nr], v=rec[:n_rec, nr:],
+            normal=rec_force[:n_rec, 0::2], friction=rec_force[:n_rec, 1::2],
+            contact=rec_flag[:n_rec].astype(bool), poincare_t=pc_t[:n_pc].copy(),
+            poincare_z=pc_buf[:n_pc].copy(), keyphasor=np.concatenate(keys),
+            events=ev_buf[:n_ev].copy(), accel=cat(accel_parts))
+
+    def _resync_target(self) -> None:
+        k = math.floor((self.theta - self.poincare_phase) / (2 * np.pi)) + 1
+        self._next_target[0] = self.poincare_phase + 2 * np.pi * k
+
+    def _keyphasor_times(self, t0, T, speed0, accel) -> np.ndarray:
+        """Times in (t0, t0+T] where the shaft angle passes a multiple of 2 pi."""
+        th0 = self.theta
+        th1 = th0 + speed0 * T + 0.5 * accel * T * T
+        ks = np.arange(math.floor(th0 / (2 * np.pi)) + 1, math.floor(th1 / (2 * np.pi)) + 1)
+        if len(ks) == 0:
+            return np.zeros(0)
+        d = 2 * np.pi * ks - th0
+        disc = np.sqrt(np.maximum(speed0**2 + 2 * accel * d, 0.0))
+        return t0 + 2 * d / (speed0 + disc)
+
+
+@dataclass
+class SimulationResult:
+    """Recorded part of a :func:`simulate` run plus its summary."""
+
+    block: SampleBlock
+    params: dict
+    speed: float
+    revolutions: float
+    settle_revolutions: float
+    sample_rate: float
+    wall_time_s: float
+    model: RotorModel
+    stats: np.ndarray
+    step: float
+
+    @property
+    def simulated_time_s(self) -> float:
+        return (self.revolutions + self.settle_revolutions) * 2 * np.pi / self.speed
+
+    @property
+    def realtime_factor(self) -> float:
+        return self.simulated_time_s / self.wall_time_s if self.wall_time_s > 0 else float("inf")
+
+    def poincare(self, disc: str) -> tuple[np.ndarray, np.ndarray]:
+        """Poincare y (m) and y' (m/s) of a disc at the shaft phase."""
+        _, iy = self.model.disc_dofs(disc)
+        n = self.model.ndof
+        z = self.block.poincare_z
+        return z[:, iy], z[:, n + iy]
+
+    def contact_summary(self) -> list[dict]:
+        b = self.block
+        out = []
+        for j, cp in enumerate(self.params["contact"]["convex_points"]):
+            fn = b.normal[:, j]
+            onsets = b.events[(b.events[:, 1] == j) & (b.events[:, 2] == 1)] if len(b.events) \
+                else np.zeros((0, 4))
+            out.append({"point": j + 1, "disc": cp["disc"], "enabled": cp["enabled"],
+                        "peak_force": float(fn.max()) if len(fn) else 0.0,
+                        "mean_force": float(fn.mean()) if len(fn) else 0.0,
+                        "contact_fraction": float(b.contact[:, j].mean()) if len(fn) else 0.0,
+                        "impacts": int(len(onsets)),
+                        "mean_impact_velocity": float(onsets[:, 3].mean()) if len(onsets) else 0.0})
+        return out
+
+    def summary(self) -> dict:
+        """The CLI's JSON contract (extend, don't change)."""
+        discs = {}
+        for name in DISC_NAMES:
+            y, yd = self.poincare(name)
+            discs[name] = {"poincare_y": y.tolist(), "poincare_ydot": yd.tolist()}
+        return {"speed": self.speed, "revolutions": self.revolutions,
+                "settle_revolutions": self.settle_revolutions, "sample_rate": self.sample_rate,
+                "discs": discs, "contacts": self.contact_summary(),
+                "wall_time_s": self.wall_time_s, "realtime_factor": self.realtime_factor,
+                "integrator": {"step_s": self.step, "events": int(self.stats[0]),
+                               "fixed_point_failures": int(self.stats[1])}}
+
+
+def simulate(params: dict, speed: float, settle_revolutions: float = 100,
+             revolutions: float = 50, sample_rate: float = 10_000.0, *,
+             overrides: dict | None = None, elements_per_segment: int = 1,
+             max_step: float = DEFAULT_MAX_STEP, record: str = "probes",
+             initial: str = "linear", poincare_phase: float = 0.0,
+             simulator: Simulator | None = None) -> SimulationResult:
+    """Settle for ``settle_revolutions`` then record ``revolutions`` at constant ``speed``.
+
+    ``simulator``: continue from an existing state (run-up / coast-down sweeps), its
+    speed is set to ``speed`` at once.
+    """
+    if speed <= 0:
+        raise ValueError(f"speed = {speed!r}: must be > 0 rad/s for a steady-state run")
+    if settle_revolutions < 0 or revolutions <= 0:
+        raise ValueError("settle_revolutions must be >= 0 and revolutions > 0")
+    p = apply_overrides(params, overrides) if overrides else validate(params)
+    wall0 = time.perf_counter()
+    if simulator is None:
+        sim = Simulator(p, speed, sample_rate, elements_per_segment, max_step,
+                        record=record, initial=initial, poincare_phase=poincare_phase)
+    else:
+        sim = simulator
+        sim.set_speed(speed)
+    rev_samples = 2 * np.pi / speed * sim.sample_rate
+    sim.advance(int(round(settle_revolutions * rev_samples)), record=False)
+    block = sim.advance(int(math.ceil(revolutions * rev_samples)))
+    wall = time.perf_counter() - wall0
+    return SimulationResult(block, p, speed, revolutions, settle_revolutions, sim.sample_rate,
+                            wall, sim.model, sim.stats.copy(), sim.h)

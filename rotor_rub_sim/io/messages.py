@@ -1,0 +1,436 @@
+"""Contract messages <-> CDR bytes, without rclpy.
+
+Serialization goes through the rosbags typestore for ROS 2 Jazzy
+(``Stores.ROS2_JAZZY``). The bytes are exactly what
+``rclpy.serialization.serialize_message`` produces for the equivalent rclpy
+message (4-byte CDR little-endian encapsulation header + payload; verified in
+test/test_messages.py), so a node can hand them to ``Publisher.publish(bytes)``
+and a bag writer can store them unchanged.
+
+Units: stamps are integer nanoseconds of simulated time (``stamp_ns``);
+everything else SI as in the contract (m, N, rad, rad/s, rad/s^2).
+
+PointCloud2 blocks (``encode_block``/``decode_block``): one point per sample,
+``height = 1``, ``width = n``, every field FLOAT64 (count 1) packed in the
+contract's order, ``point_step = 8 * nfields``, little-endian, ``is_dense``.
+The data field is the row-major ``(n, nfields)`` float64 array's bytes.
+
+Also here: the full ``ros2msg`` definition text of a type as rosbag2 embeds it
+in a bag (:func:`message_definition`) and its RIHS01 hash (:func:`type_hash`).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import sys
+from functools import lru_cache
+from pathlib import Path
+from typing import Iterable, Mapping, Sequence
+
+import numpy as np
+from rosbags.typesys import Stores, get_typestore
+
+from ..contract import Topic, load_contract
+
+POINTCLOUD2 = "sensor_msgs/msg/PointCloud2"
+TIME_REFERENCE = "sensor_msgs/msg/TimeReference"
+JOINT_STATE = "sensor_msgs/msg/JointState"
+POINT_STAMPED = "geometry_msgs/msg/PointStamped"
+WRENCH_STAMPED = "geometry_msgs/msg/WrenchStamped"
+CLOCK = "rosgraph_msgs/msg/Clock"
+DIAGNOSTIC_ARRAY = "diagnostic_msgs/msg/DiagnosticArray"
+
+FLOAT64 = 8  # sensor_msgs/msg/PointField.FLOAT64
+NS_PER_S = 1_000_000_000
+TAU = 2.0 * math.pi
+DIAGNOSTIC_LEVELS = {"OK": 0, "WARN": 1, "ERROR": 2, "STALE": 3}
+
+# --------------------------------------------------------------------------- typestore
+
+
+@lru_cache(maxsize=1)
+def typestore():
+    """The rosbags typestore of ROS 2 Jazzy (created once)."""
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+def _cls(msgtype: str):
+    return typestore().types[msgtype]
+
+
+def serialize(msg, msgtype: str) -> bytes:
+    """CDR bytes (little-endian) of a rosbags message object."""
+    return bytes(typestore().serialize_cdr(msg, msgtype))
+
+
+def deserialize(data: bytes | memoryview, msgtype: str):
+    """rosbags message object from CDR bytes."""
+    return typestore().deserialize_cdr(data, msgtype)
+
+
+def _msgtype(key_or_type: str) -> str:
+    """Message type for a contract key, a ROS topic name or a type name."""
+    if "/msg/" in key_or_type:
+        return key_or_type
+    return load_contract().resolve(key_or_type).type
+
+
+def decode(key_or_type: str, data: bytes | memoryview):
+    """Any contract message as a rosbags object (key, topic name or type)."""
+    return deserialize(data, _msgtype(key_or_type))
+
+
+# --------------------------------------------------------------------------- stamps
+
+
+def seconds_to_ns(t: float) -> int:
+    """Simulated time in s -> integer ns (rounded to the nearest ns)."""
+    return int(round(float(t) * NS_PER_S))
+
+
+def _time(stamp_ns: int):
+    """builtin_interfaces/Time from ns (nanosec in [0, 1e9), sec may be negative)."""
+    sec, nanosec = divmod(int(stamp_ns), NS_PER_S)
+    return _cls("builtin_interfaces/msg/Time")(sec=sec, nanosec=nanosec)
+
+
+def time_to_ns(stamp) -> int:
+    """ns from a builtin_interfaces/Time-like object (``sec``, ``nanosec``)."""
+    return int(stamp.sec) * NS_PER_S + int(stamp.nanosec)
+
+
+def _header(stamp_ns: int, frame_id: str | None):
+    if frame_id is None:
+        frame_id = load_contract().frame_id
+    return _cls("std_msgs/msg/Header")(stamp=_time(stamp_ns), frame_id=frame_id)
+
+
+# --------------------------------------------------------------------------- PointCloud2 blocks
+
+
+def _block_topic(topic_key: str | Topic) -> Topic:
+    topic = topic_key if isinstance(topic_key, Topic) else load_contract().resolve(topic_key)
+    if not topic.is_pointcloud:
+        raise ValueError(f"{topic.key} is {topic.type}, not a PointCloud2 block topic")
+    return topic
+
+
+@lru_cache(maxsize=64)
+def _point_fields(names: tuple[str, ...]) -> list:
+    """PointField list for float64 fields packed in ``names`` order."""
+    point_field = _cls("sensor_msgs/msg/PointField")
+    return [
+        point_field(name=name, offset=8 * i, datatype=FLOAT64, count=1)
+        for i, name in enumerate(names)
+    ]
+
+
+def pack_columns(names: Sequence[str], columns) -> np.ndarray:
+    """Row-major (n, nfields) little-endian float64 array from columns.
+
+    Args:
+        names: field names in packing order.
+        columns: mapping name -> 1-D array (length n, same for all; exactly
+            the names, no more, no less) or an (n, nfields) array already in
+            packing order.
+    """
+    if isinstance(columns, np.ndarray):
+        packed = np.ascontiguousarray(columns, dtype="<f8")
+        if packed.ndim != 2 or packed.shape[1] != len(names):
+            raise ValueError(f"array shape {columns.shape} does not fit {len(names)} fields")
+        return packed
+    missing = [n for n in names if n not in columns]
+    extra = [n for n in columns if n not in names]
+    if missing or extra:
+        raise ValueError(f"columns mismatch: missing {missing}, unexpected {extra}")
+    first = np.asarray(columns[names[0]])
+    packed = np.empty((first.shape[0], len(names)), dtype="<f8")
+    for i, name in enumerate(names):
+        col = np.asarray(columns[name], dtype=np.float64)
+        if col.shape != (packed.shape[0],):
+            raise ValueError(f"column {name!r} has shape {col.shape}, expected ({packed.shape[0]},)")
+        packed[:, i] = col
+    return packed
+
+
+def encode_block(
+    topic_key: str | Topic,
+    stamp_ns: int,
+    columns,
+    frame_id: str | None = None,
+) -> bytes:
+    """PointCloud2 CDR bytes of one sample block of a contract block topic.
+
+    Args:
+        topic_key: contract key (``probes``), ROS name, or a Topic.
+        stamp_ns: header stamp in ns (contract: time of the block's first sample).
+        columns: mapping field -> 1-D array (units per contract), or an
+            (n, nfields) array in contract field order.
+        frame_id: header frame; default the contract's ``frame_id``.
+    """
+    topic = _block_topic(topic_key)
+    names = topic.field_names
+    packed = pack_columns(names, columns)
+    n, step = packed.shape[0], 8 * len(names)
+    msg = _cls(POINTCLOUD2)(
+        header=_header(stamp_ns, frame_id),
+        height=1,
+        width=n,
+        fields=_point_fields(names),
+        is_bigendian=False,
+        point_step=step,
+        row_step=step * n,
+        data=packed.reshape(-1).view(np.uint8),
+        is_dense=True,
+    )
+    return serialize(msg, POINTCLOUD2)
+
+
+_POINTFIELD_DTYPES = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 8: "f8"}
+
+
+def _points_dtype(msg) -> np.dtype:
+    """Structured numpy dtype of one point of a decoded PointCloud2."""
+    order = ">" if msg.is_bigendian else "<"
+    names, formats, offsets = [], [], []
+    for f in msg.fields:
+        base = order + _POINTFIELD_DTYPES[f.datatype]
+        names.append(f.name)
+        formats.append(base if f.count == 1 else (base, (f.count,)))
+        offsets.append(f.offset)
+    return np.dtype({"names": names, "formats": formats, "offsets": offsets,
+                     "itemsize": msg.point_step})
+
+
+def decode_block(topic_key_or_type: str | Topic, data: bytes | memoryview):
+    """Decode PointCloud2 CDR bytes into (stamp_ns, {field: 1-D array}).
+
+    With a contract key / name / Topic the field names and order are checked
+    against the contract (ValueError on mismatch); with the type name
+    ``sensor_msgs/msg/PointCloud2`` any layout is decoded. Arrays are
+    native-endian copies of length height*width.
+    """
+    expected = None
+    if isinstance(topic_key_or_type, Topic) or topic_key_or_type != POINTCLOUD2:
+        expected = _block_topic(topic_key_or_type).field_names
+    msg = deserialize(data, POINTCLOUD2)
+    names = tuple(f.name for f in msg.fields)
+    if expected is not None and names != expected:
+        raise ValueError(f"fields {names} do not match the contract {expected}")
+    n = int(msg.height) * int(msg.width)
+    points = np.frombuffer(msg.data, dtype=_points_dtype(msg), count=n)
+    columns = {name: points[name].astype(points[name].dtype.newbyteorder("=")) for name in names}
+    return time_to_ns(msg.header.stamp), columns
+
+
+# --------------------------------------------------------------------------- other contract types
+
+
+def encode_keyphasor(stamp_ns: int, source: str = "keyphasor", frame_id: str | None = None) -> bytes:
+    """TimeReference: once-per-revolution mark; header.stamp = time_ref = mark time (ns)."""
+    msg = _cls(TIME_REFERENCE)(header=_header(stamp_ns, frame_id), time_ref=_time(stamp_ns),
+                               source=source)
+    return serialize(msg, TIME_REFERENCE)
+
+
+def wrap_angle(angle: float) -> float:
+    """Angle in rad wrapped to [0, 2pi)."""
+    wrapped = float(angle) % TAU
+    return 0.0 if wrapped >= TAU else wrapped
+
+
+def encode_speed(
+    stamp_ns: int,
+    angle: float,
+    speed: float,
+    acceleration: float,
+    name: str = "shaft",
+    frame_id: str | None = None,
+) -> bytes:
+    """JointState of the shaft: position angle [rad, wrapped to [0, 2pi)],
+    velocity speed [rad/s], effort angular acceleration [rad/s^2]."""
+    def one(v):
+        return np.array([float(v)], dtype=np.float64)
+    msg = _cls(JOINT_STATE)(header=_header(stamp_ns, frame_id), name=[name],
+                            position=one(wrap_angle(angle)), velocity=one(speed),
+                            effort=one(acceleration))
+    return serialize(msg, JOINT_STATE)
+
+
+def encode_orbit(stamp_ns: int, x: float, y: float, z: float = 0.0,
+                 frame_id: str | None = None) -> bytes:
+    """PointStamped: disc centre x, y [m] and its axial position z [m]."""
+    point = _cls("geometry_msgs/msg/Point")(x=float(x), y=float(y), z=float(z))
+    return serialize(_cls(POINT_STAMPED)(header=_header(stamp_ns, frame_id), point=point),
+                     POINT_STAMPED)
+
+
+def _vector3(values: Sequence[float]):
+    x, y, z = (float(v) for v in values)
+    return _cls("geometry_msgs/msg/Vector3")(x=x, y=y, z=z)
+
+
+def encode_wrench(stamp_ns: int, force: Sequence[float], torque: Sequence[float] = (0.0, 0.0, 0.0),
+                  frame_id: str | None = None) -> bytes:
+    """WrenchStamped: force (fx, fy, fz) [N] and torque (tx, ty, tz) [N m]."""
+    wrench = _cls("geometry_msgs/msg/Wrench")(force=_vector3(force), torque=_vector3(torque))
+    return serialize(_cls(WRENCH_STAMPED)(header=_header(stamp_ns, frame_id), wrench=wrench),
+                     WRENCH_STAMPED)
+
+
+def encode_clock(stamp_ns: int) -> bytes:
+    """rosgraph_msgs/Clock at ``stamp_ns``."""
+    return serialize(_cls(CLOCK)(clock=_time(stamp_ns)), CLOCK)
+
+
+def _level(level) -> int:
+    """Diagnostic level from 0..3 or 'OK'/'WARN'/'ERROR'/'STALE'."""
+    if isinstance(level, str):
+        return DIAGNOSTIC_LEVELS[level.upper()]
+    if isinstance(level, (bytes, bytearray)):
+        level = level[0]
+    value = int(level)
+    if value not in DIAGNOSTIC_LEVELS.values():
+        raise ValueError(f"diagnostic level {level!r} not in 0..3")
+    return value
+
+
+def _status(entry: Mapping):
+    """DiagnosticStatus from {name, hardware_id, level, message, values: dict}."""
+    key_value = _cls("diagnostic_msgs/msg/KeyValue")
+    values = [key_value(key=str(k), value=str(v)) for k, v in entry.get("values", {}).items()]
+    return _cls("diagnostic_msgs/msg/DiagnosticStatus")(
+        level=_level(entry.get("level", 0)), name=str(entry.get("name", "")),
+        message=str(entry.get("message", "")), hardware_id=str(entry.get("hardware_id", "")),
+        values=values)
+
+
+def encode_diagnostics(stamp_ns: int, statuses: Iterable[Mapping],
+                       frame_id: str | None = None) -> bytes:
+    """DiagnosticArray from dicts {name, hardware_id, level, message, values: {key: value}}.
+
+    Values are converted with ``str()``; level is 0..3 or its name.
+    """
+    msg = _cls(DIAGNOSTIC_ARRAY)(header=_header(stamp_ns, frame_id),
+                                 status=[_status(s) for s in statuses])
+    return serialize(msg, DIAGNOSTIC_ARRAY)
+
+
+# --------------------------------------------------------------------------- definitions
+
+# rosbag2 (LocalMessageDefinitionSource) finds dependencies with this regex on
+# the raw .msg text; sorted (std::set), depth first, each type once.
+_MSG_FIELD_TYPE_RE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
+_PRIMITIVES = frozenset({"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16",
+                         "uint16", "int32", "uint32", "int64", "uint64", "string"})
+_DELIMITER = "=" * 80 + "\n"
+
+
+def _share_dirs(package: str) -> list[Path]:
+    """Candidate ``share/<package>`` directories: ament index, this venv, prefixes, /opt/ros."""
+    dirs: list[Path] = []
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        dirs.append(Path(get_package_share_directory(package)))
+    except (ImportError, LookupError, OSError, ValueError):
+        pass
+    prefixes = [sys.prefix] + os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)
+    prefixes.append("/opt/ros/jazzy")
+    dirs.extend(Path(p) / "share" / package for p in prefixes if p)
+    return dirs
+
+
+def _split_type(msgtype: str) -> tuple[str, str, str]:
+    """('pkg', 'msg', 'Type') from 'pkg/Type' or 'pkg/msg/Type'."""
+    parts = msgtype.split("/")
+    if len(parts) == 2:
+        return parts[0], "msg", parts[1]
+    if len(parts) == 3:
+        return parts[0], parts[1], parts[2]
+    raise ValueError(f"invalid message type {msgtype!r}")
+
+
+@lru_cache(maxsize=128)
+def _msg_text(msgtype: str) -> str:
+    """Raw text of the installed .msg file of ``msgtype`` (FileNotFoundError if none)."""
+    package, namespace, name = _split_type(msgtype)
+    for share in _share_dirs(package):
+        path = share / namespace / f"{name}.msg"
+        if path.is_file():
+            return path.read_text(encoding="utf-8")
+    raise FileNotFoundError(f"no installed .msg for {msgtype}")
+
+
+def _msg_dependencies(text: str, package: str) -> list[str]:
+    """Sorted non-primitive field types of a .msg text, package-qualified."""
+    deps = set()
+    for match in _MSG_FIELD_TYPE_RE.finditer(text):
+        name = match.group(1)
+        if name in _PRIMITIVES:
+            continue
+        deps.add(name if "/" in name else f"{package}/{name}")
+    return sorted(deps)
+
+
+def _full_text_from_files(root: str) -> str:
+    """rosbag2's concatenated ros2msg definition built from the installed .msg files."""
+    seen: set[str] = set()
+
+    def append(msgtype: str, depth: int) -> str:
+        if depth <= 0:
+            raise RecursionError(f"definition of {root} nests too deep")
+        text = _msg_text(msgtype)
+        result = text
+        for dep in _msg_dependencies(text, _split_type(msgtype)[0]):
+            if dep not in seen:
+                seen.add(dep)
+                result += "\n" + _DELIMITER + f"MSG: {dep}\n" + append(dep, depth - 1)
+        return result
+
+    return append(root, 50)
+
+
+@lru_cache(maxsize=128)
+def message_definition(msgtype: str) -> str:
+    """Full ``ros2msg`` definition text of ``msgtype`` as ``ros2 bag record`` embeds it.
+
+    Built like rosbag2's LocalMessageDefinitionSource from the installed
+    ``share/<pkg>/msg/*.msg`` files (comments included). Without installed
+    files it falls back to rosbags' generated definition (same types,
+    no comments).
+    """
+    try:
+        return _full_text_from_files(msgtype)
+    except FileNotFoundError:
+        return typestore().generate_msgdef(msgtype, ros_version=2)[0]
+
+
+@lru_cache(maxsize=128)
+def type_hash(msgtype: str) -> str:
+    """RIHS01 type description hash of ``msgtype`` (as in Jazzy's metadata.yaml)."""
+    return typestore().hash_rihs01(msgtype)
+
+
+__all__ = [
+    "POINTCLOUD2",
+    "decode",
+    "decode_block",
+    "deserialize",
+    "encode_block",
+    "encode_clock",
+    "encode_diagnostics",
+    "encode_keyphasor",
+    "encode_orbit",
+    "encode_speed",
+    "encode_wrench",
+    "message_definition",
+    "pack_columns",
+    "seconds_to_ns",
+    "serialize",
+    "time_to_ns",
+    "type_hash",
+    "typestore",
+    "wrap_angle",
+]

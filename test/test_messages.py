@@ -1,0 +1,380 @@
+"""Contract loading and CDR encoding (rotor_rub_sim.contract, rotor_rub_sim.io.messages).
+
+The reference for every byte is rclpy itself: ``serialize_message`` of the
+equivalent rclpy message must equal our bytes, ``deserialize_message`` must
+read them back, and a real DDS round trip (raw publish, raw and typed
+subscriptions) must deliver them unchanged.
+"""
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+from rotor_rub_sim import contract as contract_mod  # noqa: E402
+from rotor_rub_sim.contract import load_contract, qos_profile  # noqa: E402
+from rotor_rub_sim.io import messages as m  # noqa: E402
+
+SHARE = Path(sys.prefix) / "share"
+CONTRACT = load_contract()
+BLOCK_KEYS = [t.key for t in CONTRACT if t.is_pointcloud]
+
+
+def assert_same_cdr(ours, theirs, msgtype):
+    """Our CDR bytes equal rclpy's, except where rclpy leaves alignment padding unset.
+
+    rmw_fastrtps does not initialise CDR padding bytes (they carry stale
+    memory), so byte equality can only hold off the padding. We check: same
+    length; every differing byte is 0 in ours (zeroed padding); rclpy's bytes
+    re-serialized canonically (rosbags, zero padding) are exactly ours.
+    """
+    assert len(ours) == len(theirs)
+    diff = [i for i, (a, b) in enumerate(zip(ours, theirs)) if a != b]
+    assert all(ours[i] == 0 for i in diff), diff
+    assert m.serialize(m.deserialize(theirs, msgtype), msgtype) == ours
+
+
+def _columns(key, n, seed=0):
+    rng = np.random.default_rng(seed)
+    return {name: rng.standard_normal(n) for name in CONTRACT[key].field_names}
+
+
+# --------------------------------------------------------------------------- contract
+
+
+def test_contract_is_typed_and_found_in_repo():
+    path = contract_mod.contract_path()
+    assert path.is_file() and path.name == "topics.yaml"
+    probes = CONTRACT["probes"]
+    assert probes.name == "/rotor/probes" and probes.type == m.POINTCLOUD2
+    assert probes.qos == {"reliability": "reliable", "durability": "volatile", "depth": 200}
+    assert probes.fields[0] == ("t", "s") and len(probes.fields) == 9
+    assert CONTRACT.by_name("/clock").key == "clock"
+    assert CONTRACT["orbit_turbine"].qos["reliability"] == "best_effort"
+    assert set(CONTRACT.record_default) <= set(CONTRACT.topics)
+    assert CONTRACT.frame_id == "rotor"
+
+
+def test_contract_env_override_and_validation(tmp_path, monkeypatch):
+    bad = tmp_path / "topics.yaml"
+    bad.write_text("topics:\n  x: {name: /x, type: std_msgs/msg/String, qos: {depth: 0}}\n")
+    monkeypatch.setenv(contract_mod.ENV_OVERRIDE, str(bad))
+    contract_mod.clear_cache()
+    try:
+        assert contract_mod.contract_path() == bad
+        with pytest.raises(contract_mod.ContractError, match="depth"):
+            load_contract()
+    finally:
+        monkeypatch.delenv(contract_mod.ENV_OVERRIDE)
+        contract_mod.clear_cache()
+    assert load_contract()["probes"].name == "/rotor/probes"
+
+
+def test_qos_profile_maps_contract_qos():
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
+
+    profile = qos_profile(CONTRACT["orbit_compressor"])
+    assert profile.history == HistoryPolicy.KEEP_LAST and profile.depth == 10
+    assert profile.reliability == ReliabilityPolicy.BEST_EFFORT
+    assert profile.durability == DurabilityPolicy.VOLATILE
+    assert qos_profile(CONTRACT["probes"]).reliability == ReliabilityPolicy.RELIABLE
+
+
+def test_modules_import_without_ros():
+    code = ("import sys; import rotor_rub_sim.contract, rotor_rub_sim.io.messages, "
+            "rotor_rub_sim.io.bag; "
+            "bad = [k for k in sys.modules if k.split('.')[0] in ('rclpy', 'rpyutils')]; "
+            "assert not bad, bad")
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    subprocess.run([sys.executable, "-c", code], check=True, env=env, timeout=60)
+
+
+# --------------------------------------------------------------------------- PointCloud2 blocks
+
+
+def _rclpy_cloud(key, stamp_ns, columns):
+    from builtin_interfaces.msg import Time
+    from sensor_msgs.msg import PointCloud2, PointField
+    from std_msgs.msg import Header
+
+    names = CONTRACT[key].field_names
+    packed = np.column_stack([columns[n] for n in names]).astype("<f8")
+    sec, nsec = divmod(stamp_ns, 10**9)
+    return PointCloud2(
+        header=Header(stamp=Time(sec=sec, nanosec=nsec), frame_id=CONTRACT.frame_id),
+        height=1, width=packed.shape[0],
+        fields=[PointField(name=n, offset=8 * i, datatype=PointField.FLOAT64, count=1)
+                for i, n in enumerate(names)],
+        is_bigendian=False, point_step=8 * len(names), row_step=8 * len(names) * packed.shape[0],
+        data=packed.tobytes(), is_dense=True)
+
+
+@pytest.mark.parametrize("key", BLOCK_KEYS)
+def test_block_bytes_equal_rclpy_serialization(key):
+    from rclpy.serialization import serialize_message
+
+    stamp = 12_345_678_901
+    columns = _columns(key, 100)
+    ours = m.encode_block(key, stamp, columns)
+    assert isinstance(ours, bytes)
+    assert_same_cdr(ours, serialize_message(_rclpy_cloud(key, stamp, columns)), m.POINTCLOUD2)
+
+
+def test_rclpy_deserializes_our_block():
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import PointCloud2
+
+    columns = _columns("probes", 100, seed=3)
+    msg = deserialize_message(m.encode_block("probes", 1_500_000_000, columns), PointCloud2)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (1, 500_000_000)
+    assert msg.header.frame_id == "rotor"
+    assert (msg.height, msg.width, msg.point_step, msg.row_step) == (1, 100, 72, 7200)
+    assert msg.is_dense and not msg.is_bigendian
+    assert [f.name for f in msg.fields] == list(CONTRACT["probes"].field_names)
+    assert all(f.datatype == 8 and f.count == 1 for f in msg.fields)
+    table = np.frombuffer(bytes(msg.data), dtype="<f8").reshape(100, 9)
+    for i, name in enumerate(CONTRACT["probes"].field_names):
+        np.testing.assert_array_equal(table[:, i], columns[name])
+
+
+@pytest.mark.parametrize("key", BLOCK_KEYS)
+def test_block_round_trip(key):
+    columns = _columns(key, 37, seed=7)
+    stamp, back = m.decode_block(key, m.encode_block(key, 42, columns))
+    assert stamp == 42 and list(back) == list(CONTRACT[key].field_names)
+    for name, col in columns.items():
+        np.testing.assert_array_equal(back[name], col)
+    stamp, generic = m.decode_block(m.POINTCLOUD2, m.encode_block(key, 42, columns))
+    assert list(generic) == list(back)
+
+
+def test_block_accepts_packed_array_and_empty_block():
+    table = np.arange(900.0).reshape(100, 9)
+    data = m.encode_block("probes", 0, table)
+    _, back = m.decode_block("probes", data)
+    np.testing.assert_array_equal(back["y_turbine"], table[:, 8])
+    _, empty = m.decode_block("probes", m.encode_block("probes", 0, np.empty((0, 9))))
+    assert all(v.shape == (0,) for v in empty.values())
+
+
+def test_block_validation():
+    columns = _columns("probes", 10)
+    with pytest.raises(ValueError, match="missing"):
+        m.encode_block("probes", 0, {k: v for k, v in columns.items() if k != "t"})
+    with pytest.raises(ValueError, match="shape"):
+        m.encode_block("probes", 0, dict(columns, t=np.zeros(11)))
+    with pytest.raises(ValueError, match="not a PointCloud2"):
+        m.encode_block("clock", 0, columns)
+    with pytest.raises(ValueError, match="contract"):
+        m.decode_block("contact_forces", m.encode_block("probes", 0, columns))
+
+
+def test_block_encoding_is_fast():
+    table = np.random.default_rng(1).standard_normal((100, 9))
+    columns = {n: table[:, i] for i, n in enumerate(CONTRACT["probes"].field_names)}
+    m.encode_block("probes", 0, columns)  # warm caches
+    times = []
+    for _ in range(300):
+        t0 = time.perf_counter()
+        m.encode_block("probes", 123, columns)
+        times.append(time.perf_counter() - t0)
+    median = float(np.median(times))
+    print(f"encode_block 100x9 median {median * 1e6:.1f} us")
+    assert median < 0.3e-3
+
+
+# --------------------------------------------------------------------------- other types
+
+
+def _stamp(ns):
+    from builtin_interfaces.msg import Time
+    sec, nsec = divmod(ns, 10**9)
+    return Time(sec=sec, nanosec=nsec)
+
+
+def _header(ns):
+    from std_msgs.msg import Header
+    return Header(stamp=_stamp(ns), frame_id=CONTRACT.frame_id)
+
+
+def _rclpy_keyphasor(ns):
+    from sensor_msgs.msg import TimeReference
+    return TimeReference(header=_header(ns), time_ref=_stamp(ns), source="keyphasor")
+
+
+def _rclpy_speed(ns):
+    from sensor_msgs.msg import JointState
+    return JointState(header=_header(ns), name=["shaft"], position=[1.25], velocity=[550.0],
+                      effort=[-3.5])
+
+
+def _rclpy_orbit(ns):
+    from geometry_msgs.msg import Point, PointStamped
+    return PointStamped(header=_header(ns), point=Point(x=1e-5, y=-2e-5, z=0.3))
+
+
+def _rclpy_wrench(ns):
+    from geometry_msgs.msg import Vector3, Wrench, WrenchStamped
+    return WrenchStamped(header=_header(ns), wrench=Wrench(force=Vector3(x=12.0, y=-340.0, z=0.0),
+                                                           torque=Vector3(x=0.0, y=0.0, z=0.0)))
+
+
+def _rclpy_clock(ns):
+    from rosgraph_msgs.msg import Clock
+    return Clock(clock=_stamp(ns))
+
+
+DIAG = [{"name": "rotor_sim: status", "hardware_id": "rotor_sim", "level": 1, "message": "lag",
+         "values": {"realtime_factor": 0.97, "samples": 1000}},
+        {"name": "compressor", "hardware_id": "rotor_diagnosis", "level": "OK", "message": "1T",
+         "values": {}}]
+
+
+def _rclpy_diagnostics(ns):
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    return DiagnosticArray(header=_header(ns), status=[
+        DiagnosticStatus(level=bytes([1]), name="rotor_sim: status", message="lag",
+                         hardware_id="rotor_sim",
+                         values=[KeyValue(key="realtime_factor", value="0.97"),
+                                 KeyValue(key="samples", value="1000")]),
+        DiagnosticStatus(level=bytes([0]), name="compressor", message="1T",
+                         hardware_id="rotor_diagnosis", values=[])])
+
+
+SCALARS = {
+    "keyphasor": (lambda ns: m.encode_keyphasor(ns), _rclpy_keyphasor),
+    "speed": (lambda ns: m.encode_speed(ns, 1.25 + 2 * np.pi, 550.0, -3.5), _rclpy_speed),
+    "orbit": (lambda ns: m.encode_orbit(ns, 1e-5, -2e-5, 0.3), _rclpy_orbit),
+    "wrench": (lambda ns: m.encode_wrench(ns, (12.0, -340.0, 0.0)), _rclpy_wrench),
+    "clock": (lambda ns: m.encode_clock(ns), _rclpy_clock),
+    "diagnostics": (lambda ns: m.encode_diagnostics(ns, DIAG), _rclpy_diagnostics),
+}
+
+
+@pytest.mark.parametrize("name", sorted(SCALARS))
+def test_scalar_bytes_equal_rclpy_serialization(name):
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    ours_fn, theirs_fn = SCALARS[name]
+    stamp = 3_000_000_007
+    ours, theirs = ours_fn(stamp), theirs_fn(stamp)
+    msgtype = type(theirs).__module__.split(".")[0] + "/msg/" + type(theirs).__name__
+    assert_same_cdr(ours, serialize_message(theirs), msgtype)
+    assert deserialize_message(ours, type(theirs)) == theirs
+
+
+def test_speed_wraps_angle_and_decode_by_key():
+    msg = m.decode("speed", m.encode_speed(0, -0.5, 1.0, 0.0))
+    assert 0.0 <= msg.position[0] < 2 * np.pi
+    assert msg.position[0] == pytest.approx(2 * np.pi - 0.5)
+    assert m.wrap_angle(-1e-20) == 0.0 or m.wrap_angle(-1e-20) < 2 * np.pi
+
+
+def test_stamp_conversion():
+    assert m.seconds_to_ns(1.5) == 1_500_000_000
+    msg = m.decode("clock", m.encode_clock(-1))
+    assert (msg.clock.sec, msg.clock.nanosec) == (-1, 999_999_999)
+    assert m.time_to_ns(msg.clock) == -1
+
+
+# --------------------------------------------------------------------------- definitions
+
+
+CONTRACT_TYPES = sorted({t.type for t in CONTRACT})
+
+
+def _installed_msg(msgtype):
+    parts = msgtype.split("/")
+    pkg, name = parts[0], parts[-1]
+    return (SHARE / pkg / "msg" / f"{name}.msg").read_text()
+
+
+@pytest.mark.parametrize("msgtype", CONTRACT_TYPES)
+def test_definition_is_the_installed_msg_text(msgtype):
+    from rosbags.typesys import get_types_from_msg
+
+    text = m.message_definition(msgtype)
+    sections = text.split("\n" + "=" * 80 + "\n")
+    assert sections[0] == _installed_msg(msgtype)
+    names = [msgtype]
+    for section in sections[1:]:
+        head, body = section.split("\n", 1)
+        assert head.startswith("MSG: ")
+        dep = head[5:]
+        assert body == _installed_msg(dep)
+        names.append(dep)
+    assert len(names) == len(set(names))
+    # the text parses back into exactly the Jazzy typestore's definitions
+    parsed = {}
+    for name, section in zip(names, [sections[0]] + [s.split("\n", 1)[1] for s in sections[1:]]):
+        full = name if "/msg/" in name else name.replace("/", "/msg/")
+        parsed.update(get_types_from_msg(section, full))
+    store = m.typestore()
+    for full, (consts, fields) in parsed.items():
+        ref_consts, ref_fields = store.fielddefs[full]
+        assert [c[0] for c in consts] == [c[0] for c in ref_consts]
+        assert fields == ref_fields, full
+
+
+@pytest.mark.parametrize("msgtype", CONTRACT_TYPES)
+def test_type_hash_matches_installed_type_description(msgtype):
+    pkg, _, name = msgtype.split("/")
+    info = json.loads((SHARE / pkg / "msg" / f"{name}.json").read_text())
+    assert m.type_hash(msgtype) == info["type_hashes"][0]["hash_string"]
+
+
+# --------------------------------------------------------------------------- DDS
+
+
+@pytest.fixture(scope="module")
+def ros_context():
+    os.environ["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 200)
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    import rclpy
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    yield context
+    rclpy.shutdown(context=context)
+
+
+def test_raw_publish_and_raw_subscription_over_dds(ros_context):
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import PointCloud2
+
+    topic = CONTRACT["probes"]
+    qos = qos_profile(topic)
+    node = rclpy.create_node("rotor_rub_sim_test_raw", context=ros_context)
+    raw, typed = [], []
+    pub = node.create_publisher(PointCloud2, topic.name, qos)
+    node.create_subscription(PointCloud2, topic.name, raw.append, qos, raw=True)
+    node.create_subscription(PointCloud2, topic.name, typed.append, qos)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    columns = _columns("probes", 100, seed=11)
+    data = m.encode_block("probes", 7_000_000_000, columns)
+    try:
+        with pytest.raises(TypeError):
+            pub.publish(bytearray(data))  # rclpy checks isinstance(msg, bytes)
+        deadline = time.monotonic() + 15.0
+        while (not raw or not typed) and time.monotonic() < deadline:
+            pub.publish(data)
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        executor.remove_node(node)
+        node.destroy_node()
+    assert raw and typed, "no DDS delivery within 15 s"
+    assert isinstance(raw[0], bytes) and raw[0] == data
+    assert typed[0].width == 100 and typed[0].header.stamp.sec == 7
+    table = np.frombuffer(bytes(typed[0].data), dtype="<f8").reshape(100, 9)
+    np.testing.assert_array_equal(table[:, 1], columns["x_compressor"])

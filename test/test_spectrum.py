@@ -1,0 +1,115 @@
+"""Spectrum, full spectrum, dominant lines and synchronous orders on signals made here."""
+import numpy as np
+import pytest
+
+from rotor_rub_sim.analysis.spectrum import (amplitude_spectrum, dominant_lines, full_spectrum,
+                                             order_amplitude, synchronous_orders)
+
+FS = 2000.0      # Hz
+N = 4000         # samples: 2 s, bin width 0.5 Hz
+T = np.arange(N) / FS
+HANN_SCALLOP = 0.8488  # Hann worst-case scalloping gain (-1.42 dB), Harris 1978 Table 1
+
+
+def test_on_bin_sine_reads_its_amplitude():
+    """Coherent-gain correction (Harris 1978): a 2.5 µm sine on bin 200 reads 2.5 µm (0.5 %)."""
+    spec = amplitude_spectrum(2.5e-6 * np.cos(2 * np.pi * 100.0 * T + 0.7), FS).in_micrometres()
+    assert spec.unit == "um"
+    assert spec.amplitude[200] == pytest.approx(2.5, rel=5e-3)
+
+
+@pytest.mark.parametrize("window", ["hann", "boxcar"])
+def test_on_bin_sine_exact_for_any_window(window):
+    """Periodic windows are exact on bin (DFT orthogonality): error below 1e-12."""
+    spec = amplitude_spectrum(1.3 * np.sin(2 * np.pi * 150.0 * T), FS, window=window)
+    assert spec.amplitude[300] == pytest.approx(1.3, rel=1e-12)
+
+
+def test_off_bin_sine_within_scalloping_bound():
+    """Half a bin off, the Hann peak bin reads between 0.8488 A (Harris 1978) and A."""
+    spec = amplitude_spectrum(np.cos(2 * np.pi * 100.25 * T), FS)
+    peak = spec.amplitude.max()
+    assert HANN_SCALLOP * 0.999 <= peak <= 1.0
+    assert peak == pytest.approx(HANN_SCALLOP, rel=2e-3)
+
+
+def test_dominant_lines_refine_off_bin_lines():
+    """Window-response refinement: off-bin lines to 1e-3 bin and 0.1 % in amplitude."""
+    x = 2.0 * np.cos(2 * np.pi * 60.37 * T) + 0.5 * np.cos(2 * np.pi * 181.11 * T + 1.0)
+    lines = dominant_lines(amplitude_spectrum(x, FS), n=5)
+    assert len(lines) == 2
+    assert lines[0].frequency_hz == pytest.approx(60.37, abs=5e-4)
+    assert lines[0].amplitude == pytest.approx(2.0, rel=1e-3)
+    assert lines[1].frequency_hz == pytest.approx(181.11, abs=5e-4)
+    assert lines[1].amplitude == pytest.approx(0.5, rel=1e-3)
+
+
+def test_orders_from_running_speed():
+    """Order = f / (Ω/2π): lines at 1X and 2.5X of Ω = 2π·40 rad/s read orders 1 and 2.5."""
+    speed = 2 * np.pi * 40.0
+    x = np.cos(speed * T) + 0.4 * np.cos(2.5 * speed * T)
+    spec = amplitude_spectrum(x, FS, speed=speed)
+    assert spec.order[80] == pytest.approx(1.0)
+    orders = sorted(line.order for line in dominant_lines(spec))
+    assert orders == pytest.approx([1.0, 2.5], abs=1e-9)
+
+
+def test_multichannel_matches_single_channel():
+    """Axis-0 transform: each column of a 2-channel input equals its own spectrum."""
+    x = np.stack([np.cos(2 * np.pi * 50 * T), 3 * np.sin(2 * np.pi * 70 * T)], axis=1)
+    both = amplitude_spectrum(x, FS)
+    assert np.allclose(both.amplitude[:, 1], amplitude_spectrum(x[:, 1], FS).amplitude)
+
+
+def test_full_spectrum_forward_circle_is_forward_only():
+    """z = R e^{+iωt} (turning +x → +y): forward R at ω, backward zero everywhere."""
+    r, f = 3e-5, 45.0
+    full = full_spectrum(r * np.cos(2 * np.pi * f * T), r * np.sin(2 * np.pi * f * T), FS)
+    assert full.forward.amplitude[90] == pytest.approx(r, rel=1e-12)
+    assert full.backward.amplitude.max() < 1e-12 * r
+
+
+def test_full_spectrum_backward_circle_is_backward_only():
+    """z = R e^{-iωt}: backward R at ω, forward zero everywhere."""
+    r, f = 3e-5, 45.0
+    full = full_spectrum(r * np.cos(2 * np.pi * f * T), -r * np.sin(2 * np.pi * f * T), FS)
+    assert full.backward.amplitude[90] == pytest.approx(r, rel=1e-12)
+    assert full.forward.amplitude.max() < 1e-12 * r
+
+
+def test_full_spectrum_splits_an_ellipse():
+    """(a cos ωt, b sin ωt) = (a+b)/2 e^{iωt} + (a-b)/2 e^{-iωt}: both halves read their share."""
+    a, b, f = 5.0, 2.0, 45.0
+    full = full_spectrum(a * np.cos(2 * np.pi * f * T), b * np.sin(2 * np.pi * f * T), FS)
+    assert full.forward.amplitude[90] == pytest.approx((a + b) / 2, rel=1e-12)
+    assert full.backward.amplitude[90] == pytest.approx((a - b) / 2, rel=1e-12)
+
+
+def test_1x_amplitude_and_phase_exact_with_2x_present():
+    """Least squares over 20 whole revolutions: A cos(Ωt+φ) + 0.3A cos(2Ωt+φ2) → (A, φ) to 1e-12."""
+    speed, amp, phi = 2 * np.pi * 25.0, 4e-6, -2.1
+    key = 0.013                                   # keyphasor mark: θ = Ω (t - key)
+    theta = speed * (T[:1600] - key)              # 1600 samples = 20 revolutions
+    x = amp * np.cos(theta + phi) + 0.3 * amp * np.cos(2 * theta + 0.4)
+    one = order_amplitude(x, FS, speed, 1.0, key_time=key)
+    assert one.amplitude == pytest.approx(amp, rel=1e-12)
+    assert one.phase == pytest.approx(phi, abs=1e-12)
+    two = order_amplitude(x, FS, speed, 2.0, key_time=key)
+    assert (two.amplitude, two.phase) == pytest.approx((0.3 * amp, 0.4), rel=1e-12, abs=1e-12)
+
+
+def test_joint_order_fit_exact_on_partial_revolutions():
+    """Joint fit of 1, 2, 3, 1/2, 1/3X: exact for those orders on 13.37 revolutions."""
+    speed = 2 * np.pi * 25.0
+    theta = speed * T[:1070]
+    truth = {1.0: (1.0, 0.3), 2.0: (0.2, -1.0), 3.0: (0.05, 2.0), 0.5: (0.4, 1.2), 1 / 3: (0.1, -0.5)}
+    x = 0.7 + sum(a * np.cos(k * theta + p) for k, (a, p) in truth.items())
+    for comp in synchronous_orders(x, FS, speed):
+        assert (comp.amplitude, comp.phase) == pytest.approx(truth[comp.order], abs=1e-10)
+
+
+def test_order_fit_follows_a_speed_ramp_through_theta():
+    """Order tracking on θ(t) = Ω0 t + ½ Ω̇ t²: A cos(θ + φ) → (A, φ) exactly."""
+    theta = 150.0 * T + 0.5 * 40.0 * T**2
+    comp = order_amplitude(2.0 * np.cos(theta + 0.9), FS, 150.0, theta=theta)
+    assert (comp.amplitude, comp.phase) == pytest.approx((2.0, 0.9), abs=1e-12)
