@@ -2,7 +2,6 @@
 summaries, schemas, splitting, compression, signal-safe close, SIGKILL recovery."""
 
 import collections
-import dataclasses
 import json
 import os
 import signal
@@ -42,7 +41,8 @@ def _block_messages(i, rng):
     times = (t0 + np.arange(BLOCK) * 100_000) / 1e9
     probes = {"t": times, **{n: rng.standard_normal(BLOCK) * 1e-5
                              for n in CONTRACT["probes"].field_names[1:]}}
-    forces = {"t": times, **{n: rng.random(BLOCK) for n in CONTRACT["contact_forces"].field_names[1:]}}
+    forces = {"t": times, **{n: rng.random(BLOCK)
+                             for n in CONTRACT["contact_forces"].field_names[1:]}}
     out = [
         ("probes", m.encode_block("probes", t0, probes)),
         ("contact_forces", m.encode_block("contact_forces", t0, forces)),
@@ -104,8 +104,8 @@ def test_round_trip_rosbags(sample):
 
 def _plain(obj):
     """Nested plain-python view of a rosbags or mcap_ros2 message object."""
-    if dataclasses.is_dataclass(obj):
-        names = [f.name for f in dataclasses.fields(obj) if not f.name.startswith("__")]
+    if hasattr(obj, "__msgtype__"):  # rosbags: fields as the typestore defines them
+        names = [name for name, _ in m.typestore().fielddefs[obj.__msgtype__][1]]
     elif hasattr(obj, "__slots__"):
         names = list(obj.__slots__)
     elif isinstance(obj, (list, tuple)):
@@ -389,3 +389,25 @@ def test_sigkill_recovery(tmp_path):
     with RosbagsReader(path) as reader:
         assert reader.message_count == len(got)
     assert B.recover(path)[0].truncated is False  # now complete: left alone
+
+
+def test_recover_any_truncation_point(sample, tmp_path):
+    """Cut a complete file anywhere: recovery keeps a prefix of it, in order."""
+    path, expected = sample
+    source = (path / f"{path.name}_0.mcap").read_bytes()
+    order = [x[3] for x in _by_time(expected)]  # == file order for this bag
+    rng = np.random.default_rng(5)
+    cuts = [3, 40, len(source) // 3, len(source) // 2, len(source) - 200, len(source) - 9]
+    cuts += sorted(rng.integers(100, len(source), 6).tolist())
+    kept = []
+    for cut in cuts:
+        bag = tmp_path / f"cut{cut}"
+        bag.mkdir()
+        (bag / f"cut{cut}_0.mcap").write_bytes(source[:cut])
+        result = B.recover(bag)[0]
+        got = [x.data for x in B.read_bag(bag, log_time_order=False)]
+        assert got == order[:len(got)] and result.message_count == len(got)
+        kept.append(len(got))
+    assert kept[0] == kept[1] == 0
+    assert kept[4] == kept[5] == len(order)  # a cut in the summary section loses nothing
+    assert 0 < kept[2] < kept[3] < len(order)

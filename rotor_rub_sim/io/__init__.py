@@ -1,7 +1,7 @@
 """Files and messages: CDR encoding of the contract's messages and rosbag2/MCAP bags.
 
 ``rotor_rub_sim.io.messages``  sample blocks and scalars <-> CDR bytes (rosbags typestore, no rclpy)
-``rotor_rub_sim.io.bag``       rosbag2 directory (metadata.yaml + MCAP) writer, reader, info, recovery
+``rotor_rub_sim.io.bag``       rosbag2 directory (metadata.yaml + MCAP): write, read, info, recover
 
 The names below are re-exported lazily so that importing ``rotor_rub_sim.io``
 (e.g. for plotting) does not load rosbags or mcap.

@@ -330,7 +330,10 @@ class BagWriter:
 
     ``write`` may be called from several threads. ``close`` is idempotent and
     safe from a signal handler: when the handler interrupts a ``write`` of the
-    same thread, the close is carried out at the end of that ``write``.
+    same thread, the close is carried out at the end of that ``write``. So a
+    recorder should install SIGINT/SIGTERM handlers that call ``close()``
+    rather than let KeyboardInterrupt unwind through the mcap internals.
+    ``flush()`` ends the current chunk early to bound what a SIGKILL loses.
     """
 
     def __init__(self, path, topics=None, compression: str = "zstd",
@@ -659,6 +662,7 @@ def info_text(path) -> str:
     """A ``ros2 bag info``-style report of a bag (times UTC)."""
     info = bag_info(path)
     pad = " " * 19
+    compression = ", ".join(c or "none" for c in info.compression)
     topic_lines = [f"Topic: {t.name} | Type: {t.type} | Count: {info.topic_counts[t.name]} | "
                    f"Serialization Format: {t.serialization_format}" for t in info.topics]
     lines = [
@@ -670,7 +674,7 @@ def info_text(path) -> str:
         f"Start:             {_format_stamp(info.start_ns)}",
         f"End:               {_format_stamp(info.end_ns)}",
         f"Messages:          {info.message_count}",
-        f"Chunks:            {info.chunk_count} ({', '.join(c or 'none' for c in info.compression)})",
+        f"Chunks:            {info.chunk_count} ({compression})",
         "Topic information: " + f"\n{pad}".join(topic_lines),
     ]
     return "\n".join(lines) + "\n"
@@ -738,7 +742,7 @@ def _scan_truncated(file: Path) -> _Scan:
                 scan.good_end = raw.tell()
             except StopIteration:
                 break
-            except Exception:  # noqa: BLE001 - torn record: EndOfFile, struct.error, zstd/lz4 errors
+            except Exception:  # noqa: BLE001 - torn tail: EndOfFile, struct.error, zstd/lz4/CRC
                 break
     return scan
 

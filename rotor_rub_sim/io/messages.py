@@ -150,7 +150,8 @@ def pack_columns(names: Sequence[str], columns) -> np.ndarray:
     for i, name in enumerate(names):
         col = np.asarray(columns[name], dtype=np.float64)
         if col.shape != (packed.shape[0],):
-            raise ValueError(f"column {name!r} has shape {col.shape}, expected ({packed.shape[0]},)")
+            raise ValueError(f"column {name!r} has shape {col.shape}, "
+                             f"expected ({packed.shape[0]},)")
         packed[:, i] = col
     return packed
 
@@ -228,7 +229,8 @@ def decode_block(topic_key_or_type: str | Topic, data: bytes | memoryview):
 # --------------------------------------------------------------------------- other contract types
 
 
-def encode_keyphasor(stamp_ns: int, source: str = "keyphasor", frame_id: str | None = None) -> bytes:
+def encode_keyphasor(stamp_ns: int, source: str = "keyphasor",
+                     frame_id: str | None = None) -> bytes:
     """TimeReference: once-per-revolution mark; header.stamp = time_ref = mark time (ns)."""
     msg = _cls(TIME_REFERENCE)(header=_header(stamp_ns, frame_id), time_ref=_time(stamp_ns),
                                source=source)
