@@ -25,7 +25,7 @@ def test_section_times_on_a_ramp_hit_the_phase():
     theta = theta0 + speed * times + 0.5 * accel * times**2
     turns = (theta - phase) / (2 * np.pi)
     assert np.allclose(turns, np.round(turns), atol=1e-12 / (2 * np.pi), rtol=0)
-    assert np.array_equal(np.round(turns), np.arange(1, times.size + 1))
+    assert np.array_equal(np.round(turns), np.arange(times.size))   # θ0 < phase: m = 0 first
 
 
 def test_section_times_stop_with_the_shaft():
@@ -90,7 +90,7 @@ def test_poincare_from_samples_without_velocity_uses_the_spline():
 
 
 def test_keyphasor_sample_reads_the_phase():
-    """Keyphasor at θ = 0: cos(θ + φ) reads cos φ; a quarter-revolution offset reads cos(φ + π/2)."""
+    """Keyphasor at θ = 0: cos(θ + φ) reads cos φ; a quarter revolution later, cos(φ + π/2)."""
     speed, phi = 300.0, 0.6
     t = np.arange(0, 1.0, 1 / FS)
     x = np.cos(speed * t + phi)

@@ -102,7 +102,8 @@ def test_joint_order_fit_exact_on_partial_revolutions():
     """Joint fit of 1, 2, 3, 1/2, 1/3X: exact for those orders on 13.37 revolutions."""
     speed = 2 * np.pi * 25.0
     theta = speed * T[:1070]
-    truth = {1.0: (1.0, 0.3), 2.0: (0.2, -1.0), 3.0: (0.05, 2.0), 0.5: (0.4, 1.2), 1 / 3: (0.1, -0.5)}
+    truth = {1.0: (1.0, 0.3), 2.0: (0.2, -1.0), 3.0: (0.05, 2.0),
+             0.5: (0.4, 1.2), 1 / 3: (0.1, -0.5)}
     x = 0.7 + sum(a * np.cos(k * theta + p) for k, (a, p) in truth.items())
     for comp in synchronous_orders(x, FS, speed):
         assert (comp.amplitude, comp.phase) == pytest.approx(truth[comp.order], abs=1e-10)

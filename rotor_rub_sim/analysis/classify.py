@@ -47,6 +47,9 @@ from .spectrum import amplitude_spectrum, dominant_lines
 
 KINDS = ("periodic", "quasi-periodic", "chaotic", "unknown")
 _VOTE_WEIGHTS = {"zero_one": 1.0, "curve": 1.5, "spectrum": 1.0}
+_K_CENTRE, _K_HALF_RANGE = 0.5, 0.4    # K ≤ 0.1 → vote -1, K ≥ 0.9 → vote +1
+_CURVE_SHARES = (0.3, 0.8)             # three-gap share: ≤ 0.3 fails, ≥ 0.8 is a closed curve
+_CURVE_FAIL_VOTE = 0.3                 # a failed curve test is weak evidence of chaos
 _LINE_HALF_WIDTH = 3      # bins either side of a line counted as the line (Hann main lobe ±2)
 _N_LINES = 10             # lines tried when measuring the line share of a spectrum
 _MIN_LOOP_POINTS = 30     # points per closed curve for the three-gap test
@@ -316,7 +319,7 @@ def spectral_evidence(signal: np.ndarray, sample_rate: float, speed: float | Non
     power = spec.amplitude**2
     rest = power[~mask].sum()
     evidence = {"nonsync_fraction": float(rest / power.sum()) if power.sum() > 0 else 0.0}
-    if rest <= 1e-12 * power.sum() or rest == 0.0:
+    if rest <= 1e-12 * power.sum():
         return {**evidence, "line_fraction": 0.0, "incommensurate_hz": [], "vote": 0.0}
     lines = dominant_lines(replace(spec, amplitude=np.where(mask, 0.0, spec.amplitude)),
                            n=_N_LINES, min_rel=0.01)
@@ -334,11 +337,16 @@ def spectral_evidence(signal: np.ndarray, sample_rate: float, speed: float | Non
     return {**evidence, "line_fraction": line_fraction, "incommensurate_hz": odd, "vote": vote}
 
 
-def _usable_signal(signal, sample_rate) -> bool:
-    if signal is None or sample_rate is None or not sample_rate > 0:
-        return False
-    arr = np.asarray(signal)
-    return arr.ndim == 1 and arr.size >= 64 and bool(np.all(np.isfinite(arr)))
+def _usable_signal(signal, sample_rate, speed) -> tuple[np.ndarray, float, float | None] | None:
+    """(signal, sample rate, speed or None) if the signal can give spectral evidence, else None."""
+    try:
+        arr, fs = np.asarray(signal, dtype=float), float(sample_rate)
+        speed = None if speed is None else float(speed)
+    except (TypeError, ValueError):
+        return None
+    if arr.ndim != 1 or arr.size < 64 or not fs > 0.0 or not np.all(np.isfinite(arr)):
+        return None
+    return arr, fs, speed if speed is not None and np.isfinite(speed) and speed > 0.0 else None
 
 
 # ---------------------------------------------------------------- aperiodic
@@ -351,14 +359,14 @@ def _aperiodic(z: np.ndarray, idx: np.ndarray, cfg: ClassifierConfig, spectral: 
     k_corr, k_reg = zero_one_test(pc1, cfg.n_c, cfg.seed)
     plane, plane_idx = _plane(z, idx, pc1)
     share, loops = _curve_test(plane, plane_idx, cfg.max_period)
-    votes = {"zero_one": float(np.clip((k_corr - 0.5) / 0.4, -1.0, 1.0)),
-             "curve": float(np.interp(share, [0.3, 0.8], [0.3, -1.0]))}
+    votes = {"zero_one": float(np.clip((k_corr - _K_CENTRE) / _K_HALF_RANGE, -1.0, 1.0)),
+             "curve": float(np.interp(share, _CURVE_SHARES, [_CURVE_FAIL_VOTE, -1.0]))}
     if spectral is not None:
         votes["spectrum"] = spectral["vote"]
     weights = {key: _VOTE_WEIGHTS[key] for key in votes}
     total = sum(weights.values())
     score = sum(weights[key] * votes[key] for key in votes) / total
-    reach = {"chaotic": (weights["zero_one"] + 0.3 * weights["curve"]
+    reach = {"chaotic": (weights["zero_one"] + _CURVE_FAIL_VOTE * weights["curve"]
                          + weights.get("spectrum", 0.0)) / total, "quasi-periodic": 1.0}
     kind = "chaotic" if score > 0.0 else "quasi-periodic"
     evidence.update(K=k_corr, K_regression=k_reg, rotation_order=share, loops=loops,
@@ -373,7 +381,8 @@ def _unknown(reason: str, evidence: dict) -> Classification:
 
 
 def classify(points, signal: np.ndarray | None = None, sample_rate: float | None = None,
-             speed: float | None = None, config: ClassifierConfig = DEFAULT_CONFIG) -> Classification:
+             speed: float | None = None,
+             config: ClassifierConfig = DEFAULT_CONFIG) -> Classification:
     """Classify a response from its Poincaré points (and optionally a signal).
 
     Args:
@@ -396,9 +405,9 @@ def classify(points, signal: np.ndarray | None = None, sample_rate: float | None
     if p.shape[0] < config.min_points:
         return _unknown(f"fewer than {config.min_points} valid points", evidence)
     spectral = None
-    if _usable_signal(signal, sample_rate):
-        spectral = spectral_evidence(np.asarray(signal, float), float(sample_rate), speed,
-                                     config.max_period)
+    usable = None if signal is None else _usable_signal(signal, sample_rate, speed)
+    if usable is not None:
+        spectral = spectral_evidence(*usable, max_den=config.max_period)
         evidence["spectrum"] = spectral
     z, tol = _normalise(p, config)
     evidence["tolerance"] = tol

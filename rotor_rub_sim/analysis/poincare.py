@@ -117,8 +117,9 @@ def _phase_crossings(t: np.ndarray, theta: np.ndarray, phase: float) -> np.ndarr
     Bracketed by samples, then located on the not-a-knot cubic spline of θ by
     Newton's method (exact for a constant-rate ramp, where θ is quadratic).
     """
-    turns = np.floor((np.unwrap(theta) - phase) / TWO_PI)
-    spline = CubicSpline(t, np.unwrap(theta))
+    unwrapped = np.unwrap(theta)
+    turns = np.floor((unwrapped - phase) / TWO_PI)
+    spline = CubicSpline(t, unwrapped)
     i = np.flatnonzero(np.diff(turns) > 0)
     target = phase + TWO_PI * turns[i + 1]
     th0, th1 = spline(t[i]), spline(t[i + 1])
@@ -154,7 +155,8 @@ def poincare_from_samples(t: np.ndarray, theta: np.ndarray, y: np.ndarray,
 
 
 def keyphasor_sample(t: np.ndarray, signal: np.ndarray, key_times: np.ndarray,
-                     phase_offset: float = 0.0, dsignal: np.ndarray | None = None) -> KeyphasorSamples:
+                     phase_offset: float = 0.0,
+                     dsignal: np.ndarray | None = None) -> KeyphasorSamples:
     """Sample signals once per revolution, at (or a fraction after) each keyphasor mark.
 
     Args:

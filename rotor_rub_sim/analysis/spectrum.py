@@ -278,7 +278,8 @@ def _scalar(value: np.ndarray) -> float | np.ndarray:
 
 def synchronous_orders(x: np.ndarray, sample_rate: float, speed: float,
                        orders: Sequence[float] = DEFAULT_ORDERS, *, t0: float = 0.0,
-                       key_time: float = 0.0, theta: np.ndarray | None = None) -> list[OrderComponent]:
+                       key_time: float = 0.0,
+                       theta: np.ndarray | None = None) -> list[OrderComponent]:
     """Amplitude and phase of several synchronous orders, fitted jointly.
 
     Least squares fit of ``c + Σ_k [a_k cos(kθ) + b_k sin(kθ)]`` over the

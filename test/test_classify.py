@@ -1,0 +1,236 @@
+"""The motion classifier on sequences made here: nT, quasi-periodic, chaotic, degenerate.
+
+Noise, where added, is Gaussian with an RMS of 1e-3 of each coordinate's
+standard deviation (NOISE), ten times below the default tolerance (1 % of the
+attractor size).
+"""
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from rotor_rub_sim.analysis.classify import (Classification, ClassifierConfig, classify,
+                                             zero_one_test)
+
+NOISE = 1e-3
+OMEGA = 2 * np.pi        # running speed of the made-up flows, rad/s (1 revolution per s)
+
+
+def _noisy(points, level, seed=7):
+    points = np.asarray(points, float)
+    noise = np.random.default_rng(seed).standard_normal(points.shape)
+    return points + level * points.std(axis=0) * noise
+
+
+def _distinct_points(n, count=240, seed=3):
+    """A periodic sequence cycling through n random points of the unit square (2 coords)."""
+    base = np.random.default_rng(seed).uniform(-1, 1, (n, 2))
+    return base[np.arange(count) % n]
+
+
+def _subharmonic_flow(n, count=240):
+    """(y, ẏ) of y = cos Ωt + 0.5 cos(Ωt/n + 0.3) + 0.2 sin(2Ωt/n), sampled at t_k = 2πk/Ω."""
+    t = 2 * np.pi * np.arange(count) / OMEGA
+    w = OMEGA / n
+    y = np.cos(OMEGA * t) + 0.5 * np.cos(w * t + 0.3) + 0.2 * np.sin(2 * w * t)
+    ydot = -OMEGA * np.sin(OMEGA * t) - 0.5 * w * np.sin(w * t + 0.3) + 0.4 * w * np.cos(2 * w * t)
+    return np.stack([y, ydot], axis=1)
+
+
+def _two_tone(count=1000):
+    """Section at t_k = 2πk of y = cos t + cos(√2 t): points on a closed curve (quasi-periodic)."""
+    t = 2 * np.pi * np.arange(count)
+    r2 = np.sqrt(2.0)
+    return np.stack([np.cos(t) + np.cos(r2 * t), -np.sin(t) - r2 * np.sin(r2 * t)], axis=1)
+
+
+def _henon(count=1000, a=1.4, b=0.3):
+    x, y, out = 0.1, 0.1, []
+    for k in range(count + 500):
+        x, y = 1.0 - a * x * x + y, b * x
+        if k >= 500:
+            out.append((x, y))
+    return np.array(out)
+
+
+def _logistic(count=1000, r=4.0):
+    x, out = 0.3, []
+    for k in range(count + 100):
+        x = r * x * (1.0 - x)
+        if k >= 100:
+            out.append(x)
+    return np.array(out)
+
+
+@pytest.fixture(scope="module")
+def lorenz():
+    """Lorenz (σ 10, ρ 28, β 8/3): (x, y) where z falls through ρ - 1, and x(t) at 20 Hz."""
+    def rhs(_, u):
+        return [10.0 * (u[1] - u[0]), u[0] * (28.0 - u[2]) - u[1], u[0] * u[1] - 8.0 / 3.0 * u[2]]
+
+    def section(_, u):
+        return u[2] - 27.0
+    section.direction = -1
+    sol = solve_ivp(rhs, (0.0, 330.0), [1.0, 1.0, 20.0], method="DOP853", events=section,
+                    rtol=1e-6, atol=1e-6, dense_output=True)
+    return sol.y_events[0][10:, :2], sol.sol(np.arange(10.0, 330.0, 0.05))[0]
+
+
+@pytest.mark.parametrize("noise", [0.0, NOISE])
+@pytest.mark.parametrize("n", range(1, 7))
+def test_cycle_of_n_distinct_points_is_nT(n, noise):
+    """A sequence repeating n distinct points (clean and noisy) is nT with n clusters."""
+    result = classify(_noisy(_distinct_points(n), noise))
+    assert (result.kind, result.period, result.label) == ("periodic", n, f"{n}T")
+    assert result.evidence["clusters"] == n
+
+
+@pytest.mark.parametrize("noise", [0.0, NOISE])
+@pytest.mark.parametrize("n", range(1, 7))
+def test_subharmonic_flow_is_nT(n, noise):
+    """Stroboscopic section of a flow with Ω/n subharmonics (clean and noisy) is nT."""
+    result = classify(_noisy(_subharmonic_flow(n), noise))
+    assert result.label == f"{n}T"
+    assert result.confidence > 0.5
+
+
+def test_clean_periodic_more_confident_than_noisy():
+    """Confidence = 1 - scatter/tol: ≈ 1 clean, lower with 1e-3 noise, lower still with 3e-3."""
+    clean, noisy, noisier = (classify(_noisy(_subharmonic_flow(3), lvl)).confidence
+                             for lvl in (0.0, NOISE, 3 * NOISE))
+    assert clean > 0.999
+    assert clean > noisy > noisier
+
+
+def test_constant_1T_with_1e9_jitter_is_1T():
+    """A fixed point (y 12 µm, ẏ 4 mm/s) with relative jitter 1e-9 is 1T, confidence ≈ 1."""
+    points = np.tile([12e-6, 4e-3], (100, 1))
+    points *= 1 + 1e-9 * np.random.default_rng(1).standard_normal(points.shape)
+    result = classify(points)
+    assert result.label == "1T"
+    assert result.confidence > 0.999
+
+
+def test_jitter_about_zero_needs_the_scale_parameter():
+    """Points at the origin with 1e-12 m jitter have no size of their own: scale = 1 µm → 1T."""
+    points = 1e-12 * np.random.default_rng(2).standard_normal((200, 2))
+    assert classify(points).kind != "periodic"
+    assert classify(points, config=ClassifierConfig(scale=1e-6)).label == "1T"
+
+
+@pytest.mark.parametrize("noise", [0.0, NOISE])
+def test_two_tone_section_is_quasi_periodic(noise):
+    """cos t + cos √2 t sampled once per 2π (clean and noisy): QP, K < 0.1, closed-curve order."""
+    result = classify(_noisy(_two_tone(), noise))
+    assert result.label == "QP"
+    assert result.evidence["K"] < 0.1
+    assert result.evidence["rotation_order"] > 0.9
+
+
+def test_two_tone_spectrum_votes_quasi_periodic():
+    """With the signal: the √2 line is incommensurate with 1X and carries the non-1X power."""
+    t = np.arange(0.0, 2 * np.pi * 500, 0.05)
+    result = classify(_two_tone(), signal=np.cos(t) + np.cos(np.sqrt(2) * t),
+                      sample_rate=20.0, speed=1.0)
+    spectral = result.evidence["spectrum"]
+    assert result.label == "QP"
+    assert spectral["line_fraction"] > 0.95
+    assert spectral["incommensurate_hz"] == pytest.approx([np.sqrt(2) / (2 * np.pi)], rel=1e-3)
+    assert spectral["vote"] == -1.0
+
+
+def test_quasi_periodic_on_two_loops():
+    """QP around a 2T orbit (two closed curves visited in turn) is QP with loops = 2."""
+    k = np.arange(1000)
+    angle = 2 * np.pi * np.sqrt(2) * k
+    side = (-1.0) ** k
+    points = np.stack([2 * side + 0.3 * np.cos(angle), 0.5 * side + 0.3 * np.sin(angle)], axis=1)
+    result = classify(points)
+    assert (result.label, result.evidence["loops"]) == ("QP", 2)
+
+
+@pytest.mark.parametrize("noise", [0.0, NOISE])
+def test_henon_map_is_chaotic(noise):
+    """Hénon map a = 1.4, b = 0.3 (clean and noisy): chaos, K > 0.9."""
+    result = classify(_noisy(_henon(), noise))
+    assert result.label == "chaos"
+    assert result.evidence["K"] > 0.9
+
+
+def test_logistic_map_is_chaotic():
+    """Logistic map r = 4 (one coordinate): chaos, K > 0.9."""
+    result = classify(_logistic())
+    assert result.label == "chaos"
+    assert result.evidence["K"] > 0.9
+
+
+@pytest.mark.parametrize("noise", [0.0, NOISE])
+def test_lorenz_section_is_chaotic(lorenz, noise):
+    """Lorenz flow through the section z = 27 (clean and noisy): chaos, K > 0.9."""
+    result = classify(_noisy(lorenz[0], noise))
+    assert result.label == "chaos"
+    assert result.evidence["K"] > 0.9
+
+
+def test_lorenz_spectrum_votes_chaotic(lorenz):
+    """x(t) of Lorenz is broadband: under half its power in lines, spectral vote > 0."""
+    result = classify(lorenz[0], signal=lorenz[1], sample_rate=20.0)
+    assert result.label == "chaos"
+    assert result.evidence["spectrum"]["line_fraction"] < 0.5
+    assert result.evidence["spectrum"]["vote"] > 0.0
+
+
+def test_zero_one_test_is_reproducible_and_bounded():
+    """Fixed seed: the same K twice; K ≈ 0 for a quasi-periodic, ≈ 1 for a chaotic sequence."""
+    regular = np.cos(2 * np.pi * np.sqrt(2) * np.arange(1000))
+    assert zero_one_test(regular) == zero_one_test(regular)
+    assert zero_one_test(regular)[0] < 0.1
+    assert zero_one_test(_logistic())[0] > 0.9
+
+
+def test_too_few_points_is_unknown():
+    """Five points: unknown with confidence 0 (min_points = 8)."""
+    result = classify(_distinct_points(1, count=5))
+    assert (result.kind, result.label, result.confidence) == ("unknown", "unknown", 0.0)
+
+
+def test_short_aperiodic_sequence_is_unknown():
+    """50 Hénon points: not periodic, too short for the 0-1 test (min 100) → unknown."""
+    result = classify(_henon(50))
+    assert (result.kind, result.confidence) == ("unknown", 0.0)
+    assert "residual" in result.evidence
+
+
+def test_nan_rows_are_skipped_and_counted():
+    """NaN rows of a 2T sequence are dropped without breaking its period, and counted."""
+    points = _distinct_points(2)
+    points[[5, 17, 18], 0] = np.nan
+    result = classify(points)
+    assert result.label == "2T"
+    assert result.evidence["n_nan"] == 3
+
+
+@pytest.mark.parametrize("bad", ["abc", [], np.zeros((3, 3, 3)), np.full((50, 2), np.nan),
+                                 [[1.0, np.inf]] * 3, np.empty((10, 0))])
+def test_bad_input_gives_unknown_without_raising(bad):
+    """Never raises on data: strings, empty, 3-D, all-NaN, inf, no columns → unknown, 0."""
+    result = classify(bad)
+    assert isinstance(result, Classification)
+    assert (result.kind, result.confidence) == ("unknown", 0.0)
+
+
+@pytest.mark.parametrize("signal, sample_rate", [([np.nan] * 100, 10.0), ([1.0] * 10, 10.0),
+                                                 (np.ones(100), "fast"), (np.ones(100), -1.0)])
+def test_bad_signal_is_ignored(signal, sample_rate):
+    """A NaN, too short or badly sampled signal only drops the spectral evidence."""
+    result = classify(_distinct_points(2), signal=signal, sample_rate=sample_rate)
+    assert result.label == "2T"
+    assert "spectrum" not in result.evidence
+
+
+def test_bad_speed_is_ignored_by_the_spectrum():
+    """A NaN running speed is dropped: the spectrum is still used, without orders."""
+    t = np.arange(0.0, 2 * np.pi * 500, 0.05)
+    result = classify(_two_tone(), signal=np.cos(t) + np.cos(np.sqrt(2) * t),
+                      sample_rate=20.0, speed=float("nan"))
+    assert result.label == "QP"
+    assert result.evidence["spectrum"]["vote"] == -1.0
