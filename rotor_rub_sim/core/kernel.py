@@ -25,6 +25,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .contact.dispatch import normal_force
+
 MAX_FP_ITER = 60
 FP_RTOL = 1e-11   # relative tolerance of the implicit end force (N)
 
@@ -41,7 +43,8 @@ def _forces(law, o, pt_int, pt_real, glob, cstate, speed_now, f_out):
         y = o[3 * j]
         ydot = o[3 * j + 1]
         xdot = o[3 * j + 2]
-        fn = law(y - pt_real[j, 0], ydot, y, cstate[j, 1], pt_real[j, 1], glob[0], glob[2])
+        fn = normal_force(law, y - pt_real[j, 0], ydot, y, cstate[j, 1], pt_real[j, 1], glob[0],
+                          glob[2])
         # Coulomb friction opposing the sliding velocity of the disc surface at the
         # contact point (top of the disc): v = x' - Omega R; regularised near v = 0.
         v = xdot - speed_now * pt_real[j, 2]

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import frequency
-from .contact import get_law, hertz_stiffness
+from .contact import hertz_stiffness, law_id
 from .fe import RotorModel
 from .kernel import run_segment
 from .params import DISC_NAMES, apply_overrides, validate
@@ -128,7 +128,7 @@ class Simulator:
     def _configure(self, params: dict) -> None:
         self.params = params
         self.model = RotorModel.from_params(params, self.elements_per_segment)
-        self.law = get_law(params["contact"]["law"]).normal_force
+        self.law = law_id(params["contact"]["law"])
         c = params["contact"]
         coat = c["coating"]
         self.points = c["convex_points"]
@@ -282,7 +282,7 @@ class Simulator:
             speed=cat(speed_parts), u=rec[:n_rec, :nr], v=rec[:n_rec, nr:],
             normal=rec_force[:n_rec, 0::2], friction=rec_force[:n_rec, 1::2],
             contact=rec_flag[:n_rec].astype(bool), poincare_t=pc_t[:n_pc].copy(),
-            poincare_z=pc_buf[:n_pc].copy(), keyphasor=np.concatenate(keys),
+            poincare_z=pc_buf[:n_pc].copy(), keyphasor=cat(keys),
             events=ev_buf[:n_ev].copy(), accel=cat(accel_parts))
 
     def _resync_target(self) -> None:

@@ -23,6 +23,13 @@ LAWS = {
 }
 
 
+def law_id(name: str) -> int:
+    """The compiled kernel's id of contact law ``name``."""
+    from .dispatch import LAW_IDS
+    get_law(name)
+    return LAW_IDS.index(name)
+
+
 def get_law(name: str):
     """The module of contact law ``name`` (see ``LAWS``)."""
     try:
@@ -31,4 +38,4 @@ def get_law(name: str):
         raise ValueError(f"contact.law = {name!r}: must be one of {tuple(LAWS)}") from None
 
 
-__all__ = ["LAWS", "get_law", "hertz_stiffness"]
+__all__ = ["LAWS", "get_law", "law_id", "hertz_stiffness"]

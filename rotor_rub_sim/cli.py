@@ -1,0 +1,183 @@
+"""``rotor-rub-sim``: the command-line face of the core.
+
+Subcommands print JSON with ``--json`` (a contract other tools parse: extend it,
+don't change it) or a readable table. A bad parameter prints one line naming the
+key, the value and the allowed range, and exits with code 2 before anything is
+written.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .core.params import ParamError, apply_overrides, default_params_path, load_params
+
+EXIT_BAD_INPUT = 2
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        return [float(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected comma-separated numbers") from None
+
+
+def _load(args) -> dict:
+    p = load_params(args.params or default_params_path())
+    if getattr(args, "set", None):
+        p = apply_overrides(p, args.set)
+    return p
+
+
+def _add_params_args(sp: argparse.ArgumentParser) -> None:
+    sp.add_argument("--params", help="parameter YAML (default: the shipped table1.yaml)")
+    sp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a parameter by its dotted path, e.g. "
+                         "contact.coating.youngs_modulus=1e11 (repeatable)")
+    sp.add_argument("--elements-per-segment", type=int, default=1,
+                    help="mesh refinement: shaft elements per segment (default 1, the paper's mesh)")
+
+
+# ---- modes ---------------------------------------------------------------------------
+def cmd_modes(args) -> int:
+    from .core.fe import RotorModel
+    from .core.modal import critical_speeds, modes
+    p = _load(args)
+    model = RotorModel.from_params(p, args.elements_per_segment)
+    speeds = args.speeds
+    if any(s < 0 or not math.isfinite(s) for s in speeds):
+        raise ParamError("--speeds", speeds, "must be finite and >= 0 rad/s")
+    result = {"speeds": speeds,
+              "modes": [[m.as_dict() for m in modes(model, s, args.n_modes)] for s in speeds]}
+    if args.critical:
+        result["critical_speeds"] = critical_speeds(model, args.critical)
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    for s, ms in zip(speeds, result["modes"]):
+        print(f"speed {s:g} rad/s")
+        print(f"  {'#':>2} {'frequency rad/s':>16} {'Hz':>10} {'whirl':>9} {'damping ratio':>14}")
+        for i, m in enumerate(ms, 1):
+            print(f"  {i:>2} {m['frequency']:16.2f} {m['frequency'] / 2 / math.pi:10.2f} "
+                  f"{m['whirl']:>9} {m['damping_ratio']:14.5f}")
+    if args.critical:
+        print("forward critical speeds (rad/s): "
+              + ", ".join(f"{c:.2f}" for c in result["critical_speeds"]))
+    return 0
+
+
+# ---- simulate ------------------------------------------------------------------------
+def _write_history(path: Path, res) -> None:
+    """Time history of the recorded part (.npz or .csv); columns documented in the README."""
+    from .core.simulator import PROBE_CHANNELS
+    b = res.block
+    cols = {"t": b.t, "theta": b.theta, "speed": b.speed}
+    for i, name in enumerate(PROBE_CHANNELS):
+        cols[name] = b.probes[:, i]
+    for i, name in enumerate(PROBE_CHANNELS):
+        cols["v" + name] = b.probe_velocities[:, i]
+    for j in range(b.normal.shape[1]):
+        cols[f"normal_{j + 1}"] = b.normal[:, j]
+        cols[f"friction_{j + 1}"] = b.friction[:, j]
+        cols[f"contact_{j + 1}"] = b.contact[:, j].astype(float)
+    tmp = path.with_name(path.name + ".part")
+    if path.suffix == ".npz":
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **cols, poincare_t=b.poincare_t, poincare_z=b.poincare_z,
+                                events=b.events, keyphasor=b.keyphasor)
+    elif path.suffix == ".csv":
+        data = np.column_stack(list(cols.values()))
+        np.savetxt(tmp, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
+    else:
+        raise ParamError("--out", str(path), "must end in .npz or .csv")
+    tmp.replace(path)  # atomic: no half-written file
+
+
+def cmd_simulate(args) -> int:
+    from .core.simulator import simulate
+    p = _load(args)
+    if not (args.speed > 0 and math.isfinite(args.speed)):
+        raise ParamError("--speed", args.speed, "must be > 0 rad/s")
+    if args.settle < 0:
+        raise ParamError("--settle", args.settle, "must be >= 0 revolutions")
+    if not args.revolutions > 0:
+        raise ParamError("--revolutions", args.revolutions, "must be > 0")
+    if not args.sample_rate > 0:
+        raise ParamError("--sample-rate", args.sample_rate, "must be > 0 Hz")
+    out = Path(args.out) if args.out else None
+    if out and out.suffix not in (".npz", ".csv"):
+        raise ParamError("--out", str(out), "must end in .npz or .csv")
+    res = simulate(p, args.speed, args.settle, args.revolutions, args.sample_rate,
+                   elements_per_segment=args.elements_per_segment, max_step=args.max_step)
+    if out:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        _write_history(out, res)
+    if getattr(args, "bag", None):
+        from .io.direct import write_run_bag
+        write_run_bag(res, args.bag)
+    summary = res.summary()
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    print(f"speed {res.speed:g} rad/s, settle {res.settle_revolutions:g} rev, "
+          f"recorded {res.revolutions:g} rev at {res.sample_rate:g} Hz")
+    for name, d in summary["discs"].items():
+        y = np.array(d["poincare_y"]) * 1e6
+        print(f"  {name:10s} Poincare y: {len(y)} points, mean {y.mean():9.3f} um, "
+              f"spread {np.ptp(y):8.3f} um")
+    for c in summary["contacts"]:
+        print(f"  point {c['point']} ({c['disc']}): peak {c['peak_force']:9.2f} N, "
+              f"mean {c['mean_force']:8.2f} N, in contact {100 * c['contact_fraction']:5.1f} %, "
+              f"{c['impacts']} impacts")
+    print(f"  wall {res.wall_time_s:.3f} s, {res.realtime_factor:.1f}x real time")
+    if out:
+        print(f"  time history -> {out}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="rotor-rub-sim", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    sp = sub.add_parser("modes", help="damped natural frequencies, whirl, damping ratios")
+    _add_params_args(sp)
+    sp.add_argument("--speeds", type=_floats, default=[0.0], help="rad/s, comma-separated")
+    sp.add_argument("--n-modes", type=int, default=6)
+    sp.add_argument("--critical", type=int, default=0, metavar="N",
+                    help="also compute the first N forward critical speeds")
+    sp.add_argument("--json", action="store_true")
+    sp.set_defaults(func=cmd_modes)
+
+    sp = sub.add_parser("simulate", help="one constant-speed run: settle, then record")
+    _add_params_args(sp)
+    sp.add_argument("--speed", type=float, required=True, help="rad/s")
+    sp.add_argument("--settle", type=float, default=100, help="revolutions to settle")
+    sp.add_argument("--revolutions", type=float, default=50, help="revolutions recorded")
+    sp.add_argument("--sample-rate", type=float, default=10_000.0, help="Hz")
+    sp.add_argument("--max-step", type=float, default=1e-4, help="largest integrator step, s")
+    sp.add_argument("--out", help="time history file (.npz or .csv)")
+    sp.add_argument("--json", action="store_true")
+    sp.set_defaults(func=cmd_simulate)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    try:
+        return args.func(args)
+    except ParamError as exc:
+        print(f"rotor-rub-sim: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("rotor-rub-sim: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
