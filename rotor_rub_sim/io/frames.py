@@ -1,0 +1,97 @@
+"""From simulator sample blocks to the contract's messages (CDR bytes).
+
+One implementation used by the live simulator node (which publishes the bytes
+raw) and by direct bag recording (``rotor-rub-sim simulate --bag``), so a bag made
+either way holds the same topics with the same stamps and the same data.
+
+Probe noise (a sensor property, not physics) is added here, from a seeded
+generator, so the same parameters and seed give the same data on both paths.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.simulator import PROBE_CHANNELS, SampleBlock
+from . import messages as msgs
+
+NS_PER_S = 1_000_000_000
+
+
+def sample_stamp_ns(sample_index: np.ndarray | int, sample_rate: float) -> np.ndarray:
+    """Exact integer-ns stamp of sample k at t = k / sample_rate."""
+    k = np.asarray(sample_index, dtype=np.int64)
+    return np.rint(k * (NS_PER_S / sample_rate)).astype(np.int64)
+
+
+@dataclass
+class ProbeNoise:
+    """White Gaussian probe noise of ``std`` metres, reproducible from ``seed``."""
+
+    std: float = 0.0
+    seed: int | None = None
+
+    def __post_init__(self):
+        if not (self.std >= 0 and np.isfinite(self.std)):
+            raise ValueError(f"probe_noise_std = {self.std!r}: must be >= 0 (m)")
+        self._rng = np.random.default_rng(self.seed)
+
+    def apply(self, probes: np.ndarray) -> np.ndarray:
+        if self.std == 0.0 or len(probes) == 0:
+            return probes
+        return probes + self._rng.normal(0.0, self.std, probes.shape)
+
+
+class FrameBuilder:
+    """Turns each :class:`SampleBlock` into ``[(topic_key, stamp_ns, cdr_bytes), ...]``.
+
+    ``disc_z``: axial positions (m) of the compressor and turbine discs, for the
+    orbit messages. Sample stamps come from the block's sample times.
+    """
+
+    def __init__(self, sample_rate: float, disc_z: dict[str, float],
+                 noise: ProbeNoise | None = None):
+        self.sample_rate = float(sample_rate)
+        self.disc_z = disc_z
+        self.noise = noise or ProbeNoise()
+
+    def stamps(self, block: SampleBlock) -> np.ndarray:
+        return sample_stamp_ns(np.rint(block.t * self.sample_rate), self.sample_rate)
+
+    def messages(self, block: SampleBlock) -> list[tuple[str, int, bytes]]:
+        n = len(block)
+        if n == 0:
+            return []
+        stamps = self.stamps(block)
+        t = stamps / NS_PER_S
+        out: list[tuple[str, int, bytes]] = []
+        probes = self.noise.apply(block.probes)
+        cols = {"t": t}
+        cols.update({name: probes[:, i] for i, name in enumerate(PROBE_CHANNELS)})
+        out.append(("probes", int(stamps[0]), msgs.encode_block("probes", int(stamps[0]), cols)))
+        fc = {"t": t}
+        for j in range(block.normal.shape[1]):
+            fc[f"normal_{j + 1}"] = block.normal[:, j]
+            fc[f"friction_{j + 1}"] = block.friction[:, j]
+            fc[f"contact_{j + 1}"] = block.contact[:, j].astype(np.float64)
+        out.append(("contact_forces", int(stamps[0]),
+                    msgs.encode_block("contact_forces", int(stamps[0]), fc)))
+        for tk in block.keyphasor:
+            ns = int(round(tk * NS_PER_S))
+            out.append(("keyphasor", ns, msgs.encode_keyphasor(ns)))
+        last = int(stamps[-1])
+        accel = float(block.accel[-1]) if len(block.accel) else 0.0
+        out.append(("speed", last, msgs.encode_speed(last, float(block.theta[-1]),
+                                                      float(block.speed[-1]), accel)))
+        for disc, cx, cy in (("compressor", 0, 1), ("turbine", 6, 7)):
+            out.append((f"orbit_{disc}", last,
+                        msgs.encode_orbit(last, probes[-1, cx], probes[-1, cy],
+                                          self.disc_z[disc])))
+        for j in range(block.normal.shape[1]):
+            k = int(np.argmax(block.normal[:, j]))
+            ns = int(stamps[k])
+            out.append((f"wrench_{j + 1}", ns,
+                        msgs.encode_wrench(ns, (block.friction[k, j], -block.normal[k, j], 0.0))))
+        out.append(("clock", last, msgs.encode_clock(last)))
+        return out
