@@ -311,7 +311,7 @@ def _switch_modes(z, flags, cstate, pt_int, glob, t_ev, ev_buf, n_ev, stats):
 def run_segment(law, n_steps, steps_per_sample, levels, hstep, z, f, cstate, t0, theta0,
                 speed, accel, next_target, Phi, Gd, G1, pt_int, pt_real, glob, rec_rows,
                 rec, rec_force, rec_flag, n_rec0, pc_buf, pc_t, n_pc0, ev_buf, n_ev0,
-                stats, step_counter):
+                stats, step_counter, fdot):
     """Advance ``n_steps`` main steps of size ``hstep`` (s) starting at time t0 (s).
 
     Times inside the call are ``t0 + k hstep`` (no round-off drift). A sample is
@@ -321,7 +321,8 @@ def run_segment(law, n_steps, steps_per_sample, levels, hstep, z, f, cstate, t0,
     ``next_target[0]`` (then it moves on by 2 pi): pc_t, pc_buf (full state). Contact
     events go to ev_buf rows (time, point, kind 1 onset / 0 separation, y-velocity).
     stats: [events, fixed-point non-convergences, max fixed-point iterations,
-    total fixed-point iterations, sub-steps].
+    total fixed-point iterations, sub-steps]. ``fdot``: force rate of the last sub-step
+    (persistent, so results do not depend on how a run is cut into calls).
     Returns (n_rec, n_pc, n_ev).
     """
     N = z.shape[0]
@@ -334,7 +335,6 @@ def run_segment(law, n_steps, steps_per_sample, levels, hstep, z, f, cstate, t0,
     f1 = np.empty(m)
     work_o = np.empty(3 * P)
     work = np.empty(9 * P + 2 * m)
-    fdot = np.zeros(m)
     flags = np.zeros(P, np.int64)
     n_rec = n_rec0
     n_pc = n_pc0

@@ -121,6 +121,7 @@ class Simulator:
             self.z[:self.model.ndof] = u[0]
             self.z[self.model.ndof:2 * self.model.ndof] = v[0]
         self.f = np.zeros(2 * len(self.points))
+        self._fdot = np.zeros_like(self.f)
         self.cstate = np.zeros((len(self.points), 2))
         self._init_contact_mode()
 
@@ -256,7 +257,7 @@ class Simulator:
                 self.z, self.f, self.cstate, t0, self.theta, speed0, accel, self._next_target,
                 tab.Phi, tab.Gd, tab.Gam1, self.pt_int, self.pt_real, self.glob, self.rec_rows,
                 rec, rec_force, rec_flag, n_rec, pc_buf, pc_t, n_pc, ev_buf, n_ev,
-                self.stats, self._step_counter)
+                self.stats, self._step_counter, self._fdot)
             if record:
                 ts = (np.arange(1, k + 1)) / self.sample_rate
                 theta_parts.append(self.theta + speed0 * ts + 0.5 * accel * ts**2)
