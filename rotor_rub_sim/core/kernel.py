@@ -284,7 +284,7 @@ def _level_of(size, levels):
 
 
 @njit(cache=True)
-def _switch_modes(z, flags, cstate, pt_int, glob, t_ev, ev_buf, n_ev, stats):
+def _switch_modes(z, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf, n_ev, stats):
     """Open / close the contacts flagged; log (time, point, kind, y-velocity) events."""
     for j in range(pt_int.shape[0]):
         if flags[j] == 0:
@@ -302,24 +302,29 @@ def _switch_modes(z, flags, cstate, pt_int, glob, t_ev, ev_buf, n_ev, stats):
             ev_buf[n_ev, 1] = j
             ev_buf[n_ev, 2] = kind
             ev_buf[n_ev, 3] = v
+            ev_buf[n_ev, 4] = z[pt_int[j, 1]] - pt_real[j, 0]
             n_ev += 1
         stats[0] += 1
     return n_ev
 
 
 @njit(cache=True)
-def run_segment(law, n_steps, steps_per_sample, levels, hstep, z, f, cstate, t0, theta0,
+def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, cstate, t0, theta0,
                 speed, accel, next_target, Phi, Gd, G1, pt_int, pt_real, glob, rec_rows,
                 rec, rec_force, rec_flag, n_rec0, pc_buf, pc_t, n_pc0, ev_buf, n_ev0,
                 stats, step_counter, fdot):
-    """Advance ``n_steps`` main steps of size ``hstep`` (s) starting at time t0 (s).
+    """Advance ``n_steps`` main steps of size ``hstep`` (s) within a speed segment.
 
-    Times inside the call are ``t0 + k hstep`` (no round-off drift). A sample is
+    The segment starts at time t0 (s) with shaft angle theta0, speed and constant accel;
+    this call starts ``step0`` main steps into it. Every time and angle is computed from
+    the integer step index in the segment (t = t0 + k hstep), so neither round-off nor
+    the way a run is cut into calls changes the result. A sample is
     recorded every ``steps_per_sample`` main steps (phase kept in the persistent
     ``step_counter[0]``): rec = z[rec_rows], rec_force = (normal, friction) per point,
     rec_flag = in-contact. Poincare stops where the shaft angle reaches
     ``next_target[0]`` (then it moves on by 2 pi): pc_t, pc_buf (full state). Contact
-    events go to ev_buf rows (time, point, kind 1 onset / 0 separation, y-velocity).
+    events go to ev_buf rows (time, point, kind 1 onset / 0 separation, y-velocity,
+    penetration y - clearance at the located event).
     stats: [events, fixed-point non-convergences, max fixed-point iterations,
     total fixed-point iterations, sub-steps]. ``fdot``: force rate of the last sub-step
     (persistent, so results do not depend on how a run is cut into calls).
@@ -340,7 +345,7 @@ def run_segment(law, n_steps, steps_per_sample, levels, hstep, z, f, cstate, t0,
     n_pc = n_pc0
     n_ev = n_ev0
     for step in range(n_steps):
-        t_rel0 = step * hstep
+        t_rel0 = (step0 + step) * hstep
         t_start = t0 + t_rel0
         tau_s = _poincare_time(theta0 + speed * t_rel0 + 0.5 * accel * t_rel0 * t_rel0,
                                speed + accel * t_rel0, accel, next_target[0], hstep)
@@ -395,7 +400,8 @@ def run_segment(law, n_steps, steps_per_sample, levels, hstep, z, f, cstate, t0,
                     continue
                 # finest level: switch modes here, then take the sub-step in the new mode
                 t_ev = t_start + pos * unit
-                n_ev = _switch_modes(z, flags, cstate, pt_int, glob, t_ev, ev_buf, n_ev, stats)
+                n_ev = _switch_modes(z, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf, n_ev,
+                                    stats)
                 _outputs(z, pt_int, work_o)
                 _forces(law, work_o, pt_int, pt_real, glob, cstate,
                         speed + accel * (t_ev - t0), f)

@@ -18,7 +18,7 @@ import numpy as np
 from . import frequency
 from .contact import hertz_stiffness, law_id
 from .fe import RotorModel
-from .kernel import run_segment
+from .kernel import _forces, run_segment
 from .params import DISC_NAMES, apply_overrides, validate
 from .propagator import build_tables
 
@@ -38,7 +38,8 @@ class SampleBlock:
     DOF displacements (m, rad) and velocities; probes = u[:, :8] in PROBE_CHANNELS order;
     normal, friction (n, 2) N; contact (n, 2) bool; poincare_t (k,), poincare_z (k, N) the
     full state at the shaft phase; keyphasor (j,) times of theta = 0 mod 2 pi;
-    events (e, 4): time, point, kind (1 onset, 0 separation), y-velocity (m/s).
+    events (e, 5): time, point, kind (1 onset, 0 separation), y-velocity (m/s),
+    penetration y - clearance at the located event (m).
     """
 
     t: np.ndarray
@@ -112,6 +113,7 @@ class Simulator:
         self._step_counter = np.zeros(1, np.int64)
         self.stats = np.zeros(5, np.int64)
         self._tables: dict = {}
+        self._seg = None
         self._configure(validate(params))
         N = 2 * self.model.ndof + 2
         self.z = np.zeros(N)
@@ -164,6 +166,40 @@ class Simulator:
             if self.pt_int[j, 0] and y > self.pt_real[j, 0]:
                 self.cstate[j] = (1.0, max(self.z[self.pt_int[j, 2]], self.glob[3]))
 
+    def set_state(self, u: np.ndarray, v: np.ndarray) -> None:
+        """Set displacements u and velocities v (length ndof); contact modes follow from u."""
+        n = self.model.ndof
+        u = np.asarray(u, float)
+        v = np.asarray(v, float)
+        if u.shape != (n,) or v.shape != (n,):
+            raise ValueError(f"state: u and v must have shape ({n},)")
+        self.z[:n] = u
+        self.z[n:2 * n] = v
+        self.f[:] = 0.0
+        self._fdot[:] = 0.0
+        self.cstate[:] = 0.0
+        self._init_contact_mode()
+        _outputs_forces = np.zeros(3 * len(self.points))
+        for j in range(len(self.points)):
+            _outputs_forces[3 * j:3 * j + 3] = (self.z[self.pt_int[j, 1]], self.z[self.pt_int[j, 2]],
+                                                self.z[self.pt_int[j, 3]])
+        _forces(self.law, _outputs_forces, self.pt_int, self.pt_real, self.glob, self.cstate,
+                self.speed, self.f)
+
+    def energy(self) -> float:
+        """Mechanical energy (J): kinetic + strain + Hertz potential 2/5 k_h delta^2.5.
+
+        Meaningful for the conservative checks (c_e = 1, no friction, no damping).
+        """
+        n = self.model.ndof
+        u, v = self.z[:n], self.z[n:2 * n]
+        e = 0.5 * v @ self.model.M @ v + 0.5 * u @ self.model.K @ u
+        for j in range(len(self.points)):
+            d = u[self.pt_int[j, 1]] - self.pt_real[j, 0]
+            if self.pt_int[j, 0] and d > 0:
+                e += 0.4 * self.pt_real[j, 1] * d**2.5
+        return float(e)
+
     def update_params(self, overrides: dict) -> None:
         """Apply dotted-path overrides atomically (ParamError leaves everything unchanged)."""
         new = apply_overrides(self.params, overrides)
@@ -182,6 +218,7 @@ class Simulator:
         self.ramp_rate = float(ramp_rate or 0.0)
         if not self.ramp_rate:
             self.speed = self.target_speed
+        self._seg = None
 
     @property
     def time(self) -> float:
@@ -198,30 +235,32 @@ class Simulator:
         return tab
 
     # ---- stepping --------------------------------------------------------------------
-    def _segment_plan(self, n_samples: int):
-        """Split n samples into (samples, start speed, accel) segments of constant accel."""
-        out = []
-        left = n_samples
-        speed = self.speed
-        while left > 0:
-            gap = self.target_speed - speed
-            if self.ramp_rate == 0.0 or gap == 0.0:
-                out.append((left, speed, 0.0))
-                break
-            accel = math.copysign(self.ramp_rate, gap)
-            t_reach = abs(gap) / self.ramp_rate
-            t_seg = min(RAMP_SEGMENT_MAX, RAMP_SEGMENT_DSPEED / self.ramp_rate, t_reach)
-            k = max(1, min(left, int(round(t_seg * self.sample_rate))))
-            if k / self.sample_rate >= t_reach:
-                # finish the ramp on the sample grid: end exactly at the target
-                k = max(1, min(left, int(math.ceil(t_reach * self.sample_rate - 1e-9))))
-                accel = gap / (k / self.sample_rate)
-            out.append((k, speed, accel))
-            speed = speed + accel * k / self.sample_rate
-            if abs(speed - self.target_speed) < 1e-12:
-                speed = self.target_speed
-            left -= k
-        return out
+    # A speed segment is a stretch of constant acceleration: (first sample index, shaft
+    # angle, speed, accel, last sample index or None). Angles and times inside it are
+    # computed from integer sample offsets, so results do not depend on block sizes.
+    def _new_segment(self) -> None:
+        k0 = self.sample_index
+        gap = self.target_speed - self.speed
+        if self.ramp_rate == 0.0 or gap == 0.0:
+            self._seg = (k0, self.theta, self.speed, 0.0, None)
+            return
+        accel = math.copysign(self.ramp_rate, gap)
+        t_reach = abs(gap) / self.ramp_rate
+        t_seg = min(RAMP_SEGMENT_MAX, RAMP_SEGMENT_DSPEED / self.ramp_rate)
+        k_seg = max(1, int(round(t_seg * self.sample_rate)))
+        k_reach = max(1, int(math.ceil(t_reach * self.sample_rate - 1e-9)))
+        if k_reach <= k_seg:
+            # last piece of the ramp: end exactly at the target on the sample grid
+            accel = gap / (k_reach / self.sample_rate)
+            k_seg = k_reach
+        self._seg = (k0, self.theta, self.speed, accel, k0 + k_seg)
+        self._seg_started = False
+
+    def _seg_state(self, k: int) -> tuple[float, float]:
+        """Shaft angle and speed at sample index k of the current segment."""
+        k0, th0, w0, a, _ = self._seg
+        T = (k - k0) / self.sample_rate
+        return th0 + w0 * T + 0.5 * a * T * T, w0 + a * T
 
     def advance(self, n_samples: int, record: bool = True, max_poincare: int | None = None
                 ) -> SampleBlock:
@@ -237,42 +276,52 @@ class Simulator:
         rec_flag = np.empty((cap, P))
         dur = n_samples / self.sample_rate
         n_pc_max = max_poincare if max_poincare is not None else int(
-            (self.speed + self.ramp_rate * dur + abs(self.target_speed - self.speed))
-            * dur / (2 * np.pi)) + 4
+            (max(self.speed, self.target_speed) + self.ramp_rate * dur) * dur / (2 * np.pi)) + 4
         if not record:
             n_pc_max = 0
         pc_buf = np.empty((n_pc_max, N))
         pc_t = np.empty(n_pc_max)
-        ev_buf = np.empty((8 * (n_pc_max + 4) * P + 64, 4)) if record else np.empty((0, 4))
+        ev_buf = np.empty((8 * (n_pc_max + 4) * P + 64, 5)) if record else np.empty((0, 5))
         theta_parts, speed_parts, accel_parts, keys = [], [], [], []
         n_rec = n_pc = n_ev = 0
-        for k, speed0, accel in self._segment_plan(n_samples):
-            s_mid = speed0 + 0.5 * accel * k / self.sample_rate
+        left = n_samples
+        while left > 0:
+            if self._seg is None or (self._seg[4] is not None
+                                     and self.sample_index >= self._seg[4]):
+                self._new_segment()
+            k0, th0, w0, accel, k_end = self._seg
+            k = left if k_end is None else min(left, k_end - self.sample_index)
+            n_seg = (k_end - k0) if k_end is not None else 0
+            s_mid = w0 + 0.5 * accel * n_seg / self.sample_rate
             tab = self.tables(s_mid, accel)
-            self.z[-2] = math.cos(self.theta)
-            self.z[-1] = math.sin(self.theta)
-            t0 = self.sample_index / self.sample_rate
+            if self.sample_index == k0:
+                # the shaft-angle states start each segment exactly
+                self.z[-2] = math.cos(th0)
+                self.z[-1] = math.sin(th0)
+            t_seg0 = k0 / self.sample_rate
             n_rec, n_pc, n_ev = run_segment(
-                self.law, k * self.steps_per_sample, self.steps_per_sample, self.levels, self.h,
-                self.z, self.f, self.cstate, t0, self.theta, speed0, accel, self._next_target,
+                self.law, (self.sample_index - k0) * self.steps_per_sample,
+                k * self.steps_per_sample, self.steps_per_sample, self.levels, self.h,
+                self.z, self.f, self.cstate, t_seg0, th0, w0, accel, self._next_target,
                 tab.Phi, tab.Gd, tab.Gam1, self.pt_int, self.pt_real, self.glob, self.rec_rows,
                 rec, rec_force, rec_flag, n_rec, pc_buf, pc_t, n_pc, ev_buf, n_ev,
                 self.stats, self._step_counter, self._fdot)
+            idx = self.sample_index + np.arange(1, k + 1)
+            th_k, w_k = self._seg_state(idx)
             if record:
-                ts = (np.arange(1, k + 1)) / self.sample_rate
-                theta_parts.append(self.theta + speed0 * ts + 0.5 * accel * ts**2)
-                speed_parts.append(speed0 + accel * ts)
+                theta_parts.append(th_k)
+                speed_parts.append(w_k)
                 accel_parts.append(np.full(k, accel))
-            keys.append(self._keyphasor_times(t0, k / self.sample_rate, speed0, accel))
-            T = k / self.sample_rate
-            self.theta += speed0 * T + 0.5 * accel * T * T
-            self.speed = speed0 + accel * T
+            keys.append(self._keyphasor_times(self.sample_index, k))
             self.sample_index += k
+            self.theta, self.speed = float(th_k[-1]), float(w_k[-1])
+            if k_end is not None and self.sample_index >= k_end and accel != 0.0 \
+                    and abs(self.speed - self.target_speed) < 1e-9:
+                self.speed = self.target_speed
+                self._seg = None
             if n_pc >= n_pc_max and record:
-                # keep the Poincare target in step with the shaft if the buffer ran out
                 self._resync_target()
-        if abs(self.speed - self.target_speed) < 1e-9:
-            self.speed = self.target_speed
+            left -= k
         if not record:
             self._resync_target()
         t = (self.sample_index - n_samples + np.arange(1, n_samples + 1)) / self.sample_rate
@@ -290,16 +339,17 @@ class Simulator:
         k = math.floor((self.theta - self.poincare_phase) / (2 * np.pi)) + 1
         self._next_target[0] = self.poincare_phase + 2 * np.pi * k
 
-    def _keyphasor_times(self, t0, T, speed0, accel) -> np.ndarray:
-        """Times in (t0, t0+T] where the shaft angle passes a multiple of 2 pi."""
-        th0 = self.theta
-        th1 = th0 + speed0 * T + 0.5 * accel * T * T
-        ks = np.arange(math.floor(th0 / (2 * np.pi)) + 1, math.floor(th1 / (2 * np.pi)) + 1)
-        if len(ks) == 0:
+    def _keyphasor_times(self, k_start: int, k: int) -> np.ndarray:
+        """Times in (t_k_start, t_k_start + k) where the shaft angle passes 2 pi n."""
+        k0, th0, w0, a, _ = self._seg
+        th_a, _ = self._seg_state(k_start)
+        th_b, _ = self._seg_state(k_start + k)
+        ns = np.arange(math.floor(th_a / (2 * np.pi)) + 1, math.floor(th_b / (2 * np.pi)) + 1)
+        if len(ns) == 0:
             return np.zeros(0)
-        d = 2 * np.pi * ks - th0
-        disc = np.sqrt(np.maximum(speed0**2 + 2 * accel * d, 0.0))
-        return t0 + 2 * d / (speed0 + disc)
+        d = 2 * np.pi * ns - th0
+        disc = np.sqrt(np.maximum(w0**2 + 2 * a * d, 0.0))
+        return k0 / self.sample_rate + 2 * d / (w0 + disc)
 
 
 @dataclass
@@ -338,7 +388,7 @@ class SimulationResult:
         for j, cp in enumerate(self.params["contact"]["convex_points"]):
             fn = b.normal[:, j]
             onsets = b.events[(b.events[:, 1] == j) & (b.events[:, 2] == 1)] if len(b.events) \
-                else np.zeros((0, 4))
+                else np.zeros((0, 5))
             out.append({"point": j + 1, "disc": cp["disc"], "enabled": cp["enabled"],
                         "peak_force": float(fn.max()) if len(fn) else 0.0,
                         "mean_force": float(fn.mean()) if len(fn) else 0.0,

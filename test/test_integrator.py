@@ -1,0 +1,237 @@
+"""The fast exponential integrator against independent references.
+
+References: the closed-form frequency-domain steady state (contact off), SciPy's
+Radau at rtol 1e-10 with contact events (contact on), energy conservation
+(conservative contact), and explicit RK4 (which the stiff FE modes destabilise).
+"""
+import numpy as np
+import pytest
+
+from rotor_rub_sim.core.fe import RotorModel
+from rotor_rub_sim.core.frequency import steady_state
+from rotor_rub_sim.core.params import apply_overrides, default_params
+from rotor_rub_sim.core.reference import reference_simulate
+from rotor_rub_sim.core.simulator import Simulator, concat_blocks, simulate
+
+NO_CONTACT = {"contact.convex_points.0.enabled": False, "contact.convex_points.1.enabled": False}
+
+
+@pytest.mark.parametrize("speed", [250.0, 431.1, 700.0])
+def test_contact_off_equals_frequency_domain(speed):
+    """Frequency-domain steady state, to 0.1 % of the orbit amplitude (start from rest)."""
+    p = apply_overrides(default_params(), NO_CONTACT)
+    res = simulate(p, speed, settle_revolutions=250, revolutions=5, record="all",
+                   initial="rest")
+    u_ref, v_ref = steady_state(res.model, speed, res.block.t)
+    amp = np.abs(u_ref).max(axis=0)
+    disc = [res.model.disc_dofs(d)[1] for d in ("compressor", "turbine")]
+    err = np.abs(res.block.u[:, disc] - u_ref[:, disc]).max(axis=0) / amp[disc]
+    assert np.all(err < 1e-3), err
+
+
+@pytest.fixture(scope="module")
+def radau_cases():
+    """Radau rtol 1e-10 references: 250 rad/s (compressor rubs), 550 rad/s (both rub)."""
+    p = default_params()
+    out = {}
+    for speed in (250.0, 550.0):
+        ref = reference_simulate(p, speed, revolutions=8)
+        fast = simulate(p, speed, settle_revolutions=0, revolutions=8, record="all")
+        out[speed] = (ref, fast)
+    return out
+
+
+@pytest.mark.parametrize("speed", [250.0, 550.0])
+def test_contact_on_matches_radau_peak_force(radau_cases, speed):
+    """Peak normal force of each convex point within 1 % of Radau (same 10 kHz samples)."""
+    ref, fast = radau_cases[speed]
+    k = min(len(ref.t), len(fast.block.t))
+    assert np.allclose(ref.t[:k], fast.block.t[:k], rtol=0, atol=1e-12)
+    for j in range(2):
+        pr, pf = ref.normal[:k, j].max(), fast.block.normal[:k, j].max()
+        if pr == 0:
+            assert pf == 0
+        else:
+            assert pf == pytest.approx(pr, rel=1e-2)
+    if speed == 550.0:
+        assert ref.normal[:, 1].max() > 0  # both discs rub here
+
+
+@pytest.mark.parametrize("speed", [250.0, 550.0])
+def test_contact_on_matches_radau_poincare(radau_cases, speed):
+    """Poincare y of both discs within 1 % of the orbit amplitude of Radau's."""
+    ref, fast = radau_cases[speed]
+    for disc in ("compressor", "turbine"):
+        iy = ref.model.disc_dofs(disc)[1]
+        y_fast, _ = fast.poincare(disc)
+        amp = np.abs(ref.u[:, iy]).max()
+        assert len(y_fast) == len(ref.poincare_t)
+        assert np.abs(y_fast - ref.poincare_u[:, iy]).max() < 1e-2 * amp
+
+
+def test_contact_onsets_located_like_radau(radau_cases):
+    """Event location: each onset lies within one finest sub-step (h / 2^12) of the true
+    crossing (|y - clearance| <= |y'| h / 2^12); the first onsets of both points agree
+    with Radau's event location to that tolerance; all later ones (the trajectories
+    drift apart by ~1e-3 in this transient) to 2e-5 s, impact velocities to 1 %."""
+    ref, fast = radau_cases[550.0]
+    ev = fast.block.events
+    onsets = ev[ev[:, 2] == 1]
+    ref_on = np.array([(t, j, v) for t, j, v in ref.onsets])
+    assert len(onsets) == len(ref_on) and set(onsets[:, 1]) == {0.0, 1.0}
+    unit = fast.step / 2**12
+    assert np.all(np.abs(onsets[:, 4]) <= np.abs(onsets[:, 3]) * unit * 1.01 + 1e-15)
+    assert np.all(onsets[:, 4] <= 0)  # approached from below, as the paper's Eq. 13
+    for j in (0, 1):
+        first, first_ref = onsets[onsets[:, 1] == j][0], ref_on[ref_on[:, 1] == j][0]
+        assert abs(first[0] - first_ref[0]) < unit + 1e-9
+    assert np.allclose(onsets[:, 1], ref_on[:, 1])
+    assert np.abs(onsets[:, 0] - ref_on[:, 0]).max() < 2e-5
+    assert np.allclose(onsets[:, 3], ref_on[:, 2], rtol=1e-2)
+
+
+def _conservative():
+    return apply_overrides(default_params(), {
+        "supports.0.damping": 0.0, "supports.1.damping": 0.0, "contact.friction": 0.0,
+        "contact.restitution": 1.0, "discs.compressor.eccentricity": 0.0,
+        "discs.turbine.eccentricity": 0.0})
+
+
+def _energy_deviation(max_step):
+    sim = Simulator(_conservative(), 300.0, initial="rest", max_step=max_step)
+    n = sim.model.ndof
+    v = np.zeros(n)
+    v[sim.model.disc_dofs("compressor")[1]] = 0.05
+    v[sim.model.disc_dofs("turbine")[1]] = 0.04
+    sim.set_state(np.zeros(n), v)
+    e0 = sim.energy()
+    dev = []
+    for _ in range(100):
+        sim.advance(100, record=False)
+        dev.append(abs(sim.energy() - e0) / e0)
+    return max(dev), sim.stats[0]
+
+
+def test_energy_conserved_through_impacts():
+    """No damping, no friction, c_e = 1, gyroscopics on: energy kept to 2e-3 over ~180
+    impacts (1 s), and the error falls ~h^2 with the step."""
+    dev1, events = _energy_deviation(1e-4)
+    dev2, _ = _energy_deviation(5e-5)
+    assert events > 300
+    assert dev1 < 2e-3
+    assert dev2 < dev1 / 3
+
+
+@pytest.mark.parametrize("eps", [1, 4, 8])
+def test_stable_under_mesh_refinement(eps):
+    """3, 12 and 24 elements, same step (1e-4 s): bounded, and close to the 24-element answer."""
+    p = default_params()
+    res = simulate(p, 250.0, settle_revolutions=60, revolutions=10, elements_per_segment=eps)
+    y, _ = res.poincare("compressor")
+    peak = res.contact_summary()[0]["peak_force"]
+    assert np.all(np.isfinite(res.block.probes)) and np.abs(res.block.probes).max() < 1e-3
+    fine = simulate(p, 250.0, settle_revolutions=60, revolutions=10, elements_per_segment=8)
+    yf, _ = fine.poincare("compressor")
+    pf = fine.contact_summary()[0]["peak_force"]
+    tol = {1: 0.05, 4: 0.005, 8: 0.0}[eps]
+    assert abs(peak - pf) <= tol * pf + 1e-12
+    assert np.abs(y - yf).max() <= tol * np.abs(yf).max() + 1e-15
+
+
+def test_explicit_rk4_is_unstable_at_the_same_step():
+    """Why the exponential integrator: plain RK4 at h = 1e-4 s diverges on the 3-element
+    model (highest mode ~44 000 rad/s, RK4 limit |lambda h| < 2.8)."""
+    model = RotorModel.from_params(default_params())
+    A = model.state_matrix(200.0)
+    rng = np.random.default_rng(0)
+    z = rng.normal(size=A.shape[0]) * 1e-9
+    h = 1e-4
+    for _ in range(500):
+        k1 = A @ z
+        k2 = A @ (z + h / 2 * k1)
+        k3 = A @ (z + h / 2 * k2)
+        k4 = A @ (z + h * k3)
+        z = z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    assert not np.all(np.abs(z) < 1.0)
+
+
+@pytest.mark.parametrize("ramp", [None, 50.0])
+def test_block_partition_does_not_change_results(ramp):
+    """Advancing in random block sizes equals one long advance bit for bit, at constant
+    speed and during a ramp (the node and direct recording rely on it)."""
+    p = default_params()
+    a = Simulator(p, 550.0)
+    b = Simulator(p, 550.0)
+    if ramp:
+        a.set_speed(600.0, ramp)
+        b.set_speed(600.0, ramp)
+    whole = a.advance(6000)
+    rng = np.random.default_rng(1)
+    parts, n = [], 0
+    while n < 6000:
+        k = min(int(rng.integers(1, 250)), 6000 - n)
+        parts.append(b.advance(k))
+        n += k
+    cut = concat_blocks(parts)
+    for name in ("t", "theta", "speed", "u", "v", "normal", "friction", "contact",
+                 "poincare_t", "poincare_z", "events"):
+        assert np.array_equal(getattr(whole, name), getattr(cut, name)), name
+
+
+def test_sample_grid_exact():
+    """Sample k is at k / sample_rate; blocks join with no gap or overlap."""
+    sim = Simulator(default_params(), 400.0, sample_rate=7000.0)
+    t = np.concatenate([sim.advance(k).t for k in (1, 333, 2, 700)])
+    assert np.array_equal(t, np.arange(1, 1037) / 7000.0)
+
+
+def test_poincare_at_exact_shaft_phase():
+    """Sections at theta = phase + 2 pi k: times equal (phase + 2 pi k) / Omega."""
+    sim = Simulator(default_params(), 470.0, poincare_phase=1.0)
+    blk = sim.advance(5000)
+    k = np.arange(1, len(blk.poincare_t) + 1) - (0 if 1.0 > 0 else 1)
+    expect = (1.0 + 2 * np.pi * (k - 1)) / 470.0
+    expect = expect[expect > 0][:len(blk.poincare_t)]
+    assert np.allclose(blk.poincare_t, expect, rtol=0, atol=1e-12)
+
+
+def test_contact_laws_selectable_and_distinct():
+    """Every named law runs; dissipative laws differ from each other, piecewise-linear too."""
+    peaks = {}
+    for law in ("lankarani_nikravesh", "lankarani_nikravesh_printed", "hunt_crossley",
+                "flores", "piecewise_linear"):
+        p = apply_overrides(default_params(), {"contact.law": law})
+        res = simulate(p, 250.0, settle_revolutions=40, revolutions=5)
+        peaks[law] = res.contact_summary()[0]["peak_force"]
+        assert peaks[law] > 0
+    assert len({round(v, 6) for v in peaks.values()}) == 5
+    # the printed form jumps to k_h * clearance^1.5 at first touch
+    assert peaks["lankarani_nikravesh_printed"] > peaks["lankarani_nikravesh"]
+
+
+def test_disabled_point_never_touches():
+    """Fault injection: a disabled convex point gives no force and no contact."""
+    p = apply_overrides(default_params(), {"contact.convex_points.0.enabled": False})
+    res = simulate(p, 250.0, settle_revolutions=20, revolutions=5)
+    assert res.block.normal[:, 0].max() == 0 and not res.block.contact[:, 0].any()
+
+
+def test_speed_ramp_tracks_quasi_static_response():
+    """Slow run-up without contact: orbit amplitude follows the frequency-domain amplitude
+    at the instantaneous speed (2 %), and theta is the integral of the speed."""
+    p = apply_overrides(default_params(), NO_CONTACT)
+    sim = Simulator(p, 300.0)
+    sim.set_speed(320.0, ramp_rate=10.0)
+    blk = concat_blocks([sim.advance(1000) for _ in range(20)])
+    assert blk.speed[-1] == pytest.approx(320.0, abs=1e-9)
+    # theta: trapezoid integral of the (piecewise linear) speed
+    theta = np.concatenate([[0.0], np.cumsum(np.diff(np.concatenate([[0.0], blk.t]))
+                                             * (np.concatenate([[300.0], blk.speed[:-1]])
+                                                + blk.speed) / 2)])[1:]
+    assert np.allclose(blk.theta, theta, rtol=1e-9, atol=1e-9)
+    model = sim.model
+    ix, iy = model.disc_dofs("compressor")
+    from rotor_rub_sim.core.frequency import disc_orbit_radius
+    for i in (5000, 19000):
+        r = np.hypot(blk.probes[i - 50:i + 50, 0], blk.probes[i - 50:i + 50, 1]).max()
+        assert r == pytest.approx(disc_orbit_radius(model, blk.speed[i])["compressor"], rel=2e-2)

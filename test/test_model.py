@@ -1,0 +1,107 @@
+"""FE model and modal analysis against ROSS and against physics."""
+import numpy as np
+import pytest
+
+from rotor_rub_sim.core.fe import RotorModel, shaft_element
+from rotor_rub_sim.core.frequency import steady_state, unbalance_response
+from rotor_rub_sim.core.modal import campbell, critical_speeds, modes
+from rotor_rub_sim.core.params import apply_overrides, default_params
+
+# ROSS 2.3.0 on the same rotor (shear off, rotary inertia and gyroscopics on), rad/s
+ROSS_0 = [409.9, 409.9, 539.0, 539.0, 1401.4, 1401.4]
+ROSS_250 = [(396.7, "backward"), (422.4, "forward"), (528.0, "backward"),
+            (548.7, "forward"), (1283.4, "backward"), (1531.6, "forward")]
+
+
+@pytest.fixture(scope="module")
+def model():
+    return RotorModel.from_params(default_params())
+
+
+def test_matrices_symmetric_and_gyro_skew(model):
+    """Mass and stiffness symmetric positive (semi)definite; gyroscopic skew-symmetric."""
+    assert np.allclose(model.M, model.M.T) and np.all(np.linalg.eigvalsh(model.M) > 0)
+    assert np.allclose(model.K, model.K.T) and np.all(np.linalg.eigvalsh(model.K) > -1e-6)
+    assert np.allclose(model.G, -model.G.T)
+    assert model.ndof == 16
+
+
+def test_shaft_element_mass_is_total_mass():
+    """Translational mass matrix sums to rho A l (rigid translation)."""
+    E, rho, R, r, l = 2e11, 7850.0, 0.02, 0.012, 0.3
+    me, _, ke = shaft_element(l, E, rho, R, r)
+    w = np.array([1.0, 0.0, 1.0, 0.0])
+    trans = rho * np.pi * (R**2 - r**2) * l
+    assert w @ me @ w == pytest.approx(trans, rel=1e-12)
+    assert np.allclose(ke @ w, 0.0)  # rigid motion is strain free
+
+
+def test_natural_frequencies_match_ross_at_rest(model):
+    """ROSS 2.3.0 modes at 0 rad/s, within 0.5 %."""
+    f = [m.frequency for m in modes(model, 0.0, 6)]
+    assert np.allclose(f, ROSS_0, rtol=5e-3)
+
+
+def test_natural_frequencies_and_whirl_match_ross_at_250(model):
+    """ROSS 2.3.0 modes at 250 rad/s with whirl direction, within 0.5 %."""
+    ms = modes(model, 250.0, 6)
+    for m, (f, whirl) in zip(ms, ROSS_250):
+        assert m.frequency == pytest.approx(f, rel=5e-3)
+        assert m.whirl == whirl
+
+
+def test_forward_branches_rise_backward_fall(model):
+    """Campbell diagram: gyroscopic stiffening of forward whirl (spec sign check)."""
+    cd = campbell(model, [0.0, 200.0, 400.0, 600.0], 6)
+    for k in range(6):
+        whirls = set(cd["whirl"][1:, k])
+        assert len(whirls) == 1
+        d = np.diff(cd["frequency"][1:, k])
+        assert np.all(d > 0) if whirls == {"forward"} else np.all(d < 0)
+
+
+def test_critical_speeds(model):
+    """First two forward critical speeds are the crossings of the 1X line (table1: 431, 559)."""
+    cs = critical_speeds(model, 2)
+    assert cs == pytest.approx([431.1, 559.2], abs=0.2)
+    for c, k in zip(cs, (0, 1)):
+        fwd = [m.frequency for m in modes(model, c) if m.whirl == "forward"]
+        assert fwd[k] == pytest.approx(c, rel=1e-6)
+
+
+def test_unbalance_excites_forward_whirl_only(model):
+    """Isotropic rotor: an unbalance (forward force) gives a circular forward orbit."""
+    U = unbalance_response(model, 300.0)
+    for name in ("compressor", "turbine"):
+        ix, iy = model.disc_dofs(name)
+        fwd = abs(U[ix] + 1j * U[iy]) / 2
+        bwd = abs(np.conj(U[ix]) + 1j * np.conj(U[iy])) / 2
+        assert bwd < 1e-9 * fwd
+
+
+def test_frequency_response_solves_the_equation_of_motion(model):
+    """u = Re(U e^{i W t}) satisfies M u'' + (C + W G) u' + K u = unbalance load."""
+    W = 350.0
+    t = np.linspace(0, 0.05, 7)
+    u, v = steady_state(model, W, t)
+    U = unbalance_response(model, W)
+    a = np.real(-(W**2) * U[None, :] * np.exp(1j * W * t)[:, None])
+    load = np.real(model.unbalance_loads()[None, :] * W**2 * np.exp(1j * W * t)[:, None])
+    res = a @ model.M.T + v @ (model.C + W * model.G).T + u @ model.K.T - load
+    assert np.abs(res).max() < 1e-9 * np.abs(load).max()
+
+
+def test_mesh_refinement_converges(model):
+    """First four modes converge with elements per segment (3, 12, 24 elements)."""
+    f = [np.array([m.frequency for m in modes(RotorModel.from_params(default_params(), n),
+                                              250.0, 6)]) for n in (1, 4, 8)]
+    assert np.all(np.abs(f[1] - f[2]) <= np.abs(f[0] - f[2]) + 1e-9)
+    assert np.allclose(f[1][:4], f[2][:4], rtol=1e-4)
+
+
+def test_supports_set_the_first_mode():
+    """Softer supports lower the first natural frequency."""
+    soft = apply_overrides(default_params(), {"supports.0.stiffness": 1.5e6,
+                                              "supports.1.stiffness": 1.5e6})
+    f_soft = modes(RotorModel.from_params(soft), 0.0, 1)[0].frequency
+    assert f_soft < 409.9 * 0.8

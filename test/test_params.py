@@ -1,0 +1,74 @@
+"""Parameter loading and validation: one error naming key, value and allowed range."""
+import pytest
+import yaml
+
+from rotor_rub_sim.core.params import (ParamError, apply_overrides, default_params, flatten,
+                                       get_param, load_params)
+
+
+def _write(tmp_path, data):
+    path = tmp_path / "p.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_shipped_default_is_table1():
+    """The shipped default equals ../shared/spec/table1.yaml (copied into the package)."""
+    p = default_params()
+    assert p["shaft"]["youngs_modulus"] == 2.06e11
+    assert p["contact"]["convex_points"][0]["clearance"] == 2.0e-5
+    assert p["contact"]["law"] == "lankarani_nikravesh"
+    assert p["contact"]["convex_points"][1]["enabled"] is True  # default filled in
+
+
+@pytest.mark.parametrize("path,value,fragment", [
+    ("discs.compressor.mass", -1.0, "must be > 0"),
+    ("supports.0.stiffness", -5.0, "must be > 0"),
+    ("shaft.inner_radius", 0.03, "must be < shaft.outer_radius"),
+    ("contact.convex_points.0.clearance", 0.0, "must be > 0"),
+    ("contact.convex_points.1.clearance", -1e-5, "must be > 0"),
+    ("contact.restitution", 0.0, "must be in (0, 1]"),
+    ("contact.restitution", 2.0, "must be in (0, 1]"),
+    ("contact.friction", -0.1, "must be >= 0"),
+    ("contact.law", "hertz", "must be one of"),
+    ("discs.turbine.radius", "big", "must be a number"),
+    ("contact.convex_points.0.enabled", 1, "must be a boolean"),
+])
+def test_bad_value_names_key_value_and_range(path, value, fragment):
+    with pytest.raises(ParamError) as err:
+        apply_overrides(default_params(), {path: value})
+    assert err.value.key == path
+    assert fragment in str(err.value)
+    assert path in str(err.value) and "\n" not in str(err.value)
+
+
+def test_missing_key_is_named(tmp_path):
+    p = default_params()
+    del p["discs"]["turbine"]["polar_inertia"]
+    with pytest.raises(ParamError, match=r"discs\.turbine\.polar_inertia: missing"):
+        load_params(_write(tmp_path, p))
+
+
+def test_wrong_type_list(tmp_path):
+    p = default_params()
+    p["supports"] = [p["supports"][0]]
+    with pytest.raises(ParamError, match="supports"):
+        load_params(_write(tmp_path, p))
+
+
+def test_unknown_override_path_rejected():
+    with pytest.raises(ParamError, match="unknown parameter path"):
+        apply_overrides(default_params(), {"contact.frcition": 0.2})
+
+
+def test_override_strings_and_lists():
+    p = apply_overrides(default_params(), ["contact.coating.youngs_modulus=1e11",
+                                           "supports.1.damping=900"])
+    assert get_param(p, "contact.coating.youngs_modulus") == 1e11
+    assert get_param(p, "supports.1.damping") == 900.0
+
+
+def test_flatten_gives_dotted_leaves():
+    flat = flatten(default_params())
+    assert flat["contact.convex_points.0.curvature_radius"] == 1.27e-4
+    assert flat["shaft.segment_lengths"] == [0.12, 0.40, 0.12]
