@@ -1,18 +1,22 @@
 """The hot loop: ETD2 exponential integrator with located contact events (numba).
 
-One call advances ``n_steps`` main steps of size h at a constant (speed, accel)
-segment. Within a main step the state moves in binary sub-steps h/2^k taken from
-precomputed tables (see :mod:`propagator`); a sub-step is accepted only if no
-contact opens or closes inside it, otherwise it is halved. At the finest level
-(h/2^levels) the contact mode switches, so each onset is located to within
-h/2^levels in time (the paper's Eqs. 13-15 do the same by linear interpolation,
-to a displacement tolerance; two simultaneous onsets are handled by the same
-rule: the earliest one stops the sub-step). The impact velocity of an episode is
-the disc's y-velocity at that located first touch. Shaft-phase stops (Poincare
+One call advances main steps of size h within a speed segment. Within a main step
+the state moves in sub-steps of j h / 16^d (tables from :mod:`propagator`, so any
+point on the h / 2^levels grid is at most ``levels / 4`` sub-steps away). A
+sub-step is accepted only if no contact opens or closes inside it. When one does,
+the cubic Hermite interpolant of the rejected sub-step predicts the crossing and
+the state is advanced to the finest unit (h / 2^levels) that contains it; there
+the contact mode switches. Each onset is thus located to within h / 2^levels in
+time, approached from below (the paper's Eqs. 13-15 do the same by linear
+interpolation to a displacement tolerance); simultaneous onsets at both points
+follow the same rule, the earliest one stopping the sub-step (Eq. 15). Should the
+prediction miss, plain bisection takes over. The impact velocity of an episode
+is the disc's y-velocity at that located first touch. Shaft-phase stops (Poincare
 sections) are reached the same way, so they are exact, not interpolated.
 
-Contact forces at the end of a sub-step depend on the end state (implicit):
-the small system over the contact outputs is solved by fixed-point iteration.
+Contact forces at the end of a sub-step depend on the end state (implicit): the
+small system over the contact outputs is solved by fixed-point iteration from a
+force-rate predictor, to FP_RTOL relative.
 
 Arrays (N = 2 ndof + 2, P contact points, m = 2P inputs):
   pt_int  (P, 4) int64: enabled, y row, y' row, x' row (rows of z)
@@ -28,7 +32,7 @@ from numba import njit
 from .contact.dispatch import normal_force
 
 MAX_FP_ITER = 60
-FP_RTOL = 1e-11   # relative tolerance of the implicit end force (N)
+FP_RTOL = 1e-7   # relative tolerance of the implicit end force: far below the O(h^2) error
 
 
 @njit(cache=True)
@@ -272,15 +276,23 @@ def _poincare_time(theta0, speed, accel, target, h):
 
 
 @njit(cache=True)
-def _level_of(size, levels):
-    if size == (np.int64(1) << levels):
-        return 0
-    lvl = levels
-    s = np.int64(1)
-    while s < size:
-        s <<= 1
-        lvl -= 1
-    return lvl
+def _largest_size(limit, levels):
+    """(size, table index) of the largest tabled sub-step <= limit units (limit >= 1).
+
+    Tabled sizes: the main step (2^levels units) and j 16^(D-d) units, j = 1..15.
+    """
+    total = np.int64(1) << levels
+    if limit >= total:
+        return total, 0
+    digits = levels // 4
+    for d in range(1, digits + 1):
+        base = np.int64(1) << (4 * (digits - d))
+        j = limit // base
+        if j >= 1:
+            if j > 15:
+                j = 15
+            return j * base, 1 + (d - 1) * 15 + (j - 1)
+    return np.int64(1), 1 + (digits - 1) * 15
 
 
 @njit(cache=True)
@@ -370,7 +382,6 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                 next_target[0] += 2.0 * np.pi
                 stop_unit = np.int64(-1)
                 continue
-            size = unit_total if pos == 0 else (pos & (-pos))
             limit = unit_total - pos
             if stop_unit > pos and stop_unit - pos < limit:
                 limit = stop_unit - pos
@@ -381,9 +392,7 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
             if ev_stop == pos:
                 limit = 1
                 ev_stop = np.int64(-1)
-            while size > limit:
-                size >>= 1
-            lvl = _level_of(size, levels)
+            size, lvl = _largest_size(limit, levels)
             t_end = t_start + (pos + size) * unit
             tau = size * unit
             _substep(law, lvl, z, f, z1, f1, Phi, Gd, G1, pt_int, pt_real, glob, cstate,
@@ -407,7 +416,7 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                         speed + accel * (t_ev - t0), f)
                 for k in range(m):
                     fdot[k] = 0.0
-                _substep(law, levels, z, f, z1, f1, Phi, Gd, G1, pt_int, pt_real, glob,
+                _substep(law, lvl, z, f, z1, f1, Phi, Gd, G1, pt_int, pt_real, glob,
                          cstate, speed + accel * (t_end - t0), work, stats, fdot, tau)
                 cap = unit_total
                 hinted = False

@@ -15,7 +15,7 @@ a step (exponential time differencing, ETD2):
 
 with Gam0 = int_0^h e^{A(h-s)} B ds and Gam1 = int_0^h e^{A(h-s)} B s/h ds,
 obtained from one block matrix exponential (Van Loan). Tables are built for the
-main step h and its binary fractions h/2^k (k = 1..levels) used by event location.
+main step h and its fractions j h / 16^d used by event location (see build_tables).
 """
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ from .fe import RotorModel
 
 @dataclass(frozen=True)
 class Tables:
-    """Propagation tables: level k advances by ``h / 2**k``."""
+    """Propagation tables; entry ``table_index(size, levels)`` advances by size finest units."""
 
     Phi: np.ndarray    # (L, N, N)
     Gam0: np.ndarray   # (L, N, m)
@@ -73,27 +73,63 @@ def augmented_system(model: RotorModel, speed: float, accel: float, input_dofs) 
     return A, B
 
 
+RADIX_BITS = 4  # sub-step sizes are j * 16^-d of the main step: <= 3 sub-steps reach any unit
+
+
+def table_index(size: int, levels: int) -> int:
+    """Index in the tables of a sub-step of ``size`` finest units (see build_tables)."""
+    digits = levels // RADIX_BITS
+    if size == 1 << levels:
+        return 0
+    for d in range(1, digits + 1):
+        base = 1 << (RADIX_BITS * (digits - d))
+        if size % base == 0 and size // base < 16:
+            return 1 + (d - 1) * 15 + (size // base - 1)
+    raise ValueError(f"sub-step of {size} units has no table")
+
+
+def _compose(first, second, a: float, b: float):
+    """Tables of an interval of length a followed by one of length b (first-order hold
+    across the whole interval): Phi = Phi_b Phi_a, Gam0 = Phi_b Gam0_a + Gam0_b,
+    Gam1 = (a Phi_b Gam1_a + a Gam0_b + b Gam1_b) / (a + b)."""
+    Pa, G0a, G1a = first
+    Pb, G0b, G1b = second
+    return (Pb @ Pa, Pb @ G0a + G0b, (a * (Pb @ G1a) + a * G0b + b * G1b) / (a + b))
+
+
 def build_tables(model: RotorModel, speed: float, accel: float, h: float,
                  levels: int, input_dofs) -> Tables:
-    """Tables for steps h, h/2, ..., h/2**levels.
+    """Tables for the main step h and the sub-steps j h / 16^d (d = 1..levels/4, j = 1..15).
 
-    The finest level comes from one Van Loan exponential; coarser levels by exact
-    doubling: Phi(2t) = Phi(t)^2, Gam0(2t) = Phi Gam0 + Gam0,
-    Gam1(2t) = (Phi Gam1 + Gam0 + Gam1) / 2.
+    Index 0 is the main step; 1 + (d-1)*15 + (j-1) is j units of 16^-d h
+    (``table_index``). The finest unit h / 2^levels comes from one Van Loan
+    exponential; every other size by exact composition of intervals (``_compose``).
     """
+    if levels % RADIX_BITS or levels <= 0:
+        raise ValueError(f"levels = {levels}: must be a positive multiple of {RADIX_BITS}")
     A, B = augmented_system(model, speed, accel, input_dofs)
     N, m = B.shape
+    digits = levels // RADIX_BITS
     tau = h / 2**levels
     Z = np.zeros((N + 2 * m, N + 2 * m))
     Z[:N, :N] = A * tau
     Z[:N, N:N + m] = B * tau
     Z[N:N + m, N + m:] = np.eye(m)
     E = expm(Z)
-    Phi = np.empty((levels + 1, N, N))
-    Gam0 = np.empty((levels + 1, N, m))
-    Gam1 = np.empty((levels + 1, N, m))
-    P, G0, G1 = E[:N, :N], E[:N, N:N + m], E[:N, N + m:]
-    for k in range(levels, -1, -1):
-        Phi[k], Gam0[k], Gam1[k] = P, G0, G1
-        P, G0, G1 = P @ P, P @ G0 + G0, 0.5 * (P @ G1 + G0 + G1)
+    L = 1 + 15 * digits
+    Phi = np.empty((L, N, N))
+    Gam0 = np.empty((L, N, m))
+    Gam1 = np.empty((L, N, m))
+    base = (E[:N, :N], E[:N, N:N + m], E[:N, N + m:])
+    base_len = tau
+    for d in range(digits, 0, -1):
+        cur = base
+        for j in range(1, 16):
+            if j > 1:
+                cur = _compose(cur, base, (j - 1) * base_len, base_len)
+            Phi[1 + (d - 1) * 15 + j - 1], Gam0[1 + (d - 1) * 15 + j - 1], \
+                Gam1[1 + (d - 1) * 15 + j - 1] = cur
+        base = _compose(cur, base, 15 * base_len, base_len)
+        base_len *= 16
+    Phi[0], Gam0[0], Gam1[0] = base
     return Tables(Phi, Gam0, Gam1, Gam0 - Gam1, h, speed, accel)

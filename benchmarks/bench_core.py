@@ -1,0 +1,95 @@
+#!/usr/bin/env python3
+"""Benchmark of the core integrator (issue 2 target: >= 100x real time).
+
+Real-time factor of the simulation on table1 at 550 rad/s, both contacts active,
+10 kHz output of the probe channels, pinned to one core; median over repeats.
+Also the accuracy of that run against the Radau reference (rtol 1e-10) and the
+cost of mesh refinement. Prints a table and writes benchmarks/results/core.json.
+
+    .venv/bin/python benchmarks/bench_core.py [--repeats 5] [--seconds 5]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rotor_rub_sim.core.params import default_params
+from rotor_rub_sim.core.reference import reference_simulate
+from rotor_rub_sim.core.simulator import Simulator, simulate
+
+
+def realtime_factor(params, speed, seconds, repeats, eps=1, record=True):
+    sim = Simulator(params, speed, 10_000.0, elements_per_segment=eps)
+    sim.advance(2000, record=False)  # JIT cache load, transient
+    out = []
+    for _ in range(repeats):
+        n = int(seconds * 10_000)
+        t0 = time.perf_counter()
+        blk = sim.advance(n, record=record)
+        out.append(seconds / (time.perf_counter() - t0))
+    both = bool(len(blk) and blk.contact[:, 0].any() and blk.contact[:, 1].any()) if record else None
+    return statistics.median(out), out, both, sim.stats.copy()
+
+
+def accuracy(params, speed, revolutions):
+    t0 = time.perf_counter()
+    ref = reference_simulate(params, speed, revolutions)
+    t_ref = time.perf_counter() - t0
+    fast = simulate(params, speed, settle_revolutions=0, revolutions=revolutions, record="all")
+    k = min(len(ref.t), len(fast.block.t))
+    peak = [abs(fast.block.normal[:k, j].max() - ref.normal[:k, j].max())
+            / max(ref.normal[:k, j].max(), 1e-300) for j in range(2)]
+    pc = []
+    for disc in ("compressor", "turbine"):
+        iy = ref.model.disc_dofs(disc)[1]
+        amp = np.abs(ref.u[:, iy]).max()
+        pc.append(float(np.abs(fast.poincare(disc)[0] - ref.poincare_u[:, iy]).max() / amp))
+    sim_time = revolutions * 2 * np.pi / speed
+    return {"peak_force_rel_error": peak, "poincare_y_rel_error": pc,
+            "reference_realtime_factor": sim_time / t_ref}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per repeat")
+    ap.add_argument("--speed", type=float, default=550.0)
+    args = ap.parse_args()
+    try:
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+        pinned = True
+    except (AttributeError, OSError):
+        pinned = False
+    p = default_params()
+    med, runs, both, stats = realtime_factor(p, args.speed, args.seconds, args.repeats)
+    print(f"realtime factor at {args.speed:g} rad/s, 10 kHz output, both contacts={both}, "
+          f"one core={pinned}: median {med:.1f}x (runs {', '.join(f'{r:.0f}' for r in runs)})")
+    mesh = {}
+    for eps in (1, 4, 8):
+        m, _, _, _ = realtime_factor(p, args.speed, 1.0, 3, eps)
+        mesh[3 * eps] = m
+        print(f"  {3 * eps:2d} elements: {m:8.1f}x real time")
+    acc = accuracy(p, args.speed, 8)
+    print(f"accuracy vs Radau rtol 1e-10 over 8 revolutions: peak force "
+          f"{100 * max(acc['peak_force_rel_error']):.3f} %, Poincare y "
+          f"{100 * max(acc['poincare_y_rel_error']):.3f} % of the orbit amplitude; "
+          f"Radau itself runs {acc['reference_realtime_factor']:.4f}x real time")
+    out = {"speed": args.speed, "sample_rate": 10_000.0, "one_core": pinned,
+           "both_contacts_active": both, "realtime_factor_median": med, "runs": runs,
+           "mesh_realtime_factor": mesh, "accuracy": acc,
+           "integrator_stats": {"events": int(stats[0]), "fixed_point_failures": int(stats[1]),
+                                "substeps": int(stats[4])}}
+    path = Path(__file__).resolve().parent / "results" / "core.json"
+    path.parent.mkdir(exist_ok=True)
+    path.write_text(json.dumps(out, indent=2))
+    print(f"-> {path}")
+
+
+if __name__ == "__main__":
+    main()
