@@ -35,7 +35,8 @@ class SampleBlock:
     """Samples from one :meth:`Simulator.advance` call (n samples).
 
     t (n,) s; theta (n,) rad (unwrapped); speed (n,) rad/s; u, v (n, n_rec) the recorded
-    DOF displacements (m, rad) and velocities; probes = u[:, :8] in PROBE_CHANNELS order;
+    DOF displacements (m, rad) and velocities (``record``: "probes" (default), "all" or a
+    list of DOF indices); probes, probe_velocities (n, 8) always, in PROBE_CHANNELS order;
     normal, friction (n, 2) N; contact (n, 2) bool; poincare_t (k,), poincare_z (k, N) the
     full state at the shaft phase; keyphasor (j,) times of theta = 0 mod 2 pi;
     events (e, 5): time, point, kind (1 onset, 0 separation), y-velocity (m/s),
@@ -54,15 +55,9 @@ class SampleBlock:
     poincare_z: np.ndarray
     keyphasor: np.ndarray
     events: np.ndarray
+    probes: np.ndarray = field(default_factory=lambda: np.zeros((0, 8)))
+    probe_velocities: np.ndarray = field(default_factory=lambda: np.zeros((0, 8)))
     accel: np.ndarray = field(default_factory=lambda: np.zeros(0))
-
-    @property
-    def probes(self) -> np.ndarray:
-        return self.u[:, :8]
-
-    @property
-    def probe_velocities(self) -> np.ndarray:
-        return self.v[:, :8]
 
     def __len__(self) -> int:
         return len(self.t)
@@ -151,11 +146,18 @@ class Simulator:
             self.input_dofs += [ix, iy]
         self.glob = np.array([c["restitution"], c["friction"], c["linear_stiffness"],
                               c["impact_velocity_floor"], c["friction_regularisation"]])
-        if self._record_mode == "all":
-            rows = np.arange(2 * n)
+        if isinstance(self._record_mode, str) and self._record_mode == "all":
+            dofs = np.arange(n)
+        elif isinstance(self._record_mode, str) and self._record_mode == "probes":
+            dofs = self.model.probe_dofs
         else:
-            pd = self.model.probe_dofs
-            rows = np.concatenate([pd, n + pd])
+            dofs = np.asarray(self._record_mode, dtype=np.int64).ravel()
+            if dofs.size == 0 or dofs.min() < 0 or dofs.max() >= n:
+                raise ValueError(f"record = {self._record_mode!r}: 'probes', 'all' or DOF "
+                                 f"indices in [0, {n - 1}]")
+        pd = self.model.probe_dofs
+        self._n_rec_dofs = len(dofs)
+        rows = np.concatenate([dofs, n + dofs, pd, n + pd])
         self.rec_rows = rows.astype(np.int64)
         self._tables.clear()
 
@@ -326,10 +328,11 @@ class Simulator:
             self._resync_target()
         t = (self.sample_index - n_samples + np.arange(1, n_samples + 1)) / self.sample_rate
         cat = (lambda parts: np.concatenate(parts) if parts else np.zeros(0))
-        nr = len(self.rec_rows) // 2
+        nr = self._n_rec_dofs
         return SampleBlock(
             t=t[:n_rec] if record else np.zeros(0), theta=cat(theta_parts),
-            speed=cat(speed_parts), u=rec[:n_rec, :nr], v=rec[:n_rec, nr:],
+            speed=cat(speed_parts), u=rec[:n_rec, :nr], v=rec[:n_rec, nr:2 * nr],
+            probes=rec[:n_rec, 2 * nr:2 * nr + 8], probe_velocities=rec[:n_rec, 2 * nr + 8:],
             normal=rec_force[:n_rec, 0::2], friction=rec_force[:n_rec, 1::2],
             contact=rec_flag[:n_rec].astype(bool), poincare_t=pc_t[:n_pc].copy(),
             poincare_z=pc_buf[:n_pc].copy(), keyphasor=cat(keys),
