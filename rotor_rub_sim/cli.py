@@ -140,6 +140,87 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+# ---- sweep ---------------------------------------------------------------------------
+def cmd_sweep(args) -> int:
+    from .analysis.sweep import SweepDefinition, parse_axis, parse_speeds, run_sweep
+    p = _load(args)
+    out = Path(args.out)
+    if out.suffix != ".npz":
+        raise ParamError("--out", str(out), "must end in .npz")
+    axes = tuple(parse_axis(a) for a in (args.param, args.param2) if a)
+    definition = SweepDefinition(
+        speeds=tuple(parse_speeds(args.speeds)), axes=axes, mode=args.mode,
+        settle=args.settle, settle_carry=args.settle_carry if args.settle_carry is not None
+        else min(args.settle, 150.0), revolutions=args.revolutions,
+        sample_rate=args.sample_rate, chunks=args.chunks,
+        elements_per_segment=args.elements_per_segment)
+    res = run_sweep(definition, p, out, workers=args.workers, scheduler=args.scheduler,
+                    progress=not args.no_progress, restart=args.restart)
+    plots_made = []
+    if args.plot:
+        from .io import plots
+        B, N1, N2, _ = res.shape
+        for i1 in range(N1):
+            for i2 in range(N2):
+                tag = "".join(f"_{a.name}={a.labels[i]}" for a, i in zip(axes, (i1, i2)))
+                fig = plots.bifurcation_figure(res, i1=i1, i2=i2, title=tag.strip("_") or None,
+                                               marker_size=1.0 if res.shape[3] > 100 else 6.0)
+                path = Path(args.plot) / f"bifurcation{tag.replace('/', '_')}.png"
+                plots_made.append(str(plots.save(fig, path)))
+    summary = res.summary()
+    summary["out"] = str(out)
+    summary["plots"] = plots_made
+    if args.json:
+        print(json.dumps(summary, ensure_ascii=False))
+        return 0
+    t = summary["timing"]
+    print(f"{t['points']} points in {t['wall_s']:.1f} s ({t['points_per_s'] or 0:.2f} points/s, "
+          f"realtime factor {t['realtime_factor_per_core']:.0f} per core) -> {out}")
+    for case in summary["cases"]:
+        name = ", ".join(f"{k}={v}" for k, v in case.items()
+                         if k not in ("bands", "peak_force_N"))
+        print(f"  {name}")
+        for disc, bands in case["bands"].items():
+            print(f"    {disc:10s} " + "; ".join(bands))
+        for pk in case["peak_force_N"]:
+            print(f"    point {pk['point']} ({pk['disc']}): peak {pk['max']:.1f} N "
+                  f"at {pk['at_speed']:g} rad/s")
+    for path in plots_made:
+        print(f"  plot -> {path}")
+    return 0
+
+
+# ---- reproduce -----------------------------------------------------------------------
+def cmd_reproduce(args) -> int:
+    from .analysis.sweep import parse_speeds
+    from .reproduce import reproduce
+    p = _load(args)
+    speeds = parse_speeds(args.speeds) if args.speeds else None
+    summary = reproduce(args.out, p, quick=args.quick, speeds=speeds, mode=args.mode,
+                        workers=args.workers, scheduler=args.scheduler,
+                        progress=not args.no_progress, restart=args.restart)
+    if args.json:
+        print(json.dumps(summary, ensure_ascii=False))
+        return 0
+    for e in summary["studies"]:
+        for branch, b in e["branches"].items():
+            print(f"{e['figure']:8s} {e['title']} [{branch}]")
+            for disc, bands in b["bands"].items():
+                print(f"    {disc:10s} " + "; ".join(bands))
+    print(f"report -> {Path(args.out) / 'report.md'} ({summary['timing']['total_s']:.1f} s)")
+    return 0
+
+
+def _add_run_args(sp: argparse.ArgumentParser) -> None:
+    sp.add_argument("--workers", type=int, default=None,
+                    help="worker processes (default: all cores; 1 = in this process)")
+    sp.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786")
+    sp.add_argument("--restart", action="store_true",
+                    help="discard the checkpoint of an interrupted run instead of resuming")
+    sp.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    sp.add_argument("--json", action="store_true")
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="rotor-rub-sim", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -163,6 +244,44 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--out", help="time history file (.npz or .csv)")
     sp.add_argument("--json", action="store_true")
     sp.set_defaults(func=cmd_simulate)
+
+    sp = sub.add_parser("sweep", help="speed / parameter sweep (bifurcation data), resumable")
+    _add_params_args(sp)
+    sp.add_argument("--speeds", required=True,
+                    help="rad/s: START:STOP:STEP (STOP included) or a comma list")
+    sp.add_argument("--param", metavar="PATH=v1,v2,...",
+                    help="first parameter axis, a dotted path and its values")
+    sp.add_argument("--param2", metavar="PATH=v1,v2,...", help="second parameter axis")
+    sp.add_argument("--mode", choices=("independent", "runup", "coastdown", "updown"),
+                    default="independent",
+                    help="independent points, or state carried along the speed axis "
+                         "(runup, coastdown, or both: updown)")
+    sp.add_argument("--settle", type=float, default=300,
+                    help="revolutions to settle from a fresh start")
+    sp.add_argument("--settle-carry", type=float, default=None,
+                    help="revolutions to settle after a speed step with carried state "
+                         "(default min(settle, 150))")
+    sp.add_argument("--revolutions", type=float, default=300, help="revolutions recorded")
+    sp.add_argument("--sample-rate", type=float, default=10_000.0, help="Hz")
+    sp.add_argument("--chunks", type=int, default=1,
+                    help="split the run-up into this many contiguous chains (each starts "
+                         "fresh), to use more cores on a single speed axis")
+    sp.add_argument("--out", required=True, help="result file (.npz)")
+    sp.add_argument("--plot", metavar="DIR", help="also write bifurcation diagrams (PNG) here")
+    _add_run_args(sp)
+    sp.set_defaults(func=cmd_sweep)
+
+    sp = sub.add_parser("reproduce", help="the paper's Figs. 7-19, a Markdown + JSON report")
+    _add_params_args(sp)
+    sp.add_argument("--out", required=True, help="output directory")
+    sp.add_argument("--quick", action="store_true",
+                    help="coarse grid, few revolutions (tests/CI); default: 200-800 rad/s "
+                         "in 1 rad/s steps")
+    sp.add_argument("--speeds", help="override the speed grid (START:STOP:STEP or list)")
+    sp.add_argument("--mode", choices=("runup", "coastdown", "updown", "independent"),
+                    default="runup")
+    _add_run_args(sp)
+    sp.set_defaults(func=cmd_reproduce)
     return ap
 
 
