@@ -74,6 +74,7 @@ SWEEP_FORMAT = 1
 # test_sweep.py checks that restoring them into a fresh Simulator continues bit for bit.
 _STATE_ARRAYS = ("z", "f", "_fdot", "cstate", "_next_target", "_step_counter", "stats")
 _STATE_SCALARS = ("speed", "target_speed", "ramp_rate", "theta")
+_STATE_TUPLES = ("_seg",)      # the current speed segment (or None), kept as is
 
 
 class SweepError(RuntimeError):
@@ -243,6 +244,11 @@ def capture_state(sim: Simulator) -> dict:
     st = {k: np.asarray(getattr(sim, k)).tolist() for k in _STATE_ARRAYS}
     st.update({k: float(getattr(sim, k)) for k in _STATE_SCALARS})
     st["sample_index"] = int(sim.sample_index)
+    for k in _STATE_TUPLES:
+        if hasattr(sim, k):
+            v = getattr(sim, k)
+            st[k] = None if v is None else [x if x is None or isinstance(x, int) else float(x)
+                                            for x in v]
     return st
 
 
@@ -255,6 +261,9 @@ def restore_state(sim: Simulator, state: Mapping) -> None:
     for k in _STATE_SCALARS:
         setattr(sim, k, float(state[k]))
     sim.sample_index = int(state["sample_index"])
+    for k in _STATE_TUPLES:
+        if k in state:
+            setattr(sim, k, None if state[k] is None else tuple(state[k]))
 
 
 def _new_simulator(task: Mapping) -> Simulator:
@@ -699,7 +708,10 @@ class SweepResult:
         data["fixed_point_failures"] = np.array([r["fixed_point_failures"] for r in recs],
                                                 np.int64)
         for key in states[0]:
-            data["state_" + key] = np.array([s[key] for s in states])
+            if key in _STATE_TUPLES:    # may hold None: JSON text per point
+                data["statejson_" + key] = np.array([json.dumps(s[key]) for s in states])
+            else:
+                data["state_" + key] = np.array([s[key] for s in states])
         data = {k: v.reshape(shape + v.shape[1:]) for k, v in data.items()}
         wall = sum(s.get("wall_s", 0.0) for s in sessions)
         simulated = float(data["simulated_s"].sum())
@@ -773,8 +785,11 @@ class SweepResult:
 
     def state(self, branch: int, i1: int, i2: int, s: int) -> dict:
         """Simulator state after point (branch, i1, i2, s) (for :meth:`continue_point`)."""
-        return {k[6:]: self.data[k][branch, i1, i2, s].tolist()
-                for k in self.data if k.startswith("state_")}
+        st = {k[6:]: self.data[k][branch, i1, i2, s].tolist()
+              for k in self.data if k.startswith("state_")}
+        st.update({k[10:]: json.loads(str(self.data[k][branch, i1, i2, s]))
+                   for k in self.data if k.startswith("statejson_")})
+        return st
 
     def continue_point(self, branch: int, i1: int, i2: int, s: int, revolutions: float,
                        settle: float = 0.0):
