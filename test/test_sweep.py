@@ -68,6 +68,9 @@ def test_resume_after_interruption_equals_uninterrupted(serial, tmp_path):
     assert_same(serial, SweepResult.load(out))
     assert not ck.exists()
     assert res.meta["sessions"][-1]["resumed_points"] == 3
+    first = res.meta["sessions"][-2]             # the interrupted session kept its timing
+    assert first["computed_points"] == 3 and first["wall_s"] > 0
+    assert res.meta["timing"]["computed_points_timed"] == 6
 
 
 def test_checkpoint_of_another_definition_is_refused(tmp_path):

@@ -441,6 +441,9 @@ class Checkpoint:
                 continue
             if isinstance(item, dict) and item.get("kind") == "session":
                 self.sessions.append(item["session"])
+            elif isinstance(item, dict) and item.get("kind") == "session_end":
+                if self.sessions:
+                    self.sessions[-1].update(item["session"])
             elif isinstance(item, dict) and "index" in item:
                 done[int(item["index"])] = item
         return done
@@ -610,10 +613,12 @@ def run_sweep(definition: SweepDefinition, params: Mapping | None = None,
         bar.close()
         if ex is not None:
             ex.shutdown()
-        if ckpt is not None:
+        session["wall_s"] = time.perf_counter() - wall0
+        session["computed_points"] = len(done) - session["resumed_points"]
+        if ckpt is not None:     # also when interrupted, so resumed timings add up
+            ckpt.write({"kind": "session_end", "session": {
+                "wall_s": session["wall_s"], "computed_points": session["computed_points"]}})
             ckpt.close()
-    session["wall_s"] = time.perf_counter() - wall0
-    session["computed_points"] = total - session["resumed_points"]
     result = SweepResult.assemble(plan, done, sessions + [session])
     if out:
         result.save(out)
@@ -713,13 +718,16 @@ class SweepResult:
             else:
                 data["state_" + key] = np.array([s[key] for s in states])
         data = {k: v.reshape(shape + v.shape[1:]) for k, v in data.items()}
-        wall = sum(s.get("wall_s", 0.0) for s in sessions)
+        timed = [s for s in sessions if "wall_s" in s]      # a killed session has no end
+        wall = sum(s["wall_s"] for s in timed)
+        computed = sum(s.get("computed_points", 0) for s in timed)
         simulated = float(data["simulated_s"].sum())
-        timing = {"wall_s": wall, "points": total,
-                  "points_per_s": total / wall if wall > 0 else None,
+        timing = {"wall_s": wall, "points": total, "computed_points_timed": computed,
+                  "points_per_s": computed / wall if wall > 0 else None,
                   "simulated_s": simulated,
                   "realtime_factor_per_core": simulated / float(data["sim_wall_s"].sum()),
-                  "realtime_factor_wall": simulated / wall if wall > 0 else None}
+                  "realtime_factor_wall": simulated / wall if wall > 0 and computed == total
+                  else None}
         meta = {"format": SWEEP_FORMAT, "key": plan.key, "definition": d.to_dict(),
                 "params": plan.params, "discs": list(DISC_NAMES),
                 "points": [cp["disc"] for cp in plan.params["contact"]["convex_points"]],
