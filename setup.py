@@ -38,6 +38,7 @@ setup(
     entry_points={
         "console_scripts": [
             "rotor-rub-sim = rotor_rub_sim.cli:main",
+            "rotor_sim = rotor_rub_sim.nodes.sim_node:main",
         ],
     },
 )

@@ -1,0 +1,476 @@
+"""``rotor_sim``: the dual-disc rotor simulator as a ROS 2 node.
+
+A thin adapter over the core. The physics is
+:class:`rotor_rub_sim.core.simulator.Simulator`; every message is built by
+:class:`rotor_rub_sim.io.frames.FrameBuilder` (the bytes direct bag recording
+writes, published raw); topic names, types and QoS come from the contract
+(``msg_configs/topics.yaml``). What lives here: pacing, ROS parameters and the
+node's own ``/diagnostics`` status.
+
+Pacing (:class:`Pacer`): simulated time follows the wall clock times
+``rate_factor``. Block j is due ``j / publish_rate`` wall seconds after start and
+holds the samples up to ``floor(j * rate_factor * sample_rate / publish_rate)``;
+a timer at ``publish_rate`` simulates and publishes every block that is due, so
+the message rate holds when a timer call comes late. ``rate_factor = 0`` makes
+one block per timer call of what one period can simulate (as fast as it can).
+A node more than :data:`LAG_LIMIT_S` of wall time behind schedule says so (log
+and a WARN status) and gives up the debt: simulated time slows down. Samples
+are never dropped or repeated; the sample grid is ``t = k / sample_rate``
+exactly.
+
+Parameter names (:func:`ros_name`, the one place that maps them): model
+parameters are the core's dotted paths (``rotor_rub_sim.core.params.flatten``)
+with list indices written as 1-based item names, ``supports.0.stiffness`` ->
+``supports.support1.stiffness`` and ``contact.convex_points.1.clearance`` ->
+``contact.convex_points.point2.clearance``. rclpy and the ``--params-file``
+parser accept numeric tokens, but rcl's ``-p name:=value`` rule parser does not
+("Expecting token or wildcard"), and ``support1`` / ``point1`` match the
+contract's names (``x_support1``, ``/rotor/contact/point1/wrench``).
+"""
+from __future__ import annotations
+
+import fnmatch
+import importlib
+import math
+import sys
+import time
+from dataclasses import dataclass
+
+import rclpy
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.executors import ExternalShutdownException
+from rclpy.logging import get_logger
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from ..contract import load_contract, qos_profile
+from ..core.params import CONTACT_LAWS, DISC_NAMES, ParamError, apply_overrides, \
+    default_params, flatten
+from ..core.simulator import Simulator, concat_blocks
+from ..io import messages as msgs
+from ..io.frames import FrameBuilder, ProbeNoise, sample_stamp_ns
+
+NODE_NAME = "rotor_sim"
+HARDWARE_ID = "rotor_sim"
+#: contract keys this node publishes (the FrameBuilder's keys plus its own status)
+SIM_TOPICS = ("probes", "contact_forces", "keyphasor", "speed", "orbit_compressor",
+              "orbit_turbine", "wrench_1", "wrench_2", "clock", "diagnostics")
+LAG_LIMIT_S = 0.25          # wall seconds behind schedule before simulated time is slowed
+BUDGET_FRACTION = 0.8       # share of a publish period a paced tick may spend simulating
+DIAGNOSTICS_PERIOD_S = 1.0
+EXIT_BAD_INPUT = 2          # as the CLI: a bad parameter exits 2 with one line
+
+# ---------------------------------------------------------------------------- names
+
+#: list-of-mappings path -> item name stem (index i is written f"{stem}{i + 1}")
+_LIST_ITEMS = {"supports": "support", "contact.convex_points": "point"}
+
+
+def ros_name(path: str) -> str:
+    """ROS parameter name of a core dotted path.
+
+    >>> ros_name("supports.0.damping"), ros_name("contact.convex_points.1.enabled")
+    ('supports.support1.damping', 'contact.convex_points.point2.enabled')
+    """
+    parts = path.split(".")
+    out = []
+    for i, part in enumerate(parts):
+        if part.isdigit():
+            stem = _LIST_ITEMS.get(".".join(parts[:i]), "item")
+            part = f"{stem}{int(part) + 1}"
+        out.append(part)
+    return ".".join(out)
+
+
+# ---------------------------------------------------------------------------- descriptors
+
+
+@dataclass(frozen=True)
+class Range:
+    """Allowed interval of a float parameter. FloatingPointRange is closed, so an
+    open bound is enforced by the core's validation (ParamError) instead."""
+
+    lo: float
+    hi: float = math.inf
+    lo_open: bool = False
+    hi_open: bool = False
+
+    def __str__(self) -> str:
+        left = "(" if self.lo_open else "["
+        right = ")" if self.hi_open or math.isinf(self.hi) else "]"
+        return f"{left}{self.lo:g}, {self.hi:g}{right}"
+
+
+POSITIVE = Range(0.0, lo_open=True)
+NON_NEGATIVE = Range(0.0)
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One ROS parameter: default, unit, description, range, runtime-changeable."""
+
+    name: str
+    default: object
+    unit: str
+    description: str
+    range: Range | None = None
+    read_only: bool = False
+    int_range: tuple[int, int] | None = None
+
+    def descriptor(self) -> ParameterDescriptor:
+        unit = f" [{self.unit}]" if self.unit else ""
+        d = ParameterDescriptor(description=self.description + unit, read_only=self.read_only)
+        if self.range is not None:
+            d.floating_point_range = [FloatingPointRange(
+                from_value=self.range.lo, to_value=self.range.hi, step=0.0)]
+            d.additional_constraints = f"in {self.range}"
+        if self.int_range is not None:
+            d.integer_range = [IntegerRange(from_value=self.int_range[0],
+                                            to_value=self.int_range[1], step=1)]
+            d.additional_constraints = f"in [{self.int_range[0]}, {self.int_range[1]}]"
+        return d
+
+
+NODE_PARAMETERS = (
+    Spec("speed", 250.0, "rad/s", "running speed; a change is ramped at speed_ramp_rate",
+         NON_NEGATIVE),
+    Spec("speed_ramp_rate", 0.0, "rad/s^2", "ramp rate of speed changes (0: step change)",
+         NON_NEGATIVE),
+    Spec("sample_rate", 10_000.0, "Hz", "probe sample rate", POSITIVE, read_only=True),
+    Spec("publish_rate", 100.0, "Hz", "message rate (wall clock); each block carries the "
+         "samples since the last", POSITIVE, read_only=True),
+    Spec("rate_factor", 1.0, "1", "simulated seconds per wall second (0: as fast as it can)",
+         NON_NEGATIVE),
+    Spec("probe_noise_std", 0.0, "m", "white Gaussian probe noise (0: off)", NON_NEGATIVE),
+    Spec("seed", 0, "", "probe-noise seed (-1: from OS entropy)", read_only=True,
+         int_range=(-1, 2**31 - 1)),
+    Spec("elements_per_segment", 1, "", "shaft elements per segment (mesh refinement)",
+         read_only=True, int_range=(1, 64)),
+)
+
+# core path pattern -> (unit, description, range); every model parameter needs a row
+_MODEL_DOCS = {
+    "shaft.youngs_modulus": ("Pa", "Young's modulus of the shaft", POSITIVE),
+    "shaft.density": ("kg/m^3", "density of the shaft", POSITIVE),
+    "shaft.outer_radius": ("m", "outer radius of the shaft", POSITIVE),
+    "shaft.inner_radius": ("m", "bore radius of the shaft (< outer_radius, 0: solid)",
+                           NON_NEGATIVE),
+    "shaft.segment_lengths": ("m", "overhang, bearing span, overhang from the compressor "
+                              "disc (3 lengths > 0)", None),
+    "discs.*.mass": ("kg", "disc mass", POSITIVE),
+    "discs.*.diametral_inertia": ("kg m^2", "disc diametral moment of inertia", POSITIVE),
+    "discs.*.polar_inertia": ("kg m^2", "disc polar moment of inertia", POSITIVE),
+    "discs.*.radius": ("m", "disc radius (contact curvature and friction lever)", POSITIVE),
+    "discs.*.eccentricity": ("m", "unbalance eccentricity", NON_NEGATIVE),
+    "supports.*.stiffness": ("N/m", "isotropic support stiffness", POSITIVE),
+    "supports.*.damping": ("N s/m", "isotropic support damping", NON_NEGATIVE),
+    "unbalance_phase_difference": ("rad", "turbine unbalance phase relative to the compressor's",
+                                   Range(-2 * math.pi, 2 * math.pi)),
+    "contact.law": ("", f"contact law, one of {', '.join(CONTACT_LAWS)}", None),
+    "contact.restitution": ("1", "coefficient of restitution", Range(0.0, 1.0, lo_open=True)),
+    "contact.friction": ("1", "Coulomb friction coefficient", NON_NEGATIVE),
+    "contact.coating.youngs_modulus": ("Pa", "Young's modulus of the coatings", POSITIVE),
+    "contact.coating.poisson_ratio": ("1", "Poisson ratio of the coatings",
+                                      Range(-1.0, 0.5, lo_open=True, hi_open=True)),
+    "contact.impact_velocity_floor": ("m/s", "impact velocities below this are raised to it",
+                                      POSITIVE),
+    "contact.friction_regularisation": ("m/s", "Coulomb friction is linear below this sliding "
+                                        "speed", POSITIVE),
+    "contact.linear_stiffness": ("N/m", "stiffness of the piecewise_linear law", POSITIVE),
+    "contact.convex_points.*.disc": ("", f"disc the convex point faces, one of "
+                                     f"{', '.join(DISC_NAMES)}", None),
+    "contact.convex_points.*.curvature_radius": ("m", "convex point curvature radius", POSITIVE),
+    "contact.convex_points.*.clearance": ("m", "radial clearance to the disc (fault injection)",
+                                          POSITIVE),
+    "contact.convex_points.*.enabled": ("", "convex point present (fault injection)", None),
+    "speed_range": ("rad/s", "[min, max] speed of sweeps (not used by this node)", None),
+}
+
+
+def model_specs(params: dict) -> list[Spec]:
+    """A Spec for every model parameter leaf of ``params`` (defaults from ``params``)."""
+    specs = []
+    for path, value in flatten(params).items():
+        rows = [doc for pattern, doc in _MODEL_DOCS.items() if fnmatch.fnmatchcase(path, pattern)]
+        if not rows:
+            raise KeyError(f"model parameter {path!r} has no row in sim_node._MODEL_DOCS")
+        unit, description, rng = rows[0]
+        if isinstance(value, list):
+            value = [float(v) for v in value]
+        specs.append(Spec(ros_name(path), value, unit, description, rng))
+    return specs
+
+
+def _core_value(param: Parameter):
+    """A ROS parameter's value as the core expects it (arrays as lists of float)."""
+    if param.type_ == Parameter.Type.DOUBLE_ARRAY:
+        return [float(v) for v in param.value]
+    return param.value
+
+
+# ---------------------------------------------------------------------------- pacing
+
+
+class Pacer:
+    """The publish schedule: block j after the anchor is due at wall time
+    ``wall0 + j / publish_rate`` and ends at sample ``index0 + floor(j * rate_factor *
+    sample_rate / publish_rate)``.
+
+    Counting due blocks rather than timer calls keeps the message rate at
+    ``publish_rate`` when a timer call comes late (rcl skips missed periods), and
+    makes every block the same length. ``rate_factor = 0`` (as fast as possible)
+    has no schedule: nothing is due or late.
+    """
+
+    def __init__(self, sample_rate: float, publish_rate: float, rate_factor: float,
+                 now: float, index: int = 0, lag_limit: float = LAG_LIMIT_S):
+        self.sample_rate = float(sample_rate)
+        self.publish_rate = float(publish_rate)
+        self.lag_limit = lag_limit
+        self.slowdowns = 0
+        self.reset(rate_factor, now, index)
+
+    def reset(self, rate_factor: float, now: float, index: int) -> None:
+        """Restart the schedule at wall time ``now`` from sample ``index``."""
+        self.rate_factor = float(rate_factor)
+        self._wall0, self._index0, self._blocks = now, index, 0
+
+    def next_block_end(self, now: float) -> int | None:
+        """End sample index of the next block if it is due at ``now``, else None.
+        (Blocks count as due half a period early, so timer jitter cannot split a period.)"""
+        if self.rate_factor == 0.0:
+            return None
+        if self._blocks >= math.floor((now - self._wall0) * self.publish_rate + 0.5):
+            return None
+        return self._index0 + math.floor((self._blocks + 1) * self.rate_factor
+                                         * self.sample_rate / self.publish_rate)
+
+    def block_done(self) -> None:
+        self._blocks += 1
+
+    def lag(self, now: float) -> float:
+        """Wall seconds the schedule is behind at ``now``."""
+        if self.rate_factor == 0.0:
+            return 0.0
+        return max(0.0, now - self._wall0 - self._blocks / self.publish_rate)
+
+    def settle(self, now: float, index: int) -> bool:
+        """After a tick: if more than ``lag_limit`` behind, give the debt up (simulated
+        time slows; no sample is skipped) and return True."""
+        if self.lag(now) <= self.lag_limit:
+            return False
+        self.reset(self.rate_factor, now, index)
+        self.slowdowns += 1
+        return True
+
+
+# ---------------------------------------------------------------------------- node
+
+
+def _msg_class(msgtype: str):
+    """rclpy message class of ``pkg/msg/Type``."""
+    package, namespace, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{package}.{namespace}"), name)
+
+
+def disc_positions(model) -> dict[str, float]:
+    """Axial position (m) of each disc, for the orbit messages."""
+    return {disc: float(model.node_z[node]) for disc, node in model.disc_node.items()}
+
+
+class SimNode(Node):
+    """Publishes the simulated rotor on the contract's topics (see the module docstring)."""
+
+    def __init__(self, **node_kwargs):
+        super().__init__(NODE_NAME, **node_kwargs)
+        base = default_params()
+        for spec in NODE_PARAMETERS + tuple(model_specs(base)):
+            self.declare_parameter(spec.name, spec.default, spec.descriptor())
+        self._model_paths = {ros_name(path): path for path in flatten(base)}
+        values = {s.name: self.get_parameter(s.name).value for s in NODE_PARAMETERS}
+        for spec in NODE_PARAMETERS:   # open bounds: FloatingPointRange is closed
+            if spec.range and spec.range.lo_open and values[spec.name] <= spec.range.lo:
+                raise ParamError(spec.name, values[spec.name], f"must be in {spec.range}")
+        params = apply_overrides(base, self._model_overrides(
+            [self.get_parameter(n) for n in self._model_paths]))
+
+        self._sample_rate = float(values["sample_rate"])
+        self._ramp_rate = float(values["speed_ramp_rate"])
+        self._sim = Simulator(params, float(values["speed"]), self._sample_rate,
+                              int(values["elements_per_segment"]))
+        seed = int(values["seed"])
+        self._frames = FrameBuilder(self._sample_rate, disc_positions(self._sim.model),
+                                    ProbeNoise(float(values["probe_noise_std"]),
+                                               None if seed < 0 else seed))
+        contract = load_contract()
+        self._pubs = {key: self.create_publisher(_msg_class(contract[key].type),
+                                                 contract[key].name,
+                                                 qos_profile(contract[key]))
+                      for key in SIM_TOPICS}
+        self._warm_up(params, int(values["elements_per_segment"]))
+
+        self._period = period = 1.0 / float(values["publish_rate"])
+        self._chunk = max(1, round(self._sample_rate * period))   # samples per advance
+        self._published = 0
+        self._rejected = 0
+        self._busy_s = 0.0
+        now = time.monotonic()
+        self._pacer = Pacer(self._sample_rate, float(values["publish_rate"]),
+                            float(values["rate_factor"]), now)
+        self._window = (now, 0, 0, 0.0)   # wall, sample, slowdowns, busy s at last report
+
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._tick_timer = self.create_timer(period, self._tick, clock=steady)
+        self._diag_timer = self.create_timer(DIAGNOSTICS_PERIOD_S, self._report, clock=steady)
+        self.get_logger().info(
+            f"simulating at {self._sample_rate:g} Hz, {values['publish_rate']:g} Hz blocks, "
+            f"rate_factor {values['rate_factor']:g}, speed {values['speed']:g} rad/s")
+
+    # ---- set-up ----------------------------------------------------------------------
+    def _model_overrides(self, parameters) -> dict:
+        return {self._model_paths[p.name]: _core_value(p) for p in parameters
+                if p.name in self._model_paths}
+
+    def _warm_up(self, params: dict, elements_per_segment: int) -> None:
+        """Load the numba kernel and the message typestore before the first tick
+        (~0.3 s from a warm cache) on a throw-away simulator."""
+        sim = Simulator(params, self._sim.speed, self._sample_rate, elements_per_segment)
+        FrameBuilder(self._sample_rate, self._frames.disc_z).messages(sim.advance(2))
+
+    # ---- parameters ------------------------------------------------------------------
+    def _validate_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+        """Reject a model update the core would reject, with its ParamError text.
+        (Types, closed ranges and read-only were checked by rclpy before this.)"""
+        overrides = self._model_overrides(parameters)
+        if overrides:
+            try:
+                apply_overrides(self._sim.params, overrides)
+            except ParamError as exc:
+                self._rejected += 1
+                self.get_logger().warning(f"rejected parameter update: {exc}")
+                return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, parameters: list[Parameter]) -> None:
+        overrides = self._model_overrides(parameters)
+        if overrides:
+            self._sim.update_params(overrides)
+            self._frames.disc_z = disc_positions(self._sim.model)
+        values = {p.name: p.value for p in parameters}
+        if "speed_ramp_rate" in values:
+            self._ramp_rate = float(values["speed_ramp_rate"])
+        if "speed" in values or "speed_ramp_rate" in values:
+            self._sim.set_speed(float(values.get("speed", self._sim.target_speed)),
+                                self._ramp_rate)
+        if "rate_factor" in values:
+            self._pacer.reset(float(values["rate_factor"]), time.monotonic(),
+                              self._sim.sample_index)
+        if "probe_noise_std" in values:
+            self._frames.noise.std = float(values["probe_noise_std"])
+
+    # ---- timers ----------------------------------------------------------------------
+    def _tick(self) -> None:
+        """Simulate and publish the blocks that are due (rate_factor 0: one block of
+        what one period allows). Out of time, a block is published in parts."""
+        start = time.monotonic()
+        if self._pacer.rate_factor == 0.0:
+            self._publish(self._simulate(None, start + self._period))
+        else:
+            while (end := self._pacer.next_block_end(time.monotonic())) is not None:
+                self._publish(self._simulate(end, start + BUDGET_FRACTION * self._period))
+                if self._sim.sample_index < end:
+                    break                      # the rest of this block next tick
+                self._pacer.block_done()
+        now = time.monotonic()
+        self._busy_s += now - start
+        if self._pacer.settle(now, self._sim.sample_index):
+            self.get_logger().warning(
+                f"cannot keep up with rate_factor {self._pacer.rate_factor:g}: "
+                "slowing simulated time (no samples dropped)", throttle_duration_sec=5.0)
+
+    def _simulate(self, end: int | None, deadline: float) -> list:
+        """Advance in chunks towards sample ``end`` (None: no end) until the wall
+        time ``deadline`` (at least one chunk)."""
+        blocks = []
+        while end is None or self._sim.sample_index < end:
+            n = self._chunk if end is None else min(self._chunk, end - self._sim.sample_index)
+            blocks.append(self._sim.advance(n))
+            if time.monotonic() >= deadline:
+                break
+        return blocks
+
+    def _publish(self, blocks: list) -> None:
+        if not blocks:
+            return
+        block = blocks[0] if len(blocks) == 1 else concat_blocks(blocks)
+        for key, _, data in self._frames.messages(block):
+            self._pubs[key].publish(data)
+        self._published += 1
+
+    def _report(self) -> None:
+        """The node's own status on /diagnostics (1 Hz)."""
+        now, index = time.monotonic(), self._sim.sample_index
+        wall0, index0, slow0, busy0 = self._window
+        self._window = (now, index, self._pacer.slowdowns, self._busy_s)
+        span = max(now - wall0, 1e-9)
+        achieved = (index - index0) / self._sample_rate / span
+        requested = self._pacer.rate_factor
+        behind = self._pacer.slowdowns > slow0
+        if behind:
+            level, message = "WARN", (f"cannot keep up with rate_factor {requested:g}: "
+                                      f"achieved {achieved:.2f}, simulated time slowed")
+        elif requested == 0.0:
+            level, message = "OK", f"as fast as possible: {achieved:.2f}x real time"
+        else:
+            level, message = "OK", f"running at {achieved:.2f}x real time"
+        stats = self._sim.stats
+        values = {
+            "realtime_factor": f"{achieved:.4f}",
+            "rate_factor": f"{requested:g}",
+            "lag_s": f"{self._pacer.lag(now):.4f}",
+            "sim_time_s": f"{self._sim.time:.4f}",
+            "samples_produced": index,
+            "blocks_published": self._published,
+            "busy_fraction": f"{(self._busy_s - busy0) / span:.4f}",
+            "slowdowns": self._pacer.slowdowns,
+            "speed_rad_s": f"{self._sim.speed:.6g}",
+            "target_speed_rad_s": f"{self._sim.target_speed:.6g}",
+            "rejected_updates": self._rejected,
+            "contact_events": int(stats[0]),
+            "fixed_point_failures": int(stats[1]),
+            "max_fixed_point_iterations": int(stats[2]),
+            "total_fixed_point_iterations": int(stats[3]),
+            "substeps": int(stats[4]),
+        }
+        stamp = int(sample_stamp_ns(index, self._sample_rate))
+        self._pubs["diagnostics"].publish(msgs.encode_diagnostics(stamp, [{
+            "name": f"{NODE_NAME}: simulator", "hardware_id": HARDWARE_ID, "level": level,
+            "message": message, "values": values}]))
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script ``rotor_sim``: spin the node until Ctrl-C."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SimNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ParamError, InvalidParameterValueException, InvalidParameterTypeException) as exc:
+        get_logger(NODE_NAME).fatal(f"bad parameter: {exc}")
+        return EXIT_BAD_INPUT
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

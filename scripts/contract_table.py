@@ -1,0 +1,77 @@
+#!/usr/bin/env python3
+"""Print Markdown tables for the docs from the sources of truth.
+
+    python scripts/contract_table.py               # topic contract (msg_configs/topics.yaml)
+    python scripts/contract_table.py --keys probes,clock
+    python scripts/contract_table.py --parameters  # rotor_sim node parameters (needs rclpy)
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from rotor_rub_sim.contract import load_contract  # noqa: E402
+
+
+def _cell(text: str) -> str:
+    return str(text).replace("|", "\\|")
+
+
+def topic_table(keys: list[str] | None = None) -> str:
+    """One row per contract topic: name, type, rate, QoS, fields with units or description."""
+    contract = load_contract()
+    topics = [contract[k] for k in keys] if keys else list(contract)
+    lines = ["| key | topic | type | rate | QoS | content |", "|---|---|---|---|---|---|"]
+    for t in topics:
+        qos = f"{t.qos['reliability']}, {t.qos['durability']}, depth {t.qos['depth']}"
+        content = (", ".join(f"`{name}` [{unit}]" for name, unit in t.fields) if t.fields
+                   else t.description)
+        lines.append(f"| {t.key} | `{t.name}` | `{t.type}` | {_cell(t.rate)} | {qos} | "
+                     f"{_cell(content)} |")
+    return "\n".join(lines)
+
+
+def _value(v) -> str:
+    if isinstance(v, bool):
+        return str(v).lower()
+    if isinstance(v, float):
+        return f"{v:g}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    return str(v)
+
+
+def parameter_table() -> str:
+    """One row per rotor_sim parameter: name, unit, range, default, runtime-changeable."""
+    from rotor_rub_sim.core.params import default_params
+    from rotor_rub_sim.nodes.sim_node import NODE_PARAMETERS, model_specs
+
+    lines = ["| parameter | unit | range | default | changeable at run time | description |",
+             "|---|---|---|---|---|---|"]
+    for spec in NODE_PARAMETERS + tuple(model_specs(default_params())):
+        rng = (str(spec.range) if spec.range else
+               f"[{spec.int_range[0]}, {spec.int_range[1]}]" if spec.int_range else "")
+        default = _value(spec.default)
+        lines.append(f"| `{spec.name}` | {spec.unit} | {rng} | {default} | "
+                     f"{'no' if spec.read_only else 'yes'} | {_cell(spec.description)} |")
+    return "\n".join(lines)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--keys", help="comma-separated contract keys (default: all)")
+    ap.add_argument("--parameters", action="store_true",
+                    help="the rotor_sim parameter table instead of the topics")
+    args = ap.parse_args()
+    if args.parameters:
+        print(parameter_table())
+    else:
+        print(topic_table(args.keys.split(",") if args.keys else None))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
