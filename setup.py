@@ -13,7 +13,9 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
-        ("share/" + package_name + "/msg_configs", glob("msg_configs/*")),
+        ("share/" + package_name + "/msg_configs",
+         [f for f in glob("msg_configs/*") if not f.endswith("scenarios")]),
+        ("share/" + package_name + "/msg_configs/scenarios", glob("msg_configs/scenarios/*.yaml")),
     ],
     python_requires=">=3.10",
     install_requires=[
@@ -38,7 +40,10 @@ setup(
     entry_points={
         "console_scripts": [
             "rotor-rub-sim = rotor_rub_sim.cli:main",
+            "rotor_recorder = rotor_rub_sim.nodes.recorder_node:main",
+            "rotor_replay = rotor_rub_sim.nodes.replay_node:main",
             "rotor_sim = rotor_rub_sim.nodes.sim_node:main",
+            "rotor_diagnosis = rotor_rub_sim.nodes.diagnosis_node:main",
         ],
     },
 )
