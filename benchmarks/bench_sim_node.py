@@ -20,6 +20,9 @@ fresh node process):
    that ratio in turn, ``--fast-seconds`` each; the first with no slowdown
    reported and the requested factor achieved (within 2 %) counts.
 
+Then, in this process, where a block's time goes (advance, messages, publish)
+and what an rclpy executor waking a 100 Hz timer costs on its own.
+
 Figures are medians over the repeats.
 """
 from __future__ import annotations
@@ -49,7 +52,7 @@ from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
 
 from rotor_rub_sim.contract import load_contract, qos_profile  # noqa: E402
 from rotor_rub_sim.io import messages as m  # noqa: E402
-from rotor_rub_sim.nodes.sim_node import NODE_NAME, SIM_TOPICS, _msg_class  # noqa: E402
+from rotor_rub_sim.nodes.sim_node import NODE_NAME, SIM_TOPICS, message_class  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 PARAMS_FILE = REPO / "msg_configs" / "rotor_sim.params.yaml"
@@ -71,7 +74,7 @@ class Listener:
         contract = load_contract()
         for key in SIM_TOPICS:
             topic = contract[key]
-            self.node.create_subscription(_msg_class(topic.type), topic.name,
+            self.node.create_subscription(message_class(topic.type), topic.name,
                                           partial(self._store, key), qos_profile(topic),
                                           raw=True)
         self.params = AsyncParameterClient(self.node, NODE_NAME)
@@ -174,6 +177,7 @@ def one_repeat(domain: int, seconds: float, fast_seconds: float) -> dict:
         time.sleep(fast_seconds)
         f1, c1 = time.monotonic(), ps.cpu_times()
         fast, _ = achieved(listener, f0, f1)
+        busy = [float(v["busy_fraction"]) for t, v in listener.status_since(f0) if t <= f1]
         fast_cpu = (c1.user + c1.system - c0.user - c0.system) / (f1 - f0)
 
         sustained, tried = None, []
@@ -200,7 +204,55 @@ def one_repeat(domain: int, seconds: float, fast_seconds: float) -> dict:
     return {"cpu_fraction_realtime": cpu, "realtime_factor": realtime,
             "slowdowns_realtime": slow, "contact_fraction": contact,
             "fast_ratio": fast, "cpu_fraction_fast": fast_cpu,
+            "busy_fraction_fast": statistics.median(busy),
             "sustained_rate_factor": sustained, "tried": tried}
+
+
+def breakdown(domain: int, blocks: int = 500) -> dict:
+    """Mean and median wall ms per 10 ms block, in this process: Simulator.advance,
+    FrameBuilder.messages, publishing the bytes; and the CPU share of an rclpy
+    SingleThreadedExecutor that only wakes a 100 Hz timer (the executor's own cost)."""
+    from rclpy.clock import Clock, ClockType
+
+    from rotor_rub_sim.core.params import default_params
+    from rotor_rub_sim.core.simulator import Simulator
+    from rotor_rub_sim.io.frames import FrameBuilder
+    from rotor_rub_sim.nodes.sim_node import disc_positions
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = rclpy.create_node("bench_sim_node_breakdown", context=context)
+    try:
+        contract = load_contract()
+        pubs = {key: node.create_publisher(message_class(contract[key].type), contract[key].name,
+                                           qos_profile(contract[key])) for key in SIM_TOPICS}
+        sim = Simulator(default_params(), SPEED, 10_000.0)
+        frames = FrameBuilder(10_000.0, disc_positions(sim.model))
+        sim.advance(20_000)                     # settle into rubbing
+        parts = np.empty((blocks, 3))
+        for i in range(blocks):
+            t0 = time.perf_counter()
+            block = sim.advance(100)
+            t1 = time.perf_counter()
+            out = frames.messages(block)
+            t2 = time.perf_counter()
+            for key, _, data in out:
+                pubs[key].publish(data)
+            parts[i] = (t1 - t0, t2 - t1, time.perf_counter() - t2)
+        node.create_timer(0.01, lambda: None, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        c0, w0 = time.process_time(), time.monotonic()
+        while time.monotonic() - w0 < 5.0:
+            executor.spin_once(timeout_sec=0.1)
+        idle = (time.process_time() - c0) / (time.monotonic() - w0)
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+    names = ("advance", "messages", "publish")
+    return {"mean_ms": dict(zip(names, (1e3 * parts.mean(0)).tolist())),
+            "median_ms": dict(zip(names, (1e3 * np.median(parts, 0)).tolist())),
+            "idle_100hz_executor_cpu_fraction": idle}
 
 
 def main() -> int:
@@ -226,8 +278,10 @@ def main() -> int:
     # a factor that was tried (median_low); 0 = none of the tried factors held
     median["sustained_rate_factor"] = statistics.median_low(
         r["sustained_rate_factor"] or 0.0 for r in runs)
+    median["busy_fraction_fast"] = statistics.median(r["busy_fraction_fast"] for r in runs)
     median["contact_fraction"] = [statistics.median(r["contact_fraction"][j] for r in runs)
                                   for j in (0, 1)]
+    parts = breakdown(1 + (domain0 + 7 * args.repeats) % 200)
     rows = [
         ("CPU at rate_factor 1 (% of one core)", f"{100 * median['cpu_fraction_realtime']:.1f}",
          "<= 20"),
@@ -236,8 +290,16 @@ def main() -> int:
          f"{median['contact_fraction'][0]:.2f} / {median['contact_fraction'][1]:.2f}", "> 0"),
         ("rate_factor 0: simulated s per wall s", f"{median['fast_ratio']:.1f}", ""),
         ("rate_factor 0: CPU (% of one core)", f"{100 * median['cpu_fraction_fast']:.0f}", ""),
+        ("rate_factor 0: busy share of wall time (%)",
+         f"{100 * median['busy_fraction_fast']:.0f}", ""),
         ("highest sustained rate_factor tried", f"{median['sustained_rate_factor']:g}", ""),
     ]
+    for stat in ("mean_ms", "median_ms"):
+        rows.append((f"per 10 ms block, {stat[:-3]} ms: advance / messages / publish",
+                     " / ".join(f"{parts[stat][k]:.3f}" for k in ("advance", "messages",
+                                                                  "publish")), ""))
+    rows.append(("idle rclpy executor, 100 Hz timer (% of one core)",
+                 f"{100 * parts['idle_100hz_executor_cpu_fraction']:.1f}", ""))
     width = max(len(r[0]) for r in rows)
     print(f"\nrotor_sim, {SPEED:g} rad/s, 10 kHz, 100 Hz blocks; medians of {len(runs)}; "
           f"{os.cpu_count()} CPUs, load average {load_start:.1f} -> {os.getloadavg()[0]:.1f}")
@@ -254,6 +316,7 @@ def main() -> int:
                    "params_file": str(PARAMS_FILE.relative_to(REPO)),
                    "cpu_window_s": args.seconds, "fast_window_s": args.fast_seconds},
         "median": median,
+        "breakdown": parts,
         "repeats": runs,
     }
     RESULTS.parent.mkdir(parents=True, exist_ok=True)

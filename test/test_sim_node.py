@@ -99,7 +99,7 @@ class Listener:
         self._data = {key: [] for key in SIM_TOPICS}
         for key in SIM_TOPICS:
             topic = CONTRACT[key]
-            self.node.create_subscription(sim_node._msg_class(topic.type), topic.name,
+            self.node.create_subscription(sim_node.message_class(topic.type), topic.name,
                                           partial(self._store, key), qos_profile(topic),
                                           raw=True)
         self.params = AsyncParameterClient(self.node, NODE_NAME)

@@ -270,7 +270,7 @@ class Pacer:
 # ---------------------------------------------------------------------------- node
 
 
-def _msg_class(msgtype: str):
+def message_class(msgtype: str):
     """rclpy message class of ``pkg/msg/Type``."""
     package, namespace, name = msgtype.split("/")
     return getattr(importlib.import_module(f"{package}.{namespace}"), name)
@@ -306,7 +306,7 @@ class SimNode(Node):
                                     ProbeNoise(float(values["probe_noise_std"]),
                                                None if seed < 0 else seed))
         contract = load_contract()
-        self._pubs = {key: self.create_publisher(_msg_class(contract[key].type),
+        self._pubs = {key: self.create_publisher(message_class(contract[key].type),
                                                  contract[key].name,
                                                  qos_profile(contract[key]))
                       for key in SIM_TOPICS}
