@@ -221,6 +221,188 @@ def _add_run_args(sp: argparse.ArgumentParser) -> None:
     sp.add_argument("--json", action="store_true")
 
 
+# ---- recording: record-run, bag info / recover, analyze (issue 6) ---------------------
+def _new_bag_dir(text: str) -> str:
+    """argparse type of --bag: a directory that does not exist yet (checked before running)."""
+    if Path(text).exists():
+        raise argparse.ArgumentTypeError(f"{text!r} exists: a bag is written to a new directory")
+    return text
+
+
+def _bag_options(args) -> dict:
+    return {"compression": args.compression, "chunk_size": args.chunk_size,
+            "split_size": args.split_size or None, "split_duration": args.split_duration or None}
+
+
+def cmd_record_run(args) -> int:
+    """Simulate block by block like the node and write the blocks straight to a bag."""
+    from .io.direct import SpeedProfile, record_run
+    p = _load(args)
+    try:
+        if args.ramp:
+            profile = SpeedProfile.parse_ramp(args.ramp, hold=args.hold)
+        elif args.speed is not None:
+            profile = SpeedProfile.constant(args.speed, args.duration)
+        else:
+            raise ParamError("--speed/--ramp", None, "give --speed RAD_S or --ramp FROM:TO:RATE")
+    except ValueError as exc:
+        raise ParamError("--ramp" if args.ramp else "--speed", args.ramp or args.speed,
+                         str(exc)) from None
+    if args.settle < 0:
+        raise ParamError("--settle", args.settle, "must be >= 0 revolutions")
+    stats = record_run(p, args.bag, profile, settle_revolutions=args.settle,
+                       sample_rate=args.sample_rate, publish_rate=args.publish_rate,
+                       elements_per_segment=args.elements_per_segment,
+                       noise_std=args.noise_std, seed=args.seed, **_bag_options(args))
+    out = stats.as_dict()
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"bag {out['path']}: {out['messages']} messages in {out['blocks']} blocks, "
+          f"{out['simulated_s']:.3f} s simulated in {out['wall_s']:.2f} s wall")
+    return 0
+
+
+def cmd_bag_info(args) -> int:
+    from .io.bag import BagError, bag_info, info_text
+    try:
+        if args.json:
+            info = bag_info(args.bag)
+            print(json.dumps({"path": str(info.path), "files": [f.path for f in info.files],
+                              "size_bytes": info.size_bytes, "message_count": info.message_count,
+                              "start_ns": info.start_ns, "end_ns": info.end_ns,
+                              "duration_ns": info.duration_ns, "chunk_count": info.chunk_count,
+                              "compression": list(info.compression),
+                              "topics": [{"name": t.name, "type": t.type,
+                                          "count": info.topic_counts[t.name],
+                                          "offered_qos_profiles": list(t.offered_qos),
+                                          "type_description_hash": t.type_hash}
+                                         for t in info.topics]}))
+        else:
+            print(info_text(args.bag), end="")
+    except (BagError, FileNotFoundError) as exc:
+        print(f"rotor-rub-sim: error: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def cmd_bag_recover(args) -> int:
+    from .io.bag import BagError, recover
+    try:
+        results = recover(args.bag)
+    except (BagError, FileNotFoundError) as exc:
+        print(f"rotor-rub-sim: error: {exc}", file=sys.stderr)
+        return 1
+    rows = [{"file": r.path.name, "messages": r.message_count, "rewritten": r.truncated,
+             "dropped_bytes": r.dropped_bytes} for r in results]
+    if args.json:
+        print(json.dumps({"bag": str(args.bag), "files": rows}))
+        return 0
+    for r in rows:
+        state = (f"rebuilt, {r['dropped_bytes']} torn bytes dropped" if r["rewritten"]
+                 else "complete, untouched")
+        print(f"{r['file']}: {r['messages']} messages ({state})")
+    return 0
+
+
+def cmd_analyze(args) -> int:
+    """Offline analysis of a bag: JSON summary + PNG figures (no rclpy)."""
+    from .analysis.bag_analysis import summary_dict
+    from .io.bag import BagError
+    if args.skip < 0:
+        raise ParamError("--skip", args.skip, "must be >= 0 s")
+    if not args.window > 0:
+        raise ParamError("--window", args.window, "must be > 0 s")
+    try:
+        summary, run = summary_dict(args.bag, skip_s=args.skip, window_s=args.window)
+    except (BagError, FileNotFoundError, ValueError) as exc:
+        print(f"rotor-rub-sim: error: {exc}", file=sys.stderr)
+        return 1
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    figures = []
+    if not args.no_plots:
+        from .io.bag_plots import write_figures
+        figures = [p.name for p in write_figures(run, out, summary)]
+    summary["figures"] = figures
+    tmp = out / "summary.json.part"
+    tmp.write_text(json.dumps(summary, indent=1) + "\n", encoding="utf-8")
+    tmp.replace(out / "summary.json")
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    sp = summary["speed"]
+    print(f"{summary['bag']}: {summary['message_count']} messages, {summary['duration_s']:.3f} s "
+          f"at {summary['sample_rate']:g} Hz, speed {sp['min']:.1f}..{sp['max']:.1f} rad/s"
+          f"{'' if sp['steady'] else ' (speed change)'}, {len(summary['gaps'])} gap(s)")
+    for disc, d in summary["discs"].items():
+        m, one = d["motion"], d.get("one_x", {})
+        print(f"  {disc:10s} {m['label']:7s} (confidence {m['confidence']:.2f}), "
+              f"1X y {one.get('amplitude_y_um', float('nan')):8.2f} um, "
+              f"orbit y p-p {d['orbit']['y_pp_um']:8.2f} um")
+    for c in summary["contacts"]:
+        print(f"  point {c['point']} ({c['disc']}): peak {c['peak_normal_N']:9.2f} N, "
+              f"in contact {100 * c['contact_fraction']:5.1f} %, {c['impacts']} impacts")
+    print(f"  -> {out / 'summary.json'}" + (f", {', '.join(figures)}" if figures else ""))
+    return 0
+
+
+def _add_bag_write_args(sp: argparse.ArgumentParser) -> None:
+    sp.add_argument("--compression", choices=("zstd", "lz4", "none"), default="zstd",
+                    help="MCAP chunk compression (default zstd)")
+    sp.add_argument("--chunk-size", type=int, default=768 * 1024,
+                    help="uncompressed bytes per MCAP chunk (default 786432)")
+    sp.add_argument("--split-size", type=int, default=0,
+                    help="bytes per .mcap file before a new one is started (0 = no split)")
+    sp.add_argument("--split-duration", type=float, default=0.0,
+                    help="s of simulated time per .mcap file (0 = no split)")
+
+
+def _add_recording_parsers(sub) -> None:
+    sp = sub.add_parser("record-run", help="simulate like the node (constant speed or a "
+                        "run-up) and write a bag directly, no DDS")
+    _add_params_args(sp)
+    sp.add_argument("--bag", required=True, type=_new_bag_dir, help="bag directory to create")
+    sp.add_argument("--speed", type=float, help="rad/s (constant-speed run)")
+    sp.add_argument("--duration", type=float, default=2.0, help="s recorded at constant speed")
+    sp.add_argument("--ramp", metavar="FROM:TO:RATE",
+                    help="run-up/coast-down: rad/s, rad/s, rad/s^2 (replaces --speed)")
+    sp.add_argument("--hold", type=float, default=0.0, help="s recorded at TO after a ramp")
+    sp.add_argument("--settle", type=float, default=100,
+                    help="revolutions at the (start) speed before recording")
+    sp.add_argument("--sample-rate", type=float, default=10_000.0, help="Hz")
+    sp.add_argument("--publish-rate", type=float, default=100.0,
+                    help="Hz of the node's blocks (block = sample-rate / publish-rate samples)")
+    sp.add_argument("--noise-std", type=float, default=0.0, help="probe noise, m")
+    sp.add_argument("--seed", type=int, default=0, help="probe-noise seed")
+    _add_bag_write_args(sp)
+    sp.add_argument("--json", action="store_true")
+    sp.set_defaults(func=cmd_record_run)
+
+    sp = sub.add_parser("bag", help="bag utilities: info, recover")
+    bag_sub = sp.add_subparsers(dest="bag_command", required=True)
+    bp = bag_sub.add_parser("info", help="ros2 bag info-style report from the MCAP summaries")
+    bp.add_argument("bag", help="bag directory or .mcap file")
+    bp.add_argument("--json", action="store_true")
+    bp.set_defaults(func=cmd_bag_info)
+    bp = bag_sub.add_parser("recover", help="rebuild summary/indexes/metadata.yaml of a bag "
+                            "whose writer was killed")
+    bp.add_argument("bag", help="bag directory or .mcap file")
+    bp.add_argument("--json", action="store_true")
+    bp.set_defaults(func=cmd_bag_recover)
+
+    sp = sub.add_parser("analyze", help="offline analysis of a bag: orbits, Poincare, spectra, "
+                        "cascade, impact forces (PNG) and a JSON summary")
+    sp.add_argument("bag", help="bag directory or .mcap file")
+    sp.add_argument("--out", required=True, help="output directory (summary.json, *.png)")
+    sp.add_argument("--skip", type=float, default=0.0, help="s skipped at the start (transient)")
+    sp.add_argument("--window", type=float, default=0.2,
+                    help="s per window of the per-window table over a speed change")
+    sp.add_argument("--no-plots", action="store_true", help="JSON summary only")
+    sp.add_argument("--json", action="store_true")
+    sp.set_defaults(func=cmd_analyze)
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="rotor-rub-sim", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -242,6 +424,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--sample-rate", type=float, default=10_000.0, help="Hz")
     sp.add_argument("--max-step", type=float, default=1e-4, help="largest integrator step, s")
     sp.add_argument("--out", help="time history file (.npz or .csv)")
+    sp.add_argument("--bag", metavar="DIR", type=_new_bag_dir,
+                    help="also write the recorded part as a rosbag2/MCAP "
+                    "bag of the contract topics (as the node + recorder would; zstd)")
     sp.add_argument("--json", action="store_true")
     sp.set_defaults(func=cmd_simulate)
 
@@ -282,6 +467,8 @@ def build_parser() -> argparse.ArgumentParser:
                     default="runup")
     _add_run_args(sp)
     sp.set_defaults(func=cmd_reproduce)
+
+    _add_recording_parsers(sub)
     return ap
 
 

@@ -1,0 +1,265 @@
+rosbag2_bagfile_information:
+  version: 9
+  storage_identifier: mcap
+  duration:
+    nanoseconds: 999900000
+  starting_time:
+    nanoseconds_since_epoch: 2510100000
+  message_count: 840
+  topics_with_message_count:
+  - topic_metadata:
+      name: /rotor/probes
+      type: sensor_msgs/msg/PointCloud2
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 200
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
+    message_count: 100
+  - topic_metadata:
+      name: /rotor/contact/forces
+      type: sensor_msgs/msg/PointCloud2
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 200
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
+    message_count: 100
+  - topic_metadata:
+      name: /rotor/keyphasor
+      type: sensor_msgs/msg/TimeReference
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 100
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_dd66e84cf40bbb5d5a40472e6ecf2675a031334d4c426abdb2ad41801a8efc99
+    message_count: 40
+  - topic_metadata:
+      name: /rotor/speed
+      type: sensor_msgs/msg/JointState
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 50
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+    message_count: 100
+  - topic_metadata:
+      name: /rotor/orbit/compressor
+      type: geometry_msgs/msg/PointStamped
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 10
+        reliability: best_effort
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_4c0296af86e01e562e9e0405d138a01537247580076c58ea38d7923ac1045897
+    message_count: 100
+  - topic_metadata:
+      name: /rotor/orbit/turbine
+      type: geometry_msgs/msg/PointStamped
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 10
+        reliability: best_effort
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_4c0296af86e01e562e9e0405d138a01537247580076c58ea38d7923ac1045897
+    message_count: 100
+  - topic_metadata:
+      name: /rotor/contact/point1/wrench
+      type: geometry_msgs/msg/WrenchStamped
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 10
+        reliability: best_effort
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
+    message_count: 100
+  - topic_metadata:
+      name: /rotor/contact/point2/wrench
+      type: geometry_msgs/msg/WrenchStamped
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 10
+        reliability: best_effort
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
+    message_count: 100
+  - topic_metadata:
+      name: /clock
+      type: rosgraph_msgs/msg/Clock
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 10
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
+    message_count: 100
+  - topic_metadata:
+      name: /diagnostics
+      type: diagnostic_msgs/msg/DiagnosticArray
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 50
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
+    message_count: 0
+  compression_format: ''
+  compression_mode: ''
+  relative_file_paths:
+  - steady_250_0.mcap
+  files:
+  - path: steady_250_0.mcap
+    starting_time:
+      nanoseconds_since_epoch: 2510100000
+    duration:
+      nanoseconds: 999900000
+    message_count: 840
+  custom_data:
+    rotor_rub_sim.source: direct
+    rotor_rub_sim.stamps: header
+    rotor_rub_sim.sample_rate: '10000.0'
+    rotor_rub_sim.publish_rate: '100.0'
+    rotor_rub_sim.probe_noise_std: '0.0'
+    rotor_rub_sim.seed: ''
+    rotor_rub_sim.reference: steady_250
+    rotor_rub_sim.speed_profile: '{"start": 250.0, "end": 250.0, "rate": 0.0, "hold":
+      0.0, "duration": 1.0}'
+    rotor_rub_sim.settle_samples: '25100'
+    rotor_rub_sim.params: '{"contact": {"coating": {"poisson_ratio": 0.3, "youngs_modulus":
+      70000000000.0}, "convex_points": [{"clearance": 2e-05, "curvature_radius": 0.000127,
+      "disc": "compressor", "enabled": true}, {"clearance": 2e-05, "curvature_radius":
+      0.000127, "disc": "turbine", "enabled": true}], "friction": 0.1, "friction_regularisation":
+      1e-06, "impact_velocity_floor": 0.0001, "law": "lankarani_nikravesh", "linear_stiffness":
+      2000000.0, "restitution": 0.8}, "discs": {"compressor": {"diametral_inertia":
+      0.04, "eccentricity": 0.0001, "mass": 10.0, "polar_inertia": 0.08, "radius":
+      0.125}, "turbine": {"diametral_inertia": 0.02, "eccentricity": 0.0001, "mass":
+      8.0, "polar_inertia": 0.04, "radius": 0.1}}, "shaft": {"density": 7850.0, "inner_radius":
+      0.012, "outer_radius": 0.02, "segment_lengths": [0.12, 0.4, 0.12], "youngs_modulus":
+      206000000000.0}, "speed_range": [200.0, 800.0], "supports": [{"damping": 1500.0,
+      "stiffness": 5000000.0}, {"damping": 1500.0, "stiffness": 5000000.0}], "unbalance_phase_difference":
+      0.0}'
+  ros_distro: jazzy

@@ -1,0 +1,226 @@
+"""``rotor_recorder``: record the contract's topics to a rosbag2 bag (MCAP storage).
+
+Subscriptions are raw (``raw=True``): the CDR bytes go from DDS to the MCAP
+chunk unchanged, never through Python message objects. Per topic the
+subscription takes the contract's reliability and durability (what decides
+compatibility with the publishers) and a local history of
+``max(contract depth, queue_depth)``: history does not affect compatibility,
+which is also why rosbag2 picks its own history for recording
+(``Rosbag2QoS::adapt_request_to_offers``); a deep local queue rides out
+scheduling stalls at 1 kHz message rates. The bag stores the contract QoS as
+the topics' ``offered_qos_profiles``.
+
+Stamps (parameter ``stamp_source``): ``header`` (default) stores each
+message's ``header.stamp`` -- simulated time -- as MCAP log/publish time, so
+the bag equals a direct recording of the same blocks and replays at the pace
+of simulated time; ``receive`` stores the wall-clock receive time like
+``ros2 bag record``. See docs/recording.md.
+
+Shutdown: SIGINT and SIGTERM handlers close the writer (chunk, summary,
+indexes, metadata.yaml) at once -- ``BagWriter.close`` is signal-safe -- then
+the spin loop ends. A SIGKILL leaves the completed chunks on disk (the writer is
+flushed every ``flush_period`` s); ``rotor-rub-sim bag recover DIR`` rebuilds
+the summary.
+
+Parameters (all read once at start-up):
+    output (str): bag directory; '' = ``<output_root>/rotor_<UTC time>``.
+    output_root (str): parent of the default bag directory (``bags``).
+    topics (str[]): contract keys or topic names; empty = the contract's ``record_default``.
+    all (bool): record every contract topic (diagnosis outputs too).
+    compression (str): ``zstd`` | ``lz4`` | ``none`` (MCAP chunk compression).
+    chunk_size (int): uncompressed bytes per chunk (786432).
+    split_size (int): start a new .mcap file after this many bytes (0 = never).
+    split_duration (float): start a new file after this many seconds of bag time (0 = never).
+    stamp_source (str): ``header`` | ``receive``.
+    queue_depth (int): minimum subscription history depth (1000).
+    flush_period (float): s of wall time between chunk flushes (1.0; 0 = only full chunks).
+    status_period (float): s between progress log lines (10.0; 0 = off).
+    executor (str): ``events`` (rclpy.experimental.EventsExecutor) | ``single``.
+"""
+from __future__ import annotations
+
+import json
+import signal
+import sys
+import threading
+from datetime import datetime, timezone
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
+
+from ..contract import load_contract, qos_profile
+from ..io.bag import COMPRESSIONS, DEFAULT_CHUNK_SIZE, BagWriter
+from ..io.recording import STAMP_SOURCES, default_bag_path, header_stamp_ns, message_class
+
+NODE_NAME = "rotor_recorder"
+EXECUTORS = ("events", "single")
+
+
+def make_executor(kind: str):
+    """rclpy's EventsExecutor (C++ callback dispatch) or the SingleThreadedExecutor.
+
+    Measured with raw subscriptions at 8.9k messages/s: ~27 us of CPU per
+    message with the EventsExecutor, ~73 us with the SingleThreadedExecutor
+    (whose wait-set rebuild per spin dominates), see docs/recording.md.
+    """
+    if kind == "events":
+        try:
+            from rclpy.experimental import EventsExecutor
+            return EventsExecutor()
+        except ImportError:  # rclpy without the experimental executor
+            pass
+    return SingleThreadedExecutor()
+
+
+def _describe(text: str) -> ParameterDescriptor:
+    return ParameterDescriptor(description=text, read_only=True)
+
+
+class RecorderNode(Node):
+    """Raw subscriptions to contract topics -> :class:`BagWriter`."""
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        p = self._declare_parameters()
+        contract = load_contract()
+        if p["all"]:
+            keys = [t.key for t in contract]
+        elif p["topics"]:
+            keys = [contract.resolve(k).key for k in p["topics"]]
+        else:
+            keys = list(contract.record_default)
+        self.topics = [contract[k] for k in keys]
+        self.stamp_source = p["stamp_source"]
+        self.executor_kind = p["executor"]
+        self.path = default_bag_path(p["output_root"]) if not p["output"] else p["output"]
+        started = datetime.now(timezone.utc)
+        self.writer = BagWriter(
+            self.path, topics=self.topics, compression=p["compression"],
+            chunk_size=p["chunk_size"], split_size=p["split_size"] or None,
+            split_duration=p["split_duration"] or None,
+            custom_data={"rotor_rub_sim.source": NODE_NAME,
+                         "rotor_rub_sim.stamps": self.stamp_source,
+                         "rotor_rub_sim.started_utc": started.isoformat()})
+        self.received = dict.fromkeys((t.name for t in self.topics), 0)
+        self.written = dict.fromkeys((t.name for t in self.topics), 0)
+        self._closed = False
+        self._subs = []
+        for t in self.topics:
+            qos = qos_profile({**t.qos, "depth": max(t.qos["depth"], p["queue_depth"])})
+            self._subs.append(self.create_subscription(
+                message_class(t.type), t.name, self._callback(t.name), qos, raw=True))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        if p["flush_period"] > 0:
+            self.create_timer(p["flush_period"], self.writer.flush, clock=steady)
+        if p["status_period"] > 0:
+            self.create_timer(p["status_period"], self._status, clock=steady)
+        self.get_logger().info(
+            f"recording {len(self.topics)} topics to {self.path} "
+            f"({p['compression']}, stamps: {self.stamp_source})")
+
+    def _declare_parameters(self) -> dict:
+        specs = {
+            "output": ("", "bag directory ('' = <output_root>/rotor_<UTC time>)"),
+            "output_root": ("bags", "parent directory of the default bag name"),
+            "topics": (Parameter.Type.STRING_ARRAY,
+                       "contract keys or topic names (unset = the contract's record_default)"),
+            "all": (False, "record every topic of the contract"),
+            "compression": ("zstd", "MCAP chunk compression: zstd | lz4 | none"),
+            "chunk_size": (DEFAULT_CHUNK_SIZE, "uncompressed bytes per MCAP chunk"),
+            "split_size": (0, "bytes per .mcap file before splitting (0 = no split)"),
+            "split_duration": (0.0, "s of bag time per .mcap file (0 = no split)"),
+            "stamp_source": ("header", "log time: header (simulated) | receive (wall clock)"),
+            "queue_depth": (1000, "minimum subscription history depth (local, not compatibility)"),
+            "flush_period": (1.0, "wall s between chunk flushes, bounds SIGKILL loss (0 = off)"),
+            "status_period": (10.0, "wall s between progress log lines (0 = off)"),
+            "executor": ("events", "events (rclpy's C++ EventsExecutor, ~3x less CPU per "
+                                   "message) | single (SingleThreadedExecutor)"),
+        }
+        values = {}
+        for name, (default, text) in specs.items():
+            values[name] = self.declare_parameter(name, default, _describe(text)).value
+        values["topics"] = [t for t in values["topics"] or () if t]
+        if values["compression"] not in COMPRESSIONS:
+            raise ValueError(f"compression {values['compression']!r} not in {sorted(COMPRESSIONS)}")
+        if values["executor"] not in EXECUTORS:
+            raise ValueError(f"executor {values['executor']!r} not in {EXECUTORS}")
+        if values["stamp_source"] not in STAMP_SOURCES:
+            raise ValueError(f"stamp_source {values['stamp_source']!r} not in {STAMP_SOURCES}")
+        return values
+
+    def _callback(self, name: str):
+        writer, received, written = self.writer, self.received, self.written
+        if self.stamp_source == "receive":
+            def on_message(data: bytes, info: dict) -> None:
+                received[name] += 1
+                if writer.write(name, info["received_timestamp"], data):
+                    written[name] += 1
+        else:
+            last = [0]
+
+            def on_message(data: bytes) -> None:
+                received[name] += 1
+                stamp = header_stamp_ns(data)
+                if stamp is None:
+                    stamp = last[0]
+                last[0] = stamp
+                if writer.write(name, stamp, data):
+                    written[name] += 1
+        return on_message
+
+    def _status(self) -> None:
+        self.get_logger().info(
+            f"{sum(self.written.values())} messages, {len(self.writer.files)} file(s), "
+            f"{self.writer.bytes_on_disk / 1e6:.1f} MB in the current file")
+
+    def close(self) -> None:
+        """Finish the bag (idempotent; safe from a signal handler)."""
+        if self._closed:
+            return
+        self._closed = True
+        self.writer.custom_data["rotor_rub_sim.received"] = json.dumps(self.received)
+        self.writer.close()
+
+    def report(self) -> str:
+        lost = {k: self.received[k] - self.written[k] for k in self.received
+                if self.received[k] != self.written[k]}
+        return (f"bag {self.path}: {sum(self.written.values())} messages written"
+                + (f", {lost} received after close (not written)" if lost else ""))
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    node = None
+    stop = threading.Event()
+    try:
+        node = RecorderNode()
+
+        def on_signal(signum, _frame):
+            node.close()
+            stop.set()
+
+        signal.signal(signal.SIGINT, on_signal)
+        signal.signal(signal.SIGTERM, on_signal)
+        executor = make_executor(node.executor_kind)
+        executor.add_node(node)
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except (ValueError, KeyError, FileExistsError) as exc:
+        print(f"{NODE_NAME}: error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.close()
+            print(f"{NODE_NAME}: {node.report()}", file=sys.stderr, flush=True)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
