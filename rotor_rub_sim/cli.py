@@ -347,6 +347,36 @@ def cmd_analyze(args) -> int:
     return 0
 
 
+def cmd_demo(args) -> int:
+    """The whole rig on a scenario: nodes, live diagnosis lines, bag, figures, summary."""
+    from .rig import Supervisor, summary_table
+    from .scenario import available, load_scenario
+    if args.list:
+        for name in available():
+            sc = load_scenario(name)
+            print(f"{name:16s} {sc.duration:5.1f} s  {sc.description}")
+        return 0
+    sc = load_scenario(args.scenario).with_duration(args.duration)
+    run = Supervisor(sc, Path(args.out), Path(args.bags)).run()
+    if not run.bag.exists():
+        print(f"rotor-rub-sim: error: no bag was written ({run.bag}); see {run.out / 'logs'}",
+              file=sys.stderr)
+        return 1
+    print(f"rig: analysing {run.bag}")
+    rc = cmd_analyze(argparse.Namespace(bag=str(run.bag), out=str(run.out), skip=args.skip,
+                                        window=0.2, no_plots=False, json=False))
+    summary = None
+    if (run.out / "summary.json").exists():
+        summary = json.loads((run.out / "summary.json").read_text())
+    table = summary_table(run, summary)
+    (run.out / "summary.md").write_text(table + "\n", encoding="utf-8")
+    print(table)
+    codes = {k: c for k, c in run.returncodes.items() if c not in (0, None)}
+    if codes:
+        print(f"rotor-rub-sim: warning: node exit codes {codes}", file=sys.stderr)
+    return rc if not run.interrupted else 130
+
+
 def _add_bag_write_args(sp: argparse.ArgumentParser) -> None:
     sp.add_argument("--compression", choices=("zstd", "lz4", "none"), default="zstd",
                     help="MCAP chunk compression (default zstd)")
@@ -469,6 +499,18 @@ def build_parser() -> argparse.ArgumentParser:
     sp.set_defaults(func=cmd_reproduce)
 
     _add_recording_parsers(sub)
+    sp = sub.add_parser("demo", help="the whole rig on a scenario: rotor_sim + rotor_diagnosis "
+                                     "+ rotor_recorder, live status, bag, figures, summary")
+    sp.add_argument("--scenario", default="run_up",
+                    help="scenario name (msg_configs/scenarios) or YAML file (default run_up)")
+    sp.add_argument("--duration", type=float, default=None,
+                    help="stretch the scenario to this many simulated seconds")
+    sp.add_argument("--out", default="out/demo", help="figures, summary and logs (default out/demo)")
+    sp.add_argument("--bags", default="bags", help="where the bag goes (default bags/)")
+    sp.add_argument("--skip", type=float, default=1.0,
+                    help="s of the bag skipped by the analysis (start-up transient)")
+    sp.add_argument("--list", action="store_true", help="list the shipped scenarios")
+    sp.set_defaults(func=cmd_demo)
     return ap
 
 

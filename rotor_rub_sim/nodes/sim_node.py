@@ -149,6 +149,11 @@ NODE_PARAMETERS = (
          int_range=(-1, 2**31 - 1)),
     Spec("elements_per_segment", 1, "", "shaft elements per segment (mesh refinement)",
          read_only=True, int_range=(1, 64)),
+    Spec("wait_for_subscribers", 0, "", "hold simulated time at 0 until the probe topic has "
+         "this many subscribers (a recorder or diagnosis started alongside misses nothing)",
+         read_only=True, int_range=(0, 100)),
+    Spec("wait_timeout", 30.0, "s", "start anyway after this long waiting for subscribers",
+         POSITIVE, read_only=True),
 )
 
 # core path pattern -> (unit, description, range); every model parameter needs a row
@@ -322,6 +327,9 @@ class SimNode(Node):
                             float(values["rate_factor"]), now)
         self._window = (now, 0, 0, 0.0)   # wall, sample, slowdowns, busy s at last report
 
+        self._wait_for = int(values["wait_for_subscribers"])
+        self._wait_until = now + float(values["wait_timeout"])
+
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -378,6 +386,14 @@ class SimNode(Node):
         """Simulate and publish the blocks that are due (rate_factor 0: one block of
         what one period allows). Out of time, a block is published in parts."""
         start = time.monotonic()
+        if self._wait_for:
+            if (self._pubs["probes"].get_subscription_count() < self._wait_for
+                    and start < self._wait_until):
+                return
+            self.get_logger().info(f"{self._pubs['probes'].get_subscription_count()} probe "
+                                   "subscriber(s): starting simulated time")
+            self._wait_for = 0
+            self._pacer.reset(self._pacer.rate_factor, start, self._sim.sample_index)
         if self._pacer.rate_factor == 0.0:
             self._publish(self._simulate(None, start + self._period))
         else:
