@@ -144,8 +144,8 @@ def _summary(result, runs, critical, figures, timing, quick, mode) -> dict:
         panels.append({"speed": res.speed,
                        "labels": {d: str(result.data["label"][0, 0, 0, s, k])
                                   for k, d in enumerate(result.discs)},
-                       "peak_force_N": {c["disc"]: c["peak_force"] for c in cs},
-                       "mean_force_N": {c["disc"]: c["mean_force"] for c in cs}})
+                       "peak_force_N": {c["disc"]: c["peak_force"] + 0.0 for c in cs},
+                       "mean_force_N": {c["disc"]: c["mean_force"] + 0.0 for c in cs}})
     return {"quick": quick, "mode": mode, "code": code_version(),
             "definition": result.meta["definition"], "sweep_timing": result.meta["timing"],
             "timing": timing, "critical_speeds": critical, "studies": studies,
