@@ -335,7 +335,7 @@ def compute_point(task: Mapping) -> dict:
     (revolutions), revolutions, sample_rate, max_step, n_lines, line_revolutions,
     decimation. Returns ``{"record": {...}, "state": {...}}``, JSON-able.
     """
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     sim = _new_simulator(task)
     res = simulate(task["params"], task["speed"], task["settle"], task["revolutions"],
                    task["sample_rate"], max_step=task["max_step"],
@@ -352,7 +352,8 @@ def compute_point(task: Mapping) -> dict:
               "impact_velocity": [c["mean_impact_velocity"] for c in contacts],
               "fixed_point_failures": int(res.stats[1]),
               "simulated_s": float(res.simulated_time_s),
-              "sim_wall_s": sim_wall, "wall_s": time.perf_counter() - t0}
+              "sim_wall_s": sim_wall, "wall_s": time.perf_counter() - t0,
+              "cpu_s": time.thread_time() - c0}
     return {"record": record, "state": capture_state(sim)}
 
 
@@ -668,7 +669,8 @@ class SweepResult:
     line_order, line_frequency_hz, line_amplitude_um (.., disc, n_lines) (NaN if
     fewer lines); peak_force, mean_force (.., point) N; contact_fraction,
     impact_velocity (m/s), impacts (.., point); state_* (the simulator state after
-    the point); simulated_s, sim_wall_s, wall_s (..) s. Disc order: ``discs``.
+    the point); simulated_s, sim_wall_s (integration), wall_s, cpu_s (the worker's
+    CPU time, unaffected by other load) (..) s. Disc order: ``discs``.
     """
 
     meta: dict
@@ -708,7 +710,7 @@ class SweepResult:
         for key in _POINT_FIELDS:
             data[key] = np.array([r[key] for r in recs], float).reshape(total, P)
         data["impacts"] = np.array([r["impacts"] for r in recs], np.int64).reshape(total, P)
-        for key in ("simulated_s", "sim_wall_s", "wall_s"):
+        for key in ("simulated_s", "sim_wall_s", "wall_s", "cpu_s"):
             data[key] = np.array([r[key] for r in recs], float)
         data["fixed_point_failures"] = np.array([r["fixed_point_failures"] for r in recs],
                                                 np.int64)
@@ -776,7 +778,7 @@ class SweepResult:
 
     def physics(self) -> dict:
         """The arrays that must not depend on workers or scheduling (no timings)."""
-        return {k: v for k, v in self.data.items() if k not in ("sim_wall_s", "wall_s")}
+        return {k: v for k, v in self.data.items() if k not in ("sim_wall_s", "wall_s", "cpu_s")}
 
     def bands(self, disc: str, branch: int = 0, i1: int = 0, i2: int = 0) -> list[Band]:
         j = self.discs.index(disc)
