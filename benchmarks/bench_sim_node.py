@@ -16,7 +16,7 @@ fresh node process):
    of the node process over ``--seconds`` of wall time, after 3 s settling.
 2. As fast as possible: ``rate_factor`` 0; simulated seconds per wall second
    from the node's own ``/diagnostics`` over ``--fast-seconds``.
-3. Sustainable rate factor: ``rate_factor`` set to 90 %, 75 %, 60 %, 50 % of
+3. Sustainable rate factor: ``rate_factor`` set to 90, 75, 60, 50, 35, 25 % of
    that ratio in turn, ``--fast-seconds`` each; the first with no slowdown
    reported and the requested factor achieved (within 2 %) counts.
 
@@ -58,7 +58,7 @@ REPO = Path(__file__).resolve().parents[1]
 PARAMS_FILE = REPO / "msg_configs" / "rotor_sim.params.yaml"
 RESULTS = REPO / "benchmarks" / "results" / "sim_node.json"
 SPEED = 550.0
-FRACTIONS = (0.9, 0.75, 0.6, 0.5)
+FRACTIONS = (0.9, 0.75, 0.6, 0.5, 0.35, 0.25)
 
 
 class Listener:

@@ -16,6 +16,8 @@ rotor_sim:
     probe_noise_std: 0.0  # m
     seed: 0
     elements_per_segment: 1
+    wait_for_subscribers: 0
+    wait_timeout: 30.0  # s
     # model (rotor_rub_sim.core.params; all changeable at run time)
     shaft:
       youngs_modulus: 2.06e+11  # Pa

@@ -440,6 +440,9 @@ class SimNode(Node):
         if behind:
             level, message = "WARN", (f"cannot keep up with rate_factor {requested:g}: "
                                       f"achieved {achieved:.2f}, simulated time slowed")
+        elif self._wait_for:
+            level, message = "OK", (f"holding simulated time until {self._wait_for} probe "
+                                    "subscriber(s)")
         elif requested == 0.0:
             level, message = "OK", f"as fast as possible: {achieved:.2f}x real time"
         else:
