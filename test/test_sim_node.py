@@ -40,7 +40,9 @@ from rotor_rub_sim.core.params import ParamError, apply_overrides, default_param
     flatten  # noqa: E402
 from rotor_rub_sim.core.simulator import Simulator  # noqa: E402
 from rotor_rub_sim.io import messages as m  # noqa: E402
+from rotor_rub_sim.io.direct import disc_positions  # noqa: E402
 from rotor_rub_sim.io.frames import FrameBuilder, ProbeNoise  # noqa: E402
+from rotor_rub_sim.io.recording import message_class  # noqa: E402
 from rotor_rub_sim.nodes import sim_node  # noqa: E402
 from rotor_rub_sim.nodes.sim_node import NODE_NAME, SIM_TOPICS, Pacer, ros_name  # noqa: E402
 
@@ -99,7 +101,7 @@ class Listener:
         self._data = {key: [] for key in SIM_TOPICS}
         for key in SIM_TOPICS:
             topic = CONTRACT[key]
-            self.node.create_subscription(sim_node.message_class(topic.type), topic.name,
+            self.node.create_subscription(message_class(topic.type), topic.name,
                                           partial(self._store, key), qos_profile(topic),
                                           raw=True)
         self.params = AsyncParameterClient(self.node, NODE_NAME)
@@ -400,7 +402,7 @@ def test_same_seed_gives_the_same_noisy_data(fast):
     model = Simulator(default_params(), SPEED, FS).model
 
     def noisy(seed):
-        builder = FrameBuilder(FS, sim_node.disc_positions(model), ProbeNoise(1e-7, seed))
+        builder = FrameBuilder(FS, disc_positions(model), ProbeNoise(1e-7, seed))
         raw = next(data for key, _, data in builder.messages(ref) if key == "probes")
         return m.decode_block("probes", raw)[1]
 

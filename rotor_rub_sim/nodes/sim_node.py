@@ -30,7 +30,6 @@ contract's names (``x_support1``, ``/rotor/contact/point1/wrench``).
 from __future__ import annotations
 
 import fnmatch
-import importlib
 import math
 import sys
 import time
@@ -51,7 +50,9 @@ from ..core.params import CONTACT_LAWS, DISC_NAMES, ParamError, apply_overrides,
     default_params, flatten
 from ..core.simulator import Simulator, concat_blocks
 from ..io import messages as msgs
+from ..io.direct import disc_positions
 from ..io.frames import FrameBuilder, ProbeNoise, sample_stamp_ns
+from ..io.recording import message_class
 
 NODE_NAME = "rotor_sim"
 HARDWARE_ID = "rotor_sim"
@@ -273,17 +274,6 @@ class Pacer:
 
 
 # ---------------------------------------------------------------------------- node
-
-
-def message_class(msgtype: str):
-    """rclpy message class of ``pkg/msg/Type``."""
-    package, namespace, name = msgtype.split("/")
-    return getattr(importlib.import_module(f"{package}.{namespace}"), name)
-
-
-def disc_positions(model) -> dict[str, float]:
-    """Axial position (m) of each disc, for the orbit messages."""
-    return {disc: float(model.node_z[node]) for disc, node in model.disc_node.items()}
 
 
 class SimNode(Node):
