@@ -6,4 +6,13 @@ of a dual-disc rotor system with multi-unbalances-multi-fixed-point rubbing faul
 the thin rclpy adapters; ``rotor_rub_sim.io`` files and messages.
 """
 
+import os as _os
+
+# The matrices here are small (tens of rows): a multi-threaded BLAS only adds
+# synchronisation, and under load it is 100x slower (scipy expm of 42x42: 0.17 ms on
+# one thread, 17 ms on two busy cores). One thread per process; parallelism comes
+# from processes (sweeps) instead. Set before numpy loads; a caller's setting wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    _os.environ.setdefault(_var, "1")
+
 __version__ = "0.1.0"

@@ -38,6 +38,8 @@ class RigRun:
     transitions: list = field(default_factory=list)   # (sim time, disc, level, message)
     events_applied: list = field(default_factory=list)
     returncodes: dict = field(default_factory=dict)
+    node_status: dict = field(default_factory=dict)     # status name -> latest key values
+    diagnosis_latency_ms: list = field(default_factory=list)
     wall_s: float = 0.0
     sim_time_s: float = 0.0
     interrupted: bool = False
@@ -68,7 +70,8 @@ class Supervisor:
     """Runs one scenario; ``run()`` returns a :class:`RigRun`."""
 
     def __init__(self, scenario: Scenario, out_dir: Path, bag_root: Path,
-                 status_period: float = 1.0, echo=print):
+                 status_period: float = 1.0, echo=print, monitor=None,
+                 monitor_period: float = 5.0):
         from .nodes.sim_node import ros_name  # the one map from core paths to ROS names
         self._ros_name = ros_name
         self.sc = scenario
@@ -78,6 +81,8 @@ class Supervisor:
         self.status_period = status_period
         self.echo = echo
         self.procs: dict[str, subprocess.Popen] = {}
+        self.monitor = monitor              # called as monitor(supervisor, sim_time) periodically
+        self.monitor_period = monitor_period
         self._stop = threading.Event()
 
     # ---- children ----------------------------------------------------------------
@@ -151,10 +156,16 @@ class Supervisor:
         def on_diag(data):
             msg = decode("diagnostics", data)
             for st in msg.status:
+                values = {kv.key: kv.value for kv in st.values}
+                self.run_info.node_status[st.name] = values
                 if st.hardware_id != "rotor_diagnosis":
                     continue
                 key = st.name
-                values = {kv.key: kv.value for kv in st.values}
+                if "latency_ms" in values:
+                    try:
+                        self.run_info.diagnosis_latency_ms.append(float(values["latency_ms"]))
+                    except ValueError:
+                        pass
                 level = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}.get(
                     int.from_bytes(bytes(st.level), "little") if isinstance(st.level, (bytes, bytearray))
                     else int(st.level), "?")
@@ -178,7 +189,7 @@ class Supervisor:
         previous = signal.signal(signal.SIGINT, lambda *_: self._stop.set())
         signal.signal(signal.SIGTERM, lambda *_: self._stop.set())
         pending = list(self.sc.events)
-        last_status = 0.0
+        last_status = last_monitor = 0.0
         try:
             self._start_children()
             self.echo(f"rig: scenario '{self.sc.name}' ({self.sc.duration:g} s): "
@@ -196,6 +207,9 @@ class Supervisor:
                 if state["t"] >= self.sc.duration:
                     break
                 now = time.monotonic()
+                if self.monitor and now - last_monitor >= self.monitor_period:
+                    last_monitor = now
+                    self.monitor(self, state["t"])
                 if now - last_status >= self.status_period and state["t"] > 0:
                     last_status = now
                     self.echo(self._status_line(state))

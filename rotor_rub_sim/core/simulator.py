@@ -28,6 +28,7 @@ DEFAULT_MAX_STEP = 1.0e-4      # s; contact episodes last ~1-5 ms at 200-800 rad
 DEFAULT_LEVELS = 12            # contact onset located to max_step / 2**12 (24 ns at 1e-4 s)
 RAMP_SEGMENT_DSPEED = 0.5      # rad/s: linear-part tables are rebuilt after this speed change
 RAMP_SEGMENT_MAX = 0.02        # s
+TABLE_CACHE_SIZE = 8           # propagation table sets kept (LRU)
 
 
 @dataclass
@@ -227,13 +228,15 @@ class Simulator:
         return self.sample_index / self.sample_rate
 
     def tables(self, speed: float, accel: float):
+        """Propagation tables at (speed, accel), from a small LRU cache (~0.6 MB a set:
+        ramps visit each speed once, steady runs and sweeps revisit a few)."""
         key = (round(speed, 9), round(accel, 9))
-        tab = self._tables.get(key)
+        tab = self._tables.pop(key, None)
         if tab is None:
-            if len(self._tables) > 64:
-                self._tables.clear()
             tab = build_tables(self.model, speed, accel, self.h, self.levels, self.input_dofs)
-            self._tables[key] = tab
+        self._tables[key] = tab          # most recently used last
+        while len(self._tables) > TABLE_CACHE_SIZE:
+            self._tables.pop(next(iter(self._tables)))
         return tab
 
     # ---- stepping --------------------------------------------------------------------
