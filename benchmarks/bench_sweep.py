@@ -142,8 +142,15 @@ def main() -> int:
     path.parent.mkdir(parents=True, exist_ok=True)
     old = json.loads(path.read_text()) if path.exists() else {}
     runs = old.get("runs", {}) if isinstance(old, dict) else {}
+    history = old.get("history", []) if isinstance(old, dict) else []
     runs[args.design] = out
-    path.write_text(json.dumps({"runs": runs}, indent=1, ensure_ascii=False))
+    # the machine is shared: keep every run's wall time next to the load it ran under
+    history.append({"design": args.design, "when": time.strftime("%Y-%m-%dT%H:%M:%S"),
+                    "wall_s": round(wall, 1), "critical_path_cpu_s":
+                    round(cp["critical_path_cpu_s"], 1), "load_before": round(load0, 2),
+                    "load_after": round(os.getloadavg()[0], 2), "code": res.meta["code"]["git"]})
+    path.write_text(json.dumps({"runs": runs, "history": history}, indent=1,
+                               ensure_ascii=False))
     print(f"  -> {path}")
     return 0
 
