@@ -255,7 +255,7 @@ def impact_force_figure(runs: Sequence, point: int, *, title: str | None = None,
         ax = axes[k // ncols, k % ncols]
         w = _tail(res, revolutions)
         plot_force(ax, res.block.t[w], res.block.normal[w, point])
-        pk = float(res.block.normal[:, point].max()) if len(res.block.t) else 0.0
+        pk = max(0.0, float(res.block.normal[:, point].max())) if len(res.block.t) else 0.0
         ax.set_title(f"({chr(97 + k)}) Ω = {res.speed:g} rad/s, peak {pk:.0f} N", fontsize=9)
     for k in range(n, rows * ncols):
         axes[k // ncols, k % ncols].set_visible(False)
