@@ -100,12 +100,12 @@ def reproduce(out_dir: str | Path, params: Mapping | None = None, *, quick: bool
                                   cfg["panel_revolutions"]) for s in panel]
     timing["panel_runs_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    discs = result.discs
+    discs = result.discs if runs else []     # no panel speed inside a custom grid
     for k, disc in enumerate(discs):
         fig = plots.response_figure(runs, disc, title=f"Fig. {8 + k}: response of the {disc} "
                                                       f"disc (Table 1, run-up state)")
         figures[f"response_{disc}"] = plots.save(fig, out / f"response_{disc}.png").name
-    for j, disc in enumerate(result.meta["points"]):
+    for j, disc in enumerate(result.meta["points"] if runs else []):
         fig = plots.impact_force_figure(runs, j, title=f"Fig. {10 + j}: impact force at convex "
                                                        f"point {j + 1} ({disc} disc)")
         figures[f"impact_{disc}"] = plots.save(fig, out / f"impact_force_{disc}.png").name
