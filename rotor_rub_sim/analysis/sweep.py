@@ -70,11 +70,8 @@ from .spectrum import amplitude_spectrum, dominant_lines
 MODES = ("independent", "runup", "coastdown", "updown")
 SWEEP_FORMAT = 1
 
-# Simulator attributes that make up its dynamic state (everything advance() mutates).
-# test_sweep.py checks that restoring them into a fresh Simulator continues bit for bit.
-_STATE_ARRAYS = ("z", "f", "_fdot", "cstate", "_next_target", "_step_counter", "stats")
-_STATE_SCALARS = ("speed", "target_speed", "ramp_rate", "theta")
-_STATE_TUPLES = ("_seg",)      # the current speed segment (or None), kept as is
+# State keys that may hold None (the current speed segment): stored as JSON text per point.
+_STATE_TUPLES = ("_seg",)
 
 
 class SweepError(RuntimeError):
@@ -240,30 +237,13 @@ def parse_axis(text: str) -> Axis:
 
 # ---------------------------------------------------------------------------- one point
 def capture_state(sim: Simulator) -> dict:
-    """The simulator's dynamic state as JSON-able lists (exact float round trip)."""
-    st = {k: np.asarray(getattr(sim, k)).tolist() for k in _STATE_ARRAYS}
-    st.update({k: float(getattr(sim, k)) for k in _STATE_SCALARS})
-    st["sample_index"] = int(sim.sample_index)
-    for k in _STATE_TUPLES:
-        if hasattr(sim, k):
-            v = getattr(sim, k)
-            st[k] = None if v is None else [x if x is None or isinstance(x, int) else float(x)
-                                            for x in v]
-    return st
+    """The simulator's dynamic state as JSON-able values (see Simulator.capture_state)."""
+    return sim.capture_state()
 
 
 def restore_state(sim: Simulator, state: Mapping) -> None:
     """Put a :func:`capture_state` state into a Simulator of the same model."""
-    for k in _STATE_ARRAYS:
-        cur = getattr(sim, k)
-        new = np.asarray(state[k], dtype=cur.dtype).reshape(cur.shape)
-        cur[...] = new
-    for k in _STATE_SCALARS:
-        setattr(sim, k, float(state[k]))
-    sim.sample_index = int(state["sample_index"])
-    for k in _STATE_TUPLES:
-        if k in state:
-            setattr(sim, k, None if state[k] is None else tuple(state[k]))
+    sim.restore_state(dict(state))
 
 
 def _new_simulator(task: Mapping) -> Simulator:

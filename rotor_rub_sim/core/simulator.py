@@ -189,6 +189,31 @@ class Simulator:
         _forces(self.law, _outputs_forces, self.pt_int, self.pt_real, self.glob, self.cstate,
                 self.speed, self.f)
 
+    # Everything advance() mutates; capture/restore continue a run bit for bit (sweeps
+    # carry it from speed to speed and checkpoint it as JSON).
+    _STATE_ARRAYS = ("z", "f", "_fdot", "cstate", "_next_target", "_step_counter", "stats")
+    _STATE_SCALARS = ("speed", "target_speed", "ramp_rate", "theta")
+
+    def capture_state(self) -> dict:
+        """The dynamic state as JSON-able values (exact float round trip)."""
+        st = {k: np.asarray(getattr(self, k)).tolist() for k in self._STATE_ARRAYS}
+        st.update({k: float(getattr(self, k)) for k in self._STATE_SCALARS})
+        st["sample_index"] = int(self.sample_index)
+        st["_seg"] = None if self._seg is None else [
+            x if x is None or isinstance(x, int) else float(x) for x in self._seg]
+        return st
+
+    def restore_state(self, state: dict) -> None:
+        """Continue from a :meth:`capture_state` state (same model and sample rate)."""
+        for k in self._STATE_ARRAYS:
+            cur = getattr(self, k)
+            cur[...] = np.asarray(state[k], dtype=cur.dtype).reshape(cur.shape)
+        for k in self._STATE_SCALARS:
+            setattr(self, k, float(state[k]))
+        self.sample_index = int(state["sample_index"])
+        seg = state.get("_seg")
+        self._seg = None if seg is None else tuple(seg)
+
     def energy(self) -> float:
         """Mechanical energy (J): kinetic + strain + Hertz potential 2/5 k_h delta^2.5.
 
