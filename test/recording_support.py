@@ -87,7 +87,11 @@ class NodeProcess:
 
 
 class RosSession:
-    """An rclpy Context of its own on the test domain, one node, an executor thread."""
+    """An rclpy Context of its own on the test domain and one node.
+
+    Publishing needs no executor; subscribers call :meth:`spin_in_background` once
+    their subscriptions exist (no entities are created while the executor waits).
+    """
 
     def __init__(self, name: str):
         import rclpy
@@ -99,6 +103,9 @@ class RosSession:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._stop = threading.Event()
+        self._thread = None
+
+    def spin_in_background(self) -> None:
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
@@ -108,8 +115,9 @@ class RosSession:
 
     def close(self) -> None:
         self._stop.set()
-        self._thread.join(timeout=2.0)
-        self.executor.shutdown()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+        self.executor.shutdown(timeout_sec=2.0)
         self.node.destroy_node()
         self.rclpy.try_shutdown(context=self.context)
 

@@ -111,3 +111,50 @@ def test_load_bag_gives_back_the_blocks(tmp_path):
     np.testing.assert_array_equal(run.contact, ref.contact)
     np.testing.assert_allclose(run.keyphasor, ref.keyphasor, atol=1e-9)
     assert run.sample_rate == pytest.approx(FS) and run.gaps == []
+
+
+def _walk_layout(node):
+    """Every message path string of a Foxglove layout config."""
+    if isinstance(node, dict):
+        for key, value in node.items():
+            if key in ("value", "topicPath", "topicToRender") and isinstance(value, str):
+                yield value
+            else:
+                yield from _walk_layout(value)
+    elif isinstance(node, list):
+        for item in node:
+            yield from _walk_layout(item)
+
+
+def test_foxglove_layout_paths_name_contract_fields():
+    """msg_configs/foxglove_layout.json: every panel in the mosaic is configured, and every
+    message path is a contract topic plus fields that exist in its message type."""
+    import re
+
+    from rotor_rub_sim.contract import load_contract
+    from rotor_rub_sim.io.messages import typestore
+    doc = json.loads((REFERENCE.parents[1] / "msg_configs" / "foxglove_layout.json").read_text())
+    panels = set()
+
+    def leaves(n):
+        if isinstance(n, str):
+            panels.add(n)
+        else:
+            leaves(n["first"])
+            leaves(n["second"])
+    leaves(doc["layout"])
+    assert panels == set(doc["configById"])
+    contract, fielddefs = load_contract(), typestore().fielddefs
+    paths = list(_walk_layout(doc["configById"]))
+    assert len(paths) >= 10
+    for p in paths:
+        topic, _, rest = p.partition(".")
+        msgtype = contract.by_name(topic).type
+        for part in [f for f in rest.split(".") if f]:
+            name = re.sub(r"\[\d*:?\d*\]$", "", part)
+            fields = dict(fielddefs[msgtype][1])
+            assert name in fields, (p, name)
+            kind, sub = fields[name]
+            if kind.name in ("SEQUENCE", "ARRAY"):
+                (kind, sub), _ = sub
+            msgtype = sub if kind.name == "NAME" else None

@@ -4,6 +4,7 @@ direct recording == live recording of the same blocks (and of rotor_sim)."""
 
 import collections
 import json
+import re
 import signal
 import subprocess
 import sys
@@ -290,14 +291,18 @@ def test_recording_rotor_sim_equals_direct_simulation(tmp_path):
     core gives for the same sample range (the node's block lengths follow its pacing,
     so blocks are compared sample by sample, not message by message)."""
     bag = tmp_path / "sim"
-    rec = NodeProcess("recorder_node", output=str(bag), status_period=0.0,
+    rec = NodeProcess("recorder_node", output=str(bag), status_period=0.25,
                       topics=["probes", "contact_forces", "keyphasor", "clock"])
     sim = None
     try:
         rec.wait_for("recording")
         sim = NodeProcess("sim_node", speed=550.0, rate_factor=1.0)
         sim.wait_for("simulating")
-        time.sleep(2.0)
+        deadline = time.monotonic() + 20  # discovery can take seconds on a loaded machine
+        while not any(int(n) > 0 for n in re.findall(r"\]: (\d+) messages", rec.output)):
+            assert time.monotonic() < deadline, rec.output + sim.output
+            time.sleep(0.1)
+        time.sleep(1.5)
         sim.signal(signal.SIGINT)
         time.sleep(0.3)
         assert rec.signal(signal.SIGINT) == 0, rec.output
@@ -306,7 +311,7 @@ def test_recording_rotor_sim_equals_direct_simulation(tmp_path):
         if sim is not None:
             sim.kill()
     probes = [m.decode_block("probes", x.data) for x in read_bag(bag, topics=["probes"])]
-    assert probes, rec.output
+    assert probes, rec.output + (sim.output if sim else "")
     t = np.concatenate([c["t"] for _, c in probes])
     k = np.rint(t * FS).astype(np.int64)
     assert np.all(np.diff(k) == 1)  # no gap, no overlap
@@ -325,3 +330,18 @@ def test_recording_rotor_sim_equals_direct_simulation(tmp_path):
     want = [int(round(v * 1e9)) for v in ref.keyphasor]
     assert len(keys) == len(want) > 0
     np.testing.assert_allclose(keys, want, rtol=0, atol=2)
+
+
+def test_stamp_source_receive_uses_wall_clock(tmp_path):
+    """stamp_source:=receive stores the wall-clock receive time (as ros2 bag record does);
+    the bytes are unchanged."""
+    blocks, disc_z = simulated_blocks(550.0, n_blocks=20)
+    before = time.time_ns()
+    bag, sent, rc, out = _record(tmp_path, frame_messages(blocks, disc_z), stamp_source="receive")
+    after = time.time_ns()
+    assert rc == 0, out
+    got = list(read_bag(bag))
+    assert sorted(x.data for x in got) == sorted(s[2] for s in sent)
+    assert all(before < x.stamp_ns < after for x in got)
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["custom_data"]["rotor_rub_sim.stamps"] == "receive"

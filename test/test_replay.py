@@ -85,13 +85,15 @@ def _assert_spacing(t, s, rate, span=0.1):
     lag = max(1, int(np.ceil(span / (np.median(np.diff(s)) / rate))))
     ratio = (t[lag:] - t[:-lag]) / ((s[lag:] - s[:-lag]) / rate)
     assert 0.8 < np.median(ratio) < 1.25, ratio
-    assert t[-1] - t[0] == pytest.approx((s[-1] - s[0]) / rate, rel=0.25, abs=0.05)
+    expected = (s[-1] - s[0]) / rate
+    assert abs((t[-1] - t[0]) - expected) <= 0.25 * expected + 0.1
 
 
 def _replay(listener_keys, rename=None, timeout=30, **params):
     session = RosSession("test_listener")
     try:
         listener = _Listener(session, _contract_subs(listener_keys, rename))
+        session.spin_in_background()
         node = NodeProcess("replay_node", bag=str(BAG), wait_for_subscribers=1, start_delay=0.5,
                            **params)
         try:

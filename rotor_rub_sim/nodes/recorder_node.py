@@ -35,7 +35,8 @@ Parameters (all read once at start-up):
     queue_depth (int): minimum subscription history depth (1000).
     flush_period (float): s of wall time between chunk flushes (1.0; 0 = only full chunks).
     status_period (float): s between progress log lines (10.0; 0 = off).
-    executor (str): ``events`` (rclpy.experimental.EventsExecutor) | ``single``.
+    executor (str): ``events`` (rclpy.experimental.EventsExecutor) | ``single``
+        (``stamp_source:=receive`` always uses ``single``).
 """
 from __future__ import annotations
 
@@ -96,7 +97,9 @@ class RecorderNode(Node):
             keys = list(contract.record_default)
         self.topics = [contract[k] for k in keys]
         self.stamp_source = p["stamp_source"]
-        self.executor_kind = p["executor"]
+        # the EventsExecutor of rclpy 7.1 fails on (message, info) callbacks, which the
+        # receive-time mode needs for the middleware's receive timestamp
+        self.executor_kind = "single" if self.stamp_source == "receive" else p["executor"]
         self.path = default_bag_path(p["output_root"]) if not p["output"] else p["output"]
         started = datetime.now(timezone.utc)
         self.writer = BagWriter(
