@@ -238,13 +238,13 @@ def cmd_record_run(args) -> int:
     """Simulate block by block like the node and write the blocks straight to a bag."""
     from .io.direct import SpeedProfile, record_run
     p = _load(args)
+    if not args.ramp and args.speed is None:
+        raise ParamError("--speed/--ramp", None, "give --speed RAD_S or --ramp FROM:TO:RATE")
     try:
         if args.ramp:
             profile = SpeedProfile.parse_ramp(args.ramp, hold=args.hold)
-        elif args.speed is not None:
-            profile = SpeedProfile.constant(args.speed, args.duration)
         else:
-            raise ParamError("--speed/--ramp", None, "give --speed RAD_S or --ramp FROM:TO:RATE")
+            profile = SpeedProfile.constant(args.speed, args.duration)
     except ValueError as exc:
         raise ParamError("--ramp" if args.ramp else "--speed", args.ramp or args.speed,
                          str(exc)) from None

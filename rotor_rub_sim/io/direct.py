@@ -263,7 +263,8 @@ class SpeedProfile:
         for name in ("start", "end"):
             v = getattr(self, name)
             if not (v > 0 and math.isfinite(v)):
-                raise ValueError(f"ramp {name} speed = {v!r}: must be > 0 rad/s")
+                what = f"ramp {name} speed" if self.start != self.end else "speed"
+                raise ValueError(f"{what} = {v!r}: must be > 0 rad/s")
         if self.start != self.end and not (self.rate > 0 and math.isfinite(self.rate)):
             raise ValueError(f"ramp rate = {self.rate!r}: must be > 0 rad/s^2")
         if self.hold < 0:
