@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from rotor_rub_sim.cli import main
+from rotor_rub_sim.core.params import data_path
 
 
 def run(capsys, *argv):
@@ -17,7 +18,8 @@ def run(capsys, *argv):
 
 def test_modes_json_contract(capsys):
     """modes --json: speeds and per-speed lists of {frequency, whirl, damping_ratio}."""
-    rc, out, _ = run(capsys, "modes", "--speeds", "0,250,500", "--json")
+    rc, out, _ = run(capsys, "modes", "--params", str(data_path("table1.yaml")), "--speeds",
+                     "0,250,500", "--json")
     assert rc == 0
     d = json.loads(out)
     assert d["speeds"] == [0.0, 250.0, 500.0]

@@ -9,7 +9,7 @@ import pytest
 
 from rotor_rub_sim.core.fe import RotorModel
 from rotor_rub_sim.core.frequency import steady_state
-from rotor_rub_sim.core.params import apply_overrides, default_params
+from rotor_rub_sim.core.params import apply_overrides, table1_params
 from rotor_rub_sim.core.reference import reference_simulate
 from rotor_rub_sim.core.simulator import Simulator, concat_blocks, simulate
 
@@ -19,7 +19,7 @@ NO_CONTACT = {"contact.convex_points.0.enabled": False, "contact.convex_points.1
 @pytest.mark.parametrize("speed", [250.0, 431.1, 700.0])
 def test_contact_off_equals_frequency_domain(speed):
     """Frequency-domain steady state, to 0.1 % of the orbit amplitude (start from rest)."""
-    p = apply_overrides(default_params(), NO_CONTACT)
+    p = apply_overrides(table1_params(), NO_CONTACT)
     res = simulate(p, speed, settle_revolutions=250, revolutions=5, record="all",
                    initial="rest")
     u_ref, v_ref = steady_state(res.model, speed, res.block.t)
@@ -32,7 +32,7 @@ def test_contact_off_equals_frequency_domain(speed):
 @pytest.fixture(scope="module")
 def radau_cases():
     """Radau rtol 1e-10 references: 250 rad/s (compressor rubs), 550 rad/s (both rub)."""
-    p = default_params()
+    p = table1_params()
     out = {}
     for speed in (250.0, 550.0):
         ref = reference_simulate(p, speed, revolutions=8)
@@ -91,7 +91,7 @@ def test_contact_onsets_located_like_radau(radau_cases):
 
 
 def _conservative():
-    return apply_overrides(default_params(), {
+    return apply_overrides(table1_params(), {
         "supports.0.damping": 0.0, "supports.1.damping": 0.0, "contact.friction": 0.0,
         "contact.restitution": 1.0, "discs.compressor.eccentricity": 0.0,
         "discs.turbine.eccentricity": 0.0})
@@ -125,7 +125,7 @@ def test_energy_conserved_through_impacts():
 @pytest.mark.parametrize("eps", [1, 4, 8])
 def test_stable_under_mesh_refinement(eps):
     """3, 12 and 24 elements, same step (1e-4 s): bounded, and close to the 24-element answer."""
-    p = default_params()
+    p = table1_params()
     res = simulate(p, 250.0, settle_revolutions=60, revolutions=10, elements_per_segment=eps)
     y, _ = res.poincare("compressor")
     peak = res.contact_summary()[0]["peak_force"]
@@ -141,7 +141,7 @@ def test_stable_under_mesh_refinement(eps):
 def test_explicit_rk4_is_unstable_at_the_same_step():
     """Why the exponential integrator: plain RK4 at h = 1e-4 s diverges on the 3-element
     model (highest mode ~44 000 rad/s, RK4 limit |lambda h| < 2.8)."""
-    model = RotorModel.from_params(default_params())
+    model = RotorModel.from_params(table1_params())
     A = model.state_matrix(200.0)
     rng = np.random.default_rng(0)
     z = rng.normal(size=A.shape[0]) * 1e-9
@@ -159,7 +159,7 @@ def test_explicit_rk4_is_unstable_at_the_same_step():
 def test_block_partition_does_not_change_results(ramp):
     """Advancing in random block sizes equals one long advance bit for bit, at constant
     speed and during a ramp (the node and direct recording rely on it)."""
-    p = default_params()
+    p = table1_params()
     a = Simulator(p, 550.0)
     b = Simulator(p, 550.0)
     if ramp:
@@ -180,14 +180,14 @@ def test_block_partition_does_not_change_results(ramp):
 
 def test_sample_grid_exact():
     """Sample k is at k / sample_rate; blocks join with no gap or overlap."""
-    sim = Simulator(default_params(), 400.0, sample_rate=7000.0)
+    sim = Simulator(table1_params(), 400.0, sample_rate=7000.0)
     t = np.concatenate([sim.advance(k).t for k in (1, 333, 2, 700)])
     assert np.array_equal(t, np.arange(1, 1037) / 7000.0)
 
 
 def test_poincare_at_exact_shaft_phase():
     """Sections at theta = phase + 2 pi k: times equal (phase + 2 pi k) / Omega."""
-    sim = Simulator(default_params(), 470.0, poincare_phase=1.0)
+    sim = Simulator(table1_params(), 470.0, poincare_phase=1.0)
     blk = sim.advance(5000)
     k = np.arange(1, len(blk.poincare_t) + 1) - (0 if 1.0 > 0 else 1)
     expect = (1.0 + 2 * np.pi * (k - 1)) / 470.0
@@ -200,7 +200,7 @@ def test_contact_laws_selectable_and_distinct():
     peaks = {}
     for law in ("lankarani_nikravesh", "lankarani_nikravesh_printed", "hunt_crossley",
                 "flores", "piecewise_linear"):
-        p = apply_overrides(default_params(), {"contact.law": law})
+        p = apply_overrides(table1_params(), {"contact.law": law})
         res = simulate(p, 250.0, settle_revolutions=40, revolutions=5)
         peaks[law] = res.contact_summary()[0]["peak_force"]
         assert peaks[law] > 0
@@ -211,7 +211,7 @@ def test_contact_laws_selectable_and_distinct():
 
 def test_disabled_point_never_touches():
     """Fault injection: a disabled convex point gives no force and no contact."""
-    p = apply_overrides(default_params(), {"contact.convex_points.0.enabled": False})
+    p = apply_overrides(table1_params(), {"contact.convex_points.0.enabled": False})
     res = simulate(p, 250.0, settle_revolutions=20, revolutions=5)
     assert res.block.normal[:, 0].max() == 0 and not res.block.contact[:, 0].any()
 
@@ -219,7 +219,7 @@ def test_disabled_point_never_touches():
 def test_speed_ramp_tracks_quasi_static_response():
     """Slow run-up without contact: orbit amplitude follows the frequency-domain amplitude
     at the instantaneous speed (2 %), and theta is the integral of the speed."""
-    p = apply_overrides(default_params(), NO_CONTACT)
+    p = apply_overrides(table1_params(), NO_CONTACT)
     sim = Simulator(p, 300.0)
     sim.set_speed(320.0, ramp_rate=10.0)
     blk = concat_blocks([sim.advance(1000) for _ in range(20)])

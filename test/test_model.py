@@ -5,7 +5,7 @@ import pytest
 from rotor_rub_sim.core.fe import RotorModel, shaft_element
 from rotor_rub_sim.core.frequency import steady_state, unbalance_response
 from rotor_rub_sim.core.modal import campbell, critical_speeds, modes
-from rotor_rub_sim.core.params import apply_overrides, default_params
+from rotor_rub_sim.core.params import apply_overrides, table1_params
 
 # ROSS 2.3.0 on the same rotor (shear off, rotary inertia and gyroscopics on), rad/s
 ROSS_0 = [409.9, 409.9, 539.0, 539.0, 1401.4, 1401.4]
@@ -15,7 +15,7 @@ ROSS_250 = [(396.7, "backward"), (422.4, "forward"), (528.0, "backward"),
 
 @pytest.fixture(scope="module")
 def model():
-    return RotorModel.from_params(default_params())
+    return RotorModel.from_params(table1_params())
 
 
 def test_matrices_symmetric_and_gyro_skew(model):
@@ -93,7 +93,7 @@ def test_frequency_response_solves_the_equation_of_motion(model):
 
 def test_mesh_refinement_converges(model):
     """First four modes converge with elements per segment (3, 12, 24 elements)."""
-    f = [np.array([m.frequency for m in modes(RotorModel.from_params(default_params(), n),
+    f = [np.array([m.frequency for m in modes(RotorModel.from_params(table1_params(), n),
                                               250.0, 6)]) for n in (1, 4, 8)]
     assert np.all(np.abs(f[1] - f[2]) <= np.abs(f[0] - f[2]) + 1e-9)
     assert np.allclose(f[1][:4], f[2][:4], rtol=1e-4)
@@ -101,7 +101,7 @@ def test_mesh_refinement_converges(model):
 
 def test_supports_set_the_first_mode():
     """Softer supports lower the first natural frequency."""
-    soft = apply_overrides(default_params(), {"supports.0.stiffness": 1.5e6,
+    soft = apply_overrides(table1_params(), {"supports.0.stiffness": 1.5e6,
                                               "supports.1.stiffness": 1.5e6})
     f_soft = modes(RotorModel.from_params(soft), 0.0, 1)[0].frequency
     assert f_soft < 409.9 * 0.8

@@ -3,7 +3,7 @@ import pytest
 import yaml
 
 from rotor_rub_sim.core.params import (ParamError, apply_overrides, default_params, flatten,
-                                       get_param, load_params)
+                                       get_param, load_params, table1_params)
 
 
 def _write(tmp_path, data):
@@ -12,9 +12,9 @@ def _write(tmp_path, data):
     return path
 
 
-def test_shipped_default_is_table1():
-    """The shipped default equals ../shared/spec/table1.yaml (copied into the package)."""
-    p = default_params()
+def test_table1_file_is_the_reconstruction():
+    """data/table1.yaml equals ../shared/spec/table1.yaml (copied into the package)."""
+    p = table1_params()
     assert p["shaft"]["youngs_modulus"] == 2.06e11
     assert p["contact"]["convex_points"][0]["clearance"] == 2.0e-5
     assert p["contact"]["law"] == "lankarani_nikravesh"
@@ -36,21 +36,21 @@ def test_shipped_default_is_table1():
 ])
 def test_bad_value_names_key_value_and_range(path, value, fragment):
     with pytest.raises(ParamError) as err:
-        apply_overrides(default_params(), {path: value})
+        apply_overrides(table1_params(), {path: value})
     assert err.value.key == path
     assert fragment in str(err.value)
     assert path in str(err.value) and "\n" not in str(err.value)
 
 
 def test_missing_key_is_named(tmp_path):
-    p = default_params()
+    p = table1_params()
     del p["discs"]["turbine"]["polar_inertia"]
     with pytest.raises(ParamError, match=r"discs\.turbine\.polar_inertia: missing"):
         load_params(_write(tmp_path, p))
 
 
 def test_wrong_type_list(tmp_path):
-    p = default_params()
+    p = table1_params()
     p["supports"] = [p["supports"][0]]
     with pytest.raises(ParamError, match="supports"):
         load_params(_write(tmp_path, p))
@@ -58,17 +58,23 @@ def test_wrong_type_list(tmp_path):
 
 def test_unknown_override_path_rejected():
     with pytest.raises(ParamError, match="unknown parameter path"):
-        apply_overrides(default_params(), {"contact.frcition": 0.2})
+        apply_overrides(table1_params(), {"contact.frcition": 0.2})
 
 
 def test_override_strings_and_lists():
-    p = apply_overrides(default_params(), ["contact.coating.youngs_modulus=1e11",
+    p = apply_overrides(table1_params(), ["contact.coating.youngs_modulus=1e11",
                                            "supports.1.damping=900"])
     assert get_param(p, "contact.coating.youngs_modulus") == 1e11
     assert get_param(p, "supports.1.damping") == 900.0
 
 
 def test_flatten_gives_dotted_leaves():
-    flat = flatten(default_params())
+    flat = flatten(table1_params())
     assert flat["contact.convex_points.0.curvature_radius"] == 1.27e-4
     assert flat["shaft.segment_lengths"] == [0.12, 0.40, 0.12]
+
+
+def test_default_params_validate():
+    """Whatever file is the package default loads and validates."""
+    p = default_params()
+    assert p["contact"]["law"] in ("lankarani_nikravesh", "lankarani_nikravesh_printed")

@@ -236,9 +236,22 @@ def load_params(path: str | Path) -> dict:
     return validate(data)
 
 
+DEFAULT_FILE = "table1.yaml"   # the package default (data/); the reconstruction of Table 1
+
+
+def data_path(name: str) -> Path:
+    """A parameter file shipped in the package's data/ folder."""
+    return Path(str(resources.files("rotor_rub_sim") / "data" / name))
+
+
 def default_params_path() -> Path:
     """The shipped default parameter file."""
-    return Path(str(resources.files("rotor_rub_sim") / "data" / "table1.yaml"))
+    return data_path(DEFAULT_FILE)
+
+
+def table1_params() -> dict:
+    """The reconstruction of the paper's Table 1 (``data/table1.yaml``), validated."""
+    return load_params(data_path("table1.yaml"))
 
 
 def default_params() -> dict:
