@@ -415,11 +415,15 @@ class SimNode(Node):
             return
         block = blocks[0] if len(blocks) == 1 else concat_blocks(blocks)
         for key, _, data in self._frames.messages(block):
+            if not self.context.ok():
+                return    # shutting down (SIGINT/SIGTERM arrived mid-tick): stop quietly
             self._pubs[key].publish(data)
         self._published += 1
 
     def _report(self) -> None:
         """The node's own status on /diagnostics (1 Hz)."""
+        if not self.context.ok():
+            return
         now, index = time.monotonic(), self._sim.sample_index
         wall0, index0, slow0, busy0 = self._window
         self._window = (now, index, self._pacer.slowdowns, self._busy_s)
