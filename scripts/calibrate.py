@@ -560,11 +560,13 @@ def _study_verdicts(main: dict, st: dict) -> list:
         t = st["dt2"]
         ag = _agreement(t, base)
         da = _amp(t, "c") / a0 - 1
-        ok = (ag >= 0.8) + (abs(da) < 0.2)
+        on = onset(t)
+        ok = (ag >= 0.8) + (abs(da) < 0.2) + (on is not None and on0 is not None
+                                              and abs(on - on0) <= 20)
         out.append({"claim": "10b", "paper": "δ_t2 = 0.03 mm: little change",
                     "ours": f"labels equal to ξ=0 at {100 * ag:.0f} % of the speeds; compressor "
-                            f"max y {100 * da:+.0f} %",
-                    "verdict": "match" if ok == 2 else ("partial" if ok else "no")})
+                            f"max y {100 * da:+.0f} %; first non-1T {on} (ξ=0: {on0}) rad/s",
+                    "verdict": "match" if ok == 3 else ("partial" if ok else "no")})
     return out
 
 
@@ -694,7 +696,7 @@ def verify(p: dict, quick: bool, studies: bool = True, figures: bool = True,
         fig_dir.mkdir(parents=True, exist_ok=True)
         figs = {}
         fig = plots.bifurcation_figure(res, title="Calibrated set, ξ = 0: run-up and coast-down",
-                                       marker_size=1.5 if len(grid) > 60 else 6.0)
+                                       marker_size=4.0 if len(grid) > 60 else 8.0)
         figs["bifurcation_xi0"] = plots.save(fig, fig_dir / "calibration_bifurcation_xi0.png")
         if sres is not None:
             for i, (key, fig_no, title, _, _) in enumerate(STUDIES):
@@ -702,7 +704,7 @@ def verify(p: dict, quick: bool, studies: bool = True, figures: bool = True,
                     continue
                 fig = plots.bifurcation_figure(sres, i1=i, title=f"Calibrated set, {title} "
                                                f"(paper {fig_no}), run-up",
-                                               marker_size=2.0 if len(sgrid) > 60 else 6.0)
+                                               marker_size=5.0 if len(sgrid) > 60 else 8.0)
                 figs[f"bifurcation_{key}"] = plots.save(
                     fig, fig_dir / f"calibration_bifurcation_{key}.png")
         sp = res.speeds
@@ -768,6 +770,9 @@ def main(argv=None) -> int:
     if args.verify_only:
         p = load_params(args.output or CALIBRATED)
         search_info = None
+        prev = RESULTS / f"calibration_search{suffix}.json"
+        if prev.exists():   # keep the summary of the search that produced the yaml
+            search_info = json.loads(prev.read_text())
     else:
         cfg = ({"random": 4, "es_starts": 1, "seeds": 1, "es_evals": 4} if quick else
                {"random": 240, "es_starts": 2, "seeds": len(SEEDS), "es_evals": 100})
@@ -810,7 +815,7 @@ def main(argv=None) -> int:
         if not args.no_figures:
             from rotor_rub_sim.io import plots
             fig = plots.bifurcation_figure(ra, title="Alternative set P (Eq. 1 as printed), "
-                                           "ξ = 0, run-up", marker_size=2.0)
+                                           "ξ = 0, run-up", marker_size=5.0)
             plots.save(fig, fig_dir / "calibration_bifurcation_alt_printed.png")
         timing["alternative_s"] = time.perf_counter() - t0
     if not args.no_sensitivity and not quick:
