@@ -44,7 +44,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from rotor_rub_sim.analysis.sweep import Axis, SweepDefinition, parse_speeds, run_sweep  # noqa: E402
+from rotor_rub_sim.analysis.sweep import SweepDefinition, parse_speeds, run_sweep  # noqa: E402
 from rotor_rub_sim.core.fe import RotorModel  # noqa: E402
 from rotor_rub_sim.core.modal import critical_speeds  # noqa: E402
 from rotor_rub_sim.core.params import apply_overrides, default_params, load_params  # noqa: E402
