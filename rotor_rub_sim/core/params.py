@@ -236,7 +236,7 @@ def load_params(path: str | Path) -> dict:
     return validate(data)
 
 
-DEFAULT_FILE = "table1.yaml"   # the package default (data/); the reconstruction of Table 1
+DEFAULT_FILE = "calibrated.yaml"   # the package default (data/): table1 calibrated (docs/calibration.md)
 
 
 def data_path(name: str) -> Path:

@@ -1,6 +1,6 @@
 # Calibrated model parameters of the dual-disc rotor (issue 7), SI units.
-# Same schema as table1.yaml; NOT the package default (the lead engineer
-# switches the default after review).
+# Same schema as table1.yaml; the package default since the review of issue 7
+# (docs/calibration.md); the reconstruction table1.yaml is kept beside it.
 #
 # How it was obtained: scripts/calibrate.py (full, seed 7) moved the
 # unknowns of table1.yaml within plausible ranges (docs/calibration.md), kept

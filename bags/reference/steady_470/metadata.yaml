@@ -250,16 +250,16 @@ rosbag2_bagfile_information:
       0.0, "duration": 1.0}'
     rotor_rub_sim.settle_samples: '13400'
     rotor_rub_sim.params: '{"contact": {"coating": {"poisson_ratio": 0.3, "youngs_modulus":
-      70000000000.0}, "convex_points": [{"clearance": 2e-05, "curvature_radius": 0.000127,
+      57900000000.0}, "convex_points": [{"clearance": 2e-05, "curvature_radius": 0.000127,
       "disc": "compressor", "enabled": true}, {"clearance": 2e-05, "curvature_radius":
-      0.000127, "disc": "turbine", "enabled": true}], "friction": 0.1, "friction_regularisation":
+      0.000127, "disc": "turbine", "enabled": true}], "friction": 0.16, "friction_regularisation":
       1e-06, "impact_velocity_floor": 0.0001, "law": "lankarani_nikravesh", "linear_stiffness":
-      2000000.0, "restitution": 0.8}, "discs": {"compressor": {"diametral_inertia":
-      0.04, "eccentricity": 0.0001, "mass": 10.0, "polar_inertia": 0.08, "radius":
-      0.125}, "turbine": {"diametral_inertia": 0.02, "eccentricity": 0.0001, "mass":
-      8.0, "polar_inertia": 0.04, "radius": 0.1}}, "shaft": {"density": 7850.0, "inner_radius":
-      0.012, "outer_radius": 0.02, "segment_lengths": [0.12, 0.4, 0.12], "youngs_modulus":
-      206000000000.0}, "speed_range": [200.0, 800.0], "supports": [{"damping": 1500.0,
-      "stiffness": 5000000.0}, {"damping": 1500.0, "stiffness": 5000000.0}], "unbalance_phase_difference":
-      0.0}'
+      2000000.0, "restitution": 0.367}, "discs": {"compressor": {"diametral_inertia":
+      0.03856, "eccentricity": 2.81e-05, "mass": 9.64, "polar_inertia": 0.07712, "radius":
+      0.125}, "turbine": {"diametral_inertia": 0.0268, "eccentricity": 2.81e-05, "mass":
+      10.72, "polar_inertia": 0.0536, "radius": 0.1}}, "shaft": {"density": 7850.0,
+      "inner_radius": 0.01584, "outer_radius": 0.0264, "segment_lengths": [0.123,
+      0.4, 0.12], "youngs_modulus": 206000000000.0}, "speed_range": [200.0, 800.0],
+      "supports": [{"damping": 692.0, "stiffness": 639000.0}, {"damping": 688.0, "stiffness":
+      5320000.0}], "unbalance_phase_difference": 0.0}'
   ros_distro: jazzy
