@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Benchmark of the core integrator (issue 2 target: >= 100x real time).
 
-Real-time factor of the simulation on table1 at 550 rad/s, both contacts active,
+Real-time factor of the simulation on table1 (data/table1.yaml) at 550 rad/s, both contacts active,
 10 kHz output of the probe channels, pinned to one core; median over repeats.
 Also the accuracy of that run against the Radau reference (rtol 1e-10) and the
 cost of mesh refinement. Prints a table and writes benchmarks/results/core.json.
@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rotor_rub_sim.core.params import default_params
+from rotor_rub_sim.core.params import table1_params
 from rotor_rub_sim.core.reference import reference_simulate
 from rotor_rub_sim.core.simulator import Simulator, simulate
 
@@ -66,7 +66,7 @@ def main():
         pinned = True
     except (AttributeError, OSError):
         pinned = False
-    p = default_params()
+    p = table1_params()
     med, runs, both, stats = realtime_factor(p, args.speed, args.seconds, args.repeats)
     print(f"realtime factor at {args.speed:g} rad/s, 10 kHz output, both contacts={both}, "
           f"one core={pinned}: median {med:.1f}x (runs {', '.join(f'{r:.0f}' for r in runs)})")
