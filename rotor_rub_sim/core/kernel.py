@@ -58,7 +58,7 @@ def _forces(law, o, pt_int, pt_real, glob, cstate, speed_now, f_out):
         f_out[2 * j + 1] = -fn
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _outputs(z, pt_int, o):
     for j in range(pt_int.shape[0]):
         o[3 * j] = z[pt_int[j, 1]]
@@ -88,7 +88,7 @@ def _propagate(Phi, Gd, lv, z, f0, z1):
             z1[i] += acc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _substep(law, lv, z, f0, z1, f1, Phi, Gd, G1, pt_int, pt_real, glob, cstate,
              speed_end, work, stats, fdot, tau):
     """One ETD2 sub-step at level lv from (z, f0) to (z1, f1).
@@ -230,7 +230,7 @@ def _event_hint(z, z1, tau, pt_int, pt_real, cstate, flags):
     return best
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _events(z, z1, tau, pt_int, pt_real, cstate, flags):
     """flags[j] = 1 if contact j opens (free -> contact) or closes inside the sub-step."""
     found = False
