@@ -1,0 +1,280 @@
+"""``rotor_diagnosis``: live FFT / Poincaré fault diagnosis from the probe stream.
+
+A thin adapter over :class:`rotor_rub_sim.analysis.diagnosis.DiagnosisEngine`.
+Subscribes (raw CDR, contract QoS) to the probes, the keyphasor and the speed
+only -- never to the simulator's contact forces or wrenches -- and publishes at
+``publish_rate``:
+
+- ``/diagnostics``: one DiagnosticStatus per disc, hardware_id
+  ``rotor_diagnosis``, level OK / WARN / ERROR, the figures as key values
+  (keys in ``docs/diagnosis.md``);
+- the contract's ``spectrum_<disc>`` and ``poincare_<disc>`` PointCloud2 topics.
+
+Callbacks only queue the raw bytes; the queue is decoded and fed to the engine
+in batches (10 Hz timer, and before every publish). Pacing: results are due
+every ``1 / publish_rate`` s of steady (wall) time. The first probe block or
+keyphasor mark to arrive after the due time has the node drain the queue, the
+engine evaluate the window and the node publish at once, so a result is never
+older than one block plus the computation; the timer publishes anyway if
+nothing arrived for half a period. Every status carries ``trigger`` (``data``
+or ``timer``), ``new_data`` (the window changed since the last publish) and
+``latency_ms``: publish time minus the arrival of the newest probe block in the
+analysed data.
+"""
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")   # see docs/diagnosis.md "Performance"
+
+import math  # noqa: E402
+from collections import deque  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+
+import rclpy  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, \
+    SetParametersResult  # noqa: E402
+from rclpy.clock import Clock, ClockType  # noqa: E402
+from rclpy.executors import ExternalShutdownException  # noqa: E402
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from sensor_msgs.msg import JointState, PointCloud2, TimeReference  # noqa: E402
+
+from ..analysis.diagnosis import DISCS, DiagnosisConfig, DiagnosisEngine  # noqa: E402
+from ..contract import load_contract, qos_profile  # noqa: E402
+from ..io import messages as msgs  # noqa: E402
+
+NODE_NAME = "rotor_diagnosis"
+HARDWARE_ID = "rotor_diagnosis"
+_D = DiagnosisConfig()
+SPEED_HOLD_S = 2.0     # keep the speed subscription this long after (re)subscribing
+TIMER_S = 0.1          # housekeeping timer: drain the inbox, publish if nothing arrived
+
+
+def _no_events() -> PublisherEventCallbacks:
+    """No QoS-event handlers (rclpy's default incompatible-QoS / -type warnings): each one
+    is polled in every executor wait, ~250 per second here, for ~2 % of a core. An input
+    that never arrives still shows as a WARN status ("no data", "stale")."""
+    return PublisherEventCallbacks(use_default_callbacks=False)
+
+
+#: name: (default, unit, description, (lo, hi)); every DiagnosisConfig field plus pacing
+PARAMETERS = {
+    "window_revolutions": (_D.window_revolutions, "rev", "revolutions in the sliding analysis "
+                           "window", (4, 10_000)),
+    "min_revolutions": (_D.min_revolutions, "rev", "fewest revolutions analysed while the "
+                        "window fills", (2, 10_000)),
+    "publish_rate": (2.0, "Hz", "results per second (steady clock)", (0.01, 100.0)),
+    "noise_floor": (_D.noise_floor, "m", "probe noise RMS: significance of spectral figures "
+                    "and the classifier's abs_tol", (0.0, 1e-3)),
+    "harmonic_threshold": (_D.harmonic_threshold, "1", "rub evidence: sqrt(2X^2+3X^2)/1X of "
+                           "a disc's y probe (and backward 2X/3X over forward 1X) above this",
+                           (1e-6, 10.0)),
+    "subharmonic_threshold": (_D.subharmonic_threshold, "1", "rub evidence: "
+                              "sqrt(1/2X^2+1/3X^2)/1X above this", (1e-6, 10.0)),
+    "dc_shift_threshold": (_D.dc_shift_threshold, "1", "rub evidence and location: mean y "
+                           "below the static position by more than this fraction of 1X",
+                           (1e-6, 10.0)),
+    "speed_tolerance": (_D.speed_tolerance, "1", "relative speed change that restarts the "
+                        "window", (1e-6, 0.5)),
+    "max_displacement": (_D.max_displacement, "m", "|sample| above this is out of the probe "
+                         "range (invalid)", (1e-9, 1.0)),
+    "spectrum_max_order": (_D.spectrum_max_order, "1", "published spectra stop at this order",
+                           (1.0, 1000.0)),
+    "n_lines": (_D.n_lines, "", "non-synchronous lines reported per disc", (0, 50)),
+    "max_bad_run": (_D.max_bad_run, "samples", "longer runs of invalid samples restart the "
+                    "window; shorter ones are interpolated", (0, 10_000)),
+    "stale_timeout": (2.0, "s", "no probe data for this long (steady clock): WARN 'stale'",
+                      (0.01, 3600.0)),
+    "speed_topic": ("auto", "", "'auto': subscribe to the speed topic only while the keyphasor "
+                    "is missing (it is redundant otherwise); 'always'", ("auto", "always")),
+}
+
+
+def _descriptor(name: str) -> ParameterDescriptor:
+    default, unit, text, (lo, hi) = PARAMETERS[name]
+    if isinstance(default, str):
+        return ParameterDescriptor(description=text,
+                                   additional_constraints=f"one of {lo!r}, {hi!r}")
+    d = ParameterDescriptor(description=f"{text} [{unit}]" if unit else text,
+                            additional_constraints=f"in [{lo:g}, {hi:g}]")
+    if isinstance(default, int):
+        d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+    else:
+        d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi),
+                                                     step=0.0)]
+    return d
+
+
+class DiagnosisNode(Node):
+    """Probes, keyphasor, speed in; diagnostics, spectra, Poincaré points out."""
+
+    def __init__(self, **node_kwargs):
+        super().__init__(NODE_NAME, **node_kwargs)
+        for name, (default, *_rest) in PARAMETERS.items():
+            self.declare_parameter(name, default, _descriptor(name))
+        self._engine = DiagnosisEngine(self._config())
+        contract = load_contract()
+        self._pub_diag = self.create_publisher(DiagnosticArray, contract["diagnostics"].name,
+                                               qos_profile(contract["diagnostics"]),
+                                               event_callbacks=_no_events())
+        self._pub_spec = {d: self._publisher(contract[f"spectrum_{d}"]) for d in DISCS}
+        self._pub_pc = {d: self._publisher(contract[f"poincare_{d}"]) for d in DISCS}
+        self._contract = contract
+        self._inbox: deque = deque()          # (feed, raw bytes, arrival time), arrival order
+        self._subscribe("probes", PointCloud2, self._on_probes)
+        self._subscribe("keyphasor", TimeReference, self._on_keyphasor)
+        self._speed_sub = self._subscribe("speed", JointState, self._on_speed)
+        self._speed_since = time.monotonic()
+        self._period = 1.0 / self.get_parameter("publish_rate").value
+        self._next_due = time.monotonic() + self._period
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timer = self.create_timer(TIMER_S, self._on_timer, clock=self._steady)
+        self.add_on_set_parameters_callback(self._on_parameters)
+        self.published = 0
+        self.get_logger().info(f"diagnosing {', '.join(DISCS)} at {1 / self._period:g} Hz, "
+                               f"window {self._engine.config.window_revolutions} rev")
+
+    def _subscribe(self, key: str, msg_type, callback):
+        topic = self._contract[key]
+        return self.create_subscription(msg_type, topic.name, callback, qos_profile(topic),
+                                        raw=True, event_callbacks=SubscriptionEventCallbacks(
+                                            use_default_callbacks=False))   # see _no_events
+
+    def _publisher(self, topic):
+        return self.create_publisher(PointCloud2, topic.name, qos_profile(topic),
+                                     event_callbacks=_no_events())
+
+    def _config(self, overrides: dict | None = None) -> DiagnosisConfig:
+        values = {n: self.get_parameter(n).value for n in PARAMETERS}
+        values.update(overrides or {})
+        return DiagnosisConfig(**{k: v for k, v in values.items()
+                                  if k in DiagnosisConfig.__dataclass_fields__})
+
+    # ---- inputs: the callbacks only queue the raw bytes -----------------------------------
+    def _on_probes(self, data: bytes) -> None:
+        self._inbox.append((self._feed_probes, data, time.monotonic()))
+        self._maybe_publish()
+
+    def _on_keyphasor(self, data: bytes) -> None:
+        self._inbox.append((self._feed_keyphasor, data, 0.0))
+        self._maybe_publish()
+
+    def _on_speed(self, data: bytes) -> None:
+        self._inbox.append((self._feed_speed, data, 0.0))
+
+    def _drain(self) -> None:
+        """Decode the queued messages in arrival order and feed the engine. Done in a
+        batch (timer, before each publish) because a decode in every callback costs ~6x
+        more CPU than the same work in a loop on this kind of machine."""
+        while self._inbox:
+            feed, data, wall = self._inbox.popleft()
+            try:
+                feed(data, wall)
+            except Exception as exc:   # noqa: BLE001 -- counted by the engine, reported
+                self._engine.reject(f"undecodable message ({exc.__class__.__name__})")
+
+    def _feed_probes(self, data: bytes, wall: float) -> None:
+        _, columns = msgs.decode_block("probes", data)
+        self._engine.add_columns(columns, wall)
+
+    def _feed_keyphasor(self, data: bytes, _wall: float) -> None:
+        self._engine.add_keyphasor(msgs.time_to_ns(msgs.decode("keyphasor", data).time_ref)
+                                   * 1e-9)
+
+    def _feed_speed(self, data: bytes, _wall: float) -> None:
+        msg = msgs.decode("speed", data)
+        first = (lambda a: float(a[0]) if len(a) else math.nan)
+        self._engine.add_speed(msgs.time_to_ns(msg.header.stamp) * 1e-9, first(msg.velocity),
+                               first(msg.position), first(msg.effort))
+
+    def _on_timer(self) -> None:
+        self._drain()
+        now = time.monotonic()
+        if now >= self._next_due + self._period / 2:   # nothing arrived: publish
+            self._publish("timer")
+        self._manage_speed_subscription(now)
+
+    def _manage_speed_subscription(self, now: float) -> None:
+        """The speed topic is redundant while the keyphasor is present (the engine takes
+        the speed and its changes from the mark intervals), and its 100 messages/s cost
+        ~40 % of the node's receive CPU: unsubscribe then, resubscribe when the marks stop
+        (``speed_topic: always`` keeps it)."""
+        if self.get_parameter("speed_topic").value == "always":
+            active = False
+        else:
+            active = self._engine.keyphasor_active()
+        if active and self._speed_sub is not None and now - self._speed_since > SPEED_HOLD_S:
+            self.destroy_subscription(self._speed_sub)
+            self._speed_sub = None
+        elif not active and self._speed_sub is None:
+            self._speed_sub = self._subscribe("speed", JointState, self._on_speed)
+            self._speed_since = now
+
+    def _on_parameters(self, parameters) -> SetParametersResult:
+        overrides = {p.name: p.value for p in parameters}
+        if overrides.get("speed_topic", "auto") not in ("auto", "always"):
+            return SetParametersResult(successful=False, reason="speed_topic: auto or always")
+        if "publish_rate" in overrides:
+            self._period = 1.0 / float(overrides["publish_rate"])
+            self._next_due = time.monotonic() + self._period
+        self._engine.reconfigure(self._config(overrides))
+        return SetParametersResult(successful=True)
+
+    # ---- output -----------------------------------------------------------------------
+    def _maybe_publish(self) -> None:
+        if time.monotonic() >= self._next_due:
+            self._publish("data")
+
+    def _publish(self, trigger: str) -> None:
+        self._drain()
+        fresh = self._engine.has_new_input()
+        res = self._engine.result()
+        now = time.monotonic()
+        self._next_due = max(self._next_due + self._period, now + 0.5 * self._period)
+        stale = (res.last_block_wall is None
+                 or now - res.last_block_wall > self.get_parameter("stale_timeout").value)
+        latency = (now - res.last_block_wall) * 1e3 if res.last_block_wall is not None \
+            else math.nan
+        statuses = res.statuses(HARDWARE_ID)
+        for status in statuses:
+            status["values"]["latency_ms"] = f"{latency:.4g}"
+            status["values"]["stale"] = "true" if stale else "false"
+            status["values"]["new_data"] = "true" if fresh else "false"
+            status["values"]["trigger"] = trigger
+            status["values"]["speed_subscribed"] = "true" if self._speed_sub else "false"
+            if stale:
+                status["level"] = max(int(status["level"]), 1)
+                status["message"] += " [stale: no probe data]"
+        stamp = res.stamp_ns
+        self._pub_diag.publish(msgs.encode_diagnostics(stamp, statuses))
+        for disc, d in res.discs.items():
+            if d.analysed:
+                self._pub_spec[disc].publish(msgs.encode_block(f"spectrum_{disc}", stamp,
+                                                               d.spectrum))
+                self._pub_pc[disc].publish(msgs.encode_block(
+                    f"poincare_{disc}", stamp, {"t": d.poincare_t, "x": d.poincare_x,
+                                                "y": d.poincare_y}))
+        self.published += 1
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script ``rotor_diagnosis``: spin the node until Ctrl-C."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = DiagnosisNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
