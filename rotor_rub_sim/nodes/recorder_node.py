@@ -56,26 +56,10 @@ from rclpy.signals import SignalHandlerOptions
 
 from ..contract import load_contract, qos_profile
 from ..io.bag import COMPRESSIONS, DEFAULT_CHUNK_SIZE, BagWriter
+from .executors import EXECUTORS, make_executor
 from ..io.recording import STAMP_SOURCES, default_bag_path, header_stamp_ns, message_class
 
 NODE_NAME = "rotor_recorder"
-EXECUTORS = ("events", "single")
-
-
-def make_executor(kind: str):
-    """rclpy's EventsExecutor (C++ callback dispatch) or the SingleThreadedExecutor.
-
-    Measured with raw subscriptions at 8.9k messages/s: ~27 us of CPU per
-    message with the EventsExecutor, ~73 us with the SingleThreadedExecutor
-    (whose wait-set rebuild per spin dominates), see docs/recording.md.
-    """
-    if kind == "events":
-        try:
-            from rclpy.experimental import EventsExecutor
-            return EventsExecutor()
-        except ImportError:  # rclpy without the experimental executor
-            pass
-    return SingleThreadedExecutor()
 
 
 def _describe(text: str) -> ParameterDescriptor:
