@@ -20,7 +20,7 @@ Prints wall time, points/s, the realtime factor and the CPU time of the longest
 chain (the wall time on an idle machine: this one is shared, so the wall time
 depends on the load, which is recorded); writes benchmarks/results/sweep.json
 (one entry per design) and the bifurcation diagram to
-docs/figures/bifurcation_table1.png (updown).
+docs/figures/bifurcation_default.png (updown; the package default rotor).
 
     .venv/bin/python benchmarks/bench_sweep.py [--design updown|chunks] [--workers 2]
 """
@@ -81,12 +81,12 @@ def main() -> int:
     ap.add_argument("--revolutions", type=float, default=300)
     ap.add_argument("--scheduler", help="Dask scheduler address instead of the process pool")
     ap.add_argument("--keep", help="also keep the sweep .npz here")
-    ap.add_argument("--figure", help="bifurcation PNG (default docs/figures/bifurcation_table1"
+    ap.add_argument("--figure", help="bifurcation PNG (default docs/figures/bifurcation_default"
                                      ".png; benchmarks/results/..._chunks.png for chunks)")
     ap.add_argument("--results", default=str(ROOT / "benchmarks" / "results" / "sweep.json"))
     args = ap.parse_args()
     if args.figure is None:
-        args.figure = str(ROOT / "docs/figures/bifurcation_table1.png" if args.design == "updown"
+        args.figure = str(ROOT / "docs/figures/bifurcation_default.png" if args.design == "updown"
                           else ROOT / "benchmarks/results/bifurcation_table1_chunks.png")
     mode, chunks = ("updown", 1) if args.design == "updown" else ("runup", args.workers)
     d = SweepDefinition(speeds=tuple(parse_speeds(args.speeds)), mode=mode, chunks=chunks,
