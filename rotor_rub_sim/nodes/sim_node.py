@@ -32,6 +32,7 @@ from __future__ import annotations
 import fnmatch
 import math
 import sys
+import threading
 import time
 from dataclasses import dataclass
 
@@ -323,8 +324,15 @@ class SimNode(Node):
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._tick_timer = self.create_timer(period, self._tick, clock=steady)
-        self._diag_timer = self.create_timer(DIAGNOSTICS_PERIOD_S, self._report, clock=steady)
+        # Pacing runs in a thread of its own that sleeps between blocks: an rclpy timer at
+        # 100 Hz costs 8-12 % of a core in executor wake-ups alone. The executor keeps the
+        # parameter services and the 1 Hz status; the lock keeps updates out of a tick.
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._diag_timer = self.create_timer(DIAGNOSTICS_PERIOD_S, self._locked(self._report),
+                                             clock=steady)
+        self._pacing = threading.Thread(target=self._pace, name="rotor_sim_pacing", daemon=True)
+        self._pacing.start()
         self.get_logger().info(
             f"simulating at {self._sample_rate:g} Hz, {values['publish_rate']:g} Hz blocks, "
             f"rate_factor {values['rate_factor']:g}, speed {values['speed']:g} rad/s")
@@ -354,7 +362,37 @@ class SimNode(Node):
                 return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
+    def _locked(self, fn):
+        def run(*args):
+            with self._lock:
+                return fn(*args)
+        return run
+
+    def _pace(self) -> None:
+        """Tick every publish period (steady clock) until the node is destroyed."""
+        next_t = time.monotonic()
+        while not self._stop.is_set() and self.context.ok():
+            with self._lock:
+                self._tick()
+            next_t += self._period
+            delay = next_t - time.monotonic()
+            if delay < -self._period:
+                next_t = time.monotonic()   # far behind: the pacer slows simulated time
+                delay = 0.0
+            if delay > 0:
+                self._stop.wait(delay)
+
+    def destroy_node(self) -> None:
+        self._stop.set()
+        if self._pacing.is_alive() and self._pacing is not threading.current_thread():
+            self._pacing.join(timeout=2.0)
+        super().destroy_node()
+
     def _apply_parameters(self, parameters: list[Parameter]) -> None:
+        with self._lock:
+            self._apply_parameters_unlocked(parameters)
+
+    def _apply_parameters_unlocked(self, parameters: list[Parameter]) -> None:
         overrides = self._model_overrides(parameters)
         if overrides:
             self._sim.update_params(overrides)
