@@ -37,13 +37,13 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, \
     SetParametersResult  # noqa: E402
 from rclpy.clock import Clock, ClockType  # noqa: E402
-from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState, PointCloud2, TimeReference  # noqa: E402
 
 from ..analysis.diagnosis import DISCS, DiagnosisConfig, DiagnosisEngine  # noqa: E402
 from ..contract import load_contract, qos_profile  # noqa: E402
+from .executors import spin_node  # noqa: E402
 from ..io import messages as msgs  # noqa: E402
 
 NODE_NAME = "rotor_diagnosis"
@@ -262,18 +262,7 @@ class DiagnosisNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Console script ``rotor_diagnosis``: spin the node until Ctrl-C."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = DiagnosisNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(DiagnosisNode, args)
 
 
 if __name__ == "__main__":

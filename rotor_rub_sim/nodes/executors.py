@@ -21,3 +21,29 @@ def make_executor(kind: str = "events"):
         except ImportError:  # rclpy without the experimental executor
             pass
     return SingleThreadedExecutor()
+
+
+def spin_node(make_node, args=None, bad_input=(), on_bad_input=None) -> int:
+    """The body of a node's ``main()``: init, build, spin until Ctrl-C / shutdown, clean up.
+
+    ``bad_input``: exception types raised by ``make_node`` for bad parameters; they are
+    reported through ``on_bad_input(exc)`` and give exit code 2.
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = make_node()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except tuple(bad_input) as exc:
+        if on_bad_input:
+            on_bad_input(exc)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

@@ -41,7 +41,6 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 SetParametersResult)
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
 from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -54,6 +53,7 @@ from ..io import messages as msgs
 from ..io.direct import disc_positions
 from ..io.frames import FrameBuilder, ProbeNoise, sample_stamp_ns
 from ..io.recording import message_class
+from .executors import spin_node
 
 NODE_NAME = "rotor_sim"
 HARDWARE_ID = "rotor_sim"
@@ -63,7 +63,6 @@ SIM_TOPICS = ("probes", "contact_forces", "keyphasor", "speed", "orbit_compresso
 LAG_LIMIT_S = 0.25          # wall seconds behind schedule before simulated time is slowed
 BUDGET_FRACTION = 0.8       # share of a publish period a paced tick may spend simulating
 DIAGNOSTICS_PERIOD_S = 1.0
-EXIT_BAD_INPUT = 2          # as the CLI: a bad parameter exits 2 with one line
 
 # ---------------------------------------------------------------------------- names
 
@@ -505,22 +504,10 @@ class SimNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Console script ``rotor_sim``: spin the node until Ctrl-C."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SimNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ParamError, InvalidParameterValueException, InvalidParameterTypeException) as exc:
-        get_logger(NODE_NAME).fatal(f"bad parameter: {exc}")
-        return EXIT_BAD_INPUT
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    """Console script ``rotor_sim``: spin the node until Ctrl-C (exit 2 on a bad parameter)."""
+    return spin_node(SimNode, args,
+                     (ParamError, InvalidParameterValueException, InvalidParameterTypeException),
+                     lambda exc: get_logger(NODE_NAME).fatal(f"bad parameter: {exc}"))
 
 
 if __name__ == "__main__":
