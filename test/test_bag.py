@@ -306,6 +306,35 @@ def test_close_from_signal_handler_inside_write(tmp_path):
     assert B.bag_info(tmp_path / "sig").message_count == 2
 
 
+def test_close_from_signal_handler_inside_flush(tmp_path):
+    """The recorder's flush timer holds the lock in the main thread; a SIGTERM handler
+    closing the bag there must not deadlock (it did: CI run of stop 9)."""
+    writer = B.BagWriter(tmp_path / "fl", topics=["clock"])
+    previous = signal.signal(signal.SIGUSR1, lambda *_: writer.close())
+    inner = writer._file.flush
+
+    def flush_and_get_signalled():
+        os.kill(os.getpid(), signal.SIGUSR1)  # handler runs inside flush()
+        time.sleep(0.01)
+        inner()
+
+    try:
+        assert writer.write("clock", 0, m.encode_clock(0))
+        writer._file.flush = flush_and_get_signalled
+        # a deadlock would hang the main thread (where signals are delivered): a
+        # watchdog turns it into a failure instead of a suite timeout
+        watchdog = threading.Timer(10.0, lambda: os.kill(os.getpid(), signal.SIGALRM))
+        watchdog.start()
+        try:
+            writer.flush()  # close deferred to the end of the flush
+        finally:
+            watchdog.cancel()
+    finally:
+        signal.signal(signal.SIGUSR1, previous)
+    assert writer.closed and not writer.write("clock", 1, m.encode_clock(1))
+    assert B.bag_info(tmp_path / "fl").message_count == 1
+
+
 def test_close_while_another_thread_writes(tmp_path):
     writer = B.BagWriter(tmp_path / "thr", topics=["clock"], chunk_size=4096)
     written = []

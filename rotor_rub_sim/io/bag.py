@@ -33,6 +33,7 @@ import os
 import re
 import struct
 import threading
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
@@ -371,22 +372,16 @@ class BagWriter:
         name = self._aliases.get(topic)
         if name is None:
             raise KeyError(f"topic {topic!r} not registered; known: {sorted(self._aliases)}")
-        self._local.busy = True
-        try:
-            with self._lock:
-                if self._closed:
-                    return False
-                self._maybe_split(int(stamp_ns))
-                self._file.write(name, int(stamp_ns), data)
-                return True
-        finally:
-            self._local.busy = False
-            if self._close_requested:
-                self.close()
+        with self._holding_lock():
+            if self._closed:
+                return False
+            self._maybe_split(int(stamp_ns))
+            self._file.write(name, int(stamp_ns), data)
+            return True
 
     def flush(self) -> None:
         """End the chunk being filled and hand it to the OS (bounds SIGKILL loss)."""
-        with self._lock:
+        with self._holding_lock():
             if not self._closed:
                 self._file.flush()
 
@@ -395,9 +390,9 @@ class BagWriter:
         if self._closed:
             return
         if getattr(self._local, "busy", False):
-            self._close_requested = True  # interrupted our own write(): it closes on exit
+            self._close_requested = True  # interrupted our own write/flush: it closes on exit
             return
-        with self._lock:
+        with self._holding_lock():  # a second signal during the close defers, too
             if self._closed:
                 return
             self._closed = True
@@ -436,6 +431,20 @@ class BagWriter:
         self.close()
 
     # ---- internals
+
+    @contextmanager
+    def _holding_lock(self):
+        """Take the lock, marked busy for this thread: a signal handler that calls
+        ``close()`` while this thread holds the lock defers the close to the end of the
+        block instead of deadlocking on the lock (write and flush both go through here)."""
+        self._local.busy = True
+        try:
+            with self._lock:
+                yield
+        finally:
+            self._local.busy = False
+            if self._close_requested:
+                self.close()
 
     def _open_file(self) -> _McapFile:
         name = f"{self.path.name}_{len(self._done)}.mcap"
