@@ -36,138 +36,54 @@ FP_RTOL = 1e-7   # relative tolerance of the implicit end force: far below the O
 
 
 @njit(cache=True)
+def _point_force(law, y, ydot, xdot, clearance, k_h, radius, v_impact, c_e, mu, k_lin, v_reg,
+                 speed_now):
+    """(friction along x, -normal along y) on the disc of one convex point in contact.
+
+    Scalars only: numba reference-counts array arguments of every call (an atomic
+    increment and decrement each), which cost ~40 % of the loop when the helpers
+    took arrays.
+    """
+    fn = normal_force(law, y - clearance, ydot, y, v_impact, k_h, c_e, k_lin)
+    # Coulomb friction opposing the sliding velocity of the disc surface at the
+    # contact point (top of the disc): v = x' - Omega R; regularised near v = 0.
+    v = xdot - speed_now * radius
+    sgn = v / v_reg if abs(v) < v_reg else (1.0 if v > 0 else -1.0)
+    return -mu * fn * sgn, -fn
+
+
+@njit(cache=True)
 def _forces(law, o, pt_int, pt_real, glob, cstate, speed_now, f_out):
     """Contact inputs f (2 per point: friction x, -normal y) from outputs o (3 per point)."""
-    P = pt_int.shape[0]
-    for j in range(P):
+    for j in range(pt_int.shape[0]):
         f_out[2 * j] = 0.0
         f_out[2 * j + 1] = 0.0
         if pt_int[j, 0] == 0 or cstate[j, 0] == 0.0:
             continue
-        y = o[3 * j]
-        ydot = o[3 * j + 1]
-        xdot = o[3 * j + 2]
-        fn = normal_force(law, y - pt_real[j, 0], ydot, y, cstate[j, 1], pt_real[j, 1], glob[0],
-                          glob[2])
-        # Coulomb friction opposing the sliding velocity of the disc surface at the
-        # contact point (top of the disc): v = x' - Omega R; regularised near v = 0.
-        v = xdot - speed_now * pt_real[j, 2]
-        vr = glob[4]
-        sgn = v / vr if abs(v) < vr else (1.0 if v > 0 else -1.0)
-        f_out[2 * j] = -glob[1] * fn * sgn
-        f_out[2 * j + 1] = -fn
-
-
-@njit(cache=True, inline="always")
-def _outputs(z, pt_int, o):
-    for j in range(pt_int.shape[0]):
-        o[3 * j] = z[pt_int[j, 1]]
-        o[3 * j + 1] = z[pt_int[j, 2]]
-        o[3 * j + 2] = z[pt_int[j, 3]]
-
-
-@njit(cache=True, fastmath={"reassoc", "contract"})
-def _propagate(Phi, Gd, lv, z, f0, z1):
-    """z1 = Phi z + Gd f0 (row reductions; reassociation lets LLVM vectorise them)."""
-    N = z.shape[0]
-    m = f0.shape[0]
-    for i in range(N):
-        acc = 0.0
-        for k in range(N):
-            acc += Phi[lv, i, k] * z[k]
-        z1[i] = acc
-    loaded = False
-    for k in range(m):
-        if f0[k] != 0.0:
-            loaded = True
-    if loaded:
-        for i in range(N):
-            acc = 0.0
-            for k in range(m):
-                acc += Gd[lv, i, k] * f0[k]
-            z1[i] += acc
-
-
-@njit(cache=True, inline="always")
-def _substep(law, lv, z, f0, z1, f1, Phi, Gd, G1, pt_int, pt_real, glob, cstate,
-             speed_end, work, stats, fdot, tau):
-    """One ETD2 sub-step at level lv from (z, f0) to (z1, f1).
-
-    Gd = Gam0 - Gam1 and G1 = Gam1 (see :mod:`propagator`).
-    ``work``: scratch of length >= 6P + m. ``fdot``: force rate of the last accepted
-    sub-step, for the initial guess f1 = f0 + fdot tau of the fixed point.
-    """
-    N = z.shape[0]
-    m = f0.shape[0]
-    stats[4] += 1
-    _propagate(Phi, Gd, lv, z, f0, z1)
-    any_contact = False
-    for j in range(pt_int.shape[0]):
-        if pt_int[j, 0] != 0 and cstate[j, 0] != 0.0:
-            any_contact = True
-    if not any_contact:
-        for k in range(m):
-            f1[k] = 0.0
-        return
-    # implicit end forces: o = o_free + C Gam1 f1, solved for f1 by fixed point
-    no = 3 * pt_int.shape[0]
-    ofree = work[0:no]
-    o = work[no:2 * no]
-    fnew = work[2 * no:2 * no + m]
-    _outputs(z1, pt_int, ofree)
-    for k in range(m):
-        f1[k] = f0[k] + fdot[k] * tau
-    it = 0
-    for it in range(MAX_FP_ITER):
-        for j in range(pt_int.shape[0]):
-            for c in range(3):
-                r = pt_int[j, 1 + c]
-                acc = ofree[3 * j + c]
-                for k in range(m):
-                    acc += G1[lv, r, k] * f1[k]
-                o[3 * j + c] = acc
-        _forces(law, o, pt_int, pt_real, glob, cstate, speed_end, fnew)
-        err = 0.0
-        scale = 1e-9
-        for k in range(m):
-            d = abs(fnew[k] - f1[k])
-            if d > err:
-                err = d
-            if abs(fnew[k]) > scale:
-                scale = abs(fnew[k])
-            f1[k] = fnew[k]
-        if err <= FP_RTOL * scale + 1e-12:
-            break
-    stats[3] += it + 1
-    if it == MAX_FP_ITER - 1:
-        stats[1] += 1
-    if it + 1 > stats[2]:
-        stats[2] = it + 1
-    for i in range(N):
-        acc = 0.0
-        for k in range(m):
-            acc += G1[lv, i, k] * f1[k]
-        z1[i] += acc
+        f_out[2 * j], f_out[2 * j + 1] = _point_force(
+            law, o[3 * j], o[3 * j + 1], o[3 * j + 2], pt_real[j, 0], pt_real[j, 1],
+            pt_real[j, 2], cstate[j, 1], glob[0], glob[1], glob[2], glob[4], speed_now)
 
 
 @njit(cache=True)
 def _hermite_extreme(y0, y1, d0, d1, want_max):
-    """Interior extreme of the cubic Hermite through (0,y0,d0),(1,y1,d1) (slopes per unit s)."""
-    # p(s) = a s^3 + b s^2 + d0 s + y0
+    """Extreme over [0, 1] of the cubic Hermite through (0,y0,d0),(1,y1,d1) (slopes per unit s)."""
+    # p(s) = a s^3 + b s^2 + d0 s + y0; interior extremes where p'(s) = 3a s^2 + 2b s + d0 = 0
     a = 2 * y0 - 2 * y1 + d0 + d1
     b = -3 * y0 + 3 * y1 - 2 * d0 - d1
     best = max(y0, y1) if want_max else min(y0, y1)
-    # p'(s) = 3a s^2 + 2b s + d0 = 0
+    r1 = -1.0
+    r2 = -1.0
     if abs(a) < 1e-300:
-        roots = np.array([-d0 / (2 * b)]) if abs(b) > 1e-300 else np.empty(0)
+        if abs(b) > 1e-300:
+            r1 = -d0 / (2 * b)
     else:
         disc = 4 * b * b - 12 * a * d0
-        if disc < 0:
-            roots = np.empty(0)
-        else:
+        if disc >= 0:
             sq = np.sqrt(disc)
-            roots = np.array([(-2 * b + sq) / (6 * a), (-2 * b - sq) / (6 * a)])
-    for s in roots:
+            r1 = (-2 * b + sq) / (6 * a)
+            r2 = (-2 * b - sq) / (6 * a)
+    for s in (r1, r2):
         if 0.0 < s < 1.0:
             v = ((a * s + b) * s + d0) * s + y0
             if want_max and v > best:
@@ -230,33 +146,21 @@ def _event_hint(z, z1, tau, pt_int, pt_real, cstate, flags):
     return best
 
 
-@njit(cache=True, inline="always")
-def _events(z, z1, tau, pt_int, pt_real, cstate, flags):
-    """flags[j] = 1 if contact j opens (free -> contact) or closes inside the sub-step."""
-    found = False
-    for j in range(pt_int.shape[0]):
-        flags[j] = 0
-        if pt_int[j, 0] == 0:
-            continue
-        yr = pt_int[j, 1]
-        vr = pt_int[j, 2]
-        c0 = pt_real[j, 0]
-        y0 = z[yr] - c0
-        y1 = z1[yr] - c0
-        d0 = z[vr] * tau
-        d1 = z1[vr] * tau
-        if cstate[j, 0] == 0.0:
-            hit = y1 >= 0.0
-            if not hit and d0 > 0.0 and d1 < 0.0:
-                hit = _hermite_extreme(y0, y1, d0, d1, True) >= 0.0
-        else:
-            hit = y1 < 0.0
-            if not hit and d0 < 0.0 and d1 > 0.0:
-                hit = _hermite_extreme(y0, y1, d0, d1, False) < 0.0
-        if hit:
-            flags[j] = 1
-            found = True
-    return found
+@njit(cache=True)
+def _crosses(y0, y1, d0, d1, in_contact):
+    """True if a contact opens (free -> contact) or closes inside a sub-step.
+
+    y0, y1: gap y - clearance at its ends; d0, d1: y' times the sub-step length.
+    Between the ends the cubic Hermite interpolant decides (a graze that enters and
+    leaves within one sub-step is caught).
+    """
+    if not in_contact:
+        if y1 >= 0.0:
+            return True
+        return d0 > 0.0 and d1 < 0.0 and _hermite_extreme(y0, y1, d0, d1, True) >= 0.0
+    if y1 < 0.0:
+        return True
+    return d0 < 0.0 and d1 > 0.0 and _hermite_extreme(y0, y1, d0, d1, False) < 0.0
 
 
 @njit(cache=True)
@@ -320,7 +224,7 @@ def _switch_modes(z, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf, n_ev, s
     return n_ev
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath={"reassoc", "contract"})
 def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, cstate, t0, theta0,
                 speed, accel, next_target, Phi, Gd, G1, pt_int, pt_real, glob, rec_rows,
                 rec, rec_force, rec_flag, n_rec0, pc_buf, pc_t, n_pc0, ev_buf, n_ev0,
@@ -348,14 +252,21 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
     ndof = (N - 2) // 2
     unit_total = np.int64(1) << levels
     unit = hstep / unit_total
+    c_e, mu, k_lin, v_reg = glob[0], glob[1], glob[2], glob[4]
     z1 = np.empty(N)
     f1 = np.empty(m)
-    work_o = np.empty(3 * P)
-    work = np.empty(9 * P + 2 * m)
+    fnew = np.empty(m)
+    ofree = np.empty(3 * P)
     flags = np.zeros(P, np.int64)
     n_rec = n_rec0
     n_pc = n_pc0
     n_ev = n_ev0
+    # counters kept in locals (a store to an argument array in the loop makes LLVM
+    # reload the other arrays after it)
+    n_sub = 0
+    n_fp = 0
+    n_fp_fail = 0
+    fp_max = stats[2]
     for step in range(n_steps):
         t_rel0 = (step0 + step) * hstep
         t_start = t0 + t_rel0
@@ -368,6 +279,7 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
         cap = unit_total
         ev_stop = np.int64(-1)   # predicted event position (Hermite hint)
         hinted = False           # one hint per event; then plain bisection
+        switched = False         # modes just switched here: take this unit, no event check
         while pos < unit_total:
             if stop_unit == pos:
                 # Poincare state; the sub-unit remainder is added to positions to first order
@@ -392,35 +304,130 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
             if ev_stop == pos:
                 limit = 1
                 ev_stop = np.int64(-1)
-            size, lvl = _largest_size(limit, levels)
+            size, lv = _largest_size(limit, levels)
             t_end = t_start + (pos + size) * unit
             tau = size * unit
-            _substep(law, lvl, z, f, z1, f1, Phi, Gd, G1, pt_int, pt_real, glob, cstate,
-                     speed + accel * (t_end - t0), work, stats, fdot, tau)
-            if _events(z, z1, tau, pt_int, pt_real, cstate, flags):
-                if size > 1:
-                    if not hinted:
-                        # jump to the unit the cubic Hermite puts the event in
-                        hinted = True
-                        s = _event_hint(z, z1, tau, pt_int, pt_real, cstate, flags)
-                        ev_stop = pos + min(size - 1, np.int64(np.floor(s * size)))
-                    else:
-                        cap = size >> 1   # bisect: the event lies in this sub-step
-                    continue
-                # finest level: switch modes here, then take the sub-step in the new mode
-                t_ev = t_start + pos * unit
-                n_ev = _switch_modes(z, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf, n_ev,
-                                    stats)
-                _outputs(z, pt_int, work_o)
-                _forces(law, work_o, pt_int, pt_real, glob, cstate,
-                        speed + accel * (t_ev - t0), f)
+            speed_end = speed + accel * (t_end - t0)
+            n_sub += 1
+            # ---- ETD2 sub-step (z, f) -> (z1, f1): z1 = Phi z + Gd f + G1 f1
+            for i in range(N):
+                acc = 0.0
+                for k in range(N):
+                    acc += Phi[lv, i, k] * z[k]
+                z1[i] = acc
+            loaded = False
+            for k in range(m):
+                if f[k] != 0.0:
+                    loaded = True
+            if loaded:
+                for i in range(N):
+                    acc = 0.0
+                    for k in range(m):
+                        acc += Gd[lv, i, k] * f[k]
+                    z1[i] += acc
+            any_contact = False
+            for j in range(P):
+                if pt_int[j, 0] != 0 and cstate[j, 0] != 0.0:
+                    any_contact = True
+            if any_contact:
+                # implicit end forces: outputs o = o_free + C G1 f1, fixed point for f1
+                # from the force-rate predictor f + fdot tau
+                for j in range(P):
+                    for c in range(3):
+                        ofree[3 * j + c] = z1[pt_int[j, 1 + c]]
                 for k in range(m):
-                    fdot[k] = 0.0
-                _substep(law, lvl, z, f, z1, f1, Phi, Gd, G1, pt_int, pt_real, glob,
-                         cstate, speed + accel * (t_end - t0), work, stats, fdot, tau)
-                cap = unit_total
-                hinted = False
-                ev_stop = np.int64(-1)
+                    f1[k] = f[k] + fdot[k] * tau
+                it = 0
+                for it in range(MAX_FP_ITER):
+                    for j in range(P):
+                        fnew[2 * j] = 0.0
+                        fnew[2 * j + 1] = 0.0
+                        if pt_int[j, 0] == 0 or cstate[j, 0] == 0.0:
+                            continue
+                        ry = pt_int[j, 1]
+                        rv = pt_int[j, 2]
+                        rx = pt_int[j, 3]
+                        oy = ofree[3 * j]
+                        ov = ofree[3 * j + 1]
+                        ox = ofree[3 * j + 2]
+                        for k in range(m):
+                            oy += G1[lv, ry, k] * f1[k]
+                            ov += G1[lv, rv, k] * f1[k]
+                            ox += G1[lv, rx, k] * f1[k]
+                        fnew[2 * j], fnew[2 * j + 1] = _point_force(
+                            law, oy, ov, ox, pt_real[j, 0], pt_real[j, 1], pt_real[j, 2],
+                            cstate[j, 1], c_e, mu, k_lin, v_reg, speed_end)
+                    err = 0.0
+                    scale = 1e-9
+                    for k in range(m):
+                        d = abs(fnew[k] - f1[k])
+                        if d > err:
+                            err = d
+                        if abs(fnew[k]) > scale:
+                            scale = abs(fnew[k])
+                        f1[k] = fnew[k]
+                    if err <= FP_RTOL * scale + 1e-12:
+                        break
+                n_fp += it + 1
+                if it == MAX_FP_ITER - 1:
+                    n_fp_fail += 1
+                if it + 1 > fp_max:
+                    fp_max = it + 1
+                for i in range(N):
+                    acc = 0.0
+                    for k in range(m):
+                        acc += G1[lv, i, k] * f1[k]
+                    z1[i] += acc
+            else:
+                for k in range(m):
+                    f1[k] = 0.0
+            # ---- does a contact open or close inside the sub-step?
+            if switched:
+                switched = False
+            else:
+                found = False
+                for j in range(P):
+                    flags[j] = 0
+                    if pt_int[j, 0] == 0:
+                        continue
+                    ry = pt_int[j, 1]
+                    rv = pt_int[j, 2]
+                    c0 = pt_real[j, 0]
+                    if _crosses(z[ry] - c0, z1[ry] - c0, z[rv] * tau, z1[rv] * tau,
+                                cstate[j, 0] != 0.0):
+                        flags[j] = 1
+                        found = True
+                if found:
+                    if size > 1:
+                        if not hinted:
+                            # jump to the unit the cubic Hermite puts the event in
+                            hinted = True
+                            s = _event_hint(z, z1, tau, pt_int, pt_real, cstate, flags)
+                            ev_stop = pos + min(size - 1, np.int64(np.floor(s * size)))
+                        else:
+                            cap = size >> 1   # bisect: the event lies in this sub-step
+                        continue
+                    # finest unit: switch modes at its start, then take it in the new mode
+                    t_ev = t_start + pos * unit
+                    n_ev = _switch_modes(z, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf,
+                                        n_ev, stats)
+                    speed_ev = speed + accel * (t_ev - t0)
+                    for j in range(P):
+                        f[2 * j] = 0.0
+                        f[2 * j + 1] = 0.0
+                        if pt_int[j, 0] != 0 and cstate[j, 0] != 0.0:
+                            f[2 * j], f[2 * j + 1] = _point_force(
+                                law, z[pt_int[j, 1]], z[pt_int[j, 2]], z[pt_int[j, 3]],
+                                pt_real[j, 0], pt_real[j, 1], pt_real[j, 2], cstate[j, 1],
+                                c_e, mu, k_lin, v_reg, speed_ev)
+                    for k in range(m):
+                        fdot[k] = 0.0
+                    cap = unit_total
+                    hinted = False
+                    ev_stop = pos      # -> limit 1: the same unit again
+                    switched = True
+                    continue
+            # ---- accept
             for i in range(N):
                 z[i] = z1[i]
             for k in range(m):
@@ -438,4 +445,8 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                     rec_force[n_rec, 2 * j + 1] = f[2 * j]
                     rec_flag[n_rec, j] = cstate[j, 0]
                 n_rec += 1
+    stats[1] += n_fp_fail
+    stats[2] = fp_max
+    stats[3] += n_fp
+    stats[4] += n_sub
     return n_rec, n_pc, n_ev
