@@ -26,10 +26,10 @@ from rotor_rub_sim.core.simulator import Simulator, simulate
 
 def realtime_factor(params, speed, seconds, repeats, eps=1, record=True):
     sim = Simulator(params, speed, 10_000.0, elements_per_segment=eps)
-    sim.advance(2000, record=False)  # JIT cache load, transient
+    n = int(seconds * 10_000)
+    sim.advance(n, record=record)  # untimed: JIT cache load, transient, first-touch of buffers
     out = []
     for _ in range(repeats):
-        n = int(seconds * 10_000)
         t0 = time.perf_counter()
         blk = sim.advance(n, record=record)
         out.append(seconds / (time.perf_counter() - t0))

@@ -214,6 +214,19 @@ class Simulator:
         seg = state.get("_seg")
         self._seg = None if seg is None else tuple(seg)
 
+    def load_kernel(self) -> float:
+        """Load the compiled kernel now; return the seconds it took (state unchanged).
+
+        The first kernel call in a process loads numba's on-disk cache (~0.1-0.3 s, or
+        compiles it once after an install, ~10 s); this keeps that one-off out of the
+        timing of the first block (``simulate`` reports it as ``kernel_load_s``).
+        """
+        t0 = time.perf_counter()
+        saved = self.capture_state()
+        self.advance(1)
+        self.restore_state(saved)
+        return time.perf_counter() - t0
+
     def energy(self) -> float:
         """Mechanical energy (J): kinetic + strain + Hertz potential 2/5 k_h delta^2.5.
 
@@ -397,6 +410,7 @@ class SimulationResult:
     model: RotorModel
     stats: np.ndarray
     step: float
+    kernel_load_s: float = 0.0   # one-off per process, not in wall_time_s
 
     @property
     def simulated_time_s(self) -> float:
@@ -438,6 +452,7 @@ class SimulationResult:
                 "settle_revolutions": self.settle_revolutions, "sample_rate": self.sample_rate,
                 "discs": discs, "contacts": self.contact_summary(),
                 "wall_time_s": self.wall_time_s, "realtime_factor": self.realtime_factor,
+                "kernel_load_s": self.kernel_load_s,
                 "integrator": {"step_s": self.step, "events": int(self.stats[0]),
                                "fixed_point_failures": int(self.stats[1])}}
 
@@ -465,9 +480,12 @@ def simulate(params: dict, speed: float, settle_revolutions: float = 100,
     else:
         sim = simulator
         sim.set_speed(speed)
+    wall = time.perf_counter() - wall0   # model, modes, tables: part of the run
+    load = sim.load_kernel()   # ~0.2 s on the first call in a process, then ~0.1 ms
+    wall0 = time.perf_counter()
     rev_samples = 2 * np.pi / speed * sim.sample_rate
     sim.advance(int(round(settle_revolutions * rev_samples)), record=False)
     block = sim.advance(int(math.ceil(revolutions * rev_samples)))
-    wall = time.perf_counter() - wall0
+    wall += time.perf_counter() - wall0
     return SimulationResult(block, p, speed, revolutions, settle_revolutions, sim.sample_rate,
-                            wall, sim.model, sim.stats.copy(), sim.h)
+                            wall, sim.model, sim.stats.copy(), sim.h, load)
