@@ -272,6 +272,67 @@ def test_scalar_bytes_equal_rclpy_serialization(name):
     assert deserialize_message(ours, type(theirs)) == theirs
 
 
+def _rosbags_reference(kind, frame, ns, rng):
+    """(our bytes, rosbags' generic serialization) of one message with random values."""
+    cls = m.typestore().types
+    sec, nsec = divmod(ns, 10**9)
+    header = cls["std_msgs/msg/Header"](
+        stamp=cls["builtin_interfaces/msg/Time"](sec=sec, nanosec=nsec), frame_id=frame)
+    a, b, c, d, e, f = (float(v) for v in rng.standard_normal(6))
+    v3 = cls["geometry_msgs/msg/Vector3"]
+    if kind == "keyphasor":
+        msg = cls[m.TIME_REFERENCE](header=header, time_ref=header.stamp, source="kp" * (ns % 5))
+        return m.encode_keyphasor(ns, "kp" * (ns % 5), frame), msg, m.TIME_REFERENCE
+    if kind == "speed":
+        one = (lambda v: np.array([v]))
+        msg = cls[m.JOINT_STATE](header=header, name=["shaft"], position=one(m.wrap_angle(a)),
+                                 velocity=one(b), effort=one(c))
+        return m.encode_speed(ns, a, b, c, frame_id=frame), msg, m.JOINT_STATE
+    if kind == "orbit":
+        msg = cls[m.POINT_STAMPED](header=header,
+                                   point=cls["geometry_msgs/msg/Point"](x=a, y=b, z=c))
+        return m.encode_orbit(ns, a, b, c, frame), msg, m.POINT_STAMPED
+    if kind == "wrench":
+        msg = cls[m.WRENCH_STAMPED](header=header, wrench=cls["geometry_msgs/msg/Wrench"](
+            force=v3(x=a, y=b, z=c), torque=v3(x=d, y=e, z=f)))
+        return m.encode_wrench(ns, (a, b, c), (d, e, f), frame), msg, m.WRENCH_STAMPED
+    if kind == "clock":
+        return m.encode_clock(ns), cls[m.CLOCK](clock=header.stamp), m.CLOCK
+    key = kind
+    names = CONTRACT[key].field_names
+    n = int(rng.integers(0, 40))
+    table = rng.standard_normal((n, len(names)))
+    pf = cls["sensor_msgs/msg/PointField"]
+    msg = cls[m.POINTCLOUD2](
+        header=header, height=1, width=n,
+        fields=[pf(name=x, offset=8 * i, datatype=8, count=1) for i, x in enumerate(names)],
+        is_bigendian=False, point_step=8 * len(names), row_step=8 * len(names) * n,
+        data=table.astype("<f8").reshape(-1).view(np.uint8), is_dense=True)
+    return m.encode_block(key, ns, table, frame), msg, m.POINTCLOUD2
+
+
+@pytest.mark.parametrize("kind", ["keyphasor", "speed", "orbit", "wrench", "clock"] + BLOCK_KEYS)
+def test_template_encoders_equal_generic_serializer(kind):
+    """The fixed-layout templates (io/cdr.py) against rosbags' generic CDR serializer:
+    frame ids of every length mod 8 (every padding case), negative and large stamps."""
+    rng = np.random.default_rng(11)
+    for frame in ("", "r", "ro", "rot", "roto", "rotor", "rotor_", "rotor_r", "rotor_ri"):
+        for ns in (0, 1, -1, 3_000_000_007, -2_500_000_001, 2**31 * 10**9 - 1):
+            ours, msg, msgtype = _rosbags_reference(kind, frame, ns, rng)
+            assert ours == m.serialize(msg, msgtype), (kind, frame, ns)
+
+
+def test_template_rejects_wrong_value_count_and_range():
+    from rotor_rub_sim.io import cdr
+    lay = cdr.Layout()
+    lay.value("i")
+    enc = lay.compile()
+    with pytest.raises(TypeError, match="expected 1 values"):
+        enc(1, 2)
+    with pytest.raises(Exception):
+        m.encode_clock(2**31 * 10**9)   # sec beyond int32, as rclpy refuses it
+
+
 def test_speed_wraps_angle_and_decode_by_key():
     msg = m.decode("speed", m.encode_speed(0, -0.5, 1.0, 0.0))
     assert 0.0 <= msg.position[0] < 2 * np.pi

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.simulator import PROBE_CHANNELS, SampleBlock
+from ..contract import load_contract
 from . import messages as msgs
 
 NS_PER_S = 1_000_000_000
@@ -55,6 +56,13 @@ class FrameBuilder:
         self.sample_rate = float(sample_rate)
         self.disc_z = disc_z
         self.noise = noise or ProbeNoise()
+        contract = load_contract()
+        for key, names in (("probes", ("t",) + PROBE_CHANNELS),
+                           ("contact_forces", ("t", "normal_1", "friction_1", "contact_1",
+                                               "normal_2", "friction_2", "contact_2"))):
+            if contract[key].field_names != names:
+                raise ValueError(f"contract {key} fields {contract[key].field_names} are not "
+                                 f"the order FrameBuilder packs: {names}")
 
     def stamps(self, block: SampleBlock) -> np.ndarray:
         return sample_stamp_ns(np.rint(block.t * self.sample_rate), self.sample_rate)
@@ -64,19 +72,21 @@ class FrameBuilder:
         if n == 0:
             return []
         stamps = self.stamps(block)
-        t = stamps / NS_PER_S
+        first = int(stamps[0])
         out: list[tuple[str, int, bytes]] = []
         probes = self.noise.apply(block.probes)
-        cols = {"t": t}
-        cols.update({name: probes[:, i] for i, name in enumerate(PROBE_CHANNELS)})
-        out.append(("probes", int(stamps[0]), msgs.encode_block("probes", int(stamps[0]), cols)))
-        fc = {"t": t}
-        for j in range(block.normal.shape[1]):
-            fc[f"normal_{j + 1}"] = block.normal[:, j]
-            fc[f"friction_{j + 1}"] = block.friction[:, j]
-            fc[f"contact_{j + 1}"] = block.contact[:, j].astype(np.float64)
-        out.append(("contact_forces", int(stamps[0]),
-                    msgs.encode_block("contact_forces", int(stamps[0]), fc)))
+        # the blocks packed straight into the contract's field order (checked in __init__)
+        table = np.empty((n, 1 + len(PROBE_CHANNELS)))
+        table[:, 0] = stamps / NS_PER_S
+        table[:, 1:] = probes
+        out.append(("probes", first, msgs.encode_block("probes", first, table)))
+        P = block.normal.shape[1]
+        forces = np.empty((n, 1 + 3 * P))
+        forces[:, 0] = table[:, 0]
+        forces[:, 1::3] = block.normal
+        forces[:, 2::3] = block.friction
+        forces[:, 3::3] = block.contact
+        out.append(("contact_forces", first, msgs.encode_block("contact_forces", first, forces)))
         for tk in block.keyphasor:
             ns = int(round(tk * NS_PER_S))
             out.append(("keyphasor", ns, msgs.encode_keyphasor(ns)))

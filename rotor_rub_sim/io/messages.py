@@ -1,7 +1,10 @@
 """Contract messages <-> CDR bytes, without rclpy.
 
 Serialization goes through the rosbags typestore for ROS 2 Jazzy
-(``Stores.ROS2_JAZZY``). The bytes are exactly what
+(``Stores.ROS2_JAZZY``), except for the per-block messages the simulator sends
+~900 times a second: those use fixed-layout templates (:mod:`.cdr`, one
+``struct.pack`` per message), checked byte for byte against rosbags in
+test/test_messages.py. The bytes are exactly what
 ``rclpy.serialization.serialize_message`` produces for the equivalent rclpy
 message (4-byte CDR little-endian encapsulation header + payload; verified in
 test/test_messages.py), so a node can hand them to ``Publisher.publish(bytes)``
@@ -33,6 +36,7 @@ import numpy as np
 from rosbags.typesys import Stores, get_typestore
 
 from ..contract import Topic, load_contract
+from . import cdr
 
 POINTCLOUD2 = "sensor_msgs/msg/PointCloud2"
 TIME_REFERENCE = "sensor_msgs/msg/TimeReference"
@@ -101,6 +105,14 @@ def time_to_ns(stamp) -> int:
     return int(stamp.sec) * NS_PER_S + int(stamp.nanosec)
 
 
+def _sec_nanosec(stamp_ns: int) -> tuple[int, int]:
+    return divmod(int(stamp_ns), NS_PER_S)
+
+
+def _frame(frame_id: str | None) -> str:
+    return load_contract().frame_id if frame_id is None else frame_id
+
+
 def _header(stamp_ns: int, frame_id: str | None):
     if frame_id is None:
         frame_id = load_contract().frame_id
@@ -115,16 +127,6 @@ def _block_topic(topic_key: str | Topic) -> Topic:
     if not topic.is_pointcloud:
         raise ValueError(f"{topic.key} is {topic.type}, not a PointCloud2 block topic")
     return topic
-
-
-@lru_cache(maxsize=64)
-def _point_fields(names: tuple[str, ...]) -> list:
-    """PointField list for float64 fields packed in ``names`` order."""
-    point_field = _cls("sensor_msgs/msg/PointField")
-    return [
-        point_field(name=name, offset=8 * i, datatype=FLOAT64, count=1)
-        for i, name in enumerate(names)
-    ]
 
 
 def pack_columns(names: Sequence[str], columns) -> np.ndarray:
@@ -175,18 +177,30 @@ def encode_block(
     names = topic.field_names
     packed = pack_columns(names, columns)
     n, step = packed.shape[0], 8 * len(names)
-    msg = _cls(POINTCLOUD2)(
-        header=_header(stamp_ns, frame_id),
-        height=1,
-        width=n,
-        fields=_point_fields(names),
-        is_bigendian=False,
-        point_step=step,
-        row_step=step * n,
-        data=packed.reshape(-1).view(np.uint8),
-        is_dense=True,
-    )
-    return serialize(msg, POINTCLOUD2)
+    sec, nanosec = _sec_nanosec(stamp_ns)
+    head = _block_template(_frame(frame_id), names)
+    return b"".join((head(sec, nanosec, n, step * n, step * n), packed.tobytes(), b"\x01"))
+
+
+@lru_cache(maxsize=64)
+def _block_template(frame_id: str, names: tuple[str, ...]):
+    """PointCloud2 up to its data: slots sec, nanosec, width, row_step, data length;
+    the data bytes and is_dense (uint8 1, no padding) follow."""
+    lay = cdr.Layout()
+    cdr.header(lay, frame_id)
+    lay.const("I", 1)             # height
+    lay.value("I")                # width
+    lay.const("I", len(names))    # fields
+    for i, name in enumerate(names):
+        lay.string(name)
+        lay.const("I", 8 * i)     # offset
+        lay.const("B", FLOAT64)   # datatype
+        lay.const("I", 1)         # count
+    lay.const("?", False)         # is_bigendian
+    lay.const("I", 8 * len(names))   # point_step
+    lay.value("I")                # row_step
+    lay.value("I")                # data: length, then the bytes
+    return lay.compile()
 
 
 _POINTFIELD_DTYPES = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 8: "f8"}
@@ -232,9 +246,18 @@ def decode_block(topic_key_or_type: str | Topic, data: bytes | memoryview):
 def encode_keyphasor(stamp_ns: int, source: str = "keyphasor",
                      frame_id: str | None = None) -> bytes:
     """TimeReference: once-per-revolution mark; header.stamp = time_ref = mark time (ns)."""
-    msg = _cls(TIME_REFERENCE)(header=_header(stamp_ns, frame_id), time_ref=_time(stamp_ns),
-                               source=source)
-    return serialize(msg, TIME_REFERENCE)
+    sec, nanosec = _sec_nanosec(stamp_ns)
+    return _keyphasor_template(_frame(frame_id), source)(sec, nanosec, sec, nanosec)
+
+
+@lru_cache(maxsize=8)
+def _keyphasor_template(frame_id: str, source: str):
+    lay = cdr.Layout()
+    cdr.header(lay, frame_id)
+    lay.value("i")   # time_ref
+    lay.value("I")
+    lay.string(source)
+    return lay.compile()
 
 
 def wrap_angle(angle: float) -> float:
@@ -253,38 +276,63 @@ def encode_speed(
 ) -> bytes:
     """JointState of the shaft: position angle [rad, wrapped to [0, 2pi)],
     velocity speed [rad/s], effort angular acceleration [rad/s^2]."""
-    def one(v):
-        return np.array([float(v)], dtype=np.float64)
-    msg = _cls(JOINT_STATE)(header=_header(stamp_ns, frame_id), name=[name],
-                            position=one(wrap_angle(angle)), velocity=one(speed),
-                            effort=one(acceleration))
-    return serialize(msg, JOINT_STATE)
+    sec, nanosec = _sec_nanosec(stamp_ns)
+    return _speed_template(_frame(frame_id), name)(
+        sec, nanosec, wrap_angle(angle), float(speed), float(acceleration))
+
+
+@lru_cache(maxsize=8)
+def _speed_template(frame_id: str, name: str):
+    lay = cdr.Layout()
+    cdr.header(lay, frame_id)
+    lay.const("I", 1)     # name: one string
+    lay.string(name)
+    for _ in range(3):    # position, velocity, effort: one double each
+        lay.const("I", 1)
+        lay.value("d")
+    return lay.compile()
 
 
 def encode_orbit(stamp_ns: int, x: float, y: float, z: float = 0.0,
                  frame_id: str | None = None) -> bytes:
     """PointStamped: disc centre x, y [m] and its axial position z [m]."""
-    point = _cls("geometry_msgs/msg/Point")(x=float(x), y=float(y), z=float(z))
-    return serialize(_cls(POINT_STAMPED)(header=_header(stamp_ns, frame_id), point=point),
-                     POINT_STAMPED)
+    sec, nanosec = _sec_nanosec(stamp_ns)
+    return _stamped_doubles_template(_frame(frame_id), 3)(sec, nanosec, float(x), float(y),
+                                                          float(z))
 
 
-def _vector3(values: Sequence[float]):
-    x, y, z = (float(v) for v in values)
-    return _cls("geometry_msgs/msg/Vector3")(x=x, y=y, z=z)
+@lru_cache(maxsize=8)
+def _stamped_doubles_template(frame_id: str, count: int):
+    """Header then ``count`` doubles: PointStamped (3), WrenchStamped (6)."""
+    lay = cdr.Layout()
+    cdr.header(lay, frame_id)
+    for _ in range(count):
+        lay.value("d")
+    return lay.compile()
 
 
 def encode_wrench(stamp_ns: int, force: Sequence[float], torque: Sequence[float] = (0.0, 0.0, 0.0),
                   frame_id: str | None = None) -> bytes:
     """WrenchStamped: force (fx, fy, fz) [N] and torque (tx, ty, tz) [N m]."""
-    wrench = _cls("geometry_msgs/msg/Wrench")(force=_vector3(force), torque=_vector3(torque))
-    return serialize(_cls(WRENCH_STAMPED)(header=_header(stamp_ns, frame_id), wrench=wrench),
-                     WRENCH_STAMPED)
+    fx, fy, fz = (float(v) for v in force)
+    tx, ty, tz = (float(v) for v in torque)
+    sec, nanosec = _sec_nanosec(stamp_ns)
+    return _stamped_doubles_template(_frame(frame_id), 6)(sec, nanosec, fx, fy, fz, tx, ty, tz)
 
 
 def encode_clock(stamp_ns: int) -> bytes:
     """rosgraph_msgs/Clock at ``stamp_ns``."""
-    return serialize(_cls(CLOCK)(clock=_time(stamp_ns)), CLOCK)
+    return _CLOCK(*_sec_nanosec(stamp_ns))
+
+
+def _clock_template():
+    lay = cdr.Layout()
+    lay.value("i")
+    lay.value("I")
+    return lay.compile()
+
+
+_CLOCK = _clock_template()
 
 
 def _level(level) -> int:
