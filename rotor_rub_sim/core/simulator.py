@@ -368,16 +368,15 @@ class Simulator:
         if not record:
             self._resync_target()
         t = (self.sample_index - n_samples + np.arange(1, n_samples + 1)) / self.sample_rate
-        cat = (lambda parts: np.concatenate(parts) if parts else np.zeros(0))
         nr = self._n_rec_dofs
         return SampleBlock(
-            t=t[:n_rec] if record else np.zeros(0), theta=cat(theta_parts),
-            speed=cat(speed_parts), u=rec[:n_rec, :nr], v=rec[:n_rec, nr:2 * nr],
+            t=t[:n_rec] if record else np.zeros(0), theta=_cat(theta_parts),
+            speed=_cat(speed_parts), u=rec[:n_rec, :nr], v=rec[:n_rec, nr:2 * nr],
             probes=rec[:n_rec, 2 * nr:2 * nr + 8], probe_velocities=rec[:n_rec, 2 * nr + 8:],
             normal=rec_force[:n_rec, 0::2], friction=rec_force[:n_rec, 1::2],
             contact=rec_flag[:n_rec].astype(bool), poincare_t=pc_t[:n_pc].copy(),
-            poincare_z=pc_buf[:n_pc].copy(), keyphasor=cat(keys),
-            events=ev_buf[:n_ev].copy(), accel=cat(accel_parts))
+            poincare_z=pc_buf[:n_pc].copy(), keyphasor=_cat(keys),
+            events=ev_buf[:n_ev].copy(), accel=_cat(accel_parts))
 
     def _resync_target(self) -> None:
         k = math.floor((self.theta - self.poincare_phase) / (2 * np.pi)) + 1
@@ -394,6 +393,13 @@ class Simulator:
         d = 2 * np.pi * ns - th0
         disc = np.sqrt(np.maximum(w0**2 + 2 * a * d, 0.0))
         return k0 / self.sample_rate + 2 * d / (w0 + disc)
+
+
+def _cat(parts: list) -> np.ndarray:
+    """Concatenation of a block's per-segment parts (usually one: no copy)."""
+    if len(parts) == 1:
+        return parts[0]
+    return np.concatenate(parts) if parts else np.zeros(0)
 
 
 @dataclass

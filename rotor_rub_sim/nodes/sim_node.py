@@ -451,10 +451,14 @@ class SimNode(Node):
         if not blocks:
             return
         block = blocks[0] if len(blocks) == 1 else concat_blocks(blocks)
-        for key, _, data in self._frames.messages(block):
+        pubs = self._pubs
+        try:
+            for key, _, data in self._frames.messages(block):
+                pubs[key].publish(data)
+        except Exception:
             if not self.context.ok():
                 return    # shutting down (SIGINT/SIGTERM arrived mid-tick): stop quietly
-            self._pubs[key].publish(data)
+            raise
         self._published += 1
 
     def _report(self) -> None:
