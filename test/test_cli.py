@@ -41,8 +41,10 @@ def test_simulate_json_contract_and_history(capsys, tmp_path):
                      "--set", "contact.coating.youngs_modulus=1e11")
     assert rc == 0
     d = json.loads(out)
-    for key in ("speed", "revolutions", "discs", "contacts", "wall_time_s", "realtime_factor"):
+    for key in ("speed", "revolutions", "discs", "contacts", "wall_time_s", "realtime_factor",
+                "kernel_load_s"):
         assert key in d
+    assert d["kernel_load_s"] >= 0 and d["realtime_factor"] > 0
     assert set(d["discs"]) == {"compressor", "turbine"}
     assert len(d["discs"]["compressor"]["poincare_y"]) == 5
     assert [c["disc"] for c in d["contacts"]] == ["compressor", "turbine"]

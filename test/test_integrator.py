@@ -178,6 +178,18 @@ def test_block_partition_does_not_change_results(ramp):
         assert np.array_equal(getattr(whole, name), getattr(cut, name)), name
 
 
+def test_load_kernel_leaves_the_run_unchanged():
+    """Simulator.load_kernel (simulate calls it before timing) does not move the state."""
+    p = table1_params()
+    a, b = Simulator(p, 550.0), Simulator(p, 550.0)
+    first_a, first_b = a.advance(1500), b.advance(1500)
+    assert b.load_kernel() >= 0.0
+    rest_a, rest_b = a.advance(1500), b.advance(1500)
+    for name in ("t", "u", "v", "normal", "contact", "poincare_z", "events"):
+        assert np.array_equal(getattr(rest_a, name), getattr(rest_b, name)), name
+    assert b.sample_index == a.sample_index == 3000
+
+
 def test_sample_grid_exact():
     """Sample k is at k / sample_rate; blocks join with no gap or overlap."""
     sim = Simulator(table1_params(), 400.0, sample_rate=7000.0)
