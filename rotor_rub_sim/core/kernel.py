@@ -18,6 +18,11 @@ Contact forces at the end of a sub-step depend on the end state (implicit): the
 small system over the contact outputs is solved by fixed-point iteration from a
 force-rate predictor, to FP_RTOL relative.
 
+Why one long function: numba reference-counts the array arguments of every call
+(an atomic increment and decrement each). With the sub-step, fixed point and
+event test as array-taking helpers, that was ~40 % of the loop's time (perf), so
+they are written once in ``run_segment`` and the helpers take scalars.
+
 Arrays (N = 2 ndof + 2, P contact points, m = 2P inputs):
   pt_int  (P, 4) int64: enabled, y row, y' row, x' row (rows of z)
   pt_real (P, 3): clearance (m), Hertz stiffness (N/m^1.5), disc radius (m)
