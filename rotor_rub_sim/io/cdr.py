@@ -79,11 +79,6 @@ class Layout:
             return packer(*args)
         return encode
 
-    @property
-    def offset(self) -> int:
-        """Payload offset reached so far (what a following variable part aligns to)."""
-        return self._pos
-
 
 def header(lay: Layout, frame_id: str) -> None:
     """std_msgs/Header: stamp (sec, nanosec slots), then the constant frame id."""
