@@ -50,6 +50,7 @@ sys.path.insert(0, str(ROOT))
 from rotor_rub_sim.analysis.classify import ClassifierConfig, classify  # noqa: E402
 from rotor_rub_sim.analysis.diagnosis import DISCS, DiagnosisConfig, DiagnosisEngine, \
     feed_block  # noqa: E402
+from rotor_rub_sim.core.fe import RotorModel  # noqa: E402
 from rotor_rub_sim.core.params import apply_overrides, default_params, \
     table1_params  # noqa: E402
 from rotor_rub_sim.core.simulator import PROBE_CHANNELS as PROBES  # noqa: E402
@@ -100,8 +101,13 @@ def run_case(case: dict) -> dict:
     sim = Simulator(params, speed, SAMPLE_RATE)
     rev = 2 * math.pi / speed * SAMPLE_RATE
     sim.advance(int(round(SETTLE_REVOLUTIONS * rev)), record=False)
+    # location_model 'rotor' (the node's default): the engine knows the rotor's structure
+    # (its static compliance), not the contact parameters
+    compliance = (tuple(map(tuple, RotorModel.from_params(params).disc_y_compliance()))
+                  if case.get("location", "rotor") == "rotor" else None)
     cfg = DiagnosisConfig(window_revolutions=window,
-                          noise_floor=noise_std if noise_std > 0 else CLEAN_NOISE_FLOOR)
+                          noise_floor=noise_std if noise_std > 0 else CLEAN_NOISE_FLOOR,
+                          compliance=compliance)
     engine = DiagnosisEngine(cfg)
     noise = ProbeNoise(noise_std, seed=case["seed"])
     blocks = []
@@ -172,14 +178,14 @@ def sweep_label(points: np.ndarray, y: np.ndarray, speed: float, delta: float) -
     return c.label
 
 
-def grid(quick: bool, window: int) -> list[dict]:
+def grid(quick: bool, window: int, location: str = "rotor") -> list[dict]:
     psets = ("default", "table1 c=600,mu=0.3") if quick else tuple(PARAMETER_SETS)
     speeds = (250, 400, 550, 700) if quick else SPEEDS
     cases = []
     for i, (pset, config, speed, noise) in enumerate(
             itertools.product(psets, CONFIGS, speeds, NOISE)):
         cases.append({"pset": pset, "config": config, "speed": speed, "noise": noise,
-                      "seed": i, "window": window})
+                      "seed": i, "window": window, "location": location})
     return cases
 
 
@@ -345,17 +351,20 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="small grid (for a smoke run)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--window", type=int, default=DiagnosisConfig().window_revolutions)
+    ap.add_argument("--location", choices=("rotor", "centre_shift"), default="rotor",
+                    help="the diagnosis node's location_model (default: rotor)")
     ap.add_argument("--json", default=str(ROOT / "benchmarks/results/diagnosis_eval.json"))
     ap.add_argument("--markdown", default=str(ROOT / "docs/diagnosis_eval.md"))
     args = ap.parse_args(argv)
-    cases = grid(args.quick, args.window)
+    cases = grid(args.quick, args.window, args.location)
     wall0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         rows = list(pool.map(run_case, cases, chunksize=4))
     wall = time.perf_counter() - wall0
     summary = summarise(rows)
     meta = {"command": "scripts/evaluate_diagnosis.py" + (" --quick" if args.quick else ""),
-            "cases": len(rows), "wall_s": wall, "workers": args.workers, "window": args.window}
+            "cases": len(rows), "wall_s": wall, "workers": args.workers, "window": args.window,
+            "location_model": args.location}
     print(f"{sum(not r['in_probe_range'] for r in rows)} of {len(rows)} cases beyond the "
           "probe range (not scored)")
     for name, s in summary.items():

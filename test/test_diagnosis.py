@@ -121,6 +121,41 @@ def test_both_discs_rub_at_550():
         assert d.orbit["flattening"] > 0 or disc == "turbine"     # the compressor's is flattened
 
 
+def test_mean_contact_forces_from_the_static_compliance_locate_both_discs():
+    """Default rotor at 550 rad/s, both points rub, but the compressor's centre is lifted
+    towards its point by the turbine's rub: the centre-shift rule locates the turbine
+    only; the static compliance turns the discs' mean y into the mean contact forces
+    (K mean(u) = mean(f) in a steady state), equal to the core's to 1 %, and locates both.
+    Without contact the estimate stays below its threshold."""
+    from rotor_rub_sim.core.fe import RotorModel
+    from rotor_rub_sim.core.params import default_params
+    params = default_params()
+    compliance = RotorModel.from_params(params).disc_y_compliance()
+    np.testing.assert_allclose(compliance, compliance.T, rtol=1e-9)     # Maxwell-Betti
+    window = 120
+    for overrides, truth in (({}, {"compressor", "turbine"}), (NO_RUB, set())):
+        sim = Simulator(apply_overrides(params, overrides), 550.0, FS)
+        sim.advance(int(round(150 * 2 * math.pi / 550.0 * FS)), record=False)
+        blocks = _blocks(sim, 2 * window + 2)
+        run = concat_blocks(blocks)
+        shift_only = DiagnosisConfig(window_revolutions=window, noise_floor=1e-9)
+        with_model = DiagnosisConfig(window_revolutions=window, noise_floor=1e-9,
+                                     compliance=tuple(map(tuple, compliance)))
+        _, res0 = _diagnose(blocks, 0.0, shift_only)
+        _, res = _diagnose(blocks, 0.0, with_model)
+        assert set(res.rub.discs) == truth
+        if not truth:
+            assert not res.rub.suspected
+            continue
+        assert set(res0.rub.discs) == {"turbine"}      # what the centre shift alone says
+        inwin = (run.t >= res.t_start) & (run.t <= res.t_end)
+        for j, disc in enumerate(DISCS):
+            est = res.discs[disc].orbit["mean_contact_force_N"]
+            assert est == pytest.approx(run.normal[inwin, j].mean(), rel=0.01), disc
+            assert res.discs[disc].level == 2 and "mean contact force" in \
+                res.discs[disc].rub_evidence[0]
+
+
 # --------------------------------------------------------------------- robustness
 
 

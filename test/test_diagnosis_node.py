@@ -281,3 +281,17 @@ def test_node_matches_offline_classification_from_rotor_sim(listener):
     finally:
         sim_log, diag_log = _stop(sim), _stop(diag)
     assert "Traceback" not in diag_log, diag_log
+
+
+def test_rotor_params_file_of_the_location_model(tmp_path):
+    """location_model 'rotor': '' is the package's default rotor (the one rotor_sim runs);
+    a file that cannot be read or is invalid is a ValueError naming the parameter."""
+    from rotor_rub_sim.core.fe import RotorModel
+    from rotor_rub_sim.nodes.diagnosis_node import _rotor_compliance
+    expected = RotorModel.from_params(default_params()).disc_y_compliance()
+    np.testing.assert_allclose(_rotor_compliance(""), expected)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("discs: 3\n")
+    for path in (str(tmp_path / "missing.yaml"), str(bad)):
+        with pytest.raises(ValueError, match="rotor_params_file"):
+            _rotor_compliance(path)

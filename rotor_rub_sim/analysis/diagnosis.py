@@ -108,6 +108,15 @@ class DiagnosisConfig:
             more than this fraction of its 1X amplitude (pushed away from its
             convex point; significant against the noise) is rub evidence and
             locates the rub there.
+        compliance: static compliance of the rotor between the y DOFs of the
+            compressor and turbine discs, ((c_cc, c_ct), (c_tc, c_tt)) in m/N
+            (``static_compliance`` of the rotor model), or None. Given it, the mean
+            normal force at each convex point follows from the discs' mean y
+            (exact for a periodic steady state: K mean(u) = mean(f), the unbalance
+            has no mean), and a point whose force exceeds ``force_threshold`` is
+            rub evidence and locates the rub there; without it, or when no force
+            is significant, the centre-shift rule below locates it.
+        force_threshold: N; smallest estimated mean contact force that counts.
         speed_tolerance: relative speed change that restarts the window.
         max_displacement: |sample| above this (m) is out of the probe range.
         spectrum_max_order: published spectra stop at this order.
@@ -124,6 +133,8 @@ class DiagnosisConfig:
     harmonic_threshold: float = 0.001
     subharmonic_threshold: float = 0.01
     dc_shift_threshold: float = 0.002
+    compliance: tuple | None = None
+    force_threshold: float = 0.05
     speed_tolerance: float = 0.01
     max_displacement: float = 5e-3
     spectrum_max_order: float = 10.0
@@ -149,12 +160,27 @@ class DiagnosisConfig:
             harmonic_threshold=num(self.harmonic_threshold, 1e-9, d.harmonic_threshold),
             subharmonic_threshold=num(self.subharmonic_threshold, 1e-9, d.subharmonic_threshold),
             dc_shift_threshold=num(self.dc_shift_threshold, 1e-9, d.dc_shift_threshold),
+            compliance=_valid_compliance(self.compliance),
+            force_threshold=num(self.force_threshold, 0.0, d.force_threshold),
             speed_tolerance=num(self.speed_tolerance, 1e-6, d.speed_tolerance, 0.5),
             max_displacement=num(self.max_displacement, 1e-9, d.max_displacement),
             spectrum_max_order=num(self.spectrum_max_order, 1.0, d.spectrum_max_order, 1000.0),
             n_lines=int(num(self.n_lines, 0, d.n_lines, 50)),
             max_bad_run=int(num(self.max_bad_run, 0, d.max_bad_run, 10_000)),
             max_buffer_s=num(self.max_buffer_s, 0.1, d.max_buffer_s, 3600.0))
+
+
+def _valid_compliance(value) -> tuple | None:
+    """A finite, invertible 2x2 compliance as nested tuples, else None (never raises)."""
+    if value is None:
+        return None
+    try:
+        c = np.asarray(value, dtype=float).reshape(2, 2)
+        if not np.all(np.isfinite(c)) or abs(np.linalg.det(c)) < 1e-300:
+            return None
+    except (TypeError, ValueError):
+        return None
+    return tuple(tuple(float(v) for v in row) for row in c)
 
 
 # ----------------------------------------------------------------------------- results
@@ -878,13 +904,14 @@ class DiagnosisEngine:
             if d.orbit.get("flattening", 0.0) > 0.0 and d.rub_evidence:
                 d.rub_evidence.append(f"orbit flattened on the convex-point side "
                                       f"({d.orbit['flattening']:+.3g})")
+        forced = self._contact_forces(res, rotor_ev)   # disc -> mean normal force (N)
         rub = RubDiagnosis()
         res.rub = rub
         if rotor_ev:
             rub.suspected = True
             rub.evidence = [text for text, _ in sorted(rotor_ev, key=lambda e: -e[1])]
             rub.confidence = float(max(s for _, s in rotor_ev))
-            located = list(pushed)
+            located = list(forced) or list(pushed)
             if not located:     # nonlinear but no centre clearly pushed: the lowest centre
                 shift = {n: d.orbit.get("dc_shift", math.nan) for n, d in discs.items()}
                 finite = {n: v for n, v in shift.items() if math.isfinite(v)}
@@ -893,8 +920,8 @@ class DiagnosisEngine:
             rub.discs = tuple(located)
             for name, d in discs.items():       # lifted towards its own point by the rub
                 s = d.orbit.get("dc_shift", math.nan)
-                if (name not in located and d.dc_significant and math.isfinite(s)
-                        and s > cfg.dc_shift_threshold):
+                if (name not in located and not forced and d.dc_significant
+                        and math.isfinite(s) and s > cfg.dc_shift_threshold):
                     d.rub_possible = True
                     d.rub_evidence.insert(0, f"centre lifted towards its convex point "
                                              f"({s:+.3g} of 1X) by the rub at "
@@ -902,12 +929,50 @@ class DiagnosisEngine:
             for name in located:
                 d = discs[name]
                 d.rub = True
-                if rub.location_certain:
+                if name in forced:
+                    d.rub_confidence = rub.confidence * _strength(forced[name],
+                                                                  cfg.force_threshold)
+                elif rub.location_certain:
                     d.rub_confidence = rub.confidence * _strength(-pushed[name],
                                                                   cfg.dc_shift_threshold)
                 else:
                     d.rub_confidence = 0.5 * rub.confidence
         self._levels(res)
+
+    def _contact_forces(self, res: DiagnosisResult, rotor_ev: list) -> dict[str, float]:
+        """Mean normal force per convex point from the discs' mean y and the static
+        compliance (``config.compliance``): f = -C^-1 mean(y), positive pushing the disc
+        away from its point. Each estimate goes into the disc's orbit figures; those
+        above ``force_threshold`` and 5 sigma of the probe noise are rub evidence.
+        Returns {disc: force} of those."""
+        cfg = self.config
+        if cfg.compliance is None:
+            return {}
+        names = DISCS
+        ybar = np.array([res.discs[n].orbit.get("mean_y_um", math.nan) for n in names]) / UM
+        if not np.all(np.isfinite(ybar)):
+            return {}
+        cinv = np.linalg.inv(np.asarray(cfg.compliance))
+        force = -cinv @ ybar
+        n = max(res.n_samples, 1)
+        sigma = np.sqrt((cinv ** 2).sum(axis=1)) * cfg.noise_floor / math.sqrt(n)
+        # a window mean is not exactly the steady-state mean (a fraction of a period of
+        # the motion left over): allow dc_shift_threshold of each disc's 1X in mean y
+        a1 = np.array([(res.discs[n].orders["1X"].amplitude_y if "1X" in res.discs[n].orders
+                        else 0.0) for n in names]) / UM
+        spread = np.sqrt(((cinv * (cfg.dc_shift_threshold * a1)) ** 2).sum(axis=1))
+        out = {}
+        for j, name in enumerate(names):
+            d = res.discs[name]
+            d.orbit["mean_contact_force_N"] = float(force[j])
+            limit = max(cfg.force_threshold, SIGNIFICANCE * sigma[j], spread[j])
+            if force[j] > limit:
+                out[name] = float(force[j])
+                text = (f"mean contact force at {name} {force[j]:.3g} N (static compliance "
+                        f"x mean centre positions; > {limit:.2g} N)")
+                rotor_ev.append((text, _strength(force[j], limit)))
+                d.rub_evidence.insert(0, text)
+        return out
 
     def _levels(self, res: DiagnosisResult) -> None:
         rub = res.rub

@@ -134,6 +134,14 @@ class RotorModel:
         node = self.disc_node[disc]
         return self.dof(node, X), self.dof(node, Y)
 
+    def disc_y_compliance(self) -> np.ndarray:
+        """Static compliance between the discs' y DOFs (m/N), [[c_cc, c_ct], [c_tc, c_tt]]:
+        y_i = sum_j c_ij F_j for static forces F_j along y at disc j (compressor, turbine).
+        For a periodic steady state K mean(u) = mean(f), so the discs' mean y through the
+        inverse of this gives the mean contact forces (the diagnosis uses it)."""
+        dofs = [self.disc_dofs(name)[1] for name in ("compressor", "turbine")]
+        return np.linalg.solve(self.K, np.eye(self.ndof)[:, dofs])[dofs, :]
+
     @property
     def probe_nodes(self) -> list[tuple[str, int]]:
         """Probe stations in contract order: compressor, support1, support2, turbine."""

@@ -77,6 +77,15 @@ PARAMETERS = {
     "dc_shift_threshold": (_D.dc_shift_threshold, "1", "rub evidence and location: mean y "
                            "below the static position by more than this fraction of 1X",
                            (1e-6, 10.0)),
+    "location_model": ("rotor", "", "'rotor': locate the rub from the mean contact force "
+                       "at each convex point (discs' mean y through the static compliance of "
+                       "the rotor in rotor_params_file); 'centre_shift': from the centre "
+                       "shifts alone", ("rotor", "centre_shift")),
+    "rotor_params_file": ("", "", "rotor parameter YAML of location_model 'rotor' ('' = the "
+                          "package's default rotor, the one rotor_sim runs)", None),
+    "force_threshold": (_D.force_threshold, "N", "rub evidence and location with "
+                        "location_model 'rotor': estimated mean contact force above this",
+                        (0.0, 1e6)),
     "speed_tolerance": (_D.speed_tolerance, "1", "relative speed change that restarts the "
                         "window", (1e-6, 0.5)),
     "max_displacement": (_D.max_displacement, "m", "|sample| above this is out of the probe "
@@ -94,7 +103,10 @@ PARAMETERS = {
 
 
 def _descriptor(name: str) -> ParameterDescriptor:
-    default, unit, text, (lo, hi) = PARAMETERS[name]
+    default, unit, text, allowed = PARAMETERS[name]
+    if allowed is None:
+        return ParameterDescriptor(description=text)
+    lo, hi = allowed
     if isinstance(default, str):
         return ParameterDescriptor(description=text,
                                    additional_constraints=f"one of {lo!r}, {hi!r}")
@@ -106,6 +118,17 @@ def _descriptor(name: str) -> ParameterDescriptor:
         d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi),
                                                      step=0.0)]
     return d
+
+
+def _rotor_compliance(path: str) -> tuple:
+    """Static compliance between the discs' y DOFs of the rotor in ``path`` ('' = default)."""
+    from ..core.fe import RotorModel
+    from ..core.params import ParamError, default_params, load_params
+    try:
+        params = load_params(path) if path else default_params()
+    except (OSError, ParamError) as exc:
+        raise ValueError(f"rotor_params_file = {path!r}: {exc}") from None
+    return tuple(map(tuple, RotorModel.from_params(params).disc_y_compliance()))
 
 
 class DiagnosisNode(Node):
@@ -148,8 +171,15 @@ class DiagnosisNode(Node):
                                      event_callbacks=_no_events())
 
     def _config(self, overrides: dict | None = None) -> DiagnosisConfig:
+        """Engine settings from the parameters; ValueError (naming the parameter) if the
+        rotor of location_model 'rotor' cannot be loaded."""
         values = {n: self.get_parameter(n).value for n in PARAMETERS}
         values.update(overrides or {})
+        if values["location_model"] not in ("rotor", "centre_shift"):
+            raise ValueError(f"location_model = {values['location_model']!r}: "
+                             "'rotor' or 'centre_shift'")
+        if values["location_model"] == "rotor":
+            values["compliance"] = _rotor_compliance(values["rotor_params_file"])
         return DiagnosisConfig(**{k: v for k, v in values.items()
                                   if k in DiagnosisConfig.__dataclass_fields__})
 
@@ -217,10 +247,15 @@ class DiagnosisNode(Node):
         overrides = {p.name: p.value for p in parameters}
         if overrides.get("speed_topic", "auto") not in ("auto", "always"):
             return SetParametersResult(successful=False, reason="speed_topic: auto or always")
+        try:
+            config = self._config(overrides)
+        except ValueError as exc:
+            self.get_logger().warning(f"rejected parameter update: {exc}")
+            return SetParametersResult(successful=False, reason=str(exc))
         if "publish_rate" in overrides:
             self._period = 1.0 / float(overrides["publish_rate"])
             self._next_due = time.monotonic() + self._period
-        self._engine.reconfigure(self._config(overrides))
+        self._engine.reconfigure(config)
         return SetParametersResult(successful=True)
 
     # ---- output -----------------------------------------------------------------------
@@ -262,7 +297,9 @@ class DiagnosisNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Console script ``rotor_diagnosis``: spin the node until Ctrl-C."""
-    return spin_node(DiagnosisNode, args)
+    return spin_node(DiagnosisNode, args, bad_input=(ValueError,),
+                     on_bad_input=lambda exc: print(f"{NODE_NAME}: error: {exc}",
+                                                    file=sys.stderr))
 
 
 if __name__ == "__main__":
