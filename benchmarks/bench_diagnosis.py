@@ -56,7 +56,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from rotor_rub_sim.contract import load_contract, qos_profile  # noqa: E402
-from rotor_rub_sim.core.params import apply_overrides, default_params, \
+from rotor_rub_sim.core.params import apply_overrides, data_path, default_params, \
     table1_params  # noqa: E402
 from rotor_rub_sim.core.simulator import Simulator  # noqa: E402
 from rotor_rub_sim.io import messages as msgs  # noqa: E402
@@ -254,9 +254,12 @@ def main(argv=None) -> int:
         for attempt in range(3):
             domain = quiet_domain(domain + 37 * (attempt > 0))
             os.environ["ROS_DOMAIN_ID"] = str(domain)
+            # the node is told the rotor it watches (its static compliance locates the rub)
+            node_args = list(args.node_param or []) + (
+                [f"rotor_params_file:={data_path('table1.yaml')}"] if base == "table1" else [])
             r = in_domain(domain, lambda bench, executor: run_scenario(
                 bench, executor, name, base, overrides, speed, seconds, dict(os.environ),
-                args.node_param))
+                node_args))
             if r is not None:
                 break
             print(f"{name}: other ROS nodes joined domain {domain}: measuring again "
