@@ -60,6 +60,7 @@ from rotor_rub_sim.core.params import apply_overrides, data_path, default_params
     table1_params  # noqa: E402
 from rotor_rub_sim.core.simulator import Simulator  # noqa: E402
 from rotor_rub_sim.io import messages as msgs  # noqa: E402
+from rotor_rub_sim.nodes.domains import quiet_domain  # noqa: E402
 from rotor_rub_sim.io.frames import FrameBuilder, ProbeNoise  # noqa: E402
 
 FS = 10_000.0
@@ -84,29 +85,6 @@ def frames_for(base: str, overrides: dict, speed: float, seconds: float) -> list
     sim.advance(int(200 * 2 * math.pi / speed * FS), record=False)     # settle 200 revolutions
     builder = FrameBuilder(FS, {"compressor": 0.0, "turbine": 0.64}, ProbeNoise(0.5e-6, seed=1))
     return [builder.messages(sim.advance(BLOCK)) for _ in range(int(seconds * FS / BLOCK))]
-
-
-def quiet_domain(first: int, tries: int = 8, listen_s: float = 1.0) -> int:
-    """The first domain from ``first`` on (steps of 37, in 1..200) where no other ROS node
-    shows up within ``listen_s``: another run's traffic would corrupt the measurement."""
-    dom = first
-    for k in range(tries):
-        dom = 1 + (first - 1 + 37 * k) % 200
-        ctx = rclpy.context.Context()
-        rclpy.init(context=ctx, domain_id=dom)
-        node = Node("bench_domain_probe", context=ctx)
-        executor = rclpy.executors.SingleThreadedExecutor(context=ctx)
-        executor.add_node(node)
-        end, busy = time.monotonic() + listen_s, False
-        while time.monotonic() < end and not busy:
-            executor.spin_once(timeout_sec=0.05)
-            busy = len(node.get_node_names()) > 1
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
-        if not busy:
-            break
-    return dom
 
 
 def stats(values) -> dict:
@@ -252,7 +230,7 @@ def main(argv=None) -> int:
     results, domains = [], []
     for name, (base, overrides, speed) in scenarios.items():
         for attempt in range(3):
-            domain = quiet_domain(domain + 37 * (attempt > 0))
+            domain = quiet_domain(domain + 37 * (attempt > 0), probe_name="bench_domain_probe")
             os.environ["ROS_DOMAIN_ID"] = str(domain)
             # the node is told the rotor it watches (its static compliance locates the rub)
             node_args = list(args.node_param or []) + (

@@ -36,6 +36,7 @@ from rotor_rub_sim.core.params import default_params  # noqa: E402
 from rotor_rub_sim.core.simulator import Simulator, simulate  # noqa: E402
 from rotor_rub_sim.io import messages as msgs  # noqa: E402
 from rotor_rub_sim.io.frames import FrameBuilder, ProbeNoise  # noqa: E402
+from rotor_rub_sim.nodes.domains import quiet_domain  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SIM_NODE = ROOT / "rotor_rub_sim" / "nodes" / "sim_node.py"
@@ -81,33 +82,11 @@ def _offline(settle_revolutions: float):
     return labels, rub
 
 
-def _quiet_domain(first: int, tries: int = 8, listen_s: float = 0.7) -> int:
-    """The first domain from ``first`` on (steps of 37, in 1..200) where no other ROS node
-    shows up within ``listen_s``: a pid-derived domain can collide with another run's."""
-    dom = first
-    for k in range(tries):
-        dom = 1 + (first - 1 + 37 * k) % 200
-        ctx = rclpy.context.Context()
-        rclpy.init(context=ctx, domain_id=dom)
-        node = Node("diagnosis_test_domain_probe", context=ctx)
-        executor = rclpy.executors.SingleThreadedExecutor(context=ctx)
-        executor.add_node(node)
-        end, busy = time.monotonic() + listen_s, False
-        while time.monotonic() < end and not busy:
-            executor.spin_once(timeout_sec=0.05)
-            busy = len(node.get_node_names()) > 1
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
-        if not busy:
-            break
-    return dom
-
-
 @pytest.fixture(scope="module")
 def domain():
     """This run's private domain (pid-derived unless taken), also for the subprocesses."""
-    dom = _quiet_domain(int(os.environ["ROS_DOMAIN_ID"]))
+    dom = quiet_domain(int(os.environ["ROS_DOMAIN_ID"]), listen_s=0.7,
+                       probe_name="diagnosis_test_domain_probe")
     os.environ["ROS_DOMAIN_ID"] = str(dom)
     return dom
 
