@@ -10,6 +10,7 @@ import subprocess
 import sys
 import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -189,14 +190,13 @@ def test_simulate_cli_bag_hook(tmp_path):
     assert again.returncode == 2 and "exists" in again.stderr
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_signal_mid_run_leaves_complete_bag(tmp_path, sig):
-    """SIGINT / SIGTERM while messages flow: exit 0, every file has its summary, counts agree."""
-    blocks, disc_z = simulated_blocks(650.0, n_blocks=400)
-    per_block = frame_messages(blocks, disc_z)
-    bag = tmp_path / "sig"
-    rec = NodeProcess("recorder_node", output=str(bag), status_period=0.0)
-    session, stop, sent = None, threading.Event(), []
+@contextmanager
+def _recorder_while_publishing(bag, per_block, n_sent: int, **params):
+    """A recorder subprocess and a publisher thread (one block per 5 ms); yields
+    (recorder, sent) once ``n_sent`` messages are out (or 20 s passed) and the publisher
+    keeps going; on exit stops the publisher and kills a recorder still running."""
+    rec = NodeProcess("recorder_node", output=str(bag), status_period=0.0, **params)
+    session, stop, sent, pub = None, threading.Event(), [], None
     try:
         rec.wait_for("recording")
         session = RosSession("test_publisher")
@@ -204,15 +204,26 @@ def test_signal_mid_run_leaves_complete_bag(tmp_path, sig):
                                kwargs={"period": 0.005, "stop": stop, "sent": sent})
         pub.start()
         deadline = time.monotonic() + 20
-        while len(sent) < 600 and time.monotonic() < deadline:
+        while len(sent) < n_sent and time.monotonic() < deadline:
             time.sleep(0.02)
-        assert rec.signal(sig) == 0, rec.output
-        stop.set()
-        pub.join()
+        yield rec, sent
     finally:
+        stop.set()
+        if pub is not None:
+            pub.join()
         rec.kill()
         if session is not None:
             session.close()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_signal_mid_run_leaves_complete_bag(tmp_path, sig):
+    """SIGINT / SIGTERM while messages flow: exit 0, every file has its summary, counts agree."""
+    blocks, disc_z = simulated_blocks(650.0, n_blocks=400)
+    per_block = frame_messages(blocks, disc_z)
+    bag = tmp_path / "sig"
+    with _recorder_while_publishing(bag, per_block, 600) as (rec, sent):
+        assert rec.signal(sig) == 0, rec.output
     info = bag_info(bag)  # raises BagError if a summary is missing
     assert 0 < info.message_count <= len(sent)
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
@@ -230,26 +241,10 @@ def test_sigkill_leaves_recoverable_bag(tmp_path):
     blocks, disc_z = simulated_blocks(550.0, n_blocks=300)
     per_block = frame_messages(blocks, disc_z)
     bag = tmp_path / "killed"
-    rec = NodeProcess("recorder_node", output=str(bag), status_period=0.0, flush_period=0.2)
-    session, stop, sent = None, threading.Event(), []
-    try:
-        rec.wait_for("recording")
-        session = RosSession("test_publisher")
-        pub = threading.Thread(target=_publish, args=(session, per_block),
-                               kwargs={"period": 0.005, "stop": stop, "sent": sent})
-        pub.start()
-        deadline = time.monotonic() + 20
-        while len(sent) < 1200 and time.monotonic() < deadline:
-            time.sleep(0.02)
+    with _recorder_while_publishing(bag, per_block, 1200, flush_period=0.2) as (rec, sent):
         time.sleep(0.3)  # at least one flush after that
         rec.proc.kill()
         rec.wait()
-        stop.set()
-        pub.join()
-    finally:
-        rec.kill()
-        if session is not None:
-            session.close()
     assert not (bag / "metadata.yaml").exists()
     with pytest.raises(BagError):
         bag_info(bag)
