@@ -487,7 +487,9 @@ def simulate(params: dict, speed: float, settle_revolutions: float = 100,
         sim = simulator
         sim.set_speed(speed)
     wall = time.perf_counter() - wall0   # model, modes, tables: part of the run
-    load = sim.load_kernel()   # ~0.2 s on the first call in a process, then ~0.1 ms
+    # the first kernel call in a process loads it (~0.2 s): not part of the run's timing;
+    # once loaded (sweeps call simulate per speed) there is nothing to do
+    load = sim.load_kernel() if not run_segment.signatures else 0.0
     wall0 = time.perf_counter()
     rev_samples = 2 * np.pi / speed * sim.sample_rate
     sim.advance(int(round(settle_revolutions * rev_samples)), record=False)
