@@ -329,7 +329,8 @@ def test_template_rejects_wrong_value_count_and_range():
     enc = lay.compile()
     with pytest.raises(TypeError, match="expected 1 values"):
         enc(1, 2)
-    with pytest.raises(Exception):
+    import struct
+    with pytest.raises(struct.error, match="format requires"):
         m.encode_clock(2**31 * 10**9)   # sec beyond int32, as rclpy refuses it
 
 
