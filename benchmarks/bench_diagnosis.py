@@ -55,13 +55,13 @@ from sensor_msgs.msg import JointState, PointCloud2, TimeReference  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from rotor_rub_sim.contract import load_contract, qos_profile  # noqa: E402
+from rotor_rub_sim.wire.contract import load_contract, qos_profile  # noqa: E402
 from rotor_rub_sim.core.params import apply_overrides, data_path, default_params, \
     table1_params  # noqa: E402
 from rotor_rub_sim.core.simulator import Simulator  # noqa: E402
-from rotor_rub_sim.io import messages as msgs  # noqa: E402
+from rotor_rub_sim.wire import messages as msgs  # noqa: E402
 from rotor_rub_sim.nodes.domains import quiet_domain  # noqa: E402
-from rotor_rub_sim.io.frames import FrameBuilder, ProbeNoise  # noqa: E402
+from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise  # noqa: E402
 
 FS = 10_000.0
 BLOCK = 100                    # samples per probe message: 100 Hz, the sim node's default

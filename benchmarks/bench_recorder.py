@@ -22,7 +22,7 @@ rate it achieved is reported.
 
 Bag size per simulated minute at default settings (zstd, 768 KiB chunks) is
 measured on a direct recording of a 550 rad/s run (the same bytes the recorder
-writes, see rotor_rub_sim.io.direct).
+writes, see rotor_rub_sim.bag.direct).
 
     .venv/bin/python benchmarks/bench_recorder.py [--modes blocks,messages]
         [--factors 1,5,10,20] [--repeat 2] [--seconds 8] [--nice -10]
@@ -69,8 +69,8 @@ def _cycle(factor: float, mode: str, speed: float):
     covering >= 2 s of simulated time, pre-built (re-stamped cyclically when replayed)."""
     from rotor_rub_sim.core.params import default_params
     from rotor_rub_sim.core.simulator import Simulator
-    from rotor_rub_sim.io.direct import disc_positions
-    from rotor_rub_sim.io.frames import FrameBuilder
+    from rotor_rub_sim.bag.direct import disc_positions
+    from rotor_rub_sim.wire.frames import FrameBuilder
 
     samples = int(round(100 * factor)) if mode == "blocks" else 100
     rate = 100.0 if mode == "blocks" else 100.0 * factor
@@ -85,8 +85,8 @@ def publisher(factor: float, seconds: float, speed: float, mode: str, out_json: 
     import rclpy
     from rclpy.node import Node
 
-    from rotor_rub_sim.contract import load_contract, qos_profile
-    from rotor_rub_sim.io.recording import message_class, restamp
+    from rotor_rub_sim.wire.contract import load_contract, qos_profile
+    from rotor_rub_sim.wire.recording import message_class, restamp
 
     contract = load_contract()
     cycle, block_s, rate = _cycle(factor, mode, speed)
@@ -149,8 +149,8 @@ def _priority(nice: int):
 def run_factor(factor: float, seconds: float, speed: float, work: Path, nice: int = 0,
                mode: str = "blocks") -> dict:
     """Recorder + publisher at one rate factor; returns the counts and the loss."""
-    from rotor_rub_sim.contract import load_contract
-    from rotor_rub_sim.io.bag import bag_info
+    from rotor_rub_sim.wire.contract import load_contract
+    from rotor_rub_sim.bag.rosbag2 import bag_info
 
     env = _env()
     tag = f"{mode}_x{factor:g}_{time.monotonic_ns()}"
@@ -211,8 +211,8 @@ def bag_size_per_minute(speed: float, seconds: float, work: Path) -> dict:
     import math
 
     from rotor_rub_sim.core.params import default_params
-    from rotor_rub_sim.io.bag import bag_info
-    from rotor_rub_sim.io.direct import SpeedProfile, record_run
+    from rotor_rub_sim.bag.rosbag2 import bag_info
+    from rotor_rub_sim.bag.direct import SpeedProfile, record_run
 
     out = {}
     for compression in ("zstd", "lz4", "none"):

@@ -50,9 +50,9 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
 
-from rotor_rub_sim.contract import load_contract, qos_profile  # noqa: E402
-from rotor_rub_sim.io import messages as m  # noqa: E402
-from rotor_rub_sim.io.recording import message_class  # noqa: E402
+from rotor_rub_sim.wire.contract import load_contract, qos_profile  # noqa: E402
+from rotor_rub_sim.wire import messages as m  # noqa: E402
+from rotor_rub_sim.wire.recording import message_class  # noqa: E402
 from rotor_rub_sim.nodes.sim_node import NODE_NAME, SIM_TOPICS  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
@@ -217,8 +217,8 @@ def breakdown(domain: int, blocks: int = 500) -> dict:
 
     from rotor_rub_sim.core.params import default_params
     from rotor_rub_sim.core.simulator import Simulator
-    from rotor_rub_sim.io.direct import disc_positions
-    from rotor_rub_sim.io.frames import FrameBuilder
+    from rotor_rub_sim.bag.direct import disc_positions
+    from rotor_rub_sim.wire.frames import FrameBuilder
 
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain)

@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 import psutil
 
-from rotor_rub_sim.io.bag import bag_info, read_bag
-from rotor_rub_sim.io.messages import decode_block
+from rotor_rub_sim.bag.rosbag2 import bag_info, read_bag
+from rotor_rub_sim.wire.messages import decode_block
 from rotor_rub_sim.rig import Supervisor
 from rotor_rub_sim.scenario import load_scenario
 

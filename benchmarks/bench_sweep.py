@@ -36,9 +36,9 @@ from pathlib import Path
 
 import numpy as np
 
-from rotor_rub_sim.analysis.sweep import SweepDefinition, parse_speeds, plan_sweep, run_sweep
+from rotor_rub_sim.studies.sweep import SweepDefinition, parse_speeds, plan_sweep, run_sweep
 from rotor_rub_sim.core.params import default_params
-from rotor_rub_sim.io import plots
+from rotor_rub_sim.plots import figures as plots
 
 ROOT = Path(__file__).resolve().parent.parent
 

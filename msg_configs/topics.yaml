@@ -1,5 +1,5 @@
 # The topic contract of rotor_rub_sim: every node, the recorder, the direct
-# bag writer and the offline analyser load this file (rotor_rub_sim.contract).
+# bag writer and the offline analyser load this file (rotor_rub_sim.wire.contract).
 # Standard common_interfaces types only, so any Jazzy install, Foxglove and
 # rosbags read them without a custom interface package.
 #

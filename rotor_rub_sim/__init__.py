@@ -2,8 +2,11 @@
 
 The physics is Yang, Cao, Wang & Jiang, Nonlinear Dynamics (2016), "Response analysis
 of a dual-disc rotor system with multi-unbalances-multi-fixed-point rubbing faults".
-``rotor_rub_sim.core`` is the pure model and solver (no ROS); ``rotor_rub_sim.nodes``
-the thin rclpy adapters; ``rotor_rub_sim.io`` files and messages.
+Layers, bottom up (every import points down; see docs/ARCHITECTURE.md): ``core`` the
+pure model and solver, ``signals`` spectra / Poincare / classification, ``diagnosis``
+the live fault diagnosis, ``wire`` the topic contract and its messages, ``bag`` rosbag2
+files, ``plots`` figures, ``studies`` sweeps and the paper's figures, and on top the
+thin rclpy ``nodes``, the ``cli`` and the demo ``rig``.
 """
 
 import os as _os

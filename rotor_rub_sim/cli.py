@@ -118,7 +118,7 @@ def cmd_simulate(args) -> int:
         out.parent.mkdir(parents=True, exist_ok=True)
         _write_history(out, res)
     if getattr(args, "bag", None):
-        from .io.direct import write_run_bag
+        from rotor_rub_sim.bag.direct import write_run_bag
         write_run_bag(res, args.bag)
     summary = res.summary()
     if args.json:
@@ -142,7 +142,7 @@ def cmd_simulate(args) -> int:
 
 # ---- sweep ---------------------------------------------------------------------------
 def cmd_sweep(args) -> int:
-    from .analysis.sweep import SweepDefinition, parse_axis, parse_speeds, run_sweep
+    from rotor_rub_sim.studies.sweep import SweepDefinition, parse_axis, parse_speeds, run_sweep
     p = _load(args)
     out = Path(args.out)
     if out.suffix != ".npz":
@@ -158,7 +158,7 @@ def cmd_sweep(args) -> int:
                     progress=not args.no_progress, restart=args.restart)
     plots_made = []
     if args.plot:
-        from .io import plots
+        from rotor_rub_sim.plots import figures as plots
         B, N1, N2, _ = res.shape
         for i1 in range(N1):
             for i2 in range(N2):
@@ -192,8 +192,8 @@ def cmd_sweep(args) -> int:
 
 # ---- reproduce -----------------------------------------------------------------------
 def cmd_reproduce(args) -> int:
-    from .analysis.sweep import parse_speeds
-    from .reproduce import reproduce
+    from rotor_rub_sim.studies.sweep import parse_speeds
+    from rotor_rub_sim.studies.reproduce import reproduce
     p = _load(args)
     speeds = parse_speeds(args.speeds) if args.speeds else None
     summary = reproduce(args.out, p, quick=args.quick, speeds=speeds, mode=args.mode,
@@ -236,7 +236,7 @@ def _bag_options(args) -> dict:
 
 def cmd_record_run(args) -> int:
     """Simulate block by block like the node and write the blocks straight to a bag."""
-    from .io.direct import SpeedProfile, record_run
+    from rotor_rub_sim.bag.direct import SpeedProfile, record_run
     p = _load(args)
     if not args.ramp and args.speed is None:
         raise ParamError("--speed/--ramp", None, "give --speed RAD_S or --ramp FROM:TO:RATE")
@@ -264,7 +264,7 @@ def cmd_record_run(args) -> int:
 
 
 def cmd_bag_info(args) -> int:
-    from .io.bag import BagError, bag_info, info_text
+    from rotor_rub_sim.bag.rosbag2 import BagError, bag_info, info_text
     try:
         if args.json:
             info = bag_info(args.bag)
@@ -287,7 +287,7 @@ def cmd_bag_info(args) -> int:
 
 
 def cmd_bag_recover(args) -> int:
-    from .io.bag import BagError, recover
+    from rotor_rub_sim.bag.rosbag2 import BagError, recover
     try:
         results = recover(args.bag)
     except (BagError, FileNotFoundError) as exc:
@@ -307,8 +307,8 @@ def cmd_bag_recover(args) -> int:
 
 def cmd_analyze(args) -> int:
     """Offline analysis of a bag: JSON summary + PNG figures (no rclpy)."""
-    from .analysis.bag_analysis import summary_dict
-    from .io.bag import BagError
+    from rotor_rub_sim.bag.analysis import summary_dict
+    from rotor_rub_sim.bag.rosbag2 import BagError
     if args.skip < 0:
         raise ParamError("--skip", args.skip, "must be >= 0 s")
     if not args.window > 0:
@@ -322,7 +322,7 @@ def cmd_analyze(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     figures = []
     if not args.no_plots:
-        from .io.bag_plots import write_figures
+        from rotor_rub_sim.plots.bag_figures import write_figures
         figures = [p.name for p in write_figures(run, out, summary)]
     summary["figures"] = figures
     tmp = out / "summary.json.part"

@@ -134,8 +134,8 @@ class Supervisor:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.signals import SignalHandlerOptions
 
-        from .contract import load_contract, qos_profile
-        from .io.messages import decode, time_to_ns
+        from rotor_rub_sim.wire.contract import load_contract, qos_profile
+        from rotor_rub_sim.wire.messages import decode, time_to_ns
 
         self.run_info.out.mkdir(parents=True, exist_ok=True)
         env = _child_env()

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import yaml
 
-from .contract import contract_path
+from rotor_rub_sim.wire.contract import contract_path
 from .core.params import ParamError, apply_overrides, default_params
 
 

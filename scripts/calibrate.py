@@ -44,7 +44,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from rotor_rub_sim.analysis.sweep import SweepDefinition, parse_speeds, run_sweep  # noqa: E402
+from rotor_rub_sim.studies.sweep import SweepDefinition, parse_speeds, run_sweep  # noqa: E402
 from rotor_rub_sim.core.fe import RotorModel  # noqa: E402
 from rotor_rub_sim.core.modal import critical_speeds  # noqa: E402
 from rotor_rub_sim.core.params import apply_overrides, default_params, load_params  # noqa: E402
@@ -622,7 +622,7 @@ def search_evidence(log: list, fig_dir: Path | None = None) -> dict:
     out = {"candidates": len(met), "met": count, "joint": joint, "most_claims_at_once": best_n,
            "combinations": dict(sorted(combos.items(), key=lambda kv: -kv[1]))}
     if fig_dir is not None:
-        from rotor_rub_sim.io import plots
+        from rotor_rub_sim.plots import figures as plots
         on, w1, col = [], [], []
         for r in log:
             labs = {float(t.split(":")[0]): t.split(":")[1].split("/") for t in r["labels"].split()}
@@ -657,8 +657,8 @@ VERIFY = {"full": {"grid": "200:800:5", "study_grid": "200:800:10", "settle": 30
 
 def verify(p: dict, quick: bool, studies: bool = True, figures: bool = True,
            fig_dir: Path = FIGURES) -> dict:
-    from rotor_rub_sim.io import plots
-    from rotor_rub_sim.reproduce import STUDIES, study_axis
+    from rotor_rub_sim.plots import figures as plots
+    from rotor_rub_sim.studies.reproduce import STUDIES, study_axis
     cfg = VERIFY["quick" if quick else "full"]
     timing = {}
     run = {k: cfg[k] for k in ("settle", "settle_carry", "revolutions")}
@@ -813,7 +813,7 @@ def main(argv=None) -> int:
             "bands": {d: _bands(ta, k) for d, k in (("compressor", "c"), ("turbine", "t"))},
             "claims": verdicts(ta, {})}
         if not args.no_figures:
-            from rotor_rub_sim.io import plots
+            from rotor_rub_sim.plots import figures as plots
             fig = plots.bifurcation_figure(ra, title="Alternative set P (Eq. 1 as printed), "
                                            "ξ = 0, run-up", marker_size=5.0)
             plots.save(fig, fig_dir / "calibration_bifurcation_alt_printed.png")

@@ -13,7 +13,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from rotor_rub_sim.contract import load_contract  # noqa: E402
+from rotor_rub_sim.wire.contract import load_contract  # noqa: E402
 
 
 def _cell(text: str) -> str:

@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
-"""Evaluate the live diagnosis (rotor_rub_sim.analysis.diagnosis) against the
+"""Evaluate the live diagnosis (rotor_rub_sim.diagnosis.engine) against the
 simulator's ground truth over a grid of speeds and parameter sets.
 
 For every case: the core Simulator settles, then produces 2 x window_revolutions
 of samples in 100-sample blocks (the sim node's 100 Hz blocks at 10 kHz),
-optionally with probe noise (rotor_rub_sim.io.frames.ProbeNoise); the engine
+optionally with probe noise (rotor_rub_sim.wire.frames.ProbeNoise); the engine
 is fed probes, keyphasor marks and speed exactly as the node receives them, and
 its result at the end (the last window_revolutions) is compared with
 
@@ -12,7 +12,7 @@ its result at the end (the last window_revolutions) is compared with
   sample in contact at the convex point facing a disc = rub at that disc);
 - motion type: the shared classifier on the core's exact Poincaré points (y, y')
   of each disc over the same revolutions, as the sweeps call it
-  (rotor_rub_sim.analysis.sweep: scale = (delta, Omega delta) with the clearance
+  (rotor_rub_sim.studies.sweep: scale = (delta, Omega delta) with the clearance
   delta of the disc's convex point, the y signal added in the aperiodic branch);
   a disc-case is "steady" when this offline label is the same on the revolutions
   before and the disc's y RMS differs by < 10 % between the two (the lightly
@@ -47,15 +47,15 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from rotor_rub_sim.analysis.classify import ClassifierConfig, classify  # noqa: E402
-from rotor_rub_sim.analysis.diagnosis import DISCS, DiagnosisConfig, DiagnosisEngine, \
+from rotor_rub_sim.signals.classify import ClassifierConfig, classify  # noqa: E402
+from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine, \
     feed_block  # noqa: E402
 from rotor_rub_sim.core.fe import RotorModel  # noqa: E402
 from rotor_rub_sim.core.params import apply_overrides, default_params, \
     table1_params  # noqa: E402
 from rotor_rub_sim.core.simulator import PROBE_CHANNELS as PROBES  # noqa: E402
 from rotor_rub_sim.core.simulator import Simulator, concat_blocks  # noqa: E402
-from rotor_rub_sim.io.frames import ProbeNoise  # noqa: E402
+from rotor_rub_sim.wire.frames import ProbeNoise  # noqa: E402
 
 SAMPLE_RATE = 10_000.0
 BLOCK = 100                 # samples per block (the sim node's default 100 Hz at 10 kHz)
@@ -170,7 +170,7 @@ def clearance(params: dict, disc: str) -> float:
 
 
 def sweep_label(points: np.ndarray, y: np.ndarray, speed: float, delta: float) -> str:
-    """The offline label as rotor_rub_sim.analysis.sweep computes it."""
+    """The offline label as rotor_rub_sim.studies.sweep computes it."""
     cfg = ClassifierConfig(scale=(delta, speed * delta))
     c = classify(points, config=cfg)
     if c.kind != "periodic" and len(points) >= cfg.min_aperiodic_points:

@@ -5,7 +5,7 @@ Each bag is what ``rotor_recorder`` would record from ``rotor_sim`` with the
 shipped parameters (table1), probe noise off: the simulator is advanced in
 100-sample blocks (10 kHz, 100 Hz publish rate) after settling 100 revolutions
 at the start speed, and every block goes through the node's FrameBuilder into
-a zstd-compressed rosbag2/MCAP bag (``rotor_rub_sim.io.direct.record_run``).
+a zstd-compressed rosbag2/MCAP bag (``rotor_rub_sim.bag.direct.record_run``).
 The parameters, the settle length and the speed profile are stored in the
 bags' custom_data, so the tests can re-run the same trajectory in the core.
 
@@ -25,8 +25,8 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from rotor_rub_sim.core.params import default_params  # noqa: E402
-from rotor_rub_sim.io.bag import bag_info  # noqa: E402
-from rotor_rub_sim.io.direct import SpeedProfile, record_run  # noqa: E402
+from rotor_rub_sim.bag.rosbag2 import bag_info  # noqa: E402
+from rotor_rub_sim.bag.direct import SpeedProfile, record_run  # noqa: E402
 
 OUT = REPO / "bags" / "reference"
 SETTLE_REVOLUTIONS = 100

@@ -124,8 +124,8 @@ class RosSession:
 
 def contract_publishers(node, keys):
     """{key: publisher} with the contract's names, types and QoS."""
-    from rotor_rub_sim.contract import load_contract, qos_profile
-    from rotor_rub_sim.io.recording import message_class
+    from rotor_rub_sim.wire.contract import load_contract, qos_profile
+    from rotor_rub_sim.wire.recording import message_class
     c = load_contract()
     return {k: node.create_publisher(message_class(c[k].type), c[k].name, qos_profile(c[k]))
             for k in keys}
@@ -146,7 +146,7 @@ def simulated_blocks(speed: float = 550.0, n_blocks: int = 100, block: int = 100
     """(blocks, disc_z): consecutive ``block``-sample SampleBlocks as the node makes them."""
     from rotor_rub_sim.core.params import default_params
     from rotor_rub_sim.core.simulator import Simulator
-    from rotor_rub_sim.io.direct import disc_positions
+    from rotor_rub_sim.bag.direct import disc_positions
     sim = Simulator(default_params(), speed, sample_rate)
     if settle_blocks:
         sim.advance(settle_blocks * block, record=False)
@@ -155,6 +155,6 @@ def simulated_blocks(speed: float = 550.0, n_blocks: int = 100, block: int = 100
 
 def frame_messages(blocks, disc_z, sample_rate: float = 10_000.0):
     """[[(key, stamp_ns, bytes), ...] per block] from a fresh FrameBuilder (no noise)."""
-    from rotor_rub_sim.io.frames import FrameBuilder
+    from rotor_rub_sim.wire.frames import FrameBuilder
     fb = FrameBuilder(sample_rate, disc_z)
     return [fb.messages(b) for b in blocks]

@@ -89,7 +89,7 @@ def test_installed_cli_runs_from_the_install_tree(colcon_install):
     site = next(colcon_install.glob("lib/python3*/site-packages"))
     env = dict(os.environ, PYTHONPATH=str(site),
                AMENT_PREFIX_PATH=f"{colcon_install}:{os.environ.get('AMENT_PREFIX_PATH', '')}")
-    code = ("import rotor_rub_sim, rotor_rub_sim.contract as c; "
+    code = ("import rotor_rub_sim, rotor_rub_sim.wire.contract as c; "
             "print(rotor_rub_sim.__file__); print(c.contract_path())")
     proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                           cwd=colcon_install, timeout=120)

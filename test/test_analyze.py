@@ -11,11 +11,11 @@ import pytest
 
 from recording_support import REFERENCE, ros_env, simulated_blocks
 
-from rotor_rub_sim.analysis.bag_analysis import (classifier_config, classify_points,  # noqa: E402
+from rotor_rub_sim.bag.analysis import (classifier_config, classify_points,  # noqa: E402
                                                  load_bag, summary_dict)
 from rotor_rub_sim.core.simulator import Simulator, concat_blocks  # noqa: E402
-from rotor_rub_sim.io.bag import bag_info  # noqa: E402
-from rotor_rub_sim.io.direct import write_run_bag  # noqa: E402
+from rotor_rub_sim.bag.rosbag2 import bag_info  # noqa: E402
+from rotor_rub_sim.bag.direct import write_run_bag  # noqa: E402
 
 FS = 10_000.0
 STEADY = ["steady_250", "steady_470", "steady_550", "steady_650", "steady_730"]
@@ -85,7 +85,7 @@ def test_motion_type_matches_classifier_on_core_data(name):
 def test_runup_cascade_and_windows(tmp_path):
     """Over the run-up: not steady, per-window speeds increase 200 -> 800 rad/s, 1X grows
     towards the criticals, and cascade.png is written."""
-    from rotor_rub_sim.io.bag_plots import write_figures
+    from rotor_rub_sim.plots.bag_figures import write_figures
     summary, run = summary_dict(REFERENCE / "runup_200_800")
     assert not summary["speed"]["steady"]
     assert summary["speed"]["min"] == pytest.approx(204, abs=1)  # end of the first block
@@ -131,8 +131,8 @@ def test_foxglove_layout_paths_name_contract_fields():
     message path is a contract topic plus fields that exist in its message type."""
     import re
 
-    from rotor_rub_sim.contract import load_contract
-    from rotor_rub_sim.io.messages import typestore
+    from rotor_rub_sim.wire.contract import load_contract
+    from rotor_rub_sim.wire.messages import typestore
     doc = json.loads((REFERENCE.parents[1] / "msg_configs" / "foxglove_layout.json").read_text())
     panels = set()
 

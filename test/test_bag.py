@@ -1,4 +1,4 @@
-"""rosbag2/MCAP bags (rotor_rub_sim.io.bag): round trips through three readers,
+"""rosbag2/MCAP bags (rotor_rub_sim.bag.rosbag2): round trips through three readers,
 summaries, schemas, splitting, compression, signal-safe close, SIGKILL recovery."""
 
 import collections
@@ -25,9 +25,9 @@ from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 from rosbags.rosbag2 import Reader as RosbagsReader  # noqa: E402
 from rosbags.typesys import get_types_from_msg  # noqa: E402
 
-from rotor_rub_sim.contract import load_contract  # noqa: E402
-from rotor_rub_sim.io import bag as B  # noqa: E402
-from rotor_rub_sim.io import messages as m  # noqa: E402
+from rotor_rub_sim.wire.contract import load_contract  # noqa: E402
+from rotor_rub_sim.bag import rosbag2 as B  # noqa: E402
+from rotor_rub_sim.wire import messages as m  # noqa: E402
 
 CONTRACT = load_contract()
 SHARE = Path(sys.prefix) / "share"
@@ -361,8 +361,8 @@ CHILD = textwrap.dedent("""
     import sys
     import numpy as np
     sys.path.insert(0, {repo!r})
-    from rotor_rub_sim.io.bag import BagWriter
-    from rotor_rub_sim.io.messages import encode_block, encode_clock
+    from rotor_rub_sim.bag.rosbag2 import BagWriter
+    from rotor_rub_sim.wire.messages import encode_block, encode_clock
     writer = BagWriter({path!r}, topics=["probes", "clock"], chunk_size=16 * 1024)
     base = np.arange(900.0).reshape(100, 9)
     on_disk, count, i = 0, 0, 0

@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rotor_rub_sim.analysis.classify import ClassifierConfig, classify
-from rotor_rub_sim.analysis.sweep import SweepDefinition, run_sweep
+from rotor_rub_sim.signals.classify import ClassifierConfig, classify
+from rotor_rub_sim.studies.sweep import SweepDefinition, run_sweep
 from rotor_rub_sim.core.params import load_params
 from rotor_rub_sim.core.simulator import simulate
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from rotor_rub_sim.analysis.classify import (Classification, ClassifierConfig, classify,
+from rotor_rub_sim.signals.classify import (Classification, ClassifierConfig, classify,
                                              zero_one_test)
 
 NOISE = 1e-3

@@ -1,4 +1,4 @@
-"""The diagnosis engine (rotor_rub_sim.analysis.diagnosis) without ROS.
+"""The diagnosis engine (rotor_rub_sim.diagnosis.engine) without ROS.
 
 References: the core Simulator's probe blocks and contact flags (ground truth),
 the frequency-domain linear steady state (1X amplitude and phase without rub),
@@ -11,13 +11,13 @@ import math
 import numpy as np
 import pytest
 
-from rotor_rub_sim.analysis.classify import ClassifierConfig, classify
-from rotor_rub_sim.analysis.diagnosis import DISCS, DiagnosisConfig, DiagnosisEngine, feed_block
+from rotor_rub_sim.signals.classify import ClassifierConfig, classify
+from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine, feed_block
 from rotor_rub_sim.core import frequency
 from rotor_rub_sim.core.params import apply_overrides, table1_params
 from rotor_rub_sim.core.simulator import Simulator, concat_blocks
-from rotor_rub_sim.io import messages as msgs
-from rotor_rub_sim.io.frames import ProbeNoise
+from rotor_rub_sim.wire import messages as msgs
+from rotor_rub_sim.wire.frames import ProbeNoise
 
 FS = 10_000.0
 WINDOW = 48                      # revolutions (multiple of 2 and 3 for the 1/2X, 1/3X fits)

@@ -30,12 +30,12 @@ from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState, PointCloud2, TimeReference  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 
-from rotor_rub_sim.analysis.classify import ClassifierConfig, classify  # noqa: E402
-from rotor_rub_sim.contract import load_contract, qos_profile  # noqa: E402
+from rotor_rub_sim.signals.classify import ClassifierConfig, classify  # noqa: E402
+from rotor_rub_sim.wire.contract import load_contract, qos_profile  # noqa: E402
 from rotor_rub_sim.core.params import default_params  # noqa: E402
 from rotor_rub_sim.core.simulator import Simulator, simulate  # noqa: E402
-from rotor_rub_sim.io import messages as msgs  # noqa: E402
-from rotor_rub_sim.io.frames import FrameBuilder, ProbeNoise  # noqa: E402
+from rotor_rub_sim.wire import messages as msgs  # noqa: E402
+from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise  # noqa: E402
 from rotor_rub_sim.nodes.domains import quiet_domain  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,4 +1,4 @@
-"""Contract loading and CDR encoding (rotor_rub_sim.contract, rotor_rub_sim.io.messages).
+"""Contract loading and CDR encoding (rotor_rub_sim.wire.contract, rotor_rub_sim.wire.messages).
 
 The reference for every byte is rclpy itself: ``serialize_message`` of the
 equivalent rclpy message must equal our bytes, ``deserialize_message`` must
@@ -20,9 +20,9 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from rotor_rub_sim import contract as contract_mod  # noqa: E402
-from rotor_rub_sim.contract import load_contract, qos_profile  # noqa: E402
-from rotor_rub_sim.io import messages as m  # noqa: E402
+from rotor_rub_sim.wire import contract as contract_mod  # noqa: E402
+from rotor_rub_sim.wire.contract import load_contract, qos_profile  # noqa: E402
+from rotor_rub_sim.wire import messages as m  # noqa: E402
 
 SHARE = Path(sys.prefix) / "share"
 CONTRACT = load_contract()
@@ -90,8 +90,8 @@ def test_qos_profile_maps_contract_qos():
 
 
 def test_modules_import_without_ros():
-    code = ("import sys; import rotor_rub_sim.contract, rotor_rub_sim.io.messages, "
-            "rotor_rub_sim.io.bag; "
+    code = ("import sys; import rotor_rub_sim.wire.contract, rotor_rub_sim.wire.messages, "
+            "rotor_rub_sim.bag.rosbag2; "
             "bad = [k for k in sys.modules if k.split('.')[0] in ('rclpy', 'rpyutils')]; "
             "assert not bad, bad")
     env = dict(os.environ, PYTHONPATH=str(REPO))
@@ -323,7 +323,7 @@ def test_template_encoders_equal_generic_serializer(kind):
 
 
 def test_template_rejects_wrong_value_count_and_range():
-    from rotor_rub_sim.io import cdr
+    from rotor_rub_sim.wire import cdr
     lay = cdr.Layout()
     lay.value("i")
     enc = lay.compile()

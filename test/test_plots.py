@@ -4,8 +4,8 @@ import json
 import numpy as np
 import pytest
 
-from rotor_rub_sim.analysis.spectrum import amplitude_spectrum
-from rotor_rub_sim.io import plots
+from rotor_rub_sim.signals.spectrum import amplitude_spectrum
+from rotor_rub_sim.plots import figures as plots
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from rotor_rub_sim.analysis.poincare import (keyphasor_sample, poincare_from_samples,
+from rotor_rub_sim.signals.poincare import (keyphasor_sample, poincare_from_samples,
                                              sample_at, section_times)
 
 OMEGA = 2 * np.pi * 5.0          # signal frequency, rad/s

@@ -24,11 +24,11 @@ from mcap.reader import make_reader  # noqa: E402
 from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 from rosbags.rosbag2 import Reader as RosbagsReader  # noqa: E402
 
-from rotor_rub_sim.contract import load_contract  # noqa: E402
-from rotor_rub_sim.io import messages as m  # noqa: E402
-from rotor_rub_sim.io.bag import BagError, bag_info, read_bag  # noqa: E402
-from rotor_rub_sim.io.direct import write_run_bag  # noqa: E402
-from rotor_rub_sim.io.recording import dds_padded, header_stamp_ns  # noqa: E402
+from rotor_rub_sim.wire.contract import load_contract  # noqa: E402
+from rotor_rub_sim.wire import messages as m  # noqa: E402
+from rotor_rub_sim.bag.rosbag2 import BagError, bag_info, read_bag  # noqa: E402
+from rotor_rub_sim.bag.direct import write_run_bag  # noqa: E402
+from rotor_rub_sim.wire.recording import dds_padded, header_stamp_ns  # noqa: E402
 
 CONTRACT = load_contract()
 SHARE = Path(sys.prefix) / "share"

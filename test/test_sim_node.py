@@ -3,7 +3,7 @@
 The node runs as a subprocess through its console script (as ``ros2 run``
 starts it) with the shipped params file, on a private DDS domain per run
 (localhost discovery). The test subscribes raw and decodes with
-rotor_rub_sim.io.messages. References, named in each test: the offline
+rotor_rub_sim.wire.messages. References, named in each test: the offline
 ``Simulator.advance`` and ``FrameBuilder`` (the direct bag path), the topic
 contract (msg_configs/topics.yaml), core.params validation, rcl's argument
 parser, and the wall clock.
@@ -34,15 +34,15 @@ from rclpy.parameter import Parameter, parameter_value_to_python  # noqa: E402
 from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy  # noqa: E402
 
-from rotor_rub_sim.analysis.spectrum import amplitude_spectrum, dominant_lines  # noqa: E402
-from rotor_rub_sim.contract import load_contract, qos_profile  # noqa: E402
+from rotor_rub_sim.signals.spectrum import amplitude_spectrum, dominant_lines  # noqa: E402
+from rotor_rub_sim.wire.contract import load_contract, qos_profile  # noqa: E402
 from rotor_rub_sim.core.params import ParamError, apply_overrides, default_params, \
     flatten  # noqa: E402
 from rotor_rub_sim.core.simulator import Simulator  # noqa: E402
-from rotor_rub_sim.io import messages as m  # noqa: E402
-from rotor_rub_sim.io.direct import disc_positions  # noqa: E402
-from rotor_rub_sim.io.frames import FrameBuilder, ProbeNoise  # noqa: E402
-from rotor_rub_sim.io.recording import message_class  # noqa: E402
+from rotor_rub_sim.wire import messages as m  # noqa: E402
+from rotor_rub_sim.bag.direct import disc_positions  # noqa: E402
+from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise  # noqa: E402
+from rotor_rub_sim.wire.recording import message_class  # noqa: E402
 from rotor_rub_sim.nodes import sim_node  # noqa: E402
 from rotor_rub_sim.nodes.sim_node import NODE_NAME, SIM_TOPICS, Pacer, ros_name  # noqa: E402
 

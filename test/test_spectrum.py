@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from rotor_rub_sim.analysis.spectrum import (amplitude_spectrum, dominant_lines, full_spectrum,
+from rotor_rub_sim.signals.spectrum import (amplitude_spectrum, dominant_lines, full_spectrum,
                                              order_amplitude, synchronous_orders)
 
 FS = 2000.0      # Hz

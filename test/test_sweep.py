@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from rotor_rub_sim.analysis.sweep import (Axis, SweepDefinition, SweepError, SweepResult,
+from rotor_rub_sim.studies.sweep import (Axis, SweepDefinition, SweepError, SweepResult,
                                           capture_state, checkpoint_path, parse_speeds,
                                           restore_state, run_sweep, speed_bands)
 from rotor_rub_sim.core.params import ParamError, default_params

@@ -1,6 +1,6 @@
 """``rotor_diagnosis``: live FFT / Poincaré fault diagnosis from the probe stream.
 
-A thin adapter over :class:`rotor_rub_sim.analysis.diagnosis.DiagnosisEngine`.
+A thin adapter over :class:`rotor_rub_sim.diagnosis.engine.DiagnosisEngine`.
 Subscribes (raw CDR, contract QoS) to the probes, the keyphasor and the speed
 only -- never to the simulator's contact forces or wrenches -- and publishes at
 ``publish_rate``:
@@ -41,10 +41,10 @@ from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallba
 from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState, PointCloud2, TimeReference  # noqa: E402
 
-from ..analysis.diagnosis import DISCS, DiagnosisConfig, DiagnosisEngine  # noqa: E402
-from ..contract import load_contract, qos_profile  # noqa: E402
+from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine  # noqa: E402
+from rotor_rub_sim.wire.contract import load_contract, qos_profile  # noqa: E402
 from .executors import spin_node  # noqa: E402
-from ..io import messages as msgs  # noqa: E402
+from rotor_rub_sim.wire import messages as msgs  # noqa: E402
 
 NODE_NAME = "rotor_diagnosis"
 HARDWARE_ID = "rotor_diagnosis"

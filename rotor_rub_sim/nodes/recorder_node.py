@@ -54,10 +54,10 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
-from ..contract import load_contract, qos_profile
-from ..io.bag import COMPRESSIONS, DEFAULT_CHUNK_SIZE, BagWriter
+from rotor_rub_sim.wire.contract import load_contract, qos_profile
+from rotor_rub_sim.bag.rosbag2 import COMPRESSIONS, DEFAULT_CHUNK_SIZE, BagWriter
 from .executors import EXECUTORS, make_executor
-from ..io.recording import STAMP_SOURCES, default_bag_path, header_stamp_ns, message_class
+from rotor_rub_sim.wire.recording import STAMP_SOURCES, default_bag_path, header_stamp_ns, message_class
 
 NODE_NAME = "rotor_recorder"
 

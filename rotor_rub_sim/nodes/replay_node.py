@@ -1,6 +1,6 @@
 """``rotor_replay``: republish a recorded bag at its recorded pace, with /clock.
 
-Messages are read from the bag (``rotor_rub_sim.io.bag.read_bag``, log-time
+Messages are read from the bag (``rotor_rub_sim.bag.rosbag2.read_bag``, log-time
 order) and published as the stored CDR bytes (``Publisher.publish(bytes)``, no
 deserialization) with the contract's QoS for contract topics, else the first
 ``offered_qos_profiles`` entry recorded for the topic. A message stamped ``s``
@@ -41,10 +41,10 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ..contract import load_contract, qos_profile
-from ..io import messages as msgs
-from ..io.bag import bag_info, read_bag
-from ..io.recording import message_class
+from rotor_rub_sim.wire.contract import load_contract, qos_profile
+from rotor_rub_sim.wire import messages as msgs
+from rotor_rub_sim.bag.rosbag2 import bag_info, read_bag
+from rotor_rub_sim.wire.recording import message_class
 
 NODE_NAME = "rotor_replay"
 CLOCK_TOPIC = "/clock"

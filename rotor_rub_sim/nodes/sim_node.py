@@ -2,7 +2,7 @@
 
 A thin adapter over the core. The physics is
 :class:`rotor_rub_sim.core.simulator.Simulator`; every message is built by
-:class:`rotor_rub_sim.io.frames.FrameBuilder` (the bytes direct bag recording
+:class:`rotor_rub_sim.wire.frames.FrameBuilder` (the bytes direct bag recording
 writes, published raw); topic names, types and QoS come from the contract
 (``msg_configs/topics.yaml``). What lives here: pacing, ROS parameters and the
 node's own ``/diagnostics`` status.
@@ -45,14 +45,14 @@ from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ..contract import load_contract, qos_profile
+from rotor_rub_sim.wire.contract import load_contract, qos_profile
 from ..core.params import CONTACT_LAWS, DISC_NAMES, ParamError, apply_overrides, \
     default_params, flatten
 from ..core.simulator import Simulator, concat_blocks
-from ..io import messages as msgs
-from ..io.direct import disc_positions
-from ..io.frames import FrameBuilder, ProbeNoise, sample_stamp_ns
-from ..io.recording import message_class
+from rotor_rub_sim.wire import messages as msgs
+from rotor_rub_sim.bag.direct import disc_positions
+from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise, sample_stamp_ns
+from rotor_rub_sim.wire.recording import message_class
 from .executors import spin_node
 
 NODE_NAME = "rotor_sim"

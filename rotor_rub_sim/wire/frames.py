@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.simulator import PROBE_CHANNELS, SampleBlock
-from ..contract import load_contract
-from . import messages as msgs
+from rotor_rub_sim.core.simulator import PROBE_CHANNELS, SampleBlock
+from rotor_rub_sim.wire.contract import load_contract
+from rotor_rub_sim.wire import messages as msgs
 
 NS_PER_S = 1_000_000_000
 

@@ -20,7 +20,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..analysis.spectrum import Spectrum, amplitude_spectrum
+from rotor_rub_sim.signals.spectrum import Spectrum, amplitude_spectrum
 
 UM = 1e6          # m -> µm
 MM_S = 1e3        # m/s -> mm/s
@@ -213,7 +213,7 @@ def response_figure(runs: Sequence, disc: str, *, title: str | None = None,
                     max_order: float = 5.0) -> Figure:
     """Figs. 8–9: per speed (rows) waveform, whirl orbit, Poincaré map, spectrum in Hz
     and in orders, of one disc. ``runs``: SimulationResult per speed."""
-    from ..core.simulator import PROBE_CHANNELS
+    from rotor_rub_sim.core.simulator import PROBE_CHANNELS
     ix, iy = PROBE_CHANNELS.index(f"x_{disc}"), PROBE_CHANNELS.index(f"y_{disc}")
     fig = new_figure(15.0, 2.4 * len(runs) + 0.6, layout=None)
     axes = fig.subplots(len(runs), 5, squeeze=False)
@@ -268,7 +268,7 @@ def campbell_figure(model, speeds, *, n_modes: int = 6, n_critical: int = 3,
                     max_frequency: float | None = None) -> tuple[Figure, dict]:
     """Campbell diagram of a RotorModel over ``speeds`` (rad/s) with the 1X line and
     the forward critical speeds; returns (figure, {"campbell", "critical_speeds"})."""
-    from ..core.modal import campbell, critical_speeds
+    from rotor_rub_sim.core.modal import campbell, critical_speeds
     camp = campbell(model, speeds, n_modes)
     crit = [c for c in critical_speeds(model, n_critical, max_speed=float(np.max(speeds)))]
     fig = new_figure(7.0, 5.0)

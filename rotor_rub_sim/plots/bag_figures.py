@@ -1,8 +1,8 @@
 """PNG figures of a recorded run (``rotor-rub-sim analyze``): orbits, Poincaré
 maps, spectra, the cascade over a speed change, impact-force histories.
 
-Built on the drawing primitives of :mod:`rotor_rub_sim.io.plots` (Figure
-objects, no pyplot) and on :mod:`rotor_rub_sim.analysis.bag_analysis` for the
+Built on the drawing primitives of :mod:`rotor_rub_sim.plots.figures` (Figure
+objects, no pyplot) and on :mod:`rotor_rub_sim.bag.analysis` for the
 data. Units on the axes: µm, mm/s, N, Hz / orders, rad/s.
 """
 from __future__ import annotations
@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 from matplotlib.colors import LogNorm
 
-from ..analysis.bag_analysis import DISCS, BagRun, cascade, is_steady, poincare_points
-from ..analysis.spectrum import amplitude_spectrum
-from .plots import UM, label_color, new_figure, plot_force, plot_orbit, plot_poincare, save
+from rotor_rub_sim.bag.analysis import DISCS, BagRun, cascade, is_steady, poincare_points
+from rotor_rub_sim.signals.spectrum import amplitude_spectrum
+from rotor_rub_sim.plots.figures import UM, label_color, new_figure, plot_force, plot_orbit, plot_poincare, save
 
 TAIL_REVOLUTIONS = 10   # orbits and force zooms show the last revolutions of the record
 

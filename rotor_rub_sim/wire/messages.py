@@ -35,8 +35,8 @@ from typing import Iterable, Mapping, Sequence
 import numpy as np
 from rosbags.typesys import Stores, get_typestore
 
-from ..contract import Topic, load_contract
-from . import cdr
+from rotor_rub_sim.wire.contract import Topic, load_contract
+from rotor_rub_sim.wire import cdr
 
 POINTCLOUD2 = "sensor_msgs/msg/PointCloud2"
 TIME_REFERENCE = "sensor_msgs/msg/TimeReference"

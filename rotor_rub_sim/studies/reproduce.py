@@ -21,7 +21,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .analysis.sweep import Axis, SweepDefinition, code_version, parse_speeds, run_sweep
+from rotor_rub_sim.studies.sweep import Axis, SweepDefinition, code_version, parse_speeds, run_sweep
 
 #: (key, figure, title, overrides, what the paper reports)
 STUDIES = (
@@ -65,9 +65,9 @@ def reproduce(out_dir: str | Path, params: Mapping | None = None, *, quick: bool
     """Make every figure, ``report.md`` and ``report.json`` in ``out_dir``; return the
     summary dict. The sweep is checkpointed in ``out_dir/sweep.npz.partial.jsonl``,
     so an interrupted reproduction resumes."""
-    from .core.fe import RotorModel
-    from .core.params import default_params, validate
-    from .io import plots
+    from rotor_rub_sim.core.fe import RotorModel
+    from rotor_rub_sim.core.params import default_params, validate
+    from rotor_rub_sim.plots import figures as plots
     t_start = time.perf_counter()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

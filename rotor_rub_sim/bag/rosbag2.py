@@ -47,8 +47,8 @@ from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType
 from mcap.writer import Writer as McapWriter
 
-from ..contract import Topic, load_contract
-from .messages import message_definition, type_hash
+from rotor_rub_sim.wire.contract import Topic, load_contract
+from rotor_rub_sim.wire.messages import message_definition, type_hash
 
 METADATA_VERSION = 9
 ROS_DISTRO = "jazzy"
@@ -56,7 +56,7 @@ STORAGE_ID = "mcap"
 PROFILE = "ros2"
 SCHEMA_ENCODING = "ros2msg"
 MESSAGE_ENCODING = "cdr"
-LIBRARY = f"rotor_rub_sim.io.bag; {LIBRARY_IDENTIFIER}"
+LIBRARY = f"rotor_rub_sim.bag.rosbag2; {LIBRARY_IDENTIFIER}"
 DEFAULT_CHUNK_SIZE = 768 * 1024  # bytes of uncompressed chunk data (rosbag2/libmcap default)
 COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
                 "none": CompressionType.NONE}
@@ -364,7 +364,7 @@ class BagWriter:
         Args:
             topic: ROS topic name (or its contract key) given at construction.
             stamp_ns: log/publish time of the message in ns.
-            data: CDR bytes (e.g. from ``rotor_rub_sim.io.messages``).
+            data: CDR bytes (e.g. from ``rotor_rub_sim.wire.messages``).
 
         Returns:
             False (and drops the message) once the bag is closed, True otherwise.

@@ -35,7 +35,7 @@ STAMP_SOURCES = ("header", "receive")
 @lru_cache(maxsize=256)
 def has_leading_stamp(msgtype: str) -> bool:
     """True if the first field of ``msgtype`` is a Header or a Time (stamp at payload offset 0)."""
-    from .messages import typestore
+    from rotor_rub_sim.wire.messages import typestore
 
     try:
         fields = typestore().fielddefs[msgtype][1]

@@ -54,9 +54,9 @@ from typing import Mapping
 import numpy as np
 from scipy.signal import butter, sosfiltfilt
 
-from .classify import Classification, ClassifierConfig, classify
-from .poincare import keyphasor_sample
-from .spectrum import amplitude_spectrum, dominant_lines, full_spectrum, \
+from rotor_rub_sim.signals.classify import Classification, ClassifierConfig, classify
+from rotor_rub_sim.signals.poincare import keyphasor_sample
+from rotor_rub_sim.signals.spectrum import amplitude_spectrum, dominant_lines, full_spectrum, \
     synchronous_orders
 
 TWO_PI = 2.0 * math.pi
@@ -283,7 +283,7 @@ class DiagnosisResult:
 
     def statuses(self, hardware_id: str = "rotor_diagnosis", name_prefix: str = "") -> list[dict]:
         """One diagnostic status per disc ({name, hardware_id, level, message, values})
-        for :func:`rotor_rub_sim.io.messages.encode_diagnostics`."""
+        for :func:`rotor_rub_sim.wire.messages.encode_diagnostics`."""
         prefix = name_prefix or f"{hardware_id}: "
         return [{"name": prefix + disc, "hardware_id": hardware_id, "level": d.level,
                  "message": d.message, "values": status_values(self, d)}

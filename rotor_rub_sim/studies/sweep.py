@@ -9,7 +9,7 @@ settles, then records ``revolutions`` revolutions and keeps:
   mean impact velocity [m/s],
 - per disc: the dominant spectral lines of y (order, Hz, µm), the y range and
   the largest orbit radius [m], and the motion class from the project's one
-  classifier (:func:`rotor_rub_sim.analysis.classify.classify`, label such as
+  classifier (:func:`rotor_rub_sim.signals.classify.classify`, label such as
   ``1T``/``QP``/``chaos`` and confidence), with ``scale`` = (δ, Ω δ) of the
   disc's convex point,
 - the simulator state after the point (so a point can be continued, e.g. to
@@ -61,11 +61,11 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from .. import __version__
-from ..core.params import DISC_NAMES, ParamError, apply_overrides, parse_value, validate
-from ..core.simulator import DEFAULT_MAX_STEP, PROBE_CHANNELS, Simulator, simulate
-from .classify import ClassifierConfig, classify
-from .spectrum import amplitude_spectrum, dominant_lines
+from rotor_rub_sim import __version__
+from rotor_rub_sim.core.params import DISC_NAMES, ParamError, apply_overrides, parse_value, validate
+from rotor_rub_sim.core.simulator import DEFAULT_MAX_STEP, PROBE_CHANNELS, Simulator, simulate
+from rotor_rub_sim.signals.classify import ClassifierConfig, classify
+from rotor_rub_sim.signals.spectrum import amplitude_spectrum, dominant_lines
 
 MODES = ("independent", "runup", "coastdown", "updown")
 SWEEP_FORMAT = 1
@@ -545,7 +545,7 @@ def run_sweep(definition: SweepDefinition, params: Mapping | None = None,
     index, record): called after each point is checkpointed (a test hook; an
     exception from it stops the sweep, like an interruption).
     """
-    from ..core.params import default_params
+    from rotor_rub_sim.core.params import default_params
     plan = plan_sweep(definition, params if params is not None else default_params())
     d = definition
     total = int(np.prod(d.shape))

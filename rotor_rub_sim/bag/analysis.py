@@ -5,7 +5,7 @@
 on their sample times, the keyphasor marks and the speed samples.
 :func:`analyze` computes, per disc, the Poincaré section at the keyphasor
 (shaft angle 0, the simulator's default ``poincare_phase``), the motion type by
-the project's one classifier (:func:`rotor_rub_sim.analysis.classify.classify`,
+the project's one classifier (:func:`rotor_rub_sim.signals.classify.classify`,
 with the settings the sweeps use: points (y, ẏ), scale = clearance of the
 disc's convex point), the 1X component, the orbit extent and the dominant
 spectral lines; per convex point the peak / mean impact force, the contact
@@ -30,11 +30,11 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from ..contract import load_contract
-from ..io.bag import bag_info, mcap_files, read_bag
-from ..io.messages import decode, decode_block, time_to_ns
-from .classify import Classification, ClassifierConfig, classify
-from .spectrum import amplitude_spectrum, dominant_lines, order_amplitude
+from rotor_rub_sim.wire.contract import load_contract
+from rotor_rub_sim.bag.rosbag2 import bag_info, mcap_files, read_bag
+from rotor_rub_sim.wire.messages import decode, decode_block, time_to_ns
+from rotor_rub_sim.signals.classify import Classification, ClassifierConfig, classify
+from rotor_rub_sim.signals.spectrum import amplitude_spectrum, dominant_lines, order_amplitude
 
 NS = 1e-9
 UM = 1e6

@@ -43,7 +43,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from .spectrum import amplitude_spectrum, dominant_lines
+from rotor_rub_sim.signals.spectrum import amplitude_spectrum, dominant_lines
 
 KINDS = ("periodic", "quasi-periodic", "chaotic", "unknown")
 _VOTE_WEIGHTS = {"zero_one": 1.0, "curve": 1.5, "spectrum": 1.0}

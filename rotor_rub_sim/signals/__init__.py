@@ -1,7 +1,7 @@
-"""Analysis of time histories: spectra, Poincaré sections, motion classification.
+"""Signal processing of time histories: spectra, Poincaré sections, motion classification.
 
 Pure numpy/scipy, no ROS import and no plotting, so the offline sweeps, the
-command line and the live diagnosis node all call the same code:
+command line and the live diagnosis all call the same code:
 
 - :mod:`.spectrum` -- windowed amplitude spectrum, full (forward/backward whirl)
   spectrum, dominant lines, synchronous-order amplitude and phase;
@@ -9,4 +9,6 @@ command line and the live diagnosis node all call the same code:
   interpolation of sampled signals, Poincaré points, keyphasor sampling;
 - :mod:`.classify` -- the one classifier (nT periodic / quasi-periodic /
   chaotic / unknown), described in ``docs/classification.md``.
+
+Imports only :mod:`rotor_rub_sim.core` below it.
 """

@@ -127,9 +127,9 @@ def _candidate_paths() -> list[Path]:
     share = _share_directory()
     if share is not None:
         candidates.append(share / RELATIVE_PATH)
-    here = Path(__file__).resolve().parent
-    candidates.append(here.parent / RELATIVE_PATH)
-    candidates.append(here / "data" / "topics.yaml")
+    package_dir = Path(__file__).resolve().parent.parent
+    candidates.append(package_dir.parent / RELATIVE_PATH)  # a source checkout
+    candidates.append(package_dir / "data" / "topics.yaml")
     return candidates
 
 

@@ -7,7 +7,7 @@ recording cuts a run on the same absolute sample grid (block j holds samples
 return them), passes each block through the same :class:`FrameBuilder` and
 writes the messages with their header stamps as log times and padded as DDS
 delivers them, which is exactly what ``rotor_recorder`` stores from the live
-stream (see ``rotor_rub_sim.io.recording`` for the stamp and padding policy).
+stream (see ``rotor_rub_sim.wire.recording`` for the stamp and padding policy).
 So a bag written here is message-for-message the bag the recorder makes of the
 node publishing the same blocks, only much faster than real time.
 
@@ -33,11 +33,11 @@ from typing import Iterable, Iterator
 
 import numpy as np
 
-from ..contract import load_contract
-from ..core.simulator import SampleBlock, SimulationResult, Simulator
-from .bag import DEFAULT_CHUNK_SIZE, BagWriter
-from .frames import FrameBuilder, ProbeNoise
-from .recording import dds_padded
+from rotor_rub_sim.wire.contract import load_contract
+from rotor_rub_sim.core.simulator import SampleBlock, SimulationResult, Simulator
+from rotor_rub_sim.bag.rosbag2 import DEFAULT_CHUNK_SIZE, BagWriter
+from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise
+from rotor_rub_sim.wire.recording import dds_padded
 
 DEFAULT_PUBLISH_RATE = 100.0  # Hz: one block per publish period (the node's default)
 
@@ -134,7 +134,7 @@ class DirectRecorder:
         publish_rate: Hz, sets the block length (``sample_rate / publish_rate``).
         noise_std, seed: probe noise (m) as the node's ``probe_noise_std`` / ``seed``.
         topics, compression, chunk_size, split_size, split_duration, custom_data:
-            as :class:`rotor_rub_sim.io.bag.BagWriter`.
+            as :class:`rotor_rub_sim.bag.rosbag2.BagWriter`.
     """
 
     def __init__(self, bag_dir, sample_rate: float, disc_z: dict[str, float], *,

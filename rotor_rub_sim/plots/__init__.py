@@ -1,0 +1,2 @@
+"""matplotlib figures (PNG) of simulations, sweeps and recorded bags. Imports the
+layers below (signals, bag analysis); nothing below imports this."""
