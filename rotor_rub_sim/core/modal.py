@@ -1,9 +1,9 @@
 """Modal analysis: damped natural frequencies, damping ratios, whirl direction,
 Campbell diagram and critical speeds of the linear rotor (no contact).
 
->>> from rotor_rub_sim.core.params import default_params
+>>> from rotor_rub_sim.core.params import table1_params
 >>> from rotor_rub_sim.core.fe import RotorModel
->>> m = RotorModel.from_params(default_params())
+>>> m = RotorModel.from_params(table1_params())
 >>> [round(md.frequency, 1) for md in modes(m, 0.0)[:2]]
 [409.9, 409.9]
 """

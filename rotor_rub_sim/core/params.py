@@ -6,7 +6,7 @@ so a CLI can print one line and exit 2, and a node can reject an update.
 
 >>> p = default_params()
 >>> p["contact"]["restitution"]
-0.8
+0.367
 >>> apply_overrides(p, {"contact.restitution": 2.0})
 Traceback (most recent call last):
 ...

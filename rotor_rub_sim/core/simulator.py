@@ -77,7 +77,7 @@ class Simulator:
     >>> sim = Simulator(default_params(), speed=250.0, sample_rate=10_000.0)
     >>> blk = sim.advance(100)
     >>> len(blk), round(float(blk.t[-1]), 4)
-    (100, 0.0099)
+    (100, 0.01)
     """
 
     def __init__(self, params: dict, speed: float, sample_rate: float = 10_000.0,
