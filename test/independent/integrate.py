@@ -141,7 +141,7 @@ class _System:
 
 
 def run(params: dict, profile: SpeedProfile, duration: float, sample_rate: float = 10_000.0,
-        n: int = 1, rtol: float = 1e-10, initial: str = "linear") -> Result:
+        n: int = 1, rtol: float = 1e-10, initial: str = "linear", atol: float = 1e-14) -> Result:
     """Integrate ``duration`` s from the constant-speed linear steady state at
     ``profile.speed0`` (``initial="linear"``) or from rest; samples at k / sample_rate, k >= 1."""
     s = _System(params, profile, n)
@@ -157,7 +157,7 @@ def run(params: dict, profile: SpeedProfile, duration: float, sample_rate: float
             s.v0[j] = impact_velocity(y[nd + p["iy"]], s.v_floor)
     t_samp = np.arange(1, int(np.floor(duration * sample_rate + 1e-9)) + 1) / sample_rate
     duration = max(duration, t_samp[-1])   # the last sample may round a hair past it
-    atol = np.concatenate([np.full(nd, 1e-14), np.full(nd, 1e-14 * max(profile.speed0, 100.0))])
+    atol = np.concatenate([np.full(nd, atol), np.full(nd, atol * max(profile.speed0, 100.0))])
     breaks = [b for b in (profile.t_reach,) if 0 < b < duration]
     t = 0.0
     pieces, onsets = [], []
