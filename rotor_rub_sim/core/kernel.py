@@ -35,12 +35,13 @@ import numpy as np
 from numba import njit
 
 from .contact.dispatch import normal_force
+from .jit_cache import CACHE
 
 MAX_FP_ITER = 60
 FP_RTOL = 1e-7   # relative tolerance of the implicit end force: far below the O(h^2) error
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def _point_force(law, y, ydot, xdot, clearance, k_h, radius, v_impact, c_e, mu, k_lin, v_reg,
                  speed_now):
     """(friction along x, -normal along y) on the disc of one convex point in contact.
@@ -57,7 +58,7 @@ def _point_force(law, y, ydot, xdot, clearance, k_h, radius, v_impact, c_e, mu, 
     return -mu * fn * sgn, -fn
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def _forces(law, o, pt_int, pt_real, glob, cstate, speed_now, f_out):
     """Contact inputs f (2 per point: friction x, -normal y) from outputs o (3 per point)."""
     for j in range(pt_int.shape[0]):
@@ -70,7 +71,7 @@ def _forces(law, o, pt_int, pt_real, glob, cstate, speed_now, f_out):
             pt_real[j, 2], cstate[j, 1], glob[0], glob[1], glob[2], glob[4], speed_now)
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def _hermite_extreme(y0, y1, d0, d1, want_max):
     """Extreme over [0, 1] of the cubic Hermite through (0,y0,d0),(1,y1,d1) (slopes per unit s)."""
     # p(s) = a s^3 + b s^2 + d0 s + y0; interior extremes where p'(s) = 3a s^2 + 2b s + d0 = 0
@@ -98,7 +99,7 @@ def _hermite_extreme(y0, y1, d0, d1, want_max):
     return best
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def _hermite_first_root(y0, y1, d0, d1, rising):
     """First s in (0, 1] where the Hermite cubic reaches 0 (rising: from below).
 
@@ -134,7 +135,7 @@ def _hermite_first_root(y0, y1, d0, d1, rising):
     return hi
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def _event_hint(z, z1, tau, pt_int, pt_real, cstate, flags):
     """Earliest event position (fraction of the sub-step) from the Hermite interpolant."""
     best = 1.0
@@ -151,7 +152,7 @@ def _event_hint(z, z1, tau, pt_int, pt_real, cstate, flags):
     return best
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def _crosses(y0, y1, d0, d1, in_contact):
     """True if a contact opens (free -> contact) or closes inside a sub-step.
 
@@ -168,7 +169,7 @@ def _crosses(y0, y1, d0, d1, in_contact):
     return d0 < 0.0 and d1 > 0.0 and _hermite_extreme(y0, y1, d0, d1, False) < 0.0
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def _poincare_time(theta0, speed, accel, target, h):
     """Smallest tau in (0, h] with theta0 + speed tau + accel tau^2/2 = target, else -1."""
     dth = target - theta0
@@ -184,7 +185,7 @@ def _poincare_time(theta0, speed, accel, target, h):
     return tau
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def _largest_size(limit, levels):
     """(size, table index) of the largest tabled sub-step <= limit units (limit >= 1).
 
@@ -204,7 +205,7 @@ def _largest_size(limit, levels):
     return np.int64(1), 1 + (digits - 1) * 15
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def _switch_modes(z, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf, n_ev, stats):
     """Open / close the contacts flagged; log (time, point, kind, y-velocity) events."""
     for j in range(pt_int.shape[0]):
@@ -229,7 +230,7 @@ def _switch_modes(z, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf, n_ev, s
     return n_ev
 
 
-@njit(cache=True, fastmath={"reassoc", "contract"})
+@njit(cache=CACHE, fastmath={"reassoc", "contract"})
 def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, cstate, t0, theta0,
                 speed, accel, next_target, Phi, Gd, G1, pt_int, pt_real, glob, rec_rows,
                 rec, rec_force, rec_flag, n_rec0, pc_buf, pc_t, n_pc0, ev_buf, n_ev0,

@@ -8,6 +8,8 @@ free next to the law itself. A new law: its module, then one line here and one i
 """
 from numba import njit
 
+from ..jit_cache import CACHE
+
 from . import flores, hunt_crossley, lankarani_nikravesh, lankarani_nikravesh_printed, piecewise_linear
 
 LAW_IDS = ("lankarani_nikravesh", "lankarani_nikravesh_printed", "hunt_crossley", "flores",
@@ -20,7 +22,7 @@ _fl = flores.normal_force
 _pl = piecewise_linear.normal_force
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def normal_force(law_id, delta, delta_dot, y, v_impact, k_h, c_e, k_lin):
     if law_id == 0:
         return _ln(delta, delta_dot, y, v_impact, k_h, c_e, k_lin)

@@ -3,8 +3,10 @@ import math
 
 from numba import njit
 
+from ..jit_cache import CACHE
 
-@njit(cache=True, fastmath=False)
+
+@njit(cache=CACHE, fastmath=False)
 def normal_force(delta, delta_dot, y, v_impact, k_h, c_e, k_lin):
     if delta <= 0.0:
         return 0.0
