@@ -1,0 +1,259 @@
+#!/usr/bin/env python3
+"""Mutation testing of the package with cosmic-ray (requirements-dev.txt), group by group.
+
+Each group is a set of modules and the tests that should catch their bugs, chosen so
+one mutant takes seconds (the machine is small). Every group runs in its own scratch
+copy of the checkout (cosmic-ray edits files in place; the checkout is never touched):
+``cosmic-ray init`` enumerates the mutants, the operator filter drops the operators
+listed in EXCLUDED (why: below), ``baseline`` checks the tests pass unmutated,
+``exec`` runs the tests once per mutant. Results go to
+``benchmarks/results/mutation_<group>.json`` (counts, score, time, every survivor
+with its diff) and the summary to ``benchmarks/results/mutation.json``.
+
+Score = killed / (mutants - equivalent), where the equivalent ones are those listed
+in EQUIVALENT (module, line, operator, judged by reading the diff; reasons there).
+Incompetent mutants (the mutated code does not import) count as killed, timeouts
+too (a mutant that hangs the tests is detected).
+
+    benchmarks/mutation.py --list              # groups and their tests
+    benchmarks/mutation.py contact fe          # run these groups
+    benchmarks/mutation.py --sample 100 bag    # a random sample of 100 mutants
+    benchmarks/mutation.py --report            # re-summarise stored results
+
+Not part of CI: it takes tens of minutes (see the results' ``wall_s``).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import sqlite3
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results"
+PY = sys.executable
+PYTEST = f"{PY} -m pytest -x -q -p no:cacheprovider -p no:randomly"
+
+# name -> (modules to mutate, test command, extra environment)
+# NUMBA_DISABLE_JIT for the contact laws: the same arithmetic in Python, so a mutant
+# costs ~2 s instead of a 5-10 s recompilation of the law, the dispatch and the force
+# helper (the compiled path is compared to the same laws by test_independent).
+GROUPS = {
+    "contact": (["rotor_rub_sim/core/contact"],
+                f"{PYTEST} test/test_contact_laws.py test/test_independent.py "
+                "-k 'not contact_on_response and not impact_velocity and not initial_penetration'",
+                {"NUMBA_DISABLE_JIT": "1"}),
+    "fe": (["rotor_rub_sim/core/fe.py"],
+           f"{PYTEST} test/test_independent.py test/test_model.py "
+           "-k 'element or assembled or unbalance or augmented or test_model'", {}),
+    "frequency": (["rotor_rub_sim/core/frequency.py"],
+                  f"{PYTEST} test/test_independent.py test/test_model.py "
+                  "-k 'unbalance or frequency_response or excites'", {}),
+    "propagator": (["rotor_rub_sim/core/propagator.py"],
+                   f"{PYTEST} test/test_independent.py -k augmented", {}),
+    "params": (["rotor_rub_sim/core/params.py"], f"{PYTEST} test/test_params.py", {}),
+    "modal": (["rotor_rub_sim/core/modal.py"], f"{PYTEST} test/test_model.py", {}),
+    "signals": (["rotor_rub_sim/signals"],
+                f"{PYTEST} test/test_spectrum.py test/test_poincare.py test/test_classify.py", {}),
+    "cdr": (["rotor_rub_sim/wire/cdr.py"], f"{PYTEST} test/test_messages.py", {}),
+    "bag": (["rotor_rub_sim/bag/rosbag2.py"],
+            f"{PYTEST} test/test_bag_metadata.py test/test_bag.py", {}),
+}
+
+# Operators not applied, and why:
+# - binary operators replaced by //, %, <<, >>, &, |, ^: on the float arithmetic of
+#   this code they raise TypeError or are killed by any test touching the line
+#   (sampled: all killed), and they are ~60 % of all mutants;
+# - "is" / "is not" for comparisons of numbers: not a bug anyone writes here;
+# - removing a decorator: @njit off is the same arithmetic (equivalent by design),
+#   @dataclass / @property off breaks every caller (always killed).
+EXCLUDED = [r"core/ReplaceBinaryOperator_.*_(FloorDiv|Mod|LShift|RShift|BitOr|BitAnd|BitXor)$",
+            r"core/ReplaceComparisonOperator_.*_(Is|IsNot)$",
+            r"core/RemoveDecorator"]
+
+# (module path, line, operator) -> why the mutant cannot change behaviour
+EQUIVALENT: dict[tuple[str, int, str], str] = {
+    ("rotor_rub_sim/core/contact/dispatch.py", 29, "core/ReplaceComparisonOperator_Eq_LtE"):
+        "law_id <= 1 after law_id == 0 returned: ids are LAW_IDS indices >= 0, so only 1 "
+        "reaches it",
+}
+
+
+def _scratch_copy() -> Path:
+    """The tracked files of the checkout (with uncommitted edits) in a temp dir."""
+    dst = Path(tempfile.mkdtemp(prefix="rrs_mutation_"))
+    files = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True,
+                           check=True).stdout.decode().split("\0")
+    for f in filter(None, files):
+        src = ROOT / f
+        if src.is_file():
+            (dst / f).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dst / f)
+    return dst
+
+
+def _config(modules, command, timeout) -> str:
+    mods = ", ".join(json.dumps(m) for m in modules)
+    excl = ", ".join(json.dumps(e) for e in EXCLUDED)
+    return (f'[cosmic-ray]\nmodule-path = [{mods}]\ntimeout = {timeout}\n'
+            f'excluded-modules = []\ntest-command = {json.dumps(command)}\n\n'
+            f'[cosmic-ray.distributor]\nname = "local"\n\n'
+            f'[cosmic-ray.filters.operators-filter]\nexclude-operators = [{excl}]\n')
+
+
+def _run(cmd, cwd, env, log):
+    log.write(f"$ {' '.join(cmd)}\n")
+    log.flush()
+    return subprocess.run(cmd, cwd=cwd, env=env, stdout=log, stderr=subprocess.STDOUT)
+
+
+def _outcomes(db: Path) -> list[dict]:
+    """One row per mutant: module, line, operator, occurrence, outcome, diff."""
+    con = sqlite3.connect(db)
+    rows = con.execute(
+        "SELECT ms.module_path, ms.start_pos_row, ms.operator_name, ms.occurrence, "
+        "wr.worker_outcome, wr.test_outcome, wr.diff "
+        "FROM mutation_specs ms LEFT JOIN work_results wr ON ms.job_id = wr.job_id").fetchall()
+    con.close()
+    return [dict(module=r[0], line=r[1], operator=r[2], occurrence=r[3], worker=r[4],
+                 test=r[5], diff=r[6]) for r in rows]
+
+
+def run_group(name: str, timeout: float, sample: int | None) -> dict:
+    modules, command, extra = GROUPS[name]
+    work = _scratch_copy()
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
+    env.update(extra)
+    env["PYTHONPATH"] = str(work)
+    env.setdefault("MPLBACKEND", "Agg")
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    (work / "cr.toml").write_text(_config(modules, command, timeout))
+    bindir = Path(PY).parent
+    t0 = time.time()
+    with open(work / "cr.log", "w") as log:
+        _run([str(bindir / "cosmic-ray"), "init", "cr.toml", "cr.sqlite"], work, env, log)
+        _run([str(bindir / "cr-filter-operators"), "cr.sqlite", "cr.toml"], work, env, log)
+        population = _sample(work / "cr.sqlite", sample) if sample else None
+        base = _run([str(bindir / "cosmic-ray"), "baseline", "cr.toml"], work, env, log)
+        if base.returncode != 0:
+            raise SystemExit(f"{name}: the tests fail unmutated; see {work / 'cr.log'}")
+        _run([str(bindir / "cosmic-ray"), "exec", "cr.toml", "cr.sqlite"], work, env, log)
+    wall = time.time() - t0
+    rows = _outcomes(work / "cr.sqlite")
+    result = summarise(name, rows, wall, command)
+    result["population"] = population or result["mutants"]
+    result["sampled"] = bool(population and population > result["mutants"])
+    if result["sampled"]:
+        result["score_95ci"] = _wilson(result["killed"], result["mutants"] - result["equivalent"])
+    (RESULTS / f"mutation_{name}.json").write_text(json.dumps(result, indent=1) + "\n")
+    shutil.rmtree(work, ignore_errors=True)
+    return result
+
+
+def _sample(db: Path, n: int, seed: int = 14) -> None:
+    """Keep a uniform random sample of ``n`` of the pending (not filtered) mutants: on a
+    big module the score is then an estimate (the summary gives its 95 % interval)."""
+    import random
+    con = sqlite3.connect(db)
+    pending = [r[0] for r in con.execute(
+        "SELECT job_id FROM mutation_specs WHERE job_id NOT IN "
+        "(SELECT job_id FROM work_results) ORDER BY job_id")]
+    if len(pending) > n:
+        drop = sorted(set(pending) - set(random.Random(seed).sample(pending, n)))
+        con.executemany("DELETE FROM mutation_specs WHERE job_id = ?", [(j,) for j in drop])
+        con.executemany("DELETE FROM work_items WHERE job_id = ?", [(j,) for j in drop])
+        con.commit()
+    con.close()
+    return len(pending)
+
+
+def summarise(name: str, rows: list[dict], wall: float, command: str) -> dict:
+    done = [r for r in rows if r["worker"] is not None]
+    skipped = [r for r in done if r["worker"] == "SKIPPED"]
+    tested = [r for r in done if r["worker"] != "SKIPPED"]
+    survived = [r for r in tested if r["test"] == "SURVIVED"]
+    equivalent = [r for r in survived
+                  if (r["module"], r["line"], r["operator"]) in EQUIVALENT]
+    real = [r for r in survived if r not in equivalent]
+    killed = len(tested) - len(survived)
+    scored = len(tested) - len(equivalent)
+    return {
+        "group": name, "tests": command, "mutants": len(tested),
+        "filtered_out": len(skipped), "not_run": len(rows) - len(done),
+        "killed": killed, "survived": len(survived), "equivalent": len(equivalent),
+        "score": killed / scored if scored else None,
+        "wall_s": round(wall, 1), "s_per_mutant": round(wall / max(len(tested), 1), 2),
+        "survivors": [dict(module=r["module"], line=r["line"], operator=r["operator"],
+                           diff=r["diff"]) for r in real],
+        "equivalent_mutants": [dict(module=r["module"], line=r["line"], operator=r["operator"],
+                                    why=EQUIVALENT[(r["module"], r["line"], r["operator"])])
+                               for r in equivalent],
+    }
+
+
+def _wilson(k: int, n: int, z: float = 1.96) -> list[float]:
+    """95 % Wilson interval of a proportion k / n."""
+    if n == 0:
+        return [0.0, 1.0]
+    p = k / n
+    c = (p + z * z / (2 * n)) / (1 + z * z / n)
+    h = z * ((p * (1 - p) / n + z * z / (4 * n * n)) ** 0.5) / (1 + z * z / n)
+    return [round(c - h, 4), round(c + h, 4)]
+
+
+def report() -> dict:
+    groups = {}
+    for f in sorted(RESULTS.glob("mutation_*.json")):
+        d = json.loads(f.read_text())
+        groups[d["group"]] = {k: d.get(k) for k in (
+            "population", "mutants", "killed", "survived", "equivalent", "score", "score_95ci",
+            "wall_s", "s_per_mutant")}
+    (RESULTS / "mutation.json").write_text(json.dumps(groups, indent=1) + "\n")
+    for g, d in groups.items():
+        score = "n/a" if d["score"] is None else f"{100 * d['score']:.1f} %"
+        of = f" of {d['population']}" if d.get("score_95ci") else ""
+        ci = (f" (95 % CI {100 * d['score_95ci'][0]:.0f}-{100 * d['score_95ci'][1]:.0f} %)"
+              if d.get("score_95ci") else "")
+        print(f"{g:11s} {d['mutants']:4d}{of} mutants  {d['killed']:4d} killed  "
+              f"{d['survived']:3d} survived ({d['equivalent']} equivalent)  score {score}{ci}  "
+              f"{d['wall_s'] / 60:.1f} min")
+    return groups
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("groups", nargs="*", help=f"groups to run, of {', '.join(GROUPS)}")
+    ap.add_argument("--list", action="store_true", help="print the groups and exit")
+    ap.add_argument("--report", action="store_true", help="summarise stored results")
+    ap.add_argument("--timeout", type=float, default=120.0, help="s per mutant (default 120)")
+    ap.add_argument("--sample", type=int, default=None,
+                    help="run a random sample of N mutants per group (fixed seed)")
+    a = ap.parse_args(argv)
+    if a.list:
+        for g, (mods, cmd, extra) in GROUPS.items():
+            print(f"{g}: {' '.join(mods)}\n    {cmd}" + (f"\n    env {extra}" if extra else ""))
+        return 0
+    bad = [g for g in a.groups if g not in GROUPS]
+    if bad:
+        print(f"unknown group {bad[0]!r}: must be one of {', '.join(GROUPS)}", file=sys.stderr)
+        return 2
+    if not a.groups and not a.report:
+        ap.print_usage()
+        return 2
+    for g in a.groups:
+        r = run_group(g, a.timeout, a.sample)
+        print(f"{g}: {r['killed']}/{r['mutants']} killed, {r['survived']} survived, "
+              f"{r['wall_s'] / 60:.1f} min", flush=True)
+    report()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
