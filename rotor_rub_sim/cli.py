@@ -34,11 +34,25 @@ def _load(args) -> dict:
     return p
 
 
+def params_help() -> str:
+    """The model parameters ``--set`` accepts, one line each, from the schema."""
+    from .core.params import MODEL_SCHEMA, CONTAINERS
+    from .core.schema import describe
+    lines = ["model parameters (--set PATH=VALUE; * is "
+             + ", ".join(f"{k}: {'/'.join(v) if isinstance(v, tuple) else f'0..{v - 1}'}"
+                         for k, v in CONTAINERS.items()) + "):"]
+    lines += [f"  {spec.path:<40} {describe(spec)}" for spec in MODEL_SCHEMA]
+    return "\n".join(lines)
+
+
 def _add_params_args(sp: argparse.ArgumentParser) -> None:
-    sp.add_argument("--params", help="parameter YAML (default: the shipped table1.yaml)")
+    sp.add_argument("--params", help="parameter YAML (default: the shipped calibrated.yaml)")
     sp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a parameter by its dotted path, e.g. "
-                         "contact.coating.youngs_modulus=1e11 (repeatable)")
+                         "contact.coating.youngs_modulus=1e11 (repeatable; paths, units "
+                         "and ranges below)")
+    sp.formatter_class = argparse.RawDescriptionHelpFormatter
+    sp.epilog = params_help()
     sp.add_argument("--elements-per-segment", type=int, default=1,
                     help="mesh refinement: shaft elements per segment (default 1, the paper's mesh)")
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 
+from .core.params import ros_name   # the one map from core paths to ROS names
 from .scenario import Scenario
 
 NODES = {"sim": "rotor_rub_sim.nodes.sim_node",
@@ -72,8 +73,6 @@ class Supervisor:
     def __init__(self, scenario: Scenario, out_dir: Path, bag_root: Path,
                  status_period: float = 1.0, echo=print, monitor=None,
                  monitor_period: float = 5.0):
-        from .nodes.sim_node import ros_name  # the one map from core paths to ROS names
-        self._ros_name = ros_name
         self.sc = scenario
         stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
         self.run_info = RigRun(scenario, bag_root / f"{scenario.name}_{stamp}",
@@ -92,7 +91,7 @@ class Supervisor:
         logs.mkdir(parents=True, exist_ok=True)
         # recorder + diagnosis subscribe to the probes: simulated time starts when both do
         sim_params = {"speed": float(self.sc.speed), "wait_for_subscribers": 2}
-        sim_params.update({self._ros_name(k): v for k, v in self.sc.params.items()})
+        sim_params.update({ros_name(k): v for k, v in self.sc.params.items()})
         sim_params.update(self.sc.sim)
         args = {
             "recorder": ["-p", f"output:={self.run_info.bag}"],
@@ -241,7 +240,7 @@ class Supervisor:
             params.append(Parameter("speed", value=float(ev.speed)))
         for path, value in ev.set.items():
             v = float(value) if isinstance(value, int) and not isinstance(value, bool) else value
-            params.append(Parameter(self._ros_name(path), value=v))
+            params.append(Parameter(ros_name(path), value=v))
         req = SetParameters.Request(parameters=[p.to_parameter_msg() for p in params])
         client.call_async(req)
         what = ", ".join(f"{p.name}={p.value}" for p in params)

@@ -47,16 +47,16 @@ def _value(v) -> str:
 def parameter_table() -> str:
     """One row per rotor_sim parameter: name, unit, range, default, runtime-changeable."""
     from rotor_rub_sim.core.params import default_params
-    from rotor_rub_sim.nodes.sim_node import NODE_PARAMETERS, model_specs
+    from rotor_rub_sim.nodes.sim_node import parameter_rows
 
     lines = ["| parameter | unit | range | default | changeable at run time | description |",
              "|---|---|---|---|---|---|"]
-    for spec in NODE_PARAMETERS + tuple(model_specs(default_params())):
-        rng = (str(spec.range) if spec.range else
-               f"[{spec.int_range[0]}, {spec.int_range[1]}]" if spec.int_range else "")
-        default = _value(spec.default)
-        lines.append(f"| `{spec.name}` | {spec.unit} | {rng} | {default} | "
-                     f"{'no' if spec.read_only else 'yes'} | {_cell(spec.description)} |")
+    for name, spec, default in parameter_rows(default_params()):
+        rng = spec.range_text() if spec.kind in ("float", "int") else ""
+        if spec.choices:
+            rng = ", ".join(spec.choices)
+        lines.append(f"| `{name}` | {spec.unit} | {rng} | {_value(default)} | "
+                     f"{'yes' if spec.runtime else 'no'} | {_cell(spec.doc)} |")
     return "\n".join(lines)
 
 

@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
-"""Write msg_configs/rotor_sim.params.yaml from the node's parameters and the package's
+"""Write msg_configs/rotor_sim.params.yaml from the node's parameter rows (the schema:
+units from core.params.MODEL_SCHEMA and sim_node.NODE_PARAMETERS) with the package's
 default model parameters (test_sim_node keeps the two equal).
 
     .venv/bin/python scripts/make_params_file.py
 """
 from __future__ import annotations
 
-import fnmatch
 from pathlib import Path
 
 from rotor_rub_sim.core.params import DEFAULT_FILE, default_params
@@ -31,36 +31,23 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def _unit(path: str) -> str:
-    for pattern, (unit, _, _) in sim_node._MODEL_DOCS.items():
-        if fnmatch.fnmatch(path, pattern):
-            return unit
-    return ""
-
-
-def _emit(tree, indent: int, prefix: str, lines: list) -> None:
+def _emit(tree, indent: int, units: dict, prefix: str, lines: list) -> None:
     for key, value in tree.items():
         path = f"{prefix}{key}"
         if isinstance(value, dict):
             lines.append(" " * indent + f"{key}:")
-            _emit(value, indent + 2, path + ".", lines)
+            _emit(value, indent + 2, units, path + ".", lines)
         else:
-            unit = _unit(sim_node_core_path(path))
-            lines.append(" " * indent + f"{key}: {_fmt(value)}" + (f"  # {unit}" if unit and unit != "1" else ""))
+            unit = units[path]
+            lines.append(" " * indent + f"{key}: {_fmt(value)}"
+                         + (f"  # {unit}" if unit and unit != "1" else ""))
 
 
-_core_paths: dict = {}
-
-
-def sim_node_core_path(ros_path: str) -> str:
-    return _core_paths.get(ros_path, ros_path)
-
-
-def _nest(flat: dict) -> dict:
+def _nest(rows) -> dict:
     tree: dict = {}
-    for path, value in flat.items():
+    for name, _, value in rows:
         cur = tree
-        parts = path.split(".")
+        parts = name.split(".")
         for p in parts[:-1]:
             cur = cur.setdefault(p, {})
         cur[parts[-1]] = value
@@ -68,13 +55,9 @@ def _nest(flat: dict) -> dict:
 
 
 def main() -> int:
-    from rotor_rub_sim.core.params import flatten
-    p = default_params()
-    flat = {}
-    for path, v in flatten(p).items():
-        ros = sim_node.ros_name(path)
-        _core_paths[ros] = path
-        flat[ros] = v
+    rows = sim_node.parameter_rows(default_params())
+    node_rows = rows[:len(sim_node.NODE_PARAMETERS)]
+    model_rows = rows[len(sim_node.NODE_PARAMETERS):]
     lines = [
         "# Parameters of the rotor_sim node (rotor_rub_sim.nodes.sim_node), with the package's",
         f"# default model parameters (rotor_rub_sim/data/{DEFAULT_FILE}). Use:",
@@ -89,11 +72,11 @@ def main() -> int:
         "  ros__parameters:",
         "    # node: pacing, output, noise",
     ]
-    for spec in sim_node.NODE_PARAMETERS:
+    for name, spec, default in node_rows:
         unit = f"  # {spec.unit}" if spec.unit and spec.unit != "1" else ""
-        lines.append(f"    {spec.name}: {_fmt(spec.default)}{unit}")
-    lines.append(f"    # model (rotor_rub_sim.core.params; all changeable at run time)")
-    _emit(_nest(flat), 4, "", lines)
+        lines.append(f"    {name}: {_fmt(default)}{unit}")
+    lines.append("    # model (rotor_rub_sim.core.params; all changeable at run time)")
+    _emit(_nest(model_rows), 4, {name: spec.unit for name, spec, _ in model_rows}, "", lines)
     OUT.write_text("\n".join(lines) + "\n")
     print(f"-> {OUT}")
     return 0

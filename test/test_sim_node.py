@@ -44,7 +44,8 @@ from rotor_rub_sim.bag.direct import disc_positions  # noqa: E402
 from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise  # noqa: E402
 from rotor_rub_sim.wire.recording import message_class  # noqa: E402
 from rotor_rub_sim.nodes import sim_node  # noqa: E402
-from rotor_rub_sim.nodes.sim_node import NODE_NAME, SIM_TOPICS, Pacer, ros_name  # noqa: E402
+from rotor_rub_sim.core.params import ros_name  # noqa: E402
+from rotor_rub_sim.nodes.sim_node import NODE_NAME, SIM_TOPICS, Pacer  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 PARAMS_FILE = REPO / "msg_configs" / "rotor_sim.params.yaml"
@@ -524,7 +525,7 @@ def test_params_file_holds_the_table1_defaults():
         tree = yaml.safe_load(fh)["rotor_sim"]["ros__parameters"]
     got = flatten(tree)
     want = {ros_name(p): v for p, v in flatten(default_params()).items()}
-    want.update({s.name: s.default for s in sim_node.NODE_PARAMETERS})
+    want.update({s.path: s.default for s in sim_node.NODE_PARAMETERS})
     assert got == want
 
 
@@ -533,21 +534,23 @@ def test_descriptor_ranges_agree_with_core_validation():
     an open bound refused (that is why open bounds reach ParamError)."""
     base = default_params()
     paths = {ros_name(p): p for p in flatten(base)}
-    for spec in sim_node.model_specs(base):
-        r = spec.range
-        if r is None:
+    for name, spec, default in sim_node.parameter_rows(base):
+        if name not in paths or spec.kind != "float" or not spec.bounded:
             continue
-        path = paths[spec.name]
-        apply_overrides(base, {path: spec.default})
-        eps = 1e-6 * max(1.0, abs(r.lo))
-        with pytest.raises(ParamError):
-            apply_overrides(base, {path: r.lo - eps})
-        if r.lo_open:
+        path = paths[name]
+        apply_overrides(base, {path: default})
+        if spec.low is not None:
             with pytest.raises(ParamError):
-                apply_overrides(base, {path: r.lo})
-        if math.isfinite(r.hi):
+                apply_overrides(base, {path: spec.low - 1e-6 * max(1.0, abs(spec.low))})
+            if spec.low_open:
+                with pytest.raises(ParamError):
+                    apply_overrides(base, {path: spec.low})
+        if spec.high is not None:
             with pytest.raises(ParamError):
-                apply_overrides(base, {path: r.hi + 1e-6 * max(1.0, abs(r.hi))})
+                apply_overrides(base, {path: spec.high + 1e-6 * max(1.0, abs(spec.high))})
+            if spec.high_open:
+                with pytest.raises(ParamError):
+                    apply_overrides(base, {path: spec.high})
 
 
 @pytest.fixture()
@@ -563,11 +566,11 @@ def test_every_model_parameter_is_declared_with_a_descriptor(context):
     description, and a FloatingPointRange where a range applies."""
     node = sim_node.SimNode(context=context)
     try:
-        for spec in sim_node.model_specs(default_params()):
-            d = node.describe_parameter(spec.name)
+        for name, spec, _ in sim_node.parameter_rows(default_params()):
+            d = node.describe_parameter(name)
             assert d.description and spec.unit in d.description
-            assert bool(d.floating_point_range) == (spec.range is not None), spec.name
-            assert not d.read_only
+            assert bool(d.floating_point_range) == (spec.kind == "float" and spec.bounded), name
+            assert d.read_only == (not spec.runtime), name
         assert node.describe_parameter("sample_rate").read_only
     finally:
         node.destroy_node()

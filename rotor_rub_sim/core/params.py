@@ -1,16 +1,17 @@
 """Model parameters: load from YAML, validate, override by dotted path.
 
-The schema mirrors ``table1.yaml`` (SI units). Validation fails on the first bad
-entry with a :class:`ParamError` naming the key, the value and the allowed range,
-so a CLI can print one line and exit 2, and a node can reject an update.
+The schema (:data:`MODEL_SCHEMA`, rows of :class:`rotor_rub_sim.core.schema.Spec`)
+mirrors ``table1.yaml`` (SI units). Validation fails on the first bad entry with a
+:class:`ParamError` naming the key, the value and the allowed range, so a CLI can
+print one line and exit 2, and a node can reject an update.
 
->>> p = default_params()
+>>> p = table1_params()
 >>> p["contact"]["restitution"]
 0.8
 >>> apply_overrides(p, {"contact.restitution": 2.0})
 Traceback (most recent call last):
 ...
-rotor_rub_sim.core.params.ParamError: contact.restitution = 2.0: must be in (0, 1]
+rotor_rub_sim.core.schema.ParamError: contact.restitution = 2.0: must be in (0, 1]
 """
 from __future__ import annotations
 
@@ -19,9 +20,17 @@ import math
 import re
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping
+from typing import Any, Iterable, Mapping
 
 import yaml
+
+from .schema import REQUIRED, ParamError, Spec, find, validate_value
+
+__all__ = ["MODEL_SCHEMA", "CONTAINERS", "DISC_NAMES", "CONTACT_LAWS", "ParamError",
+           "validate", "load_params", "default_params", "table1_params", "apply_overrides",
+           "parse_value", "get_param", "flatten", "model_spec", "ros_name"]
+
+_MISSING = REQUIRED   # what a path lookup returns for an absent key
 
 DISC_NAMES = ("compressor", "turbine")
 CONTACT_LAWS = ("lankarani_nikravesh", "lankarani_nikravesh_printed", "hunt_crossley",
@@ -42,92 +51,127 @@ _Loader.add_implicit_resolver(
     list("-+0123456789."))
 
 
-class ParamError(ValueError):
-    """A parameter is missing, of the wrong type or out of range."""
-
-    def __init__(self, key: str, value: Any, allowed: str):
-        self.key, self.value, self.allowed = key, value, allowed
-        super().__init__(f"{key} = {value!r}: {allowed}" if value is not _MISSING
-                         else f"{key}: missing ({allowed})")
+def _positive(path: str, unit: str, doc: str, **kw) -> Spec:
+    return Spec(path, "float", unit=unit, low=0.0, low_open=True, doc=doc, **kw)
 
 
-_MISSING = object()
+def _non_negative(path: str, unit: str, doc: str, **kw) -> Spec:
+    return Spec(path, "float", unit=unit, low=0.0, doc=doc, **kw)
 
 
-# ---- checks: each returns None or the text of the allowed range -------------------
-def _positive(v: float) -> str | None:
-    return None if v > 0 else "must be > 0"
-
-
-def _non_negative(v: float) -> str | None:
-    return None if v >= 0 else "must be >= 0"
-
-
-def _restitution(v: float) -> str | None:
-    return None if 0 < v <= 1 else "must be in (0, 1]"
-
-
-def _poisson(v: float) -> str | None:
-    return None if -1 < v < 0.5 else "must be in (-1, 0.5)"
-
-
-def _angle(v: float) -> str | None:
-    return None if -2 * math.pi <= v <= 2 * math.pi else "must be in [-2*pi, 2*pi] rad"
-
-
-def _any(v: float) -> str | None:
-    return None
-
-
-_NUMBER = (int, float)
-
-# dotted path (list items as [i]) -> (type, check, default or _MISSING)
-_DISC = {
-    "mass": (_NUMBER, _positive, _MISSING),
-    "diametral_inertia": (_NUMBER, _positive, _MISSING),
-    "polar_inertia": (_NUMBER, _positive, _MISSING),
-    "radius": (_NUMBER, _positive, _MISSING),
-    "eccentricity": (_NUMBER, _non_negative, _MISSING),
-}
-_SUPPORT = {
-    "stiffness": (_NUMBER, _positive, _MISSING),
-    "damping": (_NUMBER, _non_negative, _MISSING),
-}
-_CONVEX = {
-    "disc": (str, lambda v: None if v in DISC_NAMES else f"must be one of {DISC_NAMES}", _MISSING),
-    "curvature_radius": (_NUMBER, _positive, _MISSING),
-    "clearance": (_NUMBER, _positive, _MISSING),
-    "enabled": (bool, lambda v: None, True),
-}
-_TOP = {
-    "shaft.youngs_modulus": (_NUMBER, _positive, _MISSING),
-    "shaft.density": (_NUMBER, _positive, _MISSING),
-    "shaft.outer_radius": (_NUMBER, _positive, _MISSING),
-    "shaft.inner_radius": (_NUMBER, _non_negative, _MISSING),
-    "unbalance_phase_difference": (_NUMBER, _angle, _MISSING),
-    "contact.law": (str, lambda v: None if v in CONTACT_LAWS else f"must be one of {CONTACT_LAWS}",
-                    _MISSING),
-    "contact.restitution": (_NUMBER, _restitution, _MISSING),
-    "contact.friction": (_NUMBER, _non_negative, _MISSING),
-    "contact.coating.youngs_modulus": (_NUMBER, _positive, _MISSING),
-    "contact.coating.poisson_ratio": (_NUMBER, _poisson, _MISSING),
+#: every model parameter, in validation order; ``*``: a disc name or a list index
+MODEL_SCHEMA: tuple[Spec, ...] = (
+    _positive("shaft.youngs_modulus", "Pa", "Young's modulus of the shaft"),
+    _positive("shaft.density", "kg/m^3", "density of the shaft"),
+    _positive("shaft.outer_radius", "m", "outer radius of the shaft"),
+    _non_negative("shaft.inner_radius", "m", "bore radius of the shaft (< outer_radius, 0: solid)"),
+    Spec("unbalance_phase_difference", "float", unit="rad", low=-2 * math.pi, high=2 * math.pi,
+         doc="turbine unbalance phase relative to the compressor's"),
+    Spec("contact.law", "str", choices=CONTACT_LAWS, doc="contact law"),
+    Spec("contact.restitution", "float", unit="1", low=0.0, high=1.0, low_open=True,
+         doc="coefficient of restitution"),
+    _non_negative("contact.friction", "1", "Coulomb friction coefficient"),
+    _positive("contact.coating.youngs_modulus", "Pa", "Young's modulus of the coatings"),
+    Spec("contact.coating.poisson_ratio", "float", unit="1", low=-1.0, high=0.5, low_open=True,
+         high_open=True, doc="Poisson ratio of the coatings"),
     # Guards the paper leaves open (documented in README "Physics"):
-    # impact velocities below this floor are raised to it (grazing contacts), m/s
-    "contact.impact_velocity_floor": (_NUMBER, _positive, 1.0e-4),
-    # Coulomb friction is regularised linearly below this sliding speed, m/s
-    "contact.friction_regularisation": (_NUMBER, _positive, 1.0e-6),
-    # stiffness of the piecewise-linear law, N/m
-    "contact.linear_stiffness": (_NUMBER, _positive, 2.0e6),
-}
+    _positive("contact.impact_velocity_floor", "m/s",
+              "impact velocities below this are raised to it (grazing contacts)", default=1.0e-4),
+    _positive("contact.friction_regularisation", "m/s",
+              "Coulomb friction is linear below this sliding speed", default=1.0e-6),
+    _positive("contact.linear_stiffness", "N/m", "stiffness of the piecewise_linear law",
+              default=2.0e6),
+    Spec("shaft.segment_lengths", "floats", unit="m", low=0.0, low_open=True, length=3,
+         doc="overhang, bearing span, overhang from the compressor disc (3 lengths > 0)"),
+    _positive("discs.*.mass", "kg", "disc mass"),
+    _positive("discs.*.diametral_inertia", "kg m^2", "disc diametral moment of inertia"),
+    _positive("discs.*.polar_inertia", "kg m^2", "disc polar moment of inertia"),
+    _positive("discs.*.radius", "m", "disc radius (contact curvature and friction lever)"),
+    _non_negative("discs.*.eccentricity", "m", "unbalance eccentricity"),
+    _positive("supports.*.stiffness", "N/m", "isotropic support stiffness"),
+    _non_negative("supports.*.damping", "N s/m", "isotropic support damping"),
+    Spec("contact.convex_points.*.disc", "str", choices=DISC_NAMES,
+         doc="disc the convex point faces"),
+    _positive("contact.convex_points.*.curvature_radius", "m", "convex point curvature radius"),
+    _positive("contact.convex_points.*.clearance", "m",
+              "radial clearance to the disc (fault injection)"),
+    Spec("contact.convex_points.*.enabled", "bool", True,
+         doc="convex point present (fault injection)"),
+    Spec("speed_range", "floats", unit="rad/s", low=0.0, length=2,
+         doc="[min, max] speed of sweeps"),
+)
+
+#: what a ``*`` in MODEL_SCHEMA stands for: a mapping with these keys, or a list this long
+CONTAINERS: dict[str, tuple[str, ...] | int] = {
+    "discs": DISC_NAMES, "supports": 2, "contact.convex_points": 2}
 
 
-def _get(d: Mapping, path: str) -> Any:
-    cur: Any = d
-    for part in path.split("."):
-        if not isinstance(cur, Mapping) or part not in cur:
-            return _MISSING
-        cur = cur[part]
-    return cur
+def model_spec(path: str) -> Spec:
+    """The schema row of a concrete model parameter path (``supports.0.stiffness``)."""
+    spec = find(MODEL_SCHEMA, path)
+    if spec is None:
+        raise KeyError(f"model parameter {path!r} has no row in core.params.MODEL_SCHEMA")
+    return spec
+
+
+# ---- validation -------------------------------------------------------------------------
+def _items(container: Any, key: str) -> Iterable[tuple[Any, Any]]:
+    """(name, item) of a ``*`` container at ``key``, after checking its shape."""
+    shape = CONTAINERS[key]
+    if isinstance(shape, int):
+        if container is REQUIRED:
+            raise ParamError(key, REQUIRED, f"required: a list of {shape}")
+        if not isinstance(container, list) or len(container) != shape:
+            raise ParamError(key, container, f"must be a list of {shape} entries")
+        named = enumerate(container)
+    else:
+        if not isinstance(container, dict):
+            raise ParamError(key, container, f"must be a mapping with {shape}")
+        named = ((name, container.get(name, REQUIRED)) for name in shape)
+    for name, item in named:
+        if not isinstance(item, dict):
+            raise ParamError(f"{key}.{name}", item, "must be a mapping")
+        yield name, item
+
+
+def _containers(tree: dict, parts: list[str], create: bool, done: str = ""):
+    """(concrete parent path, parent mapping) of every leaf a schema path names."""
+    head, rest = parts[0], parts[1:]
+    key = f"{done}.{head}" if done else head
+    if not rest:
+        yield done, tree
+        return
+    if rest[0] == "*":
+        for name, item in _items(tree.get(head, REQUIRED), key):
+            yield from _containers(item, rest[1:], create, f"{key}.{name}")
+        return
+    child = tree.get(head, REQUIRED)
+    if child is REQUIRED:
+        if not create:
+            raise ParamError(f"{key}.{'.'.join(rest)}", REQUIRED, "required")
+        child = tree[head] = {}
+    if not isinstance(child, dict):
+        raise ParamError(key, child, "must be a mapping")
+    yield from _containers(child, rest, create, key)
+
+
+def validate(params: Mapping) -> dict:
+    """Return a validated deep copy of ``params`` with defaults filled in.
+
+    Raises :class:`ParamError` on the first problem found.
+    """
+    p = copy.deepcopy(dict(params))
+    for spec in MODEL_SCHEMA:
+        for parent, container in _containers(p, spec.path.split("."),
+                                             spec.default is not REQUIRED):
+            name = spec.name
+            key = f"{parent}.{name}" if parent else name
+            container[name] = validate_value(spec, container.get(name, REQUIRED), key)
+    shaft = p["shaft"]
+    if shaft["inner_radius"] >= shaft["outer_radius"]:
+        raise ParamError("shaft.inner_radius", shaft["inner_radius"],
+                         f"must be < shaft.outer_radius ({shaft['outer_radius']})")
+    return p
 
 
 def _set(d: dict, path: str, value: Any) -> None:
@@ -143,85 +187,6 @@ def _set(d: dict, path: str, value: Any) -> None:
         cur[int(last)] = value
     else:
         cur[last] = value
-
-
-def _check_entry(key: str, value: Any, typ, check: Callable, default: Any,
-                 container: dict, name: str) -> None:
-    if value is _MISSING:
-        if default is _MISSING:
-            raise ParamError(key, _MISSING, "required")
-        container[name] = default
-        return
-    if typ is bool:
-        ok = isinstance(value, bool)
-    elif typ is str:
-        ok = isinstance(value, str)
-    else:
-        ok = isinstance(value, typ) and not isinstance(value, bool)
-    if not ok:
-        tname = {bool: "a boolean", str: "a string"}.get(typ, "a number")
-        raise ParamError(key, value, f"must be {tname}")
-    if typ is not bool and typ is not str:
-        value = float(value)
-        if not math.isfinite(value):
-            raise ParamError(key, value, "must be finite")
-        container[name] = value
-    why = check(value)
-    if why:
-        raise ParamError(key, value, why)
-
-
-def _check_mapping(prefix: str, d: Any, schema: Mapping) -> None:
-    if not isinstance(d, dict):
-        raise ParamError(prefix, d, "must be a mapping")
-    for name, (typ, check, default) in schema.items():
-        _check_entry(f"{prefix}.{name}", d.get(name, _MISSING), typ, check, default, d, name)
-
-
-def _check_list(key: str, value: Any, length: int) -> list:
-    if value is _MISSING:
-        raise ParamError(key, _MISSING, f"required: a list of {length}")
-    if not isinstance(value, list) or len(value) != length:
-        raise ParamError(key, value, f"must be a list of {length} entries")
-    return value
-
-
-def validate(params: Mapping) -> dict:
-    """Return a validated deep copy of ``params`` with defaults filled in.
-
-    Raises :class:`ParamError` on the first problem found.
-    """
-    p = copy.deepcopy(dict(params))
-    for key, (typ, check, default) in _TOP.items():
-        head, _, name = key.rpartition(".")
-        container = _get(p, head) if head else p
-        if container is _MISSING:
-            if default is _MISSING:
-                raise ParamError(key, _MISSING, "required")
-            _set(p, head, {})
-            container = _get(p, head)
-        _check_entry(key, _get(p, key), typ, check, default, container, name)
-    shaft = p["shaft"]
-    if shaft["inner_radius"] >= shaft["outer_radius"]:
-        raise ParamError("shaft.inner_radius", shaft["inner_radius"],
-                         f"must be < shaft.outer_radius ({shaft['outer_radius']})")
-    seg = _check_list("shaft.segment_lengths", _get(p, "shaft.segment_lengths"), 3)
-    for i, v in enumerate(seg):
-        _check_entry(f"shaft.segment_lengths.{i}", v, _NUMBER, _positive, _MISSING, seg, i)
-    discs = _get(p, "discs")
-    if not isinstance(discs, dict):
-        raise ParamError("discs", discs, f"must be a mapping with {DISC_NAMES}")
-    for name in DISC_NAMES:
-        _check_mapping(f"discs.{name}", discs.get(name, _MISSING), _DISC)
-    for i, s in enumerate(_check_list("supports", _get(p, "supports"), 2)):
-        _check_mapping(f"supports.{i}", s, _SUPPORT)
-    cps = _check_list("contact.convex_points", _get(p, "contact.convex_points"), 2)
-    for i, c in enumerate(cps):
-        _check_mapping(f"contact.convex_points.{i}", c, _CONVEX)
-    rng = _check_list("speed_range", _get(p, "speed_range"), 2)
-    for i, v in enumerate(rng):
-        _check_entry(f"speed_range.{i}", v, _NUMBER, _non_negative, _MISSING, rng, i)
-    return p
 
 
 def load_params(path: str | Path) -> dict:
@@ -321,3 +286,27 @@ def flatten(params: Mapping, prefix: str = "") -> dict[str, Any]:
         else:
             out[key] = v
     return out
+
+
+
+#: list-of-mappings path -> item name stem (index i is written f"{stem}{i + 1}")
+_LIST_ITEMS = {"supports": "support", "contact.convex_points": "point"}
+
+
+def ros_name(path: str) -> str:
+    """ROS parameter name of a core dotted path: list indices as 1-based item names.
+
+    rcl's ``-p name:=value`` rule parser refuses numeric tokens ("Expecting token or
+    wildcard"), and ``support1`` / ``point1`` match the contract's names.
+
+    >>> ros_name("supports.0.damping"), ros_name("contact.convex_points.1.enabled")
+    ('supports.support1.damping', 'contact.convex_points.point2.enabled')
+    """
+    parts = path.split(".")
+    out = []
+    for i, part in enumerate(parts):
+        if part.isdigit():
+            stem = _LIST_ITEMS.get(".".join(parts[:i]), "item")
+            part = f"{stem}{int(part) + 1}"
+        out.append(part)
+    return ".".join(out)

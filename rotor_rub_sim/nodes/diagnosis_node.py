@@ -34,8 +34,7 @@ import time  # noqa: E402
 
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, \
-    SetParametersResult  # noqa: E402
+from rcl_interfaces.msg import SetParametersResult  # noqa: E402
 from rclpy.clock import Clock, ClockType  # noqa: E402
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks  # noqa: E402
 from rclpy.node import Node  # noqa: E402
@@ -44,6 +43,8 @@ from sensor_msgs.msg import JointState, PointCloud2, TimeReference  # noqa: E402
 from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine  # noqa: E402
 from rotor_rub_sim.wire.contract import load_contract, qos_profile  # noqa: E402
 from .executors import spin_node  # noqa: E402
+from .parameters import declare, rejection  # noqa: E402
+from ..core.schema import Spec  # noqa: E402
 from rotor_rub_sim.wire import messages as msgs  # noqa: E402
 
 NODE_NAME = "rotor_diagnosis"
@@ -60,64 +61,50 @@ def _no_events() -> PublisherEventCallbacks:
     return PublisherEventCallbacks(use_default_callbacks=False)
 
 
-#: name: (default, unit, description, (lo, hi)); every DiagnosisConfig field plus pacing
-PARAMETERS = {
-    "window_revolutions": (_D.window_revolutions, "rev", "revolutions in the sliding analysis "
-                           "window", (4, 10_000)),
-    "min_revolutions": (_D.min_revolutions, "rev", "fewest revolutions analysed while the "
-                        "window fills", (2, 10_000)),
-    "publish_rate": (2.0, "Hz", "results per second (steady clock)", (0.01, 100.0)),
-    "noise_floor": (_D.noise_floor, "m", "probe noise RMS: significance of spectral figures "
-                    "and the classifier's abs_tol", (0.0, 1e-3)),
-    "harmonic_threshold": (_D.harmonic_threshold, "1", "rub evidence: sqrt(2X^2+3X^2)/1X of "
-                           "a disc's y probe (and backward 2X/3X over forward 1X) above this",
-                           (1e-6, 10.0)),
-    "subharmonic_threshold": (_D.subharmonic_threshold, "1", "rub evidence: "
-                              "sqrt(1/2X^2+1/3X^2)/1X above this", (1e-6, 10.0)),
-    "dc_shift_threshold": (_D.dc_shift_threshold, "1", "rub evidence and location: mean y "
-                           "below the static position by more than this fraction of 1X",
-                           (1e-6, 10.0)),
-    "location_model": ("rotor", "", "'rotor': locate the rub from the mean contact force "
-                       "at each convex point (discs' mean y through the static compliance of "
-                       "the rotor in rotor_params_file); 'centre_shift': from the centre "
-                       "shifts alone", ("rotor", "centre_shift")),
-    "rotor_params_file": ("", "", "rotor parameter YAML of location_model 'rotor' ('' = the "
-                          "package's default rotor, the one rotor_sim runs)", None),
-    "force_threshold": (_D.force_threshold, "N", "rub evidence and location with "
-                        "location_model 'rotor': estimated mean contact force above this",
-                        (0.0, 1e6)),
-    "speed_tolerance": (_D.speed_tolerance, "1", "relative speed change that restarts the "
-                        "window", (1e-6, 0.5)),
-    "max_displacement": (_D.max_displacement, "m", "|sample| above this is out of the probe "
-                         "range (invalid)", (1e-9, 1.0)),
-    "spectrum_max_order": (_D.spectrum_max_order, "1", "published spectra stop at this order",
-                           (1.0, 1000.0)),
-    "n_lines": (_D.n_lines, "", "non-synchronous lines reported per disc", (0, 50)),
-    "max_bad_run": (_D.max_bad_run, "samples", "longer runs of invalid samples restart the "
-                    "window; shorter ones are interpolated", (0, 10_000)),
-    "stale_timeout": (2.0, "s", "no probe data for this long (steady clock): WARN 'stale'",
-                      (0.01, 3600.0)),
-    "speed_topic": ("auto", "", "'auto': subscribe to the speed topic only while the keyphasor "
-                    "is missing (it is redundant otherwise); 'always'", ("auto", "always")),
-}
-
-
-def _descriptor(name: str) -> ParameterDescriptor:
-    default, unit, text, allowed = PARAMETERS[name]
-    if allowed is None:
-        return ParameterDescriptor(description=text)
-    lo, hi = allowed
-    if isinstance(default, str):
-        return ParameterDescriptor(description=text,
-                                   additional_constraints=f"one of {lo!r}, {hi!r}")
-    d = ParameterDescriptor(description=f"{text} [{unit}]" if unit else text,
-                            additional_constraints=f"in [{lo:g}, {hi:g}]")
-    if isinstance(default, int):
-        d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
-    else:
-        d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi),
-                                                     step=0.0)]
-    return d
+#: every DiagnosisConfig field plus pacing and subscriptions
+PARAMETERS = (
+    Spec("window_revolutions", "int", _D.window_revolutions, "rev", 4, 10_000,
+         doc="revolutions in the sliding analysis window"),
+    Spec("min_revolutions", "int", _D.min_revolutions, "rev", 2, 10_000,
+         doc="fewest revolutions analysed while the window fills"),
+    Spec("publish_rate", "float", 2.0, "Hz", 0.01, 100.0,
+         doc="results per second (steady clock)"),
+    Spec("noise_floor", "float", _D.noise_floor, "m", 0.0, 1e-3,
+         doc="probe noise RMS: significance of spectral figures and the classifier's abs_tol"),
+    Spec("harmonic_threshold", "float", _D.harmonic_threshold, "1", 1e-6, 10.0,
+         doc="rub evidence: sqrt(2X^2+3X^2)/1X of a disc's y probe (and backward 2X/3X over "
+             "forward 1X) above this"),
+    Spec("subharmonic_threshold", "float", _D.subharmonic_threshold, "1", 1e-6, 10.0,
+         doc="rub evidence: sqrt(1/2X^2+1/3X^2)/1X above this"),
+    Spec("dc_shift_threshold", "float", _D.dc_shift_threshold, "1", 1e-6, 10.0,
+         doc="rub evidence and location: mean y below the static position by more than this "
+             "fraction of 1X"),
+    Spec("location_model", "str", "rotor", choices=("rotor", "centre_shift"),
+         doc="'rotor': locate the rub from the mean contact force at each convex point (discs' "
+             "mean y through the static compliance of the rotor in rotor_params_file); "
+             "'centre_shift': from the centre shifts alone"),
+    Spec("rotor_params_file", "str", "",
+         doc="rotor parameter YAML of location_model 'rotor' ('' = the package's default "
+             "rotor, the one rotor_sim runs)"),
+    Spec("force_threshold", "float", _D.force_threshold, "N", 0.0, 1e6,
+         doc="rub evidence and location with location_model 'rotor': estimated mean contact "
+             "force above this"),
+    Spec("speed_tolerance", "float", _D.speed_tolerance, "1", 1e-6, 0.5,
+         doc="relative speed change that restarts the window"),
+    Spec("max_displacement", "float", _D.max_displacement, "m", 1e-9, 1.0,
+         doc="|sample| above this is out of the probe range (invalid)"),
+    Spec("spectrum_max_order", "float", _D.spectrum_max_order, "1", 1.0, 1000.0,
+         doc="published spectra stop at this order"),
+    Spec("n_lines", "int", _D.n_lines, "", 0, 50, doc="non-synchronous lines reported per disc"),
+    Spec("max_bad_run", "int", _D.max_bad_run, "samples", 0, 10_000,
+         doc="longer runs of invalid samples restart the window; shorter ones are interpolated"),
+    Spec("stale_timeout", "float", 2.0, "s", 0.01, 3600.0,
+         doc="no probe data for this long (steady clock): WARN 'stale'"),
+    Spec("speed_topic", "str", "auto", choices=("auto", "always"),
+         doc="'auto': subscribe to the speed topic only while the keyphasor is missing (it is "
+             "redundant otherwise); 'always'"),
+)
+_SPECS = {spec.path: spec for spec in PARAMETERS}
 
 
 def _rotor_compliance(path: str) -> tuple:
@@ -136,8 +123,7 @@ class DiagnosisNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
-        for name, (default, *_rest) in PARAMETERS.items():
-            self.declare_parameter(name, default, _descriptor(name))
+        declare(self, [(spec.path, spec, spec.default) for spec in PARAMETERS])
         self._engine = DiagnosisEngine(self._config())
         contract = load_contract()
         self._pub_diag = self.create_publisher(DiagnosticArray, contract["diagnostics"].name,
@@ -173,11 +159,8 @@ class DiagnosisNode(Node):
     def _config(self, overrides: dict | None = None) -> DiagnosisConfig:
         """Engine settings from the parameters; ValueError (naming the parameter) if the
         rotor of location_model 'rotor' cannot be loaded."""
-        values = {n: self.get_parameter(n).value for n in PARAMETERS}
+        values = {n: self.get_parameter(n).value for n in _SPECS}
         values.update(overrides or {})
-        if values["location_model"] not in ("rotor", "centre_shift"):
-            raise ValueError(f"location_model = {values['location_model']!r}: "
-                             "'rotor' or 'centre_shift'")
         if values["location_model"] == "rotor":
             values["compliance"] = _rotor_compliance(values["rotor_params_file"])
         return DiagnosisConfig(**{k: v for k, v in values.items()
@@ -245,9 +228,10 @@ class DiagnosisNode(Node):
 
     def _on_parameters(self, parameters) -> SetParametersResult:
         overrides = {p.name: p.value for p in parameters}
-        if overrides.get("speed_topic", "auto") not in ("auto", "always"):
-            return SetParametersResult(successful=False, reason="speed_topic: auto or always")
         try:
+            reason = rejection(_SPECS, parameters)
+            if reason:
+                raise ValueError(reason)
             config = self._config(overrides)
         except ValueError as exc:
             self.get_logger().warning(f"rejected parameter update: {exc}")

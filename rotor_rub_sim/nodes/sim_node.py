@@ -18,7 +18,7 @@ and a WARN status) and gives up the debt: simulated time slows down. Samples
 are never dropped or repeated; the sample grid is ``t = k / sample_rate``
 exactly.
 
-Parameter names (:func:`ros_name`, the one place that maps them): model
+Parameter names (``core.params.ros_name``, the one place that maps them): model
 parameters are the core's dotted paths (``rotor_rub_sim.core.params.flatten``)
 with list indices written as 1-based item names, ``supports.0.stiffness`` ->
 ``supports.support1.stiffness`` and ``contact.convex_points.1.clearance`` ->
@@ -29,16 +29,13 @@ contract's names (``x_support1``, ``/rotor/contact/point1/wrench``).
 """
 from __future__ import annotations
 
-import fnmatch
 import math
 import sys
 import threading
 import time
-from dataclasses import dataclass
 
 import rclpy
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.logging import get_logger
@@ -46,14 +43,16 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from rotor_rub_sim.wire.contract import load_contract, qos_profile
-from ..core.params import CONTACT_LAWS, DISC_NAMES, ParamError, apply_overrides, \
-    default_params, flatten
+from ..core.params import ParamError, apply_overrides, default_params, flatten, model_spec, \
+    ros_name
+from ..core.schema import Spec
 from ..core.simulator import Simulator, concat_blocks
 from rotor_rub_sim.wire import messages as msgs
 from rotor_rub_sim.bag.direct import disc_positions
 from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise, sample_stamp_ns
 from rotor_rub_sim.wire.recording import message_class
 from .executors import spin_node
+from .parameters import declare, rejection, value_of
 
 NODE_NAME = "rotor_sim"
 HARDWARE_ID = "rotor_sim"
@@ -64,157 +63,43 @@ LAG_LIMIT_S = 0.25          # wall seconds behind schedule before simulated time
 BUDGET_FRACTION = 0.8       # share of a publish period a paced tick may spend simulating
 DIAGNOSTICS_PERIOD_S = 1.0
 
-# ---------------------------------------------------------------------------- names
+# ---------------------------------------------------------------------------- parameters
 
-#: list-of-mappings path -> item name stem (index i is written f"{stem}{i + 1}")
-_LIST_ITEMS = {"supports": "support", "contact.convex_points": "point"}
-
-
-def ros_name(path: str) -> str:
-    """ROS parameter name of a core dotted path.
-
-    >>> ros_name("supports.0.damping"), ros_name("contact.convex_points.1.enabled")
-    ('supports.support1.damping', 'contact.convex_points.point2.enabled')
-    """
-    parts = path.split(".")
-    out = []
-    for i, part in enumerate(parts):
-        if part.isdigit():
-            stem = _LIST_ITEMS.get(".".join(parts[:i]), "item")
-            part = f"{stem}{int(part) + 1}"
-        out.append(part)
-    return ".".join(out)
-
-
-# ---------------------------------------------------------------------------- descriptors
-
-
-@dataclass(frozen=True)
-class Range:
-    """Allowed interval of a float parameter. FloatingPointRange is closed, so an
-    open bound is enforced by the core's validation (ParamError) instead."""
-
-    lo: float
-    hi: float = math.inf
-    lo_open: bool = False
-    hi_open: bool = False
-
-    def __str__(self) -> str:
-        left = "(" if self.lo_open else "["
-        right = ")" if self.hi_open or math.isinf(self.hi) else "]"
-        return f"{left}{self.lo:g}, {self.hi:g}{right}"
-
-
-POSITIVE = Range(0.0, lo_open=True)
-NON_NEGATIVE = Range(0.0)
-
-
-@dataclass(frozen=True)
-class Spec:
-    """One ROS parameter: default, unit, description, range, runtime-changeable."""
-
-    name: str
-    default: object
-    unit: str
-    description: str
-    range: Range | None = None
-    read_only: bool = False
-    int_range: tuple[int, int] | None = None
-
-    def descriptor(self) -> ParameterDescriptor:
-        unit = f" [{self.unit}]" if self.unit else ""
-        d = ParameterDescriptor(description=self.description + unit, read_only=self.read_only)
-        if self.range is not None:
-            d.floating_point_range = [FloatingPointRange(
-                from_value=self.range.lo, to_value=self.range.hi, step=0.0)]
-            d.additional_constraints = f"in {self.range}"
-        if self.int_range is not None:
-            d.integer_range = [IntegerRange(from_value=self.int_range[0],
-                                            to_value=self.int_range[1], step=1)]
-            d.additional_constraints = f"in [{self.int_range[0]}, {self.int_range[1]}]"
-        return d
-
-
+#: the node's own parameters (the model's are core.params.MODEL_SCHEMA)
 NODE_PARAMETERS = (
-    Spec("speed", 250.0, "rad/s", "running speed; a change is ramped at speed_ramp_rate",
-         NON_NEGATIVE),
-    Spec("speed_ramp_rate", 0.0, "rad/s^2", "ramp rate of speed changes (0: step change)",
-         NON_NEGATIVE),
-    Spec("sample_rate", 10_000.0, "Hz", "probe sample rate", POSITIVE, read_only=True),
-    Spec("publish_rate", 100.0, "Hz", "message rate (wall clock); each block carries the "
-         "samples since the last", POSITIVE, read_only=True),
-    Spec("rate_factor", 1.0, "1", "simulated seconds per wall second (0: as fast as it can)",
-         NON_NEGATIVE),
-    Spec("probe_noise_std", 0.0, "m", "white Gaussian probe noise (0: off)", NON_NEGATIVE),
-    Spec("seed", 0, "", "probe-noise seed (-1: from OS entropy)", read_only=True,
-         int_range=(-1, 2**31 - 1)),
-    Spec("elements_per_segment", 1, "", "shaft elements per segment (mesh refinement)",
-         read_only=True, int_range=(1, 64)),
-    Spec("wait_for_subscribers", 0, "", "hold simulated time at 0 until the probe topic has "
-         "this many subscribers (a recorder or diagnosis started alongside misses nothing)",
-         read_only=True, int_range=(0, 100)),
-    Spec("wait_timeout", 30.0, "s", "start anyway after this long waiting for subscribers",
-         POSITIVE, read_only=True),
+    Spec("speed", "float", 250.0, "rad/s", 0.0,
+         doc="running speed; a change is ramped at speed_ramp_rate"),
+    Spec("speed_ramp_rate", "float", 0.0, "rad/s^2", 0.0,
+         doc="ramp rate of speed changes (0: step change)"),
+    Spec("sample_rate", "float", 10_000.0, "Hz", 0.0, low_open=True, doc="probe sample rate",
+         runtime=False),
+    Spec("publish_rate", "float", 100.0, "Hz", 0.0, low_open=True,
+         doc="message rate (wall clock); each block carries the samples since the last",
+         runtime=False),
+    Spec("rate_factor", "float", 1.0, "1", 0.0,
+         doc="simulated seconds per wall second (0: as fast as it can)"),
+    Spec("probe_noise_std", "float", 0.0, "m", 0.0, doc="white Gaussian probe noise (0: off)"),
+    Spec("seed", "int", 0, "", -1, 2**31 - 1, doc="probe-noise seed (-1: from OS entropy)",
+         runtime=False),
+    Spec("elements_per_segment", "int", 1, "", 1, 64,
+         doc="shaft elements per segment (mesh refinement)", runtime=False),
+    Spec("wait_for_subscribers", "int", 0, "", 0, 100,
+         doc="hold simulated time at 0 until the probe topic has this many subscribers "
+             "(a recorder or diagnosis started alongside misses nothing)", runtime=False),
+    Spec("wait_timeout", "float", 30.0, "s", 0.0, low_open=True,
+         doc="start anyway after this long waiting for subscribers", runtime=False),
 )
 
-# core path pattern -> (unit, description, range); every model parameter needs a row
-_MODEL_DOCS = {
-    "shaft.youngs_modulus": ("Pa", "Young's modulus of the shaft", POSITIVE),
-    "shaft.density": ("kg/m^3", "density of the shaft", POSITIVE),
-    "shaft.outer_radius": ("m", "outer radius of the shaft", POSITIVE),
-    "shaft.inner_radius": ("m", "bore radius of the shaft (< outer_radius, 0: solid)",
-                           NON_NEGATIVE),
-    "shaft.segment_lengths": ("m", "overhang, bearing span, overhang from the compressor "
-                              "disc (3 lengths > 0)", None),
-    "discs.*.mass": ("kg", "disc mass", POSITIVE),
-    "discs.*.diametral_inertia": ("kg m^2", "disc diametral moment of inertia", POSITIVE),
-    "discs.*.polar_inertia": ("kg m^2", "disc polar moment of inertia", POSITIVE),
-    "discs.*.radius": ("m", "disc radius (contact curvature and friction lever)", POSITIVE),
-    "discs.*.eccentricity": ("m", "unbalance eccentricity", NON_NEGATIVE),
-    "supports.*.stiffness": ("N/m", "isotropic support stiffness", POSITIVE),
-    "supports.*.damping": ("N s/m", "isotropic support damping", NON_NEGATIVE),
-    "unbalance_phase_difference": ("rad", "turbine unbalance phase relative to the compressor's",
-                                   Range(-2 * math.pi, 2 * math.pi)),
-    "contact.law": ("", f"contact law, one of {', '.join(CONTACT_LAWS)}", None),
-    "contact.restitution": ("1", "coefficient of restitution", Range(0.0, 1.0, lo_open=True)),
-    "contact.friction": ("1", "Coulomb friction coefficient", NON_NEGATIVE),
-    "contact.coating.youngs_modulus": ("Pa", "Young's modulus of the coatings", POSITIVE),
-    "contact.coating.poisson_ratio": ("1", "Poisson ratio of the coatings",
-                                      Range(-1.0, 0.5, lo_open=True, hi_open=True)),
-    "contact.impact_velocity_floor": ("m/s", "impact velocities below this are raised to it",
-                                      POSITIVE),
-    "contact.friction_regularisation": ("m/s", "Coulomb friction is linear below this sliding "
-                                        "speed", POSITIVE),
-    "contact.linear_stiffness": ("N/m", "stiffness of the piecewise_linear law", POSITIVE),
-    "contact.convex_points.*.disc": ("", f"disc the convex point faces, one of "
-                                     f"{', '.join(DISC_NAMES)}", None),
-    "contact.convex_points.*.curvature_radius": ("m", "convex point curvature radius", POSITIVE),
-    "contact.convex_points.*.clearance": ("m", "radial clearance to the disc (fault injection)",
-                                          POSITIVE),
-    "contact.convex_points.*.enabled": ("", "convex point present (fault injection)", None),
-    "speed_range": ("rad/s", "[min, max] speed of sweeps (not used by this node)", None),
-}
 
-
-def model_specs(params: dict) -> list[Spec]:
-    """A Spec for every model parameter leaf of ``params`` (defaults from ``params``)."""
-    specs = []
+def parameter_rows(params: dict) -> list[tuple[str, Spec, object]]:
+    """(ROS name, schema row, default) of every parameter of the node: its own, then
+    every model parameter leaf of ``params`` (named by ``core.params.ros_name``)."""
+    rows = [(spec.path, spec, spec.default) for spec in NODE_PARAMETERS]
     for path, value in flatten(params).items():
-        rows = [doc for pattern, doc in _MODEL_DOCS.items() if fnmatch.fnmatchcase(path, pattern)]
-        if not rows:
-            raise KeyError(f"model parameter {path!r} has no row in sim_node._MODEL_DOCS")
-        unit, description, rng = rows[0]
         if isinstance(value, list):
             value = [float(v) for v in value]
-        specs.append(Spec(ros_name(path), value, unit, description, rng))
-    return specs
-
-
-def _core_value(param: Parameter):
-    """A ROS parameter's value as the core expects it (arrays as lists of float)."""
-    if param.type_ == Parameter.Type.DOUBLE_ARRAY:
-        return [float(v) for v in param.value]
-    return param.value
+        rows.append((ros_name(path), model_spec(path), value))
+    return rows
 
 
 # ---------------------------------------------------------------------------- pacing
@@ -282,15 +167,11 @@ class SimNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
         base = default_params()
-        for spec in NODE_PARAMETERS + tuple(model_specs(base)):
-            self.declare_parameter(spec.name, spec.default, spec.descriptor())
+        values = declare(self, parameter_rows(base))
+        self._node_specs = {spec.path: spec for spec in NODE_PARAMETERS}
         self._model_paths = {ros_name(path): path for path in flatten(base)}
-        values = {s.name: self.get_parameter(s.name).value for s in NODE_PARAMETERS}
-        for spec in NODE_PARAMETERS:   # open bounds: FloatingPointRange is closed
-            if spec.range and spec.range.lo_open and values[spec.name] <= spec.range.lo:
-                raise ParamError(spec.name, values[spec.name], f"must be in {spec.range}")
-        params = apply_overrides(base, self._model_overrides(
-            [self.get_parameter(n) for n in self._model_paths]))
+        params = apply_overrides(base, {path: values[name]
+                                        for name, path in self._model_paths.items()})
 
         self._sample_rate = float(values["sample_rate"])
         self._ramp_rate = float(values["speed_ramp_rate"])
@@ -338,7 +219,7 @@ class SimNode(Node):
 
     # ---- set-up ----------------------------------------------------------------------
     def _model_overrides(self, parameters) -> dict:
-        return {self._model_paths[p.name]: _core_value(p) for p in parameters
+        return {self._model_paths[p.name]: value_of(p) for p in parameters
                 if p.name in self._model_paths}
 
     def _warm_up(self, params: dict, elements_per_segment: int) -> None:
@@ -349,16 +230,19 @@ class SimNode(Node):
 
     # ---- parameters ------------------------------------------------------------------
     def _validate_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
-        """Reject a model update the core would reject, with its ParamError text.
-        (Types, closed ranges and read-only were checked by rclpy before this.)"""
+        """Reject an update the schema or the core would reject, with its ParamError
+        text. (Types, closed ranges and read-only were checked by rclpy before this.)"""
+        reason = rejection(self._node_specs, parameters)
         overrides = self._model_overrides(parameters)
-        if overrides:
+        if reason is None and overrides:
             try:
                 apply_overrides(self._sim.params, overrides)
             except ParamError as exc:
-                self._rejected += 1
-                self.get_logger().warning(f"rejected parameter update: {exc}")
-                return SetParametersResult(successful=False, reason=str(exc))
+                reason = str(exc)
+        if reason is not None:
+            self._rejected += 1
+            self.get_logger().warning(f"rejected parameter update: {reason}")
+            return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
 
     def _locked(self, fn):
