@@ -52,7 +52,7 @@ def parameter_table() -> str:
     lines = ["| parameter | unit | range | default | changeable at run time | description |",
              "|---|---|---|---|---|---|"]
     for name, spec, default in parameter_rows(default_params()):
-        rng = spec.range_text() if spec.kind in ("float", "int") else ""
+        rng = spec.range_text() if spec.numeric else ""
         if spec.choices:
             rng = ", ".join(spec.choices)
         lines.append(f"| `{name}` | {spec.unit} | {rng} | {_value(default)} | "

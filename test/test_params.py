@@ -1,4 +1,6 @@
 """Parameter loading and validation: one error naming key, value and allowed range."""
+import math
+
 import pytest
 import yaml
 
@@ -22,14 +24,18 @@ def test_table1_file_is_the_reconstruction():
 
 
 @pytest.mark.parametrize("path,value,fragment", [
-    ("discs.compressor.mass", -1.0, "must be > 0"),
-    ("supports.0.stiffness", -5.0, "must be > 0"),
+    ("discs.compressor.mass", -1.0, "must be in (0, 1000] kg"),
+    ("discs.compressor.mass", 1e6, "must be in (0, 1000] kg"),
+    ("supports.0.stiffness", -5.0, "must be in (0, 1e+10] N/m"),
     ("shaft.inner_radius", 0.03, "must be < shaft.outer_radius"),
-    ("contact.convex_points.0.clearance", 0.0, "must be > 0"),
-    ("contact.convex_points.1.clearance", -1e-5, "must be > 0"),
+    ("contact.convex_points.0.clearance", 0.0, "must be in (0, 0.01] m"),
+    ("contact.convex_points.1.clearance", -1e-5, "must be in (0, 0.01] m"),
     ("contact.restitution", 0.0, "must be in (0, 1]"),
     ("contact.restitution", 2.0, "must be in (0, 1]"),
-    ("contact.friction", -0.1, "must be >= 0"),
+    ("contact.friction", -0.1, "must be in [0, 2]"),
+    ("contact.friction", float("inf"), "must be finite"),
+    ("discs.turbine.eccentricity", float("nan"), "must be finite"),
+    ("speed_range", [200.0, 1e6], "must be in [0, 2000] rad/s"),
     ("contact.law", "hertz", "must be one of"),
     ("discs.turbine.radius", "big", "must be a number"),
     ("contact.convex_points.0.enabled", 1, "must be a boolean"),
@@ -37,7 +43,7 @@ def test_table1_file_is_the_reconstruction():
 def test_bad_value_names_key_value_and_range(path, value, fragment):
     with pytest.raises(ParamError) as err:
         apply_overrides(table1_params(), {path: value})
-    assert err.value.key == path
+    assert err.value.key.startswith(path)
     assert fragment in str(err.value)
     assert path in str(err.value) and "\n" not in str(err.value)
 
@@ -78,3 +84,13 @@ def test_default_params_validate():
     """Whatever file is the package default loads and validates."""
     p = default_params()
     assert p["contact"]["law"] in ("lankarani_nikravesh", "lankarani_nikravesh_printed")
+
+
+def test_every_number_has_a_finite_range():
+    """Issue 15: no numeric model parameter is unbounded (an inf or 1e30 that the
+    integrator cannot take is refused by validation)."""
+    from rotor_rub_sim.core.params import MODEL_SCHEMA
+    for spec in MODEL_SCHEMA:
+        if spec.numeric:
+            assert spec.low is not None and spec.high is not None, spec.path
+            assert math.isfinite(spec.low) and math.isfinite(spec.high), spec.path

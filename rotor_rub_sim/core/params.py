@@ -51,53 +51,68 @@ _Loader.add_implicit_resolver(
     list("-+0123456789."))
 
 
-def _positive(path: str, unit: str, doc: str, **kw) -> Spec:
-    return Spec(path, "float", unit=unit, low=0.0, low_open=True, doc=doc, **kw)
+#: Highest running speed anything accepts (node, sweeps), rad/s. 2000 rad/s is 2.5x the
+#: paper's highest speed (800 rad/s) and 3.6x the highest of the two forward critical
+#: speeds the model resolves (table1: 431, 559; calibrated: 174, 507 rad/s, converged to
+#: 0.01 % under mesh refinement). It stays below the third forward critical speed
+#: (2614-3044 rad/s for the shipped sets), which moves by 5 % between 1 and 4 elements
+#: per segment: above it the paper's 3-element mesh is not a valid model.
+MAX_SPEED = 2000.0
 
 
-def _non_negative(path: str, unit: str, doc: str, **kw) -> Spec:
-    return Spec(path, "float", unit=unit, low=0.0, doc=doc, **kw)
+def _positive(path: str, unit: str, high: float, doc: str, **kw) -> Spec:
+    return Spec(path, "float", unit=unit, low=0.0, high=high, low_open=True, doc=doc, **kw)
 
 
+def _non_negative(path: str, unit: str, high: float, doc: str, **kw) -> Spec:
+    return Spec(path, "float", unit=unit, low=0.0, high=high, doc=doc, **kw)
+
+
+# Every number has a finite range (issue 15): the upper bounds are generous for a
+# laboratory rotor rig (steel to diamond, a disc of a tonne, supports up to rigid) and
+# keep the integrator away from values that freeze it or overflow (a clearance of
+# metres, an eccentricity that throws the disc through the casing).
 #: every model parameter, in validation order; ``*``: a disc name or a list index
 MODEL_SCHEMA: tuple[Spec, ...] = (
-    _positive("shaft.youngs_modulus", "Pa", "Young's modulus of the shaft"),
-    _positive("shaft.density", "kg/m^3", "density of the shaft"),
-    _positive("shaft.outer_radius", "m", "outer radius of the shaft"),
-    _non_negative("shaft.inner_radius", "m", "bore radius of the shaft (< outer_radius, 0: solid)"),
+    _positive("shaft.youngs_modulus", "Pa", 1e12, "Young's modulus of the shaft"),
+    _positive("shaft.density", "kg/m^3", 25_000.0, "density of the shaft"),
+    _positive("shaft.outer_radius", "m", 0.5, "outer radius of the shaft"),
+    _non_negative("shaft.inner_radius", "m", 0.5,
+                  "bore radius of the shaft (< outer_radius, 0: solid)"),
     Spec("unbalance_phase_difference", "float", unit="rad", low=-2 * math.pi, high=2 * math.pi,
          doc="turbine unbalance phase relative to the compressor's"),
     Spec("contact.law", "str", choices=CONTACT_LAWS, doc="contact law"),
     Spec("contact.restitution", "float", unit="1", low=0.0, high=1.0, low_open=True,
          doc="coefficient of restitution"),
-    _non_negative("contact.friction", "1", "Coulomb friction coefficient"),
-    _positive("contact.coating.youngs_modulus", "Pa", "Young's modulus of the coatings"),
+    _non_negative("contact.friction", "1", 2.0, "Coulomb friction coefficient"),
+    _positive("contact.coating.youngs_modulus", "Pa", 1e12, "Young's modulus of the coatings"),
     Spec("contact.coating.poisson_ratio", "float", unit="1", low=-1.0, high=0.5, low_open=True,
          high_open=True, doc="Poisson ratio of the coatings"),
     # Guards the paper leaves open (documented in README "Physics"):
-    _positive("contact.impact_velocity_floor", "m/s",
+    _positive("contact.impact_velocity_floor", "m/s", 1.0,
               "impact velocities below this are raised to it (grazing contacts)", default=1.0e-4),
-    _positive("contact.friction_regularisation", "m/s",
+    _positive("contact.friction_regularisation", "m/s", 1.0,
               "Coulomb friction is linear below this sliding speed", default=1.0e-6),
-    _positive("contact.linear_stiffness", "N/m", "stiffness of the piecewise_linear law",
+    _positive("contact.linear_stiffness", "N/m", 1e10, "stiffness of the piecewise_linear law",
               default=2.0e6),
-    Spec("shaft.segment_lengths", "floats", unit="m", low=0.0, low_open=True, length=3,
+    Spec("shaft.segment_lengths", "floats", unit="m", low=0.0, high=5.0, low_open=True, length=3,
          doc="overhang, bearing span, overhang from the compressor disc (3 lengths > 0)"),
-    _positive("discs.*.mass", "kg", "disc mass"),
-    _positive("discs.*.diametral_inertia", "kg m^2", "disc diametral moment of inertia"),
-    _positive("discs.*.polar_inertia", "kg m^2", "disc polar moment of inertia"),
-    _positive("discs.*.radius", "m", "disc radius (contact curvature and friction lever)"),
-    _non_negative("discs.*.eccentricity", "m", "unbalance eccentricity"),
-    _positive("supports.*.stiffness", "N/m", "isotropic support stiffness"),
-    _non_negative("supports.*.damping", "N s/m", "isotropic support damping"),
+    _positive("discs.*.mass", "kg", 1000.0, "disc mass"),
+    _positive("discs.*.diametral_inertia", "kg m^2", 100.0, "disc diametral moment of inertia"),
+    _positive("discs.*.polar_inertia", "kg m^2", 100.0, "disc polar moment of inertia"),
+    _positive("discs.*.radius", "m", 2.0, "disc radius (contact curvature and friction lever)"),
+    _non_negative("discs.*.eccentricity", "m", 0.01, "unbalance eccentricity"),
+    _positive("supports.*.stiffness", "N/m", 1e10, "isotropic support stiffness"),
+    _non_negative("supports.*.damping", "N s/m", 1e6, "isotropic support damping"),
     Spec("contact.convex_points.*.disc", "str", choices=DISC_NAMES,
          doc="disc the convex point faces"),
-    _positive("contact.convex_points.*.curvature_radius", "m", "convex point curvature radius"),
-    _positive("contact.convex_points.*.clearance", "m",
+    _positive("contact.convex_points.*.curvature_radius", "m", 1.0,
+              "convex point curvature radius"),
+    _positive("contact.convex_points.*.clearance", "m", 0.01,
               "radial clearance to the disc (fault injection)"),
     Spec("contact.convex_points.*.enabled", "bool", True,
          doc="convex point present (fault injection)"),
-    Spec("speed_range", "floats", unit="rad/s", low=0.0, length=2,
+    Spec("speed_range", "floats", unit="rad/s", low=0.0, high=MAX_SPEED, length=2,
          doc="[min, max] speed of sweeps"),
 )
 

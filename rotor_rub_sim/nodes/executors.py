@@ -27,7 +27,8 @@ def spin_node(make_node, args=None, bad_input=(), on_bad_input=None) -> int:
     """The body of a node's ``main()``: init, build, spin until Ctrl-C / shutdown, clean up.
 
     ``bad_input``: exception types raised by ``make_node`` for bad parameters; they are
-    reported through ``on_bad_input(exc)`` and give exit code 2.
+    reported through ``on_bad_input(exc)`` and give exit code 2. A node whose ``failure``
+    attribute is set when spinning ends (it shut its context down) gives exit code 1.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
@@ -46,4 +47,4 @@ def spin_node(make_node, args=None, bad_input=(), on_bad_input=None) -> int:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return 1 if getattr(node, "failure", None) else 0

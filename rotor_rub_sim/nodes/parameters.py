@@ -13,6 +13,7 @@ import math
 from typing import Any, Iterable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.parameter import Parameter
 
 from ..core.schema import ParamError, Spec, validate_value
@@ -51,7 +52,14 @@ def declare(node, rows: Iterable[tuple[str, Spec, Any]]) -> dict[str, Any]:
     """
     values = {}
     for name, spec, default in rows:
-        param = node.declare_parameter(name, default, descriptor(spec))
+        try:
+            param = node.declare_parameter(name, default, descriptor(spec))
+        except InvalidParameterValueException:
+            # rclpy's range text ("out of range Min: 0.0, Max: ...") -> the schema's line
+            override = getattr(node, "_parameter_overrides", {}).get(name)
+            if override is not None:
+                validate_value(spec, value_of(override), name)
+            raise
         values[name] = validate_value(spec, value_of(param), name)
     return values
 

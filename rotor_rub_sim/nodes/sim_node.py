@@ -43,8 +43,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from rotor_rub_sim.wire.contract import load_contract, qos_profile
-from ..core.params import ParamError, apply_overrides, default_params, flatten, model_spec, \
-    ros_name
+from ..core.params import MAX_SPEED, ParamError, apply_overrides, default_params, flatten, \
+    model_spec, ros_name
 from ..core.schema import Spec
 from ..core.simulator import Simulator, concat_blocks
 from rotor_rub_sim.wire import messages as msgs
@@ -65,20 +65,25 @@ DIAGNOSTICS_PERIOD_S = 1.0
 
 # ---------------------------------------------------------------------------- parameters
 
-#: the node's own parameters (the model's are core.params.MODEL_SCHEMA)
+#: the node's own parameters (the model's are core.params.MODEL_SCHEMA). Every number has
+#: a finite range (issue 15): an inf, a nan or a speed beyond MAX_SPEED is refused with
+#: the reason, at start (exit 2) and at run time (a failed SetParametersResult).
 NODE_PARAMETERS = (
-    Spec("speed", "float", 250.0, "rad/s", 0.0,
-         doc="running speed; a change is ramped at speed_ramp_rate"),
-    Spec("speed_ramp_rate", "float", 0.0, "rad/s^2", 0.0,
+    Spec("speed", "float", 250.0, "rad/s", 0.0, MAX_SPEED,
+         doc="running speed; a change is ramped at speed_ramp_rate (the maximum: "
+             "core.params.MAX_SPEED)"),
+    Spec("speed_ramp_rate", "float", 0.0, "rad/s^2", 0.0, 10_000.0,
          doc="ramp rate of speed changes (0: step change)"),
-    Spec("sample_rate", "float", 10_000.0, "Hz", 0.0, low_open=True, doc="probe sample rate",
+    Spec("sample_rate", "float", 10_000.0, "Hz", 100.0, 1e6, doc="probe sample rate",
          runtime=False),
-    Spec("publish_rate", "float", 100.0, "Hz", 0.0, low_open=True,
+    Spec("publish_rate", "float", 100.0, "Hz", 1.0, 1000.0,
          doc="message rate (wall clock); each block carries the samples since the last",
          runtime=False),
-    Spec("rate_factor", "float", 1.0, "1", 0.0,
+    # above 1000 a block at 10 kHz / 100 Hz holds over 1e5 samples per channel
+    Spec("rate_factor", "float", 1.0, "1", 0.0, 1000.0,
          doc="simulated seconds per wall second (0: as fast as it can)"),
-    Spec("probe_noise_std", "float", 0.0, "m", 0.0, doc="white Gaussian probe noise (0: off)"),
+    Spec("probe_noise_std", "float", 0.0, "m", 0.0, 1e-3,
+         doc="white Gaussian probe noise (0: off)"),
     Spec("seed", "int", 0, "", -1, 2**31 - 1, doc="probe-noise seed (-1: from OS entropy)",
          runtime=False),
     Spec("elements_per_segment", "int", 1, "", 1, 64,
@@ -86,7 +91,7 @@ NODE_PARAMETERS = (
     Spec("wait_for_subscribers", "int", 0, "", 0, 100,
          doc="hold simulated time at 0 until the probe topic has this many subscribers "
              "(a recorder or diagnosis started alongside misses nothing)", runtime=False),
-    Spec("wait_timeout", "float", 30.0, "s", 0.0, low_open=True,
+    Spec("wait_timeout", "float", 30.0, "s", 0.0, 3600.0, low_open=True,
          doc="start anyway after this long waiting for subscribers", runtime=False),
 )
 
@@ -211,6 +216,7 @@ class SimNode(Node):
         self._stop = threading.Event()
         self._diag_timer = self.create_timer(DIAGNOSTICS_PERIOD_S, self._locked(self._report),
                                              clock=steady)
+        self.failure: str | None = None   # why the pacing thread died (the status says so)
         self._pacing = threading.Thread(target=self._pace, name="rotor_sim_pacing", daemon=True)
         self._pacing.start()
         self.get_logger().info(
@@ -252,6 +258,22 @@ class SimNode(Node):
         return run
 
     def _pace(self) -> None:
+        """The pacing thread. Its death is never silent: an exception is logged, the
+        status goes to ERROR and the context is shut down, so ``main()`` exits 1."""
+        try:
+            self._pace_loop()
+        except Exception as exc:   # noqa: BLE001 -- reported below, then the node ends
+            if not self.context.ok():
+                return             # shutting down: a publish on a dead context
+            self.failure = f"pacing thread failed: {type(exc).__name__}: {exc}"
+            self.get_logger().fatal(self.failure)
+            try:
+                with self._lock:
+                    self._report()
+            finally:
+                self.context.try_shutdown()
+
+    def _pace_loop(self) -> None:
         """Tick every publish period (steady clock) until the node is destroyed."""
         next_t = time.monotonic()
         while not self._stop.is_set() and self.context.ok():
@@ -356,7 +378,9 @@ class SimNode(Node):
         achieved = (index - index0) / self._sample_rate / span
         requested = self._pacer.rate_factor
         behind = self._pacer.slowdowns > slow0
-        if behind:
+        if self.failure:
+            level, message = "ERROR", self.failure
+        elif behind:
             level, message = "WARN", (f"cannot keep up with rate_factor {requested:g}: "
                                       f"achieved {achieved:.2f}, simulated time slowed")
         elif self._wait_for:
@@ -392,7 +416,8 @@ class SimNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Console script ``rotor_sim``: spin the node until Ctrl-C (exit 2 on a bad parameter)."""
+    """Console script ``rotor_sim``: spin the node until Ctrl-C (exit 2 on a bad parameter,
+    1 if the pacing thread failed)."""
     return spin_node(SimNode, args,
                      (ParamError, InvalidParameterValueException, InvalidParameterTypeException),
                      lambda exc: get_logger(NODE_NAME).fatal(f"bad parameter: {exc}"))
