@@ -7,7 +7,7 @@ print one line and exit 2, and a node can reject an update.
 
 >>> p = table1_params()
 >>> p["contact"]["restitution"]
-0.367
+0.8
 >>> apply_overrides(p, {"contact.restitution": 2.0})
 Traceback (most recent call last):
 ...
