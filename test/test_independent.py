@@ -164,3 +164,37 @@ def test_contact_on_response_matches_independent_radau(law_runs, law):
         assert fast.block.normal[:k, j].max() == pytest.approx(peak, rel=2e-3)
     onsets = fast.block.events[fast.block.events[:, 2] == 1]
     assert len(onsets) == len(ref.onsets)
+
+
+@pytest.mark.parametrize("n", [1, 2])
+def test_assembled_model_accessors(n):
+    """DOF numbering, probe stations, static compliance and first-order matrix of the
+    package's model against the independent one."""
+    p = default_params()
+    mine = beam.Rotor(p, n)
+    pkg = RotorModel.from_params(p, n)
+    assert pkg.ndof == mine.ndof == 4 * (3 * n + 1)
+    assert pkg.disc_dofs("compressor") == mine.disc_dofs("compressor") == (0, 2)
+    assert pkg.support_node == mine.support_node == (n, 2 * n)
+    assert [node for _, node in pkg.probe_nodes] == [0, n, 2 * n, 3 * n]
+    assert pkg.probe_dofs.tolist() == [4 * k + w for k in (0, n, 2 * n, 3 * n) for w in (0, 2)]
+    assert pkg.dof(2, 3) == 11
+    assert np.allclose(pkg.node_z, np.concatenate([[0.0], np.cumsum(
+        np.repeat(p["shaft"]["segment_lengths"], n) / n)]), rtol=1e-14)
+    # static compliance between the disc y DOFs: y = K^-1 F
+    ys = [mine.disc_dofs(d)[1] for d in ("compressor", "turbine")]
+    want = np.linalg.inv(mine.K)[np.ix_(ys, ys)]
+    assert _rel(pkg.disc_y_compliance(), want) < 1e-9
+    for speed, accel in ((0.0, 0.0), (300.0, 0.0), (450.0, -800.0)):
+        A = pkg.state_matrix(speed, accel)
+        nd = mine.ndof
+        assert np.array_equal(A[:nd, :nd], np.zeros((nd, nd)))
+        assert np.array_equal(A[:nd, nd:], np.eye(nd))
+        assert _rel(A[nd:, :nd], -mine.Minv @ (mine.K + accel * mine.G)) < 1e-9
+        assert _rel(A[nd:, nd:], -mine.Minv @ (mine.C + speed * mine.G)) < 1e-9
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, "2"])
+def test_assembled_model_rejects_bad_mesh(bad):
+    with pytest.raises(ValueError, match="elements_per_segment"):
+        RotorModel.from_params(default_params(), bad)
