@@ -4,8 +4,9 @@ rotor) at constant angular acceleration, against Radau on the independent model
 
 The speed change enters twice: the tangential unbalance m e Omega_dot (sin psi,
 -cos psi) and the gyroscopic stiffness Omega_dot G. Dropping the tangential terms
-moves the 2000 rad/s^2 ramps by ~6 % of the orbit and the 500 rad/s^2 one by ~1.4 %
-(checked by planting that bug); the fast path agrees to ~1e-5 (off) and ~1e-4 (on).
+from the package (planted in a scratch copy) moves the 2000 rad/s^2 ramps by 5.1-8.5 %
+of the peak orbit and the 500 rad/s^2 ones by 1.0-1.5 %: every case here fails then;
+the fast path agrees to ~1e-5 (contact off) and ~1e-4 (on).
 """
 import numpy as np
 import pytest
