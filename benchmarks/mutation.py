@@ -25,6 +25,7 @@ Not part of CI: it takes tens of minutes (see the results' ``wall_s``).
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import json
 import os
 import shutil
@@ -61,7 +62,8 @@ GROUPS = {
     "modal": (["rotor_rub_sim/core/modal.py"], f"{PYTEST} test/test_model.py", {}),
     "signals": (["rotor_rub_sim/signals"],
                 f"{PYTEST} test/test_spectrum.py test/test_poincare.py test/test_classify.py", {}),
-    "cdr": (["rotor_rub_sim/wire/cdr.py"], f"{PYTEST} test/test_messages.py", {}),
+    "cdr": (["rotor_rub_sim/wire/cdr.py"],
+            f"{PYTEST} test/test_cdr_layout.py test/test_messages.py", {}),
     "bag": (["rotor_rub_sim/bag/rosbag2.py"],
             f"{PYTEST} test/test_bag_metadata.py test/test_bag.py", {}),
 }
@@ -77,8 +79,13 @@ EXCLUDED = [r"core/ReplaceBinaryOperator_.*_(FloorDiv|Mod|LShift|RShift|BitOr|Bi
             r"core/ReplaceComparisonOperator_.*_(Is|IsNot)$",
             r"core/RemoveDecorator"]
 
-# (module path, line, operator) -> why the mutant cannot change behaviour
+# (module path, line, operator or fnmatch pattern) -> why the mutant cannot change
+# behaviour (judged from its diff)
+_ANNOTATION = ("a local / attribute annotation inside a function is never evaluated "
+               "(PEP 526): 'bytes | str' -> 'bytes + str' changes nothing")
 EQUIVALENT: dict[tuple[str, int, str], str] = {
+    ("rotor_rub_sim/wire/cdr.py", 32, "core/ReplaceBinaryOperator_BitOr_*"): _ANNOTATION,
+    ("rotor_rub_sim/wire/cdr.py", 63, "core/ReplaceBinaryOperator_BitOr_*"): _ANNOTATION,
     ("rotor_rub_sim/core/contact/dispatch.py", 29, "core/ReplaceComparisonOperator_Eq_LtE"):
         "law_id <= 1 after law_id == 0 returned: ids are LAW_IDS indices >= 0, so only 1 "
         "reaches it",
@@ -173,13 +180,20 @@ def _sample(db: Path, n: int, seed: int = 14) -> None:
     return len(pending)
 
 
+def _why_equivalent(row: dict) -> str | None:
+    for (module, line, pattern), why in EQUIVALENT.items():
+        if (row["module"] == module and row["line"] == line
+                and fnmatch.fnmatchcase(row["operator"], pattern)):
+            return why
+    return None
+
+
 def summarise(name: str, rows: list[dict], wall: float, command: str) -> dict:
     done = [r for r in rows if r["worker"] is not None]
     skipped = [r for r in done if r["worker"] == "SKIPPED"]
     tested = [r for r in done if r["worker"] != "SKIPPED"]
     survived = [r for r in tested if r["test"] == "SURVIVED"]
-    equivalent = [r for r in survived
-                  if (r["module"], r["line"], r["operator"]) in EQUIVALENT]
+    equivalent = [r for r in survived if _why_equivalent(r)]
     real = [r for r in survived if r not in equivalent]
     killed = len(tested) - len(survived)
     scored = len(tested) - len(equivalent)
@@ -192,7 +206,7 @@ def summarise(name: str, rows: list[dict], wall: float, command: str) -> dict:
         "survivors": [dict(module=r["module"], line=r["line"], operator=r["operator"],
                            diff=r["diff"]) for r in real],
         "equivalent_mutants": [dict(module=r["module"], line=r["line"], operator=r["operator"],
-                                    why=EQUIVALENT[(r["module"], r["line"], r["operator"])])
+                                    why=_why_equivalent(r))
                                for r in equivalent],
     }
 
