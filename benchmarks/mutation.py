@@ -89,6 +89,25 @@ EQUIVALENT: dict[tuple[str, int, str], str] = {
     ("rotor_rub_sim/core/contact/dispatch.py", 29, "core/ReplaceComparisonOperator_Eq_LtE"):
         "law_id <= 1 after law_id == 0 returned: ids are LAW_IDS indices >= 0, so only 1 "
         "reaches it",
+    ("rotor_rub_sim/core/contact/dispatch.py", 31, "core/ReplaceComparisonOperator_Eq_LtE"):
+        "law_id <= 2 after 0 and 1 returned: only 2 reaches it",
+    ("rotor_rub_sim/core/contact/dispatch.py", 33, "core/ReplaceComparisonOperator_Eq_LtE"):
+        "law_id <= 3 after 0, 1, 2 returned: only 3 reaches it",
+    **{(f"rotor_rub_sim/core/contact/{law}.py", line, "core/ReplaceComparisonOperator_LtE_Lt"):
+       "delta < 0 instead of <= 0: at delta = 0 the law's own formula gives 0 (delta^1.5 "
+       "or k delta times a finite bracket, v_impact floored > 0)"
+       for law, line in (("lankarani_nikravesh", 15), ("hunt_crossley", 11), ("flores", 11),
+                         ("piecewise_linear", 12))},
+    **{(f"rotor_rub_sim/core/contact/{law}.py", line, "core/ReplaceFalseWithTrue"):
+       "fastmath=True on a law: the same operations, reassociation allowed (round-off "
+       "level); the group runs with the JIT off, where the flag does nothing"
+       for law, line in (("lankarani_nikravesh", 13), ("hunt_crossley", 9), ("flores", 9),
+                         ("piecewise_linear", 10), ("lankarani_nikravesh_printed", 14))},
+    **{("rotor_rub_sim/core/frequency.py", 36, op):
+       "backward-whirl half of the orbit: every rotor of this package is isotropic (one "
+       "stiffness and damping per support for x and y), so it is 0 to round-off and "
+       "scaling it (/1, /3) or squaring it leaves the radius unchanged"
+       for op in ("core/NumberReplacer", "core/ReplaceBinaryOperator_Div_Pow")},
 }
 
 

@@ -198,3 +198,20 @@ def test_assembled_model_accessors(n):
 def test_assembled_model_rejects_bad_mesh(bad):
     with pytest.raises(ValueError, match="elements_per_segment"):
         RotorModel.from_params(default_params(), bad)
+
+
+@pytest.mark.parametrize("speed", [120.0, 174.0, 300.0, 507.0])
+def test_unbalance_orbit_radius_is_the_peak_radial_displacement(speed):
+    """frequency.disc_orbit_radius: the largest |(x, y)| of each disc centre over one
+    period of the independent steady state (sampled finely)."""
+    from rotor_rub_sim.core.frequency import disc_orbit_radius
+    p = apply_overrides(default_params(), {"unbalance_phase_difference": 2.0})
+    mine = beam.Rotor(p)
+    U = mine.steady_state(speed)
+    ph = np.exp(1j * np.linspace(0, 2 * np.pi, 2001))
+    got = disc_orbit_radius(RotorModel.from_params(p), speed)
+    assert set(got) == {"compressor", "turbine"}
+    for disc in ("compressor", "turbine"):
+        ix, iy = mine.disc_dofs(disc)
+        r = np.hypot(np.real(U[ix] * ph), np.real(U[iy] * ph)).max()
+        assert got[disc] == pytest.approx(r, rel=1e-6)
