@@ -242,7 +242,7 @@ def cmd_record_run(args) -> int:
         raise ParamError("--speed/--ramp", None, "give --speed RAD_S or --ramp FROM:TO:RATE")
     try:
         if args.ramp:
-            profile = SpeedProfile.parse_ramp(args.ramp, hold=args.hold)
+            profile = SpeedProfile.parse_ramp(args.ramp, hold=args.hold, lead=args.lead)
         else:
             profile = SpeedProfile.constant(args.speed, args.duration)
     except ValueError as exc:
@@ -398,6 +398,8 @@ def _add_recording_parsers(sub) -> None:
     sp.add_argument("--ramp", metavar="FROM:TO:RATE",
                     help="run-up/coast-down: rad/s, rad/s, rad/s^2 (replaces --speed)")
     sp.add_argument("--hold", type=float, default=0.0, help="s recorded at TO after a ramp")
+    sp.add_argument("--lead", type=float, default=0.0,
+                    help="s recorded at FROM before a ramp starts")
     sp.add_argument("--settle", type=float, default=100,
                     help="revolutions at the (start) speed before recording")
     sp.add_argument("--sample-rate", type=float, default=10_000.0, help="Hz")

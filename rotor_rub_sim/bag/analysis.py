@@ -256,19 +256,30 @@ def _noise_std(run: BagRun) -> float:
         return 0.0
 
 
-def disc_summary(run: BagRun, disc: str, n_lines: int = 5) -> dict:
-    """Motion type, 1X, orbit extent and dominant lines of one disc over ``run``."""
+SEGMENTED = {"kind": "segmented", "label": "segmented", "period": None, "confidence": 0.0}
+
+
+def disc_summary(run: BagRun, disc: str, n_lines: int = 5, steady: bool = True) -> dict:
+    """Motion type, 1X, orbit extent and dominant lines of one disc over ``run``.
+
+    ``steady=False`` (the speed changes over ``run``): no motion class and no 1X of
+    the whole record (both assume one speed; motion ``SEGMENTED``, see the segments).
+    """
     x, y = run.channel(f"x_{disc}"), run.channel(f"y_{disc}")
     speed = _mean_speed(run)
     pts = poincare_points(run, disc)
-    cfg = classifier_config(run.clearance(disc), speed, _noise_std(run), run.sample_rate)
-    c = classify_points(pts.as_points(), y, run.sample_rate, speed, cfg)
-    out = {"motion": {"kind": c.kind, "label": c.label, "period": c.period,
-                      "confidence": float(c.confidence)},
+    if steady:
+        cfg = classifier_config(run.clearance(disc), speed, _noise_std(run), run.sample_rate)
+        c = classify_points(pts.as_points(), y, run.sample_rate, speed, cfg)
+        motion = {"kind": c.kind, "label": c.label, "period": c.period,
+                  "confidence": float(c.confidence)}
+    else:
+        motion = dict(SEGMENTED)
+    out = {"motion": motion,
            "poincare_points": int(len(pts.t)),
            "poincare_y_um": [float(v * UM) for v in pts.y],
            "poincare_ydot_mm_s": [float(v * 1e3) for v in pts.ydot]}
-    if len(run.keyphasor) and math.isfinite(speed):
+    if steady and len(run.keyphasor) and math.isfinite(speed):
         one_x = order_amplitude(np.column_stack([x, y]), run.sample_rate, speed, 1.0,
                                 t0=float(run.t[0]), key_time=float(run.keyphasor[0]))
         amp, phase = np.atleast_1d(one_x.amplitude), np.atleast_1d(one_x.phase)
@@ -373,8 +384,12 @@ def analyze(run: BagRun, window_s: float = 0.2) -> dict:
               "keyphasor_marks": int(len(run.keyphasor)),
               "gaps": [{"after_s": a, "before_s": b} for a, b in run.gaps],
               "speed": speed,
-              "discs": {disc: disc_summary(run, disc) for disc in DISCS},
+              # over a speed change one motion class for the record means nothing:
+              # the holds of "segments" carry the classes, the ramps the Bode data
+              "discs": {disc: disc_summary(run, disc, steady=steady) for disc in DISCS},
               "contacts": contact_summary(run)}
+    from rotor_rub_sim.bag.segments import segments_summary   # it builds on this module
+    result["segments"] = segments_summary(run)
     if not steady:
         result["windows"] = windows_summary(run, window_s)
     return result

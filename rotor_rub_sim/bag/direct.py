@@ -233,10 +233,11 @@ def write_run_bag(result_or_blocks, bag_dir, *, sample_rate: float | None = None
 
 @dataclass(frozen=True)
 class SpeedProfile:
-    """Constant speed, or a ramp ``start -> end`` at ``rate`` rad/s^2 then ``hold`` s at end.
+    """Constant speed, or ``lead`` s at ``start``, a ramp ``start -> end`` at ``rate``
+    rad/s^2, then ``hold`` s at ``end``.
 
     ``duration`` (s) is the recorded time at constant speed; for a ramp it is
-    ``|end - start| / rate + hold``.
+    ``lead + |end - start| / rate + hold``.
     """
 
     start: float
@@ -244,20 +245,21 @@ class SpeedProfile:
     rate: float = 0.0
     hold: float = 0.0
     duration_s: float | None = None
+    lead: float = 0.0
 
     @classmethod
     def constant(cls, speed: float, duration: float) -> "SpeedProfile":
         return cls(speed, speed, 0.0, 0.0, duration)
 
     @classmethod
-    def parse_ramp(cls, text: str, hold: float = 0.0) -> "SpeedProfile":
+    def parse_ramp(cls, text: str, hold: float = 0.0, lead: float = 0.0) -> "SpeedProfile":
         """``"FROM:TO:RATE"`` (rad/s, rad/s, rad/s^2), e.g. ``"200:800:100"``."""
         try:
             start, end, rate = (float(v) for v in text.split(":"))
         except ValueError:
             raise ValueError(f"ramp {text!r}: expected FROM:TO:RATE "
                              "(rad/s:rad/s:rad/s^2)") from None
-        return cls(start, end, rate, hold)
+        return cls(start, end, rate, hold, lead=lead)
 
     def __post_init__(self):
         for name in ("start", "end"):
@@ -269,6 +271,8 @@ class SpeedProfile:
             raise ValueError(f"ramp rate = {self.rate!r}: must be > 0 rad/s^2")
         if self.hold < 0:
             raise ValueError(f"hold = {self.hold!r}: must be >= 0 s")
+        if self.lead < 0:
+            raise ValueError(f"lead = {self.lead!r}: must be >= 0 s")
         if self.start == self.end and not (self.duration_s and self.duration_s > 0):
             raise ValueError("a constant-speed run needs a duration > 0 s")
 
@@ -280,7 +284,7 @@ class SpeedProfile:
     def duration(self) -> float:
         """Recorded simulated time, s."""
         if self.is_ramp:
-            return abs(self.end - self.start) / self.rate + self.hold
+            return self.lead + abs(self.end - self.start) / self.rate + self.hold
         return float(self.duration_s)
 
 
@@ -294,7 +298,8 @@ def record_run(params: dict, bag_dir, profile: SpeedProfile, *,
     The rotor settles ``settle_revolutions`` at ``profile.start`` (rounded to
     whole blocks, so recorded blocks sit on the node's grid), then, for a ramp,
     ``Simulator.set_speed(end, rate)`` and ``profile.duration`` seconds are
-    recorded in blocks of ``sample_rate / publish_rate`` samples.
+    recorded in blocks of ``sample_rate / publish_rate`` samples (a ramp after
+    ``profile.lead`` s of them at the start speed, rounded to whole blocks).
     ``progress(done_s, total_s)`` is called after each block if given.
     """
     kwargs = {} if max_step is None else {"max_step": max_step}
@@ -302,19 +307,22 @@ def record_run(params: dict, bag_dir, profile: SpeedProfile, *,
     B = block_samples(sample_rate, publish_rate)
     settle = int(round(settle_revolutions * 2 * math.pi / profile.start * sample_rate / B)) * B
     sim.advance(settle, record=False)
-    if profile.is_ramp:
+    lead_blocks = int(round(profile.lead * sample_rate / B)) if profile.is_ramp else 0
+    if profile.is_ramp and lead_blocks == 0:
         sim.set_speed(profile.end, profile.rate)
     n_blocks = int(math.ceil(profile.duration * sample_rate / B - 1e-9))
     custom = dict(bag_options.pop("custom_data", None) or {})
     custom.update({"rotor_rub_sim.speed_profile": json.dumps(
         {"start": profile.start, "end": profile.end, "rate": profile.rate, "hold": profile.hold,
-         "duration": profile.duration}),
+         "lead": profile.lead, "duration": profile.duration}),
         "rotor_rub_sim.settle_samples": str(settle)})
     custom.update(_params_json(params))
     with DirectRecorder(bag_dir, sample_rate, disc_positions(sim.model),
                         publish_rate=publish_rate, noise_std=noise_std, seed=seed,
                         custom_data=custom, **bag_options) as rec:
         for j in range(n_blocks):
+            if profile.is_ramp and lead_blocks and j == lead_blocks:
+                sim.set_speed(profile.end, profile.rate)
             rec.add_block(sim.advance(B))
             if progress is not None:
                 progress((j + 1) * B / sample_rate, n_blocks * B / sample_rate)
