@@ -328,6 +328,8 @@ def cmd_analyze(args) -> int:
     tmp = out / "summary.json.part"
     tmp.write_text(json.dumps(summary, indent=1) + "\n", encoding="utf-8")
     tmp.replace(out / "summary.json")
+    from rotor_rub_sim.bag.segments import analysis_markdown
+    (out / "summary.md").write_text(analysis_markdown(summary) + "\n", encoding="utf-8")
     if args.json:
         print(json.dumps(summary))
         return 0
@@ -343,7 +345,10 @@ def cmd_analyze(args) -> int:
     for c in summary["contacts"]:
         print(f"  point {c['point']} ({c['disc']}): peak {c['peak_normal_N']:9.2f} N, "
               f"in contact {100 * c['contact_fraction']:5.1f} %, {c['impacts']} impacts")
-    print(f"  -> {out / 'summary.json'}" + (f", {', '.join(figures)}" if figures else ""))
+    if not sp["steady"]:
+        from rotor_rub_sim.bag.segments import segments_markdown
+        print(segments_markdown(summary["segments"]))
+    print(f"  -> {out / 'summary.json'}, summary.md" + (f", {', '.join(figures)}" if figures else ""))
     return 0
 
 

@@ -289,4 +289,8 @@ def summary_table(run: RigRun, analysis: dict | None) -> str:
             lines.append(f"| {c['point']} | {c['disc']} | {c['peak_normal_N'] + 0.0:.2f} | "
                          f"{100 * c['contact_fraction']:.1f} % | {c['impacts']} |")
         lines.append("")
+        if analysis.get("segments"):
+            from rotor_rub_sim.bag.segments import segments_markdown
+            lines += ["Segments of the bag (motion class on holds; on ramps the 1X peak):", "",
+                      segments_markdown(analysis["segments"]), ""]
     return "\n".join(lines)

@@ -148,5 +148,26 @@ def segments_markdown(segments: list[dict]) -> str:
     return "\n".join(head + rows)
 
 
-__all__ = ["HOLD_SETTLE_REVOLUTIONS", "hold_window", "ramp_track", "run_segments",
+def analysis_markdown(summary: dict) -> str:
+    """summary.md of ``rotor-rub-sim analyze``: the bag, its speed, the segments table,
+    and per convex point the contact over the whole record."""
+    sp = summary["speed"]
+    lines = [f"## Analysis of `{summary['bag']}`", "",
+             f"- {summary['duration_s']:.3f} s at {summary['sample_rate']:g} Hz, "
+             f"{summary['keyphasor_marks']} keyphasor marks, {len(summary['gaps'])} gap(s)",
+             f"- speed {sp['min']:.1f}–{sp['max']:.1f} rad/s"
+             + ("" if sp["steady"] else f", {len(summary['segments'])} segments (holds and ramps)"),
+             "", "Segments (motion class on holds; on ramps the 1X peak and its speed):", "",
+             segments_markdown(summary["segments"]), "",
+             "| convex point | disc | peak normal force (N) | in contact | impacts |",
+             "|---|---|---|---|---|"]
+    for c in summary["contacts"]:
+        lines.append(f"| {c['point']} | {c['disc']} | {c['peak_normal_N'] + 0.0:.2f} | "
+                     f"{100 * c['contact_fraction']:.1f} % | {c['impacts']} |")
+    if summary.get("figures"):
+        lines += ["", "Figures: " + ", ".join(f"`{f}`" for f in summary["figures"])]
+    return "\n".join(lines)
+
+
+__all__ = ["HOLD_SETTLE_REVOLUTIONS", "analysis_markdown", "hold_window", "ramp_track", "run_segments",
            "segment_summary", "segments_markdown", "segments_summary"]

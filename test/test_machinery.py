@@ -1,0 +1,147 @@
+"""Run-up / coast-down diagnostics: 1X tracking against the linear frequency-domain
+solution, the phase through the critical speed, hold/ramp segmentation of bags made
+by the direct recorder with a known speed profile, and the figures `analyze` writes."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from recording_support import ros_env
+
+from rotor_rub_sim.bag.analysis import PROBE_FIELDS, load_bag, summary_dict
+from rotor_rub_sim.bag.direct import SpeedProfile, record_run
+from rotor_rub_sim.bag.segments import ramp_track, run_segments
+from rotor_rub_sim.core.fe import RotorModel
+from rotor_rub_sim.core.frequency import unbalance_response
+from rotor_rub_sim.core.modal import critical_speeds
+from rotor_rub_sim.core.params import apply_overrides, default_params
+from rotor_rub_sim.signals.segments import speed_segments
+from rotor_rub_sim.signals.tracking import keyphasor_angle, phase_lag_deg, track_1x
+
+NO_CONTACT = {"contact.convex_points.0.enabled": False, "contact.convex_points.1.enabled": False}
+
+
+@pytest.fixture(scope="module")
+def linear_runup(tmp_path_factory):
+    """The no-contact rotor run up slowly (25 rad/s²) through its second critical."""
+    bag = tmp_path_factory.mktemp("lin") / "runup"
+    params = apply_overrides(default_params(), NO_CONTACT)
+    record_run(params, bag, SpeedProfile(330.0, 700.0, 25.0), settle_revolutions=50,
+               compression="none")
+    return load_bag(bag), RotorModel.from_params(params)
+
+
+def test_tracked_1x_matches_frequency_domain_away_from_the_critical(linear_runup):
+    """Per revolution, 1X amplitude within 2 % and phase lag within 3° of the
+    frequency-domain steady state at the tracked speed, for every probe, wherever the
+    speed is more than 40 rad/s from a critical (there the ramp delays the response)."""
+    run, model = linear_runup
+    track = track_1x(run.t, run.probes, run.keyphasor, PROBE_FIELDS)
+    assert len(track) > 1000 and np.all(np.diff(track.speed) > 0)
+    crit = critical_speeds(model, 2)
+    far = np.min(np.abs(track.speed[:, None] - np.array(crit)[None, :]), axis=1) > 40
+    assert far.sum() > 600
+    ref = np.array([unbalance_response(model, w)[model.probe_dofs] for w in track.speed[far]])
+    amp_err = track.amplitude[far] / np.abs(ref) - 1
+    lag_err = (track.phase_lag_deg[far] - phase_lag_deg(ref) + 180) % 360 - 180
+    # near the compressor's antiresonance (~440 rad/s) the amplitude is ~3 µm: skip tiny ones
+    big = np.abs(ref) > 0.1 * np.abs(ref).max(axis=0)
+    assert np.abs(amp_err[big]).max() < 0.02
+    assert np.abs(lag_err[big]).max() < 3.0        # measured 2.5° (near the antiresonance)
+
+
+def test_phase_lag_turns_through_90_degrees_at_the_critical(linear_runup):
+    """On the turbine probes the 1X peaks near the critical speed (507 rad/s, a little
+    later on a run-up) and the phase lag there is ~90° more than well below it and
+    ~90° less than well above it (the 180° turn of a resonance)."""
+    run, model = linear_runup
+    crit = critical_speeds(model, 2)[1]
+    track = ramp_track(run, run_segments(run)[0])
+    lag = track.unwrapped_lag_deg()
+    for name in ("x_turbine", "y_turbine"):
+        i = track.column(name)
+        k = int(np.argmax(track.amplitude[:, i]))
+        assert abs(track.speed[k] - crit) < 15, name
+        below = lag[np.argmin(np.abs(track.speed - (crit - 150))), i]
+        above = lag[np.argmin(np.abs(track.speed - (crit + 180))), i]
+        assert lag[k, i] - below == pytest.approx(90, abs=20), name
+        assert above - below == pytest.approx(170, abs=20), name
+
+
+def test_keyphasor_angle_and_a_synthetic_ramp():
+    """1X of a synthetic run-up signal A cos(θ - φ) with θ quadratic in time: the
+    keyphasor-interpolated angle recovers A to 1e-3 and φ within the stated bound."""
+    fs, alpha, w0 = 10_000.0, 200.0, 300.0
+    t = np.arange(int(2.0 * fs)) / fs
+    theta = w0 * t + 0.5 * alpha * t * t
+    keys = (-w0 + np.sqrt(w0 ** 2 + 2 * alpha * 2 * np.pi * np.arange(1, 200))) / alpha
+    keys = keys[keys < t[-1]]
+    np.testing.assert_allclose(keyphasor_angle(keys, keys), 2 * np.pi * np.arange(len(keys)))
+    x = 5e-6 * np.cos(theta - np.radians(40.0)) + 1e-6
+    tr = track_1x(t, x, keys)
+    np.testing.assert_allclose(tr.amplitude[:, 0], 5e-6, rtol=1e-3)
+    # the linear angle between marks errs by at most α T² / 8 (0.63° here, at 200 rad/s²)
+    bound = np.degrees(alpha * (2 * np.pi / tr.speed) ** 2 / 8)
+    assert np.all(np.abs(tr.phase_lag_deg[:, 0] - 40.0) < bound)
+    np.testing.assert_allclose(tr.mean[:, 0], 1e-6, atol=2e-3 * 5e-6)   # sample-grid leakage
+    np.testing.assert_allclose(tr.speed, w0 + alpha * tr.t, rtol=1e-4)
+
+
+def test_speed_segments_merge_short_corners():
+    t = np.arange(0, 4.0, 0.01)
+    w = np.interp(t, [0, 1, 2, 2.05, 3, 4], [200, 200, 400, 400, 300, 300])
+    segs = speed_segments(t, w)
+    assert [(s.kind, s.direction) for s in segs] == [
+        ("hold", "steady"), ("ramp", "up"), ("ramp", "down"), ("hold", "steady")]
+
+
+@pytest.fixture(scope="module")
+def hold_ramp_hold(tmp_path_factory):
+    """1 s at 250 rad/s, a 100 rad/s² run-up to 450, 1.5 s hold (default rotor, rubbing)."""
+    bag = tmp_path_factory.mktemp("hrh") / "bag"
+    record_run(default_params(), bag, SpeedProfile(250.0, 450.0, 100.0, hold=1.5, lead=1.0),
+               settle_revolutions=100)
+    return bag
+
+
+def test_analyze_segments_a_run_up_bag(hold_ramp_hold, tmp_path):
+    """`analyze` on hold -> ramp -> hold: three segments with the known times and speeds,
+    motion classes on the holds only (equal to a steady analysis of the same span),
+    the ramp's 1X rising, Bode/polar/centreline PNGs for the ramp, hold PNGs, and the
+    table in summary.md; the whole-bag motion is not one class."""
+    r = subprocess.run([sys.executable, "-m", "rotor_rub_sim.cli", "analyze", str(hold_ramp_hold),
+                        "--out", str(tmp_path)], capture_output=True, text=True, timeout=300,
+                       env=ros_env())
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    segs = summary["segments"]
+    assert [s["kind"] for s in segs] == ["hold", "ramp", "hold"]
+    t0 = summary["start_s"]
+    assert segs[0]["speed0"] == pytest.approx(250) and segs[2]["speed0"] == pytest.approx(450)
+    assert segs[1]["t0"] - t0 == pytest.approx(1.0, abs=0.02)
+    assert segs[1]["t1"] - segs[1]["t0"] == pytest.approx(2.0, abs=0.02)
+    assert segs[1]["rate"] == pytest.approx(100, rel=0.02) and segs[1]["direction"] == "up"
+    for disc in ("compressor", "turbine"):
+        assert summary["discs"][disc]["motion"]["label"] == "segmented"
+        assert segs[0]["discs"][disc]["motion"]["label"] not in ("", "segmented")
+        assert "motion" not in segs[1]["discs"][disc]
+        bode = segs[1]["bode"]
+        assert np.all(np.diff(bode["speed"]) > 0)
+        assert bode["speed"][0] < 260 and bode["speed"][-1] > 440
+    # hold 0 = a steady analysis of the same samples
+    steady, _ = summary_dict(hold_ramp_hold)
+    run = load_bag(hold_ramp_hold)
+    from rotor_rub_sim.bag.analysis import analyze
+    alone = analyze(run.window(segs[0]["t0"], segs[0]["t1"]))
+    for disc in ("compressor", "turbine"):
+        assert segs[0]["discs"][disc]["motion"] == alone["discs"][disc]["motion"]
+        assert segs[0]["discs"][disc]["one_x"] == pytest.approx(alone["discs"][disc]["one_x"])
+    for name in ("ramp1_bode", "ramp1_polar", "ramp1_centreline", "hold0", "hold2",
+                 "full_cascade", "cascade"):
+        png = tmp_path / f"{name}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+    md = (tmp_path / "summary.md").read_text()
+    assert "ramp up (+100 rad/s²)" in md and md.count("| hold |") == 2
