@@ -167,6 +167,8 @@ def cmd_sweep(args) -> int:
                                                marker_size=1.0 if res.shape[3] > 100 else 6.0)
                 path = Path(args.plot) / f"bifurcation{tag.replace('/', '_')}.png"
                 plots_made.append(str(plots.save(fig, path)))
+                plots_made += [str(p) for p in _sweep_machinery_plots(res, i1, i2, tag,
+                                                                      Path(args.plot))]
     summary = res.summary()
     summary["out"] = str(out)
     summary["plots"] = plots_made
@@ -188,6 +190,28 @@ def cmd_sweep(args) -> int:
     for path in plots_made:
         print(f"  plot -> {path}")
     return 0
+
+
+def _sweep_machinery_plots(res, i1: int, i2: int, tag: str, out: Path) -> list:
+    """Bode, polar and shaft-centreline plots of one sweep case, per branch."""
+    from rotor_rub_sim.plots import figures as plots
+    from rotor_rub_sim.plots.machinery import bode_figure, centreline_figure, polar_figure
+    if res.shape[3] < 2:
+        return []
+    clear = {}
+    for cp in res.case_params(i1, i2)["contact"]["convex_points"]:
+        clear.setdefault(cp["disc"], cp["clearance"])
+    made = []
+    for b, branch in enumerate(res.branches):
+        speeds, vec, mean, names = res.one_x(b, i1, i2)
+        label = f"{branch}{tag.replace('_', ' ')}"
+        name = f"{branch}{tag.replace('/', '_')}"
+        for kind, fig in (("bode", bode_figure(speeds, vec, names, title=f"Bode, {label}")),
+                          ("polar", polar_figure(speeds, vec, names, title=f"polar 1X, {label}")),
+                          ("centreline", centreline_figure(speeds, mean, names, clear,
+                                                           title=f"shaft centreline, {label}"))):
+            made.append(plots.save(fig, out / f"{kind}_{name}.png"))
+    return made
 
 
 # ---- reproduce -----------------------------------------------------------------------

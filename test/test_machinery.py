@@ -145,3 +145,28 @@ def test_analyze_segments_a_run_up_bag(hold_ramp_hold, tmp_path):
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
     md = (tmp_path / "summary.md").read_text()
     assert "ramp up (+100 rad/s²)" in md and md.count("| hold |") == 2
+
+
+def test_sweep_1x_equals_frequency_domain_and_plots(tmp_path):
+    """A carried-state run-up sweep of the no-contact rotor: the 1X vector of every probe
+    at every point equals the frequency-domain solution (1e-5 relative, 0.01°), and
+    `sweep --plot` writes the Bode, polar and centreline PNGs."""
+    from rotor_rub_sim.cli import main
+    from rotor_rub_sim.studies.sweep import SweepResult
+    out = tmp_path / "s.npz"
+    rc = main(["sweep", "--speeds", "300:700:50", "--mode", "runup", "--settle", "100",
+               "--settle-carry", "60", "--revolutions", "20", "--workers", "1", "--no-progress",
+               "--set", "contact.convex_points.0.enabled=false",
+               "--set", "contact.convex_points.1.enabled=false",
+               "--out", str(out), "--plot", str(tmp_path / "figs")])
+    assert rc == 0
+    res = SweepResult.load(out)
+    speeds, vec, mean, names = res.one_x(0)
+    assert names == PROBE_FIELDS
+    model = RotorModel.from_params(res.case_params())
+    ref = np.array([unbalance_response(model, w)[model.probe_dofs] for w in speeds])
+    assert np.abs(np.abs(vec) / np.abs(ref) - 1).max() < 1e-5
+    assert np.abs(np.angle(vec / ref, deg=True)).max() < 0.01
+    assert np.abs(mean).max() < 1e-3 * np.abs(ref).max()
+    for kind in ("bode", "polar", "centreline"):
+        assert (tmp_path / "figs" / f"{kind}_runup.png").stat().st_size > 10_000

@@ -81,7 +81,8 @@ def plot_centreline(ax, mean_x, mean_y, speed, *, clearance: float | None = None
     mx, my = np.asarray(mean_x) * UM, np.asarray(mean_y) * UM
     ax.plot(mx, my, lw=0.4, color="0.6")
     sc = ax.scatter(mx, my, c=speed, s=5, cmap=cmap, zorder=3)
-    lim = 1.1 * max(float(np.max(np.abs(np.r_[mx, my, 0.0]))), 1e-3)
+    # at least ±1 µm: do not magnify nanometre round-off of a centred shaft into a path
+    lim = max(1.1 * float(np.max(np.abs(np.r_[mx, my, 0.0]))), 1.0)
     if clearance is not None:
         d = clearance * UM
         ax.add_patch(Circle((0, 0), d, fill=False, ls="--", lw=0.7, color="0.4"))

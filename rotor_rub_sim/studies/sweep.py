@@ -65,10 +65,10 @@ from rotor_rub_sim import __version__
 from rotor_rub_sim.core.params import DISC_NAMES, ParamError, apply_overrides, parse_value, validate
 from rotor_rub_sim.core.simulator import DEFAULT_MAX_STEP, PROBE_CHANNELS, Simulator, simulate
 from rotor_rub_sim.signals.classify import ClassifierConfig, classify
-from rotor_rub_sim.signals.spectrum import amplitude_spectrum, dominant_lines
+from rotor_rub_sim.signals.spectrum import amplitude_spectrum, dominant_lines, order_amplitude
 
 MODES = ("independent", "runup", "coastdown", "updown")
-SWEEP_FORMAT = 1
+SWEEP_FORMAT = 2          # 2: 1X vector and mean position of every probe per point
 
 # State keys that may hold None (the current speed segment): stored as JSON text per point.
 _STATE_TUPLES = ("_seg",)
@@ -324,7 +324,15 @@ def compute_point(task: Mapping) -> dict:
     scales = _disc_scales(task["params"])
     discs = {d: _analyse_disc(res, d, task, scales[d]) for d in DISC_NAMES}
     contacts = res.contact_summary()
+    # 1X vector V (signal Re(V e^{iθ}), θ the exact shaft angle, 0 at the keyphasor) and
+    # mean position of every probe: the Bode / polar / centreline data of the point
+    one_x = order_amplitude(res.block.probes, task["sample_rate"], task["speed"],
+                            theta=res.block.theta)
+    vec = np.asarray(one_x.amplitude) * np.exp(1j * np.asarray(one_x.phase))
     record = {"discs": discs,
+              "probe_1x_re": [float(v) for v in vec.real],
+              "probe_1x_im": [float(v) for v in vec.imag],
+              "probe_mean": [float(v) for v in res.block.probes.mean(axis=0)],
               "peak_force": [c["peak_force"] + 0.0 for c in contacts],   # no -0.0
               "mean_force": [c["mean_force"] + 0.0 for c in contacts],
               "contact_fraction": [c["contact_fraction"] for c in contacts],
@@ -692,6 +700,8 @@ class SweepResult:
         data["impacts"] = np.array([r["impacts"] for r in recs], np.int64).reshape(total, P)
         for key in ("simulated_s", "sim_wall_s", "wall_s", "cpu_s"):
             data[key] = np.array([r[key] for r in recs], float)
+        for key in ("probe_1x_re", "probe_1x_im", "probe_mean"):
+            data[key] = np.array([r[key] for r in recs], float).reshape(total, -1)
         data["fixed_point_failures"] = np.array([r["fixed_point_failures"] for r in recs],
                                                 np.int64)
         for key in states[0]:
@@ -713,6 +723,7 @@ class SweepResult:
         meta = {"format": SWEEP_FORMAT, "key": plan.key, "definition": d.to_dict(),
                 "params": plan.params, "discs": list(DISC_NAMES),
                 "points": [cp["disc"] for cp in plan.params["contact"]["convex_points"]],
+                "probes": list(PROBE_CHANNELS),
                 "code": code_version(), "sessions": sessions, "timing": timing,
                 "created": time.strftime("%Y-%m-%dT%H:%M:%S")}
         return cls(meta, data)
@@ -755,6 +766,17 @@ class SweepResult:
     @property
     def branches(self) -> tuple:
         return self.definition.branches
+
+    def one_x(self, branch: int = 0, i1: int = 0, i2: int = 0):
+        """(speeds, complex 1X vectors (S, probes) m, mean positions (S, probes) m, probe
+        names) of one case and branch, for Bode / polar / centreline plots."""
+        if "probe_1x_re" not in self.data:
+            raise SweepError("this sweep file has no 1X data (made before sweep format 2); "
+                             "rerun the sweep")
+        vec = self.data["probe_1x_re"][branch, i1, i2] + 1j * self.data["probe_1x_im"][branch,
+                                                                                      i1, i2]
+        return (self.speeds, vec, self.data["probe_mean"][branch, i1, i2],
+                tuple(self.meta.get("probes", PROBE_CHANNELS)))
 
     def physics(self) -> dict:
         """The arrays that must not depend on workers or scheduling (no timings)."""
