@@ -30,6 +30,7 @@ setup(
         "dask>=2024.1",
         "distributed>=2024.1",
         "psutil>=5.9",
+        "pyarrow>=14",
     ],
     zip_safe=True,
     maintainer="rotor_rub_sim developers",

@@ -27,6 +27,13 @@ def _floats(text: str) -> list[float]:
         raise argparse.ArgumentTypeError(f"{text!r}: expected comma-separated numbers") from None
 
 
+def _ints(text: str) -> list[int]:
+    try:
+        return [int(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected comma-separated integers") from None
+
+
 def _load(args) -> dict:
     p = load_params(args.params or default_params_path())
     if getattr(args, "set", None):
@@ -232,6 +239,36 @@ def cmd_reproduce(args) -> int:
             for disc, bands in b["bands"].items():
                 print(f"    {disc:10s} " + "; ".join(bands))
     print(f"report -> {Path(args.out) / 'report.md'} ({summary['timing']['total_s']:.1f} s)")
+    return 0
+
+
+# ---- dataset -------------------------------------------------------------------------
+def cmd_dataset(args) -> int:
+    from rotor_rub_sim.studies.dataset import DatasetDefinition, DatasetError, build_dataset
+    from rotor_rub_sim.studies.sweep import parse_speeds
+    p = _load(args)
+    definition = DatasetDefinition(
+        speeds=tuple(parse_speeds(args.speeds)), scenarios=tuple(args.scenarios.split(",")),
+        unbalance_scales=tuple(args.unbalance_scales), noise_std=tuple(args.noise_std),
+        seeds=tuple(args.seeds), window_samples=args.window,
+        windows_per_run=args.windows, settle=args.settle, sample_rate=args.sample_rate)
+    try:
+        manifest = build_dataset(definition, p, args.out, workers=args.workers,
+                                 scheduler=args.scheduler, progress=not args.no_progress,
+                                 restart=args.restart)
+    except DatasetError as exc:
+        print(f"rotor-rub-sim: error: {exc}", file=sys.stderr)
+        return 1
+    s = manifest["sessions"][-1]
+    info = {"out": str(args.out), "runs": len(manifest["runs"]), "windows": manifest["windows"],
+            "complete": manifest["complete"], "computed_runs": s["computed_runs"],
+            "resumed_runs": s["resumed_runs"], "wall_s": s["wall_s"]}
+    if args.json:
+        print(json.dumps(info))
+        return 0
+    print(f"{info['windows']} windows from {info['runs']} runs ({info['computed_runs']} "
+          f"computed, {info['resumed_runs']} resumed) in {info['wall_s']:.1f} s -> {args.out} "
+          "(manifest.json, windows/, labels/)")
     return 0
 
 
@@ -528,6 +565,28 @@ def build_parser() -> argparse.ArgumentParser:
                     default="runup")
     _add_run_args(sp)
     sp.set_defaults(func=cmd_reproduce)
+
+    sp = sub.add_parser("dataset", help="labelled windows over a grid of scenarios "
+                        "(Parquet + manifest), resumable")
+    _add_params_args(sp)
+    sp.add_argument("--out", required=True, help="dataset directory")
+    sp.add_argument("--speeds", required=True,
+                    help="rad/s: START:STOP:STEP (STOP included) or a comma list")
+    sp.add_argument("--scenarios", default="unbalance,rub_compressor,rub_turbine,rub_both",
+                    help="comma list of fault scenarios: unbalance (no rub), rub_compressor, "
+                         "rub_turbine, rub_both (default: all four)")
+    sp.add_argument("--unbalance-scales", type=_floats, default=[1.0],
+                    help="factors on both discs' eccentricity, comma-separated (default 1)")
+    sp.add_argument("--noise-std", type=_floats, default=[0.0],
+                    help="probe noise levels, m, comma-separated (default 0)")
+    sp.add_argument("--seeds", type=_ints, default=[0],
+                    help="probe-noise seeds, comma-separated integers (default 0)")
+    sp.add_argument("--window", type=int, default=4096, help="samples per window")
+    sp.add_argument("--windows", type=int, default=4, help="windows per run and noise/seed")
+    sp.add_argument("--settle", type=float, default=200, help="revolutions before the windows")
+    sp.add_argument("--sample-rate", type=float, default=10_000.0, help="Hz")
+    _add_run_args(sp)
+    sp.set_defaults(func=cmd_dataset)
 
     _add_recording_parsers(sub)
     sp = sub.add_parser("demo", help="the whole rig on a scenario: rotor_sim + rotor_diagnosis "
