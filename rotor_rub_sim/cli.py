@@ -400,6 +400,10 @@ def cmd_analyze(args) -> int:
           f"{'' if sp['steady'] else ' (speed change)'}, {len(summary['gaps'])} gap(s)")
     for disc, d in summary["discs"].items():
         m, one = d["motion"], d.get("one_x", {})
+        if not sp["steady"]:
+            print(f"  {disc:10s} orbit y p-p {d['orbit']['y_pp_um']:8.2f} um over the record; "
+                  "motion and 1X per segment below")
+            continue
         print(f"  {disc:10s} {m['label']:7s} (confidence {m['confidence']:.2f}), "
               f"1X y {one.get('amplitude_y_um', float('nan')):8.2f} um, "
               f"orbit y p-p {d['orbit']['y_pp_um']:8.2f} um")

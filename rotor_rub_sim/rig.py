@@ -275,15 +275,17 @@ def summary_table(run: RigRun, analysis: dict | None) -> str:
     if analysis:
         sp = analysis.get("speed", {})
         lines += [f"Bag analysis (`rotor-rub-sim analyze`): {analysis.get('duration_s', 0):.2f} s, "
-                  f"speed {sp.get('min', float('nan')):.1f}-{sp.get('max', float('nan')):.1f} rad/s", "",
-                  "| disc | motion | confidence | 1X y (um) | orbit y p-p (um) |",
-                  "|---|---|---|---|---|"]
-        for disc, d in analysis.get("discs", {}).items():
+                  f"speed {sp.get('min', float('nan')):.1f}-{sp.get('max', float('nan')):.1f} rad/s", ""]
+        if sp.get("steady", True):      # over a speed change the segments table says it
+            lines += ["| disc | motion | confidence | 1X y (um) | orbit y p-p (um) |",
+                      "|---|---|---|---|---|"]
+        for disc, d in analysis.get("discs", {}).items() if sp.get("steady", True) else ():
             m = d.get("motion", {})
             lines.append(f"| {disc} | {m.get('label', '?')} | {m.get('confidence', 0):.2f} | "
                          f"{d.get('one_x', {}).get('amplitude_y_um', float('nan')):.2f} | "
                          f"{d.get('orbit', {}).get('y_pp_um', float('nan')):.2f} |")
-        lines += ["", "| convex point | disc | peak normal force (N) | in contact | impacts |",
+        lines += ([""] if sp.get("steady", True) else ["Over the whole record:", ""]) + [
+                  "| convex point | disc | peak normal force (N) | in contact | impacts |",
                   "|---|---|---|---|---|"]
         for c in analysis.get("contacts", []):
             lines.append(f"| {c['point']} | {c['disc']} | {c['peak_normal_N'] + 0.0:.2f} | "

@@ -24,6 +24,10 @@ from rotor_rub_sim.signals.tracking import OneXTrack, track_1x
 
 HOLD_SETTLE_REVOLUTIONS = 20.0   # skipped at the start of a hold (transient of the step)
 BODE_MAX_POINTS = 400            # per ramp in summary.json (the figures use every revolution)
+#: 1X window on ramps, revolutions (stepped by one): over 4 whole revolutions the 1/2X and
+#: 1/4X of a 2T / 4T rub response are orthogonal to 1X and do not leak into it (over one
+#: revolution they do); at 50 rad/s² the window spans ~2 rad/s of speed.
+RAMP_REVOLUTIONS = 4
 
 
 def run_segments(run: BagRun) -> list[SpeedSegment]:
@@ -44,8 +48,10 @@ def hold_window(run: BagRun, seg: SpeedSegment,
     return run.window(seg.t0 + settle, seg.t1)
 
 
-def ramp_track(run: BagRun, seg: SpeedSegment, revolutions: int = 1) -> OneXTrack:
-    """1X vectors and mean positions of the 8 probes over a ramp, per revolution."""
+def ramp_track(run: BagRun, seg: SpeedSegment, revolutions: int = RAMP_REVOLUTIONS
+               ) -> OneXTrack:
+    """1X vectors and mean positions of the 8 probes over a ramp: windows of
+    ``revolutions`` revolutions, one per revolution."""
     w = run.window(seg.t0, seg.t1)
     return track_1x(w.t, w.probes, w.keyphasor, PROBE_FIELDS, revolutions=revolutions)
 
@@ -169,5 +175,5 @@ def analysis_markdown(summary: dict) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["HOLD_SETTLE_REVOLUTIONS", "analysis_markdown", "hold_window", "ramp_track", "run_segments",
+__all__ = ["HOLD_SETTLE_REVOLUTIONS", "RAMP_REVOLUTIONS", "analysis_markdown", "hold_window", "ramp_track", "run_segments",
            "segment_summary", "segments_markdown", "segments_summary"]

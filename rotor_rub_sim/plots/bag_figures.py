@@ -191,6 +191,9 @@ def hold_figure(run: BagRun, segment: dict, max_order: float = 6.0):
                       min_span=(span, speed * span))
         spec = amplitude_spectrum(y, run.sample_rate, speed=speed).in_micrometres()
         plot_spectrum(axes[3, c], spec, orders=True, max_x=max_order)
+        for r, what in ((1, "timebase, keyphasor marks"), (2, "Poincaré map (keyphasor)"),
+                        (3, "spectrum of y")):
+            axes[r, c].set_title(f"{disc}: {what}", fontsize=9)
     fig.suptitle(f"hold {segment['index']}: t = {segment['t0']:.2f}–{segment['t1']:.2f} s "
                  f"(analysed from {segment.get('analysed_from_s', segment['t0']):.2f} s)",
                  fontsize=10)
