@@ -10,7 +10,9 @@ with the settings the sweeps use: points (y, ẏ), scale = clearance of the
 disc's convex point), the 1X component, the orbit extent and the dominant
 spectral lines; per convex point the peak / mean impact force, the contact
 fraction and the impacts; over a speed change, a cascade (amplitude spectra
-of windows against speed). :func:`summary_dict` is the JSON summary
+of windows against speed); per hold and ramp of the speed history the segment
+summaries of :mod:`rotor_rub_sim.bag.segments` (no whole-record motion class
+when the speed changes). :func:`summary_dict` is the JSON summary
 ``rotor-rub-sim analyze`` writes.
 
 Poincaré points from a bag: the recorded probes are sampled, the state is not,

@@ -46,11 +46,13 @@ from typing import Callable, Mapping
 import numpy as np
 
 from rotor_rub_sim import __version__
-from rotor_rub_sim.core.params import DISC_NAMES, ParamError, apply_overrides, validate
+from rotor_rub_sim.core.params import (DISC_NAMES, MAX_SPEED, ParamError, apply_overrides,
+                                        validate)
 from rotor_rub_sim.core.simulator import DEFAULT_MAX_STEP, PROBE_CHANNELS, simulate
 from rotor_rub_sim.studies.sweep import _canonical, _make_executor, _wait_first, code_version
 
 DATASET_FORMAT = 1
+MAX_NOISE_STD = 1e-3      # m, the node's probe_noise_std limit
 #: fault scenario -> which convex points are enabled (point 1 faces the compressor disc)
 SCENARIOS = {"unbalance": (False, False), "rub_compressor": (True, False),
              "rub_turbine": (False, True), "rub_both": (True, True)}
@@ -93,31 +95,32 @@ class DatasetDefinition:
             object.__setattr__(self, key, vals)
             if not vals:
                 raise ParamError(key, [], "needs at least one value")
-        if any(not (s > 0 and math.isfinite(s)) for s in self.speeds):
-            raise ParamError("speeds", list(self.speeds), "finite speeds > 0 rad/s")
+        if any(not (0 < s <= MAX_SPEED) for s in self.speeds):
+            raise ParamError("speeds", list(self.speeds), f"speeds in (0, {MAX_SPEED:g}] rad/s")
         if any(not (s >= 0 and math.isfinite(s)) for s in self.unbalance_scales):
             raise ParamError("unbalance_scales", list(self.unbalance_scales), "finite, >= 0")
-        if any(not (s >= 0 and math.isfinite(s)) for s in self.noise_std):
-            raise ParamError("noise_std", list(self.noise_std), "finite, >= 0 m")
+        if any(not (0 <= s <= MAX_NOISE_STD) for s in self.noise_std):
+            raise ParamError("noise_std", list(self.noise_std), f"in [0, {MAX_NOISE_STD:g}] m")
         object.__setattr__(self, "scenarios", tuple(self.scenarios))
         object.__setattr__(self, "seeds", tuple(int(s) for s in self.seeds))
         bad = [s for s in self.scenarios if s not in SCENARIOS]
         if bad or not self.scenarios:
             raise ParamError("scenarios", list(self.scenarios), f"one or more of {list(SCENARIOS)}")
-        if not self.seeds:
-            raise ParamError("seeds", [], "needs at least one seed")
+        if not self.seeds or any(s < 0 for s in self.seeds):
+            raise ParamError("seeds", list(self.seeds), "one or more integers >= 0")
         for key in ("window_samples", "windows_per_run"):
             object.__setattr__(self, key, int(getattr(self, key)))
-        if self.window_samples < 64:
-            raise ParamError("window_samples", self.window_samples, "must be >= 64")
-        if self.windows_per_run < 1:
-            raise ParamError("windows_per_run", self.windows_per_run, "must be >= 1")
+        if not 64 <= self.window_samples <= 2 ** 20:
+            raise ParamError("window_samples", self.window_samples, "in [64, 1048576]")
+        if not 1 <= self.windows_per_run <= 10_000:
+            raise ParamError("windows_per_run", self.windows_per_run, "in [1, 10000]")
         for key in ("settle", "sample_rate", "max_step"):
             object.__setattr__(self, key, float(getattr(self, key)))
-        if not self.settle >= 0:
-            raise ParamError("settle", self.settle, "must be >= 0 revolutions")
-        if not (self.sample_rate > 0 and self.max_step > 0):
-            raise ParamError("sample_rate/max_step", (self.sample_rate, self.max_step), "> 0")
+        if not 0 <= self.settle <= 1e5:
+            raise ParamError("settle", self.settle, "in [0, 100000] revolutions")
+        if not (0 < self.sample_rate <= 1e6 and 0 < self.max_step <= 1e-2):
+            raise ParamError("sample_rate/max_step", (self.sample_rate, self.max_step),
+                             "in (0, 1e6] Hz / (0, 0.01] s")
 
     def runs(self) -> list[dict]:
         """One entry per simulated run: id, scenario, unbalance scale, speed."""
