@@ -35,17 +35,19 @@ def _rows(out):
 def test_labels_match_the_impact_force_truth(serial):
     """Every rub label row agrees with the window's ground-truth normal-force channel
     (active = any force, contact fraction = share of samples with force, peak force);
-    present follows the scenario; each window has one row per (fault, location)."""
+    present follows the scenario; each window has one row per fault (2 unbalance, 2 rub)."""
     manifest, windows, labels = _rows(serial)
     assert len(windows) == 3 * 2 * 2 * 2 * 2 == manifest["windows"]
     assert len(labels) == 4 * len(windows)
     seen_active = set()
     for lab in labels:
         w = windows[lab["window_id"]]
-        if lab["fault"] == "unbalance":
+        if lab["kind"] == "unbalance":
             assert lab["present"] and lab["severity"] > 0 and lab["severity_unit"] == "kg m"
+            assert lab["contact_fraction"] is None
             continue
-        j = int(lab["location"][-1])
+        j = json.loads(lab["parameters"])["convex_point"] + 1
+        assert lab["location"] == ("compressor", "turbine")[j - 1]
         force = np.asarray(w[f"truth_normal_{j}"])
         assert lab["present"] == SCENARIOS[w["scenario"]][j - 1]
         assert lab["active"] == bool(np.any(force > 0))
@@ -54,10 +56,9 @@ def test_labels_match_the_impact_force_truth(serial):
         if not lab["present"]:
             assert not lab["active"] and lab["impacts"] == 0
         if lab["active"]:
-            seen_active.add((w["scenario"], lab["location"]))
+            seen_active.add((w["scenario"], j))
     # at 550 rad/s the default rotor rubs wherever a convex point is enabled
-    assert {("rub_compressor", "point1"), ("rub_both", "point1"),
-            ("rub_both", "point2")} <= seen_active
+    assert {("rub_compressor", 1), ("rub_both", 1), ("rub_both", 2)} <= seen_active
 
 
 def test_windows_are_the_run_plus_seeded_noise(serial):
@@ -91,7 +92,7 @@ def test_manifest_records_parameters_seeds_and_version(serial):
     for r in manifest["runs"]:
         assert r["overrides"] == run_overrides(manifest["params"], r)
         assert (serial / "windows" / r["part"]).exists()
-    assert "fault" in manifest["label_schema"]
+    assert "kind" in manifest["label_schema"]
 
 
 def _same(a, b):

@@ -22,11 +22,12 @@ Files in the output directory:
   added), the keyphasor marks inside the window (s from the window start), and the
   ground-truth impact-force channels ``truth_normal_1/2`` (N; not a measurement);
 * ``labels/part-NNNNN.parquet``: the labels in long form, **one row per (window,
-  fault, location)**: ``fault`` (``unbalance``, ``rub``; new fault kinds of the rig
-  are new values with their own rows), ``location`` (disc or convex point),
-  ``present`` (from the run's parameters), ``active`` (measured in the window: the
-  rub touched at least once), ``severity`` with ``severity_unit``, and for rubs the
-  window's measured ``contact_fraction``, ``peak_normal_N``, ``impacts``.
+  fault)**: ``kind`` (``unbalance``, ``rub``; new fault kinds of the rig are new
+  values with their own rows), ``location`` (the disc), ``present`` (from the
+  run's parameters), ``active`` (measured in the window: the rub touched at least
+  once), ``onset_time``, ``parameters`` (JSON; a rub's ``convex_point``),
+  ``severity`` with ``severity_unit``, and for rubs the window's measured
+  ``contact_fraction``, ``peak_normal_N``, ``impacts`` (:data:`LABEL_SCHEMA`).
 
 Resume: a run is done when its windows part exists (each part is written to a
 temporary name and renamed, labels first); running the same definition again skips
@@ -58,10 +59,12 @@ SCENARIOS = {"unbalance": (False, False), "rub_compressor": (True, False),
              "rub_turbine": (False, True), "rub_both": (True, True)}
 LABEL_SCHEMA = {
     "window_id": "int64: the window (windows table)",
-    "fault": "string: unbalance | rub (new fault kinds of the rig add values, one row each)",
-    "location": "string: disc (compressor, turbine) or convex point (point1, point2)",
+    "kind": "string: unbalance | rub (new fault kinds of the rig add values, one row each)",
+    "location": "string: the disc (unbalance; rub: the disc its convex point faces)",
     "present": "bool: the fault is in the run's parameters",
     "active": "bool: measured in the window (rub: in contact at least one sample)",
+    "onset_time": "float64: s of simulated time from which the fault acts (0: always)",
+    "parameters": "string: JSON of the fault's parameters (rub: convex_point, clearance, ...)",
     "severity": "float64: unbalance m*e (kg m); rub: contact fraction of the window",
     "severity_unit": "string: kg m | fraction",
     "contact_fraction": "float64 or null: rub rows, fraction of samples in contact",
@@ -177,9 +180,7 @@ def compute_run(task: Mapping) -> dict:
     if len(b.t) < n:
         raise DatasetError(f"run {run['run_id']}: {len(b.t)} samples < {n}")
     t, probes, normal, contact = b.t[:n], b.probes[:n], b.normal[:n], b.contact[:n]
-    masses = {dname: params["discs"][dname]["mass"] * params["discs"][dname]["eccentricity"]
-              for dname in DISC_NAMES}
-    enabled = [bool(cp["enabled"]) for cp in params["contact"]["convex_points"]]
+    faults = fault_rows(params)
     win = {k: [] for k in ("window_id", "run_id", "scenario", "unbalance_scale", "speed",
                            "noise_std", "seed", "window_index", "t0", "sample_rate")}
     win.update({name: [] for name in PROBE_CHANNELS})
@@ -205,27 +206,48 @@ def compute_run(task: Mapping) -> dict:
                 win["keyphasor"].append(keys - t0)
                 for j in range(2):
                     win[f"truth_normal_{j + 1}"].append(normal[s, j])
-                for disc in DISC_NAMES:
-                    _label_row(lab, wid, "unbalance", disc, masses[disc] > 0, masses[disc] > 0,
-                               masses[disc], "kg m")
-                for j, on in enumerate(enabled):
-                    c = contact[s, j]
-                    onsets = int(np.count_nonzero(c[1:] & ~c[:-1]) + int(c[0]))
-                    frac = float(c.mean())
-                    _label_row(lab, wid, "rub", f"point{j + 1}", on, bool(c.any()), frac,
-                               "fraction", frac, float(normal[s, j].max()) + 0.0, onsets)
+                for f in faults:
+                    row = {"window_id": wid, **f}
+                    if f["kind"] == "rub":
+                        j = json.loads(f["parameters"])["convex_point"]
+                        c = contact[s, j]
+                        frac = float(c.mean())
+                        row.update(active=bool(c.any()), severity=frac, contact_fraction=frac,
+                                   peak_normal_N=float(normal[s, j].max()) + 0.0,
+                                   impacts=int(np.count_nonzero(c[1:] & ~c[:-1]) + int(c[0])))
+                    for key in LABEL_SCHEMA:
+                        lab[key].append(row.get(key))
                 wid += 1
     return {"windows": win, "labels": lab, "simulated_s": float(res.simulated_time_s)}
 
 
-def _label_row(lab, wid, fault, location, present, active, severity, unit,
-               contact_fraction=None, peak=None, impacts=None) -> None:
-    for key, val in (("window_id", wid), ("fault", fault), ("location", location),
-                     ("present", bool(present)), ("active", bool(active)),
-                     ("severity", float(severity)), ("severity_unit", unit),
-                     ("contact_fraction", contact_fraction), ("peak_normal_N", peak),
-                     ("impacts", impacts)):
-        lab[key].append(val)
+def fault_rows(params: Mapping) -> list[dict]:
+    """The run's faults as label rows before measurement: every disc's unbalance and
+    every convex point's rub, present or not (absent ones are the negatives).
+
+    Same vocabulary as the rig's ground truth (kind, location, parameters, onset_time);
+    the faults of the ``faults`` parameter group (misalignment, crack, ...) are to be
+    added here as further rows once the simulator has them.
+    """
+    rows = []
+    for disc in DISC_NAMES:
+        d = params["discs"][disc]
+        me = float(d["mass"]) * float(d["eccentricity"])
+        rows.append({"kind": "unbalance", "location": disc, "present": me > 0,
+                     "active": me > 0, "onset_time": 0.0,
+                     "parameters": json.dumps({"eccentricity": d["eccentricity"],
+                                               "mass_eccentricity": me}),
+                     "severity": me, "severity_unit": "kg m"})
+    c = params["contact"]
+    for j, cp in enumerate(c["convex_points"]):
+        rows.append({"kind": "rub", "location": cp["disc"], "present": bool(cp["enabled"]),
+                     "onset_time": 0.0,
+                     "parameters": json.dumps({"convex_point": j, "clearance": cp["clearance"],
+                                               "curvature_radius": cp["curvature_radius"],
+                                               "law": c["law"], "friction": c["friction"],
+                                               "restitution": c["restitution"]}),
+                     "severity_unit": "fraction"})
+    return rows
 
 
 # ---------------------------------------------------------------------------- files
@@ -247,8 +269,9 @@ def _tables(result: dict, window_samples: int):
         names.append(key)
     windows = pa.Table.from_arrays(arrays, names=names)
     lab = result["labels"]
-    types = {"window_id": pa.int64(), "fault": pa.string(), "location": pa.string(),
-             "present": pa.bool_(), "active": pa.bool_(), "severity": pa.float64(),
+    types = {"window_id": pa.int64(), "kind": pa.string(), "location": pa.string(),
+             "present": pa.bool_(), "active": pa.bool_(), "onset_time": pa.float64(),
+             "parameters": pa.string(), "severity": pa.float64(),
              "severity_unit": pa.string(), "contact_fraction": pa.float64(),
              "peak_normal_N": pa.float64(), "impacts": pa.int64()}
     labels = pa.Table.from_arrays([pa.array(lab[k], types[k]) for k in LABEL_SCHEMA],
@@ -379,4 +402,4 @@ def load_dataset(out: str | Path):
 
 
 __all__ = ["DATASET_FORMAT", "LABEL_SCHEMA", "SCENARIOS", "DatasetDefinition", "DatasetError",
-           "build_dataset", "compute_run", "load_dataset", "part_name", "run_overrides"]
+           "build_dataset", "compute_run", "fault_rows", "load_dataset", "part_name", "run_overrides"]
