@@ -205,8 +205,11 @@ def _station_clearances(run: BagRun) -> dict:
 
 
 def ramp_figures(run: BagRun, segment: dict) -> dict:
-    """Bode, polar and shaft-centreline figures of one ramp (per-revolution 1X)."""
+    """Bode, polar and shaft-centreline figures of one ramp (per-revolution 1X); none
+    when the ramp spans too few revolutions."""
     track = ramp_track(run, _segment(segment))
+    if len(track) < 2:
+        return {}              # too few revolutions on this ramp for a curve
     what = "run-up" if segment["direction"] == "up" else "coast-down"
     title = (f"ramp {segment['index']} ({what}, {segment['speed0']:.0f} → "
              f"{segment['speed1']:.0f} rad/s, {segment['rate']:+.0f} rad/s²)")
