@@ -170,3 +170,21 @@ def test_sweep_1x_equals_frequency_domain_and_plots(tmp_path):
     assert np.abs(mean).max() < 1e-3 * np.abs(ref).max()
     for kind in ("bode", "polar", "centreline"):
         assert (tmp_path / "figs" / f"{kind}_runup.png").stat().st_size > 10_000
+
+
+def test_coast_down_segments_and_figures(tmp_path):
+    """A coast-down (direct recording, 500 -> 300 rad/s at 200 rad/s², 0.5 s hold): a
+    "down" ramp whose tracked speeds fall, then a hold; the ramp's figures are written."""
+    from rotor_rub_sim.plots.bag_figures import write_figures
+    bag = tmp_path / "cd"
+    record_run(default_params(), bag, SpeedProfile(500.0, 300.0, 200.0, hold=0.5),
+               settle_revolutions=50)
+    summary, run = summary_dict(bag)
+    segs = summary["segments"]
+    assert [(s["kind"], s["direction"]) for s in segs] == [("ramp", "down"), ("hold", "steady")]
+    assert segs[0]["rate"] == pytest.approx(-200, rel=0.03)
+    speeds = np.array(segs[0]["bode"]["speed"])
+    # 4-revolution windows: their centres are ~2 revolutions (~5-8 rad/s here) inside the ramp
+    assert np.all(np.diff(speeds) < 0) and speeds[0] > 485 and speeds[-1] < 315
+    names = {p.name for p in write_figures(run, tmp_path / "out", summary)}
+    assert {"ramp0_bode.png", "ramp0_polar.png", "ramp0_centreline.png", "hold1.png"} <= names
