@@ -208,15 +208,16 @@ def test_poincare_at_exact_shaft_phase():
 
 
 def test_contact_laws_selectable_and_distinct():
-    """Every named law runs; dissipative laws differ from each other, piecewise-linear too."""
+    """Every law of the registry runs and reaches the kernel through its own id
+    (core.contact.registry): each gives a different peak force."""
+    from rotor_rub_sim.core.contact.registry import NAMES
     peaks = {}
-    for law in ("lankarani_nikravesh", "lankarani_nikravesh_printed", "hunt_crossley",
-                "flores", "piecewise_linear"):
+    for law in NAMES:
         p = apply_overrides(table1_params(), {"contact.law": law})
         res = simulate(p, 250.0, settle_revolutions=40, revolutions=5)
         peaks[law] = res.contact_summary()[0]["peak_force"]
         assert peaks[law] > 0
-    assert len({round(v, 6) for v in peaks.values()}) == 5
+    assert len({round(v, 6) for v in peaks.values()}) == len(NAMES)
     # the printed form jumps to k_h * clearance^1.5 at first touch
     assert peaks["lankarani_nikravesh_printed"] > peaks["lankarani_nikravesh"]
 

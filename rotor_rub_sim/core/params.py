@@ -24,6 +24,7 @@ from typing import Any, Iterable, Mapping
 
 import yaml
 
+from .contact.registry import NAMES as LAW_NAMES
 from .schema import REQUIRED, ParamError, Spec, find, validate_value
 
 __all__ = ["MODEL_SCHEMA", "CONTAINERS", "DISC_NAMES", "CONTACT_LAWS", "ParamError",
@@ -33,8 +34,7 @@ __all__ = ["MODEL_SCHEMA", "CONTAINERS", "DISC_NAMES", "CONTACT_LAWS", "ParamErr
 _MISSING = REQUIRED   # what a path lookup returns for an absent key
 
 DISC_NAMES = ("compressor", "turbine")
-CONTACT_LAWS = ("lankarani_nikravesh", "lankarani_nikravesh_printed", "hunt_crossley",
-                "flores", "piecewise_linear")
+CONTACT_LAWS = LAW_NAMES   # core/contact/registry.py: one line per law
 
 
 class _Loader(yaml.SafeLoader):

@@ -7,35 +7,20 @@ which pushes the disc towards -y; ``delta = y - clearance`` is the penetration
 ``v_impact`` the impact velocity of the current episode (m/s, already floored),
 ``k_h`` the Hertz stiffness (N/m^1.5), ``c_e`` the restitution coefficient and
 ``k_lin`` the stiffness of the piecewise-linear law (N/m).
-A new law is a new module plus one line in ``LAWS``.
+A new law is a new module plus one line in ``registry.LAWS``.
 """
 from __future__ import annotations
 
-from . import flores, hunt_crossley, lankarani_nikravesh, lankarani_nikravesh_printed, piecewise_linear
+import importlib
+
 from .hertz import hertz_stiffness
-
-LAWS = {
-    "lankarani_nikravesh": lankarani_nikravesh,
-    "lankarani_nikravesh_printed": lankarani_nikravesh_printed,
-    "hunt_crossley": hunt_crossley,
-    "flores": flores,
-    "piecewise_linear": piecewise_linear,
-}
-
-
-def law_id(name: str) -> int:
-    """The compiled kernel's id of contact law ``name``."""
-    from .dispatch import LAW_IDS
-    get_law(name)
-    return LAW_IDS.index(name)
+from .registry import LAWS, NAMES, law_id
 
 
 def get_law(name: str):
-    """The module of contact law ``name`` (see ``LAWS``)."""
-    try:
-        return LAWS[name]
-    except KeyError:
-        raise ValueError(f"contact.law = {name!r}: must be one of {tuple(LAWS)}") from None
+    """The module of contact law ``name`` (see ``registry.LAWS``)."""
+    law_id(name)   # ValueError naming the allowed laws
+    return importlib.import_module(f"{__name__}.{name}")
 
 
-__all__ = ["LAWS", "get_law", "law_id", "hertz_stiffness"]
+__all__ = ["LAWS", "NAMES", "get_law", "law_id", "hertz_stiffness"]

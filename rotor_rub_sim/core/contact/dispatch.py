@@ -1,33 +1,39 @@
-"""Compiled dispatch from a law id (index in ``LAW_IDS``) to the law's ``normal_force``.
+"""Compiled dispatch from a law id (position in ``registry.LAWS``) to the law's
+``normal_force``, built from the registry.
 
 Why an id and not a function argument: numba cannot cache a kernel that takes a
 jitted function as an argument (the dispatcher type differs in every process), and
 recompiling the hot loop costs ~3 s per process. The branch on a constant id is
-free next to the law itself. A new law: its module, then one line here and one in
-``LAW_IDS``.
+free next to the law itself. The chain is ``if law_id == 0: law 0; elif ...; else:
+the last law``, one small jitted step per law (the ids and callees are compile-time
+constants of each step, so LLVM inlines them into the kernel as before).
 """
+import importlib
+
 from numba import njit
 
-from . import flores, hunt_crossley, lankarani_nikravesh, lankarani_nikravesh_printed, piecewise_linear
+from .registry import LAWS
 
-LAW_IDS = ("lankarani_nikravesh", "lankarani_nikravesh_printed", "hunt_crossley", "flores",
-           "piecewise_linear")
-
-_ln = lankarani_nikravesh.normal_force
-_lnp = lankarani_nikravesh_printed.normal_force
-_hc = hunt_crossley.normal_force
-_fl = flores.normal_force
-_pl = piecewise_linear.normal_force
+_FORCES = tuple(importlib.import_module(f"{__package__}.{law.name}").normal_force
+                for law in LAWS)
 
 
-@njit(cache=True)
-def normal_force(law_id, delta, delta_dot, y, v_impact, k_h, c_e, k_lin):
-    if law_id == 0:
-        return _ln(delta, delta_dot, y, v_impact, k_h, c_e, k_lin)
-    if law_id == 1:
-        return _lnp(delta, delta_dot, y, v_impact, k_h, c_e, k_lin)
-    if law_id == 2:
-        return _hc(delta, delta_dot, y, v_impact, k_h, c_e, k_lin)
-    if law_id == 3:
-        return _fl(delta, delta_dot, y, v_impact, k_h, c_e, k_lin)
-    return _pl(delta, delta_dot, y, v_impact, k_h, c_e, k_lin)
+def _chain(first: int):
+    """The dispatch over laws ``first`` .. last (the last one takes every other id)."""
+    force = _FORCES[first]
+    if first == len(_FORCES) - 1:
+        @njit(cache=True)
+        def last(law_id, delta, delta_dot, y, v_impact, k_h, c_e, k_lin):
+            return force(delta, delta_dot, y, v_impact, k_h, c_e, k_lin)
+        return last
+    rest = _chain(first + 1)
+
+    @njit(cache=True)
+    def step(law_id, delta, delta_dot, y, v_impact, k_h, c_e, k_lin):
+        if law_id == first:
+            return force(delta, delta_dot, y, v_impact, k_h, c_e, k_lin)
+        return rest(law_id, delta, delta_dot, y, v_impact, k_h, c_e, k_lin)
+    return step
+
+
+normal_force = _chain(0)
