@@ -22,6 +22,7 @@ import numpy as np
 from rotor_rub_sim.core.params import table1_params
 from rotor_rub_sim.core.reference import reference_simulate
 from rotor_rub_sim.core.simulator import Simulator, simulate
+from rotor_rub_sim.core.slots import STAT_EVENTS, STAT_FP_FAILURES, STAT_SUBSTEPS
 
 
 def realtime_factor(params, speed, seconds, repeats, eps=1, record=True):
@@ -83,8 +84,9 @@ def main():
     out = {"speed": args.speed, "sample_rate": 10_000.0, "one_core": pinned,
            "both_contacts_active": both, "realtime_factor_median": med, "runs": runs,
            "mesh_realtime_factor": mesh, "accuracy": acc,
-           "integrator_stats": {"events": int(stats[0]), "fixed_point_failures": int(stats[1]),
-                                "substeps": int(stats[4])}}
+           "integrator_stats": {"events": int(stats[STAT_EVENTS]),
+                                "fixed_point_failures": int(stats[STAT_FP_FAILURES]),
+                                "substeps": int(stats[STAT_SUBSTEPS])}}
     path = Path(__file__).resolve().parent / "results" / "core.json"
     path.parent.mkdir(exist_ok=True)
     path.write_text(json.dumps(out, indent=2))

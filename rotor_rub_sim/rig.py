@@ -134,7 +134,10 @@ class Supervisor:
         from rclpy.signals import SignalHandlerOptions
 
         from rotor_rub_sim.wire.contract import load_contract, qos_profile
-        from rotor_rub_sim.wire.messages import decode, time_to_ns
+        from rotor_rub_sim.wire.cdr import NS_PER_S
+        from rotor_rub_sim.wire.messages import DIAGNOSTIC_LEVELS, decode, time_to_ns
+        from rotor_rub_sim.wire.recording import message_class
+        LEVEL_NAMES = {v: k for k, v in DIAGNOSTIC_LEVELS.items()}
 
         self.run_info.out.mkdir(parents=True, exist_ok=True)
         env = _child_env()
@@ -147,7 +150,7 @@ class Supervisor:
         state = {"t": 0.0, "speed": float("nan"), "status": {}}
 
         def on_clock(data):
-            state["t"] = time_to_ns(decode("clock", data).clock) / 1e9
+            state["t"] = time_to_ns(decode("clock", data).clock) / NS_PER_S
 
         def on_speed(data):
             state["speed"] = float(decode("speed", data).velocity[0])
@@ -165,7 +168,7 @@ class Supervisor:
                         self.run_info.diagnosis_latency_ms.append(float(values["latency_ms"]))
                     except ValueError:
                         pass
-                level = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}.get(
+                level = LEVEL_NAMES.get(
                     int.from_bytes(bytes(st.level), "little") if isinstance(st.level, (bytes, bytearray))
                     else int(st.level), "?")
                 line = (level, st.message)
@@ -175,11 +178,11 @@ class Supervisor:
                     self.echo(f"[t={state['t']:6.2f} s] {_short(key)}: {level} {st.message}")
 
         topics = contract.topics
-        node.create_subscription(_msg_type("rosgraph_msgs/msg/Clock"), topics["clock"].name,
+        node.create_subscription(message_class("rosgraph_msgs/msg/Clock"), topics["clock"].name,
                                  on_clock, qos_profile(topics["clock"]), raw=True)
-        node.create_subscription(_msg_type(topics["speed"].type), topics["speed"].name,
+        node.create_subscription(message_class(topics["speed"].type), topics["speed"].name,
                                  on_speed, qos_profile(topics["speed"]), raw=True)
-        node.create_subscription(_msg_type(topics["diagnostics"].type), topics["diagnostics"].name,
+        node.create_subscription(message_class(topics["diagnostics"].type), topics["diagnostics"].name,
                                  on_diag, qos_profile(topics["diagnostics"]), raw=True)
         from rcl_interfaces.srv import SetParameters
         client = node.create_client(SetParameters, "/rotor_sim/set_parameters")
@@ -246,12 +249,6 @@ class Supervisor:
         what = ", ".join(f"{p.name}={p.value}" for p in params)
         self.run_info.events_applied.append((t_now, what))
         self.echo(f"[t={t_now:6.2f} s] rig: set {what}")
-
-
-def _msg_type(msgtype: str):
-    import importlib
-    pkg, _, name = msgtype.split("/")
-    return getattr(importlib.import_module(f"{pkg}.msg"), name)
 
 
 def _short(name: str) -> str:

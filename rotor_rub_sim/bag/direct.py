@@ -34,6 +34,7 @@ from typing import Iterable, Iterator
 import numpy as np
 
 from rotor_rub_sim.wire.contract import load_contract
+from rotor_rub_sim.core.fe import disc_positions
 from rotor_rub_sim.core.simulator import SampleBlock, SimulationResult, Simulator
 from rotor_rub_sim.bag.rosbag2 import DEFAULT_CHUNK_SIZE, BagWriter
 from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise
@@ -47,11 +48,6 @@ def block_samples(sample_rate: float, publish_rate: float = DEFAULT_PUBLISH_RATE
     if not (publish_rate > 0 and math.isfinite(publish_rate)):
         raise ValueError(f"publish_rate = {publish_rate!r}: must be > 0 Hz")
     return max(1, int(round(sample_rate / publish_rate)))
-
-
-def disc_positions(model) -> dict[str, float]:
-    """Axial positions (m) of the discs of a RotorModel, for the orbit messages."""
-    return {name: float(model.node_z[node]) for name, node in model.disc_node.items()}
 
 
 #: SampleBlock fields that hold timed events rather than one row per sample

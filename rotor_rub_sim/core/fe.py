@@ -179,3 +179,8 @@ class RotorModel:
         A[n:, :n] = -Minv @ (self.K + accel * self.G)
         A[n:, n:] = -Minv @ (self.C + speed * self.G)
         return A
+
+
+def disc_positions(model: RotorModel) -> dict[str, float]:
+    """Axial positions (m) of the discs of a RotorModel (the orbit messages' z)."""
+    return {name: float(model.node_z[node]) for name, node in model.disc_node.items()}

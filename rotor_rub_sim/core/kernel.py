@@ -26,7 +26,8 @@ they are written once in ``run_segment`` and the helpers take scalars.
 Arrays (N = 2 ndof + 2, P contact points, m = 2P inputs):
   pt_int  (P, 4) int64: enabled, y row, y' row, x' row (rows of z)
   pt_real (P, 3): clearance (m), Hertz stiffness (N/m^1.5), disc radius (m)
-  glob    (5,): c_e, mu, k_lin (N/m), impact-velocity floor (m/s), friction regularisation (m/s)
+  glob    (5,): contact constants, slots GLOB_* of core/slots.py
+  stats   (5,): integrator counters, slots STAT_* of core/slots.py
   cstate  (P, 2): in-contact flag (0/1), impact velocity of the episode (m/s)
 """
 from __future__ import annotations
@@ -35,6 +36,9 @@ import numpy as np
 from numba import njit
 
 from .contact.dispatch import normal_force
+from .slots import (GLOB_FRICTION, GLOB_FRICTION_REG, GLOB_LINEAR_STIFFNESS, GLOB_RESTITUTION,
+                    GLOB_VELOCITY_FLOOR, STAT_EVENTS, STAT_FP_FAILURES, STAT_FP_MAX,
+                    STAT_FP_TOTAL, STAT_SUBSTEPS)
 
 MAX_FP_ITER = 60
 FP_RTOL = 1e-7   # relative tolerance of the implicit end force: far below the O(h^2) error
@@ -67,7 +71,8 @@ def _forces(law, o, pt_int, pt_real, glob, cstate, speed_now, f_out):
             continue
         f_out[2 * j], f_out[2 * j + 1] = _point_force(
             law, o[3 * j], o[3 * j + 1], o[3 * j + 2], pt_real[j, 0], pt_real[j, 1],
-            pt_real[j, 2], cstate[j, 1], glob[0], glob[1], glob[2], glob[4], speed_now)
+            pt_real[j, 2], cstate[j, 1], glob[GLOB_RESTITUTION], glob[GLOB_FRICTION],
+            glob[GLOB_LINEAR_STIFFNESS], glob[GLOB_FRICTION_REG], speed_now)
 
 
 @njit(cache=True)
@@ -213,7 +218,7 @@ def _switch_modes(z, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf, n_ev, s
         v = z[pt_int[j, 2]]
         if cstate[j, 0] == 0.0:
             cstate[j, 0] = 1.0
-            cstate[j, 1] = v if v > glob[3] else glob[3]
+            cstate[j, 1] = v if v > glob[GLOB_VELOCITY_FLOOR] else glob[GLOB_VELOCITY_FLOOR]
             kind = 1.0
         else:
             cstate[j, 0] = 0.0
@@ -225,7 +230,7 @@ def _switch_modes(z, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf, n_ev, s
             ev_buf[n_ev, 3] = v
             ev_buf[n_ev, 4] = z[pt_int[j, 1]] - pt_real[j, 0]
             n_ev += 1
-        stats[0] += 1
+        stats[STAT_EVENTS] += 1
     return n_ev
 
 
@@ -257,7 +262,8 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
     ndof = (N - 2) // 2
     unit_total = np.int64(1) << levels
     unit = hstep / unit_total
-    c_e, mu, k_lin, v_reg = glob[0], glob[1], glob[2], glob[4]
+    c_e, mu = glob[GLOB_RESTITUTION], glob[GLOB_FRICTION]
+    k_lin, v_reg = glob[GLOB_LINEAR_STIFFNESS], glob[GLOB_FRICTION_REG]
     z1 = np.empty(N)
     f1 = np.empty(m)
     fnew = np.empty(m)
@@ -271,7 +277,7 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
     n_sub = 0
     n_fp = 0
     n_fp_fail = 0
-    fp_max = stats[2]
+    fp_max = stats[STAT_FP_MAX]
     for step in range(n_steps):
         t_rel0 = (step0 + step) * hstep
         t_start = t0 + t_rel0
@@ -450,8 +456,8 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                     rec_force[n_rec, 2 * j + 1] = f[2 * j]
                     rec_flag[n_rec, j] = cstate[j, 0]
                 n_rec += 1
-    stats[1] += n_fp_fail
-    stats[2] = fp_max
-    stats[3] += n_fp
-    stats[4] += n_sub
+    stats[STAT_FP_FAILURES] += n_fp_fail
+    stats[STAT_FP_MAX] = fp_max
+    stats[STAT_FP_TOTAL] += n_fp
+    stats[STAT_SUBSTEPS] += n_sub
     return n_rec, n_pc, n_ev

@@ -29,7 +29,8 @@ from .fe import RotorModel
 
 @dataclass(frozen=True)
 class Tables:
-    """Propagation tables; entry ``table_index(size, levels)`` advances by size finest units."""
+    """Propagation tables: entry 0 is the main step h, entry 1 + (d-1)*15 + (j-1) the
+    sub-step of j units of h / 16^d (the kernel computes the index inline)."""
 
     Phi: np.ndarray    # (L, N, N)
     Gam0: np.ndarray   # (L, N, m)
@@ -76,18 +77,6 @@ def augmented_system(model: RotorModel, speed: float, accel: float, input_dofs) 
 RADIX_BITS = 4  # sub-step sizes are j * 16^-d of the main step: <= 3 sub-steps reach any unit
 
 
-def table_index(size: int, levels: int) -> int:
-    """Index in the tables of a sub-step of ``size`` finest units (see build_tables)."""
-    digits = levels // RADIX_BITS
-    if size == 1 << levels:
-        return 0
-    for d in range(1, digits + 1):
-        base = 1 << (RADIX_BITS * (digits - d))
-        if size % base == 0 and size // base < 16:
-            return 1 + (d - 1) * 15 + (size // base - 1)
-    raise ValueError(f"sub-step of {size} units has no table")
-
-
 def _compose(first, second, a: float, b: float):
     """Tables of an interval of length a followed by one of length b (first-order hold
     across the whole interval): Phi = Phi_b Phi_a, Gam0 = Phi_b Gam0_a + Gam0_b,
@@ -101,8 +90,7 @@ def build_tables(model: RotorModel, speed: float, accel: float, h: float,
                  levels: int, input_dofs) -> Tables:
     """Tables for the main step h and the sub-steps j h / 16^d (d = 1..levels/4, j = 1..15).
 
-    Index 0 is the main step; 1 + (d-1)*15 + (j-1) is j units of 16^-d h
-    (``table_index``). The finest unit h / 2^levels comes from one Van Loan
+    Index 0 is the main step; 1 + (d-1)*15 + (j-1) is j units of 16^-d h. The finest unit h / 2^levels comes from one Van Loan
     exponential; every other size by exact composition of intervals (``_compose``).
     """
     if levels % RADIX_BITS or levels <= 0:

@@ -21,9 +21,10 @@ from .fe import RotorModel
 from .kernel import _forces, run_segment
 from .params import DISC_NAMES, apply_overrides, validate
 from .propagator import build_tables
+from .slots import (GLOB_FRICTION, GLOB_FRICTION_REG, GLOB_LINEAR_STIFFNESS, GLOB_RESTITUTION,
+                    GLOB_SIZE, GLOB_VELOCITY_FLOOR, PROBE_CHANNELS, STAT_EVENTS,
+                    STAT_FP_FAILURES, STATS_SIZE)
 
-PROBE_CHANNELS = ("x_compressor", "y_compressor", "x_support1", "y_support1",
-                  "x_support2", "y_support2", "x_turbine", "y_turbine")
 DEFAULT_MAX_STEP = 1.0e-4      # s; contact episodes last ~1-5 ms at 200-800 rad/s
 DEFAULT_LEVELS = 12            # contact onset located to max_step / 2**12 (24 ns at 1e-4 s)
 RAMP_SEGMENT_DSPEED = 0.5      # rad/s: linear-part tables are rebuilt after this speed change
@@ -107,7 +108,7 @@ class Simulator:
         self._next_target = np.array([self.poincare_phase + 2 * np.pi * math.floor(
             (0.0 - self.poincare_phase) / (2 * np.pi) + 1.0)])
         self._step_counter = np.zeros(1, np.int64)
-        self.stats = np.zeros(5, np.int64)
+        self.stats = np.zeros(STATS_SIZE, np.int64)   # slots STAT_* (core/slots.py)
         self._tables: dict = {}
         self._seg = None
         self._configure(validate(params))
@@ -145,8 +146,12 @@ class Simulator:
                                                coat["youngs_modulus"], coat["poisson_ratio"],
                                                R1, cp["curvature_radius"]), R1)
             self.input_dofs += [ix, iy]
-        self.glob = np.array([c["restitution"], c["friction"], c["linear_stiffness"],
-                              c["impact_velocity_floor"], c["friction_regularisation"]])
+        self.glob = np.zeros(GLOB_SIZE)
+        self.glob[GLOB_RESTITUTION] = c["restitution"]
+        self.glob[GLOB_FRICTION] = c["friction"]
+        self.glob[GLOB_LINEAR_STIFFNESS] = c["linear_stiffness"]
+        self.glob[GLOB_VELOCITY_FLOOR] = c["impact_velocity_floor"]
+        self.glob[GLOB_FRICTION_REG] = c["friction_regularisation"]
         if isinstance(self._record_mode, str) and self._record_mode == "all":
             dofs = np.arange(n)
         elif isinstance(self._record_mode, str) and self._record_mode == "probes":
@@ -167,7 +172,7 @@ class Simulator:
         for j in range(len(self.points)):
             y = self.z[self.pt_int[j, 1]]
             if self.pt_int[j, 0] and y > self.pt_real[j, 0]:
-                self.cstate[j] = (1.0, max(self.z[self.pt_int[j, 2]], self.glob[3]))
+                self.cstate[j] = (1.0, max(self.z[self.pt_int[j, 2]], self.glob[GLOB_VELOCITY_FLOOR]))
 
     def set_state(self, u: np.ndarray, v: np.ndarray) -> None:
         """Set displacements u and velocities v (length ndof); contact modes follow from u."""
@@ -193,6 +198,8 @@ class Simulator:
     # carry it from speed to speed and checkpoint it as JSON).
     _STATE_ARRAYS = ("z", "f", "_fdot", "cstate", "_next_target", "_step_counter", "stats")
     _STATE_SCALARS = ("speed", "target_speed", "ramp_rate", "theta")
+    #: capture_state keys that may hold None (a sweep stores them as JSON text)
+    NULLABLE_STATE_KEYS = ("_seg",)
 
     def capture_state(self) -> dict:
         """The dynamic state as JSON-able values (exact float round trip)."""
@@ -297,7 +304,6 @@ class Simulator:
             accel = gap / (k_reach / self.sample_rate)
             k_seg = k_reach
         self._seg = (k0, self.theta, self.speed, accel, k0 + k_seg)
-        self._seg_started = False
 
     def _seg_state(self, k: int) -> tuple[float, float]:
         """Shaft angle and speed at sample index k of the current segment."""
@@ -459,8 +465,8 @@ class SimulationResult:
                 "discs": discs, "contacts": self.contact_summary(),
                 "wall_time_s": self.wall_time_s, "realtime_factor": self.realtime_factor,
                 "kernel_load_s": self.kernel_load_s,
-                "integrator": {"step_s": self.step, "events": int(self.stats[0]),
-                               "fixed_point_failures": int(self.stats[1])}}
+                "integrator": {"step_s": self.step, "events": int(self.stats[STAT_EVENTS]),
+                               "fixed_point_failures": int(self.stats[STAT_FP_FAILURES])}}
 
 
 def simulate(params: dict, speed: float, settle_revolutions: float = 100,

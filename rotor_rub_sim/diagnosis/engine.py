@@ -54,6 +54,7 @@ from typing import Mapping
 import numpy as np
 from scipy.signal import butter, sosfiltfilt
 
+from rotor_rub_sim.core.slots import DISC_PROBE_COLUMNS
 from rotor_rub_sim.signals.classify import Classification, ClassifierConfig, classify
 from rotor_rub_sim.signals.poincare import keyphasor_sample
 from rotor_rub_sim.signals.spectrum import amplitude_spectrum, dominant_lines, full_spectrum, \
@@ -67,7 +68,7 @@ DISC_CHANNELS = {"compressor": ("x_compressor", "y_compressor"),
 DISCS = tuple(DISC_CHANNELS)
 _CHANNELS = tuple(c for pair in DISC_CHANNELS.values() for c in pair)
 #: columns of the simulator's 8-channel probe array used for the 4 channels above
-_PROBE8_COLUMNS = (0, 1, 6, 7)
+_PROBE8_COLUMNS = tuple(c for disc in DISC_CHANNELS for c in DISC_PROBE_COLUMNS[disc])
 #: synchronous orders extracted (name -> order)
 ORDERS = {"1X": 1.0, "2X": 2.0, "3X": 3.0, "1/2X": 0.5, "1/3X": 1.0 / 3.0}
 

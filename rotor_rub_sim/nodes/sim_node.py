@@ -46,9 +46,10 @@ from rotor_rub_sim.wire.contract import load_contract, qos_profile
 from ..core.params import MAX_SPEED, ParamError, apply_overrides, default_params, flatten, \
     model_spec, ros_name
 from ..core.schema import Spec
+from ..core.fe import disc_positions
 from ..core.simulator import Simulator, concat_blocks
+from ..core.slots import stats_dict
 from rotor_rub_sim.wire import messages as msgs
-from rotor_rub_sim.bag.direct import disc_positions
 from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise, sample_stamp_ns
 from rotor_rub_sim.wire.recording import message_class
 from .executors import spin_node
@@ -390,7 +391,6 @@ class SimNode(Node):
             level, message = "OK", f"as fast as possible: {achieved:.2f}x real time"
         else:
             level, message = "OK", f"running at {achieved:.2f}x real time"
-        stats = self._sim.stats
         values = {
             "realtime_factor": f"{achieved:.4f}",
             "rate_factor": f"{requested:g}",
@@ -403,11 +403,7 @@ class SimNode(Node):
             "speed_rad_s": f"{self._sim.speed:.6g}",
             "target_speed_rad_s": f"{self._sim.target_speed:.6g}",
             "rejected_updates": self._rejected,
-            "contact_events": int(stats[0]),
-            "fixed_point_failures": int(stats[1]),
-            "max_fixed_point_iterations": int(stats[2]),
-            "total_fixed_point_iterations": int(stats[3]),
-            "substeps": int(stats[4]),
+            **stats_dict(self._sim.stats),
         }
         stamp = int(sample_stamp_ns(index, self._sample_rate))
         self._pubs["diagnostics"].publish(msgs.encode_diagnostics(stamp, [{

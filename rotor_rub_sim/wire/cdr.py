@@ -15,6 +15,7 @@ from __future__ import annotations
 import struct
 
 ENCAPSULATION_CDR_LE = b"\x00\x01\x00\x00"
+NS_PER_S = 1_000_000_000   # builtin_interfaces/Time: sec + nanosec
 
 _SIZES = {"b": 1, "B": 1, "?": 1, "h": 2, "H": 2, "i": 4, "I": 4, "q": 8, "Q": 8, "d": 8,
           "f": 4}

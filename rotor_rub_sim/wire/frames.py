@@ -13,11 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rotor_rub_sim.core.simulator import PROBE_CHANNELS, SampleBlock
+from rotor_rub_sim.core.simulator import SampleBlock
+from rotor_rub_sim.core.slots import DISC_PROBE_COLUMNS, PROBE_CHANNELS
 from rotor_rub_sim.wire.contract import load_contract
 from rotor_rub_sim.wire import messages as msgs
+from rotor_rub_sim.wire.cdr import NS_PER_S
 
-NS_PER_S = 1_000_000_000
 
 
 def sample_stamp_ns(sample_index: np.ndarray | int, sample_rate: float) -> np.ndarray:
@@ -94,7 +95,7 @@ class FrameBuilder:
         accel = float(block.accel[-1]) if len(block.accel) else 0.0
         out.append(("speed", last, msgs.encode_speed(last, float(block.theta[-1]),
                                                       float(block.speed[-1]), accel)))
-        for disc, cx, cy in (("compressor", 0, 1), ("turbine", 6, 7)):
+        for disc, (cx, cy) in DISC_PROBE_COLUMNS.items():
             out.append((f"orbit_{disc}", last,
                         msgs.encode_orbit(last, probes[-1, cx], probes[-1, cy],
                                           self.disc_z[disc])))

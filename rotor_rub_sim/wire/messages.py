@@ -37,6 +37,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from rotor_rub_sim.wire.contract import Topic, load_contract
 from rotor_rub_sim.wire import cdr
+from rotor_rub_sim.wire.cdr import NS_PER_S
 
 POINTCLOUD2 = "sensor_msgs/msg/PointCloud2"
 TIME_REFERENCE = "sensor_msgs/msg/TimeReference"
@@ -47,7 +48,6 @@ CLOCK = "rosgraph_msgs/msg/Clock"
 DIAGNOSTIC_ARRAY = "diagnostic_msgs/msg/DiagnosticArray"
 
 FLOAT64 = 8  # sensor_msgs/msg/PointField.FLOAT64
-NS_PER_S = 1_000_000_000
 TAU = 2.0 * math.pi
 DIAGNOSTIC_LEVELS = {"OK": 0, "WARN": 1, "ERROR": 2, "STALE": 3}
 

@@ -26,7 +26,8 @@ from datetime import datetime, timezone
 from functools import lru_cache
 from pathlib import Path
 
-NS_PER_S = 1_000_000_000
+from rotor_rub_sim.wire.cdr import NS_PER_S
+
 _TIME = "builtin_interfaces/msg/Time"
 _HEADER = "std_msgs/msg/Header"
 STAMP_SOURCES = ("header", "receive")

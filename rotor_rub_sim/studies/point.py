@@ -1,0 +1,116 @@
+"""One sweep point: settle, record, analyse (:func:`compute_point`, a pure function of
+its task, so any executor may run it), and the simulator state carried between points.
+"""
+from __future__ import annotations
+
+import time
+from typing import Mapping
+
+import numpy as np
+
+from rotor_rub_sim.core.params import DISC_NAMES
+from rotor_rub_sim.core.simulator import Simulator, simulate
+from rotor_rub_sim.core.slots import DISC_PROBE_COLUMNS, STAT_FP_FAILURES
+from rotor_rub_sim.signals.classify import ClassifierConfig, classify
+from rotor_rub_sim.signals.spectrum import amplitude_spectrum, dominant_lines
+
+
+def capture_state(sim: Simulator) -> dict:
+    """The simulator's dynamic state as JSON-able values (see Simulator.capture_state)."""
+    return sim.capture_state()
+
+
+def restore_state(sim: Simulator, state: Mapping) -> None:
+    """Put a :func:`capture_state` state into a Simulator of the same model."""
+    sim.restore_state(dict(state))
+
+
+def _new_simulator(task: Mapping) -> Simulator:
+    kw = {"max_step": task["max_step"], "elements_per_segment": task["elements_per_segment"]}
+    if task["state"] is None:
+        return Simulator(task["params"], task["speed"], task["sample_rate"], **kw)
+    sim = Simulator(task["params"], task["state"]["speed"], task["sample_rate"], initial="rest",
+                    **kw)
+    restore_state(sim, task["state"])
+    return sim
+
+
+def _decimate(x: np.ndarray, fs: float, q: int) -> tuple[np.ndarray, float]:
+    """FIR anti-aliased decimation by q (x unchanged when too short): (x, new rate)."""
+    if q <= 1 or len(x) < 64 * q:
+        return x, fs
+    from scipy.signal import decimate
+    return decimate(x, q, ftype="fir", zero_phase=True), fs / q
+
+
+def _disc_scales(params: Mapping) -> dict:
+    """(δ of the disc's convex point) per disc, or None without one."""
+    out = {d: None for d in DISC_NAMES}
+    for cp in params["contact"]["convex_points"]:
+        if out[cp["disc"]] is None:
+            out[cp["disc"]] = cp["clearance"]
+    return out
+
+
+def _analyse_disc(res, disc: str, task: Mapping, scale: float | None) -> dict:
+    speed, fs = task["speed"], task["sample_rate"]
+    y_pc, yd_pc = res.poincare(disc)
+    b = res.block
+    ix, iy = DISC_PROBE_COLUMNS[disc]
+    y, x = b.probes[:, iy], b.probes[:, ix]
+    q = int(task["decimation"])
+    cfg = ClassifierConfig(scale=None if scale is None else (scale, speed * scale))
+    pts = np.column_stack([y_pc, yd_pc])
+    c = classify(pts, config=cfg)
+    if c.kind != "periodic" and len(pts) >= cfg.min_aperiodic_points:
+        # the spectral vote only enters the aperiodic branch: same answer, paid only here
+        sig, fs_sig = _decimate(y, fs, q)
+        c = classify(pts, signal=sig, sample_rate=fs_sig, speed=speed, config=cfg)
+    L = int(task["n_lines"])
+    order = np.full(L, np.nan)
+    freq = np.full(L, np.nan)
+    amp = np.full(L, np.nan)
+    n_tail = min(len(y), int(round(task["line_revolutions"] * 2 * np.pi / speed * fs)))
+    tail = y[len(y) - n_tail:]
+    tail_dec, fs_tail = _decimate(tail, fs, q)
+    if L and len(tail_dec) >= 16:
+        spec = amplitude_spectrum(tail_dec, fs_tail, speed=speed).in_micrometres()
+        for k, ln in enumerate(dominant_lines(spec, n=L)):
+            order[k], freq[k], amp[k] = ln.order, ln.frequency_hz, ln.amplitude
+    return {"poincare_y": y_pc.tolist(), "poincare_ydot": yd_pc.tolist(),
+            "label": c.label, "kind": c.kind, "period": int(c.period or 0),
+            "confidence": float(c.confidence),
+            "y_min": float(y.min()), "y_max": float(y.max()),
+            "radius_max": float(np.sqrt(x * x + y * y).max()),
+            "line_order": order.tolist(), "line_frequency_hz": freq.tolist(),
+            "line_amplitude_um": amp.tolist()}
+
+
+def compute_point(task: Mapping) -> dict:
+    """Run and analyse one sweep point (module level: picklable for pools / Dask).
+
+    ``task``: params (validated dict), speed (rad/s), state (None = fresh start,
+    else a :func:`capture_state` dict carried from the previous point), settle
+    (revolutions), revolutions, sample_rate, max_step, n_lines, line_revolutions,
+    decimation. Returns ``{"record": {...}, "state": {...}}``, JSON-able.
+    """
+    t0, c0 = time.perf_counter(), time.thread_time()
+    sim = _new_simulator(task)
+    res = simulate(task["params"], task["speed"], task["settle"], task["revolutions"],
+                   task["sample_rate"], max_step=task["max_step"],
+                   elements_per_segment=task["elements_per_segment"], simulator=sim)
+    sim_wall = time.perf_counter() - t0
+    scales = _disc_scales(task["params"])
+    discs = {d: _analyse_disc(res, d, task, scales[d]) for d in DISC_NAMES}
+    contacts = res.contact_summary()
+    record = {"discs": discs,
+              "peak_force": [c["peak_force"] + 0.0 for c in contacts],   # no -0.0
+              "mean_force": [c["mean_force"] + 0.0 for c in contacts],
+              "contact_fraction": [c["contact_fraction"] for c in contacts],
+              "impacts": [c["impacts"] for c in contacts],
+              "impact_velocity": [c["mean_impact_velocity"] for c in contacts],
+              "fixed_point_failures": int(res.stats[STAT_FP_FAILURES]),
+              "simulated_s": float(res.simulated_time_s),
+              "sim_wall_s": sim_wall, "wall_s": time.perf_counter() - t0,
+              "cpu_s": time.thread_time() - c0}
+    return {"record": record, "state": capture_state(sim)}
