@@ -55,7 +55,9 @@ from sensor_msgs.msg import JointState, PointCloud2, TimeReference  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from rotor_rub_sim.wire.contract import load_contract, qos_profile  # noqa: E402
+from rotor_rub_sim.wire.contract import load_contract  # noqa: E402
+
+from rotor_rub_sim.nodes.qos import qos_profile  # noqa: E402
 from rotor_rub_sim.core.params import apply_overrides, data_path, default_params, \
     table1_params  # noqa: E402
 from rotor_rub_sim.core.simulator import Simulator  # noqa: E402

@@ -85,7 +85,9 @@ def publisher(factor: float, seconds: float, speed: float, mode: str, out_json: 
     import rclpy
     from rclpy.node import Node
 
-    from rotor_rub_sim.wire.contract import load_contract, qos_profile
+    from rotor_rub_sim.wire.contract import load_contract
+
+    from rotor_rub_sim.nodes.qos import qos_profile
     from rotor_rub_sim.wire.recording import message_class, restamp
 
     contract = load_contract()

@@ -50,7 +50,9 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
 
-from rotor_rub_sim.wire.contract import load_contract, qos_profile  # noqa: E402
+from rotor_rub_sim.wire.contract import load_contract  # noqa: E402
+
+from rotor_rub_sim.nodes.qos import qos_profile  # noqa: E402
 from rotor_rub_sim.wire import messages as m  # noqa: E402
 from rotor_rub_sim.wire.recording import message_class  # noqa: E402
 from rotor_rub_sim.nodes.sim_node import NODE_NAME, SIM_TOPICS  # noqa: E402

@@ -133,7 +133,9 @@ class Supervisor:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.signals import SignalHandlerOptions
 
-        from rotor_rub_sim.wire.contract import load_contract, qos_profile
+        from rotor_rub_sim.wire.contract import load_contract
+
+        from rotor_rub_sim.nodes.qos import qos_profile
         from rotor_rub_sim.wire.cdr import NS_PER_S
         from rotor_rub_sim.wire.messages import DIAGNOSTIC_LEVELS, decode, time_to_ns
         from rotor_rub_sim.wire.recording import message_class

@@ -124,7 +124,8 @@ class RosSession:
 
 def contract_publishers(node, keys):
     """{key: publisher} with the contract's names, types and QoS."""
-    from rotor_rub_sim.wire.contract import load_contract, qos_profile
+    from rotor_rub_sim.wire.contract import load_contract
+    from rotor_rub_sim.nodes.qos import qos_profile
     from rotor_rub_sim.wire.recording import message_class
     c = load_contract()
     return {k: node.create_publisher(message_class(c[k].type), c[k].name, qos_profile(c[k]))

@@ -31,7 +31,8 @@ from sensor_msgs.msg import JointState, PointCloud2, TimeReference  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 
 from rotor_rub_sim.signals.classify import ClassifierConfig, classify  # noqa: E402
-from rotor_rub_sim.wire.contract import load_contract, qos_profile  # noqa: E402
+from rotor_rub_sim.wire.contract import load_contract  # noqa: E402
+from rotor_rub_sim.nodes.qos import qos_profile  # noqa: E402
 from rotor_rub_sim.core.params import default_params  # noqa: E402
 from rotor_rub_sim.core.simulator import Simulator, simulate  # noqa: E402
 from rotor_rub_sim.wire import messages as msgs  # noqa: E402

@@ -21,7 +21,8 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 from rotor_rub_sim.wire import contract as contract_mod  # noqa: E402
-from rotor_rub_sim.wire.contract import load_contract, qos_profile  # noqa: E402
+from rotor_rub_sim.wire.contract import load_contract  # noqa: E402
+from rotor_rub_sim.nodes.qos import qos_profile  # noqa: E402
 from rotor_rub_sim.wire import messages as m  # noqa: E402
 
 SHARE = Path(sys.prefix) / "share"

@@ -35,7 +35,8 @@ from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy  # noqa: E402
 
 from rotor_rub_sim.signals.spectrum import amplitude_spectrum, dominant_lines  # noqa: E402
-from rotor_rub_sim.wire.contract import load_contract, qos_profile  # noqa: E402
+from rotor_rub_sim.wire.contract import load_contract  # noqa: E402
+from rotor_rub_sim.nodes.qos import qos_profile  # noqa: E402
 from rotor_rub_sim.core.params import ParamError, apply_overrides, default_params, \
     flatten  # noqa: E402
 from rotor_rub_sim.core.simulator import Simulator  # noqa: E402

@@ -41,7 +41,8 @@ from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState, PointCloud2, TimeReference  # noqa: E402
 
 from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine  # noqa: E402
-from rotor_rub_sim.wire.contract import load_contract, qos_profile  # noqa: E402
+from rotor_rub_sim.wire.contract import load_contract  # noqa: E402
+from rotor_rub_sim.nodes.qos import qos_profile  # noqa: E402
 from .executors import spin_node  # noqa: E402
 from .parameters import declare, rejection  # noqa: E402
 from ..core.schema import Spec  # noqa: E402

@@ -54,7 +54,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
-from rotor_rub_sim.wire.contract import load_contract, qos_profile
+from rotor_rub_sim.wire.contract import load_contract
+
+from rotor_rub_sim.nodes.qos import qos_profile
 from rotor_rub_sim.bag.rosbag2 import COMPRESSIONS, DEFAULT_CHUNK_SIZE, BagWriter
 from .executors import EXECUTORS, make_executor
 from rotor_rub_sim.wire.recording import STAMP_SOURCES, default_bag_path, header_stamp_ns, message_class

@@ -41,7 +41,9 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from rotor_rub_sim.wire.contract import load_contract, qos_profile
+from rotor_rub_sim.wire.contract import load_contract
+
+from rotor_rub_sim.nodes.qos import qos_profile
 from rotor_rub_sim.wire import messages as msgs
 from rotor_rub_sim.bag.rosbag2 import bag_info, read_bag
 from rotor_rub_sim.wire.recording import message_class

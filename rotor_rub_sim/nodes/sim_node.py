@@ -42,7 +42,9 @@ from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from rotor_rub_sim.wire.contract import load_contract, qos_profile
+from rotor_rub_sim.wire.contract import load_contract
+
+from rotor_rub_sim.nodes.qos import qos_profile
 from ..core.params import MAX_SPEED, ParamError, apply_overrides, default_params, flatten, \
     model_spec, ros_name
 from ..core.schema import Spec

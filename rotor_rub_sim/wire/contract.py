@@ -16,8 +16,8 @@ Where the file is found (:func:`contract_path`), first hit wins:
 4. a package-data copy, ``rotor_rub_sim/data/topics.yaml`` (only if the
    packaging ships one; the canonical file stays ``msg_configs/topics.yaml``).
 
-This module imports without ROS: rclpy is imported lazily inside
-:func:`qos_profile` only.
+This module imports without ROS (no rclpy anywhere in wire/): the rclpy
+``QoSProfile`` of a topic is ``rotor_rub_sim.nodes.qos.qos_profile``.
 """
 
 from __future__ import annotations
@@ -277,21 +277,10 @@ def topic(key_or_name: str, path: str | os.PathLike | None = None) -> Topic:
     return load_contract(path).resolve(key_or_name)
 
 
-def qos_profile(qos: Topic | Mapping):
-    """rclpy ``QoSProfile`` for a Topic or a contract-style QoS dict.
-
-    History is KEEP_LAST with the contract depth. rclpy is imported here, so
-    calling this needs a ROS 2 environment; the rest of the module does not.
-    """
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    raw = qos.qos if isinstance(qos, Topic) else _parse_qos("qos", qos)
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=raw["depth"],
-        reliability=ReliabilityPolicy[raw["reliability"].upper()],
-        durability=DurabilityPolicy[raw["durability"].upper()],
-    )
+def qos_settings(qos: Topic | Mapping) -> dict:
+    """The validated QoS dict {reliability, durability, depth} of a Topic or a
+    contract-style QoS mapping (``nodes.qos.qos_profile`` makes the rclpy profile)."""
+    return qos.qos if isinstance(qos, Topic) else _parse_qos("qos", qos)
 
 
 __all__ = [
@@ -302,6 +291,6 @@ __all__ = [
     "contract_path",
     "load_contract",
     "parse_contract",
-    "qos_profile",
+    "qos_settings",
     "topic",
 ]
