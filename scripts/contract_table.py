@@ -4,6 +4,7 @@
     python scripts/contract_table.py               # topic contract (msg_configs/topics.yaml)
     python scripts/contract_table.py --keys probes,clock
     python scripts/contract_table.py --parameters  # rotor_sim node parameters (needs rclpy)
+    python scripts/contract_table.py --laws        # contact laws (core/contact/registry.py)
 """
 from __future__ import annotations
 
@@ -60,13 +61,31 @@ def parameter_table() -> str:
     return "\n".join(lines)
 
 
+def law_table() -> str:
+    """One row per contact law of core/contact/registry.py (id, name, parameters, doc)."""
+    from rotor_rub_sim.core.contact.registry import HERTZ, LAWS
+
+    lines = ["| id | `contact.law` | parameters read (besides the clearance) | law |",
+             "|---|---|---|---|"]
+    for i, law in enumerate(LAWS):
+        reads = [f"`{p}`" for p in law.parameters if p not in HERTZ]
+        if set(HERTZ) <= set(law.parameters):
+            reads.insert(0, "Hertz stiffness (coating, disc and point radii)")
+        lines.append(f"| {i} | `{law.name}` | {', '.join(reads)} | {_cell(law.doc)} |")
+    return "\n".join(lines)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--keys", help="comma-separated contract keys (default: all)")
     ap.add_argument("--parameters", action="store_true",
                     help="the rotor_sim parameter table instead of the topics")
+    ap.add_argument("--laws", action="store_true",
+                    help="the contact-law table (core/contact/registry.py) instead")
     args = ap.parse_args()
-    if args.parameters:
+    if args.laws:
+        print(law_table())
+    elif args.parameters:
         print(parameter_table())
     else:
         print(topic_table(args.keys.split(",") if args.keys else None))

@@ -98,3 +98,12 @@ def imports_at(path: Path, root: Path):
         return imports(path)
     finally:
         PACKAGE = saved
+
+
+def test_architecture_law_table_is_the_registry():
+    """docs/ARCHITECTURE.md carries the table scripts/contract_table.py --laws prints
+    from core/contact/registry.py (a new law shows up in the docs, or this fails)."""
+    import runpy
+    root = PACKAGE.parent
+    table = runpy.run_path(str(root / "scripts" / "contract_table.py"))["law_table"]()
+    assert table in (root / "docs" / "ARCHITECTURE.md").read_text()

@@ -23,30 +23,26 @@ analysed data.
 """
 from __future__ import annotations
 
-import os
+import math
+from collections import deque
+import sys
+import time
 
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")   # see docs/diagnosis.md "Performance"
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.node import Node
+from sensor_msgs.msg import JointState, PointCloud2, TimeReference
 
-import math  # noqa: E402
-from collections import deque  # noqa: E402
-import sys  # noqa: E402
-import time  # noqa: E402
-
-import rclpy  # noqa: E402
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from rcl_interfaces.msg import SetParametersResult  # noqa: E402
-from rclpy.clock import Clock, ClockType  # noqa: E402
-from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks  # noqa: E402
-from rclpy.node import Node  # noqa: E402
-from sensor_msgs.msg import JointState, PointCloud2, TimeReference  # noqa: E402
-
-from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine  # noqa: E402
-from rotor_rub_sim.wire.contract import load_contract  # noqa: E402
-from rotor_rub_sim.nodes.qos import qos_profile  # noqa: E402
-from .executors import spin_node  # noqa: E402
-from .parameters import declare, rejection  # noqa: E402
-from ..core.schema import Spec  # noqa: E402
-from rotor_rub_sim.wire import messages as msgs  # noqa: E402
+from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine
+from rotor_rub_sim.wire.contract import load_contract
+from rotor_rub_sim.nodes.qos import qos_profile
+from .executors import spin_node
+from .parameters import declare, rejection
+from ..core.schema import Spec
+from rotor_rub_sim.wire import messages as msgs
 
 NODE_NAME = "rotor_diagnosis"
 HARDWARE_ID = "rotor_diagnosis"
