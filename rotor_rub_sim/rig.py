@@ -129,94 +129,33 @@ class Supervisor:
 
     # ---- the ROS side -----------------------------------------------------------
     def run(self) -> RigRun:
+        """Start the nodes, drive the scenario to its end (or a signal, or a child's
+        exit), stop the nodes; the run's record."""
         import rclpy
+        from rcl_interfaces.srv import SetParameters
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.signals import SignalHandlerOptions
-
-        from rotor_rub_sim.wire.contract import load_contract
-
-        from rotor_rub_sim.nodes.qos import qos_profile
-        from rotor_rub_sim.wire.cdr import NS_PER_S
-        from rotor_rub_sim.wire.messages import DIAGNOSTIC_LEVELS, decode, time_to_ns
-        from rotor_rub_sim.wire.recording import message_class
-        LEVEL_NAMES = {v: k for k, v in DIAGNOSTIC_LEVELS.items()}
 
         self.run_info.out.mkdir(parents=True, exist_ok=True)
         env = _child_env()
         os.environ["ROS_DOMAIN_ID"] = env["ROS_DOMAIN_ID"]
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = env["ROS_AUTOMATIC_DISCOVERY_RANGE"]
-        contract = load_contract()
         wall0 = time.monotonic()
         rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         node = rclpy.create_node("rotor_rig")
         state = {"t": 0.0, "speed": float("nan"), "status": {}}
-
-        def on_clock(data):
-            state["t"] = time_to_ns(decode("clock", data).clock) / NS_PER_S
-
-        def on_speed(data):
-            state["speed"] = float(decode("speed", data).velocity[0])
-
-        def on_diag(data):
-            msg = decode("diagnostics", data)
-            for st in msg.status:
-                values = {kv.key: kv.value for kv in st.values}
-                self.run_info.node_status[st.name] = values
-                if st.hardware_id != "rotor_diagnosis":
-                    continue
-                key = st.name
-                if "latency_ms" in values:
-                    try:
-                        self.run_info.diagnosis_latency_ms.append(float(values["latency_ms"]))
-                    except ValueError:
-                        pass
-                level = LEVEL_NAMES.get(
-                    int.from_bytes(bytes(st.level), "little") if isinstance(st.level, (bytes, bytearray))
-                    else int(st.level), "?")
-                line = (level, st.message)
-                if state["status"].get(key) != line:
-                    state["status"][key] = line
-                    self.run_info.transitions.append((state["t"], key, level, st.message))
-                    self.echo(f"[t={state['t']:6.2f} s] {_short(key)}: {level} {st.message}")
-
-        topics = contract.topics
-        node.create_subscription(message_class("rosgraph_msgs/msg/Clock"), topics["clock"].name,
-                                 on_clock, qos_profile(topics["clock"]), raw=True)
-        node.create_subscription(message_class(topics["speed"].type), topics["speed"].name,
-                                 on_speed, qos_profile(topics["speed"]), raw=True)
-        node.create_subscription(message_class(topics["diagnostics"].type), topics["diagnostics"].name,
-                                 on_diag, qos_profile(topics["diagnostics"]), raw=True)
-        from rcl_interfaces.srv import SetParameters
+        self._subscribe(node, state)
         client = node.create_client(SetParameters, "/rotor_sim/set_parameters")
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         previous = signal.signal(signal.SIGINT, lambda *_: self._stop.set())
         signal.signal(signal.SIGTERM, lambda *_: self._stop.set())
-        pending = list(self.sc.events)
-        last_status = last_monitor = 0.0
         try:
             self._start_children()
             self.echo(f"rig: scenario '{self.sc.name}' ({self.sc.duration:g} s): "
                       f"{self.sc.description}")
             self.echo(f"rig: bag -> {self.run_info.bag}; logs -> {self.run_info.out / 'logs'}")
-            while not self._stop.is_set():
-                executor.spin_once(timeout_sec=0.05)
-                dead = self._dead_child()
-                if dead:
-                    self.echo(f"rig: {dead} exited (code {self.procs[dead].returncode}); "
-                              f"stopping; see {self.run_info.out / 'logs' / (dead + '.log')}")
-                    break
-                while pending and state["t"] >= pending[0].at and client.service_is_ready():
-                    self._apply(client, pending.pop(0), state["t"])
-                if state["t"] >= self.sc.duration:
-                    break
-                now = time.monotonic()
-                if self.monitor and now - last_monitor >= self.monitor_period:
-                    last_monitor = now
-                    self.monitor(self, state["t"])
-                if now - last_status >= self.status_period and state["t"] > 0:
-                    last_status = now
-                    self.echo(self._status_line(state))
+            self._supervise(executor, client, state)
             self.run_info.interrupted = self._stop.is_set()
         finally:
             signal.signal(signal.SIGINT, previous)
@@ -228,6 +167,74 @@ class Supervisor:
             rclpy.shutdown()
             self.run_info.wall_s = time.monotonic() - wall0
         return self.run_info
+
+    def _subscribe(self, node, state: dict) -> None:
+        """Simulated time, speed and the diagnosis statuses into ``state``."""
+        from rotor_rub_sim.nodes.qos import qos_profile
+        from rotor_rub_sim.wire.cdr import NS_PER_S
+        from rotor_rub_sim.wire.contract import load_contract
+        from rotor_rub_sim.wire.messages import decode, time_to_ns
+        from rotor_rub_sim.wire.recording import message_class
+
+        def on_clock(data):
+            state["t"] = time_to_ns(decode("clock", data).clock) / NS_PER_S
+
+        def on_speed(data):
+            state["speed"] = float(decode("speed", data).velocity[0])
+
+        def on_diag(data):
+            for st in decode("diagnostics", data).status:
+                self._on_status(st, state)
+
+        topics = load_contract().topics
+        for key, callback in (("clock", on_clock), ("speed", on_speed),
+                              ("diagnostics", on_diag)):
+            node.create_subscription(message_class(topics[key].type), topics[key].name,
+                                     callback, qos_profile(topics[key]), raw=True)
+
+    def _on_status(self, st, state: dict) -> None:
+        """One DiagnosticStatus: kept per node; a diagnosis level or message change is a
+        transition (recorded and echoed)."""
+        values = {kv.key: kv.value for kv in st.values}
+        self.run_info.node_status[st.name] = values
+        if st.hardware_id != "rotor_diagnosis":
+            return
+        key = st.name
+        if "latency_ms" in values:
+            try:
+                self.run_info.diagnosis_latency_ms.append(float(values["latency_ms"]))
+            except ValueError:
+                pass
+        level = _level_name(st.level)
+        line = (level, st.message)
+        if state["status"].get(key) != line:
+            state["status"][key] = line
+            self.run_info.transitions.append((state["t"], key, level, st.message))
+            self.echo(f"[t={state['t']:6.2f} s] {_short(key)}: {level} {st.message}")
+
+    def _supervise(self, executor, client, state: dict) -> None:
+        """Spin until the scenario's end, a signal or a child's exit; apply each event
+        when simulated time reaches it; echo a status line every status_period."""
+        pending = list(self.sc.events)
+        last_status = last_monitor = 0.0
+        while not self._stop.is_set():
+            executor.spin_once(timeout_sec=0.05)
+            dead = self._dead_child()
+            if dead:
+                self.echo(f"rig: {dead} exited (code {self.procs[dead].returncode}); "
+                          f"stopping; see {self.run_info.out / 'logs' / (dead + '.log')}")
+                return
+            while pending and state["t"] >= pending[0].at and client.service_is_ready():
+                self._apply(client, pending.pop(0), state["t"])
+            if state["t"] >= self.sc.duration:
+                return
+            now = time.monotonic()
+            if self.monitor and now - last_monitor >= self.monitor_period:
+                last_monitor = now
+                self.monitor(self, state["t"])
+            if now - last_status >= self.status_period and state["t"] > 0:
+                last_status = now
+                self.echo(self._status_line(state))
 
     def _status_line(self, state) -> str:
         parts = [f"t={state['t']:6.2f} s  speed {state['speed']:6.1f} rad/s"]
@@ -251,6 +258,14 @@ class Supervisor:
         what = ", ".join(f"{p.name}={p.value}" for p in params)
         self.run_info.events_applied.append((t_now, what))
         self.echo(f"[t={t_now:6.2f} s] rig: set {what}")
+
+
+def _level_name(level) -> str:
+    """OK / WARN / ERROR / STALE of a DiagnosticStatus level (a byte or an int)."""
+    from rotor_rub_sim.wire.messages import DIAGNOSTIC_LEVELS
+    value = int.from_bytes(bytes(level), "little") if isinstance(level, (bytes, bytearray)) \
+        else int(level)
+    return next((name for name, v in DIAGNOSTIC_LEVELS.items() if v == value), "?")
 
 
 def _short(name: str) -> str:
