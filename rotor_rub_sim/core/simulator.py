@@ -11,18 +11,19 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from . import frequency
+from .blocks import Buffers, SampleBlock, cat, concat_blocks  # noqa: F401 -- SampleBlock API here too
 from .contact import hertz_stiffness, law_id
 from .fe import RotorModel
 from .kernel import _forces, run_segment
 from .params import DISC_NAMES, apply_overrides, validate
 from .propagator import build_tables
 from .slots import (GLOB_FRICTION, GLOB_FRICTION_REG, GLOB_LINEAR_STIFFNESS, GLOB_RESTITUTION,
-                    GLOB_SIZE, GLOB_VELOCITY_FLOOR, PROBE_CHANNELS, STAT_EVENTS,
+                    GLOB_SIZE, GLOB_VELOCITY_FLOOR, PROBE_CHANNELS, STAT_EVENTS,  # noqa: F401
                     STAT_FP_FAILURES, STATS_SIZE)
 
 DEFAULT_MAX_STEP = 1.0e-4      # s; contact episodes last ~1-5 ms at 200-800 rad/s
@@ -30,45 +31,6 @@ DEFAULT_LEVELS = 12            # contact onset located to max_step / 2**12 (24 n
 RAMP_SEGMENT_DSPEED = 0.5      # rad/s: linear-part tables are rebuilt after this speed change
 RAMP_SEGMENT_MAX = 0.02        # s
 TABLE_CACHE_SIZE = 8           # propagation table sets kept (LRU)
-
-
-@dataclass
-class SampleBlock:
-    """Samples from one :meth:`Simulator.advance` call (n samples).
-
-    t (n,) s; theta (n,) rad (unwrapped); speed (n,) rad/s; u, v (n, n_rec) the recorded
-    DOF displacements (m, rad) and velocities (``record``: "probes" (default), "all" or a
-    list of DOF indices); probes, probe_velocities (n, 8) always, in PROBE_CHANNELS order;
-    normal, friction (n, 2) N; contact (n, 2) bool; poincare_t (k,), poincare_z (k, N) the
-    full state at the shaft phase; keyphasor (j,) times of theta = 0 mod 2 pi;
-    events (e, 5): time, point, kind (1 onset, 0 separation), y-velocity (m/s),
-    penetration y - clearance at the located event (m).
-    """
-
-    t: np.ndarray
-    theta: np.ndarray
-    speed: np.ndarray
-    u: np.ndarray
-    v: np.ndarray
-    normal: np.ndarray
-    friction: np.ndarray
-    contact: np.ndarray
-    poincare_t: np.ndarray
-    poincare_z: np.ndarray
-    keyphasor: np.ndarray
-    events: np.ndarray
-    probes: np.ndarray = field(default_factory=lambda: np.zeros((0, 8)))
-    probe_velocities: np.ndarray = field(default_factory=lambda: np.zeros((0, 8)))
-    accel: np.ndarray = field(default_factory=lambda: np.zeros(0))
-
-    def __len__(self) -> int:
-        return len(self.t)
-
-
-def concat_blocks(blocks: list[SampleBlock]) -> SampleBlock:
-    """Join consecutive blocks into one."""
-    names = [f for f in SampleBlock.__dataclass_fields__]
-    return SampleBlock(**{n: np.concatenate([getattr(b, n) for b in blocks]) for n in names})
 
 
 class Simulator:
@@ -313,76 +275,88 @@ class Simulator:
 
     def advance(self, n_samples: int, record: bool = True, max_poincare: int | None = None
                 ) -> SampleBlock:
-        """Advance by ``n_samples`` samples; return what was recorded (empty arrays if not)."""
+        """Advance by ``n_samples`` samples; return what was recorded (empty arrays if not).
+
+        In speed segments (constant acceleration, :meth:`_new_segment`): each is one
+        kernel call (:meth:`_run_segment`) writing into the block's buffers."""
         n_samples = int(n_samples)
         if n_samples < 0:
             raise ValueError(f"n_samples = {n_samples}: must be >= 0")
-        N = self.z.shape[0]
-        P = len(self.points)
-        cap = n_samples if record else 0
-        rec = np.empty((cap, len(self.rec_rows)))
-        rec_force = np.empty((cap, 2 * P))
-        rec_flag = np.empty((cap, P))
-        dur = n_samples / self.sample_rate
-        n_pc_max = max_poincare if max_poincare is not None else int(
-            (max(self.speed, self.target_speed) + self.ramp_rate * dur) * dur / (2 * np.pi)) + 4
-        if not record:
-            n_pc_max = 0
-        pc_buf = np.empty((n_pc_max, N))
-        pc_t = np.empty(n_pc_max)
-        ev_buf = np.empty((8 * (n_pc_max + 4) * P + 64, 5)) if record else np.empty((0, 5))
-        theta_parts, speed_parts, accel_parts, keys = [], [], [], []
-        n_rec = n_pc = n_ev = 0
+        buf = self._buffers(n_samples, record, max_poincare)
         left = n_samples
         while left > 0:
             if self._seg is None or (self._seg[4] is not None
                                      and self.sample_index >= self._seg[4]):
                 self._new_segment()
-            k0, th0, w0, accel, k_end = self._seg
-            k = left if k_end is None else min(left, k_end - self.sample_index)
-            n_seg = (k_end - k0) if k_end is not None else 0
-            s_mid = w0 + 0.5 * accel * n_seg / self.sample_rate
-            tab = self.tables(s_mid, accel)
-            if self.sample_index == k0:
-                # the shaft-angle states start each segment exactly
-                self.z[-2] = math.cos(th0)
-                self.z[-1] = math.sin(th0)
-            t_seg0 = k0 / self.sample_rate
-            n_rec, n_pc, n_ev = run_segment(
-                self.law, (self.sample_index - k0) * self.steps_per_sample,
-                k * self.steps_per_sample, self.steps_per_sample, self.levels, self.h,
-                self.z, self.f, self.cstate, t_seg0, th0, w0, accel, self._next_target,
-                tab.Phi, tab.Gd, tab.Gam1, self.pt_int, self.pt_real, self.glob, self.rec_rows,
-                rec, rec_force, rec_flag, n_rec, pc_buf, pc_t, n_pc, ev_buf, n_ev,
-                self.stats, self._step_counter, self._fdot)
-            idx = self.sample_index + np.arange(1, k + 1)
-            th_k, w_k = self._seg_state(idx)
-            if record:
-                theta_parts.append(th_k)
-                speed_parts.append(w_k)
-                accel_parts.append(np.full(k, accel))
-            keys.append(self._keyphasor_times(self.sample_index, k))
-            self.sample_index += k
-            self.theta, self.speed = float(th_k[-1]), float(w_k[-1])
-            if k_end is not None and self.sample_index >= k_end and accel != 0.0 \
-                    and abs(self.speed - self.target_speed) < 1e-9:
-                self.speed = self.target_speed
-                self._seg = None
-            if n_pc >= n_pc_max and record:
+            left -= self._run_segment(buf, left)
+            if buf.n_pc >= len(buf.pc_t) and record:
                 self._resync_target()
-            left -= k
         if not record:
             self._resync_target()
+        return self._block(buf, n_samples)
+
+    def _buffers(self, n_samples: int, record: bool, max_poincare: int | None) -> Buffers:
+        """Output buffers of one advance: sized for every sample and for the Poincare
+        crossings and contact events the speeds can give (none if not recording)."""
+        N, P = self.z.shape[0], len(self.points)
+        cap = n_samples if record else 0
+        dur = n_samples / self.sample_rate
+        n_pc_max = max_poincare if max_poincare is not None else int(
+            (max(self.speed, self.target_speed) + self.ramp_rate * dur) * dur / (2 * np.pi)) + 4
+        if not record:
+            n_pc_max = 0
+        return Buffers(record, np.empty((cap, len(self.rec_rows))), np.empty((cap, 2 * P)),
+                        np.empty((cap, P)), np.empty((n_pc_max, N)), np.empty(n_pc_max),
+                        np.empty((8 * (n_pc_max + 4) * P + 64, 5)) if record
+                        else np.empty((0, 5)))
+
+    def _run_segment(self, buf: Buffers, left: int) -> int:
+        """Up to ``left`` samples within the current speed segment (one kernel call);
+        the shaft angle, speed and keyphasor marks follow in closed form. Returns the
+        number of samples advanced."""
+        k0, th0, w0, accel, k_end = self._seg
+        k = left if k_end is None else min(left, k_end - self.sample_index)
+        n_seg = (k_end - k0) if k_end is not None else 0
+        tab = self.tables(w0 + 0.5 * accel * n_seg / self.sample_rate, accel)
+        if self.sample_index == k0:
+            # the shaft-angle states start each segment exactly
+            self.z[-2] = math.cos(th0)
+            self.z[-1] = math.sin(th0)
+        buf.n_rec, buf.n_pc, buf.n_ev = run_segment(
+            self.law, (self.sample_index - k0) * self.steps_per_sample,
+            k * self.steps_per_sample, self.steps_per_sample, self.levels, self.h,
+            self.z, self.f, self.cstate, k0 / self.sample_rate, th0, w0, accel,
+            self._next_target, tab.Phi, tab.Gd, tab.Gam1, self.pt_int, self.pt_real, self.glob,
+            self.rec_rows, buf.rec, buf.rec_force, buf.rec_flag, buf.n_rec, buf.pc_buf,
+            buf.pc_t, buf.n_pc, buf.ev_buf, buf.n_ev, self.stats, self._step_counter,
+            self._fdot)
+        th_k, w_k = self._seg_state(self.sample_index + np.arange(1, k + 1))
+        if buf.record:
+            buf.theta.append(th_k)
+            buf.speed.append(w_k)
+            buf.accel.append(np.full(k, accel))
+        buf.keys.append(self._keyphasor_times(self.sample_index, k))
+        self.sample_index += k
+        self.theta, self.speed = float(th_k[-1]), float(w_k[-1])
+        if k_end is not None and self.sample_index >= k_end and accel != 0.0 \
+                and abs(self.speed - self.target_speed) < 1e-9:
+            self.speed = self.target_speed
+            self._seg = None
+        return k
+
+    def _block(self, buf: Buffers, n_samples: int) -> SampleBlock:
+        """The SampleBlock of the last ``n_samples`` samples from the filled buffers."""
+        n_rec, nr = buf.n_rec, self._n_rec_dofs
         t = (self.sample_index - n_samples + np.arange(1, n_samples + 1)) / self.sample_rate
-        nr = self._n_rec_dofs
+        rec = buf.rec
         return SampleBlock(
-            t=t[:n_rec] if record else np.zeros(0), theta=_cat(theta_parts),
-            speed=_cat(speed_parts), u=rec[:n_rec, :nr], v=rec[:n_rec, nr:2 * nr],
+            t=t[:n_rec] if buf.record else np.zeros(0), theta=cat(buf.theta),
+            speed=cat(buf.speed), u=rec[:n_rec, :nr], v=rec[:n_rec, nr:2 * nr],
             probes=rec[:n_rec, 2 * nr:2 * nr + 8], probe_velocities=rec[:n_rec, 2 * nr + 8:],
-            normal=rec_force[:n_rec, 0::2], friction=rec_force[:n_rec, 1::2],
-            contact=rec_flag[:n_rec].astype(bool), poincare_t=pc_t[:n_pc].copy(),
-            poincare_z=pc_buf[:n_pc].copy(), keyphasor=_cat(keys),
-            events=ev_buf[:n_ev].copy(), accel=_cat(accel_parts))
+            normal=buf.rec_force[:n_rec, 0::2], friction=buf.rec_force[:n_rec, 1::2],
+            contact=buf.rec_flag[:n_rec].astype(bool), poincare_t=buf.pc_t[:buf.n_pc].copy(),
+            poincare_z=buf.pc_buf[:buf.n_pc].copy(), keyphasor=cat(buf.keys),
+            events=buf.ev_buf[:buf.n_ev].copy(), accel=cat(buf.accel))
 
     def _resync_target(self) -> None:
         k = math.floor((self.theta - self.poincare_phase) / (2 * np.pi)) + 1
@@ -399,13 +373,6 @@ class Simulator:
         d = 2 * np.pi * ns - th0
         disc = np.sqrt(np.maximum(w0**2 + 2 * a * d, 0.0))
         return k0 / self.sample_rate + 2 * d / (w0 + disc)
-
-
-def _cat(parts: list) -> np.ndarray:
-    """Concatenation of a block's per-segment parts (usually one: no copy)."""
-    if len(parts) == 1:
-        return parts[0]
-    return np.concatenate(parts) if parts else np.zeros(0)
 
 
 @dataclass
