@@ -140,50 +140,21 @@ def run_sweep(definition: SweepDefinition, params: Mapping | None = None,
     exception from it stops the sweep, like an interruption).
     """
     from rotor_rub_sim.core.params import default_params
+    from tqdm import tqdm
     plan = plan_sweep(definition, params if params is not None else default_params())
-    d = definition
-    total = int(np.prod(d.shape))
-    ckpt = Checkpoint(checkpoint_path(out)) if out else None
-    done: dict = {}
-    sessions: list = []
-    if ckpt is not None and not restart:
-        done = ckpt.load(plan.key)
-        sessions = list(getattr(ckpt, "sessions", []))
+    ckpt, done, sessions = _resume(plan, out, restart)
     session = {"code": code_version(), "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
                "resumed_points": len(done)}
     if ckpt is not None:
         ckpt.open(plan.key, session, fresh=restart or not done)
-    from tqdm import tqdm
-    bar = tqdm(total=total, initial=len(done), file=sys.stderr, unit="pt", desc="sweep",
-               disable=not progress, mininterval=0.5, dynamic_ncols=True)
+    bar = tqdm(total=int(np.prod(definition.shape)), initial=len(done), file=sys.stderr,
+               unit="pt", desc="sweep", disable=not progress, mininterval=0.5,
+               dynamic_ncols=True)
     wall0 = time.perf_counter()
     ex = None
     try:
         ex = make_executor(workers, scheduler, client)
-        running = {}
-
-        def submit_next(chain: list, pos: int):
-            while pos < len(chain) and chain[pos] in done:
-                pos += 1
-            if pos == len(chain):
-                return
-            state = done[chain[pos - 1]]["state"] if pos > 0 else None
-            fut = ex.submit(compute_point, plan.task(chain[pos], state))
-            running[fut] = (chain, pos)
-
-        for chain in plan.chains:
-            submit_next(chain, 0)
-        while running:
-            for fut in wait_first(set(running)):
-                chain, pos = running.pop(fut)
-                item = {"index": chain[pos], **fut.result()}
-                done[chain[pos]] = item
-                if ckpt is not None:
-                    ckpt.write(item)
-                bar.update(1)
-                if on_point is not None:
-                    on_point(chain[pos], item["record"])
-                submit_next(chain, pos + 1)
+        _run_chains(plan, ex, done, ckpt, bar, on_point)
     finally:
         bar.close()
         if ex is not None:
@@ -200,3 +171,40 @@ def run_sweep(definition: SweepDefinition, params: Mapping | None = None,
         ckpt.remove()
     return result
 
+
+def _resume(plan: SweepPlan, out, restart: bool) -> tuple:
+    """(checkpoint or None, points already done {flat index: item}, earlier sessions)."""
+    ckpt = Checkpoint(checkpoint_path(out)) if out else None
+    if ckpt is None or restart:
+        return ckpt, {}, []
+    done = ckpt.load(plan.key)
+    return ckpt, done, list(getattr(ckpt, "sessions", []))
+
+
+def _run_chains(plan: SweepPlan, ex, done: dict, ckpt, bar, on_point) -> None:
+    """Every chain's points in order, the chains in parallel on ``ex``: the next point
+    of a chain is submitted when its predecessor (whose end state it starts from) is
+    done. Each finished point goes into ``done`` and the checkpoint."""
+    running = {}
+
+    def submit_next(chain: list, pos: int):
+        while pos < len(chain) and chain[pos] in done:
+            pos += 1
+        if pos == len(chain):
+            return
+        state = done[chain[pos - 1]]["state"] if pos > 0 else None
+        running[ex.submit(compute_point, plan.task(chain[pos], state))] = (chain, pos)
+
+    for chain in plan.chains:
+        submit_next(chain, 0)
+    while running:
+        for fut in wait_first(set(running)):
+            chain, pos = running.pop(fut)
+            item = {"index": chain[pos], **fut.result()}
+            done[chain[pos]] = item
+            if ckpt is not None:
+                ckpt.write(item)
+            bar.update(1)
+            if on_point is not None:
+                on_point(chain[pos], item["record"])
+            submit_next(chain, pos + 1)
