@@ -222,6 +222,18 @@ def test_contact_laws_selectable_and_distinct():
     assert peaks["lankarani_nikravesh_printed"] > peaks["lankarani_nikravesh"]
 
 
+def test_dispatch_reaches_each_registry_law_by_its_id():
+    """core/contact/dispatch.py, built from the registry: id i gives law i's force."""
+    from rotor_rub_sim.core.contact import dispatch, get_law
+    from rotor_rub_sim.core.contact.registry import NAMES, law_id
+    args = (4e-6, 0.01, 2.4e-5, 0.02, 1e9, 0.8, 1e6)
+    forces = []
+    for name in NAMES:
+        forces.append(dispatch.normal_force(law_id(name), *args))
+        assert forces[-1] == get_law(name).normal_force(*args), name
+    assert len(set(forces)) == len(NAMES)
+
+
 def test_disabled_point_never_touches():
     """Fault injection: a disabled convex point gives no force and no contact."""
     p = apply_overrides(table1_params(), {"contact.convex_points.0.enabled": False})
