@@ -208,17 +208,30 @@ def test_poincare_at_exact_shaft_phase():
 
 
 def test_contact_laws_selectable_and_distinct():
-    """Every named law runs; dissipative laws differ from each other, piecewise-linear too."""
+    """Every law of the registry runs and reaches the kernel through its own id
+    (core.contact.registry): each gives a different peak force."""
+    from rotor_rub_sim.core.contact.registry import NAMES
     peaks = {}
-    for law in ("lankarani_nikravesh", "lankarani_nikravesh_printed", "hunt_crossley",
-                "flores", "piecewise_linear"):
+    for law in NAMES:
         p = apply_overrides(table1_params(), {"contact.law": law})
         res = simulate(p, 250.0, settle_revolutions=40, revolutions=5)
         peaks[law] = res.contact_summary()[0]["peak_force"]
         assert peaks[law] > 0
-    assert len({round(v, 6) for v in peaks.values()}) == 5
+    assert len({round(v, 6) for v in peaks.values()}) == len(NAMES)
     # the printed form jumps to k_h * clearance^1.5 at first touch
     assert peaks["lankarani_nikravesh_printed"] > peaks["lankarani_nikravesh"]
+
+
+def test_dispatch_reaches_each_registry_law_by_its_id():
+    """core/contact/dispatch.py, built from the registry: id i gives law i's force."""
+    from rotor_rub_sim.core.contact import dispatch, get_law
+    from rotor_rub_sim.core.contact.registry import NAMES, law_id
+    args = (4e-6, 0.01, 2.4e-5, 0.02, 1e9, 0.8, 1e6)
+    forces = []
+    for name in NAMES:
+        forces.append(dispatch.normal_force(law_id(name), *args))
+        assert forces[-1] == get_law(name).normal_force(*args), name
+    assert len(set(forces)) == len(NAMES)
 
 
 def test_disabled_point_never_touches():

@@ -49,8 +49,11 @@ import numpy as np
 from rotor_rub_sim import __version__
 from rotor_rub_sim.core.params import (DISC_NAMES, MAX_SPEED, ParamError, apply_overrides,
                                         validate)
-from rotor_rub_sim.core.simulator import DEFAULT_MAX_STEP, PROBE_CHANNELS, simulate
-from rotor_rub_sim.studies.sweep import _canonical, _make_executor, _wait_first, code_version
+from rotor_rub_sim.core.simulator import DEFAULT_MAX_STEP, simulate
+from rotor_rub_sim.core.slots import PROBE_CHANNELS
+from rotor_rub_sim.studies.checkpoint import canonical_json
+from rotor_rub_sim.studies.executors import make_executor, wait_first
+from rotor_rub_sim.studies.results import code_version
 
 DATASET_FORMAT = 1
 MAX_NOISE_STD = 1e-3      # m, the node's probe_noise_std limit
@@ -293,7 +296,7 @@ def part_name(run_id: int) -> str:
 
 def _key(d: DatasetDefinition, base: dict) -> str:
     import hashlib
-    return hashlib.sha256(_canonical({"definition": d.to_dict(), "params": base,
+    return hashlib.sha256(canonical_json({"definition": d.to_dict(), "params": base,
                                       "version": __version__, "format": DATASET_FORMAT})
                           .encode()).hexdigest()[:16]
 
@@ -360,14 +363,14 @@ def build_dataset(definition: DatasetDefinition, params: Mapping, out: str | Pat
     wall0 = time.perf_counter()
     ex = None
     try:
-        ex = _make_executor(workers, scheduler, client)
+        ex = make_executor(workers, scheduler, client)
         running = {}
         for r in runs:
             if r["run_id"] not in done:
                 task = {"definition": d.to_dict(), "run": r, "params": run_params[r["run_id"]]}
                 running[ex.submit(compute_run, task)] = r
         while running:
-            for fut in _wait_first(set(running)):
+            for fut in wait_first(set(running)):
                 r = running.pop(fut)
                 windows, labels = _tables(fut.result(), d.window_samples)
                 _write_parquet(labels, out / "labels" / r["part"])
