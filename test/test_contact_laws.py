@@ -7,8 +7,7 @@ against an impact velocity v0 = 0.04 m/s (ratio 1/2); restitution c_e = 0.5.
 import numpy as np
 import pytest
 
-from rotor_rub_sim.core.contact import LAWS, get_law, hertz_stiffness, law_id
-from rotor_rub_sim.core.contact.dispatch import LAW_IDS
+from rotor_rub_sim.core.contact import NAMES, get_law, hertz_stiffness, law_id
 from rotor_rub_sim.core.contact.dispatch import normal_force as dispatched
 from rotor_rub_sim.core.kernel import _point_force
 from rotor_rub_sim.core.params import ParamError, apply_overrides, default_params
@@ -35,7 +34,7 @@ HAND = {
 
 def force(law, delta=D, ddot=DDOT, y=None, v0=V0, kh=KH, ce=CE, klin=KLIN):
     y = CLEAR + delta if y is None else y
-    return LAWS[law].normal_force(delta, ddot, y, v0, kh, ce, klin)
+    return get_law(law).normal_force(delta, ddot, y, v0, kh, ce, klin)
 
 
 @pytest.mark.parametrize("law", sorted(HAND))
@@ -99,8 +98,8 @@ def test_piecewise_linear_ignores_rate_restitution_and_hertz():
 
 
 def test_law_ids_follow_the_table():
-    assert set(LAW_IDS) == set(LAWS)
-    for i, name in enumerate(LAW_IDS):
+    assert set(NAMES) == set(HAND)
+    for i, name in enumerate(NAMES):
         assert law_id(name) == i
     with pytest.raises(ValueError, match="contact.law = 'hertz'"):
         get_law("hertz")

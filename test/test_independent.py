@@ -10,8 +10,7 @@ import pytest
 from independent import beam, laws
 from independent.integrate import SpeedProfile, run
 
-from rotor_rub_sim.core.contact import LAWS, hertz_stiffness
-from rotor_rub_sim.core.contact.dispatch import LAW_IDS
+from rotor_rub_sim.core.contact import NAMES, get_law, hertz_stiffness, law_id
 from rotor_rub_sim.core.contact.dispatch import normal_force as dispatched_force
 from rotor_rub_sim.core.fe import RotorModel, shaft_element
 from rotor_rub_sim.core.frequency import unbalance_response
@@ -107,13 +106,13 @@ def _law_inputs():
     return cases
 
 
-@pytest.mark.parametrize("law", sorted(LAWS))
+@pytest.mark.parametrize("law", NAMES)
 def test_contact_law_matches_publication(law):
     """Each law module, and the kernel's dispatch on the law id, equal the published
     force over 300 states (in / out of contact, loading, unloading, clamped)."""
-    module = LAWS[law]
+    module = get_law(law)
     ref = laws.LAWS[law]
-    lid = LAW_IDS.index(law)
+    lid = law_id(law)
     for args in _law_inputs():
         want = ref(*args)
         assert module.normal_force(*args) == pytest.approx(want, rel=1e-12, abs=1e-300)
@@ -140,7 +139,8 @@ def law_runs():
     linear steady state: the fast path and Radau on the independent model."""
     out = {}
     speed = 470.0
-    for law in sorted(LAWS):
+    assert set(NAMES) == set(laws.LAWS)
+    for law in NAMES:
         p = apply_overrides(default_params(), {"contact.law": law})
         fast = simulate(p, speed, settle_revolutions=0, revolutions=4, record="all")
         ref = run(p, SpeedProfile(speed), 4 * 2 * np.pi / speed, rtol=1e-9)
@@ -148,7 +148,7 @@ def law_runs():
     return out
 
 
-@pytest.mark.parametrize("law", sorted(LAWS))
+@pytest.mark.parametrize("law", NAMES)
 def test_contact_on_response_matches_independent_radau(law_runs, law):
     """Disc y orbits within 0.3 % of their amplitude, peak normal force of each point
     within 0.2 %, the same number of impacts (observed: <= 1.2e-3 and <= 3e-4)."""
