@@ -103,6 +103,10 @@ EQUIVALENT: dict[tuple[str, int, str], str] = {
        "level); the group runs with the JIT off, where the flag does nothing"
        for law, line in (("lankarani_nikravesh", 13), ("hunt_crossley", 9), ("flores", 9),
                          ("piecewise_linear", 10), ("lankarani_nikravesh_printed", 14))},
+    **{(f"rotor_rub_sim/core/contact/{law}.py", line, "core/ReplaceComparisonOperator_Gt_GtE"):
+       "f >= 0 instead of f > 0 in the clamp: at f = 0 both return zero"
+       for law, line in (("lankarani_nikravesh", 18), ("hunt_crossley", 14), ("flores", 14),
+                         ("lankarani_nikravesh_printed", 19))},
     **{("rotor_rub_sim/core/frequency.py", 36, op):
        "backward-whirl half of the orbit: every rotor of this package is isotropic (one "
        "stiffness and damping per support for x and y), so it is 0 to round-off and "
