@@ -50,6 +50,11 @@ GROUPS = {
                 f"{PYTEST} test/test_contact_laws.py test/test_independent.py "
                 "-k 'not contact_on_response and not impact_velocity and not initial_penetration'",
                 {"NUMBA_DISABLE_JIT": "1"}),
+    "dispatch": (["rotor_rub_sim/core/contact/dispatch.py", "rotor_rub_sim/core/contact/registry.py",
+                  "rotor_rub_sim/core/contact/__init__.py"],
+                 f"{PYTEST} test/test_contact_laws.py test/test_independent.py "
+                 "-k 'not contact_on_response and not impact_velocity and not initial_penetration'",
+                 {"NUMBA_DISABLE_JIT": "1"}),
     "fe": (["rotor_rub_sim/core/fe.py"],
            f"{PYTEST} test/test_independent.py test/test_model.py "
            "-k 'element or assembled or unbalance or augmented or test_model'", {}),
@@ -86,6 +91,10 @@ _ANNOTATION = ("a local / attribute annotation inside a function is never evalua
 EQUIVALENT: dict[tuple[str, int, str], str] = {
     ("rotor_rub_sim/wire/cdr.py", 32, "core/ReplaceBinaryOperator_BitOr_*"): _ANNOTATION,
     ("rotor_rub_sim/wire/cdr.py", 63, "core/ReplaceBinaryOperator_BitOr_*"): _ANNOTATION,
+    ("rotor_rub_sim/core/contact/dispatch.py", 34, "core/ReplaceComparisonOperator_Eq_LtE"):
+        "law_id <= first in the dispatch chain: the step of law k is reached only by ids "
+        ">= k (the earlier steps returned), so <= is ==",
+    # the dispatch before the registry (if/elif on 0..3), as the 'contact' run saw it
     ("rotor_rub_sim/core/contact/dispatch.py", 29, "core/ReplaceComparisonOperator_Eq_LtE"):
         "law_id <= 1 after law_id == 0 returned: ids are LAW_IDS indices >= 0, so only 1 "
         "reaches it",
