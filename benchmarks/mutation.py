@@ -63,7 +63,9 @@ GROUPS = {
                   "-k 'unbalance or frequency_response or excites'", {}),
     "propagator": (["rotor_rub_sim/core/propagator.py"],
                    f"{PYTEST} test/test_independent.py -k augmented", {}),
-    "params": (["rotor_rub_sim/core/params.py"], f"{PYTEST} test/test_params.py", {}),
+    "params": (["rotor_rub_sim/core/params.py"],
+               f"{PYTEST} test/test_params.py test/test_param_docs.py test/test_doctests.py "
+               "-k 'not docstring_examples or params'", {}),
     "modal": (["rotor_rub_sim/core/modal.py"], f"{PYTEST} test/test_model.py", {}),
     "signals": (["rotor_rub_sim/signals"],
                 f"{PYTEST} test/test_spectrum.py test/test_poincare.py test/test_classify.py", {}),
@@ -90,6 +92,9 @@ _ANNOTATION = ("a local / attribute annotation inside a function is never evalua
                "(PEP 526): 'bytes | str' -> 'bytes + str' changes nothing")
 EQUIVALENT: dict[tuple[str, int, str], str] = {
     ("rotor_rub_sim/wire/cdr.py", 32, "core/ReplaceBinaryOperator_BitOr_*"): _ANNOTATION,
+    **{("rotor_rub_sim/core/params.py", line, "core/ReplaceBinaryOperator_BitOr_*"):
+       "an annotation under 'from __future__ import annotations' is a string, never "
+       "evaluated" for line in (120, 207, 247)},
     ("rotor_rub_sim/wire/cdr.py", 63, "core/ReplaceBinaryOperator_BitOr_*"): _ANNOTATION,
     ("rotor_rub_sim/core/contact/dispatch.py", 34, "core/ReplaceComparisonOperator_Eq_LtE"):
         "law_id <= first in the dispatch chain: the step of law k is reached only by ids "
