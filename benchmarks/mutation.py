@@ -100,6 +100,8 @@ EQUIVALENT: dict[tuple[str, int, str], str] = {
         "law_id <= first in the dispatch chain: the step of law k is reached only by ids "
         ">= k (the earlier steps returned), so <= is ==",
     # the dispatch before the registry (if/elif on 0..3), as the 'contact' run saw it
+    ("rotor_rub_sim/core/contact/dispatch.py", 27, "core/ReplaceComparisonOperator_Eq_LtE"):
+        "law_id <= 0: ids are LAW_IDS indices, never negative, so <= 0 is == 0",
     ("rotor_rub_sim/core/contact/dispatch.py", 29, "core/ReplaceComparisonOperator_Eq_LtE"):
         "law_id <= 1 after law_id == 0 returned: ids are LAW_IDS indices >= 0, so only 1 "
         "reaches it",
@@ -243,7 +245,7 @@ def summarise(name: str, rows: list[dict], wall: float, command: str) -> dict:
         "survivors": [dict(module=r["module"], line=r["line"], operator=r["operator"],
                            diff=r["diff"]) for r in real],
         "equivalent_mutants": [dict(module=r["module"], line=r["line"], operator=r["operator"],
-                                    why=_why_equivalent(r))
+                                    why=_why_equivalent(r), diff=r["diff"])
                                for r in equivalent],
     }
 
@@ -258,10 +260,27 @@ def _wilson(k: int, n: int, z: float = 1.96) -> list[float]:
     return [round(c - h, 4), round(c + h, 4)]
 
 
+def _rescore(d: dict) -> dict:
+    """Re-judge a stored group's survivors against the current EQUIVALENT list."""
+    rows = d["survivors"] + [dict(r, diff=r.get("diff")) for r in d["equivalent_mutants"]]
+    equivalent = [r for r in rows if _why_equivalent(r)]
+    d["survivors"] = [r for r in rows if not _why_equivalent(r)]
+    d["equivalent_mutants"] = [dict(module=r["module"], line=r["line"], operator=r["operator"],
+                                    why=_why_equivalent(r), diff=r.get("diff"))
+                               for r in equivalent]
+    d["equivalent"] = len(equivalent)
+    scored = d["mutants"] - d["equivalent"]
+    d["score"] = d["killed"] / scored if scored else None
+    if d.get("sampled"):
+        d["score_95ci"] = _wilson(d["killed"], scored)
+    return d
+
+
 def report() -> dict:
     groups = {}
     for f in sorted(RESULTS.glob("mutation_*.json")):
-        d = json.loads(f.read_text())
+        d = _rescore(json.loads(f.read_text()))
+        f.write_text(json.dumps(d, indent=1) + "\n")
         groups[d["group"]] = {k: d.get(k) for k in (
             "population", "mutants", "killed", "survived", "equivalent", "score", "score_95ci",
             "wall_s", "s_per_mutant")}
