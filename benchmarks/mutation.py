@@ -68,7 +68,8 @@ GROUPS = {
                "-k 'not docstring_examples or params'", {}),
     "modal": (["rotor_rub_sim/core/modal.py"], f"{PYTEST} test/test_model.py", {}),
     "signals": (["rotor_rub_sim/signals"],
-                f"{PYTEST} test/test_spectrum.py test/test_poincare.py test/test_classify.py", {}),
+                f"{PYTEST} test/test_spectrum.py test/test_poincare.py test/test_classify.py "
+                "test/test_machinery.py", {}),
     "cdr": (["rotor_rub_sim/wire/cdr.py"],
             f"{PYTEST} test/test_cdr_layout.py test/test_messages.py", {}),
     "bag": (["rotor_rub_sim/bag/rosbag2.py"],
@@ -91,6 +92,8 @@ EXCLUDED = [r"core/ReplaceBinaryOperator_.*_(FloorDiv|Mod|LShift|RShift|BitOr|Bi
 _ANNOTATION = ("a local / attribute annotation inside a function is never evaluated "
                "(PEP 526): 'bytes | str' -> 'bytes + str' changes nothing")
 EQUIVALENT: dict[tuple[str, int, str], str] = {
+    ("rotor_rub_sim/core/fe.py", 98, "core/ReplaceBinaryOperator_Add_Sub"):
+        "base - X with X = 0 (the x DOF's offset in the node) is base + X",
     ("rotor_rub_sim/wire/cdr.py", 32, "core/ReplaceBinaryOperator_BitOr_*"): _ANNOTATION,
     **{("rotor_rub_sim/core/params.py", line, "core/ReplaceBinaryOperator_BitOr_*"):
        "an annotation under 'from __future__ import annotations' is a string, never "

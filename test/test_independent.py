@@ -185,6 +185,7 @@ def test_assembled_model_accessors(n):
     ys = [mine.disc_dofs(d)[1] for d in ("compressor", "turbine")]
     want = np.linalg.inv(mine.K)[np.ix_(ys, ys)]
     assert _rel(pkg.disc_y_compliance(), want) < 1e-9
+    assert np.array_equal(pkg.state_matrix(300.0), pkg.state_matrix(300.0, 0.0))
     for speed, accel in ((0.0, 0.0), (300.0, 0.0), (450.0, -800.0)):
         A = pkg.state_matrix(speed, accel)
         nd = mine.ndof
