@@ -50,7 +50,19 @@ def test_every_jitted_module_is_in_the_keyed_set():
     decorator = re.compile(r"^\s*@(numba\.)?(njit|jit|vectorize|guvectorize|cfunc)\b", re.M)
     jitted = {p.resolve() for p in PKG.rglob("*.py")
               if decorator.search(p.read_text(encoding="utf-8"))}
-    assert jitted and jitted <= set(jit_cache.jit_sources())
+    keyed = set(jit_cache.jit_sources())
+    assert jitted and jitted <= keyed
+    # what they import from the package is compiled in too (constants, callees)
+    for path in jitted:
+        for dots, name in re.findall(r"^from (\.+)([\w.]*) import", path.read_text(), re.M):
+            base = path.parent
+            for _ in range(len(dots) - 1):
+                base = base.parent
+            target = base.joinpath(*name.split(".")) if name else base
+            module = target.with_suffix(".py") if target.with_suffix(".py").exists() \
+                else target / "__init__.py"
+            if module.name != "jit_cache.py":    # the CACHE flag only, nothing compiled in
+                assert module.resolve() in keyed, f"{path.name} imports {module}"
     assert jit_cache.CACHE   # the keyed locator is installed on this numba
 
 

@@ -4,9 +4,10 @@ Why: numba stamps a cached function with its own source file only. ``run_segment
 (kernel.py) inlines the contact laws through ``contact/dispatch.py``; after an edit
 of a law the cached kernel kept the old law, bit-identical to before, while the
 Python reference used the new one. Here every jitted function of the package is
-stamped with one hash over the text of all the jitted modules (kernel.py and
-contact/*.py): any edit there recompiles them all once (~10 s), and unchanged
-sources load as before (the hash of seven small files costs well under 1 ms). The
+stamped with one hash over the text of all the jitted modules (kernel.py,
+contact/*.py) and of slots.py, whose constants they compile in: any edit there
+recompiles them all once (~10 s), and unchanged sources load as before (hashing
+these ten small files costs well under 1 ms). The
 stamp depends on the text only, so a touched file or a copied tree keeps its cache.
 
 The stamp is supplied by a cache locator put first in numba's list (numba's
@@ -26,9 +27,11 @@ _CORE = Path(__file__).resolve().parent
 
 
 def jit_sources(core_package: Path | None = None) -> tuple[Path, ...]:
-    """The jitted modules whose text keys the cache: kernel.py and contact/*.py."""
+    """The sources whose text keys the cache: the jitted modules (kernel.py,
+    contact/*.py) and what they take constants from at compile time (slots.py)."""
     core = _CORE if core_package is None else Path(core_package).resolve() / "core"
-    return tuple([core / "kernel.py"] + sorted((core / "contact").glob("*.py")))
+    return tuple([core / "kernel.py", core / "slots.py"]
+                 + sorted((core / "contact").glob("*.py")))
 
 
 def sources_stamp(files=None) -> str:
