@@ -98,10 +98,23 @@ EQUIVALENT: dict[tuple[str, int, str], str] = {
     **{("rotor_rub_sim/core/params.py", line, "core/ReplaceBinaryOperator_BitOr_*"):
        "an annotation under 'from __future__ import annotations' is a string, never "
        "evaluated" for line in (120, 207, 247)},
+    **{("rotor_rub_sim/bag/rosbag2.py", line, "core/ReplaceBinaryOperator_BitOr_*"):
+       "an annotation under 'from __future__ import annotations' is a string, never "
+       "evaluated" for line in (171, 342)},
+    **{("rotor_rub_sim/signals/classify.py", line, "core/ReplaceBinaryOperator_BitOr_*"):
+       "an annotation under 'from __future__ import annotations' is a string, never "
+       "evaluated" for line in (340, 384)},
     ("rotor_rub_sim/wire/cdr.py", 63, "core/ReplaceBinaryOperator_BitOr_*"): _ANNOTATION,
     ("rotor_rub_sim/core/contact/dispatch.py", 34, "core/ReplaceComparisonOperator_Eq_LtE"):
         "law_id <= first in the dispatch chain: the step of law k is reached only by ids "
         ">= k (the earlier steps returned), so <= is ==",
+    ("rotor_rub_sim/core/contact/dispatch.py", 25, "core/ReplaceComparisonOperator_Eq_GtE"):
+        "first >= last index: _chain recurses from 0 and stops at the last index, so "
+        "first never exceeds it",
+    ("rotor_rub_sim/core/contact/dispatch.py", 40, "core/NumberReplacer"):
+        "_chain(-1): a first step for id -1 (never passed) in front of the whole chain",
+    ("rotor_rub_sim/core/contact/registry.py", 21, "core/ReplaceTrueWithFalse"):
+        "Law(frozen=False): nothing assigns to a Law, so the records behave the same",
     # the dispatch before the registry (if/elif on 0..3), as the 'contact' run saw it
     ("rotor_rub_sim/core/contact/dispatch.py", 27, "core/ReplaceComparisonOperator_Eq_LtE"):
         "law_id <= 0: ids are LAW_IDS indices, never negative, so <= 0 is == 0",
@@ -279,6 +292,29 @@ def _rescore(d: dict) -> dict:
     return d
 
 
+def report_quiet() -> dict:
+    import contextlib
+    import io
+    with contextlib.redirect_stdout(io.StringIO()):
+        return report()
+
+
+def markdown_table(groups: dict) -> str:
+    lines = ["| group | modules | mutants run | killed | survived (equivalent) | score | time |",
+             "|---|---|---|---|---|---|---|"]
+    for g, d in groups.items():
+        mods = ", ".join(f"`{m.replace('rotor_rub_sim/', '')}`" for m in GROUPS[g][0])
+        run = f"{d['mutants']} of {d['population']} (random)" if d.get("score_95ci") \
+            else str(d["mutants"])
+        score = "n/a" if d["score"] is None else f"{100 * d['score']:.1f} %"
+        if d.get("score_95ci"):
+            lo, hi = d["score_95ci"]
+            score += f" ({100 * lo:.0f}–{100 * hi:.0f} %)"
+        lines.append(f"| {g} | {mods} | {run} | {d['killed']} | {d['survived']} "
+                     f"({d['equivalent']}) | {score} | {d['wall_s'] / 60:.1f} min |")
+    return "\n".join(lines)
+
+
 def report() -> dict:
     groups = {}
     for f in sorted(RESULTS.glob("mutation_*.json")):
@@ -305,6 +341,7 @@ def main(argv=None) -> int:
     ap.add_argument("groups", nargs="*", help=f"groups to run, of {', '.join(GROUPS)}")
     ap.add_argument("--list", action="store_true", help="print the groups and exit")
     ap.add_argument("--report", action="store_true", help="summarise stored results")
+    ap.add_argument("--markdown", action="store_true", help="with --report: a markdown table")
     ap.add_argument("--timeout", type=float, default=120.0, help="s per mutant (default 120)")
     ap.add_argument("--sample", type=int, default=None,
                     help="run a random sample of N mutants per group (fixed seed)")
@@ -320,6 +357,9 @@ def main(argv=None) -> int:
     if not a.groups and not a.report:
         ap.print_usage()
         return 2
+    if a.report and a.markdown:
+        print(markdown_table(report_quiet()))
+        return 0
     for g in a.groups:
         r = run_group(g, a.timeout, a.sample)
         print(f"{g}: {r['killed']}/{r['mutants']} killed, {r['survived']} survived, "
