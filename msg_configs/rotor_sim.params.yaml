@@ -69,3 +69,145 @@ rotor_sim:
       friction_regularisation: 1.0e-06  # m/s
       linear_stiffness: 2.0e+06  # N/m
     speed_range: [200.0, 800.0]  # rad/s
+    transducers:
+      scale_factor: 7870.0  # V/m
+      quantisation_step: 0.0  # V
+      seed: 0
+      stations:
+        compressor:
+          mounting_angles_deg: [0.0, 90.0]  # deg
+          runout:
+            mechanical: [0.0]  # m
+            electrical: [0.0]  # m
+            notch_depth: 0.0  # m
+            notch_width: 0.02  # rad
+            notch_angle: 0.0  # rad
+        support1:
+          mounting_angles_deg: [0.0, 90.0]  # deg
+          runout:
+            mechanical: [0.0]  # m
+            electrical: [0.0]  # m
+            notch_depth: 0.0  # m
+            notch_width: 0.02  # rad
+            notch_angle: 0.0  # rad
+        support2:
+          mounting_angles_deg: [0.0, 90.0]  # deg
+          runout:
+            mechanical: [0.0]  # m
+            electrical: [0.0]  # m
+            notch_depth: 0.0  # m
+            notch_width: 0.02  # rad
+            notch_angle: 0.0  # rad
+        turbine:
+          mounting_angles_deg: [0.0, 90.0]  # deg
+          runout:
+            mechanical: [0.0]  # m
+            electrical: [0.0]  # m
+            notch_depth: 0.0  # m
+            notch_width: 0.02  # rad
+            notch_angle: 0.0  # rad
+      probes:
+        x_compressor:
+          sensitivity_error: 0.0
+          gap_offset: 0.0  # m
+          drift: 0.0  # m
+          drift_time_constant: 600.0  # s
+          glitch_rate: 0.0  # 1/s
+          glitch_amplitude: 5.0e-05  # m
+          dropout_rate: 0.0  # 1/s
+          dropout_duration: 0.01  # s
+          dropout_mode: missing
+          failed: false
+          failure_time: 0.0  # s
+          failure_mode: missing
+        y_compressor:
+          sensitivity_error: 0.0
+          gap_offset: 0.0  # m
+          drift: 0.0  # m
+          drift_time_constant: 600.0  # s
+          glitch_rate: 0.0  # 1/s
+          glitch_amplitude: 5.0e-05  # m
+          dropout_rate: 0.0  # 1/s
+          dropout_duration: 0.01  # s
+          dropout_mode: missing
+          failed: false
+          failure_time: 0.0  # s
+          failure_mode: missing
+        x_support1:
+          sensitivity_error: 0.0
+          gap_offset: 0.0  # m
+          drift: 0.0  # m
+          drift_time_constant: 600.0  # s
+          glitch_rate: 0.0  # 1/s
+          glitch_amplitude: 5.0e-05  # m
+          dropout_rate: 0.0  # 1/s
+          dropout_duration: 0.01  # s
+          dropout_mode: missing
+          failed: false
+          failure_time: 0.0  # s
+          failure_mode: missing
+        y_support1:
+          sensitivity_error: 0.0
+          gap_offset: 0.0  # m
+          drift: 0.0  # m
+          drift_time_constant: 600.0  # s
+          glitch_rate: 0.0  # 1/s
+          glitch_amplitude: 5.0e-05  # m
+          dropout_rate: 0.0  # 1/s
+          dropout_duration: 0.01  # s
+          dropout_mode: missing
+          failed: false
+          failure_time: 0.0  # s
+          failure_mode: missing
+        x_support2:
+          sensitivity_error: 0.0
+          gap_offset: 0.0  # m
+          drift: 0.0  # m
+          drift_time_constant: 600.0  # s
+          glitch_rate: 0.0  # 1/s
+          glitch_amplitude: 5.0e-05  # m
+          dropout_rate: 0.0  # 1/s
+          dropout_duration: 0.01  # s
+          dropout_mode: missing
+          failed: false
+          failure_time: 0.0  # s
+          failure_mode: missing
+        y_support2:
+          sensitivity_error: 0.0
+          gap_offset: 0.0  # m
+          drift: 0.0  # m
+          drift_time_constant: 600.0  # s
+          glitch_rate: 0.0  # 1/s
+          glitch_amplitude: 5.0e-05  # m
+          dropout_rate: 0.0  # 1/s
+          dropout_duration: 0.01  # s
+          dropout_mode: missing
+          failed: false
+          failure_time: 0.0  # s
+          failure_mode: missing
+        x_turbine:
+          sensitivity_error: 0.0
+          gap_offset: 0.0  # m
+          drift: 0.0  # m
+          drift_time_constant: 600.0  # s
+          glitch_rate: 0.0  # 1/s
+          glitch_amplitude: 5.0e-05  # m
+          dropout_rate: 0.0  # 1/s
+          dropout_duration: 0.01  # s
+          dropout_mode: missing
+          failed: false
+          failure_time: 0.0  # s
+          failure_mode: missing
+        y_turbine:
+          sensitivity_error: 0.0
+          gap_offset: 0.0  # m
+          drift: 0.0  # m
+          drift_time_constant: 600.0  # s
+          glitch_rate: 0.0  # 1/s
+          glitch_amplitude: 5.0e-05  # m
+          dropout_rate: 0.0  # 1/s
+          dropout_duration: 0.01  # s
+          dropout_mode: missing
+          failed: false
+          failure_time: 0.0  # s
+          failure_mode: missing

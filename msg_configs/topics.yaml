@@ -10,7 +10,9 @@
 #
 # qos: reliability (reliable|best_effort), durability (volatile|transient_local),
 # depth (keep_last).
-version: 1
+# version 2: /rotor/probes is what the transducers read (transducer model), the true
+# displacements moved to /rotor/truth/probes, the active faults latched on /rotor/truth/faults.
+version: 2
 frame_id: rotor
 
 topics:
@@ -20,10 +22,18 @@ topics:
     rate: publish_rate          # one message per publish period
     qos: {reliability: reliable, durability: volatile, depth: 200}
     description: >
-      Proximity-probe displacements at full sample rate, one "point" per
-      sample (height 1, width = samples in the block). header.stamp is the
-      time of the first sample; field t carries each sample's time, so the
-      sample period is t[1]-t[0] (= 1/sample_rate).
+      What the proximity probes read, at full sample rate, one "point" per
+      sample (height 1, width = samples in the block): the transducer model
+      (core/transducers.py: mounting angles, sensitivity error, gap offset and
+      drift, runout locked to the shaft angle, noise, quantisation, glitches,
+      dropouts, a failed probe) applied to the true displacements, in m as a
+      monitoring system scales the probe voltage (over the nominal scale
+      factor). x_<station> / y_<station> are the station's X and Y probe, each
+      along its own mounting axis, positive towards the probe (defaults: along
+      +x and +y, and equal to /rotor/truth/probes). NaN where a probe gives no
+      reading (then is_dense is false). header.stamp is the time of the first
+      sample; field t carries each sample's time, so the sample period is
+      t[1]-t[0] (= 1/sample_rate).
     fields:                     # name: [datatype, unit]; all float64, packed in this order
       - [t, s]
       - [x_compressor, m]
@@ -34,6 +44,41 @@ topics:
       - [y_support2, m]
       - [x_turbine, m]
       - [y_turbine, m]
+  probes_true:
+    name: /rotor/truth/probes
+    type: sensor_msgs/msg/PointCloud2
+    rate: publish_rate
+    qos: {reliability: reliable, durability: volatile, depth: 200}
+    description: >
+      Ground truth at full sample rate: the true displacements of the shaft
+      centre at the four probe stations (both discs, both supports) along the
+      frame's x and y, whatever the probes read. Same layout and stamps as
+      /rotor/probes.
+    fields:
+      - [t, s]
+      - [x_compressor, m]
+      - [y_compressor, m]
+      - [x_support1, m]
+      - [y_support1, m]
+      - [x_support2, m]
+      - [y_support2, m]
+      - [x_turbine, m]
+      - [y_turbine, m]
+  faults:
+    name: /rotor/truth/faults
+    type: diagnostic_msgs/msg/DiagnosticArray
+    rate: at start and whenever the active faults change
+    qos: {reliability: reliable, durability: transient_local, depth: 1}
+    description: >
+      Ground truth, latched: the active faults, one DiagnosticStatus each
+      (name = kind, hardware_id = location, level OK; values: kind, location,
+      onset_time [s] and the fault's parameters, numbers and lists as JSON
+      text). Kinds: the rotor faults (unbalance per disc, rub per convex point
+      present, and those of core/faults) and the transducer effects
+      (probe_runout, probe_sensitivity_error, probe_gap_offset, probe_glitches,
+      probe_dropouts, probe_failure). Republished on every change, stamped at
+      the last sample of the block it changed in; a late subscriber gets the
+      current list.
   contact_forces:
     name: /rotor/contact/forces
     type: sensor_msgs/msg/PointCloud2
@@ -74,7 +119,7 @@ topics:
     type: geometry_msgs/msg/PointStamped
     rate: publish_rate
     qos: {reliability: best_effort, durability: volatile, depth: 10}
-    description: Compressor disc centre (x, y in m; z its axial position) at the block's last sample.
+    description: True compressor disc centre (x, y in m; z its axial position) at the block's last sample.
   orbit_turbine:
     name: /rotor/orbit/turbine
     type: geometry_msgs/msg/PointStamped
@@ -159,5 +204,5 @@ topics:
 
 # What the recorder takes by default (the simulator's output; the diagnosis
 # topics are added with --all).
-record_default: [probes, contact_forces, keyphasor, speed, orbit_compressor,
-                 orbit_turbine, wrench_1, wrench_2, clock, diagnostics]
+record_default: [probes, probes_true, faults, contact_forces, keyphasor, speed,
+                 orbit_compressor, orbit_turbine, wrench_1, wrench_2, clock, diagnostics]

@@ -567,7 +567,8 @@ def test_every_model_parameter_is_declared_with_a_descriptor(context):
             d = node.describe_parameter(spec.name)
             assert d.description and spec.unit in d.description
             assert bool(d.floating_point_range) == (spec.range is not None), spec.name
-            assert not d.read_only
+            # the runout profiles' seed is the shaft's own: fixed for a run
+            assert d.read_only == (spec.name == "transducers.seed"), spec.name
         assert node.describe_parameter("sample_rate").read_only
     finally:
         node.destroy_node()

@@ -19,6 +19,10 @@ Two entry points:
   node, at constant speed or along a speed ramp (``rotor-rub-sim record-run``),
   streaming to disk (memory stays bounded for long run-ups).
 
+With the run's parameters the bag also holds the ground truth: ``/rotor/truth/probes``
+(true displacements; ``/rotor/probes`` is what the transducers read) and the latched
+``/rotor/truth/faults`` labels (first block and every change).
+
 Not written here: ``/diagnostics`` (the node's wall-clock status; the topic is
 registered with zero messages, like a recording where it was silent).
 """
@@ -34,6 +38,7 @@ from typing import Iterable, Iterator
 import numpy as np
 
 from rotor_rub_sim.wire.contract import load_contract
+from rotor_rub_sim.core.params import validate
 from rotor_rub_sim.core.simulator import SampleBlock, SimulationResult, Simulator
 from rotor_rub_sim.bag.rosbag2 import DEFAULT_CHUNK_SIZE, BagWriter
 from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise
@@ -132,7 +137,11 @@ class DirectRecorder:
         sample_rate: Hz of the blocks.
         disc_z: disc axial positions (m), see :func:`disc_positions`.
         publish_rate: Hz, sets the block length (``sample_rate / publish_rate``).
-        noise_std, seed: probe noise (m) as the node's ``probe_noise_std`` / ``seed``.
+        noise_std, seed: probe noise (m) as the node's ``probe_noise_std`` / ``seed``
+            (the seed also draws the glitches and dropouts).
+        params: the validated model parameters: what the probes read (their
+            ``transducers`` section) and the ground-truth labels (``faults``). Without
+            them: ideal probes and no labels.
         topics, compression, chunk_size, split_size, split_duration, custom_data:
             as :class:`rotor_rub_sim.bag.rosbag2.BagWriter`.
     """
@@ -141,10 +150,12 @@ class DirectRecorder:
                  publish_rate: float = DEFAULT_PUBLISH_RATE, noise_std: float = 0.0,
                  seed: int | None = None, topics=None, compression: str = "zstd",
                  chunk_size: int = DEFAULT_CHUNK_SIZE, split_size: int | None = None,
-                 split_duration: float | None = None, custom_data: dict | None = None):
+                 split_duration: float | None = None, custom_data: dict | None = None,
+                 params: dict | None = None):
         self.sample_rate = float(sample_rate)
         self.samples_per_block = block_samples(self.sample_rate, publish_rate)
-        self.frames = FrameBuilder(self.sample_rate, disc_z, ProbeNoise(noise_std, seed))
+        self.frames = FrameBuilder(self.sample_rate, disc_z, ProbeNoise(noise_std, seed),
+                                   params=params)
         meta = {"rotor_rub_sim.source": "direct", "rotor_rub_sim.stamps": "header",
                 "rotor_rub_sim.sample_rate": repr(self.sample_rate),
                 "rotor_rub_sim.publish_rate": repr(float(publish_rate)),
@@ -225,7 +236,7 @@ def write_run_bag(result_or_blocks, bag_dir, *, sample_rate: float | None = None
     custom.update(_params_json(params))
     with DirectRecorder(bag_dir, sample_rate, disc_z, publish_rate=publish_rate,
                         noise_std=noise_std, seed=seed, custom_data=custom,
-                        **bag_options) as rec:
+                        params=validate(params) if params else None, **bag_options) as rec:
         for block in blocks:
             rec.add_block(block)
     return rec.stats
@@ -313,7 +324,7 @@ def record_run(params: dict, bag_dir, profile: SpeedProfile, *,
     custom.update(_params_json(params))
     with DirectRecorder(bag_dir, sample_rate, disc_positions(sim.model),
                         publish_rate=publish_rate, noise_std=noise_std, seed=seed,
-                        custom_data=custom, **bag_options) as rec:
+                        custom_data=custom, params=sim.params, **bag_options) as rec:
         for j in range(n_blocks):
             rec.add_block(sim.advance(B))
             if progress is not None:

@@ -221,6 +221,8 @@ def validate(params: Mapping) -> dict:
     rng = _check_list("speed_range", _get(p, "speed_range"), 2)
     for i, v in enumerate(rng):
         _check_entry(f"speed_range.{i}", v, _NUMBER, _non_negative, _MISSING, rng, i)
+    from .transducers import validate_transducers   # the probes' own table (no cycle)
+    p["transducers"] = validate_transducers(p.get("transducers"))
     return p
 
 

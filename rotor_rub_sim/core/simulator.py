@@ -244,6 +244,9 @@ class Simulator:
     def update_params(self, overrides: dict) -> None:
         """Apply dotted-path overrides atomically (ParamError leaves everything unchanged)."""
         new = apply_overrides(self.params, overrides)
+        if all(str(k).startswith("transducers.") for k in overrides):
+            self.params = new   # what the probes read, not the rotor: nothing to rebuild
+            return
         self._configure(new)
         for j in range(len(self.points)):
             if not self.pt_int[j, 0]:

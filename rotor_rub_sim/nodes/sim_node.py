@@ -49,6 +49,7 @@ from rotor_rub_sim.wire.contract import load_contract, qos_profile
 from ..core.params import CONTACT_LAWS, DISC_NAMES, ParamError, apply_overrides, \
     default_params, flatten
 from ..core.simulator import Simulator, concat_blocks
+from ..core import transducers as transducer_rows
 from rotor_rub_sim.wire import messages as msgs
 from rotor_rub_sim.bag.direct import disc_positions
 from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise, sample_stamp_ns
@@ -58,8 +59,9 @@ from .executors import spin_node
 NODE_NAME = "rotor_sim"
 HARDWARE_ID = "rotor_sim"
 #: contract keys this node publishes (the FrameBuilder's keys plus its own status)
-SIM_TOPICS = ("probes", "contact_forces", "keyphasor", "speed", "orbit_compressor",
-              "orbit_turbine", "wrench_1", "wrench_2", "clock", "diagnostics")
+SIM_TOPICS = ("probes", "probes_true", "faults", "contact_forces", "keyphasor", "speed",
+              "orbit_compressor", "orbit_turbine", "wrench_1", "wrench_2", "clock",
+              "diagnostics")
 LAG_LIMIT_S = 0.25          # wall seconds behind schedule before simulated time is slowed
 BUDGET_FRACTION = 0.8       # share of a publish period a paced tick may spend simulating
 DIAGNOSTICS_PERIOD_S = 1.0
@@ -146,7 +148,8 @@ NODE_PARAMETERS = (
     Spec("rate_factor", 1.0, "1", "simulated seconds per wall second (0: as fast as it can)",
          NON_NEGATIVE),
     Spec("probe_noise_std", 0.0, "m", "white Gaussian probe noise (0: off)", NON_NEGATIVE),
-    Spec("seed", 0, "", "probe-noise seed (-1: from OS entropy)", read_only=True,
+    Spec("seed", 0, "", "seed of the probe noise, glitches and dropouts (-1: from OS "
+         "entropy)", read_only=True,
          int_range=(-1, 2**31 - 1)),
     Spec("elements_per_segment", 1, "", "shaft elements per segment (mesh refinement)",
          read_only=True, int_range=(1, 64)),
@@ -196,6 +199,19 @@ _MODEL_DOCS = {
 }
 
 
+def _row_range(row) -> Range | None:
+    if row.kind != "float" or (row.low is None and row.high is None):
+        return None
+    return Range(-math.inf if row.low is None else row.low,
+                 math.inf if row.high is None else row.high, row.low_open, row.high_open)
+
+
+# the transducers' rows (core/transducers.py: one table with units, ranges and docs)
+_MODEL_DOCS.update({row.path: (row.unit, row.doc + (f", one of {', '.join(row.choices)}"
+                                                    if row.choices else ""), _row_range(row))
+                    for row in transducer_rows.ROWS})
+
+
 def model_specs(params: dict) -> list[Spec]:
     """A Spec for every model parameter leaf of ``params`` (defaults from ``params``)."""
     specs = []
@@ -206,7 +222,10 @@ def model_specs(params: dict) -> list[Spec]:
         unit, description, rng = rows[0]
         if isinstance(value, list):
             value = [float(v) for v in value]
-        specs.append(Spec(ros_name(path), value, unit, description, rng))
+        row = transducer_rows.row_for(path)
+        int_range = (int(row.low), int(row.high)) if row and row.kind == "int" else None
+        specs.append(Spec(ros_name(path), value, unit, description, rng,
+                          read_only=bool(row and not row.runtime), int_range=int_range))
     return specs
 
 
@@ -299,7 +318,8 @@ class SimNode(Node):
         seed = int(values["seed"])
         self._frames = FrameBuilder(self._sample_rate, disc_positions(self._sim.model),
                                     ProbeNoise(float(values["probe_noise_std"]),
-                                               None if seed < 0 else seed))
+                                               None if seed < 0 else seed),
+                                    params=self._sim.params)
         contract = load_contract()
         self._pubs = {key: self.create_publisher(message_class(contract[key].type),
                                                  contract[key].name,
@@ -345,7 +365,8 @@ class SimNode(Node):
         """Load the numba kernel and the message typestore before the first tick
         (~0.3 s from a warm cache) on a throw-away simulator."""
         sim = Simulator(params, self._sim.speed, self._sample_rate, elements_per_segment)
-        FrameBuilder(self._sample_rate, self._frames.disc_z).messages(sim.advance(2))
+        FrameBuilder(self._sample_rate, self._frames.disc_z,
+                     params=params).messages(sim.advance(2))
 
     # ---- parameters ------------------------------------------------------------------
     def _validate_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
@@ -396,6 +417,7 @@ class SimNode(Node):
         if overrides:
             self._sim.update_params(overrides)
             self._frames.disc_z = disc_positions(self._sim.model)
+            self._frames.set_params(self._sim.params)
         values = {p.name: p.value for p in parameters}
         if "speed_ramp_rate" in values:
             self._ramp_rate = float(values["speed_ramp_rate"])

@@ -24,6 +24,7 @@ in a bag (:func:`message_definition`) and its RIHS01 hash (:func:`type_hash`).
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import re
@@ -163,6 +164,7 @@ def encode_block(
     stamp_ns: int,
     columns,
     frame_id: str | None = None,
+    dense: bool = True,
 ) -> bytes:
     """PointCloud2 CDR bytes of one sample block of a contract block topic.
 
@@ -172,6 +174,7 @@ def encode_block(
         columns: mapping field -> 1-D array (units per contract), or an
             (n, nfields) array in contract field order.
         frame_id: header frame; default the contract's ``frame_id``.
+        dense: ``is_dense``; False when a sample may be NaN (a probe dropout).
     """
     topic = _block_topic(topic_key)
     names = topic.field_names
@@ -179,7 +182,8 @@ def encode_block(
     n, step = packed.shape[0], 8 * len(names)
     sec, nanosec = _sec_nanosec(stamp_ns)
     head = _block_template(_frame(frame_id), names)
-    return b"".join((head(sec, nanosec, n, step * n, step * n), packed.tobytes(), b"\x01"))
+    return b"".join((head(sec, nanosec, n, step * n, step * n), packed.tobytes(),
+                     b"\x01" if dense else b"\x00"))
 
 
 @lru_cache(maxsize=64)
@@ -368,6 +372,53 @@ def encode_diagnostics(stamp_ns: int, statuses: Iterable[Mapping],
     return serialize(msg, DIAGNOSTIC_ARRAY)
 
 
+# Ground truth (/rotor/truth/faults): one DiagnosticStatus per active fault, name = kind,
+# hardware_id = location, values = kind, location, onset_time and the parameters (JSON
+# text; strings as they are). DiagnosticArray rather than std_msgs/String + JSON: it
+# carries a header (the stamp every bag's log time comes from, wire.recording) and
+# Foxglove, rqt and ros2 topic echo show its key values without a decoder.
+FAULTS_HARDWARE_PREFIX = "truth"
+
+
+def _label_text(value) -> str:
+    return value if isinstance(value, str) else json.dumps(value)
+
+
+def encode_faults(stamp_ns: int, labels: Iterable[Mapping], frame_id: str | None = None) -> bytes:
+    """DiagnosticArray of ground-truth labels ``{kind, location, parameters, onset_time}``."""
+    statuses = []
+    for f in labels:
+        params = dict(f.get("parameters", {}))
+        values = {"kind": f["kind"], "location": f["location"],
+                  "onset_time": repr(float(f["onset_time"]))}
+        values.update({k: _label_text(v) for k, v in params.items()})
+        summary = ", ".join(f"{k} {_label_text(v)}" for k, v in params.items())
+        statuses.append({"name": f["kind"], "hardware_id": f["location"], "level": 0,
+                         "message": f"{f['kind']} at {f['location']} since "
+                                    f"{float(f['onset_time']):.4f} s: {summary}",
+                         "values": values})
+    return encode_diagnostics(stamp_ns, statuses, frame_id)
+
+
+def decode_faults(data: bytes | memoryview) -> tuple[int, list[dict]]:
+    """(stamp_ns, labels) from a /rotor/truth/faults message (inverse of encode_faults)."""
+    msg = deserialize(data, DIAGNOSTIC_ARRAY)
+    labels = []
+    for st in msg.status:
+        values = {kv.key: kv.value for kv in st.values}
+        kind, location = values.pop("kind"), values.pop("location")
+        onset = float(values.pop("onset_time"))
+        params = {}
+        for k, v in values.items():
+            try:
+                params[k] = json.loads(v)
+            except ValueError:
+                params[k] = v
+        labels.append({"kind": kind, "location": location, "parameters": params,
+                       "onset_time": onset})
+    return time_to_ns(msg.header.stamp), labels
+
+
 # --------------------------------------------------------------------------- definitions
 
 # rosbag2 (LocalMessageDefinitionSource) finds dependencies with this regex on
@@ -467,10 +518,12 @@ __all__ = [
     "POINTCLOUD2",
     "decode",
     "decode_block",
+    "decode_faults",
     "deserialize",
     "encode_block",
     "encode_clock",
     "encode_diagnostics",
+    "encode_faults",
     "encode_keyphasor",
     "encode_orbit",
     "encode_speed",

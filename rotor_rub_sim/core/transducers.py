@@ -1,0 +1,514 @@
+"""What the proximity probes read: a transducer model applied to the true displacements.
+
+Pure numpy, no ROS. The simulator gives the true displacement (x, y) of the shaft at
+four probe stations (both discs, both supports); :class:`Transducers` turns it into
+what an eddy-current probe chain reports, probe by probe (eight probes, the
+``PROBE_CHANNELS`` of :mod:`rotor_rub_sim.core.simulator`: an "X" and a "Y" probe per
+station). All effects are off by default except the white noise that existed before
+(``probe_noise_std``), and with everything off the reading is the true displacement
+bit for bit.
+
+The reading of probe i at station s, mounted at angle a_i (from +x towards +y, the
+direction of rotation; positive when the shaft moves towards the probe):
+
+    d_i(t)    = cos(a_i) x_s(t) + sin(a_i) y_s(t)                     (mounting)
+    r_i(t)    = R_s(a_i - theta(t))                                   (runout)
+    R_s(psi)  = sum_k M_k cos(k psi + phi_k) + sum_k E_k cos(k psi + chi_k)
+                - D exp(-(wrap(psi - psi_n) / w)^2 / 2)               (slow-roll profile)
+    g_i(t)    = gap_offset_i + drift_i (1 - exp(-t / tau_i))          (gap, thermal drift)
+    m_i(t)    = (1 + eps_i) (d_i + r_i + g_i) + n_i(t)                (sensitivity, noise)
+
+then quantised to ``quantisation_step / scale_factor`` (an ADC step in volts over the
+nominal scale factor), with glitches (single-sample spikes of +-A at Poisson times),
+dropouts (missing = NaN, stuck at the last value, or 0, for a given time at Poisson
+times) and a failed probe (missing, stuck or 0 from ``failure_time`` on). The reading stays in metres: the
+probe voltage divided by the nominal scale factor, as a monitoring system displays it,
+so eps_i is the sensitivity error of the real probe against its nominal 7.87 V/mm.
+
+The runout profile is a property of the shaft surface: both probes of a station look
+at the same track, 90 degrees apart (so runout looks like a 1X/2X orbit), locked to the
+shaft angle theta; mechanical (M_k: out-of-roundness, bow of the track) and electrical
+(E_k: conductivity / permeability variations) harmonics have phases drawn from
+``transducers.seed`` (fixed for a given shaft), the notch (scratch) of depth D and
+width w sits at shaft angle psi_n. Glitches and dropouts are drawn per sample from
+the run's seed (``seed``, as the noise), so the result does not depend on how a run is
+cut into blocks.
+
+Parameters: the ``transducers`` section of the model parameters (:data:`ROWS`, one
+row per parameter with unit, range and doc; validated by :func:`validate_transducers`,
+called from :func:`rotor_rub_sim.core.params.validate`).
+"""
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+STATIONS = ("compressor", "support1", "support2", "turbine")
+PROBES = tuple(f"{axis}_{s}" for s in STATIONS for axis in ("x", "y"))   # PROBE_CHANNELS
+MODES = ("missing", "stuck", "zero")   # missing: NaN (a word, so YAML and rcl read a string)
+MAX_HARMONICS = 8
+NOMINAL_SCALE_FACTOR = 7870.0     # V/m = 7.87 V/mm = 200 mV/mil (API 670)
+
+
+@dataclass(frozen=True)
+class Row:
+    """One parameter of the ``transducers`` section (dotted path with ``*`` for a
+    station or probe name); the fields of the project's parameter schema."""
+
+    path: str
+    kind: str              # float, int, bool, str, floats
+    default: Any
+    unit: str
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+    choices: tuple = ()
+    doc: str = ""
+    runtime: bool = True
+
+    def range_text(self) -> str:
+        if self.low is None and self.high is None:
+            return ""
+        lo = "-inf" if self.low is None else f"{self.low:g}"
+        hi = "inf" if self.high is None else f"{self.high:g}"
+        left = "(" if self.low_open or self.low is None else "["
+        right = ")" if self.high_open or self.high is None else "]"
+        return f"{left}{lo}, {hi}{right}"
+
+
+_S = "transducers.stations.*."
+_P = "transducers.probes.*."
+ROWS = (
+    Row("transducers.scale_factor", "float", NOMINAL_SCALE_FACTOR, "V/m", 0.0, None, True,
+        doc="nominal probe scale factor (7870 V/m = 7.87 V/mm); the reading is the voltage "
+            "over this"),
+    Row("transducers.quantisation_step", "float", 0.0, "V", 0.0, 1.0,
+        doc="ADC step of the probe voltage (0: off); a step in m is this over scale_factor"),
+    Row("transducers.seed", "int", 0, "", 0, 2**31 - 1,
+        doc="seed of the runout profiles' harmonic phases (the shaft's own, fixed)",
+        runtime=False),
+    Row(_S + "mounting_angles_deg", "floats", [0.0, 90.0], "deg", -360.0, 360.0,
+        doc="angles of the X and Y probe from +x towards +y (API 670: [45, 135], 45 deg "
+            "either side of vertical); each reads along its own axis"),
+    Row(_S + "runout.mechanical", "floats", [0.0], "m", 0.0, 1e-3,
+        doc="mechanical runout: amplitudes of harmonics 1, 2, ... (up to 8) of the "
+            "slow-roll profile"),
+    Row(_S + "runout.electrical", "floats", [0.0], "m", 0.0, 1e-3,
+        doc="electrical runout: amplitudes of harmonics 1, 2, ... (up to 8)"),
+    Row(_S + "runout.notch_depth", "float", 0.0, "m", 0.0, 1e-3,
+        doc="depth of a narrow notch / scratch in the probe track (0: none)"),
+    Row(_S + "runout.notch_width", "float", 0.02, "rad", 0.0, math.pi, True,
+        doc="width (standard deviation) of the notch"),
+    Row(_S + "runout.notch_angle", "float", 0.0, "rad", -2 * math.pi, 2 * math.pi,
+        doc="shaft angle of the notch (0: the keyphasor mark)"),
+    Row(_P + "sensitivity_error", "float", 0.0, "1", -0.5, 0.5,
+        doc="relative error of the probe's sensitivity against the nominal scale factor"),
+    Row(_P + "gap_offset", "float", 0.0, "m", -2e-3, 2e-3,
+        doc="static gap offset added to the reading (DC)"),
+    Row(_P + "drift", "float", 0.0, "m", -2e-3, 2e-3,
+        doc="thermal drift: final value of drift (1 - exp(-t / drift_time_constant))"),
+    Row(_P + "drift_time_constant", "float", 600.0, "s", 0.0, None, True,
+        doc="time constant of the thermal drift"),
+    Row(_P + "glitch_rate", "float", 0.0, "1/s", 0.0, 1000.0,
+        doc="mean rate of single-sample spikes (Poisson; 0: off)"),
+    Row(_P + "glitch_amplitude", "float", 5e-5, "m", 0.0, 1e-2,
+        doc="height of a spike (random sign)"),
+    Row(_P + "dropout_rate", "float", 0.0, "1/s", 0.0, 1000.0,
+        doc="mean rate of dropouts (Poisson; 0: off)"),
+    Row(_P + "dropout_duration", "float", 0.01, "s", 0.0, 10.0, True,
+        doc="length of a dropout (at least one sample)"),
+    Row(_P + "dropout_mode", "str", "missing", "", choices=MODES,
+        doc="reading during a dropout: missing (NaN), stuck (the last value) or zero"),
+    Row(_P + "failed", "bool", False, "",
+        doc="the probe fails at failure_time (fault injection)"),
+    Row(_P + "failure_time", "float", 0.0, "s", 0.0, None,
+        doc="simulated time of the failure (a failure set later starts when it is set)"),
+    Row(_P + "failure_mode", "str", "missing", "", choices=MODES,
+        doc="reading of a failed probe: missing (NaN), stuck (the last value) or zero"),
+)
+
+
+def _param_error():
+    from .params import ParamError   # params imports this module lazily: no cycle
+    return ParamError
+
+
+def _check(row: Row, key: str, value: Any):
+    """The validated value of one parameter (ParamError naming ``key`` otherwise)."""
+    err = _param_error()
+    if row.kind == "bool":
+        if not isinstance(value, bool):
+            raise err(key, value, "must be a boolean")
+        return value
+    if row.kind == "str":
+        if value not in row.choices:
+            raise err(key, value, f"must be one of {row.choices}")
+        return value
+    if row.kind == "int":
+        if isinstance(value, bool) or not (isinstance(value, int)
+                                           or (isinstance(value, float) and value.is_integer())):
+            raise err(key, value, "must be an integer")
+        value = int(value)
+        if not row.low <= value <= row.high:
+            raise err(key, value, f"must be in [{row.low}, {row.high}]")
+        return value
+    if row.kind == "floats":
+        if not isinstance(value, (list, tuple)) or not value:
+            raise err(key, value, "must be a non-empty list of numbers")
+        n = 2 if "mounting" in row.path else None
+        if n and len(value) != n:
+            raise err(key, value, "must be a list of 2 angles (X probe, Y probe)")
+        if len(value) > MAX_HARMONICS:
+            raise err(key, value, f"must have at most {MAX_HARMONICS} entries")
+        return [_number(row, f"{key}.{i}", v) for i, v in enumerate(value)]
+    return _number(row, key, value)
+
+
+def _number(row: Row, key: str, value: Any) -> float:
+    err = _param_error()
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise err(key, value, "must be a number")
+    value = float(value)
+    if not math.isfinite(value):
+        raise err(key, value, "must be finite")
+    lo, hi = row.low, row.high
+    bad = ((lo is not None and (value <= lo if row.low_open else value < lo))
+           or (hi is not None and (value >= hi if row.high_open else value > hi)))
+    if bad:
+        raise err(key, value, f"must be in {row.range_text()}"
+                  + (f" {row.unit}" if row.unit not in ("", "1") else ""))
+    return value
+
+
+def default_transducers() -> dict:
+    """The ``transducers`` section with every default (all effects off)."""
+    return validate_transducers(None)
+
+
+def validate_transducers(section: Any) -> dict:
+    """Validated copy of the ``transducers`` section, defaults filled in.
+
+    Unknown keys are refused (a typo would otherwise silently do nothing).
+    """
+    err = _param_error()
+    raw = {} if section is None else section
+    if not isinstance(raw, Mapping):
+        raise err("transducers", raw, "must be a mapping")
+    raw = copy.deepcopy(dict(raw))
+    out: dict = {}
+    groups = {"stations": STATIONS, "probes": PROBES}
+    for key in raw:
+        if key not in ("scale_factor", "quantisation_step", "seed") + tuple(groups):
+            raise err(f"transducers.{key}", raw[key], "unknown parameter (allowed: scale_factor, "
+                      "quantisation_step, seed, stations, probes)")
+    for row in ROWS:
+        parts = row.path.split(".")
+        if parts[1] not in groups:
+            name = parts[1]
+            out[name] = _check(row, row.path, raw.get(name, row.default))
+    for group, names in groups.items():
+        given = raw.get(group) or {}
+        if not isinstance(given, Mapping):
+            raise err(f"transducers.{group}", given, "must be a mapping")
+        for name in given:
+            if name not in names:
+                raise err(f"transducers.{group}.{name}", given[name], f"must be one of {names}")
+        out[group] = {}
+        rows = [r for r in ROWS if r.path.split(".")[1] == group]
+        allowed = {".".join(r.path.split(".")[3:]) for r in rows}
+        for name in names:
+            item = given.get(name) or {}
+            if not isinstance(item, Mapping):
+                raise err(f"transducers.{group}.{name}", item, "must be a mapping")
+            flat = _flat(item)
+            for sub in flat:
+                if sub not in allowed:
+                    raise err(f"transducers.{group}.{name}.{sub}", flat[sub],
+                              f"unknown parameter (allowed: {', '.join(sorted(allowed))})")
+            node: dict = {}
+            for r in rows:
+                sub = ".".join(r.path.split(".")[3:])
+                value = _check(r, f"transducers.{group}.{name}.{sub}",
+                               flat.get(sub, copy.deepcopy(r.default)))
+                cur = node
+                *head, last = sub.split(".")
+                for h in head:
+                    cur = cur.setdefault(h, {})
+                cur[last] = value
+            out[group][name] = node
+    return out
+
+
+def _flat(d: Mapping, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, Mapping):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def row_for(path: str) -> Row | None:
+    """The row of a dotted path (``transducers.probes.y_turbine.failed``), or None."""
+    import fnmatch
+    for row in ROWS:
+        if fnmatch.fnmatchcase(path, row.path):
+            return row
+    return None
+
+
+# ------------------------------------------------------------------------------- noise
+
+
+@dataclass
+class ProbeNoise:
+    """White Gaussian probe noise of ``std`` metres, reproducible from ``seed``."""
+
+    std: float = 0.0
+    seed: int | None = None
+
+    def __post_init__(self):
+        if not (self.std >= 0 and np.isfinite(self.std)):
+            raise ValueError(f"probe_noise_std = {self.std!r}: must be >= 0 (m)")
+        self._rng = np.random.default_rng(self.seed)
+
+    def apply(self, probes: np.ndarray) -> np.ndarray:
+        if self.std == 0.0 or len(probes) == 0:
+            return probes
+        return probes + self._rng.normal(0.0, self.std, probes.shape)
+
+
+# ------------------------------------------------------------------------------- model
+
+
+def _exact_cos_sin(deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """cos, sin of angles in degrees, exact (0, +-1) at multiples of 90 degrees."""
+    rad = np.radians(deg)
+    c, s = np.cos(rad), np.sin(rad)
+    quarter = np.isclose(np.mod(deg, 90.0), 0.0) | np.isclose(np.mod(deg, 90.0), 90.0)
+    c = np.where(quarter, np.rint(c), c)
+    s = np.where(quarter, np.rint(s), s)
+    return c, s
+
+
+def runout_phases(seed: int) -> np.ndarray:
+    """(stations, 2, MAX_HARMONICS) phases of the mechanical [0] and electrical [1]
+    harmonics: a fixed draw per station, so adding a harmonic keeps the others."""
+    return np.stack([np.random.default_rng([int(seed), i]).uniform(0.0, 2 * np.pi,
+                                                                   (2, MAX_HARMONICS))
+                     for i in range(len(STATIONS))])
+
+
+def runout_profile(station_cfg: Mapping, phases: np.ndarray, psi: np.ndarray) -> np.ndarray:
+    """R_s(psi) in m of one station (``phases``: its (2, MAX_HARMONICS) slice)."""
+    ro = station_cfg["runout"]
+    out = np.zeros_like(psi, dtype=float)
+    for j, amps in enumerate((ro["mechanical"], ro["electrical"])):
+        for k, a in enumerate(amps, start=1):
+            if a:
+                out += a * np.cos(k * psi + phases[j, k - 1])
+    if ro["notch_depth"]:
+        d = np.mod(psi - ro["notch_angle"] + np.pi, 2 * np.pi) - np.pi
+        out -= ro["notch_depth"] * np.exp(-0.5 * (d / ro["notch_width"]) ** 2)
+    return out
+
+
+_MODE_ID = {m: i for i, m in enumerate(MODES)}
+
+
+class Transducers:
+    """The eight probes of the rig (see the module docstring for the model).
+
+    Args:
+        config: a validated ``transducers`` section (``params["transducers"]``).
+        sample_rate: Hz of the sample blocks (times are ``k / sample_rate``).
+        noise: the white noise, as before (``probe_noise_std``, run ``seed``); its seed
+            also seeds the glitch and dropout draws.
+    """
+
+    def __init__(self, config: Mapping | None, sample_rate: float,
+                 noise: ProbeNoise | None = None):
+        self.sample_rate = float(sample_rate)
+        self.noise = noise or ProbeNoise()
+        seed = self.noise.seed
+        self._events_rng = np.random.default_rng(None if seed is None else [int(seed), 1])
+        n = len(PROBES)
+        self._drop_end = np.zeros(n, np.int64)      # sample index a running dropout ends at
+        self._drop_hold = np.full(n, np.nan)        # its stuck value
+        self._fail_hold = np.full(n, np.nan)        # the stuck value of a failed probe
+        self._failing = np.zeros(n, bool)
+        self._prev_raw = np.full(n, np.nan)         # last pre-dropout reading of the last block
+        self.configure(config if config is not None else default_transducers())
+
+    def configure(self, config: Mapping) -> None:
+        """Take a new (validated) configuration; running dropouts and failures go on
+        while still configured."""
+        self.config = config
+        st, pr = config["stations"], config["probes"]
+        deg = np.array([st[s]["mounting_angles_deg"] for s in STATIONS], float).reshape(-1)
+        self._project = not np.array_equal(deg, np.tile([0.0, 90.0], len(STATIONS)))
+        self._cos, self._sin = _exact_cos_sin(deg)
+        self._angle = np.radians(deg)
+        self._phases = runout_phases(config["seed"])
+        self._runout = [i for i, s in enumerate(STATIONS)
+                        if any(st[s]["runout"]["mechanical"]) or any(st[s]["runout"]["electrical"])
+                        or st[s]["runout"]["notch_depth"]]
+        col = lambda key: np.array([pr[p][key] for p in PROBES], float)   # noqa: E731
+        self._gain = 1.0 + col("sensitivity_error")
+        self._offset, self._drift, self._tau = col("gap_offset"), col("drift"), \
+            col("drift_time_constant")
+        self._p_glitch = np.minimum(col("glitch_rate") / self.sample_rate, 1.0)
+        self._glitch_amp = col("glitch_amplitude")
+        self._p_drop = np.minimum(col("dropout_rate") / self.sample_rate, 1.0)
+        self._drop_len = np.maximum(1, np.rint(col("dropout_duration")
+                                               * self.sample_rate)).astype(np.int64)
+        self._drop_mode = np.array([_MODE_ID[pr[p]["dropout_mode"]] for p in PROBES])
+        failed = np.array([pr[p]["failed"] for p in PROBES], bool)
+        self._fail_time = np.where(failed, col("failure_time"), np.inf)
+        self._fail_mode = np.array([_MODE_ID[pr[p]["failure_mode"]] for p in PROBES])
+        self._failing &= failed                 # a repaired probe reads again
+        self._drop_end[self._p_drop == 0] = 0   # dropouts switched off end now
+        step = config["quantisation_step"]
+        self._quantum = step / config["scale_factor"] if step else 0.0
+        self._linear = bool(self._project or self._runout or np.any(self._gain != 1.0)
+                            or np.any(self._offset) or np.any(self._drift))
+        self._events = bool(np.any(self._p_glitch) or np.any(self._p_drop))
+        self.active = bool(self._linear or self._quantum or self._events
+                           or np.isfinite(self._fail_time).any() or self._failing.any())
+
+    # ---- the model -------------------------------------------------------------------
+    def apply(self, t: np.ndarray, theta: np.ndarray, true: np.ndarray) -> np.ndarray:
+        """Readings (n, 8) in m of the true station displacements ``true`` (n, 8; x, y per
+        station in PROBE_CHANNELS order) at times ``t`` (s) and shaft angles ``theta``."""
+        if not self.active:
+            return self.noise.apply(true)
+        out = self._linear_part(t, theta, true) if self._linear else true
+        out = self.noise.apply(out)
+        if self._quantum:
+            out = np.rint(out / self._quantum) * self._quantum
+        if out is true:
+            out = true.copy()
+        k0 = int(round(t[0] * self.sample_rate)) if len(t) else 0
+        if self._events:
+            draws = self._events_rng.random((len(t), 2 * len(PROBES)))
+            glitch = draws[:, :len(PROBES)] < self._p_glitch
+            if glitch.any():
+                sign = np.where(draws[:, :len(PROBES)] < 0.5 * self._p_glitch, 1.0, -1.0)
+                out = out + np.where(glitch, sign * self._glitch_amp, 0.0)
+        raw_last = out[-1].copy() if len(out) else self._prev_raw
+        if self._events and np.any(self._p_drop):
+            self._dropouts(out, draws[:, len(PROBES):] < self._p_drop, k0)
+        if np.isfinite(self._fail_time).any() or self._failing.any():
+            self._failures(out, t)
+        self._prev_raw = raw_last
+        return out
+
+    def _linear_part(self, t, theta, true) -> np.ndarray:
+        x, y = true[:, 0::2], true[:, 1::2]                       # (n, 4) each
+        if self._project:
+            d = np.repeat(x, 2, axis=1) * self._cos + np.repeat(y, 2, axis=1) * self._sin
+        else:
+            d = true.copy()
+        for s in self._runout:
+            cfg = self.config["stations"][STATIONS[s]]
+            psi = self._angle[2 * s:2 * s + 2] - theta[:, None]
+            d[:, 2 * s:2 * s + 2] += runout_profile(cfg, self._phases[s], psi)
+        if np.any(self._offset) or np.any(self._drift):
+            d += self._offset + self._drift * -np.expm1(-t[:, None] / self._tau)
+        if np.any(self._gain != 1.0):
+            d *= self._gain
+        return d
+
+    def _dropouts(self, out: np.ndarray, starts: np.ndarray, k0: int) -> None:
+        n = len(out)
+        for i in np.flatnonzero(self._p_drop):
+            begin = np.flatnonzero(starts[:, i])
+            intervals = []
+            if self._drop_end[i] > k0:                     # a dropout running on
+                intervals.append((0, min(n, self._drop_end[i] - k0), self._drop_hold[i]))
+            for b in begin:
+                if intervals and b < intervals[-1][1]:    # a start inside a dropout extends it
+                    s0, _, hold = intervals[-1]
+                    intervals[-1] = (s0, min(n, b + self._drop_len[i]), hold)
+                    end = b + self._drop_len[i]
+                else:
+                    hold = out[b - 1, i] if b > 0 else self._prev_raw[i]
+                    if not np.isfinite(hold):
+                        hold = out[b, i]
+                    intervals.append((b, min(n, b + self._drop_len[i]), hold))
+                    end = b + self._drop_len[i]
+                self._drop_end[i] = max(self._drop_end[i], k0 + end)
+            for s0, s1, hold in intervals:
+                out[s0:s1, i] = _mode_value(self._drop_mode[i], hold)
+                self._drop_hold[i] = hold
+
+    def _failures(self, out: np.ndarray, t: np.ndarray) -> None:
+        for i in np.flatnonzero(np.isfinite(self._fail_time) | self._failing):
+            if self._failing[i]:
+                first = 0
+            else:
+                hits = np.flatnonzero(t >= self._fail_time[i] - 0.5 / self.sample_rate)
+                if not len(hits):
+                    continue
+                first = int(hits[0])
+                hold = out[first - 1, i] if first > 0 else self._prev_raw[i]
+                self._fail_hold[i] = hold if np.isfinite(hold) else out[first, i]
+                self._failing[i] = True
+            out[first:, i] = _mode_value(self._fail_mode[i], self._fail_hold[i])
+
+
+def _mode_value(mode: int, hold: float) -> float:
+    return (np.nan, hold, 0.0)[mode]
+
+
+# ------------------------------------------------------------------------------- labels
+
+
+def transducer_faults(config: Mapping, t: float) -> list[dict]:
+    """Ground-truth labels of the transducer effects active at ``t`` (dicts: kind,
+    location, parameters, onset_time), in the form of the rotor faults."""
+    out = []
+    for s in STATIONS:
+        ro = config["stations"][s]["runout"]
+        if any(ro["mechanical"]) or any(ro["electrical"]) or ro["notch_depth"]:
+            out.append({"kind": "probe_runout", "location": s, "onset_time": 0.0,
+                        "parameters": {"mechanical": list(ro["mechanical"]),
+                                       "electrical": list(ro["electrical"]),
+                                       "notch_depth": ro["notch_depth"],
+                                       "notch_width": ro["notch_width"],
+                                       "notch_angle": ro["notch_angle"],
+                                       "seed": config["seed"]}})
+    for p in PROBES:
+        c = config["probes"][p]
+        if c["sensitivity_error"]:
+            out.append({"kind": "probe_sensitivity_error", "location": p, "onset_time": 0.0,
+                        "parameters": {"sensitivity_error": c["sensitivity_error"]}})
+        if c["gap_offset"] or c["drift"]:
+            out.append({"kind": "probe_gap_offset", "location": p, "onset_time": 0.0,
+                        "parameters": {"gap_offset": c["gap_offset"], "drift": c["drift"],
+                                       "drift_time_constant": c["drift_time_constant"]}})
+        if c["glitch_rate"] and c["glitch_amplitude"]:
+            out.append({"kind": "probe_glitches", "location": p, "onset_time": 0.0,
+                        "parameters": {"rate": c["glitch_rate"],
+                                       "amplitude": c["glitch_amplitude"]}})
+        if c["dropout_rate"]:
+            out.append({"kind": "probe_dropouts", "location": p, "onset_time": 0.0,
+                        "parameters": {"rate": c["dropout_rate"],
+                                       "duration": c["dropout_duration"],
+                                       "mode": c["dropout_mode"]}})
+        if c["failed"] and t >= c["failure_time"]:
+            out.append({"kind": "probe_failure", "location": p,
+                        "onset_time": c["failure_time"],
+                        "parameters": {"mode": c["failure_mode"]}})
+    return out
+
+
+__all__ = ["MODES", "NOMINAL_SCALE_FACTOR", "PROBES", "ProbeNoise", "ROWS", "Row", "STATIONS",
+           "Transducers", "default_transducers", "row_for", "runout_phases", "runout_profile",
+           "transducer_faults", "validate_transducers"]
