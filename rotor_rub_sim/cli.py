@@ -72,13 +72,34 @@ def cmd_modes(args) -> int:
 
 
 # ---- simulate ------------------------------------------------------------------------
-def _write_history(path: Path, res) -> None:
+def _measured(res, noise_std: float, seed: int):
+    """What the probes read over the recorded part, and the ground-truth labels: the
+    FrameBuilder's transducers and timeline on the node's 100 Hz block grid, so the
+    file holds what ``--bag`` (and the node with the same seed) holds."""
+    from rotor_rub_sim.bag.direct import DEFAULT_PUBLISH_RATE, block_samples, publish_blocks
+    from .core.labels import FaultTimeline
+    from .core.transducers import ProbeNoise, Transducers
+    probes = Transducers(res.params["transducers"], res.sample_rate,
+                         ProbeNoise(noise_std, seed))
+    timeline = FaultTimeline(res.params)
+    parts = []
+    for piece in publish_blocks(res.block, block_samples(res.sample_rate, DEFAULT_PUBLISH_RATE),
+                                res.sample_rate):
+        parts.append(probes.apply(piece.t, piece.theta, piece.probes))
+        timeline.at(float(piece.t[-1]))
+    measured = np.concatenate(parts) if parts else res.block.probes.copy()
+    return measured, timeline
+
+
+def _write_history(path: Path, res, measured: np.ndarray, timeline) -> None:
     """Time history of the recorded part (.npz or .csv); columns documented in the README."""
     from .core.simulator import PROBE_CHANNELS
     b = res.block
     cols = {"t": b.t, "theta": b.theta, "speed": b.speed}
     for i, name in enumerate(PROBE_CHANNELS):
-        cols[name] = b.probes[:, i]
+        cols[name] = measured[:, i]
+    for i, name in enumerate(PROBE_CHANNELS):
+        cols["true_" + name] = b.probes[:, i]
     for i, name in enumerate(PROBE_CHANNELS):
         cols["v" + name] = b.probe_velocities[:, i]
     for j in range(b.normal.shape[1]):
@@ -86,13 +107,16 @@ def _write_history(path: Path, res) -> None:
         cols[f"friction_{j + 1}"] = b.friction[:, j]
         cols[f"contact_{j + 1}"] = b.contact[:, j].astype(float)
     tmp = path.with_name(path.name + ".part")
+    labels = timeline.to_json()
     if path.suffix == ".npz":
         with open(tmp, "wb") as fh:
             np.savez_compressed(fh, **cols, poincare_t=b.poincare_t, poincare_z=b.poincare_z,
-                                events=b.events, keyphasor=b.keyphasor)
+                                events=b.events, keyphasor=b.keyphasor, faults=np.array(labels))
     elif path.suffix == ".csv":
         data = np.column_stack(list(cols.values()))
         np.savetxt(tmp, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
+        side = path.with_name(path.stem + ".faults.json")
+        side.write_text(labels + "\n", encoding="utf-8")
     else:
         raise ParamError("--out", str(path), "must end in .npz or .csv")
     tmp.replace(path)  # atomic: no half-written file
@@ -109,6 +133,8 @@ def cmd_simulate(args) -> int:
         raise ParamError("--revolutions", args.revolutions, "must be > 0")
     if not args.sample_rate > 0:
         raise ParamError("--sample-rate", args.sample_rate, "must be > 0 Hz")
+    if not (args.noise_std >= 0 and math.isfinite(args.noise_std)):
+        raise ParamError("--noise-std", args.noise_std, "must be >= 0 m")
     out = Path(args.out) if args.out else None
     if out and out.suffix not in (".npz", ".csv"):
         raise ParamError("--out", str(out), "must end in .npz or .csv")
@@ -116,10 +142,10 @@ def cmd_simulate(args) -> int:
                    elements_per_segment=args.elements_per_segment, max_step=args.max_step)
     if out:
         out.parent.mkdir(parents=True, exist_ok=True)
-        _write_history(out, res)
+        _write_history(out, res, *_measured(res, args.noise_std, args.seed))
     if getattr(args, "bag", None):
         from rotor_rub_sim.bag.direct import write_run_bag
-        write_run_bag(res, args.bag)
+        write_run_bag(res, args.bag, noise_std=args.noise_std, seed=args.seed)
     summary = res.summary()
     if args.json:
         print(json.dumps(summary))
@@ -178,7 +204,7 @@ def cmd_sweep(args) -> int:
           f"realtime factor {t['realtime_factor_per_core']:.0f} per core) -> {out}")
     for case in summary["cases"]:
         name = ", ".join(f"{k}={v}" for k, v in case.items()
-                         if k not in ("bands", "peak_force_N"))
+                         if k not in ("bands", "peak_force_N", "faults"))
         print(f"  {name}")
         for disc, bands in case["bands"].items():
             print(f"    {disc:10s} " + "; ".join(bands))
@@ -453,7 +479,12 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--revolutions", type=float, default=50, help="revolutions recorded")
     sp.add_argument("--sample-rate", type=float, default=10_000.0, help="Hz")
     sp.add_argument("--max-step", type=float, default=1e-4, help="largest integrator step, s")
-    sp.add_argument("--out", help="time history file (.npz or .csv)")
+    sp.add_argument("--out", help="time history file (.npz or .csv): what the probes read, "
+                    "the true displacements (true_*), forces and the fault labels")
+    sp.add_argument("--noise-std", type=float, default=0.0,
+                    help="probe noise, m (the transducer model's white noise)")
+    sp.add_argument("--seed", type=int, default=0,
+                    help="seed of the probe noise, glitches and dropouts")
     sp.add_argument("--bag", metavar="DIR", type=_new_bag_dir,
                     help="also write the recorded part as a rosbag2/MCAP "
                     "bag of the contract topics (as the node + recorder would; zstd)")

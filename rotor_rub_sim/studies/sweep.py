@@ -62,6 +62,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from rotor_rub_sim import __version__
+from rotor_rub_sim.core.labels import active_faults
 from rotor_rub_sim.core.params import DISC_NAMES, ParamError, apply_overrides, parse_value, validate
 from rotor_rub_sim.core.simulator import DEFAULT_MAX_STEP, PROBE_CHANNELS, Simulator, simulate
 from rotor_rub_sim.signals.classify import ClassifierConfig, classify
@@ -713,6 +714,9 @@ class SweepResult:
         meta = {"format": SWEEP_FORMAT, "key": plan.key, "definition": d.to_dict(),
                 "params": plan.params, "discs": list(DISC_NAMES),
                 "points": [cp["disc"] for cp in plan.params["contact"]["convex_points"]],
+                # ground truth per case: the faults each point ran with (every onset passed)
+                "faults": {f"{i1},{i2}": active_faults(p, math.inf)
+                           for (i1, i2), p in plan.case_params.items()},
                 "code": code_version(), "sessions": sessions, "timing": timing,
                 "created": time.strftime("%Y-%m-%dT%H:%M:%S")}
         return cls(meta, data)
@@ -809,6 +813,8 @@ class SweepResult:
                         case[a.name] = a.labels[(i1, i2)[k]]
                     case["bands"] = {disc: [str(x) for x in self.bands(disc, b, i1, i2)]
                                      for disc in self.discs}
+                    if "faults" in self.meta:
+                        case["faults"] = self.meta["faults"][f"{i1},{i2}"]
                     pk = self.data["peak_force"][b, i1, i2]
                     case["peak_force_N"] = [
                         {"point": j + 1, "disc": self.meta["points"][j],
