@@ -440,3 +440,37 @@ def test_raw_publish_and_raw_subscription_over_dds(ros_context):
     assert typed[0].width == 100 and typed[0].header.stamp.sec == 7
     table = np.frombuffer(bytes(typed[0].data), dtype="<f8").reshape(100, 9)
     np.testing.assert_array_equal(table[:, 1], columns["x_compressor"])
+
+
+def test_block_with_missing_samples_is_not_dense_byte_for_byte():
+    """A probe block holding NaN (a dropout) says is_dense false, as rosbags writes it."""
+    rng = np.random.default_rng(5)
+    cls = m.typestore().types
+    names = CONTRACT["probes"].field_names
+    table = rng.standard_normal((30, len(names)))
+    table[4:9, 3] = np.nan
+    pf = cls["sensor_msgs/msg/PointField"]
+    header = cls["std_msgs/msg/Header"](stamp=cls["builtin_interfaces/msg/Time"](
+        sec=2, nanosec=5), frame_id="rotor")
+    msg = cls[m.POINTCLOUD2](
+        header=header, height=1, width=30,
+        fields=[pf(name=x, offset=8 * i, datatype=8, count=1) for i, x in enumerate(names)],
+        is_bigendian=False, point_step=8 * len(names), row_step=8 * len(names) * 30,
+        data=table.astype("<f8").reshape(-1).view(np.uint8), is_dense=False)
+    assert m.encode_block("probes", 2_000_000_005, table, dense=False) == m.serialize(
+        msg, m.POINTCLOUD2)
+
+
+def test_fault_labels_round_trip():
+    labels = [{"kind": "unbalance", "location": "turbine", "onset_time": 0.0,
+               "parameters": {"eccentricity": 2.81e-05, "mass": 10.72, "phase": 0.5}},
+              {"kind": "probe_runout", "location": "compressor", "onset_time": 1.25,
+               "parameters": {"mechanical": [1e-6, 2e-7], "notch_depth": 0.0, "seed": 3}},
+              {"kind": "probe_failure", "location": "y_turbine", "onset_time": 12.0,
+               "parameters": {"mode": "stuck"}}]
+    data = m.encode_faults(7_000_000_000, labels)
+    assert m.decode_faults(data) == (7_000_000_000, labels)
+    msg = m.decode("faults", data)
+    assert [s.name for s in msg.status] == ["unbalance", "probe_runout", "probe_failure"]
+    assert msg.status[2].hardware_id == "y_turbine"
+    assert CONTRACT["faults"].qos["durability"] == "transient_local"
