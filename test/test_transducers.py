@@ -13,8 +13,7 @@ from rotor_rub_sim.core.labels import FaultTimeline, active_faults, labels_at
 from rotor_rub_sim.core.params import ParamError, apply_overrides, default_params
 from rotor_rub_sim.core.simulator import PROBE_CHANNELS, Simulator
 from rotor_rub_sim.core.transducers import (PROBES, STATIONS, ProbeNoise, Transducers,
-                                            default_transducers, runout_phases,
-                                            validate_transducers)
+                                            default_transducers, runout_phases)
 
 FS = 10_000.0
 BASE = default_params()
@@ -216,24 +215,26 @@ def test_failed_probe(mode):
     ("transducers.probes.y_turbine.dropout_duration", 0.0, "must be in (0, 10] s"),
     ("transducers.probes.y_turbine.failure_mode", "nan", "must be one of"),
     ("transducers.probes.y_turbine.failed", 1, "must be a boolean"),
-    ("transducers.stations.compressor.mounting_angles_deg", [45.0], "list of 2 angles"),
-    ("transducers.stations.compressor.runout.mechanical", [1e-6] * 9, "at most 8"),
-    ("transducers.stations.turbine.runout.notch_width", 0.0, "must be in (0, 3.14159]"),
-    ("transducers.scale_factor", 0.0, "must be in (0, inf) V/m"),
+    ("transducers.stations.compressor.mounting_angles_deg", [45.0], "list of 2 entries"),
+    ("transducers.stations.compressor.mounting_angles_deg", [45.0, 400.0],
+     "must be in [-360, 360] deg"),
+    ("transducers.stations.compressor.runout.mechanical", [1e-6] * 9, "1 to 8 amplitudes"),
+    ("transducers.stations.turbine.runout.notch_width", 0.0, "must be in (0, pi] rad"),
+    ("transducers.scale_factor", 0.0, "must be in (0, 1e+06] V/m"),
     ("transducers.seed", 2.5, "must be an integer"),
 ])
 def test_bad_transducer_parameters_are_one_line_errors(key, value, text):
     with pytest.raises(ParamError) as exc:
         apply_overrides(BASE, {key: value})
     message = str(exc.value)
-    assert message.startswith(key) and text in message and "\n" not in message
+    assert message.startswith(key) and text in message and "\n" not in message, message
 
 
-def test_unknown_transducer_keys_are_refused():
-    with pytest.raises(ParamError, match="transducers.probes.z_turbine"):
-        validate_transducers({"probes": {"z_turbine": {}}})
-    with pytest.raises(ParamError, match="transducers.probes.x_turbine.sensitivity"):
-        validate_transducers({"probes": {"x_turbine": {"sensitivity": 0.1}}})
+def test_unknown_transducer_paths_are_refused_and_sections_default():
+    with pytest.raises(ParamError, match="unknown parameter path"):
+        apply_overrides(BASE, {"transducers.probes.z_turbine.failed": True})
+    with pytest.raises(ParamError, match="unknown parameter path"):
+        apply_overrides(BASE, {"transducers.probes.x_turbine.sensitivity": 0.1})
     with pytest.raises(ParamError, match="unknown parameter path"):
         apply_overrides(BASE, {"transducers.stations.rotor.mounting_angles_deg": [0.0, 90.0]})
     assert set(default_transducers()["probes"]) == set(PROBES) == set(PROBE_CHANNELS)

@@ -34,18 +34,18 @@ width w sits at shaft angle psi_n. Glitches and dropouts are drawn per sample fr
 the run's seed (``seed``, as the noise), so the result does not depend on how a run is
 cut into blocks.
 
-Parameters: the ``transducers`` section of the model parameters (:data:`ROWS`, one
-row per parameter with unit, range and doc; validated by :func:`validate_transducers`,
-called from :func:`rotor_rub_sim.core.params.validate`).
+Parameters: the ``transducers`` section of the model parameters
+(:data:`TRANSDUCER_SCHEMA`: rows of the model schema, core/params.py).
 """
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Mapping
 
 import numpy as np
+
+from .schema import ParamError, Spec
 
 STATIONS = ("compressor", "support1", "support2", "turbine")
 PROBES = tuple(f"{axis}_{s}" for s in STATIONS for axis in ("x", "y"))   # PROBE_CHANNELS
@@ -54,213 +54,77 @@ MAX_HARMONICS = 8
 NOMINAL_SCALE_FACTOR = 7870.0     # V/m = 7.87 V/mm = 200 mV/mil (API 670)
 
 
-@dataclass(frozen=True)
-class Row:
-    """One parameter of the ``transducers`` section (dotted path with ``*`` for a
-    station or probe name); the fields of the project's parameter schema."""
-
-    path: str
-    kind: str              # float, int, bool, str, floats
-    default: Any
-    unit: str
-    low: float | None = None
-    high: float | None = None
-    low_open: bool = False
-    high_open: bool = False
-    choices: tuple = ()
-    doc: str = ""
-    runtime: bool = True
-
-    def range_text(self) -> str:
-        if self.low is None and self.high is None:
-            return ""
-        lo = "-inf" if self.low is None else f"{self.low:g}"
-        hi = "inf" if self.high is None else f"{self.high:g}"
-        left = "(" if self.low_open or self.low is None else "["
-        right = ")" if self.high_open or self.high is None else "]"
-        return f"{left}{lo}, {hi}{right}"
-
-
 _S = "transducers.stations.*."
 _P = "transducers.probes.*."
-ROWS = (
-    Row("transducers.scale_factor", "float", NOMINAL_SCALE_FACTOR, "V/m", 0.0, None, True,
-        doc="nominal probe scale factor (7870 V/m = 7.87 V/mm); the reading is the voltage "
-            "over this"),
-    Row("transducers.quantisation_step", "float", 0.0, "V", 0.0, 1.0,
-        doc="ADC step of the probe voltage (0: off); a step in m is this over scale_factor"),
-    Row("transducers.seed", "int", 0, "", 0, 2**31 - 1,
-        doc="seed of the runout profiles' harmonic phases (the shaft's own, fixed)",
-        runtime=False),
-    Row(_S + "mounting_angles_deg", "floats", [0.0, 90.0], "deg", -360.0, 360.0,
-        doc="angles of the X and Y probe from +x towards +y (API 670: [45, 135], 45 deg "
-            "either side of vertical); each reads along its own axis"),
-    Row(_S + "runout.mechanical", "floats", [0.0], "m", 0.0, 1e-3,
-        doc="mechanical runout: amplitudes of harmonics 1, 2, ... (up to 8) of the "
-            "slow-roll profile"),
-    Row(_S + "runout.electrical", "floats", [0.0], "m", 0.0, 1e-3,
-        doc="electrical runout: amplitudes of harmonics 1, 2, ... (up to 8)"),
-    Row(_S + "runout.notch_depth", "float", 0.0, "m", 0.0, 1e-3,
-        doc="depth of a narrow notch / scratch in the probe track (0: none)"),
-    Row(_S + "runout.notch_width", "float", 0.02, "rad", 0.0, math.pi, True,
-        doc="width (standard deviation) of the notch"),
-    Row(_S + "runout.notch_angle", "float", 0.0, "rad", -2 * math.pi, 2 * math.pi,
-        doc="shaft angle of the notch (0: the keyphasor mark)"),
-    Row(_P + "sensitivity_error", "float", 0.0, "1", -0.5, 0.5,
-        doc="relative error of the probe's sensitivity against the nominal scale factor"),
-    Row(_P + "gap_offset", "float", 0.0, "m", -2e-3, 2e-3,
-        doc="static gap offset added to the reading (DC)"),
-    Row(_P + "drift", "float", 0.0, "m", -2e-3, 2e-3,
-        doc="thermal drift: final value of drift (1 - exp(-t / drift_time_constant))"),
-    Row(_P + "drift_time_constant", "float", 600.0, "s", 0.0, None, True,
-        doc="time constant of the thermal drift"),
-    Row(_P + "glitch_rate", "float", 0.0, "1/s", 0.0, 1000.0,
-        doc="mean rate of single-sample spikes (Poisson; 0: off)"),
-    Row(_P + "glitch_amplitude", "float", 5e-5, "m", 0.0, 1e-2,
-        doc="height of a spike (random sign)"),
-    Row(_P + "dropout_rate", "float", 0.0, "1/s", 0.0, 1000.0,
-        doc="mean rate of dropouts (Poisson; 0: off)"),
-    Row(_P + "dropout_duration", "float", 0.01, "s", 0.0, 10.0, True,
-        doc="length of a dropout (at least one sample)"),
-    Row(_P + "dropout_mode", "str", "missing", "", choices=MODES,
-        doc="reading during a dropout: missing (NaN), stuck (the last value) or zero"),
-    Row(_P + "failed", "bool", False, "",
-        doc="the probe fails at failure_time (fault injection)"),
-    Row(_P + "failure_time", "float", 0.0, "s", 0.0, None,
-        doc="simulated time of the failure (a failure set later starts when it is set)"),
-    Row(_P + "failure_mode", "str", "missing", "", choices=MODES,
-        doc="reading of a failed probe: missing (NaN), stuck (the last value) or zero"),
+#: the ``transducers`` rows of the model schema (core.params.MODEL_SCHEMA); ``*`` is a
+#: station (STATIONS) or a probe (PROBES)
+TRANSDUCER_SCHEMA: tuple[Spec, ...] = (
+    Spec("transducers.scale_factor", "float", NOMINAL_SCALE_FACTOR, "V/m", 0.0, 1e6, True,
+         doc="nominal probe scale factor (7870 V/m = 7.87 V/mm); the reading is the voltage "
+             "over this"),
+    Spec("transducers.quantisation_step", "float", 0.0, "V", 0.0, 1.0,
+         doc="ADC step of the probe voltage (0: off); a step in m is this over scale_factor"),
+    Spec("transducers.seed", "int", 0, "", 0, 2**31 - 1,
+         doc="seed of the runout profiles' harmonic phases (the shaft's own, fixed)",
+         runtime=False),
+    Spec(_S + "mounting_angles_deg", "floats", [0.0, 90.0], "deg", -360.0, 360.0, length=2,
+         doc="angles of the X and Y probe from +x towards +y (API 670: [45, 135], 45 deg "
+             "either side of vertical); each reads along its own axis"),
+    Spec(_S + "runout.mechanical", "floats", [0.0], "m", 0.0, 1e-3,
+         doc="mechanical runout: amplitudes of harmonics 1, 2, ... (1 to 8 entries) of the "
+             "slow-roll profile"),
+    Spec(_S + "runout.electrical", "floats", [0.0], "m", 0.0, 1e-3,
+         doc="electrical runout: amplitudes of harmonics 1, 2, ... (1 to 8 entries)"),
+    Spec(_S + "runout.notch_depth", "float", 0.0, "m", 0.0, 1e-3,
+         doc="depth of a narrow notch / scratch in the probe track (0: none)"),
+    Spec(_S + "runout.notch_width", "float", 0.02, "rad", 0.0, math.pi, True,
+         doc="width (standard deviation) of the notch"),
+    Spec(_S + "runout.notch_angle", "float", 0.0, "rad", -2 * math.pi, 2 * math.pi,
+         doc="shaft angle of the notch (0: the keyphasor mark)"),
+    Spec(_P + "sensitivity_error", "float", 0.0, "1", -0.5, 0.5,
+         doc="relative error of the probe's sensitivity against the nominal scale factor"),
+    Spec(_P + "gap_offset", "float", 0.0, "m", -2e-3, 2e-3,
+         doc="static gap offset added to the reading (DC)"),
+    Spec(_P + "drift", "float", 0.0, "m", -2e-3, 2e-3,
+         doc="thermal drift: final value of drift (1 - exp(-t / drift_time_constant))"),
+    Spec(_P + "drift_time_constant", "float", 600.0, "s", 0.0, 1e6, True,
+         doc="time constant of the thermal drift"),
+    Spec(_P + "glitch_rate", "float", 0.0, "1/s", 0.0, 1000.0,
+         doc="mean rate of single-sample spikes (Poisson; 0: off)"),
+    Spec(_P + "glitch_amplitude", "float", 5e-5, "m", 0.0, 1e-2,
+         doc="height of a spike (random sign)"),
+    Spec(_P + "dropout_rate", "float", 0.0, "1/s", 0.0, 1000.0,
+         doc="mean rate of dropouts (Poisson; 0: off)"),
+    Spec(_P + "dropout_duration", "float", 0.01, "s", 0.0, 10.0, True,
+         doc="length of a dropout (at least one sample)"),
+    Spec(_P + "dropout_mode", "str", "missing", choices=MODES,
+         doc="reading during a dropout: missing (NaN), stuck (the last value) or zero"),
+    Spec(_P + "failed", "bool", False,
+         doc="the probe fails at failure_time (fault injection)"),
+    Spec(_P + "failure_time", "float", 0.0, "s", 0.0, 1e9,
+         doc="simulated time of the failure (a failure set later starts when it is set)"),
+    Spec(_P + "failure_mode", "str", "missing", choices=MODES,
+         doc="reading of a failed probe: missing (NaN), stuck (the last value) or zero"),
 )
 
-
-def _param_error():
-    from .params import ParamError   # params imports this module lazily: no cycle
-    return ParamError
+#: what the ``*`` of TRANSDUCER_SCHEMA stands for (core.params.CONTAINERS)
+TRANSDUCER_CONTAINERS = {"transducers.stations": STATIONS, "transducers.probes": PROBES}
 
 
-def _check(row: Row, key: str, value: Any):
-    """The validated value of one parameter (ParamError naming ``key`` otherwise)."""
-    err = _param_error()
-    if row.kind == "bool":
-        if not isinstance(value, bool):
-            raise err(key, value, "must be a boolean")
-        return value
-    if row.kind == "str":
-        if value not in row.choices:
-            raise err(key, value, f"must be one of {row.choices}")
-        return value
-    if row.kind == "int":
-        if isinstance(value, bool) or not (isinstance(value, int)
-                                           or (isinstance(value, float) and value.is_integer())):
-            raise err(key, value, "must be an integer")
-        value = int(value)
-        if not row.low <= value <= row.high:
-            raise err(key, value, f"must be in [{row.low}, {row.high}]")
-        return value
-    if row.kind == "floats":
-        if not isinstance(value, (list, tuple)) or not value:
-            raise err(key, value, "must be a non-empty list of numbers")
-        n = 2 if "mounting" in row.path else None
-        if n and len(value) != n:
-            raise err(key, value, "must be a list of 2 angles (X probe, Y probe)")
-        if len(value) > MAX_HARMONICS:
-            raise err(key, value, f"must have at most {MAX_HARMONICS} entries")
-        return [_number(row, f"{key}.{i}", v) for i, v in enumerate(value)]
-    return _number(row, key, value)
-
-
-def _number(row: Row, key: str, value: Any) -> float:
-    err = _param_error()
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise err(key, value, "must be a number")
-    value = float(value)
-    if not math.isfinite(value):
-        raise err(key, value, "must be finite")
-    lo, hi = row.low, row.high
-    bad = ((lo is not None and (value <= lo if row.low_open else value < lo))
-           or (hi is not None and (value >= hi if row.high_open else value > hi)))
-    if bad:
-        raise err(key, value, f"must be in {row.range_text()}"
-                  + (f" {row.unit}" if row.unit not in ("", "1") else ""))
-    return value
+def check_transducers(section: Mapping) -> None:
+    """What the rows cannot say: a runout list holds 1 to MAX_HARMONICS amplitudes."""
+    for s in STATIONS:
+        for kind in ("mechanical", "electrical"):
+            amps = section["stations"][s]["runout"][kind]
+            if not 1 <= len(amps) <= MAX_HARMONICS:
+                raise ParamError(f"transducers.stations.{s}.runout.{kind}", amps,
+                                 f"must hold 1 to {MAX_HARMONICS} amplitudes")
 
 
 def default_transducers() -> dict:
     """The ``transducers`` section with every default (all effects off)."""
-    return validate_transducers(None)
-
-
-def validate_transducers(section: Any) -> dict:
-    """Validated copy of the ``transducers`` section, defaults filled in.
-
-    Unknown keys are refused (a typo would otherwise silently do nothing).
-    """
-    err = _param_error()
-    raw = {} if section is None else section
-    if not isinstance(raw, Mapping):
-        raise err("transducers", raw, "must be a mapping")
-    raw = copy.deepcopy(dict(raw))
-    out: dict = {}
-    groups = {"stations": STATIONS, "probes": PROBES}
-    for key in raw:
-        if key not in ("scale_factor", "quantisation_step", "seed") + tuple(groups):
-            raise err(f"transducers.{key}", raw[key], "unknown parameter (allowed: scale_factor, "
-                      "quantisation_step, seed, stations, probes)")
-    for row in ROWS:
-        parts = row.path.split(".")
-        if parts[1] not in groups:
-            name = parts[1]
-            out[name] = _check(row, row.path, raw.get(name, row.default))
-    for group, names in groups.items():
-        given = raw.get(group) or {}
-        if not isinstance(given, Mapping):
-            raise err(f"transducers.{group}", given, "must be a mapping")
-        for name in given:
-            if name not in names:
-                raise err(f"transducers.{group}.{name}", given[name], f"must be one of {names}")
-        out[group] = {}
-        rows = [r for r in ROWS if r.path.split(".")[1] == group]
-        allowed = {".".join(r.path.split(".")[3:]) for r in rows}
-        for name in names:
-            item = given.get(name) or {}
-            if not isinstance(item, Mapping):
-                raise err(f"transducers.{group}.{name}", item, "must be a mapping")
-            flat = _flat(item)
-            for sub in flat:
-                if sub not in allowed:
-                    raise err(f"transducers.{group}.{name}.{sub}", flat[sub],
-                              f"unknown parameter (allowed: {', '.join(sorted(allowed))})")
-            node: dict = {}
-            for r in rows:
-                sub = ".".join(r.path.split(".")[3:])
-                value = _check(r, f"transducers.{group}.{name}.{sub}",
-                               flat.get(sub, copy.deepcopy(r.default)))
-                cur = node
-                *head, last = sub.split(".")
-                for h in head:
-                    cur = cur.setdefault(h, {})
-                cur[last] = value
-            out[group][name] = node
-    return out
-
-
-def _flat(d: Mapping, prefix: str = "") -> dict:
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, Mapping):
-            out.update(_flat(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
-
-
-def row_for(path: str) -> Row | None:
-    """The row of a dotted path (``transducers.probes.y_turbine.failed``), or None."""
-    import fnmatch
-    for row in ROWS:
-        if fnmatch.fnmatchcase(path, row.path):
-            return row
-    return None
+    from .params import validate_section   # params imports this module: no cycle
+    return validate_section("transducers", {})
 
 
 # ------------------------------------------------------------------------------- noise
@@ -509,6 +373,6 @@ def transducer_faults(config: Mapping, t: float) -> list[dict]:
     return out
 
 
-__all__ = ["MODES", "NOMINAL_SCALE_FACTOR", "PROBES", "ProbeNoise", "ROWS", "Row", "STATIONS",
-           "Transducers", "default_transducers", "row_for", "runout_phases", "runout_profile",
-           "transducer_faults", "validate_transducers"]
+__all__ = ["MODES", "NOMINAL_SCALE_FACTOR", "PROBES", "ProbeNoise", "STATIONS",
+           "TRANSDUCER_CONTAINERS", "TRANSDUCER_SCHEMA", "Transducers", "check_transducers",
+           "default_transducers", "runout_phases", "runout_profile", "transducer_faults"]
