@@ -4,11 +4,11 @@ A label is a dict ``{"kind", "location", "parameters", "onset_time"}`` (paramete
 a flat mapping of numbers, strings or lists; onset_time in s of simulated time).
 :func:`active_faults` lists them for a parameter set at time ``t``:
 
-* the rotor faults of :func:`rotor_rub_sim.core.faults.active_faults` where that
-  module exists (misalignment, crack, cross coupling, unbalance steps, ...);
-* the faults the model always had, unless that list already names them: an
-  ``unbalance`` per disc with a non-zero eccentricity, a ``rub`` per convex point
-  present (``enabled``; whether it touches is in the contact forces);
+* the rotor faults of :func:`rotor_rub_sim.core.faults.active_faults` (unbalance,
+  rub, misalignment, crack, cross coupling, unbalance steps) where that module
+  exists; on a tree without it, the faults the model always had: an ``unbalance``
+  per disc with a non-zero eccentricity and a ``rub`` per convex point present
+  (``enabled``; whether it touches is in the contact forces);
 * the transducer effects (:func:`rotor_rub_sim.core.transducers.transducer_faults`).
 
 :class:`FaultTimeline` follows the labels through a run (the live node, direct
@@ -53,9 +53,7 @@ def _present_faults(params: Mapping) -> list[dict]:
 
 def active_faults(params: Mapping, t: float) -> list[dict]:
     """Every label active at simulated time ``t`` s for the validated ``params``."""
-    rotor = list(_rotor_faults(params, t)) if _rotor_faults is not None else []
-    named = {(f["kind"], f["location"]) for f in rotor}
-    rotor += [f for f in _present_faults(params) if (f["kind"], f["location"]) not in named]
+    rotor = _rotor_faults(params, t) if _rotor_faults is not None else _present_faults(params)
     return [_plain(f) for f in rotor] + transducer_faults(params["transducers"], t)
 
 
@@ -101,7 +99,8 @@ class FaultTimeline:
         labels = active_faults(self.params, t)
         onsets = {}
         for f in labels:
-            key = (f["kind"], f["location"])
+            key = (f["kind"], f["location"], sum(k[:2] == (f["kind"], f["location"])
+                                                 for k in onsets))   # two points, one disc
             onset = self._onsets.get(key)
             if onset is None:
                 # new since the last call: by its own schedule (its onset lies after that
