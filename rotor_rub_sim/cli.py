@@ -393,8 +393,12 @@ def cmd_demo(args) -> int:
     from .scenario import available, load_scenario
     if args.list:
         for name in available():
-            sc = load_scenario(name)
-            print(f"{name:16s} {sc.duration:5.1f} s  {sc.description}")
+            try:
+                sc = load_scenario(name)
+            except ParamError as exc:   # e.g. a fault this tree does not model
+                print(f"{name:20s}   not runnable here: {exc}")
+                continue
+            print(f"{name:20s} {sc.duration:5.1f} s  {sc.description}")
         return 0
     sc = load_scenario(args.scenario).with_duration(args.duration)
     run = Supervisor(sc, Path(args.out), Path(args.bags)).run()
