@@ -51,7 +51,15 @@ def parameter_table() -> str:
 
     lines = ["| parameter | unit | range | default | changeable at run time | description |",
              "|---|---|---|---|---|---|"]
+    seen = set()
     for name, spec, default in parameter_rows(default_params()):
+        if spec.path.startswith("transducers.") and "*" in spec.path:
+            # one row per schema row: the same for each of the 4 stations / 8 probes
+            if spec.path in seen:
+                continue
+            seen.add(spec.path)
+            name = spec.path.replace("stations.*", "stations.<station>").replace(
+                "probes.*", "probes.<probe>")
         rng = spec.range_text() if spec.numeric else ""
         if spec.choices:
             rng = ", ".join(spec.choices)

@@ -32,7 +32,7 @@ from scipy.interpolate import CubicSpline
 
 from rotor_rub_sim.wire.contract import load_contract
 from rotor_rub_sim.bag.rosbag2 import bag_info, mcap_files, read_bag
-from rotor_rub_sim.wire.messages import decode, decode_block, time_to_ns
+from rotor_rub_sim.wire.messages import decode, decode_block, decode_faults, time_to_ns
 from rotor_rub_sim.signals.classify import Classification, ClassifierConfig, classify
 from rotor_rub_sim.signals.spectrum import amplitude_spectrum, dominant_lines, order_amplitude
 
@@ -148,15 +148,35 @@ def _custom_data(path) -> dict:
     return dict(info.get("custom_data") or {})
 
 
+def probes_key(path) -> str:
+    """The probe topic the analysis reads: the true displacements
+    (``/rotor/truth/probes``, contract v2) when the bag has them, else ``/rotor/probes``
+    (older bags, or ``ros2 bag record`` of the probes alone). The analysis describes the
+    rotor's motion; what the transducers made of it is ``/rotor/probes``."""
+    for m in read_bag(path, topics=["probes_true"]):
+        return "probes_true"
+    return "probes"
+
+
+def fault_labels(path) -> list[dict]:
+    """The ground-truth labels of a bag (``/rotor/truth/faults``), ``[{"t", "faults"}]``
+    in stamp order: what was in force from each ``t`` on."""
+    out = [{"t": stamp * NS, "faults": labels}
+           for stamp, labels in sorted(decode_faults(m.data)
+                                       for m in read_bag(path, topics=["faults"]))]
+    return out
+
+
 def load_bag(path) -> BagRun:
-    """Read probes, contact forces, keyphasor and speed of a bag into a :class:`BagRun`.
+    """Read probes (the true ones where recorded, :func:`probes_key`), contact forces,
+    keyphasor and speed of a bag into a :class:`BagRun`.
 
     Raises:
         ValueError: the bag has no probe samples.
     """
     path = Path(path)
     mcap_files(path)  # FileNotFoundError early for a wrong path
-    t, probes = _blocks(path, "probes")
+    t, probes = _blocks(path, probes_key(path))
     if len(t) < 2:
         raise ValueError(f"{path}: no /rotor/probes samples to analyse")
     tf, forces = _blocks(path, "contact_forces")
@@ -400,6 +420,8 @@ def summary_dict(path, run: BagRun | None = None, skip_s: float = 0.0,
         "bag_duration_s": info.duration_ns * NS,
         "custom_data": {k: v for k, v in run.custom_data.items() if k != "rotor_rub_sim.params"},
         "skip_s": skip_s,
+        "probes_topic": load_contract()[probes_key(path)].name,
+        "faults": fault_labels(path),
     }
     summary.update(analyze(run, window_s))
     return summary, run
