@@ -360,3 +360,16 @@ def test_simulate_out_has_measured_true_and_labels(tmp_path):
     assert "true_x_compressor" in csv.read_text().splitlines()[0]
     assert main(["simulate", "--speed", "450", "--out", str(tmp_path / "x.npz"),
                  "--set", "transducers.probes.y_compressor.glitch_rate=-2"]) == 2
+
+
+def test_analyze_reads_the_truth_and_the_labels_of_a_bag_with_a_failed_probe(tmp_path):
+    from rotor_rub_sim.bag.analysis import summary_dict
+    from rotor_rub_sim.bag.direct import SpeedProfile, record_run
+    p = apply_overrides(BASE, {"transducers.probes.y_compressor.failed": True,
+                               "transducers.probes.y_compressor.failure_time": 0.5})
+    record_run(p, tmp_path / "bag", SpeedProfile.constant(550.0, 0.5), settle_revolutions=20)
+    summary, run = summary_dict(tmp_path / "bag")
+    assert summary["probes_topic"] == "/rotor/truth/probes"
+    assert np.all(np.isfinite(run.probes))
+    assert [("probe_failure", "y_compressor") in _kinds(c["faults"])
+            for c in summary["faults"]] == [False, True]
