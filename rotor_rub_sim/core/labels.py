@@ -125,7 +125,8 @@ class FaultTimeline:
 
 def _same_faults(a: list[dict], b: list[dict]) -> bool:
     """Same faults and parameters (onset times aside)."""
-    key = lambda f: (f["kind"], f["location"], json.dumps(f["parameters"], sort_keys=True))  # noqa: E731
+    def key(f):
+        return f["kind"], f["location"], json.dumps(f["parameters"], sort_keys=True)
     return sorted(map(key, a)) == sorted(map(key, b))
 
 

@@ -21,9 +21,10 @@ direction of rotation; positive when the shaft moves towards the probe):
 then quantised to ``quantisation_step / scale_factor`` (an ADC step in volts over the
 nominal scale factor), with glitches (single-sample spikes of +-A at Poisson times),
 dropouts (missing = NaN, stuck at the last value, or 0, for a given time at Poisson
-times) and a failed probe (missing, stuck or 0 from ``failure_time`` on). The reading stays in metres: the
-probe voltage divided by the nominal scale factor, as a monitoring system displays it,
-so eps_i is the sensitivity error of the real probe against its nominal 7.87 V/mm.
+times) and a failed probe (missing, stuck or 0 from ``failure_time`` on). The reading
+stays in metres: the probe voltage divided by the nominal scale factor, as a monitoring
+system displays it, so eps_i is the sensitivity error of the real probe against its
+nominal 7.87 V/mm.
 
 The runout profile is a property of the shaft surface: both probes of a station look
 at the same track, 90 degrees apart (so runout looks like a 1X/2X orbit), locked to the
