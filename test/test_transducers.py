@@ -373,3 +373,14 @@ def test_analyze_reads_the_truth_and_the_labels_of_a_bag_with_a_failed_probe(tmp
     assert np.all(np.isfinite(run.probes))
     assert [("probe_failure", "y_compressor") in _kinds(c["faults"])
             for c in summary["faults"]] == [False, True]
+
+
+def test_sweep_stores_the_faults_of_each_case(tmp_path):
+    from rotor_rub_sim.studies.sweep import SweepDefinition, parse_axis, run_sweep
+    d = SweepDefinition(speeds=(300.0,), axes=(parse_axis(
+        "contact.convex_points.1.enabled=true,false"),), settle=5, revolutions=8,
+        line_revolutions=4)
+    res = run_sweep(d, BASE, tmp_path / "s.npz", workers=1, progress=False)
+    cases = res.summary()["cases"]
+    assert [("rub", "point2") in _kinds(c["faults"]) for c in cases] == [True, False]
+    assert res.meta["faults"]["1,0"] == cases[1]["faults"]
