@@ -170,20 +170,6 @@ def runout_phases(seed: int) -> np.ndarray:
                      for i in range(len(STATIONS))])
 
 
-def runout_profile(station_cfg: Mapping, phases: np.ndarray, psi: np.ndarray) -> np.ndarray:
-    """R_s(psi) in m of one station (``phases``: its (2, MAX_HARMONICS) slice)."""
-    ro = station_cfg["runout"]
-    out = np.zeros_like(psi, dtype=float)
-    for j, amps in enumerate((ro["mechanical"], ro["electrical"])):
-        for k, a in enumerate(amps, start=1):
-            if a:
-                out += a * np.cos(k * psi + phases[j, k - 1])
-    if ro["notch_depth"]:
-        d = np.mod(psi - ro["notch_angle"] + np.pi, 2 * np.pi) - np.pi
-        out -= ro["notch_depth"] * np.exp(-0.5 * (d / ro["notch_width"]) ** 2)
-    return out
-
-
 _MODE_ID = {m: i for i, m in enumerate(MODES)}
 
 
@@ -218,12 +204,27 @@ class Transducers:
         st, pr = config["stations"], config["probes"]
         deg = np.array([st[s]["mounting_angles_deg"] for s in STATIONS], float).reshape(-1)
         self._project = not np.array_equal(deg, np.tile([0.0, 90.0], len(STATIONS)))
-        self._cos, self._sin = _exact_cos_sin(deg)
+        cos, sin = _exact_cos_sin(deg)
+        # reading = true @ projection: probe i takes cos a_i of its station's x, sin a_i of y
+        self._projection = np.zeros((len(PROBES), len(PROBES)))
+        for i in range(len(PROBES)):
+            self._projection[2 * (i // 2), i], self._projection[2 * (i // 2) + 1, i] = cos[i], sin[i]
         self._angle = np.radians(deg)
-        self._phases = runout_phases(config["seed"])
-        self._runout = [i for i, s in enumerate(STATIONS)
-                        if any(st[s]["runout"]["mechanical"]) or any(st[s]["runout"]["electrical"])
-                        or st[s]["runout"]["notch_depth"]]
+        phases = runout_phases(config["seed"])
+        self._runout = []     # (station, harmonic orders, amplitudes, phases, notch) per station
+        for i, name in enumerate(STATIONS):
+            ro = st[name]["runout"]
+            ks, amps, phs = [], [], []
+            for j, kind in enumerate(("mechanical", "electrical")):
+                for k, a in enumerate(ro[kind], start=1):
+                    if a:
+                        ks.append(k), amps.append(a), phs.append(phases[i, j, k - 1])
+            if ks or ro["notch_depth"]:
+                notch = ((ro["notch_depth"], ro["notch_angle"], ro["notch_width"])
+                         if ro["notch_depth"] else None)
+                self._runout.append((i, np.array(ks, float)[:, None, None],
+                                     np.array(amps)[:, None, None],
+                                     np.array(phs)[:, None, None], notch))
         col = lambda key: np.array([pr[p][key] for p in PROBES], float)   # noqa: E731
         self._gain = 1.0 + col("sensitivity_error")
         self._offset, self._drift, self._tau = col("gap_offset"), col("drift"), \
@@ -241,11 +242,13 @@ class Transducers:
         self._drop_end[self._p_drop == 0] = 0   # dropouts switched off end now
         step = config["quantisation_step"]
         self._quantum = step / config["scale_factor"] if step else 0.0
-        self._linear = bool(self._project or self._runout or np.any(self._gain != 1.0)
-                            or np.any(self._offset) or np.any(self._drift))
-        self._events = bool(np.any(self._p_glitch) or np.any(self._p_drop))
-        self.active = bool(self._linear or self._quantum or self._events
-                           or np.isfinite(self._fail_time).any() or self._failing.any())
+        self._has_gain = bool(np.any(self._gain != 1.0))
+        self._has_gap = bool(np.any(self._offset) or np.any(self._drift))
+        self._linear = bool(self._project or self._runout or self._has_gain or self._has_gap)
+        self._has_drop = bool(np.any(self._p_drop))
+        self._events = bool(np.any(self._p_glitch) or self._has_drop)
+        self._has_fail = bool(np.isfinite(self._fail_time).any() or self._failing.any())
+        self.active = bool(self._linear or self._quantum or self._events or self._has_fail)
 
     # ---- the model -------------------------------------------------------------------
     def apply(self, t: np.ndarray, theta: np.ndarray, true: np.ndarray) -> np.ndarray:
@@ -267,26 +270,26 @@ class Transducers:
                 sign = np.where(draws[:, :len(PROBES)] < 0.5 * self._p_glitch, 1.0, -1.0)
                 out = out + np.where(glitch, sign * self._glitch_amp, 0.0)
         raw_last = out[-1].copy() if len(out) else self._prev_raw
-        if self._events and np.any(self._p_drop):
+        if self._has_drop:
             self._dropouts(out, draws[:, len(PROBES):] < self._p_drop, k0)
-        if np.isfinite(self._fail_time).any() or self._failing.any():
+        if self._has_fail or self._failing.any():
             self._failures(out, t)
         self._prev_raw = raw_last
         return out
 
     def _linear_part(self, t, theta, true) -> np.ndarray:
-        x, y = true[:, 0::2], true[:, 1::2]                       # (n, 4) each
-        if self._project:
-            d = np.repeat(x, 2, axis=1) * self._cos + np.repeat(y, 2, axis=1) * self._sin
-        else:
-            d = true.copy()
-        for s in self._runout:
-            cfg = self.config["stations"][STATIONS[s]]
-            psi = self._angle[2 * s:2 * s + 2] - theta[:, None]
-            d[:, 2 * s:2 * s + 2] += runout_profile(cfg, self._phases[s], psi)
-        if np.any(self._offset) or np.any(self._drift):
+        d = true @ self._projection if self._project else true.copy()
+        for s, ks, amps, phs, notch in self._runout:
+            psi = self._angle[2 * s:2 * s + 2] - theta[:, None]           # (n, 2)
+            r = (amps * np.cos(ks * psi + phs)).sum(axis=0) if len(ks) else 0.0
+            if notch is not None:
+                depth, angle, width = notch
+                dpsi = np.mod(psi - angle + np.pi, 2 * np.pi) - np.pi
+                r = r - depth * np.exp(-0.5 * (dpsi / width) ** 2)
+            d[:, 2 * s:2 * s + 2] += r
+        if self._has_gap:
             d += self._offset + self._drift * -np.expm1(-t[:, None] / self._tau)
-        if np.any(self._gain != 1.0):
+        if self._has_gain:
             d *= self._gain
         return d
 
@@ -376,4 +379,4 @@ def transducer_faults(config: Mapping, t: float) -> list[dict]:
 
 __all__ = ["MODES", "NOMINAL_SCALE_FACTOR", "PROBES", "ProbeNoise", "STATIONS",
            "TRANSDUCER_CONTAINERS", "TRANSDUCER_SCHEMA", "Transducers", "check_transducers",
-           "default_transducers", "runout_phases", "runout_profile", "transducer_faults"]
+           "default_transducers", "runout_phases", "transducer_faults"]
