@@ -254,8 +254,8 @@ def test_labels_of_the_present_faults_and_transducer_effects():
                                "transducers.probes.x_support1.failed": True,
                                "transducers.probes.x_support1.failure_time": 3.0})
     early, late = active_faults(p, 1.0), active_faults(p, 3.0)
-    assert ("rub", "point2") not in _kinds(early)
-    assert {("unbalance", "compressor"), ("unbalance", "turbine"), ("rub", "point1"),
+    assert ("rub", "turbine") not in _kinds(early)   # point 2 faces the turbine
+    assert {("unbalance", "compressor"), ("unbalance", "turbine"), ("rub", "compressor"),
             ("probe_runout", "support2")} <= set(_kinds(early))
     assert ("probe_failure", "x_support1") not in _kinds(early)
     fail = [f for f in late if f["kind"] == "probe_failure"][0]
@@ -275,14 +275,15 @@ def test_timeline_onsets_and_changes():
     assert [f for f in changed[3] if f["kind"] == "probe_failure"][0]["onset_time"] == 0.05
     # a convex point switched on at run time starts when the change is seen
     line.set_params(apply_overrides(p, {"contact.convex_points.0.enabled": False}))
-    assert ("rub", "point1") not in _kinds(line.at(0.1))
+    assert ("rub", "compressor") not in _kinds(line.at(0.1))
     line.set_params(p)
     back = line.at(0.2)
-    assert [f for f in back if f["location"] == "point1"][0]["onset_time"] == 0.2
+    assert [f for f in back if f["kind"] == "rub" and f["location"] == "compressor"
+            ][0]["onset_time"] == 0.2
     assert line.at(0.3) is None
     # a window is labelled by what was in force
     assert _kinds(labels_at(line.to_json(), 0.15)) == _kinds(labels_at(line.changes, 0.15))
-    assert ("rub", "point1") not in _kinds(labels_at(line.to_json(), 0.15))
+    assert ("rub", "compressor") not in _kinds(labels_at(line.to_json(), 0.15))
     assert ("probe_failure", "y_turbine") not in _kinds(labels_at(line.changes, 0.03))
 
 
@@ -382,5 +383,5 @@ def test_sweep_stores_the_faults_of_each_case(tmp_path):
         line_revolutions=4)
     res = run_sweep(d, BASE, tmp_path / "s.npz", workers=1, progress=False)
     cases = res.summary()["cases"]
-    assert [("rub", "point2") in _kinds(c["faults"]) for c in cases] == [True, False]
+    assert [("rub", "turbine") in _kinds(c["faults"]) for c in cases] == [True, False]
     assert res.meta["faults"]["1,0"] == cases[1]["faults"]

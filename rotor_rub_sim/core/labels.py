@@ -33,21 +33,24 @@ except ImportError:   # pragma: no cover - depends on the tree
 
 
 def _present_faults(params: Mapping) -> list[dict]:
-    """Unbalance per disc and the convex points, as the model has always had them."""
+    """Unbalance per disc and the convex points, as the model has always had them, in
+    the form of core.faults.active_faults (location of a rub: the disc it faces)."""
     out = []
     phase = {"compressor": 0.0, "turbine": float(params["unbalance_phase_difference"])}
     for disc in DISC_NAMES:
         d = params["discs"][disc]
         if d["eccentricity"] > 0:
             out.append({"kind": "unbalance", "location": disc, "onset_time": 0.0,
-                        "parameters": {"eccentricity": d["eccentricity"], "mass": d["mass"],
-                                       "phase": phase[disc]}})
-    for j, cp in enumerate(params["contact"]["convex_points"]):
+                        "parameters": {"eccentricity": d["eccentricity"], "phase": phase[disc],
+                                       "mass_eccentricity": d["mass"] * d["eccentricity"]}})
+    c = params["contact"]
+    for j, cp in enumerate(c["convex_points"]):
         if cp["enabled"]:
-            out.append({"kind": "rub", "location": f"point{j + 1}", "onset_time": 0.0,
-                        "parameters": {"disc": cp["disc"], "clearance": cp["clearance"],
+            out.append({"kind": "rub", "location": cp["disc"], "onset_time": 0.0,
+                        "parameters": {"convex_point": j, "clearance": cp["clearance"],
                                        "curvature_radius": cp["curvature_radius"],
-                                       "friction": params["contact"]["friction"]}})
+                                       "law": c["law"], "friction": c["friction"],
+                                       "restitution": c["restitution"]}})
     return out
 
 
