@@ -26,6 +26,9 @@ import yaml
 DISC_NAMES = ("compressor", "turbine")
 CONTACT_LAWS = ("lankarani_nikravesh", "lankarani_nikravesh_printed", "hunt_crossley",
                 "flores", "piecewise_linear")
+STATIONS = ("compressor", "support1", "support2", "turbine")
+MISALIGNMENT_TYPES = ("parallel", "angular", "combined")
+CRACK_MODELS = ("mayes", "gasch")
 
 
 class _Loader(yaml.SafeLoader):
@@ -80,6 +83,19 @@ def _any(v: float) -> str | None:
 
 
 _NUMBER = (int, float)
+_INT = int   # an integer field (a mesh index): kept an int, never a float
+
+
+def _one_of(choices):
+    return lambda v: None if v in choices else f"must be one of {choices}"
+
+
+def _depth_ratio(v: float) -> str | None:
+    return None if 0 < v <= 0.5 else "must be in (0, 0.5] (crack depth / shaft diameter)"
+
+
+def _half_angle(v: float) -> str | None:
+    return None if 0 <= v < math.pi / 2 else "must be in [0, pi/2) rad"
 
 # dotted path (list items as [i]) -> (type, check, default or _MISSING)
 _DISC = {
@@ -121,6 +137,37 @@ _TOP = {
 }
 
 
+# Faults (docs/faults.md): each group off by default; ``onset_time`` is the simulated time
+# from which the fault acts (applied at the first sample boundary at or after it).
+_FAULTS = {
+    "faults.misalignment.enabled": (bool, lambda v: None, False),
+    "faults.misalignment.onset_time": (_NUMBER, _non_negative, 0.0),
+    "faults.misalignment.type": (str, _one_of(MISALIGNMENT_TYPES), "combined"),
+    "faults.misalignment.element": (_INT, _non_negative, 1),
+    "faults.misalignment.offset_x": (_NUMBER, _any, 2.0e-4),
+    "faults.misalignment.offset_y": (_NUMBER, _any, 2.0e-4),
+    "faults.misalignment.angle": (_NUMBER, _half_angle, 0.0872664626),
+    "faults.misalignment.radial_stiffness": (_NUMBER, _non_negative, 4.0e4),
+    "faults.misalignment.bending_stiffness": (_NUMBER, _non_negative, 3.8e4),
+    "faults.crack.enabled": (bool, lambda v: None, False),
+    "faults.crack.onset_time": (_NUMBER, _non_negative, 0.0),
+    "faults.crack.element": (_INT, _non_negative, 1),
+    "faults.crack.depth_ratio": (_NUMBER, _depth_ratio, 0.2),
+    "faults.crack.model": (str, _one_of(CRACK_MODELS), "mayes"),
+    "faults.cross_coupling.enabled": (bool, lambda v: None, False),
+    "faults.cross_coupling.onset_time": (_NUMBER, _non_negative, 0.0),
+    "faults.cross_coupling.station": (str, _one_of(STATIONS), "support2"),
+    "faults.cross_coupling.stiffness": (_NUMBER, _any, 0.0),
+    "faults.cross_coupling.speed_coefficient": (_NUMBER, _any, 0.0),
+    "faults.unbalance_step.enabled": (bool, lambda v: None, False),
+    "faults.unbalance_step.onset_time": (_NUMBER, _non_negative, 1.0),
+    "faults.unbalance_step.disc": (str, _one_of(DISC_NAMES), "turbine"),
+    "faults.unbalance_step.eccentricity": (_NUMBER, _non_negative, 0.0),
+    "faults.unbalance_step.phase": (_NUMBER, _angle, 0.0),
+}
+_TOP.update(_FAULTS)
+
+
 def _get(d: Mapping, path: str) -> Any:
     cur: Any = d
     for part in path.split("."):
@@ -156,6 +203,16 @@ def _check_entry(key: str, value: Any, typ, check: Callable, default: Any,
         ok = isinstance(value, bool)
     elif typ is str:
         ok = isinstance(value, str)
+    elif typ is _INT:
+        ok = isinstance(value, int) and not isinstance(value, bool) or (
+            isinstance(value, float) and value.is_integer())
+        if not ok:
+            raise ParamError(key, value, "must be an integer")
+        container[name] = value = int(value)
+        why = check(value)
+        if why:
+            raise ParamError(key, value, why)
+        return
     else:
         ok = isinstance(value, typ) and not isinstance(value, bool)
     if not ok:

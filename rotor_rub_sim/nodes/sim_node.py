@@ -193,6 +193,33 @@ _MODEL_DOCS = {
                                           POSITIVE),
     "contact.convex_points.*.enabled": ("", "convex point present (fault injection)", None),
     "speed_range": ("rad/s", "[min, max] speed of sweeps (not used by this node)", None),
+    # faults (docs/faults.md); ranges beyond these are checked by the core (ParamError)
+    "faults.*.enabled": ("", "fault present (from onset_time)", None),
+    "faults.*.onset_time": ("s", "simulated time from which the fault acts", NON_NEGATIVE),
+    "faults.misalignment.type": ("", "misalignment type: parallel, angular or combined", None),
+    "faults.*.element": ("", "shaft element index from the compressor disc (< 3 x "
+                         "elements_per_segment)", None),
+    "faults.misalignment.offset_*": ("m", "parallel offset of the coupling halves", None),
+    "faults.misalignment.angle": ("rad", "angular misalignment of the coupling halves",
+                                  Range(0.0, math.pi / 2, hi_open=True)),
+    "faults.misalignment.radial_stiffness": ("N/m", "radial stiffness of the flexible coupling",
+                                             NON_NEGATIVE),
+    "faults.misalignment.bending_stiffness": ("N/m", "bending stiffness of the flexible "
+                                              "coupling (ROSS's force form)", NON_NEGATIVE),
+    "faults.crack.depth_ratio": ("1", "crack depth / shaft diameter",
+                                 Range(0.0, 0.5, lo_open=True)),
+    "faults.crack.model": ("", "breathing model: mayes (cosine) or gasch (switching)", None),
+    "faults.cross_coupling.station": ("", "where k_xy = -k_yx acts: compressor, support1, "
+                                      "support2 or turbine", None),
+    "faults.cross_coupling.stiffness": ("N/m", "cross-coupled stiffness k_xy at zero speed",
+                                        None),
+    "faults.cross_coupling.speed_coefficient": ("N s/m", "k_xy growth per rad/s of speed",
+                                                None),
+    "faults.unbalance_step.disc": ("", "disc whose unbalance steps: compressor or turbine", None),
+    "faults.unbalance_step.eccentricity": ("m", "that disc's eccentricity after the step",
+                                           NON_NEGATIVE),
+    "faults.unbalance_step.phase": ("rad", "that disc's unbalance phase after the step",
+                                    Range(-2 * math.pi, 2 * math.pi)),
 }
 
 
