@@ -77,6 +77,8 @@ class RotorModel:
     support_node: tuple
     elements_per_segment: int
     params: dict
+    element_lengths: np.ndarray = None
+    cross_coupling: np.ndarray = None   # pattern P: K(speed) = K + k_xy(speed) P (or None)
 
     @classmethod
     def from_params(cls, params: dict, elements_per_segment: int = 1) -> "RotorModel":
@@ -119,7 +121,38 @@ class RotorModel:
                 K[b + dof, b + dof] += s["stiffness"]
                 C[b + dof, b + dof] += s["damping"]
         node_z = np.concatenate([[0.0], np.cumsum(lengths)])
-        return cls(M, K, C, G, node_z, disc_node, support_node, n, params)
+        n_el = len(lengths)
+        faults = params.get("faults", {})
+        for group in ("misalignment", "crack"):
+            g = faults.get(group)
+            if g and g["element"] >= n_el:
+                from .params import ParamError
+                raise ParamError(f"faults.{group}.element", g["element"],
+                                 f"must be < {n_el} (shaft elements of this mesh)")
+        pattern = None
+        xc = faults.get("cross_coupling")
+        if xc and xc["enabled"]:
+            node = dict([("compressor", 0), ("support1", n), ("support2", 2 * n),
+                         ("turbine", nodes - 1)])[xc["station"]]
+            pattern = np.zeros_like(K)
+            b = DOF_PER_NODE * node
+            pattern[b + X, b + Y] = 1.0    # F_x = -k_xy y, F_y = +k_xy x: drives forward whirl
+            pattern[b + Y, b + X] = -1.0
+        return cls(M, K, C, G, node_z, disc_node, support_node, n, params, lengths, pattern)
+
+    def stiffness_at(self, speed: float) -> np.ndarray:
+        """K at running speed ``speed``: K itself unless a cross coupling acts, then
+        K + (k_xy + c_xy speed) P with P the skew pattern at its station."""
+        if self.cross_coupling is None:
+            return self.K
+        xc = self.params["faults"]["cross_coupling"]
+        return self.K + (xc["stiffness"] + xc["speed_coefficient"] * speed) * self.cross_coupling
+
+    def element_dofs(self, element: int) -> tuple[list[int], list[int]]:
+        """Global DOFs (w_A, w'_A, w_B, w'_B) of a shaft element in the x and y planes."""
+        b = DOF_PER_NODE * element
+        return ([b + X, b + THETA_Y, b + 4 + X, b + 4 + THETA_Y],
+                [b + Y, b + THETA_X, b + 4 + Y, b + 4 + THETA_X])
 
     @property
     def ndof(self) -> int:
@@ -160,15 +193,29 @@ class RotorModel:
         phi_compressor = 0 and phi_turbine = xi.
         """
         F = np.zeros(self.ndof, complex)
-        for name, phase in self.unbalance_phases().items():
-            d = self.params["discs"][name]
+        for name, (me, phase) in self.unbalances().items():
             ix, iy = self.disc_dofs(name)
-            F[ix] += d["mass"] * d["eccentricity"] * np.exp(1j * phase)
-            F[iy] += -1j * d["mass"] * d["eccentricity"] * np.exp(1j * phase)
+            F[ix] += me * np.exp(1j * phase)
+            F[iy] += -1j * me * np.exp(1j * phase)
         return F
 
     def unbalance_phases(self) -> dict[str, float]:
-        return {"compressor": 0.0, "turbine": float(self.params["unbalance_phase_difference"])}
+        return {name: phase for name, (_, phase) in self.unbalances().items()}
+
+    def unbalances(self) -> dict[str, tuple[float, float]]:
+        """(mass x eccentricity kg m, phase rad) of each disc's unbalance; an enabled
+        ``faults.unbalance_step`` (the simulator enables it from its onset) replaces its
+        disc's eccentricity and phase."""
+        out = {}
+        for name, phase in (("compressor", 0.0),
+                            ("turbine", float(self.params["unbalance_phase_difference"]))):
+            d = self.params["discs"][name]
+            out[name] = (d["mass"] * d["eccentricity"], phase)
+        step = self.params.get("faults", {}).get("unbalance_step")
+        if step and step["enabled"]:
+            d = self.params["discs"][step["disc"]]
+            out[step["disc"]] = (d["mass"] * step["eccentricity"], float(step["phase"]))
+        return out
 
     def state_matrix(self, speed: float, accel: float = 0.0) -> np.ndarray:
         """First-order system matrix A for z = [u, u'] at running speed ``speed`` (rad/s)."""
@@ -176,6 +223,6 @@ class RotorModel:
         Minv = np.linalg.inv(self.M)
         A = np.zeros((2 * n, 2 * n))
         A[:n, n:] = np.eye(n)
-        A[n:, :n] = -Minv @ (self.K + accel * self.G)
+        A[n:, :n] = -Minv @ (self.stiffness_at(speed) + accel * self.G)
         A[n:, n:] = -Minv @ (self.C + speed * self.G)
         return A

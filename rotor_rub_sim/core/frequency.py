@@ -15,7 +15,7 @@ from .fe import RotorModel
 def unbalance_response(model: RotorModel, speed: float) -> np.ndarray:
     """Complex displacement amplitudes U (m, rad) at running speed ``speed`` (rad/s)."""
     w = float(speed)
-    D = model.K - w**2 * model.M + 1j * w * (model.C + w * model.G)
+    D = model.stiffness_at(w) - w**2 * model.M + 1j * w * (model.C + w * model.G)
     return np.linalg.solve(D, w**2 * model.unbalance_loads())
 
 

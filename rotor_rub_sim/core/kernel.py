@@ -71,6 +71,52 @@ def _forces(law, o, pt_int, pt_real, glob, cstate, speed_now, f_out):
 
 
 @njit(cache=True)
+def _misalignment(c, s, p):
+    """(F_x, F_y) of the flexible-coupling misalignment from cos/sin of the shaft angle
+    (faults/misalignment.py; p its kernel_parameters; no trigonometric call)."""
+    fx = 0.0
+    fy = 0.0
+    for i in range(3):
+        o = 7 + 5 * i
+        sn = s * p[o + 3] + c * p[o + 4]     # sin(theta + 4 a_i)
+        cs = c * p[o + 3] - s * p[o + 4]     # cos(theta + 4 a_i)
+        if p[0] != 0.0:
+            r = np.sqrt(p[2] + p[3] * (p[o] * c + p[o + 1] * s)) - p[4]
+            fx += p[5] * p[o + 2] * r * sn
+            fy += p[5] * p[o + 2] * r * cs
+        if p[1] != 0.0:
+            fa = abs(p[6] * sn)
+            fx -= fa * cs
+            fy -= fa * sn
+    return fx, fy
+
+
+@njit(cache=True)
+def _crack_drops(c, s, gasch, drop_e, drop_n):
+    """(delta_x, delta_y) stiffness loss of the cracked element's two planes (N/m) from
+    cos/sin of the shaft angle (faults/crack.py: Mayes cosine or Gasch 18-term switch)."""
+    if gasch == 0:
+        g = 0.5 * (1.0 - c)
+    else:
+        # sum_i (-1)^i cos((2i+1) theta) / (2i+1) by the Chebyshev recurrence
+        c2 = 2.0 * c * c - 1.0
+        prev = c             # cos(theta)
+        cur = c * c2 * 2.0 - c   # cos(3 theta) = 2 cos(2theta) cos(theta) - cos(theta)
+        acc = prev - cur / 3.0
+        sign = 1.0
+        for i in range(2, 18):
+            nxt = 2.0 * c2 * cur - prev    # cos((2i+1) theta)
+            prev = cur
+            cur = nxt
+            acc += sign * cur / (2 * i + 1)
+            sign = -sign
+        g = 0.5 - 2.0 / np.pi * acc
+    cc = c * c
+    ss = s * s
+    return g * (cc * drop_e + ss * drop_n), g * (ss * drop_e + cc * drop_n)
+
+
+@njit(cache=True)
 def _hermite_extreme(y0, y1, d0, d1, want_max):
     """Extreme over [0, 1] of the cubic Hermite through (0,y0,d0),(1,y1,d1) (slopes per unit s)."""
     # p(s) = a s^3 + b s^2 + d0 s + y0; interior extremes where p'(s) = 3a s^2 + 2b s + d0 = 0
@@ -233,7 +279,7 @@ def _switch_modes(z, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf, n_ev, s
 def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, cstate, t0, theta0,
                 speed, accel, next_target, Phi, Gd, G1, pt_int, pt_real, glob, rec_rows,
                 rec, rec_force, rec_flag, n_rec0, pc_buf, pc_t, n_pc0, ev_buf, n_ev0,
-                stats, step_counter, fdot):
+                stats, step_counter, fdot, flt_int, mis_par, crk_rows, crk_par):
     """Advance ``n_steps`` main steps of size ``hstep`` (s) within a speed segment.
 
     The segment starts at time t0 (s) with shaft angle theta0, speed and constant accel;
@@ -249,6 +295,10 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
     stats: [events, fixed-point non-convergences, max fixed-point iterations,
     total fixed-point iterations, sub-steps]. ``fdot``: force rate of the last sub-step
     (persistent, so results do not depend on how a run is cut into calls).
+    Fault inputs (faults/inputs.py: flt_int, mis_par, crk_rows, crk_par) are the columns
+    of f after the contacts': misalignment explicit in the end shaft angle, the crack
+    implicit in the end state (its 2x2 system solved exactly, alternated with the
+    contact fixed point when both act).
     Returns (n_rec, n_pc, n_ev).
     """
     N = z.shape[0]
@@ -258,6 +308,13 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
     unit_total = np.int64(1) << levels
     unit = hstep / unit_total
     c_e, mu, k_lin, v_reg = glob[0], glob[1], glob[2], glob[4]
+    n_mis = flt_int[0]
+    crk_on = flt_int[1] != 0
+    crk_gasch = flt_int[2]
+    fc0 = flt_int[3]            # first fault column (= 2 P)
+    ck = fc0 + n_mis            # the crack's two columns
+    n_flt = n_mis + (2 if crk_on else 0)
+    mc = m - n_flt              # contact columns
     z1 = np.empty(N)
     f1 = np.empty(m)
     fnew = np.empty(m)
@@ -334,16 +391,70 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
             for j in range(P):
                 if pt_int[j, 0] != 0 and cstate[j, 0] != 0.0:
                     any_contact = True
-            if any_contact:
+            if any_contact or n_flt > 0:
                 # implicit end forces: outputs o = o_free + C G1 f1, fixed point for f1
                 # from the force-rate predictor f + fdot tau
                 for j in range(P):
                     for c in range(3):
                         ofree[3 * j + c] = z1[pt_int[j, 1 + c]]
-                for k in range(m):
-                    f1[k] = f[k] + fdot[k] * tau
+                if any_contact:
+                    for k in range(mc):
+                        f1[k] = f[k] + fdot[k] * tau
+                else:
+                    for k in range(mc):
+                        f1[k] = 0.0
+                if n_flt > 0:
+                    # the angle states carry no input: z1's are the end shaft angle's
+                    ce = z1[N - 2]
+                    se = z1[N - 1]
+                    if n_mis > 0:
+                        f1[fc0], f1[fc0 + 1] = _misalignment(ce, se, mis_par)
+                        fnew[fc0] = f1[fc0]
+                        fnew[fc0 + 1] = f1[fc0 + 1]
+                    if crk_on:
+                        dx, dy = _crack_drops(ce, se, crk_gasch, crk_par[0], crk_par[1])
+                        f1[ck] = f[ck]
+                        f1[ck + 1] = f[ck + 1]
                 it = 0
                 for it in range(MAX_FP_ITER):
+                    if crk_on:
+                        # f_p = delta_p (v_p . (u_end + u_sag)) with u_end linear in f1:
+                        # the 2x2 system for the crack's own columns, solved exactly
+                        qx = crk_par[2]
+                        qy = crk_par[3]
+                        sxx = 0.0
+                        sxy = 0.0
+                        syx = 0.0
+                        syy = 0.0
+                        for r4 in range(4):
+                            rx = crk_rows[0, r4]
+                            ry = crk_rows[1, r4]
+                            wx = crk_par[4 + r4]
+                            wy = crk_par[8 + r4]
+                            ax = z1[rx]
+                            ay = z1[ry]
+                            for k in range(ck):
+                                ax += G1[lv, rx, k] * f1[k]
+                                ay += G1[lv, ry, k] * f1[k]
+                            qx += wx * ax
+                            qy += wy * ay
+                            sxx += wx * G1[lv, rx, ck]
+                            sxy += wx * G1[lv, rx, ck + 1]
+                            syx += wy * G1[lv, ry, ck]
+                            syy += wy * G1[lv, ry, ck + 1]
+                        a11 = 1.0 - dx * sxx
+                        a12 = -dx * sxy
+                        a21 = -dy * syx
+                        a22 = 1.0 - dy * syy
+                        det = a11 * a22 - a12 * a21
+                        fnew[ck] = (dx * qx * a22 - a12 * dy * qy) / det
+                        fnew[ck + 1] = (a11 * dy * qy - a21 * dx * qx) / det
+                        if not any_contact:
+                            f1[ck] = fnew[ck]
+                            f1[ck + 1] = fnew[ck + 1]
+                            break
+                    if not any_contact:
+                        break
                     for j in range(P):
                         fnew[2 * j] = 0.0
                         fnew[2 * j + 1] = 0.0
@@ -373,11 +484,12 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                         f1[k] = fnew[k]
                     if err <= FP_RTOL * scale + 1e-12:
                         break
-                n_fp += it + 1
-                if it == MAX_FP_ITER - 1:
-                    n_fp_fail += 1
-                if it + 1 > fp_max:
-                    fp_max = it + 1
+                if any_contact:
+                    n_fp += it + 1
+                    if it == MAX_FP_ITER - 1:
+                        n_fp_fail += 1
+                    if it + 1 > fp_max:
+                        fp_max = it + 1
                 for i in range(N):
                     acc = 0.0
                     for k in range(m):

@@ -99,3 +99,24 @@ def critical_speeds(model: RotorModel, n: int = 2, max_speed: float = 5000.0,
                                   a, b, xtol=1e-9))
                 break
     return out
+
+
+def growth_rate(model: RotorModel, speed: float) -> tuple[float, Mode]:
+    """Largest real part of the eigenvalues (1/s; > 0: unstable) at ``speed`` and its mode."""
+    A = model.state_matrix(speed)
+    lam, vecs = np.linalg.eig(A)
+    keep = lam.imag > 1e-6 * max(1.0, np.abs(lam).max() * 1e-9)
+    lam, vecs = lam[keep], vecs[:, keep]
+    k = int(np.argmax(lam.real))
+    v = vecs[:model.ndof, k]
+    return float(lam[k].real), Mode(float(lam[k].imag), float(-lam[k].real / abs(lam[k])),
+                                    _whirl(model, v), v)
+
+
+def stability_onset(model: RotorModel, low: float, high: float) -> float | None:
+    """Speed (rad/s) in [low, high] where the least damped mode's damping crosses zero
+    (cross coupling: the onset of self-excited whirl), or None if it does not."""
+    g_lo, g_hi = growth_rate(model, low)[0], growth_rate(model, high)[0]
+    if g_lo * g_hi > 0:
+        return None
+    return brentq(lambda s: growth_rate(model, s)[0], low, high, xtol=1e-9)

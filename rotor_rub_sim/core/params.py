@@ -154,6 +154,7 @@ _FAULTS = {
     "faults.crack.element": (_INT, _non_negative, 1),
     "faults.crack.depth_ratio": (_NUMBER, _depth_ratio, 0.2),
     "faults.crack.model": (str, _one_of(CRACK_MODELS), "mayes"),
+    "faults.crack.poisson_ratio": (_NUMBER, _poisson, 0.3),   # of the shaft (crack compliance)
     "faults.cross_coupling.enabled": (bool, lambda v: None, False),
     "faults.cross_coupling.onset_time": (_NUMBER, _non_negative, 0.0),
     "faults.cross_coupling.station": (str, _one_of(STATIONS), "support2"),

@@ -40,10 +40,13 @@ class Tables:
     accel: float
 
 
-def augmented_system(model: RotorModel, speed: float, accel: float, input_dofs) -> tuple:
+def augmented_system(model: RotorModel, speed: float, accel: float, input_dofs,
+                     input_loads=None) -> tuple:
     """(A, B) of the augmented first-order system at (speed, accel).
 
-    ``input_dofs``: global DOF index of each contact-force input column.
+    ``input_dofs``: global DOF index of each contact-force input column;
+    ``input_loads`` (ndof, q), optional: load patterns of further input columns after
+    them (the faults' shaft-angle-dependent forces).
     Unbalance load of disc d with phase phi (c = cos theta, s = sin theta):
       F_x = m e [W^2 (c cos phi - s sin phi) + W' (s cos phi + c sin phi)]
       F_y = m e [W^2 (s cos phi + c sin phi) - W' (c cos phi - s sin phi)]
@@ -54,22 +57,23 @@ def augmented_system(model: RotorModel, speed: float, accel: float, input_dofs) 
     Minv = np.linalg.inv(model.M)
     A = np.zeros((N, N))
     A[:n, n:2 * n] = np.eye(n)
-    A[n:2 * n, :n] = -Minv @ (model.K + accel * model.G)
+    A[n:2 * n, :n] = -Minv @ (model.stiffness_at(speed) + accel * model.G)
     A[n:2 * n, n:2 * n] = -Minv @ (model.C + speed * model.G)
     A[ic, is_] = -speed
     A[is_, ic] = speed
     load = np.zeros((n, 2))  # unbalance load per unit (c, s)
-    for name, phi in model.unbalance_phases().items():
-        d = model.params["discs"][name]
-        me = d["mass"] * d["eccentricity"]
+    for name, (me, phi) in model.unbalances().items():
         ix, iy = model.disc_dofs(name)
         cp, sp = np.cos(phi), np.sin(phi)
         load[ix] += me * np.array([speed**2 * cp + accel * sp, -speed**2 * sp + accel * cp])
         load[iy] += me * np.array([speed**2 * sp - accel * cp, speed**2 * cp + accel * sp])
     A[n:2 * n, ic:] = Minv @ load
-    B = np.zeros((N, len(input_dofs)))
+    q = 0 if input_loads is None else input_loads.shape[1]
+    B = np.zeros((N, len(input_dofs) + q))
     for j, dof in enumerate(input_dofs):
         B[n:2 * n, j] = Minv[:, dof]
+    for j in range(q):
+        B[n:2 * n, len(input_dofs) + j] = Minv @ input_loads[:, j]
     return A, B
 
 
@@ -98,7 +102,7 @@ def _compose(first, second, a: float, b: float):
 
 
 def build_tables(model: RotorModel, speed: float, accel: float, h: float,
-                 levels: int, input_dofs) -> Tables:
+                 levels: int, input_dofs, input_loads=None) -> Tables:
     """Tables for the main step h and the sub-steps j h / 16^d (d = 1..levels/4, j = 1..15).
 
     Index 0 is the main step; 1 + (d-1)*15 + (j-1) is j units of 16^-d h
@@ -107,7 +111,7 @@ def build_tables(model: RotorModel, speed: float, accel: float, h: float,
     """
     if levels % RADIX_BITS or levels <= 0:
         raise ValueError(f"levels = {levels}: must be a positive multiple of {RADIX_BITS}")
-    A, B = augmented_system(model, speed, accel, input_dofs)
+    A, B = augmented_system(model, speed, accel, input_dofs, input_loads)
     N, m = B.shape
     digits = levels // RADIX_BITS
     tau = h / 2**levels

@@ -2,7 +2,11 @@
 contact events. Slow and tight; used by the tests and the accuracy benchmark to
 measure the error of the fast exponential integrator.
 
-Constant speed only (theta = Omega t). Each contact onset / separation is a
+Constant speed only (theta = Omega t). Faults enabled in ``params`` act from t = 0
+(their onset_time is ignored): cross coupling and an unbalance step through the
+model's K and unbalance, misalignment and crack as forces written here in their
+direct form (trigonometric calls; the crack as the full element stiffness matrix
+built as ROSS does), independent of the kernel's evaluation. Each contact onset / separation is a
 terminal event: the integration restarts there with the new contact mode, and the
 impact velocity of the episode is the y-velocity at the located onset.
 """
@@ -15,6 +19,9 @@ from scipy.integrate import solve_ivp
 
 from . import frequency
 from .contact import get_law, hertz_stiffness
+from .faults import crack as crack_model
+from .faults.inputs import static_sag
+from .faults.misalignment import misalignment_force
 from .fe import RotorModel
 from .params import validate
 
@@ -60,6 +67,68 @@ class _Rhs:
         self.vreg = c["friction_regularisation"]
         self.mode = [False] * len(self.points)
         self.vimp = [self.vfloor] * len(self.points)
+        self._init_faults(params)
+
+    def _init_faults(self, params: dict) -> None:
+        faults = params["faults"]
+        m = self.model
+        shaft = params["shaft"]
+        self.mis = faults["misalignment"] if faults["misalignment"]["enabled"] else None
+        if self.mis:
+            self.mis_dofs = [d for pl in m.element_dofs(self.mis["element"]) for d in pl]
+        ck = faults["crack"]
+        self.crack = ck if ck["enabled"] else None
+        if self.crack:
+            e = ck["element"]
+            L = float(m.element_lengths[e])
+            R, r = shaft["outer_radius"], shaft["inner_radius"]
+            inertia = np.pi * (R**4 - r**4) / 4.0
+            ko, de, dn = crack_model.stiffness_drops(L, shaft["youngs_modulus"], inertia, R,
+                                                     ck["depth_ratio"], ck["poisson_ratio"])
+            E_I = shaft["youngs_modulus"] * inertia
+            # uncracked cantilever stiffness of (tip deflection, tip slope) and the map
+            # to (w_A, w'_A, w_B, w'_B), as ROSS's _compute_crack_stiffness_gasch_mayes
+            self.ck_Ko = np.linalg.inv(np.array([[L**3 / 3, L**2 / 2], [L**2 / 2, L]]) / E_I)
+            self.ck_T = np.array([[-1, 0], [-L, -1], [1, 0], [0, 1]], float)
+            self.ck_kc = (ko - de, ko - dn)
+            self.ck_dofs = m.element_dofs(e)
+            self.ck_sag = static_sag(m)
+
+    def fault_load(self, t, y):
+        """Misalignment and crack forces on the DOFs at time t, state y."""
+        n = self.n
+        load = np.zeros(n)
+        th = self.speed * t
+        if self.mis:
+            fx, fy = misalignment_force(self.mis, self.p["shaft"]["outer_radius"], th)[:, 0]
+            xs, ys = self.model.element_dofs(self.mis["element"])
+            load[xs[0]] += fx
+            load[xs[2]] -= fx
+            load[ys[0]] += fy
+            load[ys[2]] -= fy
+        if self.crack:
+            u = y[:n] + self.ck_sag
+            for dofs, dK in zip(self.ck_dofs, self._crack_loss(t)):
+                load[dofs] += dK @ u[dofs]
+        return load
+
+    def _crack_loss(self, t):
+        """K_intact - K_cracked of the element's x and y planes at time t (4x4 each)."""
+        th = self.speed * t
+        ko = self.ck_Ko[0, 0]
+        g = float(crack_model.breathing(self.crack["model"], th))
+        ke = ko - (ko - self.ck_kc[0]) * g
+        kn = ko - (ko - self.ck_kc[1]) * g
+        c, s = np.cos(th), np.sin(th)
+        Tm = np.array([[c, s], [-s, c]])
+        Krot = Tm.T @ np.diag([ke, kn]) @ Tm    # rotating frame -> fixed frame
+        K_intact = self.ck_T @ self.ck_Ko @ self.ck_T.T
+        out = []
+        for plane in (0, 1):
+            k = self.ck_Ko.copy()
+            k[0, 0] = Krot[plane, plane]
+            out.append(K_intact - self.ck_T @ k @ self.ck_T.T)
+        return out
 
     def forces(self, y):
         """(normal, friction) per point and the load vector on the DOFs."""
@@ -85,6 +154,8 @@ class _Rhs:
         dy = self.A @ y
         unb = np.real(self.F * np.exp(1j * self.speed * t))
         _, _, load = self.forces(y)
+        if self.mis or self.crack:
+            load = load + self.fault_load(t, y)
         dy[n:] += self.Minv @ (unb + load)
         return dy
 
@@ -92,6 +163,9 @@ class _Rhs:
         """Linear part plus a finite-difference contact stiffness / damping."""
         J = self.A.copy()
         n = self.n
+        if self.crack:   # the crack's stiffness loss at this angle (linear in u)
+            for dofs, dK in zip(self.ck_dofs, self._crack_loss(t)):
+                J[n:, dofs] += self.Minv[:, dofs] @ dK
         for j, pt in enumerate(self.points):
             if not (pt["enabled"] and self.mode[j]):
                 continue

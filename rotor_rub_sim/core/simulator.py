@@ -17,6 +17,8 @@ import numpy as np
 
 from . import frequency
 from .contact import hertz_stiffness, law_id
+from .faults import onset_samples, with_active
+from .faults.inputs import fault_inputs
 from .fe import RotorModel
 from .kernel import _forces, run_segment
 from .params import DISC_NAMES, apply_overrides, validate
@@ -110,6 +112,7 @@ class Simulator:
         self.stats = np.zeros(5, np.int64)
         self._tables: dict = {}
         self._seg = None
+        self.z = None
         self._configure(validate(params))
         N = 2 * self.model.ndof + 2
         self.z = np.zeros(N)
@@ -118,15 +121,21 @@ class Simulator:
             u, v = frequency.steady_state(self.model, self.speed, np.array([0.0]))
             self.z[:self.model.ndof] = u[0]
             self.z[self.model.ndof:2 * self.model.ndof] = v[0]
-        self.f = np.zeros(2 * len(self.points))
+        self.f = np.zeros(2 * len(self.points) + self.faults.columns)
         self._fdot = np.zeros_like(self.f)
+        self.f[2 * len(self.points):] = self.faults.forces(self.z)
         self.cstate = np.zeros((len(self.points), 2))
         self._init_contact_mode()
 
     # ---- configuration ---------------------------------------------------------------
     def _configure(self, params: dict) -> None:
-        self.params = params
-        self.model = RotorModel.from_params(params, self.elements_per_segment)
+        """Set the parameters (``params``: as given; the physics sees the faults whose
+        onset has come, ``with_active``)."""
+        onsets = onset_samples(params, self.sample_rate)
+        active = frozenset(g for g, k in onsets.items() if self.sample_index >= k)
+        effective = with_active(params, active) if onsets else params
+        model = RotorModel.from_params(effective, self.elements_per_segment)  # may raise
+        self.params, self._onsets, self._active, self.model = params, onsets, active, model
         self.law = law_id(params["contact"]["law"])
         c = params["contact"]
         coat = c["coating"]
@@ -160,7 +169,30 @@ class Simulator:
         self._n_rec_dofs = len(dofs)
         rows = np.concatenate([dofs, n + dofs, pd, n + pd])
         self.rec_rows = rows.astype(np.int64)
+        self.faults = fault_inputs(self.model, 2 * P)
         self._tables.clear()
+        if self.z is not None:
+            self._sync_fault_inputs()
+
+    def _active_at(self, sample_index: int) -> frozenset:
+        return frozenset(g for g, k in self._onsets.items() if sample_index >= k)
+
+    def _sync_fault_inputs(self) -> None:
+        """Size f and its rate to the current input columns; the fault columns start from
+        their explicit value at the current state."""
+        mc = 2 * len(self.points)
+        m = mc + self.faults.columns
+        if self.f.shape[0] != m:
+            f, fdot = np.zeros(m), np.zeros(m)
+            f[:mc], fdot[:mc] = self.f[:mc], self._fdot[:mc]
+            self.f, self._fdot = f, fdot
+        self.f[mc:] = self.faults.forces(self.z)
+        self._fdot[mc:] = 0.0
+
+    def _next_switch(self) -> int | None:
+        """Sample index of the next fault onset after the current one, if any."""
+        later = [k for k in self._onsets.values() if k > self.sample_index]
+        return min(later) if later else None
 
     def _init_contact_mode(self) -> None:
         """Start in contact where the initial state already penetrates (impact velocity floored)."""
@@ -188,6 +220,7 @@ class Simulator:
                                                 self.z[self.pt_int[j, 3]])
         _forces(self.law, _outputs_forces, self.pt_int, self.pt_real, self.glob, self.cstate,
                 self.speed, self.f)
+        self.f[2 * len(self.points):] = self.faults.forces(self.z)
 
     # Everything advance() mutates; capture/restore continue a run bit for bit (sweeps
     # carry it from speed to speed and checkpoint it as JSON).
@@ -205,12 +238,14 @@ class Simulator:
 
     def restore_state(self, state: dict) -> None:
         """Continue from a :meth:`capture_state` state (same model and sample rate)."""
+        self.sample_index = int(state["sample_index"])
+        if self._onsets and self._active_at(self.sample_index) != self._active:
+            self._configure(self.params)   # the faults acting at that sample
         for k in self._STATE_ARRAYS:
             cur = getattr(self, k)
             cur[...] = np.asarray(state[k], dtype=cur.dtype).reshape(cur.shape)
         for k in self._STATE_SCALARS:
             setattr(self, k, float(state[k]))
-        self.sample_index = int(state["sample_index"])
         seg = state.get("_seg")
         self._seg = None if seg is None else tuple(seg)
 
@@ -271,7 +306,8 @@ class Simulator:
         key = (round(speed, 9), round(accel, 9))
         tab = self._tables.pop(key, None)
         if tab is None:
-            tab = build_tables(self.model, speed, accel, self.h, self.levels, self.input_dofs)
+            tab = build_tables(self.model, speed, accel, self.h, self.levels, self.input_dofs,
+                               self.faults.loads)
         self._tables[key] = tab          # most recently used last
         while len(self._tables) > TABLE_CACHE_SIZE:
             self._tables.pop(next(iter(self._tables)))
@@ -332,8 +368,13 @@ class Simulator:
             if self._seg is None or (self._seg[4] is not None
                                      and self.sample_index >= self._seg[4]):
                 self._new_segment()
+            if self._onsets and self._active_at(self.sample_index) != self._active:
+                self._configure(self.params)   # a fault's onset: exact at this sample
             k0, th0, w0, accel, k_end = self._seg
             k = left if k_end is None else min(left, k_end - self.sample_index)
+            switch = self._next_switch() if self._onsets else None
+            if switch is not None:
+                k = min(k, switch - self.sample_index)
             n_seg = (k_end - k0) if k_end is not None else 0
             s_mid = w0 + 0.5 * accel * n_seg / self.sample_rate
             tab = self.tables(s_mid, accel)
@@ -348,7 +389,8 @@ class Simulator:
                 self.z, self.f, self.cstate, t_seg0, th0, w0, accel, self._next_target,
                 tab.Phi, tab.Gd, tab.Gam1, self.pt_int, self.pt_real, self.glob, self.rec_rows,
                 rec, rec_force, rec_flag, n_rec, pc_buf, pc_t, n_pc, ev_buf, n_ev,
-                self.stats, self._step_counter, self._fdot)
+                self.stats, self._step_counter, self._fdot, self.faults.flt_int,
+                self.faults.mis_par, self.faults.crk_rows, self.faults.crk_par)
             idx = self.sample_index + np.arange(1, k + 1)
             th_k, w_k = self._seg_state(idx)
             if record:

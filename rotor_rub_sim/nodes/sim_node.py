@@ -209,6 +209,8 @@ _MODEL_DOCS = {
     "faults.crack.depth_ratio": ("1", "crack depth / shaft diameter",
                                  Range(0.0, 0.5, lo_open=True)),
     "faults.crack.model": ("", "breathing model: mayes (cosine) or gasch (switching)", None),
+    "faults.crack.poisson_ratio": ("1", "Poisson ratio of the shaft (crack compliance)",
+                                   Range(-1.0, 0.5, lo_open=True, hi_open=True)),
     "faults.cross_coupling.station": ("", "where k_xy = -k_yx acts: compressor, support1, "
                                       "support2 or turbine", None),
     "faults.cross_coupling.stiffness": ("N/m", "cross-coupled stiffness k_xy at zero speed",

@@ -82,3 +82,27 @@ def active_faults(params: Mapping, t: float) -> list[dict]:
                                    "phase": float(step["phase"])},
                     "onset_time": float(step["onset_time"])})
     return out
+
+
+SCHEDULED = ("misalignment", "crack", "cross_coupling", "unbalance_step")
+
+
+def onset_samples(params: Mapping, sample_rate: float) -> dict[str, int]:
+    """Sample index from which each enabled fault acts: the first sample boundary at or
+    after its onset_time (a fault enabled at runtime with an onset in the past acts at
+    once)."""
+    import math
+    faults = params.get("faults", {})
+    return {g: max(0, math.ceil(faults[g]["onset_time"] * sample_rate - 1e-9))
+            for g in SCHEDULED if g in faults and faults[g]["enabled"]}
+
+
+def with_active(params: Mapping, active) -> dict:
+    """A copy of ``params`` in which only the fault groups in ``active`` are enabled (what
+    the physics sees at a given sample)."""
+    import copy
+    p = copy.deepcopy(dict(params))
+    for g in SCHEDULED:
+        if g in p.get("faults", {}):
+            p["faults"][g]["enabled"] = bool(p["faults"][g]["enabled"] and g in active)
+    return p
