@@ -3,8 +3,9 @@
 
 Real-time factor of the simulation on table1 (data/table1.yaml) at 550 rad/s, both contacts active,
 10 kHz output of the probe channels, pinned to one core; median over repeats.
-Also the accuracy of that run against the Radau reference (rtol 1e-10) and the
-cost of mesh refinement. Prints a table and writes benchmarks/results/core.json.
+Also the same run with every fault on (misalignment, crack, cross coupling below its
+onset, an unbalance step; issue 12 target: still >= 100x), the accuracy of that run
+against the Radau reference (rtol 1e-10) and the cost of mesh refinement. Prints a table and writes benchmarks/results/core.json.
 
     .venv/bin/python benchmarks/bench_core.py [--repeats 5] [--seconds 5]
 """
@@ -19,9 +20,19 @@ from pathlib import Path
 
 import numpy as np
 
-from rotor_rub_sim.core.params import table1_params
+from rotor_rub_sim.core.params import apply_overrides, table1_params
 from rotor_rub_sim.core.reference import reference_simulate
 from rotor_rub_sim.core.simulator import Simulator, simulate
+
+
+ALL_FAULTS = {   # every fault of docs/faults.md on, the rotor still stable at 550 rad/s
+    "faults.misalignment.enabled": True,
+    "faults.crack.enabled": True, "faults.crack.model": "gasch", "faults.crack.depth_ratio": 0.3,
+    "faults.cross_coupling.enabled": True, "faults.cross_coupling.station": "compressor",
+    "faults.cross_coupling.speed_coefficient": 200.0,
+    "faults.unbalance_step.enabled": True, "faults.unbalance_step.onset_time": 2.0,
+    "faults.unbalance_step.eccentricity": 1.5e-4,
+}
 
 
 def realtime_factor(params, speed, seconds, repeats, eps=1, record=True):
@@ -70,6 +81,10 @@ def main():
     med, runs, both, stats = realtime_factor(p, args.speed, args.seconds, args.repeats)
     print(f"realtime factor at {args.speed:g} rad/s, 10 kHz output, both contacts={both}, "
           f"one core={pinned}: median {med:.1f}x (runs {', '.join(f'{r:.0f}' for r in runs)})")
+    fmed, fruns, fboth, _ = realtime_factor(apply_overrides(p, ALL_FAULTS), args.speed,
+                                            args.seconds, args.repeats)
+    print(f"  all faults on: median {fmed:.1f}x (runs {', '.join(f'{r:.0f}' for r in fruns)}), "
+          f"both contacts={fboth}; {fmed / med:.2f} of the faults-off median in this run")
     mesh = {}
     for eps in (1, 4, 8):
         m, _, _, _ = realtime_factor(p, args.speed, 1.0, 3, eps)
@@ -82,6 +97,8 @@ def main():
           f"Radau itself runs {acc['reference_realtime_factor']:.4f}x real time")
     out = {"speed": args.speed, "sample_rate": 10_000.0, "one_core": pinned,
            "both_contacts_active": both, "realtime_factor_median": med, "runs": runs,
+           "all_faults": {"realtime_factor_median": fmed, "runs": fruns,
+                          "both_contacts_active": fboth, "ratio_to_faults_off": fmed / med},
            "mesh_realtime_factor": mesh, "accuracy": acc,
            "integrator_stats": {"events": int(stats[0]), "fixed_point_failures": int(stats[1]),
                                 "substeps": int(stats[4])}}

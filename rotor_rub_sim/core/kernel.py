@@ -279,7 +279,7 @@ def _switch_modes(z, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf, n_ev, s
 def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, cstate, t0, theta0,
                 speed, accel, next_target, Phi, Gd, G1, pt_int, pt_real, glob, rec_rows,
                 rec, rec_force, rec_flag, n_rec0, pc_buf, pc_t, n_pc0, ev_buf, n_ev0,
-                stats, step_counter, fdot, flt_int, mis_par, crk_rows, crk_par):
+                stats, step_counter, fdot, flt_int, mis_par, crk_rows, crk_par, FGd, FG1):
     """Advance ``n_steps`` main steps of size ``hstep`` (s) within a speed segment.
 
     The segment starts at time t0 (s) with shaft angle theta0, speed and constant accel;
@@ -296,7 +296,8 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
     total fixed-point iterations, sub-steps]. ``fdot``: force rate of the last sub-step
     (persistent, so results do not depend on how a run is cut into calls).
     Fault inputs (faults/inputs.py: flt_int, mis_par, crk_rows, crk_par) are the columns
-    of f after the contacts': misalignment explicit in the end shaft angle, the crack
+    of f after the contacts' (FGd, FG1: their table columns transposed, for the sub-steps
+    without contact): misalignment explicit in the end shaft angle, the crack
     implicit in the end state (its 2x2 system solved exactly, alternated with the
     contact fixed point when both act).
     Returns (n_rec, n_pc, n_ev).
@@ -378,15 +379,25 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                     acc += Phi[lv, i, k] * z[k]
                 z1[i] = acc
             loaded = False
+            contact_loaded = False
             for k in range(m):
                 if f[k] != 0.0:
                     loaded = True
+                    if k < mc:
+                        contact_loaded = True
             if loaded:
-                for i in range(N):
-                    acc = 0.0
-                    for k in range(m):
-                        acc += Gd[lv, i, k] * f[k]
-                    z1[i] += acc
+                if contact_loaded or n_flt == 0:
+                    for i in range(N):
+                        acc = 0.0
+                        for k in range(m):
+                            acc += Gd[lv, i, k] * f[k]
+                        z1[i] += acc
+                else:
+                    # only the fault columns carry a force: one row-contiguous axpy each
+                    for q in range(n_flt):
+                        fk = f[fc0 + q]
+                        for i in range(N):
+                            z1[i] += FGd[lv, q, i] * fk
             any_contact = False
             for j in range(P):
                 if pt_int[j, 0] != 0 and cstate[j, 0] != 0.0:
@@ -433,7 +444,7 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                             wy = crk_par[8 + r4]
                             ax = z1[rx]
                             ay = z1[ry]
-                            for k in range(ck):
+                            for k in range(0 if any_contact else fc0, ck):
                                 ax += G1[lv, rx, k] * f1[k]
                                 ay += G1[lv, ry, k] * f1[k]
                             qx += wx * ax
@@ -490,11 +501,17 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                         n_fp_fail += 1
                     if it + 1 > fp_max:
                         fp_max = it + 1
-                for i in range(N):
-                    acc = 0.0
-                    for k in range(m):
-                        acc += G1[lv, i, k] * f1[k]
-                    z1[i] += acc
+                if any_contact:
+                    for i in range(N):
+                        acc = 0.0
+                        for k in range(m):
+                            acc += G1[lv, i, k] * f1[k]
+                        z1[i] += acc
+                else:
+                    for q in range(n_flt):
+                        fk = f1[fc0 + q]
+                        for i in range(N):
+                            z1[i] += FG1[lv, q, i] * fk
             else:
                 for k in range(m):
                     f1[k] = 0.0

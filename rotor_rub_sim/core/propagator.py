@@ -38,6 +38,8 @@ class Tables:
     h: float
     speed: float
     accel: float
+    FGd: np.ndarray = None   # (L, q, N) the last q input columns of Gd, transposed
+    FG1: np.ndarray = None   # (L, q, N) the same of Gam1 (the faults' columns: axpy rows)
 
 
 def augmented_system(model: RotorModel, speed: float, accel: float, input_dofs,
@@ -136,4 +138,8 @@ def build_tables(model: RotorModel, speed: float, accel: float, h: float,
         base = _compose(cur, base, 15 * base_len, base_len)
         base_len *= 16
     Phi[0], Gam0[0], Gam1[0] = base
-    return Tables(Phi, Gam0, Gam1, Gam0 - Gam1, h, speed, accel)
+    Gd = Gam0 - Gam1
+    q = 0 if input_loads is None else input_loads.shape[1]
+    fgd = np.ascontiguousarray(Gd[:, :, m - q:].transpose(0, 2, 1))
+    fg1 = np.ascontiguousarray(Gam1[:, :, m - q:].transpose(0, 2, 1))
+    return Tables(Phi, Gam0, Gam1, Gd, h, speed, accel, fgd, fg1)

@@ -390,7 +390,8 @@ class Simulator:
                 tab.Phi, tab.Gd, tab.Gam1, self.pt_int, self.pt_real, self.glob, self.rec_rows,
                 rec, rec_force, rec_flag, n_rec, pc_buf, pc_t, n_pc, ev_buf, n_ev,
                 self.stats, self._step_counter, self._fdot, self.faults.flt_int,
-                self.faults.mis_par, self.faults.crk_rows, self.faults.crk_par)
+                self.faults.mis_par, self.faults.crk_rows, self.faults.crk_par, tab.FGd,
+                tab.FG1)
             idx = self.sample_index + np.arange(1, k + 1)
             th_k, w_k = self._seg_state(idx)
             if record:
