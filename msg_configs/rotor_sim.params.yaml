@@ -69,3 +69,33 @@ rotor_sim:
       friction_regularisation: 1.0e-06  # m/s
       linear_stiffness: 2.0e+06  # N/m
     speed_range: [200.0, 800.0]  # rad/s
+    faults:
+      misalignment:
+        enabled: false
+        onset_time: 0.0  # s
+        type: combined
+        element: 1
+        offset_x: 2.0e-04  # m
+        offset_y: 2.0e-04  # m
+        angle: 0.0872664626  # rad
+        radial_stiffness: 40000.0  # N/m
+        bending_stiffness: 38000.0  # N/m
+      crack:
+        enabled: false
+        onset_time: 0.0  # s
+        element: 1
+        depth_ratio: 0.2
+        model: mayes
+        poisson_ratio: 0.3
+      cross_coupling:
+        enabled: false
+        onset_time: 0.0  # s
+        station: support2
+        stiffness: 0.0  # N/m
+        speed_coefficient: 0.0  # N s/m
+      unbalance_step:
+        enabled: false
+        onset_time: 1.0  # s
+        disc: turbine
+        eccentricity: 0.0  # m
+        phase: 0.0  # rad

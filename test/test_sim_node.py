@@ -579,3 +579,31 @@ def test_bad_start_parameter_is_refused(context):
     with pytest.raises(ParamError, match="shaft.inner_radius"):
         sim_node.SimNode(context=context,
                          parameter_overrides=[Parameter("shaft.inner_radius", value=0.03)])
+
+
+def test_fault_parameters_at_runtime(context):
+    """The faults group through ROS parameters: a bad value is refused with the core's
+    one-line ParamError (a crack element beyond the mesh included) and the node keeps its
+    parameters; a good update switches the fault on in the running simulator."""
+    node = sim_node.SimNode(context=context)
+    try:
+        bad = node.set_parameters([Parameter("faults.crack.depth_ratio", value=0.7)])[0]
+        assert not bad.successful and "faults.crack.depth_ratio" in bad.reason   # descriptor
+        bad = node.set_parameters([Parameter("faults.misalignment.type", value="diagonal")])[0]
+        with pytest.raises(ParamError) as exc:
+            apply_overrides(default_params(), {"faults.misalignment.type": "diagonal"})
+        assert not bad.successful and bad.reason == str(exc.value)
+        bad = node.set_parameters([Parameter("faults.crack.element", value=3)])[0]
+        assert not bad.successful and "must be < 3" in bad.reason
+        assert node.get_parameter("faults.crack.element").value == 1
+        ok = node.set_parameters_atomically([
+            Parameter("faults.crack.enabled", value=True),
+            Parameter("faults.crack.depth_ratio", value=0.3),
+            Parameter("faults.cross_coupling.enabled", value=True),
+            Parameter("faults.cross_coupling.stiffness", value=1.0e4)])
+        assert ok.successful
+        crack = node._sim.params["faults"]["crack"]
+        assert crack["enabled"] and crack["depth_ratio"] == 0.3
+        assert node._sim.faults.columns == 2 and node._sim.model.cross_coupling is not None
+    finally:
+        node.destroy_node()

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .params import DISC_NAMES
+from .params import DISC_NAMES, ParamError
 
 DOF_PER_NODE = 4
 X, THETA_Y, Y, THETA_X = range(4)
@@ -58,6 +58,16 @@ def shaft_element(length: float, E: float, rho: float, R: float, r: float):
         [-12, -6 * l, 12, -6 * l],
         [6 * l, 2 * l**2, -6 * l, 4 * l**2]])
     return trans + rot, gyro, stiff
+
+
+def check_mesh(params: dict, elements_per_segment: int) -> None:
+    """ParamError if a fault names a shaft element this mesh does not have."""
+    n_el = 3 * elements_per_segment
+    for group in ("misalignment", "crack"):
+        g = params.get("faults", {}).get(group)
+        if g and g["element"] >= n_el:
+            raise ParamError(f"faults.{group}.element", g["element"],
+                             f"must be < {n_el} (shaft elements of this mesh)")
 
 
 @dataclass(frozen=True)
@@ -121,14 +131,8 @@ class RotorModel:
                 K[b + dof, b + dof] += s["stiffness"]
                 C[b + dof, b + dof] += s["damping"]
         node_z = np.concatenate([[0.0], np.cumsum(lengths)])
-        n_el = len(lengths)
+        check_mesh(params, n)
         faults = params.get("faults", {})
-        for group in ("misalignment", "crack"):
-            g = faults.get(group)
-            if g and g["element"] >= n_el:
-                from .params import ParamError
-                raise ParamError(f"faults.{group}.element", g["element"],
-                                 f"must be < {n_el} (shaft elements of this mesh)")
         pattern = None
         xc = faults.get("cross_coupling")
         if xc and xc["enabled"]:

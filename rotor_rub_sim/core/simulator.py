@@ -19,7 +19,7 @@ from . import frequency
 from .contact import hertz_stiffness, law_id
 from .faults import onset_samples, with_active
 from .faults.inputs import fault_inputs
-from .fe import RotorModel
+from .fe import RotorModel, check_mesh
 from .kernel import _forces, run_segment
 from .params import DISC_NAMES, apply_overrides, validate
 from .propagator import build_tables
@@ -276,9 +276,16 @@ class Simulator:
                 e += 0.4 * self.pt_real[j, 1] * d**2.5
         return float(e)
 
-    def update_params(self, overrides: dict) -> None:
-        """Apply dotted-path overrides atomically (ParamError leaves everything unchanged)."""
+    def check_update(self, overrides: dict) -> dict:
+        """The parameters ``overrides`` would give (ParamError if bad, this mesh included)."""
         new = apply_overrides(self.params, overrides)
+        check_mesh(new, self.elements_per_segment)
+        return new
+
+    def update_params(self, overrides: dict) -> None:
+        """Apply dotted-path overrides atomically (ParamError leaves everything unchanged).
+        A fault enabled with an onset_time already past acts from the next sample."""
+        new = self.check_update(overrides)
         self._configure(new)
         for j in range(len(self.points)):
             if not self.pt_int[j, 0]:

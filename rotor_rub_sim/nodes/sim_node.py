@@ -383,7 +383,7 @@ class SimNode(Node):
         overrides = self._model_overrides(parameters)
         if overrides:
             try:
-                apply_overrides(self._sim.params, overrides)
+                self._sim.check_update(overrides)   # ranges, and the mesh for fault elements
             except ParamError as exc:
                 self._rejected += 1
                 self.get_logger().warning(f"rejected parameter update: {exc}")
