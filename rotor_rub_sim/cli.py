@@ -46,7 +46,7 @@ def _add_params_args(sp: argparse.ArgumentParser) -> None:
 # ---- modes ---------------------------------------------------------------------------
 def cmd_modes(args) -> int:
     from .core.fe import RotorModel
-    from .core.modal import critical_speeds, modes
+    from .core.modal import critical_speeds, modes, stability_onset
     p = _load(args)
     model = RotorModel.from_params(p, args.elements_per_segment)
     speeds = args.speeds
@@ -56,6 +56,9 @@ def cmd_modes(args) -> int:
               "modes": [[m.as_dict() for m in modes(model, s, args.n_modes)] for s in speeds]}
     if args.critical:
         result["critical_speeds"] = critical_speeds(model, args.critical)
+    if model.cross_coupling is not None:   # where the least damped mode's damping crosses 0
+        lo, hi = p["speed_range"]
+        result["stability_onset"] = stability_onset(model, 0.0, max(hi, 1.0) * 4)
     if args.json:
         print(json.dumps(result))
         return 0
@@ -68,6 +71,10 @@ def cmd_modes(args) -> int:
     if args.critical:
         print("forward critical speeds (rad/s): "
               + ", ".join(f"{c:.2f}" for c in result["critical_speeds"]))
+    if "stability_onset" in result:
+        onset = result["stability_onset"]
+        print("cross coupling: " + (f"stability onset {onset:.2f} rad/s" if onset is not None
+                                    else "no stability onset up to 4x the sweep's top speed"))
     return 0
 
 

@@ -86,3 +86,16 @@ def test_bad_params_file_missing_key(tmp_path, capsys):
     bad.write_text("shaft: {youngs_modulus: 2e11}\n")
     rc, _, err = run(capsys, "modes", "--params", str(bad))
     assert rc == 2 and "shaft.density" in err
+
+
+def test_modes_reports_the_cross_coupling_onset(capsys):
+    """modes --set faults.cross_coupling...: the speed where the least damped mode's damping
+    crosses zero (core.modal.stability_onset), also in --json."""
+    args = ["modes", "--params", str(data_path("table1.yaml")), "--speeds", "500", "--set",
+            "faults.cross_coupling.enabled=true", "--set",
+            "faults.cross_coupling.station=compressor", "--set",
+            "faults.cross_coupling.speed_coefficient=500", "--json"]
+    rc, out, _ = run(capsys, *args)
+    assert rc == 0 and json.loads(out)["stability_onset"] == pytest.approx(676.90, abs=0.01)
+    rc, out, _ = run(capsys, *args[:-1])
+    assert "stability onset 676.90 rad/s" in out
