@@ -36,6 +36,9 @@ _MISSING = REQUIRED   # what a path lookup returns for an absent key
 DISC_NAMES = ("compressor", "turbine")
 CONTACT_LAWS = ("lankarani_nikravesh", "lankarani_nikravesh_printed", "hunt_crossley",
                 "flores", "piecewise_linear")
+STATIONS = ("compressor", "support1", "support2", "turbine")
+MISALIGNMENT_TYPES = ("parallel", "angular", "combined")
+CRACK_MODELS = ("mayes", "gasch")
 
 
 class _Loader(yaml.SafeLoader):
@@ -116,6 +119,62 @@ MODEL_SCHEMA: tuple[Spec, ...] = (
     Spec("speed_range", "floats", unit="rad/s", low=0.0, high=MAX_SPEED, length=2,
          doc="[min, max] speed of sweeps"),
 ) + TRANSDUCER_SCHEMA   # what the probes read (core/transducers.py), all off by default
+
+# Faults (docs/faults.md): each group off by default; ``onset_time`` is the simulated time
+# from which the fault acts (applied at the first sample boundary at or after it). The
+# element indices are checked against the mesh by core.fe.check_mesh. (The faults
+# branch's _FAULTS table as schema rows; the unbounded ones got finite bounds, issue 15.)
+_F = "faults."
+FAULT_SCHEMA: tuple[Spec, ...] = (
+    Spec(_F + "misalignment.enabled", "bool", False, doc="fault present (from onset_time)"),
+    Spec(_F + "misalignment.onset_time", "float", 0.0, "s", 0.0, 1e9,
+         doc="simulated time from which the fault acts"),
+    Spec(_F + "misalignment.type", "str", "combined", choices=MISALIGNMENT_TYPES,
+         doc="misalignment type"),
+    Spec(_F + "misalignment.element", "int", 1, low=0, high=10_000,
+         doc="shaft element index from the compressor disc (< 3 x elements_per_segment)"),
+    Spec(_F + "misalignment.offset_x", "float", 2.0e-4, "m", -0.01, 0.01,
+         doc="parallel offset of the coupling halves along x"),
+    Spec(_F + "misalignment.offset_y", "float", 2.0e-4, "m", -0.01, 0.01,
+         doc="parallel offset of the coupling halves along y"),
+    Spec(_F + "misalignment.angle", "float", 0.0872664626, "rad", 0.0, math.pi / 2,
+         high_open=True, doc="angular misalignment of the coupling halves"),
+    _non_negative(_F + "misalignment.radial_stiffness", "N/m", 1e10,
+                  "radial stiffness of the flexible coupling", default=4.0e4),
+    _non_negative(_F + "misalignment.bending_stiffness", "N/m", 1e10,
+                  "bending stiffness of the flexible coupling (ROSS's force form)",
+                  default=3.8e4),
+    Spec(_F + "crack.enabled", "bool", False, doc="fault present (from onset_time)"),
+    Spec(_F + "crack.onset_time", "float", 0.0, "s", 0.0, 1e9,
+         doc="simulated time from which the fault acts"),
+    Spec(_F + "crack.element", "int", 1, low=0, high=10_000,
+         doc="shaft element index from the compressor disc (< 3 x elements_per_segment)"),
+    Spec(_F + "crack.depth_ratio", "float", 0.2, "1", 0.0, 0.5, low_open=True,
+         doc="crack depth / shaft diameter"),
+    Spec(_F + "crack.model", "str", "mayes", choices=CRACK_MODELS,
+         doc="breathing model: mayes (cosine) or gasch (switching)"),
+    Spec(_F + "crack.poisson_ratio", "float", 0.3, "1", -1.0, 0.5, low_open=True, high_open=True,
+         doc="Poisson ratio of the shaft (crack compliance)"),
+    Spec(_F + "cross_coupling.enabled", "bool", False, doc="fault present (from onset_time)"),
+    Spec(_F + "cross_coupling.onset_time", "float", 0.0, "s", 0.0, 1e9,
+         doc="simulated time from which the fault acts"),
+    Spec(_F + "cross_coupling.station", "str", "support2", choices=STATIONS,
+         doc="where k_xy = -k_yx acts"),
+    Spec(_F + "cross_coupling.stiffness", "float", 0.0, "N/m", -1e10, 1e10,
+         doc="cross-coupled stiffness k_xy at zero speed"),
+    Spec(_F + "cross_coupling.speed_coefficient", "float", 0.0, "N s/m", -1e8, 1e8,
+         doc="k_xy growth per rad/s of speed"),
+    Spec(_F + "unbalance_step.enabled", "bool", False, doc="fault present (from onset_time)"),
+    Spec(_F + "unbalance_step.onset_time", "float", 1.0, "s", 0.0, 1e9,
+         doc="simulated time from which the fault acts"),
+    Spec(_F + "unbalance_step.disc", "str", "turbine", choices=DISC_NAMES,
+         doc="disc whose unbalance steps"),
+    _non_negative(_F + "unbalance_step.eccentricity", "m", 0.01,
+                  "that disc's eccentricity after the step", default=0.0),
+    Spec(_F + "unbalance_step.phase", "float", 0.0, "rad", -2 * math.pi, 2 * math.pi,
+         doc="that disc's unbalance phase after the step"),
+)
+MODEL_SCHEMA = MODEL_SCHEMA + FAULT_SCHEMA
 
 #: what a ``*`` in MODEL_SCHEMA stands for: a mapping with these keys, or a list this long
 CONTAINERS: dict[str, tuple[str, ...] | int] = {

@@ -55,6 +55,9 @@ def _bound(v: float) -> str:
     if v != 0 and abs(k) <= 8 and k == round(k):
         k = int(round(k))
         return ("-" if k < 0 else "") + ("pi" if abs(k) == 1 else f"{abs(k)}*pi")
+    if v != 0 and abs(k) <= 8 and 2 * k == round(2 * k):    # pi/2, 3*pi/2
+        k2 = int(round(2 * abs(k)))
+        return ("-" if k < 0 else "") + ("pi/2" if k2 == 1 else f"{k2}*pi/2")
     return f"{v:g}"
 
 

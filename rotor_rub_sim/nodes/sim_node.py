@@ -246,7 +246,7 @@ class SimNode(Node):
         overrides = self._model_overrides(parameters)
         if reason is None and overrides:
             try:
-                apply_overrides(self._sim.params, overrides)
+                self._sim.check_update(overrides)   # ranges, and the mesh for fault elements
             except ParamError as exc:
                 reason = str(exc)
         if reason is not None:
