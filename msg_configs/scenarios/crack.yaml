@@ -4,8 +4,8 @@ description: Breathing transverse crack (depth ratio 0.3, Mayes model) on the be
 duration: 30.0
 speed: 40.0
 params:
-  contact.convex_points.0.clearance: 1.0e-3
-  contact.convex_points.1.clearance: 1.0e-3
+  contact.convex_points.0.enabled: false     # no convex points: no rub, and no rub label
+  contact.convex_points.1.enabled: false
   faults.crack.enabled: true
   faults.crack.element: 1
   faults.crack.depth_ratio: 0.3

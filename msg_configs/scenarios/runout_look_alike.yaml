@@ -1,14 +1,14 @@
 # What an instrumented healthy machine shows that is not the rotor: API 670 probe pairs,
 # shaft runout (mechanical 1X/2X, electrical 3X, a scratch at the compressor), sensitivity
-# errors, gap offsets, a thermal drift and a 16-bit-like ADC step. No rub (1 mm clearance):
+# errors, gap offsets, a thermal drift and a 16-bit-like ADC step. No rub (convex points removed):
 # every 2X, sub-line or centre shift here is the transducers' doing.
 name: runout_look_alike
 description: Healthy rotor (no rub) with realistic probes - API 670 mounting, runout with a scratch, sensitivity and gap errors, thermal drift, quantisation; slow roll at 30 rad/s, then 470 rad/s.
 duration: 20.0
 speed: 30.0
 params:
-  contact.convex_points.0.clearance: 1.0e-3
-  contact.convex_points.1.clearance: 1.0e-3
+  contact.convex_points.0.enabled: false     # no convex points: no rub, and no rub label
+  contact.convex_points.1.enabled: false
   transducers.quantisation_step: 0.002                       # V (ADC step)
   transducers.seed: 12
   transducers.stations.compressor.mounting_angles_deg: [45.0, 135.0]

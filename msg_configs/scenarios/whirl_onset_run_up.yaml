@@ -6,8 +6,8 @@ description: Run-up 200 -> 800 rad/s with speed-proportional cross-coupled stiff
 duration: 30.0
 speed: 200.0
 params:
-  contact.convex_points.0.clearance: 1.0e-3
-  contact.convex_points.1.clearance: 1.0e-3
+  contact.convex_points.0.enabled: false     # no convex points: no rub, and no rub label
+  contact.convex_points.1.enabled: false
   faults.cross_coupling.enabled: true
   faults.cross_coupling.station: support2
   faults.cross_coupling.stiffness: 0.0
