@@ -23,6 +23,7 @@ import numpy as np
 from rotor_rub_sim.core.params import apply_overrides, table1_params
 from rotor_rub_sim.core.reference import reference_simulate
 from rotor_rub_sim.core.simulator import Simulator, simulate
+from rotor_rub_sim.core.slots import STAT_EVENTS, STAT_FP_FAILURES, STAT_SUBSTEPS
 
 
 ALL_FAULTS = {   # every fault of docs/faults.md on, the rotor still stable at 550 rad/s
@@ -100,8 +101,9 @@ def main():
            "all_faults": {"realtime_factor_median": fmed, "runs": fruns,
                           "both_contacts_active": fboth, "ratio_to_faults_off": fmed / med},
            "mesh_realtime_factor": mesh, "accuracy": acc,
-           "integrator_stats": {"events": int(stats[0]), "fixed_point_failures": int(stats[1]),
-                                "substeps": int(stats[4])}}
+           "integrator_stats": {"events": int(stats[STAT_EVENTS]),
+                                "fixed_point_failures": int(stats[STAT_FP_FAILURES]),
+                                "substeps": int(stats[STAT_SUBSTEPS])}}
     path = Path(__file__).resolve().parent / "results" / "core.json"
     path.parent.mkdir(exist_ok=True)
     path.write_text(json.dumps(out, indent=2))

@@ -4,6 +4,7 @@
     python scripts/contract_table.py               # topic contract (msg_configs/topics.yaml)
     python scripts/contract_table.py --keys probes,clock
     python scripts/contract_table.py --parameters  # rotor_sim node parameters (needs rclpy)
+    python scripts/contract_table.py --laws        # contact laws (core/contact/registry.py)
 """
 from __future__ import annotations
 
@@ -47,16 +48,30 @@ def _value(v) -> str:
 def parameter_table() -> str:
     """One row per rotor_sim parameter: name, unit, range, default, runtime-changeable."""
     from rotor_rub_sim.core.params import default_params
-    from rotor_rub_sim.nodes.sim_node import NODE_PARAMETERS, model_specs
+    from rotor_rub_sim.nodes.sim_node import parameter_rows
 
     lines = ["| parameter | unit | range | default | changeable at run time | description |",
              "|---|---|---|---|---|---|"]
-    for spec in NODE_PARAMETERS + tuple(model_specs(default_params())):
-        rng = (str(spec.range) if spec.range else
-               f"[{spec.int_range[0]}, {spec.int_range[1]}]" if spec.int_range else "")
-        default = _value(spec.default)
-        lines.append(f"| `{spec.name}` | {spec.unit} | {rng} | {default} | "
-                     f"{'no' if spec.read_only else 'yes'} | {_cell(spec.description)} |")
+    for name, spec, default in parameter_rows(default_params()):
+        rng = spec.range_text() if spec.numeric else ""
+        if spec.choices:
+            rng = ", ".join(spec.choices)
+        lines.append(f"| `{name}` | {spec.unit} | {rng} | {_value(default)} | "
+                     f"{'yes' if spec.runtime else 'no'} | {_cell(spec.doc)} |")
+    return "\n".join(lines)
+
+
+def law_table() -> str:
+    """One row per contact law of core/contact/registry.py (id, name, parameters, doc)."""
+    from rotor_rub_sim.core.contact.registry import HERTZ, LAWS
+
+    lines = ["| id | `contact.law` | parameters read (besides the clearance) | law |",
+             "|---|---|---|---|"]
+    for i, law in enumerate(LAWS):
+        reads = [f"`{p}`" for p in law.parameters if p not in HERTZ]
+        if set(HERTZ) <= set(law.parameters):
+            reads.insert(0, "Hertz stiffness (coating, disc and point radii)")
+        lines.append(f"| {i} | `{law.name}` | {', '.join(reads)} | {_cell(law.doc)} |")
     return "\n".join(lines)
 
 
@@ -65,8 +80,12 @@ def main() -> int:
     ap.add_argument("--keys", help="comma-separated contract keys (default: all)")
     ap.add_argument("--parameters", action="store_true",
                     help="the rotor_sim parameter table instead of the topics")
+    ap.add_argument("--laws", action="store_true",
+                    help="the contact-law table (core/contact/registry.py) instead")
     args = ap.parse_args()
-    if args.parameters:
+    if args.laws:
+        print(law_table())
+    elif args.parameters:
         print(parameter_table())
     else:
         print(topic_table(args.keys.split(",") if args.keys else None))
