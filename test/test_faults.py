@@ -76,8 +76,9 @@ def test_faults_off_by_default_and_labels():
                                              "one of ('parallel', 'angular', 'combined')"),
     ("faults.cross_coupling.station", "hub", "faults.cross_coupling.station = 'hub'"),
     ("faults.unbalance_step.onset_time", -1.0, "faults.unbalance_step.onset_time = -1.0: "
-                                               "must be in [0, 1e+09] s"),   # finite (issue 15)
-    ("faults.misalignment.angle", 2.0, "faults.misalignment.angle = 2.0: must be in [0, pi/2)"),
+                                               "must be in [0, 1e+06] s"),
+    ("faults.misalignment.angle", 2.0, "faults.misalignment.angle = 2.0: must be in [0, 1.5708)"),
+    ("faults.crack.element", 500, "faults.crack.element = 500: must be in [0, 191]"),
 ])
 def test_bad_fault_parameters_one_line(key, value, text):
     with pytest.raises(ParamError) as exc:

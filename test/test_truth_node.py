@@ -24,7 +24,8 @@ from rotor_rub_sim.core.params import apply_overrides, default_params  # noqa: E
 from rotor_rub_sim.core.simulator import PROBE_CHANNELS, Simulator  # noqa: E402
 from rotor_rub_sim.core.transducers import Transducers  # noqa: E402
 from rotor_rub_sim.wire import messages as m  # noqa: E402
-from rotor_rub_sim.wire.contract import load_contract, qos_profile  # noqa: E402
+from rotor_rub_sim.wire.contract import load_contract  # noqa: E402
+from rotor_rub_sim.nodes.qos import qos_profile  # noqa: E402
 from rotor_rub_sim.wire.recording import message_class  # noqa: E402
 
 CONTRACT = load_contract()

@@ -24,6 +24,7 @@ from typing import Any, Iterable, Mapping
 
 import yaml
 
+from .contact.registry import NAMES as LAW_NAMES
 from .schema import REQUIRED, ParamError, Spec, find, validate_value
 from .transducers import TRANSDUCER_CONTAINERS, TRANSDUCER_SCHEMA, check_transducers
 
@@ -34,11 +35,11 @@ __all__ = ["MODEL_SCHEMA", "CONTAINERS", "DISC_NAMES", "CONTACT_LAWS", "ParamErr
 _MISSING = REQUIRED   # what a path lookup returns for an absent key
 
 DISC_NAMES = ("compressor", "turbine")
-CONTACT_LAWS = ("lankarani_nikravesh", "lankarani_nikravesh_printed", "hunt_crossley",
-                "flores", "piecewise_linear")
+CONTACT_LAWS = LAW_NAMES   # core/contact/registry.py: one line per law
 STATIONS = ("compressor", "support1", "support2", "turbine")
 MISALIGNMENT_TYPES = ("parallel", "angular", "combined")
 CRACK_MODELS = ("mayes", "gasch")
+MAX_ELEMENT = 3 * 64 - 1   # the finest mesh a node accepts (64 elements per segment)
 
 
 class _Loader(yaml.SafeLoader):
@@ -76,6 +77,56 @@ def _non_negative(path: str, unit: str, high: float, doc: str, **kw) -> Spec:
 # laboratory rotor rig (steel to diamond, a disc of a tonne, supports up to rigid) and
 # keep the integrator away from values that freeze it or overflow (a clearance of
 # metres, an eccentricity that throws the disc through the casing).
+def _fault(group: str, onset: float = 0.0) -> tuple[Spec, ...]:
+    return (Spec(f"faults.{group}.enabled", "bool", False, doc=f"{group} fault present"),
+            _non_negative(f"faults.{group}.onset_time", "s", 1e6,
+                          "simulated time from which the fault acts", default=onset))
+
+
+#: the faults (docs/faults.md): each group off by default, acting from its onset_time
+_FAULT_SCHEMA: tuple[Spec, ...] = (
+    *_fault("misalignment"),
+    Spec("faults.misalignment.type", "str", "combined", choices=MISALIGNMENT_TYPES,
+         doc="misalignment of the coupling halves"),
+    Spec("faults.misalignment.element", "int", 1, low=0, high=MAX_ELEMENT,
+         doc="shaft element of the coupling, from the compressor disc (< 3 x "
+             "elements_per_segment)"),
+    Spec("faults.misalignment.offset_x", "float", 2.0e-4, "m", -0.01, 0.01,
+         doc="parallel offset of the coupling halves along x"),
+    Spec("faults.misalignment.offset_y", "float", 2.0e-4, "m", -0.01, 0.01,
+         doc="parallel offset of the coupling halves along y"),
+    Spec("faults.misalignment.angle", "float", 0.0872664626, "rad", 0.0, math.pi / 2,
+         high_open=True, doc="angular misalignment of the coupling halves"),
+    _non_negative("faults.misalignment.radial_stiffness", "N/m", 1e10,
+                  "radial stiffness of the flexible coupling", default=4.0e4),
+    _non_negative("faults.misalignment.bending_stiffness", "N/m", 1e10,
+                  "bending stiffness of the flexible coupling (ROSS's force form)",
+                  default=3.8e4),
+    *_fault("crack"),
+    Spec("faults.crack.element", "int", 1, low=0, high=MAX_ELEMENT,
+         doc="cracked shaft element, from the compressor disc (< 3 x elements_per_segment)"),
+    Spec("faults.crack.depth_ratio", "float", 0.2, "1", 0.0, 0.5, low_open=True,
+         doc="crack depth / shaft diameter"),
+    Spec("faults.crack.model", "str", "mayes", choices=CRACK_MODELS,
+         doc="breathing: mayes (cosine) or gasch (switching)"),
+    Spec("faults.crack.poisson_ratio", "float", 0.3, "1", -1.0, 0.5, low_open=True,
+         high_open=True, doc="Poisson ratio of the shaft (crack compliance)"),
+    *_fault("cross_coupling"),
+    Spec("faults.cross_coupling.station", "str", "support2", choices=STATIONS,
+         doc="where k_xy = -k_yx acts"),
+    Spec("faults.cross_coupling.stiffness", "float", 0.0, "N/m", -1e10, 1e10,
+         doc="cross-coupled stiffness k_xy at zero speed"),
+    Spec("faults.cross_coupling.speed_coefficient", "float", 0.0, "N s/m", -1e7, 1e7,
+         doc="growth of k_xy per rad/s of running speed"),
+    *_fault("unbalance_step", onset=1.0),
+    Spec("faults.unbalance_step.disc", "str", "turbine", choices=DISC_NAMES,
+         doc="disc whose unbalance steps"),
+    _non_negative("faults.unbalance_step.eccentricity", "m", 0.01,
+                  "that disc's eccentricity after the step", default=0.0),
+    Spec("faults.unbalance_step.phase", "float", 0.0, "rad", -2 * math.pi, 2 * math.pi,
+         doc="that disc's unbalance phase after the step (shaft frame)"),
+)
+
 #: every model parameter, in validation order; ``*``: a disc name or a list index
 MODEL_SCHEMA: tuple[Spec, ...] = (
     _positive("shaft.youngs_modulus", "Pa", 1e12, "Young's modulus of the shaft"),
@@ -118,63 +169,9 @@ MODEL_SCHEMA: tuple[Spec, ...] = (
          doc="convex point present (fault injection)"),
     Spec("speed_range", "floats", unit="rad/s", low=0.0, high=MAX_SPEED, length=2,
          doc="[min, max] speed of sweeps"),
-) + TRANSDUCER_SCHEMA   # what the probes read (core/transducers.py), all off by default
-
-# Faults (docs/faults.md): each group off by default; ``onset_time`` is the simulated time
-# from which the fault acts (applied at the first sample boundary at or after it). The
-# element indices are checked against the mesh by core.fe.check_mesh. (The faults
-# branch's _FAULTS table as schema rows; the unbounded ones got finite bounds, issue 15.)
-_F = "faults."
-FAULT_SCHEMA: tuple[Spec, ...] = (
-    Spec(_F + "misalignment.enabled", "bool", False, doc="fault present (from onset_time)"),
-    Spec(_F + "misalignment.onset_time", "float", 0.0, "s", 0.0, 1e9,
-         doc="simulated time from which the fault acts"),
-    Spec(_F + "misalignment.type", "str", "combined", choices=MISALIGNMENT_TYPES,
-         doc="misalignment type"),
-    Spec(_F + "misalignment.element", "int", 1, low=0, high=10_000,
-         doc="shaft element index from the compressor disc (< 3 x elements_per_segment)"),
-    Spec(_F + "misalignment.offset_x", "float", 2.0e-4, "m", -0.01, 0.01,
-         doc="parallel offset of the coupling halves along x"),
-    Spec(_F + "misalignment.offset_y", "float", 2.0e-4, "m", -0.01, 0.01,
-         doc="parallel offset of the coupling halves along y"),
-    Spec(_F + "misalignment.angle", "float", 0.0872664626, "rad", 0.0, math.pi / 2,
-         high_open=True, doc="angular misalignment of the coupling halves"),
-    _non_negative(_F + "misalignment.radial_stiffness", "N/m", 1e10,
-                  "radial stiffness of the flexible coupling", default=4.0e4),
-    _non_negative(_F + "misalignment.bending_stiffness", "N/m", 1e10,
-                  "bending stiffness of the flexible coupling (ROSS's force form)",
-                  default=3.8e4),
-    Spec(_F + "crack.enabled", "bool", False, doc="fault present (from onset_time)"),
-    Spec(_F + "crack.onset_time", "float", 0.0, "s", 0.0, 1e9,
-         doc="simulated time from which the fault acts"),
-    Spec(_F + "crack.element", "int", 1, low=0, high=10_000,
-         doc="shaft element index from the compressor disc (< 3 x elements_per_segment)"),
-    Spec(_F + "crack.depth_ratio", "float", 0.2, "1", 0.0, 0.5, low_open=True,
-         doc="crack depth / shaft diameter"),
-    Spec(_F + "crack.model", "str", "mayes", choices=CRACK_MODELS,
-         doc="breathing model: mayes (cosine) or gasch (switching)"),
-    Spec(_F + "crack.poisson_ratio", "float", 0.3, "1", -1.0, 0.5, low_open=True, high_open=True,
-         doc="Poisson ratio of the shaft (crack compliance)"),
-    Spec(_F + "cross_coupling.enabled", "bool", False, doc="fault present (from onset_time)"),
-    Spec(_F + "cross_coupling.onset_time", "float", 0.0, "s", 0.0, 1e9,
-         doc="simulated time from which the fault acts"),
-    Spec(_F + "cross_coupling.station", "str", "support2", choices=STATIONS,
-         doc="where k_xy = -k_yx acts"),
-    Spec(_F + "cross_coupling.stiffness", "float", 0.0, "N/m", -1e10, 1e10,
-         doc="cross-coupled stiffness k_xy at zero speed"),
-    Spec(_F + "cross_coupling.speed_coefficient", "float", 0.0, "N s/m", -1e8, 1e8,
-         doc="k_xy growth per rad/s of speed"),
-    Spec(_F + "unbalance_step.enabled", "bool", False, doc="fault present (from onset_time)"),
-    Spec(_F + "unbalance_step.onset_time", "float", 1.0, "s", 0.0, 1e9,
-         doc="simulated time from which the fault acts"),
-    Spec(_F + "unbalance_step.disc", "str", "turbine", choices=DISC_NAMES,
-         doc="disc whose unbalance steps"),
-    _non_negative(_F + "unbalance_step.eccentricity", "m", 0.01,
-                  "that disc's eccentricity after the step", default=0.0),
-    Spec(_F + "unbalance_step.phase", "float", 0.0, "rad", -2 * math.pi, 2 * math.pi,
-         doc="that disc's unbalance phase after the step"),
+    *_FAULT_SCHEMA,
+    *TRANSDUCER_SCHEMA,   # what the probes read (core/transducers.py), all off by default
 )
-MODEL_SCHEMA = MODEL_SCHEMA + FAULT_SCHEMA
 
 #: what a ``*`` in MODEL_SCHEMA stands for: a mapping with these keys, or a list this long
 CONTAINERS: dict[str, tuple[str, ...] | int] = {
