@@ -103,18 +103,24 @@ def _crack_drops(c, s, gasch, drop_e, drop_n):
     if gasch == 0:
         g = 0.5 * (1.0 - c)
     else:
-        # sum_i (-1)^i cos((2i+1) theta) / (2i+1) by the Chebyshev recurrence
+        # sum_i (-1)^i cos((2i+1) theta) / (2i+1), i < 18, by two interleaved Chebyshev
+        # recurrences in cos(4 theta) (k = 1, 5, .., 33 added; k = 3, 7, .., 35
+        # subtracted): independent chains halve the loop's latency
         c2 = 2.0 * c * c - 1.0
-        prev = c             # cos(theta)
-        cur = c * c2 * 2.0 - c   # cos(3 theta) = 2 cos(2theta) cos(theta) - cos(theta)
-        acc = prev - cur / 3.0
-        sign = 1.0
-        for i in range(2, 18):
-            nxt = 2.0 * c2 * cur - prev    # cos((2i+1) theta)
-            prev = cur
-            cur = nxt
-            acc += sign * cur / (2 * i + 1)
-            sign = -sign
+        c4 = 2.0 * c2 * c2 - 1.0
+        a_prev = 2.0 * c2 * c - c        # cos(3 theta) = cos(-3 theta): seeds chain A
+        a_cur = c                        # cos(theta)
+        b_prev = c                       # cos(-theta): seeds chain B
+        b_cur = a_prev                   # cos(3 theta)
+        acc = a_cur - b_cur / 3.0
+        for j in range(1, 9):
+            a_nxt = 2.0 * c4 * a_cur - a_prev    # cos((4j + 1) theta)
+            b_nxt = 2.0 * c4 * b_cur - b_prev    # cos((4j + 3) theta)
+            a_prev = a_cur
+            a_cur = a_nxt
+            b_prev = b_cur
+            b_cur = b_nxt
+            acc += a_cur / (4 * j + 1) - b_cur / (4 * j + 3)
         g = 0.5 - 2.0 / np.pi * acc
     cc = c * c
     ss = s * s
