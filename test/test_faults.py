@@ -357,3 +357,15 @@ def test_fault_onset_and_capture_restore():
     other = Simulator(p, 300.0)
     other.restore_state(snap)
     assert np.array_equal(other.advance(300).probes, tail.probes)
+
+
+def test_onset_between_samples_acts_from_the_next_sample():
+    """An onset between two samples acts from the next sample boundary (0.10005 s at
+    10 kHz: from sample 1001); the same as an onset exactly there."""
+    base = apply_overrides(table1_params(), {**NO_CONTACT, "faults.misalignment.enabled": True})
+    runs = [Simulator(apply_overrides(base, {"faults.misalignment.onset_time": t}), 300.0)
+            .advance(1500).probes for t in (0.10005, 0.1001)]
+    plain = Simulator(apply_overrides(table1_params(), NO_CONTACT), 300.0).advance(1500).probes
+    assert np.array_equal(runs[0], runs[1])
+    assert np.array_equal(runs[0][:1001], plain[:1001])
+    assert not np.array_equal(runs[0][1001:1010], plain[1001:1010])
