@@ -21,6 +21,7 @@ from rotor_rub_sim import __version__
 from rotor_rub_sim.core.labels import active_faults
 from rotor_rub_sim.core.params import DISC_NAMES, apply_overrides, validate
 from rotor_rub_sim.core.simulator import Simulator, simulate
+from rotor_rub_sim.core.slots import PROBE_CHANNELS
 from rotor_rub_sim.studies.definition import SWEEP_FORMAT, SweepDefinition, SweepError
 from rotor_rub_sim.studies.point import restore_state
 
@@ -110,6 +111,8 @@ class SweepResult:
         data["impacts"] = np.array([r["impacts"] for r in recs], np.int64).reshape(total, P)
         for key in ("simulated_s", "sim_wall_s", "wall_s", "cpu_s"):
             data[key] = np.array([r[key] for r in recs], float)
+        for key in ("probe_1x_re", "probe_1x_im", "probe_mean"):
+            data[key] = np.array([r[key] for r in recs], float).reshape(total, -1)
         data["fixed_point_failures"] = np.array([r["fixed_point_failures"] for r in recs],
                                                 np.int64)
         for key in states[0]:
@@ -131,6 +134,7 @@ class SweepResult:
         meta = {"format": SWEEP_FORMAT, "key": plan.key, "definition": d.to_dict(),
                 "params": plan.params, "discs": list(DISC_NAMES),
                 "points": [cp["disc"] for cp in plan.params["contact"]["convex_points"]],
+                "probes": list(PROBE_CHANNELS),
                 # ground truth per case: the faults each point ran with (every onset passed)
                 "faults": {f"{i1},{i2}": active_faults(p, math.inf)
                            for (i1, i2), p in plan.case_params.items()},
@@ -176,6 +180,17 @@ class SweepResult:
     @property
     def branches(self) -> tuple:
         return self.definition.branches
+
+    def one_x(self, branch: int = 0, i1: int = 0, i2: int = 0):
+        """(speeds, complex 1X vectors (S, probes) m, mean positions (S, probes) m, probe
+        names) of one case and branch, for Bode / polar / centreline plots."""
+        if "probe_1x_re" not in self.data:
+            raise SweepError("this sweep file has no 1X data (made before sweep format 2); "
+                             "rerun the sweep")
+        vec = self.data["probe_1x_re"][branch, i1, i2] + 1j * self.data["probe_1x_im"][branch,
+                                                                                      i1, i2]
+        return (self.speeds, vec, self.data["probe_mean"][branch, i1, i2],
+                tuple(self.meta.get("probes", PROBE_CHANNELS)))
 
     def physics(self) -> dict:
         """The arrays that must not depend on workers or scheduling (no timings)."""
