@@ -342,3 +342,21 @@ def test_stamp_source_receive_uses_wall_clock(tmp_path):
     assert all(before < x.stamp_ns < after for x in got)
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["custom_data"]["rotor_rub_sim.stamps"] == "receive"
+
+
+def test_double_signal_closes_the_bag_once(tmp_path):
+    """SIGINT twice and a SIGTERM while messages flow (ros2 launch's Ctrl-C): exit 0, no
+    traceback, one closed bag whose metadata.yaml agrees with the MCAP summaries."""
+    blocks, disc_z = simulated_blocks(650.0, n_blocks=400)
+    per_block = frame_messages(blocks, disc_z)
+    bag = tmp_path / "twice"
+    with _recorder_while_publishing(bag, per_block, 600) as (rec, sent):
+        for sig, delay in ((signal.SIGINT, 0.0), (signal.SIGINT, 0.0), (signal.SIGTERM, 0.05)):
+            time.sleep(delay)
+            rec.proc.send_signal(sig)
+        assert rec.wait(20) == 0, rec.output
+    assert "Traceback" not in rec.output, rec.output
+    assert rec.output.count("messages written") == 1, rec.output
+    info = bag_info(bag)
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert 0 < meta["message_count"] == info.message_count <= len(sent)

@@ -41,22 +41,19 @@ Parameters (all read once at start-up):
 from __future__ import annotations
 
 import json
-import signal
 import sys
-import threading
 from datetime import datetime, timezone
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
 from rotor_rub_sim.wire.contract import load_contract, qos_profile
 from rotor_rub_sim.bag.rosbag2 import COMPRESSIONS, DEFAULT_CHUNK_SIZE, BagWriter
-from .executors import EXECUTORS, make_executor
+from .executors import EXECUTORS, StopOnSignal, make_executor, spin_until_stopped
 from rotor_rub_sim.wire.recording import STAMP_SOURCES, default_bag_path, header_stamp_ns, message_class
 
 NODE_NAME = "rotor_recorder"
@@ -182,21 +179,19 @@ class RecorderNode(Node):
 
 def main(args=None) -> int:
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    holder: list[RecorderNode] = []
+    # the handler closes the bag at once (BagWriter.close is signal-safe); the second and
+    # later signals find it closed and only stop the loop again
+    stop = StopOnSignal(on_signal=lambda _signum: holder and holder[0].close())
     node = None
-    stop = threading.Event()
     try:
         node = RecorderNode()
-
-        def on_signal(signum, _frame):
+        holder.append(node)
+        if stop.requested.is_set():   # signalled while the node was being built
             node.close()
-            stop.set()
-
-        signal.signal(signal.SIGINT, on_signal)
-        signal.signal(signal.SIGTERM, on_signal)
         executor = make_executor(node.executor_kind)
         executor.add_node(node)
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+        spin_until_stopped(executor, stop)
     except (ValueError, KeyError, FileExistsError) as exc:
         print(f"{NODE_NAME}: error: {exc}", file=sys.stderr)
         return 2
@@ -206,6 +201,7 @@ def main(args=None) -> int:
             print(f"{NODE_NAME}: {node.report()}", file=sys.stderr, flush=True)
             node.destroy_node()
         rclpy.try_shutdown()
+        stop.ignore_from_now_on()
     return 0
 
 

@@ -37,14 +37,16 @@ import time
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
 
 from rotor_rub_sim.wire.contract import load_contract, qos_profile
 from rotor_rub_sim.wire import messages as msgs
 from rotor_rub_sim.bag.rosbag2 import bag_info, read_bag
 from rotor_rub_sim.wire.recording import message_class
+from .executors import StopOnSignal, spin_until_stopped
 
 NODE_NAME = "rotor_replay"
 CLOCK_TOPIC = "/clock"
@@ -241,7 +243,8 @@ class ReplayNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopOnSignal()
     node = None
     thread = None
     try:
@@ -250,10 +253,8 @@ def main(args=None) -> int:
         thread.start()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        while rclpy.ok() and not (node.done.is_set() and node.p["exit_on_end"]):
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        spin_until_stopped(executor, stop,
+                           done=lambda: node.done.is_set() and node.p["exit_on_end"])
     except (ValueError, KeyError, FileNotFoundError) as exc:
         print(f"{NODE_NAME}: error: {exc}", file=sys.stderr)
         return 2
@@ -264,6 +265,7 @@ def main(args=None) -> int:
                 thread.join(timeout=2.0)
             node.destroy_node()
         rclpy.try_shutdown()
+        stop.ignore_from_now_on()
     return 0
 
 
