@@ -44,6 +44,7 @@ from sensor_msgs.msg import JointState, PointCloud2, TimeReference  # noqa: E402
 from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine  # noqa: E402
 from rotor_rub_sim.wire.contract import load_contract, qos_profile  # noqa: E402
 from .executors import spin_node  # noqa: E402
+from .node_help import ParamRow, print_help_if_asked  # noqa: E402
 from rotor_rub_sim.wire import messages as msgs  # noqa: E402
 
 NODE_NAME = "rotor_diagnosis"
@@ -295,8 +296,32 @@ class DiagnosisNode(Node):
         self.published += 1
 
 
+def help_rows() -> list[ParamRow]:
+    rows = []
+    for name, (default, unit, text, allowed) in PARAMETERS.items():
+        if allowed is None:
+            rule = ""
+        elif isinstance(default, str):
+            rule = "one of " + ", ".join(allowed)
+        else:
+            rule = f"in [{allowed[0]:g}, {allowed[1]:g}]"
+        rows.append(ParamRow(name, default, unit, text, rule))
+    return rows
+
+
 def main(args: list[str] | None = None) -> int:
     """Console script ``rotor_diagnosis``: spin the node until Ctrl-C."""
+    if print_help_if_asked(
+            args, NODE_NAME, "Live FFT / Poincare fault diagnosis of the rotor from the probe "
+            "stream, the keyphasor and the speed (never from the simulator's forces): one "
+            "DiagnosticStatus per disc on /diagnostics and the spectra and Poincare points on "
+            "/rotor/diagnosis/*, publish_rate times per second. Every parameter can be set "
+            "while it runs.", help_rows(),
+            ["rotor_diagnosis", "rotor_diagnosis --ros-args -p publish_rate:=5.0 "
+             "-p window_revolutions:=64",
+             "ros2 run rotor_rub_sim rotor_diagnosis --ros-args -p location_model:=centre_shift",
+             "ros2 topic echo /diagnostics     # the result"]):
+        return 0
     return spin_node(DiagnosisNode, args, bad_input=(ValueError,),
                      on_bad_input=lambda exc: print(f"{NODE_NAME}: error: {exc}",
                                                     file=sys.stderr))

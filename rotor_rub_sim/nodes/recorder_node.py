@@ -54,13 +54,36 @@ from rclpy.signals import SignalHandlerOptions
 from rotor_rub_sim.wire.contract import load_contract, qos_profile
 from rotor_rub_sim.bag.rosbag2 import COMPRESSIONS, DEFAULT_CHUNK_SIZE, BagWriter
 from .executors import EXECUTORS, StopOnSignal, make_executor, spin_until_stopped
+from .node_help import ParamRow, print_help_if_asked
 from rotor_rub_sim.wire.recording import STAMP_SOURCES, default_bag_path, header_stamp_ns, message_class
 
 NODE_NAME = "rotor_recorder"
 
 
-def _describe(text: str) -> ParameterDescriptor:
-    return ParameterDescriptor(description=text, read_only=True)
+#: name: (default, unit, description); all read once at start-up
+PARAMETERS = {
+    "output": ("", "", "bag directory ('' = <output_root>/rotor_<UTC time>)"),
+    "output_root": ("bags", "", "parent directory of the default bag name"),
+    "topics": (Parameter.Type.STRING_ARRAY, "",
+               "contract keys or topic names (unset = the contract's record_default)"),
+    "all": (False, "", "record every topic of the contract"),
+    "compression": ("zstd", "", "MCAP chunk compression: zstd | lz4 | none"),
+    "chunk_size": (DEFAULT_CHUNK_SIZE, "bytes", "uncompressed bytes per MCAP chunk"),
+    "split_size": (0, "bytes", "bytes per .mcap file before splitting (0 = no split)"),
+    "split_duration": (0.0, "s", "s of bag time per .mcap file (0 = no split)"),
+    "stamp_source": ("header", "", "log time: header (simulated) | receive (wall clock)"),
+    "queue_depth": (1000, "messages", "minimum subscription history depth (local, not "
+                    "compatibility)"),
+    "flush_period": (1.0, "s", "wall s between chunk flushes, bounds SIGKILL loss (0 = off)"),
+    "status_period": (10.0, "s", "wall s between progress log lines (0 = off)"),
+    "executor": ("events", "", "events (rclpy's C++ EventsExecutor, ~3x less CPU per "
+                 "message) | single (SingleThreadedExecutor)"),
+}
+
+
+def _describe(text: str, unit: str = "") -> ParameterDescriptor:
+    return ParameterDescriptor(description=f"{text} [{unit}]" if unit else text,
+                               read_only=True)
 
 
 class RecorderNode(Node):
@@ -108,26 +131,9 @@ class RecorderNode(Node):
             f"({p['compression']}, stamps: {self.stamp_source})")
 
     def _declare_parameters(self) -> dict:
-        specs = {
-            "output": ("", "bag directory ('' = <output_root>/rotor_<UTC time>)"),
-            "output_root": ("bags", "parent directory of the default bag name"),
-            "topics": (Parameter.Type.STRING_ARRAY,
-                       "contract keys or topic names (unset = the contract's record_default)"),
-            "all": (False, "record every topic of the contract"),
-            "compression": ("zstd", "MCAP chunk compression: zstd | lz4 | none"),
-            "chunk_size": (DEFAULT_CHUNK_SIZE, "uncompressed bytes per MCAP chunk"),
-            "split_size": (0, "bytes per .mcap file before splitting (0 = no split)"),
-            "split_duration": (0.0, "s of bag time per .mcap file (0 = no split)"),
-            "stamp_source": ("header", "log time: header (simulated) | receive (wall clock)"),
-            "queue_depth": (1000, "minimum subscription history depth (local, not compatibility)"),
-            "flush_period": (1.0, "wall s between chunk flushes, bounds SIGKILL loss (0 = off)"),
-            "status_period": (10.0, "wall s between progress log lines (0 = off)"),
-            "executor": ("events", "events (rclpy's C++ EventsExecutor, ~3x less CPU per "
-                                   "message) | single (SingleThreadedExecutor)"),
-        }
         values = {}
-        for name, (default, text) in specs.items():
-            values[name] = self.declare_parameter(name, default, _describe(text)).value
+        for name, (default, unit, text) in PARAMETERS.items():
+            values[name] = self.declare_parameter(name, default, _describe(text, unit)).value
         values["topics"] = [t for t in values["topics"] or () if t]
         if values["compression"] not in COMPRESSIONS:
             raise ValueError(f"compression {values['compression']!r} not in {sorted(COMPRESSIONS)}")
@@ -178,6 +184,18 @@ class RecorderNode(Node):
 
 
 def main(args=None) -> int:
+    if print_help_if_asked(
+            args, NODE_NAME, "Record the contract topics (raw CDR, contract QoS) into a "
+            "rosbag2 bag with MCAP storage, stamped with simulated time; Ctrl-C / SIGTERM "
+            "closes the bag (summary, metadata.yaml). Without --help it starts recording "
+            "at once.",
+            [ParamRow(n, None if d is Parameter.Type.STRING_ARRAY else d, u, t)
+             for n, (d, u, t) in PARAMETERS.items()],
+            ["rotor_recorder                       # -> bags/rotor_<UTC>/",
+             "rotor_recorder --ros-args -p output:=bags/rub_550 -p compression:=lz4",
+             "rotor_recorder --ros-args -p \"topics:=[probes, keyphasor, clock]\"",
+             "ros2 run rotor_rub_sim rotor_recorder --ros-args -p all:=true"]):
+        return 0
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     holder: list[RecorderNode] = []
     # the handler closes the bag at once (BagWriter.close is signal-safe); the second and

@@ -47,6 +47,7 @@ from rotor_rub_sim.wire import messages as msgs
 from rotor_rub_sim.bag.rosbag2 import bag_info, read_bag
 from rotor_rub_sim.wire.recording import message_class
 from .executors import StopOnSignal, spin_until_stopped
+from .node_help import ParamRow, print_help_if_asked
 
 NODE_NAME = "rotor_replay"
 CLOCK_TOPIC = "/clock"
@@ -55,8 +56,27 @@ LINGER_S = 0.5   # after the last message: time for reliable samples to be ackno
 MAX_LAG_S = 0.05  # later than this behind schedule: shift the schedule, don't burst
 
 
-def _describe(text: str) -> ParameterDescriptor:
-    return ParameterDescriptor(description=text, read_only=True)
+#: name: (default, unit, description); all read once at start-up
+PARAMETERS = {
+    "bag": ("", "", "bag directory or .mcap file (required)"),
+    "rate": (1.0, "1", "playback speed factor"),
+    "loop": (False, "", "start over at the end"),
+    "start_offset": (0.0, "s", "s of bag time skipped at the start"),
+    "duration": (0.0, "s", "s of bag time played (0 = to the end)"),
+    "topics": (Parameter.Type.STRING_ARRAY, "", "topics or contract keys to play (unset = all)"),
+    "remap": (Parameter.Type.STRING_ARRAY, "", "FROM:=TO topic renames"),
+    "clock": (True, "", "publish /clock (recorded, else generated)"),
+    "clock_rate": (100.0, "Hz", "rate of a generated /clock"),
+    "wait_for_subscribers": (0, "", "subscribers per publisher to wait for (0 = none)"),
+    "wait_timeout": (10.0, "s", "longest wait for subscribers"),
+    "start_delay": (0.0, "s", "wall time between the wait and the first message"),
+    "exit_on_end": (True, "", "end the process after the last message (not with loop)"),
+}
+
+
+def _describe(text: str, unit: str = "") -> ParameterDescriptor:
+    return ParameterDescriptor(description=f"{text} [{unit}]" if unit and unit != "1" else text,
+                               read_only=True)
 
 
 def parse_remaps(items) -> dict[str, str]:
@@ -155,23 +175,8 @@ class ReplayNode(Node):
             f"{', generated /clock' if self.generate_clock else ''}")
 
     def _declare_parameters(self) -> dict:
-        specs = {
-            "bag": ("", "bag directory or .mcap file"),
-            "rate": (1.0, "playback speed factor"),
-            "loop": (False, "start over at the end"),
-            "start_offset": (0.0, "s of bag time skipped at the start"),
-            "duration": (0.0, "s of bag time played (0 = to the end)"),
-            "topics": (Parameter.Type.STRING_ARRAY, "topics to play (unset = all)"),
-            "remap": (Parameter.Type.STRING_ARRAY, "FROM:=TO topic renames"),
-            "clock": (True, "publish /clock (recorded, else generated)"),
-            "clock_rate": (100.0, "Hz of a generated /clock"),
-            "wait_for_subscribers": (0, "subscribers per publisher to wait for (0 = none)"),
-            "wait_timeout": (10.0, "s to wait for subscribers at most"),
-            "start_delay": (0.0, "s between the wait and the first message"),
-            "exit_on_end": (True, "end the process after the last message"),
-        }
-        values = {name: self.declare_parameter(name, default, _describe(text)).value
-                  for name, (default, text) in specs.items()}
+        values = {name: self.declare_parameter(name, default, _describe(text, unit)).value
+                  for name, (default, unit, text) in PARAMETERS.items()}
         if not values["bag"]:
             raise ValueError("parameter 'bag' is required (-p bag:=DIR)")
         if not values["rate"] > 0:
@@ -243,6 +248,17 @@ class ReplayNode(Node):
 
 
 def main(args=None) -> int:
+    if print_help_if_asked(
+            args, NODE_NAME, "Republish a recorded bag (the stored CDR bytes, contract QoS) at "
+            "its recorded pace scaled by rate, with /clock (recorded or generated), so "
+            "use_sim_time consumers and the diagnosis run on it as on the live simulator.",
+            [ParamRow(n, None if d is Parameter.Type.STRING_ARRAY else d, u, t)
+             for n, (d, u, t) in PARAMETERS.items()],
+            ["rotor_replay --ros-args -p bag:=bags/reference/steady_550",
+             "rotor_replay --ros-args -p bag:=bags/w550 -p rate:=0.1 -p loop:=true",
+             "ros2 run rotor_rub_sim rotor_replay --ros-args -p bag:=bags/w550 "
+             "-r /rotor/probes:=/replay/probes"]):
+        return 0
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopOnSignal()
     node = None

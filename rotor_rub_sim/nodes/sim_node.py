@@ -54,6 +54,7 @@ from rotor_rub_sim.bag.direct import disc_positions
 from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise, sample_stamp_ns
 from rotor_rub_sim.wire.recording import message_class
 from .executors import spin_node
+from .node_help import ParamRow, print_help_if_asked
 
 NODE_NAME = "rotor_sim"
 HARDWARE_ID = "rotor_sim"
@@ -507,8 +508,39 @@ class SimNode(Node):
             "message": message, "values": values}]))
 
 
+def help_rows() -> list[ParamRow]:
+    """The --help table: the node's parameters, then every model parameter."""
+    rows = []
+    for spec in NODE_PARAMETERS + tuple(model_specs(default_params())):
+        if spec.range is not None:
+            allowed = f"in {spec.range}"
+        elif spec.int_range is not None:
+            allowed = f"in [{spec.int_range[0]}, {spec.int_range[1]}]"
+        else:
+            allowed = ""
+        if spec.read_only:
+            allowed = f"{allowed}, read-only" if allowed else "read-only"
+        rows.append(ParamRow(spec.name, spec.default, spec.unit, spec.description, allowed))
+    return rows
+
+
+HELP_EXAMPLES = [
+    "rotor_sim --ros-args -p speed:=550.0",
+    "rotor_sim --ros-args --params-file msg_configs/rotor_sim.params.yaml -p rate_factor:=0.0",
+    "ros2 run rotor_rub_sim rotor_sim --ros-args -p contact.convex_points.point1.clearance:=1.0e-05",
+    "ros2 param set /rotor_sim speed 400.0    # while it runs (ramped at speed_ramp_rate)",
+]
+
+
 def main(args: list[str] | None = None) -> int:
     """Console script ``rotor_sim``: spin the node until Ctrl-C (exit 2 on a bad parameter)."""
+    if print_help_if_asked(args, NODE_NAME, "The dual-disc rotor with unbalance and rub-impact, "
+                           "simulated in real time (rate_factor x wall clock) and published on "
+                           "the contract topics of msg_configs/topics.yaml (probe blocks at "
+                           "sample_rate, orbits, contact forces, keyphasor, speed, /clock, "
+                           "/diagnostics). Parameters marked read-only are fixed at start-up; "
+                           "the others can be set while it runs.", help_rows(), HELP_EXAMPLES):
+        return 0
     return spin_node(SimNode, args,
                      (ParamError, InvalidParameterValueException, InvalidParameterTypeException),
                      lambda exc: get_logger(NODE_NAME).fatal(f"bad parameter: {exc}"))
