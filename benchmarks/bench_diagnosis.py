@@ -119,7 +119,7 @@ class Bench(Node):
         now = time.monotonic()
         msg = msgs.decode("diagnostics", data)
         for st in msg.status:
-            if st.hardware_id == "rotor_diagnosis" and st.name.endswith("compressor"):
+            if st.name == "rotor_diagnosis: compressor":
                 self.statuses.append((now, {kv.key: kv.value for kv in st.values}))
 
 

@@ -104,7 +104,7 @@ class Listener:
         out = []
         for t, raw in items:
             for s in m.decode("diagnostics", raw).status:
-                if s.hardware_id == "rotor_sim":
+                if s.name == "rotor_sim: simulator":
                     out.append((t, {kv.key: kv.value for kv in s.values}))
         return out
 

@@ -19,6 +19,7 @@ rotor_sim:
     elements_per_segment: 1
     wait_for_subscribers: 0
     wait_timeout: 30.0  # s
+    hardware_id: rotor_rig
     # model (rotor_rub_sim.core.params; all changeable at run time)
     shaft:
       youngs_modulus: 2.06e+11  # Pa

@@ -9,7 +9,10 @@
 # (towards the convex points).
 #
 # qos: reliability (reliable|best_effort), durability (volatile|transient_local),
-# depth (keep_last).
+# depth (keep_last). Every topic is reliable, as REP 2003 asks of drivers: a
+# default (reliable) subscriber -- ros2 topic echo, RViz, a user's node --
+# matches every publisher (a best-effort publisher would give it nothing and an
+# incompatible-QoS event); best-effort subscribers still match.
 version: 1
 frame_id: rotor
 
@@ -73,19 +76,19 @@ topics:
     name: /rotor/orbit/compressor
     type: geometry_msgs/msg/PointStamped
     rate: publish_rate
-    qos: {reliability: best_effort, durability: volatile, depth: 10}
+    qos: {reliability: reliable, durability: volatile, depth: 10}
     description: Compressor disc centre (x, y in m; z its axial position) at the block's last sample.
   orbit_turbine:
     name: /rotor/orbit/turbine
     type: geometry_msgs/msg/PointStamped
     rate: publish_rate
-    qos: {reliability: best_effort, durability: volatile, depth: 10}
+    qos: {reliability: reliable, durability: volatile, depth: 10}
     description: Turbine disc centre at the block's last sample.
   wrench_1:
     name: /rotor/contact/point1/wrench
     type: geometry_msgs/msg/WrenchStamped
     rate: publish_rate
-    qos: {reliability: best_effort, durability: volatile, depth: 10}
+    qos: {reliability: reliable, durability: volatile, depth: 10}
     description: >
       Force of convex point 1 on the compressor disc at the block's sample of
       peak normal force (force.x friction, force.y = -normal); stamp of that sample.
@@ -93,7 +96,7 @@ topics:
     name: /rotor/contact/point2/wrench
     type: geometry_msgs/msg/WrenchStamped
     rate: publish_rate
-    qos: {reliability: best_effort, durability: volatile, depth: 10}
+    qos: {reliability: reliable, durability: volatile, depth: 10}
     description: Same for convex point 2 on the turbine disc.
   clock:
     name: /clock
@@ -107,9 +110,13 @@ topics:
     rate: 1 Hz (simulator), diagnosis publish_rate (diagnosis node)
     qos: {reliability: reliable, durability: volatile, depth: 50}
     description: >
-      Simulator status (hardware_id rotor_sim: realtime factor, lag, samples),
-      and one status per disc from the diagnosis node (hardware_id
-      rotor_diagnosis).
+      Simulator status ("rotor_sim: simulator": realtime factor, lag,
+      samples) and one status per disc from the diagnosis node
+      ("rotor_diagnosis: compressor", "rotor_diagnosis: turbine"). Status
+      names start with the publishing node's own name (remapped or namespaced,
+      without the leading /); hardware_id is the rig's ("rotor_rig" unless the
+      nodes' hardware_id parameter says otherwise).
+      msg_configs/diagnostic_analyzers.yaml groups them for diagnostic_aggregator.
   spectrum_compressor:
     name: /rotor/diagnosis/spectrum/compressor
     type: sensor_msgs/msg/PointCloud2

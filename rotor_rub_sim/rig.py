@@ -27,7 +27,8 @@ from .scenario import Scenario
 NODES = {"sim": "rotor_rub_sim.nodes.sim_node",
          "diagnosis": "rotor_rub_sim.nodes.diagnosis_node",
          "recorder": "rotor_rub_sim.nodes.recorder_node"}
-STOP_ORDER = ("sim", "diagnosis", "recorder")   # the recorder last: it gets everything
+STOP_ORDER = ("sim", "diagnosis", "recorder")
+DISC_STATUSES = ("compressor", "turbine")   # '<diagnosis node>: <disc>' status names   # the recorder last: it gets everything
 
 
 @dataclass
@@ -158,7 +159,7 @@ class Supervisor:
             for st in msg.status:
                 values = {kv.key: kv.value for kv in st.values}
                 self.run_info.node_status[st.name] = values
-                if st.hardware_id != "rotor_diagnosis":
+                if _short(st.name) not in DISC_STATUSES:   # the diagnosis's per-disc ones
                     continue
                 key = st.name
                 if "latency_ms" in values:

@@ -178,7 +178,7 @@ def test_summary_counts_match(sample):
     with RosbagsReader(path) as reader:
         assert reader.duration == info.duration_ns + 1  # rosbags counts end inclusively
         qos = {c.topic: c.ext.offered_qos_profiles[0] for c in reader.connections}
-    assert qos["/rotor/orbit/turbine"].reliability.name == "BEST_EFFORT"
+    assert qos["/rotor/orbit/turbine"].reliability.name == "RELIABLE"
 
 
 def test_info_text(sample):

@@ -118,7 +118,7 @@ class _Listener:
     def _on_diag(self, data: bytes) -> None:
         msg = msgs.decode("diagnostics", data)
         for st in msg.status:
-            if st.hardware_id == "rotor_diagnosis":
+            if st.name.startswith("rotor_diagnosis: "):
                 values = {kv.key: kv.value for kv in st.values}
                 self.diagnostics.append((st.name.split(": ")[-1], int(st.level), st.message,
                                          values))

@@ -59,7 +59,8 @@ def test_contract_is_typed_and_found_in_repo():
     assert probes.qos == {"reliability": "reliable", "durability": "volatile", "depth": 200}
     assert probes.fields[0] == ("t", "s") and len(probes.fields) == 9
     assert CONTRACT.by_name("/clock").key == "clock"
-    assert CONTRACT["orbit_turbine"].qos["reliability"] == "best_effort"
+    # REP 2003: reliable, so a default subscriber (ros2 topic echo, RViz) matches every topic
+    assert {t.qos["reliability"] for t in CONTRACT} == {"reliable"}
     assert set(CONTRACT.record_default) <= set(CONTRACT.topics)
     assert CONTRACT.frame_id == "rotor"
 
@@ -82,9 +83,10 @@ def test_contract_env_override_and_validation(tmp_path, monkeypatch):
 def test_qos_profile_maps_contract_qos():
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
 
-    profile = qos_profile(CONTRACT["orbit_compressor"])
+    profile = qos_profile({**CONTRACT["orbit_compressor"].qos, "reliability": "best_effort"})
     assert profile.history == HistoryPolicy.KEEP_LAST and profile.depth == 10
     assert profile.reliability == ReliabilityPolicy.BEST_EFFORT
+    assert qos_profile(CONTRACT["orbit_compressor"]).reliability == ReliabilityPolicy.RELIABLE
     assert profile.durability == DurabilityPolicy.VOLATILE
     assert qos_profile(CONTRACT["probes"]).reliability == ReliabilityPolicy.RELIABLE
 

@@ -302,14 +302,15 @@ def test_publish_rate_within_5_percent(realtime):
 
 def test_simulated_time_follows_wall_clock(realtime):
     """Wall clock x rate_factor 1: simulated seconds per wall second within 2 %, and the
-    diagnostics report it (hardware_id rotor_sim, level OK)."""
+    diagnostics report it (status 'rotor_sim: simulator', hardware_id the rig's, level OK)."""
     probes = realtime["data"]["probes"]
     (w0, r0), (w1, r1) = probes[50], probes[-1]
     ratio = (block_indices(r1)[-1] - block_indices(r0)[-1]) / FS / (w1 - w0)
     assert ratio == pytest.approx(1.0, rel=0.02)
     statuses = [s for _, raw in realtime["data"]["diagnostics"]
                 for s in m.decode("diagnostics", raw).status]
-    assert len(statuses) >= 5 and {s.hardware_id for s in statuses} == {"rotor_sim"}
+    assert len(statuses) >= 5 and {s.hardware_id for s in statuses} == {"rotor_rig"}
+    assert {s.name for s in statuses} == {"rotor_sim: simulator"}
     values = {kv.key: kv.value for kv in statuses[-1].values}
     assert statuses[-1].level == 0
     assert float(values["realtime_factor"]) == pytest.approx(1.0, rel=0.05)
@@ -384,7 +385,7 @@ def test_cannot_keep_up_is_reported_and_slows_time(fast):
     assert all(r.successful for r in fast["set_results"])
     status = fast["warn"]
     values = {kv.key: kv.value for kv in status.values}
-    assert status.hardware_id == "rotor_sim" and "cannot keep up" in status.message
+    assert status.name == "rotor_sim: simulator" and "cannot keep up" in status.message
     assert 0.0 < float(values["realtime_factor"]) < 1000.0
     assert int(values["slowdowns"]) >= 1
     assert "cannot keep up" in fast["log"]

@@ -5,9 +5,10 @@ Subscribes (raw CDR, contract QoS) to the probes, the keyphasor and the speed
 only -- never to the simulator's contact forces or wrenches -- and publishes at
 ``publish_rate``:
 
-- ``/diagnostics``: one DiagnosticStatus per disc, hardware_id
-  ``rotor_diagnosis``, level OK / WARN / ERROR, the figures as key values
-  (keys in ``docs/diagnosis.md``);
+- ``/diagnostics``: one DiagnosticStatus per disc, named ``<node name>: <disc>``
+  (``rotor_diagnosis: compressor``), hardware_id the rig's (parameter
+  ``hardware_id``), level OK / WARN / ERROR, the figures as key values (keys in
+  ``docs/diagnosis.md``);
 - the contract's ``spectrum_<disc>`` and ``poincare_<disc>`` PointCloud2 topics.
 
 Callbacks only queue the raw bytes; the queue is decoded and fed to the engine
@@ -44,11 +45,11 @@ from sensor_msgs.msg import JointState, PointCloud2, TimeReference  # noqa: E402
 from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine  # noqa: E402
 from rotor_rub_sim.wire.contract import load_contract, qos_profile  # noqa: E402
 from .executors import spin_node  # noqa: E402
+from .identity import RIG_ID, status_prefix  # noqa: E402
 from .node_help import ParamRow, print_help_if_asked  # noqa: E402
 from rotor_rub_sim.wire import messages as msgs  # noqa: E402
 
 NODE_NAME = "rotor_diagnosis"
-HARDWARE_ID = "rotor_diagnosis"
 _D = DiagnosisConfig()
 SPEED_HOLD_S = 2.0     # keep the speed subscription this long after (re)subscribing
 TIMER_S = 0.1          # housekeeping timer: drain the inbox, publish if nothing arrived
@@ -100,6 +101,8 @@ PARAMETERS = {
                       (0.01, 3600.0)),
     "speed_topic": ("auto", "", "'auto': subscribe to the speed topic only while the keyphasor "
                     "is missing (it is redundant otherwise); 'always'", ("auto", "always")),
+    "hardware_id": (RIG_ID, "", "hardware_id of the statuses: the rig whose probes are "
+                    "diagnosed (status names are '<node name>: <disc>')", None),
 }
 
 
@@ -274,7 +277,8 @@ class DiagnosisNode(Node):
                  or now - res.last_block_wall > self.get_parameter("stale_timeout").value)
         latency = (now - res.last_block_wall) * 1e3 if res.last_block_wall is not None \
             else math.nan
-        statuses = res.statuses(HARDWARE_ID)
+        statuses = res.statuses(self.get_parameter("hardware_id").value,
+                                name_prefix=f"{status_prefix(self)}: ")
         for status in statuses:
             status["values"]["latency_ms"] = f"{latency:.4g}"
             status["values"]["stale"] = "true" if stale else "false"

@@ -54,10 +54,10 @@ from rotor_rub_sim.bag.direct import disc_positions
 from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise, sample_stamp_ns
 from rotor_rub_sim.wire.recording import message_class
 from .executors import spin_node
+from .identity import RIG_ID, status_prefix
 from .node_help import ParamRow, print_help_if_asked
 
 NODE_NAME = "rotor_sim"
-HARDWARE_ID = "rotor_sim"
 #: contract keys this node publishes (the FrameBuilder's keys plus its own status)
 SIM_TOPICS = ("probes", "contact_forces", "keyphasor", "speed", "orbit_compressor",
               "orbit_turbine", "wrench_1", "wrench_2", "clock", "diagnostics")
@@ -156,6 +156,8 @@ NODE_PARAMETERS = (
          read_only=True, int_range=(0, 100)),
     Spec("wait_timeout", 30.0, "s", "start anyway after this long waiting for subscribers",
          POSITIVE, read_only=True),
+    Spec("hardware_id", RIG_ID, "", "hardware_id of the /diagnostics status: the rig this "
+         "node simulates (the status name is '<node name>: simulator')", read_only=True),
 )
 
 # core path pattern -> (unit, description, range); every model parameter needs a row
@@ -318,6 +320,8 @@ class SimNode(Node):
                             float(values["rate_factor"]), now)
         self._window = (now, 0, 0, 0.0)   # wall, sample, slowdowns, busy s at last report
 
+        self._hardware_id = str(values["hardware_id"])
+        self._status_name = f"{status_prefix(self)}: simulator"
         self._wait_for = int(values["wait_for_subscribers"])
         self._wait_until = now + float(values["wait_timeout"])
 
@@ -504,7 +508,7 @@ class SimNode(Node):
         }
         stamp = int(sample_stamp_ns(index, self._sample_rate))
         self._pubs["diagnostics"].publish(msgs.encode_diagnostics(stamp, [{
-            "name": f"{NODE_NAME}: simulator", "hardware_id": HARDWARE_ID, "level": level,
+            "name": self._status_name, "hardware_id": self._hardware_id, "level": level,
             "message": message, "values": values}]))
 
 
