@@ -13,6 +13,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
         ("share/" + package_name + "/msg_configs",
          [f for f in glob("msg_configs/*") if not f.endswith("scenarios")]),
         ("share/" + package_name + "/msg_configs/scenarios", glob("msg_configs/scenarios/*.yaml")),

@@ -51,26 +51,6 @@ def test_package_xml_declares_every_import():
     assert not missing, missing
 
 
-@pytest.fixture(scope="module")
-def colcon_install(tmp_path_factory):
-    colcon = shutil.which("colcon") or str(Path(sys.executable).parent / "colcon")
-    if not Path(colcon).exists():
-        pytest.fail("colcon not installed (requirements.txt pins colcon-common-extensions)")
-    ws = tmp_path_factory.mktemp("ws")
-    src = ws / "src" / "rotor_rub_sim"
-    src.mkdir(parents=True)
-    for name in ("package.xml", "setup.py", "setup.cfg", "resource", "rotor_rub_sim",
-                 "msg_configs"):
-        p = ROOT / name
-        (shutil.copytree if p.is_dir() else shutil.copy)(
-            p, src / name, **({"ignore": shutil.ignore_patterns("__pycache__")} if p.is_dir() else {}))
-    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}")
-    proc = subprocess.run([colcon, "build", "--packages-select", "rotor_rub_sim"], cwd=ws,
-                          env=env, capture_output=True, text=True, timeout=600)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    return ws / "install" / "rotor_rub_sim"
-
-
 def test_colcon_installs_node_executables(colcon_install):
     """`colcon build` puts every node under lib/rotor_rub_sim (what `ros2 run` looks in)."""
     lib = colcon_install / "lib" / "rotor_rub_sim"
