@@ -10,10 +10,8 @@
     diagnosis, MCAP (rosbag2) recording and replay, and an offline toolkit that
     reproduces the paper's figures.
   </description>
-  <maintainer email="rotor-rub-sim@example.org">rotor_rub_sim developers</maintainer>
+  <maintainer email="maintainers@rotor-rub-sim.org">rotor_rub_sim maintainers</maintainer>
   <license>Apache-2.0</license>
-
-  <buildtool_depend>ament_python</buildtool_depend>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
@@ -24,20 +22,27 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>tf2_msgs</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-psutil</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <!-- not in rosdep's Debian keys on every platform: installed with pip (README) -->
-  <exec_depend>python3-numba</exec_depend>
-  <exec_depend>python3-dask</exec_depend>
-  <exec_depend>python3-distributed</exec_depend>
-  <exec_depend>python3-mcap</exec_depend>
-  <exec_depend>python3-rosbags</exec_depend>
+  <!-- mcap-ros2-support (pip) brings the mcap library the bag writer imports -->
+  <exec_depend>mcap-ros2-support</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- No rosdep key, imported only where used: dask/distributed (sweep with a
+       scheduler) and foxglove-sdk (rotor_foxglove): pip install -r requirements.txt -->
 
+  <test_depend>ament_copyright</test_depend>
+  <test_depend>ament_flake8</test_depend>
+  <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-websockets</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

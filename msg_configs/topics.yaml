@@ -5,8 +5,12 @@
 #
 # Units: SI (m, m/s, N, rad, rad/s, s) unless a field name says otherwise.
 # Stamps: simulated time. Frame ids: `rotor` is the casing-fixed frame with
-# z along the shaft (origin at the compressor disc), x horizontal, y up
-# (towards the convex points).
+# z along the shaft (origin at the compressor disc, +z towards the turbine
+# disc), y up (towards the convex points), x = y cross z horizontal
+# (right-handed: seen from the compressor end looking along the shaft, +x
+# points left). /tf_static places it in REP 103's `world` (z up): rotor z along
+# world +x, rotor y along world +z, rotor x along world +y
+# (rotor_rub_sim.wire.messages.encode_tf_static).
 #
 # qos: reliability (reliable|best_effort), durability (volatile|transient_local),
 # depth (keep_last). Every topic is reliable, as REP 2003 asks of drivers: a
@@ -117,6 +121,17 @@ topics:
       without the leading /); hardware_id is the rig's ("rotor_rig" unless the
       nodes' hardware_id parameter says otherwise).
       msg_configs/diagnostic_analyzers.yaml groups them for diagnostic_aggregator.
+  tf_static:
+    name: /tf_static
+    type: tf2_msgs/msg/TFMessage
+    rate: once (latched)
+    qos: {reliability: reliable, durability: transient_local, depth: 1}
+    description: >
+      The static transform world -> rotor (REP 103), so RViz and Foxglove's 3D
+      panel can place the orbits and forces. rotor_sim publishes it where
+      tf2_msgs is installed; the recorder and direct recording write it into
+      every bag (encoded without tf2_msgs), stamped with the first message of
+      each file.
   spectrum_compressor:
     name: /rotor/diagnosis/spectrum/compressor
     type: sensor_msgs/msg/PointCloud2

@@ -222,6 +222,61 @@ def test_schemas_are_installed_definitions(sample):
         assert yaml.safe_load(channel.metadata["offered_qos_profiles"])[0]["history"] == "keep_last"
 
 
+# What Jazzy's rosbag2 reads (rosbag2_storage/yaml.hpp decode for version 9, qos.cpp for
+# the offered QoS): a missing key is a YAML exception in `ros2 bag info` / `play`.
+JAZZY_BAG_KEYS = ["version", "storage_identifier", "duration", "starting_time", "message_count",
+                  "topics_with_message_count", "compression_format", "compression_mode",
+                  "relative_file_paths", "files", "custom_data", "ros_distro"]
+JAZZY_TOPIC_KEYS = ["name", "type", "serialization_format", "offered_qos_profiles",
+                    "type_description_hash"]
+JAZZY_QOS_KEYS = {"history", "depth", "reliability", "durability", "deadline", "lifespan",
+                  "liveliness", "liveliness_lease_duration", "avoid_ros_namespace_conventions"}
+
+
+def _check_jazzy_metadata(info: dict, custom: dict) -> None:
+    assert list(info) == JAZZY_BAG_KEYS
+    assert info["version"] == 9 and info["storage_identifier"] == "mcap"
+    assert set(info["duration"]) == {"nanoseconds"}
+    assert set(info["starting_time"]) == {"nanoseconds_since_epoch"}
+    for entry in info["topics_with_message_count"]:
+        assert list(entry["topic_metadata"]) == JAZZY_TOPIC_KEYS
+        assert isinstance(entry["message_count"], int)
+        for qos in entry["topic_metadata"]["offered_qos_profiles"]:
+            assert set(qos) == JAZZY_QOS_KEYS and set(qos["deadline"]) == {"sec", "nsec"}
+    for f in info["files"]:
+        assert set(f) == {"path", "starting_time", "duration", "message_count"}
+    assert info["custom_data"] == custom and info["ros_distro"] == "jazzy"
+
+
+def test_metadata_and_each_files_rosbag2_record_have_jazzys_fields(tmp_path):
+    """metadata.yaml and every file's `rosbag2` metadata record decode with the keys
+    Jazzy's rosbag2 requires; each record carries the bag's custom_data (Jazzy's writer
+    stores the bag's metadata there) and each split file starts with the static
+    messages (/tf_static), stamped with its first message."""
+    custom = {"rotor_rub_sim.source": "test", "rotor_rub_sim.note": "two files"}
+    tf = m.encode_tf_static()
+    path = tmp_path / "jazzy"
+    topics = list(CONTRACT.record_default) + ["tf_static"]
+    expected = _write_bag(path, 40, topics=topics, split_duration=0.2, custom_data=custom,
+                          static_messages={"tf_static": tf})
+    meta = yaml.safe_load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    _check_jazzy_metadata(meta, custom)
+    assert len(meta["files"]) >= 2
+    for f in meta["files"]:
+        with open(path / f["path"], "rb") as stream:
+            reader = make_reader(stream)
+            records = [r for r in reader.iter_metadata() if r.name == "rosbag2"]
+            assert len(records) == 1
+            own = yaml.safe_load(records[0].metadata["serialized_metadata"])
+            _check_jazzy_metadata(own, custom)
+            assert own["relative_file_paths"] == [f["path"]]
+            messages = [(c.topic, msg.log_time, msg.data) for _, c, msg in
+                        reader.iter_messages(log_time_order=False)]
+        assert messages[0] == ("/tf_static", f["starting_time"]["nanoseconds_since_epoch"], tf)
+        assert [x for x in messages if x[0] == "/tf_static"] == [messages[0]]
+    assert meta["message_count"] == len(expected) + len(meta["files"])
+
+
 # --------------------------------------------------------------------------- split / compression
 
 

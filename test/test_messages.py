@@ -354,6 +354,9 @@ def test_stamp_conversion():
 
 
 CONTRACT_TYPES = sorted({t.type for t in CONTRACT})
+# tf2_msgs is not on PyPI: where it is not installed, its definition is rosbags' own text
+INSTALLED_TYPES = [t for t in CONTRACT_TYPES
+                   if (SHARE / t.split("/")[0] / "msg" / f"{t.split('/')[-1]}.msg").exists()]
 
 
 def _installed_msg(msgtype):
@@ -362,7 +365,21 @@ def _installed_msg(msgtype):
     return (SHARE / pkg / "msg" / f"{name}.msg").read_text()
 
 
-@pytest.mark.parametrize("msgtype", CONTRACT_TYPES)
+@pytest.mark.parametrize("msgtype", sorted(set(CONTRACT_TYPES) - set(INSTALLED_TYPES)))
+def test_definition_of_a_type_not_installed_parses_to_the_typestore(msgtype):
+    from rosbags.typesys import get_types_from_msg
+    text = m.message_definition(msgtype)
+    sections = text.split("\n" + "=" * 80 + "\n")
+    parsed = dict(get_types_from_msg(sections[0], msgtype))
+    for section in sections[1:]:
+        head, body = section.split("\n", 1)
+        dep = head[5:]
+        parsed.update(get_types_from_msg(body, dep if "/msg/" in dep else dep.replace("/", "/msg/")))
+    assert parsed[msgtype][1] == m.typestore().fielddefs[msgtype][1]
+    assert "geometry_msgs/TransformStamped" in text or msgtype != "tf2_msgs/msg/TFMessage"
+
+
+@pytest.mark.parametrize("msgtype", INSTALLED_TYPES)
 def test_definition_is_the_installed_msg_text(msgtype):
     from rosbags.typesys import get_types_from_msg
 
@@ -389,7 +406,7 @@ def test_definition_is_the_installed_msg_text(msgtype):
         assert fields == ref_fields, full
 
 
-@pytest.mark.parametrize("msgtype", CONTRACT_TYPES)
+@pytest.mark.parametrize("msgtype", INSTALLED_TYPES)
 def test_type_hash_matches_installed_type_description(msgtype):
     pkg, _, name = msgtype.split("/")
     info = json.loads((SHARE / pkg / "msg" / f"{name}.json").read_text())

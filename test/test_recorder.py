@@ -32,6 +32,13 @@ from rotor_rub_sim.wire.recording import dds_padded, header_stamp_ns  # noqa: E4
 
 CONTRACT = load_contract()
 SHARE = Path(sys.prefix) / "share"
+TF = "/tf_static"   # written by the recorder itself, once per file (not published here)
+TF_BYTES = dds_padded(m.encode_tf_static())
+
+
+def _published(messages):
+    """The (topic, ...) tuples that were published: all but the writer's /tf_static."""
+    return [x for x in messages if x[0] != TF]
 FS = 10_000.0
 
 
@@ -111,6 +118,9 @@ def test_round_trip_rosbags_reader_message_for_message(live):
     """What was published == what rosbags reads back (topic, stamp, bytes), in per-topic order."""
     with RosbagsReader(live["bag"]) as reader:
         got = [(c.topic, t, bytes(raw)) for c, t, raw in reader.messages()]
+    tf = [g for g in got if g[0] == TF]
+    got = _published(got)
+    assert [g[2] for g in tf] == [TF_BYTES] and tf[0][1] == min(s[1] for s in live["sent"])
     assert len(got) == len(live["sent"])
     assert _key(got) == _key(live["sent"])
     for topic in {s[0] for s in live["sent"]}:
@@ -127,6 +137,10 @@ def test_round_trip_mcap_reader_and_installed_schemas(live):
     with open(file, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         for schema, channel, message, decoded in reader.iter_decoded_messages():
+            if channel.topic == TF:   # tf2_msgs is not installed here: rosbags' definition
+                assert decoded.transforms[0].child_frame_id == "rotor"
+                assert schema.data.decode() == m.message_definition(schema.name)
+                continue
             got[(channel.topic, message.log_time, message.data)] += 1
             assert message.publish_time == message.log_time
             stamp = decoded.clock if schema.name == "rosgraph_msgs/msg/Clock" \
@@ -147,9 +161,9 @@ def test_summary_counts_match_published(live):
     meta = meta["rosbag2_bagfile_information"]
     counts = {t["topic_metadata"]["name"]: t["message_count"]
               for t in meta["topics_with_message_count"]}
-    assert meta["message_count"] == len(live["sent"])
+    assert meta["message_count"] == len(live["sent"]) + 1 and counts.pop(TF) == 1
     assert {k: v for k, v in counts.items() if v} == dict(published)
-    assert bag_info(live["bag"]).topic_counts == counts
+    assert bag_info(live["bag"]).topic_counts == {**counts, TF: 1}
     assert meta["custom_data"]["rotor_rub_sim.stamps"] == "header"
     qos = {t["topic_metadata"]["name"]: t["topic_metadata"]["offered_qos_profiles"][0]
            for t in meta["topics_with_message_count"]}
@@ -166,7 +180,9 @@ def test_direct_recording_equals_live_recording(live):
     write_run_bag(live["blocks"], direct, sample_rate=FS, disc_z=live["disc_z"])
     d = [(x.topic, x.stamp_ns, x.data) for x in read_bag(direct)]
     lv = [(x.topic, x.stamp_ns, x.data) for x in read_bag(live["bag"]) if x.topic != "/diagnostics"]
-    assert _key(d) == _key(lv)
+    assert _key(_published(d)) == _key(_published(lv))
+    # both carry the static transform once, stamped with their first message
+    assert [x[2] for x in d if x[0] == TF] == [x[2] for x in lv if x[0] == TF] == [TF_BYTES]
     assert bag_info(direct).topic_counts["/diagnostics"] == 0
 
 
@@ -232,7 +248,7 @@ def test_signal_mid_run_leaves_complete_bag(tmp_path, sig):
         assert reader.message_count == info.message_count
         assert sum(1 for _ in reader.messages()) == info.message_count
     sent_set = {(s[0], s[2]) for s in sent}
-    assert all((x.topic, x.data) in sent_set for x in read_bag(bag))
+    assert all((x.topic, x.data) in sent_set for x in read_bag(bag) if x.topic != TF)
 
 
 def test_sigkill_leaves_recoverable_bag(tmp_path):
@@ -257,7 +273,7 @@ def test_sigkill_leaves_recoverable_bag(tmp_path):
     assert info.message_count == report["files"][0]["messages"]
     sent_set = {(s[0], s[1], s[2]) for s in sent}
     got = [(x.topic, x.stamp_ns, x.data) for x in read_bag(bag)]
-    assert all(g in sent_set for g in got)
+    assert all(g in sent_set for g in _published(got)) and [g for g in got if g[0] == TF]
     with RosbagsReader(bag) as reader:
         assert reader.message_count == len(got)
     r = subprocess.run([sys.executable, "-m", "rotor_rub_sim.cli", "bag", "info", str(bag)],
@@ -274,7 +290,9 @@ def test_split_by_duration_and_lz4(tmp_path):
     info = bag_info(bag)
     assert len(info.files) >= 3
     assert info.compression == ("lz4",)
-    assert _key([(x.topic, x.stamp_ns, x.data) for x in read_bag(bag)]) == _key(sent)
+    got = [(x.topic, x.stamp_ns, x.data) for x in read_bag(bag)]
+    assert _key(_published(got)) == _key(sent)
+    assert len([g for g in got if g[0] == TF]) == len(info.files)   # one per file
 
 
 SIM_NODE = REPO / "rotor_rub_sim" / "nodes" / "sim_node.py"
@@ -338,7 +356,7 @@ def test_stamp_source_receive_uses_wall_clock(tmp_path):
     after = time.time_ns()
     assert rc == 0, out
     got = list(read_bag(bag))
-    assert sorted(x.data for x in got) == sorted(s[2] for s in sent)
+    assert sorted(x.data for x in got if x.topic != TF) == sorted(s[2] for s in sent)
     assert all(before < x.stamp_ns < after for x in got)
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["custom_data"]["rotor_rub_sim.stamps"] == "receive"

@@ -10,6 +10,7 @@ parser, and the wall clock.
 """
 from __future__ import annotations
 
+import importlib.util
 import itertools
 import math
 import os
@@ -282,6 +283,9 @@ def test_publishes_exactly_the_contract_topics(realtime):
     topic (none on the diagnosis topics), of the contract type, reliability and durability."""
     for topic in CONTRACT:
         infos = [i for i in realtime["graph"][topic.key] if i.node_name == NODE_NAME]
+        if topic.key == "tf_static":       # published where tf2_msgs is installed
+            assert len(infos) == int(importlib.util.find_spec("tf2_msgs") is not None)
+            continue
         if topic.key not in SIM_TOPICS:
             assert not infos, topic.key
             continue

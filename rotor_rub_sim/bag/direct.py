@@ -37,7 +37,7 @@ from rotor_rub_sim.wire.contract import load_contract
 from rotor_rub_sim.core.simulator import SampleBlock, SimulationResult, Simulator
 from rotor_rub_sim.bag.rosbag2 import DEFAULT_CHUNK_SIZE, BagWriter
 from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise
-from rotor_rub_sim.wire.recording import dds_padded
+from rotor_rub_sim.wire.recording import dds_padded, with_tf_static
 
 DEFAULT_PUBLISH_RATE = 100.0  # Hz: one block per publish period (the node's default)
 
@@ -151,7 +151,10 @@ class DirectRecorder:
                 "rotor_rub_sim.probe_noise_std": repr(float(noise_std)),
                 "rotor_rub_sim.seed": "" if seed is None else str(seed)}
         meta.update(custom_data or {})
-        self.writer = BagWriter(bag_dir, topics=topics, compression=compression,
+        topics, static = with_tf_static(list(load_contract().record_default) if topics is None
+                                        else topics)
+        self.writer = BagWriter(bag_dir, topics=topics, static_messages=static,
+                                compression=compression,
                                 chunk_size=chunk_size, split_size=split_size,
                                 split_duration=split_duration, custom_data=meta)
         self.stats = RecordingStats(Path(bag_dir))

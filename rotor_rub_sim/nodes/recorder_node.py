@@ -55,7 +55,8 @@ from rotor_rub_sim.wire.contract import load_contract, qos_profile
 from rotor_rub_sim.bag.rosbag2 import COMPRESSIONS, DEFAULT_CHUNK_SIZE, BagWriter
 from .executors import EXECUTORS, StopOnSignal, make_executor, spin_until_stopped
 from .node_help import ParamRow, print_help_if_asked
-from rotor_rub_sim.wire.recording import STAMP_SOURCES, default_bag_path, header_stamp_ns, message_class
+from rotor_rub_sim.wire.recording import STAMP_SOURCES, default_bag_path, header_stamp_ns, \
+    message_class, with_tf_static
 
 NODE_NAME = "rotor_recorder"
 
@@ -99,7 +100,10 @@ class RecorderNode(Node):
             keys = [contract.resolve(k).key for k in p["topics"]]
         else:
             keys = list(contract.record_default)
-        self.topics = [contract[k] for k in keys]
+        # /tf_static is written by the writer itself (with_tf_static), not subscribed to:
+        # every bag gets the rig's frame whether or not tf2_msgs is installed
+        self.topics = [contract[k] for k in keys if k != "tf_static"]
+        bag_topics, static = with_tf_static(self.topics)
         self.stamp_source = p["stamp_source"]
         # the EventsExecutor of rclpy 7.1 fails on (message, info) callbacks, which the
         # receive-time mode needs for the middleware's receive timestamp
@@ -107,7 +111,7 @@ class RecorderNode(Node):
         self.path = default_bag_path(p["output_root"]) if not p["output"] else p["output"]
         started = datetime.now(timezone.utc)
         self.writer = BagWriter(
-            self.path, topics=self.topics, compression=p["compression"],
+            self.path, topics=bag_topics, static_messages=static, compression=p["compression"],
             chunk_size=p["chunk_size"], split_size=p["split_size"] or None,
             split_duration=p["split_duration"] or None,
             custom_data={"rotor_rub_sim.source": NODE_NAME,

@@ -61,6 +61,7 @@ NODE_NAME = "rotor_sim"
 #: contract keys this node publishes (the FrameBuilder's keys plus its own status)
 SIM_TOPICS = ("probes", "contact_forces", "keyphasor", "speed", "orbit_compressor",
               "orbit_turbine", "wrench_1", "wrench_2", "clock", "diagnostics")
+TF_TOPIC = "tf_static"      # published too where tf2_msgs is installed
 LAG_LIMIT_S = 0.25          # wall seconds behind schedule before simulated time is slowed
 BUDGET_FRACTION = 0.8       # share of a publish period a paced tick may spend simulating
 DIAGNOSTICS_PERIOD_S = 1.0
@@ -308,6 +309,7 @@ class SimNode(Node):
                                                  contract[key].name,
                                                  qos_profile(contract[key]))
                       for key in SIM_TOPICS}
+        self._publish_tf_static(contract["tf_static"])
         self._warm_up(params, int(values["elements_per_segment"]))
 
         self._period = period = 1.0 / float(values["publish_rate"])
@@ -345,6 +347,17 @@ class SimNode(Node):
     def _model_overrides(self, parameters) -> dict:
         return {self._model_paths[p.name]: _core_value(p) for p in parameters
                 if p.name in self._model_paths}
+
+    def _publish_tf_static(self, topic) -> None:
+        """world -> rotor on /tf_static (transient local: late joiners get it), where
+        tf2_msgs is installed; bags carry it either way (recording.with_tf_static)."""
+        try:
+            cls = message_class(topic.type)
+        except (ImportError, AttributeError):
+            self.get_logger().info(f"{topic.type} not installed: no {topic.name}")
+            return
+        self._pubs["tf_static"] = self.create_publisher(cls, topic.name, qos_profile(topic))
+        self._pubs["tf_static"].publish(msgs.encode_tf_static())
 
     def _warm_up(self, params: dict, elements_per_segment: int) -> None:
         """Load the numba kernel and the message typestore before the first tick

@@ -105,3 +105,4 @@ class FrameBuilder:
                         msgs.encode_wrench(ns, (block.friction[k, j], -block.normal[k, j], 0.0))))
         out.append(("clock", last, msgs.encode_clock(last)))
         return out
+

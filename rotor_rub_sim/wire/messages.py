@@ -463,8 +463,42 @@ def type_hash(msgtype: str) -> str:
     return typestore().hash_rihs01(msgtype)
 
 
+# ---------------------------------------------------------------------------- /tf_static
+
+#: parent of the contract's frame ``rotor`` on /tf_static: REP 103's world frame (x
+#: forward, y left, z up; right-handed)
+WORLD_FRAME = "world"
+#: orientation of ``rotor`` in ``world`` (x, y, z, w): rotor z (the shaft axis, from the
+#: compressor disc towards the turbine disc) along world +x, rotor y (up, towards the convex
+#: points) along world +z, rotor x = y cross z along world +y. Right-handed; seen from the
+#: compressor end looking along the shaft, +x points to the left. A 120 deg turn about
+#: (1, 1, 1) / sqrt(3): columns of R are (0,1,0), (0,0,1), (1,0,0).
+ROTOR_IN_WORLD = (0.5, 0.5, 0.5, 0.5)
+
+
+def encode_tf_static(stamp_ns: int = 0, frame_id: str | None = None) -> bytes:
+    """tf2_msgs/msg/TFMessage CDR: ``world`` -> ``rotor`` (origin at the compressor disc
+    centre line, no offset). Encoded with rosbags' typestore, so bags get it without a
+    tf2_msgs install."""
+    ts = typestore()
+    T = ts.types
+    sec, nanosec = divmod(int(stamp_ns), NS_PER_S)
+    x, y, z, w = ROTOR_IN_WORLD
+    tf = T["geometry_msgs/msg/TransformStamped"](
+        header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](
+            sec=sec, nanosec=nanosec), frame_id=WORLD_FRAME),
+        child_frame_id=_frame(frame_id),
+        transform=T["geometry_msgs/msg/Transform"](
+            translation=T["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0),
+            rotation=T["geometry_msgs/msg/Quaternion"](x=x, y=y, z=z, w=w)))
+    return serialize(T["tf2_msgs/msg/TFMessage"](transforms=[tf]), "tf2_msgs/msg/TFMessage")
+
+
 __all__ = [
     "POINTCLOUD2",
+    "ROTOR_IN_WORLD",
+    "WORLD_FRAME",
+    "encode_tf_static",
     "decode",
     "decode_block",
     "deserialize",

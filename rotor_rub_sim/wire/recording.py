@@ -90,6 +90,18 @@ def default_bag_path(root: str | Path = "bags", prefix: str = "rotor",
     return path
 
 
+def with_tf_static(topics) -> tuple[list, dict]:
+    """(topics + the contract's ``tf_static``, ``{"tf_static": TFMessage}``) for a
+    BagWriter: every bag carries the static transform world -> rotor (written into each
+    file before its first message), whether or not tf2_msgs is installed."""
+    from rotor_rub_sim.wire.contract import load_contract
+    from rotor_rub_sim.wire.messages import encode_tf_static
+    tf = load_contract()["tf_static"]
+    names = {getattr(t, "name", t) for t in topics}
+    out = list(topics) if tf.name in names or tf.key in names else list(topics) + [tf]
+    return out, {tf.key: dds_padded(encode_tf_static())}
+
+
 def message_class(msgtype: str):
     """The generated Python class of ``pkg/msg/Type`` (ImportError/AttributeError if absent)."""
     package, namespace, name = msgtype.split("/")
@@ -98,4 +110,4 @@ def message_class(msgtype: str):
 
 __all__ = ["STAMP_SOURCES", "dds_padded", "default_bag_path", "has_leading_stamp",
            "header_stamp_ns",
-           "message_class", "restamp"]
+           "message_class", "restamp", "with_tf_static"]
