@@ -31,6 +31,7 @@ setup(
         "dask>=2024.1",
         "distributed>=2024.1",
         "psutil>=5.9",
+        "foxglove-sdk>=0.30",
     ],
     zip_safe=True,
     maintainer="rotor_rub_sim maintainers",

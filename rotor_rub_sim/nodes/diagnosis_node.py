@@ -33,7 +33,6 @@ from collections import deque  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 
-import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, \
     SetParametersResult  # noqa: E402

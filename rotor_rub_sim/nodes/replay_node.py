@@ -229,7 +229,7 @@ class ReplayNode(Node):
         return True
 
     def play(self) -> None:
-        """Playback thread body: wait, delay, play (loop), then signal ``done``."""
+        """Run the playback thread: wait, delay, replay the bag (looping if asked), signal done."""
         try:
             self._wait_for_subscribers()
             if self.p["start_delay"] > 0 and self.stop.wait(self.p["start_delay"]):

@@ -36,7 +36,6 @@ import threading
 import time
 from dataclasses import dataclass
 
-import rclpy
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 from rclpy.clock import Clock, ClockType
@@ -544,7 +543,8 @@ def help_rows() -> list[ParamRow]:
 HELP_EXAMPLES = [
     "rotor_sim --ros-args -p speed:=550.0",
     "rotor_sim --ros-args --params-file msg_configs/rotor_sim.params.yaml -p rate_factor:=0.0",
-    "ros2 run rotor_rub_sim rotor_sim --ros-args -p contact.convex_points.point1.clearance:=1.0e-05",
+    "ros2 run rotor_rub_sim rotor_sim --ros-args "
+    "-p contact.convex_points.point1.clearance:=1.0e-05",
     "ros2 param set /rotor_sim speed 400.0    # while it runs (ramped at speed_ramp_rate)",
 ]
 
