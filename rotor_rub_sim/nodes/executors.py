@@ -76,7 +76,8 @@ def spin_node(make_node, args=None, bad_input=(), on_bad_input=None) -> int:
     shutdown, clean up once; 0 on a signal, however many arrive.
 
     ``bad_input``: exception types raised by ``make_node`` for bad parameters; they are
-    reported through ``on_bad_input(exc)`` and give exit code 2.
+    reported through ``on_bad_input(exc)`` and give exit code 2. A node whose ``failure``
+    attribute is set when spinning ends (it shut its context down) gives exit code 1.
     """
     import rclpy
     from rclpy.signals import SignalHandlerOptions
@@ -98,4 +99,4 @@ def spin_node(make_node, args=None, bad_input=(), on_bad_input=None) -> int:
             node.destroy_node()
         rclpy.try_shutdown()
         stop.ignore_from_now_on()
-    return 0
+    return 1 if getattr(node, "failure", None) else 0
