@@ -46,6 +46,7 @@ setup(
             "rotor_replay = rotor_rub_sim.nodes.replay_node:main",
             "rotor_sim = rotor_rub_sim.nodes.sim_node:main",
             "rotor_diagnosis = rotor_rub_sim.nodes.diagnosis_node:main",
+            "rotor_foxglove = rotor_rub_sim.nodes.foxglove_node:main",
         ],
     },
 )

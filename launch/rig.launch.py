@@ -29,7 +29,7 @@ def _nodes(context):
     record = _is_true(context, "record")
     diagnosis = _is_true(context, "diagnosis")
     foxglove = _is_true(context, "foxglove")
-    consumers = int(record) + int(diagnosis)   # probe subscribers started alongside
+    consumers = int(record) + int(diagnosis) + int(foxglove)   # probe subscribers alongside
     sim_overrides = {"wait_for_subscribers": consumers}
     for name in ("speed", "rate_factor"):
         value = LaunchConfiguration(name).perform(context)

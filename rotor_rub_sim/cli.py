@@ -371,7 +371,11 @@ def cmd_demo(args) -> int:
             print(f"{name:16s} {sc.duration:5.1f} s  {sc.description}")
         return 0
     sc = load_scenario(args.scenario).with_duration(args.duration)
-    run = Supervisor(sc, Path(args.out), Path(args.bags)).run()
+    foxglove = (args.foxglove_address, args.foxglove_port) if args.foxglove else None
+    if foxglove:
+        print(f"rig: Foxglove live view on ws://{foxglove[0]}:{foxglove[1]} (Foxglove app: "
+              "Open connection; layout msg_configs/foxglove_layout.json)")
+    run = Supervisor(sc, Path(args.out), Path(args.bags), foxglove=foxglove).run()
     if not run.bag.exists():
         print(f"rotor-rub-sim: error: no bag was written ({run.bag}); see {run.out / 'logs'}",
               file=sys.stderr)
@@ -524,6 +528,13 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--skip", type=float, default=1.0,
                     help="s of the bag skipped by the analysis (start-up transient)")
     sp.add_argument("--list", action="store_true", help="list the shipped scenarios")
+    sp.add_argument("--foxglove", action="store_true",
+                    help="also start rotor_foxglove: a Foxglove WebSocket server relaying the "
+                         "topics live (Foxglove app: Open connection, ws://localhost:PORT)")
+    sp.add_argument("--foxglove-port", type=int, default=8765,
+                    help="port of the Foxglove server (default 8765)")
+    sp.add_argument("--foxglove-address", default="127.0.0.1",
+                    help="address it listens on (default 127.0.0.1: this machine only)")
     sp.set_defaults(func=cmd_demo)
     return ap
 

@@ -27,9 +27,10 @@ from .scenario import Scenario
 
 NODES = {"sim": "rotor_rub_sim.nodes.sim_node",
          "diagnosis": "rotor_rub_sim.nodes.diagnosis_node",
-         "recorder": "rotor_rub_sim.nodes.recorder_node"}
-STOP_ORDER = ("sim", "diagnosis", "recorder")
-DISC_STATUSES = ("compressor", "turbine")   # '<diagnosis node>: <disc>' status names   # the recorder last: it gets everything
+         "recorder": "rotor_rub_sim.nodes.recorder_node",
+         "foxglove": "rotor_rub_sim.nodes.foxglove_node"}
+STOP_ORDER = ("sim", "diagnosis", "recorder", "foxglove")   # the recorder after the producers
+DISC_STATUSES = ("compressor", "turbine")   # '<diagnosis node>: <disc>' status names
 
 
 @dataclass
@@ -73,8 +74,9 @@ class Supervisor:
 
     def __init__(self, scenario: Scenario, out_dir: Path, bag_root: Path,
                  status_period: float = 1.0, echo=print, monitor=None,
-                 monitor_period: float = 5.0):
+                 monitor_period: float = 5.0, foxglove: tuple[str, int] | None = None):
         self.sc = scenario
+        self.foxglove = foxglove            # (address, port) of a rotor_foxglove, or None
         stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
         self.run_info = RigRun(scenario, bag_root / f"{scenario.name}_{stamp}",
                                out_dir / f"{scenario.name}_{stamp}")
@@ -90,8 +92,10 @@ class Supervisor:
         env = _child_env()
         logs = self.run_info.out / "logs"
         logs.mkdir(parents=True, exist_ok=True)
-        # recorder + diagnosis subscribe to the probes: simulated time starts when both do
-        sim_params = {"speed": float(self.sc.speed), "wait_for_subscribers": 2}
+        # recorder + diagnosis (+ the Foxglove relay) subscribe to the probes: simulated
+        # time starts when all of them do
+        consumers = ["recorder", "diagnosis"] + (["foxglove"] if self.foxglove else [])
+        sim_params = {"speed": float(self.sc.speed), "wait_for_subscribers": len(consumers)}
         sim_params.update({ros_name(k): v for k, v in self.sc.params.items()})
         sim_params.update(self.sc.sim)
         args = {
@@ -99,7 +103,9 @@ class Supervisor:
             "diagnosis": [],
             "sim": _ros_args(sim_params),
         }
-        for key in ("recorder", "diagnosis", "sim"):   # consumers first: nothing is missed
+        if self.foxglove:
+            args["foxglove"] = _ros_args({"address": self.foxglove[0], "port": self.foxglove[1]})
+        for key in consumers + ["sim"]:   # consumers first: nothing is missed
             cmd = [sys.executable, "-m", NODES[key], "--ros-args", *args[key]]
             log = open(logs / f"{key}.log", "w")
             self.procs[key] = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,

@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-NODES = ("rotor_sim", "rotor_diagnosis", "rotor_recorder", "rotor_replay")
+NODES = ("rotor_sim", "rotor_diagnosis", "rotor_recorder", "rotor_replay", "rotor_foxglove")
 
 ROSDEP_COPY = ROOT / "test" / "data" / "rosdep_jazzy.yaml"   # scripts/extract_rosdep_entries.py
 DEP_TAGS = ("depend", "exec_depend", "build_depend", "buildtool_depend", "test_depend")

@@ -10,7 +10,8 @@ from recording_support import DOMAIN_ID, REFERENCE, REPO, ros_env
 
 RCLPY_PARAMETERS = {"use_sim_time", "start_type_description_service"}  # every rclpy node
 NODE_MODULES = {"rotor_sim": "sim_node", "rotor_diagnosis": "diagnosis_node",
-                "rotor_recorder": "recorder_node", "rotor_replay": "replay_node"}
+                "rotor_recorder": "recorder_node", "rotor_replay": "replay_node",
+                "rotor_foxglove": "foxglove_node"}
 
 
 def _help(module: str, cwd, *extra) -> subprocess.CompletedProcess:
@@ -27,9 +28,11 @@ def _declared(module: str, tmp_path) -> dict:
     from rclpy.parameter import Parameter
     mod = importlib.import_module(f"rotor_rub_sim.nodes.{module}")
     cls = {"sim_node": "SimNode", "diagnosis_node": "DiagnosisNode",
-           "recorder_node": "RecorderNode", "replay_node": "ReplayNode"}[module]
+           "recorder_node": "RecorderNode", "replay_node": "ReplayNode",
+           "foxglove_node": "FoxgloveNode"}[module]
     overrides = {"recorder_node": [Parameter("output", value=str(tmp_path / "bag"))],
-                 "replay_node": [Parameter("bag", value=str(REFERENCE / "steady_550"))]}
+                 "replay_node": [Parameter("bag", value=str(REFERENCE / "steady_550"))],
+                 "foxglove_node": [Parameter("port", value=0)]}
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=DOMAIN_ID)
     try:
@@ -60,7 +63,7 @@ def test_node_help_lists_every_declared_parameter_and_has_no_side_effect(executa
     declared = _declared(module, tmp_path)
     assert set(listed) == set(declared), set(listed) ^ set(declared)
     for name, value in declared.items():
-        if name in ("output", "bag"):          # overridden to build the node
+        if name in ("output", "bag", "port"):          # overridden to build the node
             continue
         shown = listed[name].split(" [")[0]
         if isinstance(value, bool):
