@@ -14,7 +14,8 @@ version 9, as ROS 2 Jazzy writes it) and ``<name>_0.mcap``, ``<name>_1.mcap``,
   chunk indexes, statistics and summary offsets; log_time = publish_time =
   the stamp given to :meth:`BagWriter.write` (ns);
 * a ``rosbag2`` Metadata record (``serialized_metadata``: that file's own
-  metadata) so that rosbag2 can read a single file with v9 QoS enums.
+  metadata with the bag's ``custom_data``, as Jazzy's writer stores the bag's
+  metadata there) so that rosbag2 can read a single file with v9 QoS enums.
 
 The MCAP files are written with the ``mcap`` library directly
 (``mcap.writer.Writer``): rosbags' own MCAP writer has fixed 1 MiB chunks,
