@@ -19,7 +19,8 @@ import sys
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from rotor_rub_sim.wire.contract import load_contract, qos_profile
+from rotor_rub_sim.wire.contract import load_contract
+from rotor_rub_sim.nodes.qos import qos_profile
 from rotor_rub_sim.wire.messages import encode_tf_static, message_definition
 from rotor_rub_sim.wire.recording import message_class
 from ..core.schema import ParamError, Spec

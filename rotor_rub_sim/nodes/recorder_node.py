@@ -51,7 +51,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
-from rotor_rub_sim.wire.contract import load_contract, qos_profile
+from rotor_rub_sim.wire.contract import load_contract
+
+from rotor_rub_sim.nodes.qos import qos_profile
 from rotor_rub_sim.bag.rosbag2 import COMPRESSIONS, DEFAULT_CHUNK_SIZE, BagWriter
 from .executors import EXECUTORS, StopOnSignal, make_executor, spin_until_stopped
 from .node_help import ParamRow, print_help_if_asked

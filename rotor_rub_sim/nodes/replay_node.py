@@ -42,7 +42,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
-from rotor_rub_sim.wire.contract import load_contract, qos_profile
+from rotor_rub_sim.wire.contract import load_contract
+
+from rotor_rub_sim.nodes.qos import qos_profile
 from rotor_rub_sim.wire import messages as msgs
 from rotor_rub_sim.bag.rosbag2 import bag_info, read_bag
 from rotor_rub_sim.wire.recording import message_class
