@@ -36,7 +36,7 @@
   <exec_depend>mcap-ros2-support</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <!-- No rosdep key, imported only where used: dask/distributed (sweep with a
-       scheduler) and foxglove-sdk (rotor_foxglove): pip install -r requirements.txt -->
+       scheduler), pyarrow (dataset) and foxglove-sdk (rotor_foxglove): pip install -r requirements.txt -->
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>

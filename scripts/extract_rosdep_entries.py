@@ -25,7 +25,8 @@ OUT = ROOT / "test" / "data" / "rosdep_jazzy.yaml"
 DEP_TAGS = ("depend", "exec_depend", "build_depend", "buildtool_depend", "test_depend")
 # keys package.xml once declared (or that one might reach for) that rosdistro lacks
 CANDIDATES = ("ament_python", "python3-dask", "python3-distributed", "python3-mcap",
-              "python3-rosbags", "python3-foxglove-sdk-pip", "python3-mcap-pip")
+              "python3-rosbags", "python3-foxglove-sdk-pip", "python3-mcap-pip",
+              "python3-pyarrow")
 
 
 def package_xml_dependencies() -> list[str]:

@@ -27,7 +27,7 @@ PROVIDERS = {"numpy": {"python3-numpy", "numpy"}, "scipy": {"python3-scipy", "sc
              "mcap": {"mcap", "mcap-ros2-support"}, "mcap_ros2": {"mcap-ros2-support"}}
 # no rosdep key exists (test/data/rosdep_jazzy.yaml: absent); allowed only as imports inside
 # a function, so that everything else works without them (pip install -r requirements.txt)
-PIP_ONLY = {"dask", "distributed", "foxglove"}
+PIP_ONLY = {"dask", "distributed", "foxglove", "pyarrow"}
 
 
 def _imports() -> dict[str, bool]:
@@ -121,7 +121,7 @@ def test_package_xml_declares_every_import(rosdistro):
 
 def test_pip_only_imports_are_in_requirements():
     text = (ROOT / "requirements.txt").read_text().lower()
-    for dist in ("dask", "distributed", "foxglove-sdk"):
+    for dist in ("dask", "distributed", "foxglove-sdk", "pyarrow"):
         assert f"\n{dist}==" in text, dist
 
 

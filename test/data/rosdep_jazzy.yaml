@@ -105,4 +105,5 @@ absent:
 - python3-foxglove-sdk-pip
 - python3-mcap
 - python3-mcap-pip
+- python3-pyarrow
 - python3-rosbags
