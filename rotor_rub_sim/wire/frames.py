@@ -116,3 +116,4 @@ class FrameBuilder:
                 out.append(("faults", last, msgs.encode_faults(last, labels)))
         out.append(("clock", last, msgs.encode_clock(last)))
         return out
+
