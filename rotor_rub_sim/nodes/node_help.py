@@ -40,6 +40,8 @@ def _default_text(value) -> str:
         return repr(value)
     if isinstance(value, float):   # with a decimal point: ROS parameters are typed
         text = f"{value:g}"
+        if float(text) != value:   # 6 digits would change the value (0.0872664626)
+            text = repr(value)
         return text if any(c in text for c in ".ein") else text + ".0"
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_default_text(v) for v in value) + "]"
