@@ -67,7 +67,7 @@ def _add_params_args(sp: argparse.ArgumentParser) -> None:
 # ---- modes ---------------------------------------------------------------------------
 def cmd_modes(args) -> int:
     from .core.fe import RotorModel
-    from .core.modal import critical_speeds, modes
+    from .core.modal import critical_speeds, modes, stability_onset
     p = _load(args)
     model = RotorModel.from_params(p, args.elements_per_segment)
     speeds = args.speeds
@@ -77,6 +77,9 @@ def cmd_modes(args) -> int:
               "modes": [[m.as_dict() for m in modes(model, s, args.n_modes)] for s in speeds]}
     if args.critical:
         result["critical_speeds"] = critical_speeds(model, args.critical)
+    if model.cross_coupling is not None:   # where the least damped mode's damping crosses 0
+        lo, hi = p["speed_range"]
+        result["stability_onset"] = stability_onset(model, 0.0, max(hi, 1.0) * 4)
     if args.json:
         print(json.dumps(result))
         return 0
@@ -89,17 +92,42 @@ def cmd_modes(args) -> int:
     if args.critical:
         print("forward critical speeds (rad/s): "
               + ", ".join(f"{c:.2f}" for c in result["critical_speeds"]))
+    if "stability_onset" in result:
+        onset = result["stability_onset"]
+        print("cross coupling: " + (f"stability onset {onset:.2f} rad/s" if onset is not None
+                                    else "no stability onset up to 4x the sweep's top speed"))
     return 0
 
 
 # ---- simulate ------------------------------------------------------------------------
-def _write_history(path: Path, res) -> None:
+def _measured(res, noise_std: float, seed: int):
+    """What the probes read over the recorded part, and the ground-truth labels: the
+    FrameBuilder's transducers and timeline on the node's 100 Hz block grid, so the
+    file holds what ``--bag`` (and the node with the same seed) holds."""
+    from rotor_rub_sim.bag.direct import DEFAULT_PUBLISH_RATE, block_samples, publish_blocks
+    from .core.labels import FaultTimeline
+    from .core.transducers import ProbeNoise, Transducers
+    probes = Transducers(res.params["transducers"], res.sample_rate,
+                         ProbeNoise(noise_std, seed))
+    timeline = FaultTimeline(res.params)
+    parts = []
+    for piece in publish_blocks(res.block, block_samples(res.sample_rate, DEFAULT_PUBLISH_RATE),
+                                res.sample_rate):
+        parts.append(probes.apply(piece.t, piece.theta, piece.probes))
+        timeline.at(float(piece.t[-1]))
+    measured = np.concatenate(parts) if parts else res.block.probes.copy()
+    return measured, timeline
+
+
+def _write_history(path: Path, res, measured: np.ndarray, timeline) -> None:
     """Time history of the recorded part (.npz or .csv); columns documented in the README."""
     from .core.simulator import PROBE_CHANNELS
     b = res.block
     cols = {"t": b.t, "theta": b.theta, "speed": b.speed}
     for i, name in enumerate(PROBE_CHANNELS):
-        cols[name] = b.probes[:, i]
+        cols[name] = measured[:, i]
+    for i, name in enumerate(PROBE_CHANNELS):
+        cols["true_" + name] = b.probes[:, i]
     for i, name in enumerate(PROBE_CHANNELS):
         cols["v" + name] = b.probe_velocities[:, i]
     for j in range(b.normal.shape[1]):
@@ -107,13 +135,16 @@ def _write_history(path: Path, res) -> None:
         cols[f"friction_{j + 1}"] = b.friction[:, j]
         cols[f"contact_{j + 1}"] = b.contact[:, j].astype(float)
     tmp = path.with_name(path.name + ".part")
+    labels = timeline.to_json()
     if path.suffix == ".npz":
         with open(tmp, "wb") as fh:
             np.savez_compressed(fh, **cols, poincare_t=b.poincare_t, poincare_z=b.poincare_z,
-                                events=b.events, keyphasor=b.keyphasor)
+                                events=b.events, keyphasor=b.keyphasor, faults=np.array(labels))
     elif path.suffix == ".csv":
         data = np.column_stack(list(cols.values()))
         np.savetxt(tmp, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
+        side = path.with_name(path.stem + ".faults.json")
+        side.write_text(labels + "\n", encoding="utf-8")
     else:
         raise ParamError("--out", str(path), "must end in .npz or .csv")
     tmp.replace(path)  # atomic: no half-written file
@@ -130,6 +161,8 @@ def cmd_simulate(args) -> int:
         raise ParamError("--revolutions", args.revolutions, "must be > 0")
     if not args.sample_rate > 0:
         raise ParamError("--sample-rate", args.sample_rate, "must be > 0 Hz")
+    if not (args.noise_std >= 0 and math.isfinite(args.noise_std)):
+        raise ParamError("--noise-std", args.noise_std, "must be >= 0 m")
     out = Path(args.out) if args.out else None
     if out and out.suffix not in (".npz", ".csv"):
         raise ParamError("--out", str(out), "must end in .npz or .csv")
@@ -137,10 +170,10 @@ def cmd_simulate(args) -> int:
                    elements_per_segment=args.elements_per_segment, max_step=args.max_step)
     if out:
         out.parent.mkdir(parents=True, exist_ok=True)
-        _write_history(out, res)
+        _write_history(out, res, *_measured(res, args.noise_std, args.seed))
     if getattr(args, "bag", None):
         from rotor_rub_sim.bag.direct import write_run_bag
-        write_run_bag(res, args.bag)
+        write_run_bag(res, args.bag, noise_std=args.noise_std, seed=args.seed)
     summary = res.summary()
     if args.json:
         print(json.dumps(summary))
@@ -201,7 +234,7 @@ def cmd_sweep(args) -> int:
           f"realtime factor {t['realtime_factor_per_core']:.0f} per core) -> {out}")
     for case in summary["cases"]:
         name = ", ".join(f"{k}={v}" for k, v in case.items()
-                         if k not in ("bands", "peak_force_N"))
+                         if k not in ("bands", "peak_force_N", "faults"))
         print(f"  {name}")
         for disc, bands in case["bands"].items():
             print(f"    {disc:10s} " + "; ".join(bands))
@@ -437,11 +470,19 @@ def cmd_demo(args) -> int:
     from .scenario import available, load_scenario
     if args.list:
         for name in available():
-            sc = load_scenario(name)
-            print(f"{name:16s} {sc.duration:5.1f} s  {sc.description}")
+            try:
+                sc = load_scenario(name)
+            except ParamError as exc:   # e.g. a fault this tree does not model
+                print(f"{name:20s}   not runnable here: {exc}")
+                continue
+            print(f"{name:20s} {sc.duration:5.1f} s  {sc.description}")
         return 0
     sc = load_scenario(args.scenario).with_duration(args.duration)
-    run = Supervisor(sc, Path(args.out), Path(args.bags)).run()
+    foxglove = (args.foxglove_address, args.foxglove_port) if args.foxglove else None
+    if foxglove:
+        print(f"rig: Foxglove live view on ws://{foxglove[0]}:{foxglove[1]} (Foxglove app: "
+              "Open connection; layout msg_configs/foxglove_layout.json)")
+    run = Supervisor(sc, Path(args.out), Path(args.bags), foxglove=foxglove).run()
     if not run.bag.exists():
         print(f"rotor-rub-sim: error: no bag was written ({run.bag}); see {run.out / 'logs'}",
               file=sys.stderr)
@@ -539,7 +580,12 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--revolutions", type=float, default=50, help="revolutions recorded")
     sp.add_argument("--sample-rate", type=float, default=10_000.0, help="Hz")
     sp.add_argument("--max-step", type=float, default=1e-4, help="largest integrator step, s")
-    sp.add_argument("--out", help="time history file (.npz or .csv)")
+    sp.add_argument("--out", help="time history file (.npz or .csv): what the probes read, "
+                    "the true displacements (true_*), forces and the fault labels")
+    sp.add_argument("--noise-std", type=float, default=0.0,
+                    help="probe noise, m (the transducer model's white noise)")
+    sp.add_argument("--seed", type=int, default=0,
+                    help="seed of the probe noise, glitches and dropouts")
     sp.add_argument("--bag", metavar="DIR", type=_new_bag_dir,
                     help="also write the recorded part as a rosbag2/MCAP "
                     "bag of the contract topics (as the node + recorder would; zstd)")
@@ -618,6 +664,13 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--skip", type=float, default=1.0,
                     help="s of the bag skipped by the analysis (start-up transient)")
     sp.add_argument("--list", action="store_true", help="list the shipped scenarios")
+    sp.add_argument("--foxglove", action="store_true",
+                    help="also start rotor_foxglove: a Foxglove WebSocket server relaying the "
+                         "topics live (Foxglove app: Open connection, ws://localhost:PORT)")
+    sp.add_argument("--foxglove-port", type=int, default=8765,
+                    help="port of the Foxglove server (default 8765)")
+    sp.add_argument("--foxglove-address", default="127.0.0.1",
+                    help="address it listens on (default 127.0.0.1: this machine only)")
     sp.set_defaults(func=cmd_demo)
     return ap
 

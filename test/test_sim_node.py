@@ -10,6 +10,7 @@ parser, and the wall clock.
 """
 from __future__ import annotations
 
+import importlib.util
 import itertools
 import math
 import os
@@ -284,6 +285,9 @@ def test_publishes_exactly_the_contract_topics(realtime):
     topic (none on the diagnosis topics), of the contract type, reliability and durability."""
     for topic in CONTRACT:
         infos = [i for i in realtime["graph"][topic.key] if i.node_name == NODE_NAME]
+        if topic.key == "tf_static":       # published where tf2_msgs is installed
+            assert len(infos) == int(importlib.util.find_spec("tf2_msgs") is not None)
+            continue
         if topic.key not in SIM_TOPICS:
             assert not infos, topic.key
             continue
@@ -304,14 +308,15 @@ def test_publish_rate_within_5_percent(realtime):
 
 def test_simulated_time_follows_wall_clock(realtime):
     """Wall clock x rate_factor 1: simulated seconds per wall second within 2 %, and the
-    diagnostics report it (hardware_id rotor_sim, level OK)."""
+    diagnostics report it (status 'rotor_sim: simulator', hardware_id the rig's, level OK)."""
     probes = realtime["data"]["probes"]
     (w0, r0), (w1, r1) = probes[50], probes[-1]
     ratio = (block_indices(r1)[-1] - block_indices(r0)[-1]) / FS / (w1 - w0)
     assert ratio == pytest.approx(1.0, rel=0.02)
     statuses = [s for _, raw in realtime["data"]["diagnostics"]
                 for s in m.decode("diagnostics", raw).status]
-    assert len(statuses) >= 5 and {s.hardware_id for s in statuses} == {"rotor_sim"}
+    assert len(statuses) >= 5 and {s.hardware_id for s in statuses} == {"rotor_rig"}
+    assert {s.name for s in statuses} == {"rotor_sim: simulator"}
     values = {kv.key: kv.value for kv in statuses[-1].values}
     assert statuses[-1].level == 0
     assert float(values["realtime_factor"]) == pytest.approx(1.0, rel=0.05)
@@ -386,7 +391,7 @@ def test_cannot_keep_up_is_reported_and_slows_time(fast):
     assert all(r.successful for r in fast["set_results"])
     status = fast["warn"]
     values = {kv.key: kv.value for kv in status.values}
-    assert status.hardware_id == "rotor_sim" and "cannot keep up" in status.message
+    assert status.name == "rotor_sim: simulator" and "cannot keep up" in status.message
     assert 0.0 < float(values["realtime_factor"]) < 1000.0
     assert int(values["slowdowns"]) >= 1
     assert "cannot keep up" in fast["log"]
@@ -583,3 +588,31 @@ def test_bad_start_parameter_is_refused(context):
     with pytest.raises(ParamError, match="shaft.inner_radius"):
         sim_node.SimNode(context=context,
                          parameter_overrides=[Parameter("shaft.inner_radius", value=0.03)])
+
+
+def test_fault_parameters_at_runtime(context):
+    """The faults group through ROS parameters: a bad value is refused with the core's
+    one-line ParamError (a crack element beyond the mesh included) and the node keeps its
+    parameters; a good update switches the fault on in the running simulator."""
+    node = sim_node.SimNode(context=context)
+    try:
+        bad = node.set_parameters([Parameter("faults.crack.depth_ratio", value=0.7)])[0]
+        assert not bad.successful and "faults.crack.depth_ratio" in bad.reason   # descriptor
+        bad = node.set_parameters([Parameter("faults.misalignment.type", value="diagonal")])[0]
+        with pytest.raises(ParamError) as exc:
+            apply_overrides(default_params(), {"faults.misalignment.type": "diagonal"})
+        assert not bad.successful and bad.reason == str(exc.value)
+        bad = node.set_parameters([Parameter("faults.crack.element", value=3)])[0]
+        assert not bad.successful and "must be < 3" in bad.reason
+        assert node.get_parameter("faults.crack.element").value == 1
+        ok = node.set_parameters_atomically([
+            Parameter("faults.crack.enabled", value=True),
+            Parameter("faults.crack.depth_ratio", value=0.3),
+            Parameter("faults.cross_coupling.enabled", value=True),
+            Parameter("faults.cross_coupling.stiffness", value=1.0e4)])
+        assert ok.successful
+        crack = node._sim.params["faults"]["crack"]
+        assert crack["enabled"] and crack["depth_ratio"] == 0.3
+        assert node._sim.faults.columns == 2 and node._sim.model.cross_coupling is not None
+    finally:
+        node.destroy_node()

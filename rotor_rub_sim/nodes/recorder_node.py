@@ -41,15 +41,12 @@ Parameters (all read once at start-up):
 from __future__ import annotations
 
 import json
-import signal
 import sys
-import threading
 from datetime import datetime, timezone
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
@@ -58,14 +55,38 @@ from rotor_rub_sim.wire.contract import load_contract
 
 from rotor_rub_sim.nodes.qos import qos_profile
 from rotor_rub_sim.bag.rosbag2 import COMPRESSIONS, DEFAULT_CHUNK_SIZE, BagWriter
-from .executors import EXECUTORS, make_executor
-from rotor_rub_sim.wire.recording import STAMP_SOURCES, default_bag_path, header_stamp_ns, message_class
+from .executors import EXECUTORS, StopOnSignal, make_executor, spin_until_stopped
+from .node_help import ParamRow, print_help_if_asked
+from rotor_rub_sim.wire.recording import STAMP_SOURCES, default_bag_path, header_stamp_ns, \
+    message_class, with_tf_static
 
 NODE_NAME = "rotor_recorder"
 
 
-def _describe(text: str) -> ParameterDescriptor:
-    return ParameterDescriptor(description=text, read_only=True)
+#: name: (default, unit, description); all read once at start-up
+PARAMETERS = {
+    "output": ("", "", "bag directory ('' = <output_root>/rotor_<UTC time>)"),
+    "output_root": ("bags", "", "parent directory of the default bag name"),
+    "topics": (Parameter.Type.STRING_ARRAY, "",
+               "contract keys or topic names (unset = the contract's record_default)"),
+    "all": (False, "", "record every topic of the contract"),
+    "compression": ("zstd", "", "MCAP chunk compression: zstd | lz4 | none"),
+    "chunk_size": (DEFAULT_CHUNK_SIZE, "bytes", "uncompressed bytes per MCAP chunk"),
+    "split_size": (0, "bytes", "bytes per .mcap file before splitting (0 = no split)"),
+    "split_duration": (0.0, "s", "s of bag time per .mcap file (0 = no split)"),
+    "stamp_source": ("header", "", "log time: header (simulated) | receive (wall clock)"),
+    "queue_depth": (1000, "messages", "minimum subscription history depth (local, not "
+                    "compatibility)"),
+    "flush_period": (1.0, "s", "wall s between chunk flushes, bounds SIGKILL loss (0 = off)"),
+    "status_period": (10.0, "s", "wall s between progress log lines (0 = off)"),
+    "executor": ("events", "", "events (rclpy's C++ EventsExecutor, ~3x less CPU per "
+                 "message) | single (SingleThreadedExecutor)"),
+}
+
+
+def _describe(text: str, unit: str = "") -> ParameterDescriptor:
+    return ParameterDescriptor(description=f"{text} [{unit}]" if unit else text,
+                               read_only=True)
 
 
 class RecorderNode(Node):
@@ -81,7 +102,10 @@ class RecorderNode(Node):
             keys = [contract.resolve(k).key for k in p["topics"]]
         else:
             keys = list(contract.record_default)
-        self.topics = [contract[k] for k in keys]
+        # /tf_static is written by the writer itself (with_tf_static), not subscribed to:
+        # every bag gets the rig's frame whether or not tf2_msgs is installed
+        self.topics = [contract[k] for k in keys if k != "tf_static"]
+        bag_topics, static = with_tf_static(self.topics)
         self.stamp_source = p["stamp_source"]
         # the EventsExecutor of rclpy 7.1 fails on (message, info) callbacks, which the
         # receive-time mode needs for the middleware's receive timestamp
@@ -89,7 +113,7 @@ class RecorderNode(Node):
         self.path = default_bag_path(p["output_root"]) if not p["output"] else p["output"]
         started = datetime.now(timezone.utc)
         self.writer = BagWriter(
-            self.path, topics=self.topics, compression=p["compression"],
+            self.path, topics=bag_topics, static_messages=static, compression=p["compression"],
             chunk_size=p["chunk_size"], split_size=p["split_size"] or None,
             split_duration=p["split_duration"] or None,
             custom_data={"rotor_rub_sim.source": NODE_NAME,
@@ -113,26 +137,9 @@ class RecorderNode(Node):
             f"({p['compression']}, stamps: {self.stamp_source})")
 
     def _declare_parameters(self) -> dict:
-        specs = {
-            "output": ("", "bag directory ('' = <output_root>/rotor_<UTC time>)"),
-            "output_root": ("bags", "parent directory of the default bag name"),
-            "topics": (Parameter.Type.STRING_ARRAY,
-                       "contract keys or topic names (unset = the contract's record_default)"),
-            "all": (False, "record every topic of the contract"),
-            "compression": ("zstd", "MCAP chunk compression: zstd | lz4 | none"),
-            "chunk_size": (DEFAULT_CHUNK_SIZE, "uncompressed bytes per MCAP chunk"),
-            "split_size": (0, "bytes per .mcap file before splitting (0 = no split)"),
-            "split_duration": (0.0, "s of bag time per .mcap file (0 = no split)"),
-            "stamp_source": ("header", "log time: header (simulated) | receive (wall clock)"),
-            "queue_depth": (1000, "minimum subscription history depth (local, not compatibility)"),
-            "flush_period": (1.0, "wall s between chunk flushes, bounds SIGKILL loss (0 = off)"),
-            "status_period": (10.0, "wall s between progress log lines (0 = off)"),
-            "executor": ("events", "events (rclpy's C++ EventsExecutor, ~3x less CPU per "
-                                   "message) | single (SingleThreadedExecutor)"),
-        }
         values = {}
-        for name, (default, text) in specs.items():
-            values[name] = self.declare_parameter(name, default, _describe(text)).value
+        for name, (default, unit, text) in PARAMETERS.items():
+            values[name] = self.declare_parameter(name, default, _describe(text, unit)).value
         values["topics"] = [t for t in values["topics"] or () if t]
         if values["compression"] not in COMPRESSIONS:
             raise ValueError(f"compression {values['compression']!r} not in {sorted(COMPRESSIONS)}")
@@ -183,22 +190,32 @@ class RecorderNode(Node):
 
 
 def main(args=None) -> int:
+    if print_help_if_asked(
+            args, NODE_NAME, "Record the contract topics (raw CDR, contract QoS) into a "
+            "rosbag2 bag with MCAP storage, stamped with simulated time; Ctrl-C / SIGTERM "
+            "closes the bag (summary, metadata.yaml). Without --help it starts recording "
+            "at once.",
+            [ParamRow(n, None if d is Parameter.Type.STRING_ARRAY else d, u, t)
+             for n, (d, u, t) in PARAMETERS.items()],
+            ["rotor_recorder                       # -> bags/rotor_<UTC>/",
+             "rotor_recorder --ros-args -p output:=bags/rub_550 -p compression:=lz4",
+             "rotor_recorder --ros-args -p \"topics:=[probes, keyphasor, clock]\"",
+             "ros2 run rotor_rub_sim rotor_recorder --ros-args -p all:=true"]):
+        return 0
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    holder: list[RecorderNode] = []
+    # the handler closes the bag at once (BagWriter.close is signal-safe); the second and
+    # later signals find it closed and only stop the loop again
+    stop = StopOnSignal(on_signal=lambda _signum: holder and holder[0].close())
     node = None
-    stop = threading.Event()
     try:
         node = RecorderNode()
-
-        def on_signal(signum, _frame):
+        holder.append(node)
+        if stop.requested.is_set():   # signalled while the node was being built
             node.close()
-            stop.set()
-
-        signal.signal(signal.SIGINT, on_signal)
-        signal.signal(signal.SIGTERM, on_signal)
         executor = make_executor(node.executor_kind)
         executor.add_node(node)
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+        spin_until_stopped(executor, stop)
     except (ValueError, KeyError, FileExistsError) as exc:
         print(f"{NODE_NAME}: error: {exc}", file=sys.stderr)
         return 2
@@ -208,6 +225,7 @@ def main(args=None) -> int:
             print(f"{NODE_NAME}: {node.report()}", file=sys.stderr, flush=True)
             node.destroy_node()
         rclpy.try_shutdown()
+        stop.ignore_from_now_on()
     return 0
 
 
