@@ -97,7 +97,12 @@ EQUIVALENT: dict[tuple[str, int, str], str] = {
     ("rotor_rub_sim/wire/cdr.py", 32, "core/ReplaceBinaryOperator_BitOr_*"): _ANNOTATION,
     **{("rotor_rub_sim/core/params.py", line, "core/ReplaceBinaryOperator_BitOr_*"):
        "an annotation under 'from __future__ import annotations' is a string, never "
-       "evaluated" for line in (120, 207, 247)},
+       "evaluated" for line in (120, 207, 247, 177, 326)},
+    **{("rotor_rub_sim/core/params.py", line, op):
+       "== / != against the REQUIRED sentinel (schema._Missing defines no __eq__): "
+       "identity, as is / is not"
+       for line, op in ((342, "core/ReplaceComparisonOperator_Is_Eq"),
+                        (244, "core/ReplaceComparisonOperator_IsNot_NotEq"))},
     **{("rotor_rub_sim/bag/rosbag2.py", line, "core/ReplaceBinaryOperator_BitOr_*"):
        "an annotation under 'from __future__ import annotations' is a string, never "
        "evaluated" for line in (171, 342)},
@@ -143,7 +148,10 @@ EQUIVALENT: dict[tuple[str, int, str], str] = {
        "backward-whirl half of the orbit: every rotor of this package is isotropic (one "
        "stiffness and damping per support for x and y), so it is 0 to round-off and "
        "scaling it (/1, /3) or squaring it leaves the radius unchanged"
-       for op in ("core/NumberReplacer", "core/ReplaceBinaryOperator_Div_Pow")},
+       for op in ("core/NumberReplacer", "core/ReplaceBinaryOperator_Div_Pow",
+                  "core/ReplaceBinaryOperator_Div_Mul")},
+    ("rotor_rub_sim/core/frequency.py", 37, "core/ReplaceBinaryOperator_Add_Sub"):
+        "fwd - bwd: bwd is 0 to round-off on every (isotropic) rotor of this package",
 }
 
 
