@@ -344,3 +344,26 @@ def test_statuses_encode_to_diagnostics(compressor_rub_250):
     stamp, cols = msgs.decode_block("spectrum_compressor",
                                     msgs.encode_block("spectrum_compressor", res.stamp_ns, spec))
     assert stamp == res.stamp_ns and cols["order"].max() <= CONFIG.spectrum_max_order
+
+
+def test_one_settings_table_drives_the_config_and_the_node_parameters():
+    """DiagnosisConfig's defaults and clamping and the node's parameter list come from the
+    one table (rotor_rub_sim.diagnosis.config.SETTINGS): an out-of-range value is forced
+    to the table's bound, and the node declares exactly the table's parameter rows."""
+    from rotor_rub_sim.diagnosis.config import ENGINE_FIELDS, SETTING, SETTINGS
+    d = DiagnosisConfig()
+    for s in SETTINGS:
+        if not s.engine:
+            continue
+        assert getattr(d, s.path) == s.default
+        if s.kind != "str" and s.high is not None and s.path != "min_revolutions":
+            hi = DiagnosisConfig(**{s.path: s.high * 10 + 1}).validated()
+            lo = DiagnosisConfig(**{s.path: s.low - 1 - abs(s.low) * 10}).validated()
+            assert getattr(hi, s.path) == s.high and getattr(lo, s.path) == s.low, s.path
+    assert set(ENGINE_FIELDS) - {"compliance"} == {s.path for s in SETTINGS if s.engine}
+    assert DiagnosisConfig(min_revolutions=500, window_revolutions=40).validated() \
+        .min_revolutions == 40
+    assert SETTING["window_revolutions"].default == 120
+    pytest.importorskip("rclpy")
+    from rotor_rub_sim.nodes.diagnosis_node import PARAMETERS
+    assert list(PARAMETERS) == [s.path for s in SETTINGS if s.parameter]

@@ -23,32 +23,27 @@ analysed data.
 """
 from __future__ import annotations
 
-import os
+import math
+import sys
+import time
+from collections import deque
 
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")   # see docs/diagnosis.md "Performance"
-
-import math  # noqa: E402
-from collections import deque  # noqa: E402
-import sys  # noqa: E402
-import time  # noqa: E402
-
-import rclpy  # noqa: E402
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, \
-    SetParametersResult  # noqa: E402
-from rclpy.clock import Clock, ClockType  # noqa: E402
-from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks  # noqa: E402
-from rclpy.node import Node  # noqa: E402
-from sensor_msgs.msg import JointState, PointCloud2, TimeReference  # noqa: E402
+    SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.node import Node
+from sensor_msgs.msg import JointState, PointCloud2, TimeReference
 
-from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine  # noqa: E402
-from rotor_rub_sim.wire.contract import load_contract, qos_profile  # noqa: E402
-from .executors import spin_node  # noqa: E402
-from rotor_rub_sim.wire import messages as msgs  # noqa: E402
+from rotor_rub_sim.diagnosis.config import SETTINGS, Setting, check
+from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine
+from rotor_rub_sim.wire import messages as msgs
+from rotor_rub_sim.wire.contract import load_contract, qos_profile
+from .executors import spin_node
 
 NODE_NAME = "rotor_diagnosis"
 HARDWARE_ID = "rotor_diagnosis"
-_D = DiagnosisConfig()
 SPEED_HOLD_S = 2.0     # keep the speed subscription this long after (re)subscribing
 TIMER_S = 0.1          # housekeeping timer: drain the inbox, publish if nothing arrived
 
@@ -60,59 +55,21 @@ def _no_events() -> PublisherEventCallbacks:
     return PublisherEventCallbacks(use_default_callbacks=False)
 
 
-#: name: (default, unit, description, (lo, hi)); every DiagnosisConfig field plus pacing
-PARAMETERS = {
-    "window_revolutions": (_D.window_revolutions, "rev", "revolutions in the sliding analysis "
-                           "window", (4, 10_000)),
-    "min_revolutions": (_D.min_revolutions, "rev", "fewest revolutions analysed while the "
-                        "window fills", (2, 10_000)),
-    "publish_rate": (2.0, "Hz", "results per second (steady clock)", (0.01, 100.0)),
-    "noise_floor": (_D.noise_floor, "m", "probe noise RMS: significance of spectral figures "
-                    "and the classifier's abs_tol", (0.0, 1e-3)),
-    "harmonic_threshold": (_D.harmonic_threshold, "1", "rub evidence: sqrt(2X^2+3X^2)/1X of "
-                           "a disc's y probe (and backward 2X/3X over forward 1X) above this",
-                           (1e-6, 10.0)),
-    "subharmonic_threshold": (_D.subharmonic_threshold, "1", "rub evidence: "
-                              "sqrt(1/2X^2+1/3X^2)/1X above this", (1e-6, 10.0)),
-    "dc_shift_threshold": (_D.dc_shift_threshold, "1", "rub evidence and location: mean y "
-                           "below the static position by more than this fraction of 1X",
-                           (1e-6, 10.0)),
-    "location_model": ("rotor", "", "'rotor': locate the rub from the mean contact force "
-                       "at each convex point (discs' mean y through the static compliance of "
-                       "the rotor in rotor_params_file); 'centre_shift': from the centre "
-                       "shifts alone", ("rotor", "centre_shift")),
-    "rotor_params_file": ("", "", "rotor parameter YAML of location_model 'rotor' ('' = the "
-                          "package's default rotor, the one rotor_sim runs)", None),
-    "force_threshold": (_D.force_threshold, "N", "rub evidence and location with "
-                        "location_model 'rotor': estimated mean contact force above this",
-                        (0.0, 1e6)),
-    "speed_tolerance": (_D.speed_tolerance, "1", "relative speed change that restarts the "
-                        "window", (1e-6, 0.5)),
-    "max_displacement": (_D.max_displacement, "m", "|sample| above this is out of the probe "
-                         "range (invalid)", (1e-9, 1.0)),
-    "spectrum_max_order": (_D.spectrum_max_order, "1", "published spectra stop at this order",
-                           (1.0, 1000.0)),
-    "n_lines": (_D.n_lines, "", "non-synchronous lines reported per disc", (0, 50)),
-    "max_bad_run": (_D.max_bad_run, "samples", "longer runs of invalid samples restart the "
-                    "window; shorter ones are interpolated", (0, 10_000)),
-    "stale_timeout": (2.0, "s", "no probe data for this long (steady clock): WARN 'stale'",
-                      (0.01, 3600.0)),
-    "speed_topic": ("auto", "", "'auto': subscribe to the speed topic only while the keyphasor "
-                    "is missing (it is redundant otherwise); 'always'", ("auto", "always")),
-}
+#: name -> settings row: the node's parameters (every ``parameter`` row of the diagnosis
+#: settings table, rotor_rub_sim.diagnosis.config.SETTINGS)
+PARAMETERS: dict[str, Setting] = {s.path: s for s in SETTINGS if s.parameter}
 
 
-def _descriptor(name: str) -> ParameterDescriptor:
-    default, unit, text, allowed = PARAMETERS[name]
-    if allowed is None:
-        return ParameterDescriptor(description=text)
-    lo, hi = allowed
-    if isinstance(default, str):
-        return ParameterDescriptor(description=text,
-                                   additional_constraints=f"one of {lo!r}, {hi!r}")
-    d = ParameterDescriptor(description=f"{text} [{unit}]" if unit else text,
-                            additional_constraints=f"in [{lo:g}, {hi:g}]")
-    if isinstance(default, int):
+def _descriptor(setting: Setting) -> ParameterDescriptor:
+    if setting.kind == "str":
+        d = ParameterDescriptor(description=setting.doc)
+        if setting.choices:
+            d.additional_constraints = "one of " + ", ".join(map(repr, setting.choices))
+        return d
+    text = f"{setting.doc} [{setting.unit}]" if setting.unit else setting.doc
+    lo, hi = setting.low, setting.high
+    d = ParameterDescriptor(description=text, additional_constraints=f"in [{lo:g}, {hi:g}]")
+    if setting.kind == "int":
         d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
     else:
         d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi),
@@ -136,8 +93,8 @@ class DiagnosisNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
-        for name, (default, *_rest) in PARAMETERS.items():
-            self.declare_parameter(name, default, _descriptor(name))
+        for name, setting in PARAMETERS.items():
+            self.declare_parameter(name, setting.default, _descriptor(setting))
         self._engine = DiagnosisEngine(self._config())
         contract = load_contract()
         self._pub_diag = self.create_publisher(DiagnosticArray, contract["diagnostics"].name,
@@ -175,9 +132,10 @@ class DiagnosisNode(Node):
         rotor of location_model 'rotor' cannot be loaded."""
         values = {n: self.get_parameter(n).value for n in PARAMETERS}
         values.update(overrides or {})
-        if values["location_model"] not in ("rotor", "centre_shift"):
-            raise ValueError(f"location_model = {values['location_model']!r}: "
-                             "'rotor' or 'centre_shift'")
+        for name, value in values.items():
+            problem = check(PARAMETERS[name], value) if name in PARAMETERS else None
+            if problem:
+                raise ValueError(problem)
         if values["location_model"] == "rotor":
             values["compliance"] = _rotor_compliance(values["rotor_params_file"])
         return DiagnosisConfig(**{k: v for k, v in values.items()
@@ -245,8 +203,6 @@ class DiagnosisNode(Node):
 
     def _on_parameters(self, parameters) -> SetParametersResult:
         overrides = {p.name: p.value for p in parameters}
-        if overrides.get("speed_topic", "auto") not in ("auto", "always"):
-            return SetParametersResult(successful=False, reason="speed_topic: auto or always")
         try:
             config = self._config(overrides)
         except ValueError as exc:
