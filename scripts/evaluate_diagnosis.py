@@ -63,6 +63,7 @@ SETTLE_REVOLUTIONS = 150
 NO_RUB_CLEARANCE = 1.0e-3
 STEADY_RMS_CHANGE = 0.10   # a disc whose y RMS changes more between the windows is not steady
 CLEAN_NOISE_FLOOR = 1.0e-9  # noise_floor given to the engine for noise-free probes (1 nm)
+EVAL_PERIOD_S = 0.5         # the engine evaluates every 0.5 s of data, as the node at 2 Hz
 
 #: name -> (base set, overrides). "default" is the package default (data/calibrated.yaml,
 #: docs/calibration.md), "table1" the reconstruction data/table1.yaml. The paper's parameter
@@ -111,10 +112,14 @@ def run_case(case: dict) -> dict:
     engine = DiagnosisEngine(cfg)
     noise = ProbeNoise(noise_std, seed=case["seed"])
     blocks = []
+    next_eval = EVAL_PERIOD_S
     for _ in range(int(math.ceil(2 * window * rev / BLOCK)) + 2):
         block = sim.advance(BLOCK)
         feed_block(engine, block, noise)
         blocks.append(block)
+        if block.t[-1] - blocks[0].t[0] >= next_eval:   # the node's 2 Hz (persistence)
+            engine.result()
+            next_eval += EVAL_PERIOD_S
     res = engine.result()
     run = concat_blocks(blocks)
     inwin = (run.t >= res.t_start) & (run.t <= res.t_end)
@@ -151,13 +156,25 @@ def run_case(case: dict) -> dict:
                       "dc_shift": d.orbit.get("dc_shift"), "flattening": d.orbit.get("flattening"),
                       "amp_1x_um": d.orders["1X"].amplitude_y if d.orders else None,
                       "rub": d.rub, "rub_possible": d.rub_possible,
-                      "rub_confidence": d.rub_confidence, "level": d.level}
+                      "rub_confidence": d.rub_confidence, "level": d.level,
+                      "verdict": d.verdict, "window_class": d.fault,
+                      "findings": [(f.cls, f.confidence) for f in d.findings],
+                      "ratio_2x": d.ratio_2x, "ratio_3x": d.ratio_3x,
+                      "reverse_fraction": d.reverse_fraction,
+                      "ellipticity_1x": d.ellipticity_1x, "subsync": d.subsync,
+                      "top_dwell": d.orbit.get("top_dwell"),
+                      "bottom_dwell": d.orbit.get("bottom_dwell"),
+                      "rub_evidence": d.rub_evidence,
+                      "transducer": [c.text() for c in d.probes.values() if not c.ok]}
     return {**case, "truth": truth, "contact_fraction": contact_fraction,
             "peak_displacement_m": peak, "in_probe_range": peak < cfg.max_displacement,
             "flags": res.flags, "status": res.status, "revolutions": res.revolutions,
             "suspected": res.rub.suspected, "located": list(res.rub.discs),
             "location_certain": res.rub.location_certain, "confidence": res.rub.confidence,
-            "evidence": res.rub.evidence, "offline": offline, "offline_before": offline_before,
+            "evidence": res.rub.evidence,
+            "window_rub": (list(res.window_rub.discs) if res.window_rub else None),
+            "window_rub_evidence": (res.window_rub.evidence if res.window_rub else None),
+            "offline": offline, "offline_before": offline_before,
             "offline_xy": offline_xy, "rms_change": rms_change,
             "live": live, "compute_ms": res.compute_s * 1e3,
             "wall_s": time.perf_counter() - wall0}

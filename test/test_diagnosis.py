@@ -23,7 +23,9 @@ FS = 10_000.0
 WINDOW = 48                      # revolutions (multiple of 2 and 3 for the 1/2X, 1/3X fits)
 NO_RUB = {"contact.convex_points.0.clearance": 1e-3, "contact.convex_points.1.clearance": 1e-3}
 COMPRESSOR_ONLY = {"contact.convex_points.1.enabled": False}
-CONFIG = DiagnosisConfig(window_revolutions=WINDOW, min_revolutions=16, noise_floor=0.5e-6)
+# one evaluation per test (persistence_windows 1): the persistence has its own tests
+CONFIG = DiagnosisConfig(window_revolutions=WINDOW, min_revolutions=16, noise_floor=0.5e-6,
+                         persistence_windows=1)
 
 
 def _steady_sim(overrides: dict, speed: float, settle: int = 150) -> Simulator:
@@ -138,9 +140,11 @@ def test_mean_contact_forces_from_the_static_compliance_locate_both_discs():
         sim.advance(int(round(150 * 2 * math.pi / 550.0 * FS)), record=False)
         blocks = _blocks(sim, 2 * window + 2)
         run = concat_blocks(blocks)
-        shift_only = DiagnosisConfig(window_revolutions=window, noise_floor=1e-9)
+        shift_only = DiagnosisConfig(window_revolutions=window, noise_floor=1e-9,
+                                     persistence_windows=1)
         with_model = DiagnosisConfig(window_revolutions=window, noise_floor=1e-9,
-                                     compliance=tuple(map(tuple, compliance)))
+                                     compliance=tuple(map(tuple, compliance)),
+                                     persistence_windows=1)
         _, res0 = _diagnose(blocks, 0.0, shift_only)
         _, res = _diagnose(blocks, 0.0, with_model)
         assert set(res.rub.discs) == truth

@@ -15,6 +15,7 @@ import os
 os.environ["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 200)        # private domain per run
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
+import json  # noqa: E402
 import math  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
@@ -213,8 +214,9 @@ def test_node_matches_offline_classification_from_test_publisher(listener, stead
     the rub is at the compressor only, as the core's contact flags say; without the
     keyphasor the node samples on the speed topic's shaft angle and says so."""
     blocks, t_start, labels, rub = steady_frames
+    # persistence_windows 1: a few results only at this pace (persistence: test_fault_classes)
     node = _start("rotor_rub_sim.nodes.diagnosis_node", f"window_revolutions:={WINDOW}",
-                  "publish_rate:=5.0", "noise_floor:=5e-7")
+                  "publish_rate:=5.0", "noise_floor:=5e-7", "persistence_windows:=1")
     try:
         assert listener.wait_for(lambda: all(listener.pubs[k].get_subscription_count() > 0
                                              for k in inputs), 20.0), \
@@ -249,7 +251,7 @@ def test_node_matches_offline_classification_from_rotor_sim(listener):
     settle_s = 1.5
     labels, rub = _offline(settle_s * SPEED / (2 * math.pi))
     diag = _start("rotor_rub_sim.nodes.diagnosis_node", f"window_revolutions:={WINDOW}",
-                  "publish_rate:=5.0")
+                  "publish_rate:=5.0", "persistence_windows:=1")
     sim = _start("rotor_rub_sim.nodes.sim_node", f"speed:={SPEED}", "rate_factor:=4.0")
     try:
         ok = listener.wait_for(lambda: len(listener.latest(
@@ -274,3 +276,50 @@ def test_rotor_params_file_of_the_location_model(tmp_path):
     for path in (str(tmp_path / "missing.yaml"), str(bad)):
         with pytest.raises(ValueError, match="rotor_params_file"):
             _rotor_compliance(path)
+
+
+def test_capture_baseline_service_writes_the_file_the_node_loads(listener, steady_frames,
+                                                                  tmp_path):
+    """~/capture_baseline (std_srvs/Trigger) on a full window stores its speed band and
+    writes baseline_file; a node started on that file compares with it (baseline keys);
+    before a full window the service answers success false with the reason."""
+    from std_srvs.srv import Trigger
+    blocks, t_start, _, _ = steady_frames
+    path = tmp_path / "baseline.json"
+    node = _start("rotor_rub_sim.nodes.diagnosis_node", f"window_revolutions:={WINDOW}",
+                  "publish_rate:=5.0", f"baseline_file:={path}")
+    try:
+        client = listener.node.create_client(Trigger, "/rotor_diagnosis/capture_baseline")
+        assert listener.wait_for(lambda: client.service_is_ready(), 20.0), _stop(node)
+
+        def call():
+            future = client.call_async(Trigger.Request())
+            assert listener.wait_for(future.done, 10.0)
+            return future.result()
+        early = call()
+        assert not early.success and "not fit" in early.message and not path.exists()
+        _publish_frames(listener, blocks, ("probes", "keyphasor", "speed"))
+        full = lambda v: _full_window(v, t_start - 1e-3)                # noqa: E731
+        assert listener.wait_for(lambda: len(listener.latest(full)) == 2, 10.0)
+        answer = call()
+        assert answer.success and str(path) in answer.message, answer.message
+        band = json.loads(path.read_text())["bands"][0]
+        assert band["speed_rad_s"] == pytest.approx(SPEED, rel=1e-3)
+    finally:
+        log = _stop(node)
+    assert "Traceback" not in log, log
+    listener.diagnostics.clear()
+    node = _start("rotor_rub_sim.nodes.diagnosis_node", f"window_revolutions:={WINDOW}",
+                  "publish_rate:=5.0", f"baseline_file:={path}")
+    try:
+        assert listener.wait_for(lambda: listener.pubs["probes"].get_subscription_count() > 0,
+                                 20.0), _stop(node)
+        _publish_frames(listener, blocks, ("probes", "keyphasor", "speed"))
+        full = lambda v: _full_window(v, t_start - 1e-3)                # noqa: E731
+        assert listener.wait_for(lambda: len(listener.latest(full)) == 2, 10.0)
+        values = listener.latest(full)["compressor"][2]
+        assert float(values["baseline_speed_rad_s"]) == pytest.approx(SPEED, rel=1e-3)
+        assert values["baseline_1x_change"] != "no baseline"
+    finally:
+        log = _stop(node)
+    assert "Traceback" not in log, log

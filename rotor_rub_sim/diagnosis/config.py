@@ -96,6 +96,44 @@ SETTINGS = (
             "window; shorter ones are interpolated", 0, 10_000),
     Setting("max_buffer_s", "float", 20.0, "s", "longest history kept (speed unknown)",
             0.1, 3600.0, parameter=False),
+    # fault classes (docs/diagnosis.md, "Fault classes")
+    Setting("persistence_windows", "int", 3, "", "a new verdict must hold for this many "
+            "consecutive evaluations of new data before it is reported", 1, 100),
+    Setting("forward_2x_threshold", "float", 0.05, "1", "misalignment / crack evidence: 2X "
+            "over 1X of the orbit above this, forward-dominant", 1e-6, 10.0),
+    Setting("reverse_fraction", "float", 0.25, "1", "2X/3X whirl with more than this "
+            "fraction backward is impact-like (rub); less is forward (misalignment, crack)",
+            0.0, 0.5),
+    Setting("preload_threshold", "float", 0.1, "1", "misalignment evidence: orbit centre "
+            "moved from its reference (baseline or probe zero) by more than this of 1X",
+            1e-6, 100.0),
+    Setting("ellipticity_threshold", "float", 0.5, "1", "misalignment evidence: backward "
+            "over forward 1X (a preloaded, flattened orbit) above this", 0.0, 1.0),
+    Setting("subsync_threshold", "float", 0.05, "1", "fluid-induced instability: a forward "
+            "sub-synchronous line at 0.35-0.52X, not 1/2X, above this fraction of 1X",
+            1e-6, 100.0),
+    Setting("critical_speed", "float", 0.0, "rad/s", "first critical speed if known (0: "
+            "unknown): a forward 2X near half of it points to a crack", 0.0, 1e6),
+    # baselines (docs/diagnosis.md, "Baselines")
+    Setting("baseline_band", "float", 0.05, "1", "relative width of a baseline speed band",
+            1e-3, 1.0),
+    Setting("vector_change_amplitude", "float", 0.25, "1", "acceptance region of the 1X / "
+            "2X vectors: relative amplitude change from the baseline", 1e-3, 100.0),
+    Setting("vector_change_phase", "float", 30.0, "deg", "acceptance region of the 1X / 2X "
+            "vectors: phase change from the baseline", 0.1, 180.0),
+    Setting("baseline_file", "str", "", "", "JSON file of the baselines and slow-roll "
+            "vectors: loaded at start, written by the capture services ('' = in memory)",
+            engine=False),
+    # transducer validation (docs/diagnosis.md, "Transducer validation")
+    Setting("gap_limit", "float", 2.5e-3, "m", "OK limits: a probe whose mean reading is "
+            "further than this from its zero is faulty", 1e-9, 1.0),
+    Setting("stuck_samples", "int", 20, "samples", "this many identical readings in a row: "
+            "the probe is stuck", 2, 1_000_000),
+    Setting("drift_threshold", "float", 0.1, "1", "a probe offset moving linearly by more "
+            "than this fraction of its orbit over the window, the orbit unchanged: drift",
+            1e-4, 100.0),
+    Setting("probe_memory_s", "float", 5.0, "s", "dropouts of the last this many seconds "
+            "count against the probe (across window restarts)", 0.0, 3600.0),
     Setting("stale_timeout", "float", 2.0, "s", "no probe data for this long (steady clock): "
             "WARN 'stale'", 0.01, 3600.0, engine=False),
     Setting("speed_topic", "str", "auto", "", "'auto': subscribe to the speed topic only while "
@@ -173,6 +211,20 @@ class DiagnosisConfig:
     n_lines: int = _default("n_lines")
     max_bad_run: int = _default("max_bad_run")
     max_buffer_s: float = _default("max_buffer_s")
+    persistence_windows: int = _default("persistence_windows")
+    forward_2x_threshold: float = _default("forward_2x_threshold")
+    reverse_fraction: float = _default("reverse_fraction")
+    preload_threshold: float = _default("preload_threshold")
+    ellipticity_threshold: float = _default("ellipticity_threshold")
+    subsync_threshold: float = _default("subsync_threshold")
+    critical_speed: float = _default("critical_speed")
+    baseline_band: float = _default("baseline_band")
+    vector_change_amplitude: float = _default("vector_change_amplitude")
+    vector_change_phase: float = _default("vector_change_phase")
+    gap_limit: float = _default("gap_limit")
+    stuck_samples: int = _default("stuck_samples")
+    drift_threshold: float = _default("drift_threshold")
+    probe_memory_s: float = _default("probe_memory_s")
 
     def validated(self) -> "DiagnosisConfig":
         """A copy with every field forced into its range in :data:`SETTINGS` (never raises);

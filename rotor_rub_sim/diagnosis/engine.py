@@ -55,12 +55,18 @@ import numpy as np
 from rotor_rub_sim.signals.poincare import keyphasor_sample
 from rotor_rub_sim.signals.spectrum import amplitude_spectrum, synchronous_orders
 
-from .config import DECIMATE_MARGIN, DISCS, KEY_SPLINE_HALF_WIDTH, LOWPASS_ORDER, \
-    MAX_BAD_FRACTION, ORDERS, TWO_PI, DiagnosisConfig
-from .features import around, disc_features, lowpass, near_invalid
-from .results import DiagnosisResult, DiscDiagnosis, OrderFigures, RubDiagnosis, SpectralLine
-from .rules import decide
+from .baseline import BaselineStore, compare
+from .config import CHANNELS, DECIMATE_MARGIN, DISC_CHANNELS, DISCS, KEY_SPLINE_HALF_WIDTH, \
+    LOWPASS_ORDER, MAX_BAD_FRACTION, ORDERS, SIGNIFICANCE, TWO_PI, UM, DiagnosisConfig
+from .faults import Finding
+from .features import around, disc_features, lowpass, near_invalid, subtract_runout, \
+    with_runout
+from .persistence import VerdictFilter
+from .results import LEVEL_WARN, DiagnosisResult, DiscDiagnosis, OrderFigures, RubDiagnosis, \
+    SpectralLine
+from .rules import confirmed_rub, decide, levels
 from .status import status_values
+from .transducer import ProbeCheck, check_drift, check_probes, dropout_fault, dropout_summary
 from .window import ProbeWindow, interpolate_nan
 
 
@@ -74,6 +80,12 @@ class DiagnosisEngine(ProbeWindow):
     Feed it with :meth:`add_probes` (or :meth:`add_columns`), :meth:`add_keyphasor`
     and :meth:`add_speed` in arrival order; call :meth:`result` at any time.
     """
+
+    def __init__(self, config: DiagnosisConfig | None = None, sample_rate: float | None = None,
+                 baselines: BaselineStore | None = None):
+        super().__init__(config, sample_rate)
+        self.baselines = baselines or BaselineStore()
+        self._verdicts = VerdictFilter()
 
     def result(self) -> DiagnosisResult:
         """Diagnosis of the current window (cached until new input arrives)."""
@@ -100,8 +112,7 @@ class DiagnosisEngine(ProbeWindow):
         if self._n == 0 or self._fs is None:
             res = DiagnosisResult("no data", flags=flags or ["waiting for probe data"])
             why = "no probe data" if not flags else f"no valid samples ({flags[-1]})"
-            res.discs = {d: DiscDiagnosis(d, message=why) for d in DISCS}
-            return res
+            return self._shells(res, why)
         t = np.concatenate(self._t_chunks)
         v = np.concatenate(self._v_chunks)
         fs = self._fs
@@ -117,16 +128,13 @@ class DiagnosisEngine(ProbeWindow):
             self._flag_restart(base.flags)
             base.flags.append(f"window filling: {revs}/{cfg.window_revolutions} revolutions "
                               f"(analysis from {cfg.min_revolutions})")
-            base.discs = {d: DiscDiagnosis(d, message=f"window filling ({revs}/"
-                                                       f"{cfg.window_revolutions} rev)")
-                          for d in DISCS}
-            return base
+            return self._shells(base, f"window filling ({revs}/{cfg.window_revolutions} rev)")
         marks = marks[-(cfg.window_revolutions + 1):]
         revs = len(marks) - 1
         i0, i1 = np.searchsorted(t, marks[0]), np.searchsorted(t, marks[-1])
         w0, w1 = max(i0 - 3, 0), min(i1 + 3, t.size)      # a few samples more for the splines
-        t_wide, v_wide = t[w0:w1], v[w0:w1]
-        tw, vw = t[i0:i1], v[i0:i1]
+        t_wide, v_wide = t[w0:w1], v[w0:w1].copy()
+        tw = t[i0:i1]
         speed = TWO_PI * revs / (marks[-1] - marks[0])
         res = replace(base, status="ok" if revs >= cfg.window_revolutions else "filling",
                       t_start=float(tw[0]), t_end=float(tw[-1]), revolutions=revs,
@@ -134,23 +142,33 @@ class DiagnosisEngine(ProbeWindow):
         if res.status == "filling":
             res.flags.append(f"window filling: {revs}/{cfg.window_revolutions} revolutions")
             self._flag_restart(res.flags)
+        checks = self._check_probes(v_wide[i0 - w0:i1 - w0], revs, fs)
+        for c in checks.values():                  # spikes are not the shaft: drop them
+            if c.spikes.size:
+                v_wide[c.spikes + (i0 - w0), CHANNELS.index(c.probe)] = np.nan
+        vw = v_wide[i0 - w0:i1 - w0]
         bad = np.isnan(vw)
         if bad.any(axis=1).mean() > MAX_BAD_FRACTION:
             res.status = "error"
             res.flags.append(f"{int(bad.any(axis=1).sum())} invalid samples in the window: "
                              "no diagnosis")
-            res.discs = {d: DiscDiagnosis(d, message="too many invalid samples") for d in DISCS}
-            return res
+            return self._shells(res, "too many invalid samples", checks)
         bad_wide = np.isnan(v_wide).any(axis=1)
         if bad.any():
             res.flags.append(f"{int(bad.any(axis=1).sum())} invalid samples interpolated")
             v_wide = interpolate_nan(t_wide, v_wide)
-            vw = v_wide[i0 - w0:i1 - w0]
         phase_ref = sampling != "spectrum" and "unreferenced" not in (note or "")
+        runout = self.baselines.runout() if phase_ref else {}
+        if runout:                                 # slow-roll compensation, before anything
+            theta_wide = np.interp(t_wide, marks, TWO_PI * np.arange(revs + 1))
+            v_wide = subtract_runout(v_wide, theta_wide, runout)
+            res.flags.append("slow-roll vectors subtracted")
+        vw = v_wide[i0 - w0:i1 - w0]
         # one zero-phase low-pass at 12X for all channels, then decimation (see "Performance"
         # in docs/diagnosis.md): orders, spectra, lines and the spectral vote on (td, vd)
         cutoff = LOWPASS_ORDER * speed / TWO_PI
         lp = lowpass(vw, fs, cutoff)
+        check_drift(cfg, checks, CHANNELS, lp, np.searchsorted(tw, marks))
         dec = max(1, int(fs // (DECIMATE_MARGIN * cutoff))) if cutoff < 0.4 * fs else 1
         td, vd, fs_d = tw[::dec], lp[::dec], fs / dec
         theta = np.interp(td, marks, TWO_PI * np.arange(revs + 1))
@@ -159,15 +177,96 @@ class DiagnosisEngine(ProbeWindow):
         local = around(t_wide, marks[:-1], KEY_SPLINE_HALF_WIDTH)
         keyed = keyphasor_sample(t_wide[local], v_wide[local], marks[:-1])
         near_bad = near_invalid(keyed.t, t_wide, bad_wide)
+        band = self.baselines.band_for(speed, cfg.baseline_band)
+        noise_um = SIGNIFICANCE * cfg.noise_floor * math.sqrt(2.0 / tw.size) * UM
         res.discs = {}
         for j, disc in enumerate(DISCS):
             cols = (2 * j, 2 * j + 1)
-            res.discs[disc] = disc_features(cfg, disc, cols, tw.size, lp, vd, fs_d, speed,
-                                            fits, spec, keyed, near_bad,
-                                            int(bad[:, cols].any(axis=1).sum()), phase_ref)
+            d = disc_features(cfg, disc, cols, tw.size, lp, vd, fs_d, speed, fits, spec, keyed,
+                              near_bad, int(bad[:, cols].any(axis=1).sum()), phase_ref)
+            d.probes = {CHANNELS[c]: checks[CHANNELS[c]] for c in cols}
+            d.raw_vectors = with_runout(d.vectors, runout, cols)
+            d.baseline = compare(d, band, cfg, noise_um) if phase_ref else {}
+            res.discs[disc] = d
         decide(cfg, res)
+        self._confirm(res)
         return res
 
+    def _check_probes(self, v: np.ndarray, revs: int, fs: float) -> dict:
+        """Transducer checks of the raw window (invalid samples NaN) and the dropouts of
+        the last ``probe_memory_s``."""
+        cfg = self.config
+        memory = dropout_summary(self.nan_history, self._last_t or 0.0, cfg.probe_memory_s,
+                                 CHANNELS)
+        pairs = tuple((2 * j, 2 * j + 1) for j in range(len(DISCS)))
+        return check_probes(cfg, CHANNELS, v, revs, memory, cfg.probe_memory_s * fs, pairs)
+
+    def _shells(self, res: DiagnosisResult, why: str, checks: dict | None = None
+                ) -> DiagnosisResult:
+        """Empty disc results of a window that cannot be analysed; a probe that keeps
+        dropping out still gets its transducer verdict (from the dropout memory)."""
+        cfg = self.config
+        if checks is None:
+            memory = dropout_summary(self.nan_history, self._last_t or 0.0,
+                                     cfg.probe_memory_s, CHANNELS)
+            fs = self._fs or 0.0
+            checks = {p: ProbeCheck(p) for p in CHANNELS}
+            for p in CHANNELS:
+                fault = dropout_fault(p, memory.get(p), cfg.probe_memory_s * fs)
+                if fault:
+                    checks[p].faults.append(fault)
+        res.discs = {}
+        for disc, pair in DISC_CHANNELS.items():
+            d = DiscDiagnosis(disc, message=why)
+            d.probes = {p: checks[p] for p in pair}
+            bad = [c for c in d.probes.values() if not c.ok]
+            if bad:
+                d.fault = "transducer fault"
+                d.findings = [Finding("transducer fault", 1.0, [c.text() for c in bad])]
+            res.discs[disc] = d
+        self._confirm(res, analysed=False)
+        return res
+
+    def _confirm(self, res: DiagnosisResult, analysed: bool = True) -> None:
+        """Persistence over the evaluations (VerdictFilter), the confirmed rotor-level rub,
+        then each disc's level and message."""
+        k = self.config.persistence_windows
+        for d in res.discs.values():
+            if analysed or d.fault != "unknown":
+                self._verdicts.update(d, k)
+            else:
+                self._verdicts.peek(d)
+        if not analysed:
+            for d in res.discs.values():
+                if d.verdict == "transducer fault" or d.fault == "transducer fault":
+                    d.level = LEVEL_WARN
+                    words = d.verdict_evidence or (d.findings[0].evidence if d.findings else [])
+                    d.message = (f"transducer fault at {d.disc}: {'; '.join(words)} "
+                                 f"[{d.message}]")
+            return
+        window_rub = res.rub
+        res.rub = confirmed_rub(res, window_rub)
+        res.window_rub = window_rub
+        levels(res)
+
+    # ---- baselines -----------------------------------------------------------------------
+    def capture_baseline(self) -> str:
+        """Store the current window as the baseline of its speed band; the message says
+        what was done. ValueError if the window is not fit for it (filling, a faulty
+        probe, no phase reference)."""
+        return self.baselines.capture(self.result(), self.config.baseline_band)
+
+    def capture_slow_roll(self) -> str:
+        """Store the current window's 1X/2X/3X vectors of every probe as the slow-roll
+        (runout) vectors, subtracted from then on. ValueError if the window is not fit."""
+        message = self.baselines.capture_slow_roll(self.result())
+        self._cached = None
+        return message
+
+    def set_baselines(self, store: BaselineStore) -> None:
+        """Use ``store`` (e.g. loaded from a file) from the next evaluation on."""
+        self.baselines = store
+        self._cached = None
 
 def feed_block(engine: DiagnosisEngine, block, noise=None, wall_time: float | None = None) -> None:
     """Feed a simulator :class:`~rotor_rub_sim.core.simulator.SampleBlock` the way

@@ -22,8 +22,9 @@ def disc_features(cfg: DiagnosisConfig, disc: str, cols: tuple[int, int], n: int
                   fs_d: float, speed: float, fits, spec, keyed, near_bad, nbad: int,
                   phase_ref: bool) -> DiscDiagnosis:
     """One disc's figures (``cols``: its x, y columns). ``n``: samples in the window at
-    the probe rate (the noise formulas); ``lp``: the window low-passed at 12X, full rate; ``vd``: the same
-    decimated to ``fs_d`` (orders ``fits`` and ``spec`` were computed on it)."""
+    the probe rate (the noise formulas); ``lp``: the window low-passed at 12X, full rate;
+    ``vd``: the same decimated to ``fs_d`` (orders ``fits`` and ``spec`` were computed on
+    it)."""
     jx, jy = cols
     sigma_amp = cfg.noise_floor * math.sqrt(2.0 / n) * UM       # µm, LSQ amplitude noise
     floor = SIGNIFICANCE * sigma_amp
@@ -34,6 +35,7 @@ def disc_features(cfg: DiagnosisConfig, disc: str, cols: tuple[int, int], n: int
         d.orders[name] = OrderFigures(order, float(amp[jx]), float(amp[jy]),
                                       float(lag[jx]), float(lag[jy]))
     a1 = d.orders["1X"].amplitude_y
+    whirl_figures(d, fits, cols, floor)
 
     def sig(name):
         a = d.orders[name].amplitude_y
@@ -52,6 +54,7 @@ def disc_features(cfg: DiagnosisConfig, disc: str, cols: tuple[int, int], n: int
     b2, b3 = (_peak_near(bwd, k * k1) for k in (2.0, 3.0))
     b2, b3 = (b if b > bin_noise else 0.0 for b in (b2, b3))
     d.backward_harmonic_ratio = _ratio(math.hypot(b2, b3), d.forward_1x)
+    d.subsync = subsynchronous_whirl(fwd, bwd, k1, bin_noise)
 
     order_axis = spec.frequency_hz / (speed / TWO_PI)
     top = order_axis <= cfg.spectrum_max_order
@@ -67,8 +70,8 @@ def disc_features(cfg: DiagnosisConfig, disc: str, cols: tuple[int, int], n: int
 
     xl, yl = lp[:, jx], lp[:, jy]
     d.orbit = _orbit_features(xl, yl, d.orders["1X"])
-    d.dc_significant = abs(d.orbit["mean_y_um"]) > SIGNIFICANCE * cfg.noise_floor * UM \
-        / math.sqrt(n)
+    d.centre_noise_um = SIGNIFICANCE * cfg.noise_floor * UM / math.sqrt(n)
+    d.dc_significant = abs(d.orbit["mean_y_um"]) > d.centre_noise_um
     size = (max(float(np.ptp(xl)) / 2, cfg.noise_floor, 1e-12),
             max(float(np.ptp(yl)) / 2, cfg.noise_floor, 1e-12))
     ccfg = ClassifierConfig(scale=size, abs_tol=(NOISE_TOL_FACTOR * cfg.noise_floor,) * 2)
@@ -78,6 +81,73 @@ def disc_features(cfg: DiagnosisConfig, disc: str, cols: tuple[int, int], n: int
         d.motion = classify(points, signal=yd, sample_rate=fs_d, speed=speed, config=ccfg)
     d.steady = _steady(px, py, size)
     return d
+
+def subtract_runout(v: np.ndarray, theta: np.ndarray, runout: dict) -> np.ndarray:
+    """``v`` minus the slow-roll waveform of each column: sum_k Re(V_k e^{ik theta}) (V_k
+    in m, of A cos(k theta + phi) as the order fits give it)."""
+    out = v.copy()
+    for col, vectors in runout.items():
+        for k, vec in vectors.items():
+            out[:, col] -= (vec * np.exp(1j * k * theta)).real
+    return out
+
+
+def with_runout(vectors: dict, runout: dict, cols: tuple[int, int]) -> dict:
+    """The order vectors (µm) before the slow-roll compensation: the runout added back."""
+    if not runout:
+        return vectors
+    out = {}
+    for name, (X, Y) in vectors.items():
+        k = {"1X": 1, "2X": 2, "3X": 3}.get(name)
+        rx = runout.get(cols[0], {}).get(k, 0j) * UM
+        ry = runout.get(cols[1], {}).get(k, 0j) * UM
+        out[name] = (X + rx, Y + ry)
+    return out
+
+
+def whirl_figures(d: DiscDiagnosis, fits, cols: tuple[int, int], floor: float) -> None:
+    """Forward / backward whirl of each fitted order from its x and y vectors, and the
+    ratios the fault classes read. With x = Re(X e^{ik theta}), y = Re(Y e^{ik theta}):
+    forward |X + iY| / 2, backward |conj(X) + i conj(Y)| / 2 (rotation +x -> +y).
+    Orders whose x and y are both below ``floor`` (5 sigma, µm) count 0."""
+    jx, jy = cols
+    for (name, _order), comp in zip(ORDERS.items(), fits):
+        amp = np.asarray(comp.amplitude) * UM
+        ph = np.asarray(comp.phase)
+        X, Y = amp[jx] * np.exp(1j * ph[jx]), amp[jy] * np.exp(1j * ph[jy])
+        if name != "1X" and max(abs(X), abs(Y)) <= floor:
+            X = Y = 0j
+        d.vectors[name] = (complex(X), complex(Y))
+        d.whirl[name] = (abs(X + 1j * Y) / 2, abs(np.conj(X) + 1j * np.conj(Y)) / 2)
+    f1, b1 = d.whirl["1X"]
+    size1 = f1 + b1                                   # semi-major axis of the 1X ellipse
+    f2, b2 = d.whirl["2X"]
+    f3, b3 = d.whirl["3X"]
+    d.ratio_2x = _ratio(f2 + b2, size1)
+    d.ratio_3x = _ratio(f3 + b3, size1)
+    d.reverse_fraction = _ratio(b2 + b3, f2 + b2 + f3 + b3)
+    d.ellipticity_1x = _ratio(b1, f1)
+
+
+def subsynchronous_whirl(fwd: np.ndarray, bwd: np.ndarray, k1: float,
+                         noise: float) -> dict | None:
+    """The strongest full-spectrum line between 0.35X and 0.52X that is not the exact 1/2X
+    (a period-2 motion): fluid-induced whirl tracks 0.4-0.5X and is non-synchronous.
+    Returns {order, forward, backward} (µm) or None if nothing is above ``noise``."""
+    lo, hi = int(math.floor(0.35 * k1)), int(math.ceil(0.52 * k1)) + 1
+    if hi - lo < 3 or hi >= fwd.size:
+        return None
+    both = np.maximum(fwd[lo:hi], bwd[lo:hi])
+    k = lo + int(np.argmax(both))
+    if both.max() <= noise or k in (lo, hi - 1):
+        return None
+    a, b, c = (np.log(np.maximum(np.maximum(fwd[i], bwd[i]), 1e-300)) for i in (k - 1, k, k + 1))
+    den = a - 2 * b + c
+    peak = k + (0.5 * (a - c) / den if den < 0 else 0.0)
+    if abs(peak - 0.5 * k1) < 0.6:                 # the exact 1/2X: synchronous, not a whirl
+        return None
+    return {"order": float(peak / k1), "forward": float(fwd[k]), "backward": float(bwd[k])}
+
 
 def non_synchronous_lines(cfg: DiagnosisConfig, freq, ax, ay, k1: float, speed: float,
                           bin_noise: float, spec) -> list[SpectralLine]:

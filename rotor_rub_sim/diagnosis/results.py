@@ -52,6 +52,22 @@ class DiscDiagnosis:
     harmonic_ratio: float = math.nan                    # sqrt(2X² + 3X²) / 1X (y)
     subharmonic_ratio: float = math.nan                 # sqrt(½X² + ⅓X²) / 1X (y)
     orbit: dict = field(default_factory=dict)           # orbit-shape features
+    vectors: dict = field(default_factory=dict)         # order -> (X, Y) complex µm
+    raw_vectors: dict = field(default_factory=dict)     # the same before slow-roll compensation
+    whirl: dict = field(default_factory=dict)           # order -> (forward, backward) µm
+    ratio_2x: float = math.nan                          # (F2 + B2) / (F1 + B1)
+    ratio_3x: float = math.nan                          # (F3 + B3) / (F1 + B1)
+    reverse_fraction: float = math.nan                  # (B2 + B3) / (F2 + B2 + F3 + B3)
+    ellipticity_1x: float = math.nan                    # B1 / F1
+    subsync: dict | None = None                         # sub-synchronous whirl line
+    probes: dict = field(default_factory=dict)          # probe -> transducer ProbeCheck
+    baseline: dict = field(default_factory=dict)        # comparison with the baseline
+    findings: list = field(default_factory=list)        # [Finding] of this window
+    fault: str = "unknown"                              # class of this window
+    verdict: str = "unknown"                            # persistent class (k windows)
+    verdict_confidence: float = 0.0
+    verdict_evidence: list = field(default_factory=list)
+    pending: str = ""                                   # "class k/n" not yet confirmed
     poincare_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
     poincare_x: np.ndarray = field(default_factory=lambda: np.zeros(0))
     poincare_y: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -59,6 +75,7 @@ class DiscDiagnosis:
         default_factory=lambda: Classification("unknown", None, 0.0, {"reason": "no data"}))
     steady: bool = True
     dc_significant: bool = False                        # |mean y| above 5 sigma of its noise
+    centre_noise_um: float = math.inf                   # 5 sigma of a window mean, µm
     bad_samples: int = 0
     rub: bool = False
     rub_possible: bool = False                          # lifted towards its point by a rub
@@ -104,6 +121,7 @@ class DiagnosisResult:
     last_block_wall: float | None = None     # time.monotonic() when the newest block arrived
     t_last_sample: float = math.nan          # newest buffered sample, s (probe clock)
     compute_s: float = 0.0
+    window_rub: RubDiagnosis | None = None   # the rub of this window alone (before persistence)
 
     @property
     def stamp_ns(self) -> int:

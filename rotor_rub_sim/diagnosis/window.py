@@ -47,6 +47,9 @@ class ProbeWindow:
         self._fs_given = fs
         self.counters: Counter = Counter()
         self.events: deque = deque(maxlen=20)      # (t, reason) of the latest restarts / faults
+        # (t, non-finite samples per probe, longest run per probe) of the blocks that had any:
+        # a probe's dropouts are remembered across the window restarts they cause
+        self.nan_history: deque = deque(maxlen=2000)
         self._reset_state()
         self._fs = fs
 
@@ -202,7 +205,11 @@ class ProbeWindow:
                              f"before t = {t[0]:.6g} s", at=float(t[0]))
                 problems.append("gap: window restarted")
         v = v.copy()
-        bad = ~np.isfinite(v) | (np.abs(v) > self.config.max_displacement)
+        nonfinite = ~np.isfinite(v)
+        if nonfinite.any():
+            self.nan_history.append((float(t[-1]), nonfinite.sum(axis=0).tolist(),
+                                     [_longest_run(nonfinite[:, j]) for j in range(v.shape[1])]))
+        bad = nonfinite | (np.abs(v) > self.config.max_displacement)
         if bad.any():
             v[bad] = np.nan
             nbad = int(bad.any(axis=1).sum())
@@ -384,6 +391,13 @@ def _end_of_last_long_run(bad: np.ndarray, max_run: int) -> int | None:
     starts, ends = edges[0::2], edges[1::2]
     long = (ends - starts) > max_run
     return int(ends[long][-1]) if long.any() else None
+
+
+def _longest_run(mask: np.ndarray) -> int:
+    if not mask.any():
+        return 0
+    edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(np.int8), 0]))
+    return int((edges[1::2] - edges[0::2]).max())
 
 
 def interpolate_nan(t: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -24,6 +24,7 @@ analysed data.
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 from collections import deque
@@ -35,7 +36,9 @@ from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from sensor_msgs.msg import JointState, PointCloud2, TimeReference
+from std_srvs.srv import Trigger
 
+from rotor_rub_sim.diagnosis.baseline import BaselineStore
 from rotor_rub_sim.diagnosis.config import SETTINGS, Setting, check
 from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine
 from rotor_rub_sim.wire import messages as msgs
@@ -88,6 +91,14 @@ def _rotor_compliance(path: str) -> tuple:
     return tuple(map(tuple, RotorModel.from_params(params).disc_y_compliance()))
 
 
+def _load_baselines(path: str) -> BaselineStore:
+    """The baselines in ``path`` ('' or a file not written yet: none); ValueError naming
+    the parameter if the file is unreadable."""
+    if not path or not os.path.exists(path):
+        return BaselineStore()
+    return BaselineStore.load(path)
+
+
 class DiagnosisNode(Node):
     """Probes, keyphasor, speed in; diagnostics, spectra, Poincaré points out."""
 
@@ -95,7 +106,8 @@ class DiagnosisNode(Node):
         super().__init__(NODE_NAME, **node_kwargs)
         for name, setting in PARAMETERS.items():
             self.declare_parameter(name, setting.default, _descriptor(setting))
-        self._engine = DiagnosisEngine(self._config())
+        self._engine = DiagnosisEngine(
+            self._config(), baselines=_load_baselines(self.get_parameter("baseline_file").value))
         contract = load_contract()
         self._pub_diag = self.create_publisher(DiagnosticArray, contract["diagnostics"].name,
                                                qos_profile(contract["diagnostics"]),
@@ -113,6 +125,13 @@ class DiagnosisNode(Node):
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(TIMER_S, self._on_timer, clock=self._steady)
         self.add_on_set_parameters_callback(self._on_parameters)
+        # baselines on request: the window now becomes the baseline of its speed band, or
+        # its vectors the slow-roll (runout) vectors; both written to baseline_file
+        self.create_service(Trigger, "~/capture_baseline",
+                            lambda req, resp: self._capture(resp, self._engine.capture_baseline))
+        self.create_service(Trigger, "~/capture_slow_roll",
+                            lambda req, resp: self._capture(resp,
+                                                            self._engine.capture_slow_roll))
         self.published = 0
         self.get_logger().info(f"diagnosing {', '.join(DISCS)} at {1 / self._period:g} Hz, "
                                f"window {self._engine.config.window_revolutions} rev")
@@ -208,11 +227,37 @@ class DiagnosisNode(Node):
         except ValueError as exc:
             self.get_logger().warning(f"rejected parameter update: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
+        if "baseline_file" in overrides:
+            try:
+                store = _load_baselines(overrides["baseline_file"])
+            except ValueError as exc:
+                self.get_logger().warning(f"rejected parameter update: {exc}")
+                return SetParametersResult(successful=False, reason=str(exc))
+            self._engine.set_baselines(store)
         if "publish_rate" in overrides:
             self._period = 1.0 / float(overrides["publish_rate"])
             self._next_due = time.monotonic() + self._period
         self._engine.reconfigure(config)
         return SetParametersResult(successful=True)
+
+    def _capture(self, response, capture):
+        """Run a capture on the current window, persist the store, answer the Trigger."""
+        self._drain()
+        try:
+            message = capture()
+            path = self.get_parameter("baseline_file").value
+            if path:
+                self._engine.baselines.save(path)
+                message += f", written to {path}"
+            else:
+                message += " (in memory only: baseline_file is '')"
+            response.success = True
+        except (ValueError, OSError) as exc:
+            message = str(exc)
+            response.success = False
+        response.message = message
+        self.get_logger().info(f"capture: {message}")
+        return response
 
     # ---- output -----------------------------------------------------------------------
     def _maybe_publish(self) -> None:

@@ -1,0 +1,200 @@
+"""Transducer validation: is each proximity probe telling the truth?
+
+A probe fault must give a "transducer fault" verdict on that probe, never a machine
+fault (docs/diagnosis.md, "Transducer validation"). The checks run on the raw window of
+one probe (invalid samples NaN) and look for what no shaft motion can produce:
+
+- **gap / OK limits**: the mean reading (the DC gap, here measured from the probe zero)
+  outside ``+-gap_limit``;
+- **stuck / zeros**: a run of ``stuck_samples`` identical readings (a frozen converter,
+  a probe reading 0), or more than ``ZERO_FRACTION`` of the samples exactly 0: a turning
+  shaft never gives the same float reading for milliseconds;
+- **spikes**: single-sample excursions from the neighbours' mean (second difference)
+  larger than ``SPIKE_SIGMAS`` robust sigmas and ``SPIKE_ORBIT_FRACTION`` of the orbit,
+  few (sporadic, not once per revolution: a rub's impact kinks repeat and are small)
+  and not seen at the same instant on the disc's other probe;
+- **dropouts**: non-finite samples (NaN) of this probe in runs of ``DROPOUT_RUN`` or more,
+  or more than ``DROPOUT_FRACTION`` of the window, counting those of the last
+  ``probe_memory_s`` seconds (a long dropout restarts the window, the memory keeps it);
+- **drift**: the per-revolution mean moves linearly by more than ``drift_threshold`` of
+  the probe's orbit over the window while the per-revolution peak-to-peak stays the
+  same: the offset moves, the motion does not.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .config import UM, DiagnosisConfig
+
+ZERO_FRACTION = 0.01        # more exact zeros than this: the probe reads zero
+SPIKE_SIGMAS = 12.0         # spike: second difference above 12 robust sigmas ...
+SPIKE_ORBIT_FRACTION = 0.25  # ... and above a quarter of the probe's orbit half-size
+SPIKE_MAX_PER_REV = 0.25    # more spike events than 1 per 4 revolutions: periodic, not spikes
+SPIKE_PARTNER_SIGMAS = 4.0  # the other probe of the disc quiet (below this) at the spike
+DROPOUT_RUN = 3             # a run of this many non-finite samples is a dropout ...
+DROPOUT_FRACTION = 0.01     # ... and so is more than 1 % of the window non-finite
+DRIFT_SHAPE_TOL = 0.03      # per-revolution peak-to-peak constant within 3 % for a drift
+DRIFT_LINEARITY = 4.0       # drift >= 4 x the scatter of the per-revolution means about it
+
+
+@dataclass
+class ProbeCheck:
+    """The validation of one probe over the window."""
+
+    probe: str
+    faults: list = field(default_factory=list)     # (kind, text) of each failed check
+    spikes: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))  # sample idx
+
+    @property
+    def ok(self) -> bool:
+        return not self.faults
+
+    def text(self) -> str:
+        return "; ".join(t for _, t in self.faults)
+
+
+def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end (exclusive) indices of the runs of True in ``mask``."""
+    edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(np.int8), 0]))
+    return edges[0::2], edges[1::2]
+
+
+def _spike_residual(v: np.ndarray) -> np.ndarray:
+    """|v[i] - (v[i-1] + v[i+1]) / 2| (0 at the ends): a single-sample excursion gives its
+    full height, a smooth motion only h^2 v'' / 2, a kink (an impact) |dv| h / 2."""
+    r = np.zeros_like(v)
+    r[1:-1] = np.abs(v[1:-1] - 0.5 * (v[:-2] + v[2:]))
+    return r
+
+
+def _robust_sigma(r: np.ndarray) -> float:
+    sub = r[::7]
+    sub = sub[np.isfinite(sub)]
+    return 1.4826 * float(np.median(sub)) if sub.size else 0.0
+
+
+def dropout_fault(name: str, memory, memory_samples: float) -> tuple | None:
+    """The dropout fault of a probe from its (non-finite samples, longest run) of the last
+    ``probe_memory_s`` (``memory_samples`` samples), or None."""
+    if not memory:
+        return None
+    count, run = memory
+    if run >= DROPOUT_RUN or count > DROPOUT_FRACTION * max(memory_samples, 1.0):
+        return ("dropout", f"probe {name} drops out: {count} non-finite samples in the last "
+                f"{memory_samples:.0f} samples, runs up to {run}")
+    return None
+
+
+def check_probes(cfg: DiagnosisConfig, names: tuple, v: np.ndarray, revs: int,
+                 nan_memory: dict, memory_samples: float, pairs: tuple) -> dict[str, ProbeCheck]:
+    """Validate each column of the raw window ``v`` ((n, k) m, invalid samples NaN):
+    dropouts (from ``nan_memory``), gap, stuck / zeros, spikes. The drift needs the
+    low-passed window: :func:`check_drift`.
+
+    Args:
+        names: probe name of each column.
+        revs: revolutions in the window (spikes must be sporadic).
+        nan_memory: probe -> (non-finite samples, longest non-finite run) over the last
+            ``probe_memory_s`` s (``memory_samples`` samples), kept across restarts.
+        pairs: (column, column) of each disc's x and y probes (the spike cross-check).
+    """
+    checks = {name: ProbeCheck(name) for name in names}
+    n = v.shape[0]
+    finite = np.isfinite(v)
+    partner = {a: b for a, b in pairs} | {b: a for a, b in pairs}
+    resid = [_spike_residual(np.where(finite[:, j], v[:, j], np.nan)) for j in range(v.shape[1])]
+    sigma = [_robust_sigma(r) for r in resid]
+    revs = max(revs, 1)
+    for j, name in enumerate(names):
+        c = checks[name]
+        col = v[:, j]
+        good = col[finite[:, j]]
+        dropout = dropout_fault(name, nan_memory.get(name), memory_samples)
+        if dropout:
+            c.faults.append(dropout)
+        if good.size < 16:
+            continue
+        # gap / OK limits
+        mean = float(good.mean())
+        if abs(mean) > cfg.gap_limit:
+            c.faults.append(("gap", f"probe {name} gap {mean * 1e3:+.3g} mm from its zero, "
+                             f"outside the OK limits +-{cfg.gap_limit * 1e3:g} mm"))
+        # stuck or zero readings
+        same = np.r_[False, good[1:] == good[:-1]]
+        s0, s1 = _runs(same)
+        stuck = int((s1 - s0).max()) + 1 if s0.size else 1
+        zeros = float(np.mean(good == 0.0))
+        if zeros > ZERO_FRACTION:
+            c.faults.append(("zeros", f"probe {name} reads exactly 0 in {100 * zeros:.3g} % "
+                             "of the samples"))
+        elif stuck >= cfg.stuck_samples:
+            c.faults.append(("stuck", f"probe {name} stuck: {stuck} identical readings in a "
+                             f"row ({col[finite[:, j]][s0[np.argmax(s1 - s0)]] * UM:.4g} um)"))
+        # spikes
+        half = 0.5 * float(np.ptp(good))
+        limit = max(SPIKE_SIGMAS * sigma[j], SPIKE_ORBIT_FRACTION * half,
+                    SPIKE_SIGMAS * 1.25 * cfg.noise_floor)
+        hits = np.flatnonzero(np.nan_to_num(resid[j]) > limit)
+        if hits.size:
+            k = partner.get(j)
+            if k is not None:
+                quiet = SPIKE_PARTNER_SIGMAS * max(sigma[k], 1.25 * cfg.noise_floor)
+                lo, hi = np.clip(hits - 2, 0, n), np.clip(hits + 3, 0, n)
+                other = np.array([np.nanmax(resid[k][a:b]) if b > a else 0.0
+                                  for a, b in zip(lo, hi)])
+                hits = hits[~(other > quiet)]
+            events = np.unique(hits // 3)
+            if 0 < events.size <= max(1.0, SPIKE_MAX_PER_REV * revs):
+                c.spikes = hits
+                peak = float(np.nanmax(resid[j][hits]))
+                c.faults.append(("spike", f"probe {name}: {events.size} spike(s) up to "
+                                 f"{peak * UM:.3g} um off its neighbours (orbit +-"
+                                 f"{half * UM:.3g} um)"))
+    return checks
+
+
+def check_drift(cfg: DiagnosisConfig, checks: dict, names: tuple, lp: np.ndarray,
+                marks_idx: np.ndarray) -> None:
+    """Add the drift fault to ``checks``: per revolution (``marks_idx``: sample index of
+    each mark in ``lp``, the window low-passed at 12X) the mean moves linearly by more
+    than ``drift_threshold`` of the orbit half-size, at least ``DRIFT_LINEARITY`` times
+    the scatter about the line, while the per-revolution peak-to-peak stays within
+    ``DRIFT_SHAPE_TOL``: the offset moves, the motion does not."""
+    seg = np.asarray(marks_idx, dtype=int)
+    seg = seg[(seg >= 0) & (seg < lp.shape[0])]
+    if seg.size < 9:
+        return
+    k = np.arange(seg.size - 1, dtype=float)
+    for j, name in enumerate(names):
+        col = lp[:, j]
+        means = np.add.reduceat(col, seg)[:-1] / np.diff(seg)
+        ptp = (np.maximum.reduceat(col, seg) - np.minimum.reduceat(col, seg))[:-1]
+        slope, icpt = np.polyfit(k, means, 1)
+        total = slope * means.size
+        scatter = float(np.std(means - (slope * k + icpt)))
+        half = 0.5 * float(np.ptp(col))
+        shape = float(np.ptp(ptp) / max(np.mean(ptp), 1e-300))
+        if (abs(total) > cfg.drift_threshold * max(half, 1e-300)
+                and abs(total) > DRIFT_LINEARITY * scatter and shape < DRIFT_SHAPE_TOL
+                and abs(total) > 10 * cfg.noise_floor):
+            checks[name].faults.append(("drift", f"probe {name} drifts {total * UM:+.3g} um "
+                                        "over the window while its orbit stays the same "
+                                        f"(+-{half * UM:.3g} um)"))
+
+
+def dropout_summary(history, now: float, memory_s: float, names: tuple) -> dict:
+    """probe -> (non-finite samples, longest run) of the blocks in ``history`` newer than
+    ``now - memory_s``; ``history``: (t, counts per probe, longest run per probe)."""
+    out = {}
+    for t, counts, runs in history:
+        if t < now - memory_s:
+            continue
+        for name, c, r in zip(names, counts, runs):
+            n0, r0 = out.get(name, (0, 0))
+            out[name] = (n0 + int(c), max(r0, int(r)))
+    return out
+
+
+__all__ = ["ProbeCheck", "check_drift", "check_probes", "dropout_summary", "dropout_fault"]
