@@ -371,3 +371,25 @@ def test_one_settings_table_drives_the_config_and_the_node_parameters():
     pytest.importorskip("rclpy")
     from rotor_rub_sim.nodes.diagnosis_node import PARAMETERS
     assert list(PARAMETERS) == [s.path for s in SETTINGS if s.parameter]
+
+
+def test_evaluation_cases_are_data():
+    """The evaluation's cases are plain dicts (scripts/evaluate_diagnosis.py --cases): a
+    bad field is one clear error naming it, a rig-fault case is refused until the rig
+    has faults, and one case runs to a per-disc truth and verdict."""
+    from rotor_rub_sim.studies.diagnosis_eval import check_case, run_case
+    from rotor_rub_sim.studies.diagnosis_report import class_summary
+    for bad, word in (({"pset": "nope", "config": "both", "speed": 300}, "pset"),
+                      ({"pset": "table1", "config": "both", "speed": 300, "colour": 1}, "colour"),
+                      ({"pset": "table1", "config": "both", "speed": 300,
+                        "rig_faults": {"misalignment": 1}}, "rig_faults"),
+                      ({"pset": "table1", "config": "both", "speed": 300,
+                        "engine": {"rub_symptoms": 0}}, "rub_symptoms")):
+        with pytest.raises(ValueError, match=word):
+            check_case(bad)
+    row = run_case({"pset": "table1", "config": "compressor only", "speed": 250,
+                    "noise": 5e-7, "window": WINDOW, "role": "report"})
+    assert row["truth_class"] == {"compressor": "rub", "turbine": "healthy"}
+    assert row["verdict_class"] == row["truth_class"] and row["role"] == "report"
+    fig = class_summary([row])["figures"]
+    assert fig["rub_recall"] == 1.0 and fig["transducer_recognised"] is None

@@ -99,6 +99,8 @@ SETTINGS = (
     # fault classes (docs/diagnosis.md, "Fault classes")
     Setting("persistence_windows", "int", 3, "", "a new verdict must hold for this many "
             "consecutive evaluations of new data before it is reported", 1, 100),
+    Setting("rub_symptoms", "int", 2, "", "symptom families a rub needs (one of them "
+            "position or period-n); 1 raises a rub on any single symptom", 1, 5),
     Setting("forward_2x_threshold", "float", 0.05, "1", "misalignment / crack evidence: 2X "
             "over 1X of the orbit above this, forward-dominant", 1e-6, 10.0),
     Setting("reverse_fraction", "float", 0.25, "1", "2X/3X whirl with more than this "
@@ -212,6 +214,7 @@ class DiagnosisConfig:
     max_bad_run: int = _default("max_bad_run")
     max_buffer_s: float = _default("max_buffer_s")
     persistence_windows: int = _default("persistence_windows")
+    rub_symptoms: int = _default("rub_symptoms")
     forward_2x_threshold: float = _default("forward_2x_threshold")
     reverse_fraction: float = _default("reverse_fraction")
     preload_threshold: float = _default("preload_threshold")

@@ -14,8 +14,9 @@ Symptom families (docs/diagnosis.md, "Rub"):
   section, unless a forward fluid whirl line explains it;
 - ``1X change``: the 1X vector outside its baseline acceptance region.
 
-A rub needs two families or more, one of them ``position`` or ``period-n`` (the two
-that a probe runout, a coupling or a breathing crack do not make); it is located at the
+A rub needs ``rub_symptoms`` (2) families or more, one of them ``position`` or
+``period-n`` (the two that a probe runout, a coupling or a breathing crack do not make;
+``rub_symptoms`` 1: any single family, the old rule); it is located at the
 discs whose centre (or force) says so; if none does, at the disc with the lowest centre,
 "location uncertain".
 """
@@ -127,16 +128,18 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
             if family not in pooled or st > pooled[family][1]:
                 pooled[family] = (text, st)
     rub = RubDiagnosis()
-    if len(pooled) < 2 or not any(a in pooled for a in ANCHORS):
+    need = cfg.rub_symptoms
+    anchored = need == 1 or any(a in pooled for a in ANCHORS)
+    if len(pooled) < need or not anchored:
         if pooled:
-            rub.evidence = [f"not a rub: only {', '.join(pooled)} (a rub needs two symptom "
+            rub.evidence = [f"not a rub: only {', '.join(pooled)} (a rub needs {need} symptom "
                             "families, one of them position or period-n)"]
         return rub
     ranked = sorted(pooled.values(), key=lambda e: -e[1])
     rub.suspected = True
     every = sorted((e for per in fam.values() for e in per.values()), key=lambda e: -e[1])
     rub.evidence = [t for t, _ in every]
-    rub.confidence = float(0.5 * (ranked[0][1] + ranked[1][1]))
+    rub.confidence = float(np.mean([st for _, st in ranked[:max(need, 1)]]))
     # with the model, the forces locate (a disc lifted or pushed by the other's rub is not
     # rubbing unless its own force says so); without it, the centre shifts do
     located = list(forces) or [n for n in discs if "position" in fam[n]]
