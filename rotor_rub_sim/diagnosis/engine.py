@@ -168,9 +168,9 @@ class DiagnosisEngine(ProbeWindow):
         # in docs/diagnosis.md): orders, spectra, lines and the spectral vote on (td, vd)
         cutoff = LOWPASS_ORDER * speed / TWO_PI
         lp = lowpass(vw, fs, cutoff)
-        check_drift(cfg, checks, CHANNELS, lp, np.searchsorted(tw, marks))
         dec = max(1, int(fs // (DECIMATE_MARGIN * cutoff))) if cutoff < 0.4 * fs else 1
         td, vd, fs_d = tw[::dec], lp[::dec], fs / dec
+        check_drift(cfg, checks, CHANNELS, vd, np.searchsorted(td, marks))
         theta = np.interp(td, marks, TWO_PI * np.arange(revs + 1))
         fits = synchronous_orders(vd, fs_d, speed, tuple(ORDERS.values()), theta=theta)
         spec = amplitude_spectrum(vd, fs_d, "hann", speed).in_micrometres()

@@ -62,17 +62,24 @@ def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _spike_residual(v: np.ndarray) -> np.ndarray:
-    """|v[i] - (v[i-1] + v[i+1]) / 2| (0 at the ends): a single-sample excursion gives its
-    full height, a smooth motion only h^2 v'' / 2, a kink (an impact) |dv| h / 2."""
+    """|v[i] - (v[i-1] + v[i+1]) / 2| per column (0 at the ends, NaN next to an invalid
+    sample): a single-sample excursion gives its full height, a smooth motion only
+    h^2 v'' / 2, a kink (an impact) |dv| h / 2."""
     r = np.zeros_like(v)
-    r[1:-1] = np.abs(v[1:-1] - 0.5 * (v[:-2] + v[2:]))
+    inner = r[1:-1]
+    np.add(v[:-2], v[2:], out=inner)
+    inner *= -0.5
+    inner += v[1:-1]
+    np.abs(inner, out=inner)
     return r
 
 
-def _robust_sigma(r: np.ndarray) -> float:
+def _robust_sigma(r: np.ndarray) -> np.ndarray:
+    """1.4826 x the median absolute value per column, on every 7th sample (enough for a
+    scale, at a seventh of the cost)."""
     sub = r[::7]
-    sub = sub[np.isfinite(sub)]
-    return 1.4826 * float(np.median(sub)) if sub.size else 0.0
+    return 1.4826 * (np.median(sub, axis=0) if np.isfinite(sub).all()
+                     else np.nanmedian(sub, axis=0))
 
 
 def dropout_fault(name: str, memory, memory_samples: float) -> tuple | None:
@@ -104,13 +111,13 @@ def check_probes(cfg: DiagnosisConfig, names: tuple, v: np.ndarray, revs: int,
     n = v.shape[0]
     finite = np.isfinite(v)
     partner = {a: b for a, b in pairs} | {b: a for a, b in pairs}
-    resid = [_spike_residual(np.where(finite[:, j], v[:, j], np.nan)) for j in range(v.shape[1])]
-    sigma = [_robust_sigma(r) for r in resid]
+    resid = _spike_residual(v).T                       # NaN next to invalid samples
+    sigma = np.nan_to_num(_robust_sigma(resid.T))
     revs = max(revs, 1)
     for j, name in enumerate(names):
         c = checks[name]
         col = v[:, j]
-        good = col[finite[:, j]]
+        good = col if finite[:, j].all() else col[finite[:, j]]
         dropout = dropout_fault(name, nan_memory.get(name), memory_samples)
         if dropout:
             c.faults.append(dropout)
@@ -123,7 +130,7 @@ def check_probes(cfg: DiagnosisConfig, names: tuple, v: np.ndarray, revs: int,
                              f"outside the OK limits +-{cfg.gap_limit * 1e3:g} mm"))
         # stuck or zero readings
         same = np.r_[False, good[1:] == good[:-1]]
-        s0, s1 = _runs(same)
+        s0, s1 = _runs(same) if same.any() else (np.zeros(0, int), np.zeros(0, int))
         stuck = int((s1 - s0).max()) + 1 if s0.size else 1
         zeros = float(np.mean(good == 0.0))
         if zeros > ZERO_FRACTION:
@@ -131,12 +138,12 @@ def check_probes(cfg: DiagnosisConfig, names: tuple, v: np.ndarray, revs: int,
                              "of the samples"))
         elif stuck >= cfg.stuck_samples:
             c.faults.append(("stuck", f"probe {name} stuck: {stuck} identical readings in a "
-                             f"row ({col[finite[:, j]][s0[np.argmax(s1 - s0)]] * UM:.4g} um)"))
+                             f"row ({good[s0[np.argmax(s1 - s0)]] * UM:.4g} um)"))
         # spikes
         half = 0.5 * float(np.ptp(good))
         limit = max(SPIKE_SIGMAS * sigma[j], SPIKE_ORBIT_FRACTION * half,
                     SPIKE_SIGMAS * 1.25 * cfg.noise_floor)
-        hits = np.flatnonzero(np.nan_to_num(resid[j]) > limit)
+        hits = np.flatnonzero(resid[j] > limit)             # NaN compares False
         if hits.size:
             k = partner.get(j)
             if k is not None:
@@ -158,30 +165,31 @@ def check_probes(cfg: DiagnosisConfig, names: tuple, v: np.ndarray, revs: int,
 def check_drift(cfg: DiagnosisConfig, checks: dict, names: tuple, lp: np.ndarray,
                 marks_idx: np.ndarray) -> None:
     """Add the drift fault to ``checks``: per revolution (``marks_idx``: sample index of
-    each mark in ``lp``, the window low-passed at 12X) the mean moves linearly by more
-    than ``drift_threshold`` of the orbit half-size, at least ``DRIFT_LINEARITY`` times
-    the scatter about the line, while the per-revolution peak-to-peak stays within
-    ``DRIFT_SHAPE_TOL``: the offset moves, the motion does not."""
+    each mark in ``lp``, the window low-passed at 12X, decimated or not: 30 or more
+    samples per revolution keep the peak-to-peak within 0.6 %) the mean moves linearly
+    by more than ``drift_threshold`` of the orbit half-size, at least
+    ``DRIFT_LINEARITY`` times the scatter about the line, while the per-revolution
+    peak-to-peak stays within ``DRIFT_SHAPE_TOL``: the offset moves, the motion does
+    not."""
     seg = np.asarray(marks_idx, dtype=int)
     seg = seg[(seg >= 0) & (seg < lp.shape[0])]
     if seg.size < 9:
         return
     k = np.arange(seg.size - 1, dtype=float)
+    means = np.add.reduceat(lp, seg, axis=0)[:-1] / np.diff(seg)[:, None]
+    ptp = (np.maximum.reduceat(lp, seg, axis=0) - np.minimum.reduceat(lp, seg, axis=0))[:-1]
+    slope, icpt = np.polyfit(k, means, 1)
+    total = slope * means.shape[0]
+    scatter = np.std(means - (np.outer(k, slope) + icpt), axis=0)
+    half = 0.5 * np.ptp(lp, axis=0)
+    shape = np.ptp(ptp, axis=0) / np.maximum(ptp.mean(axis=0), 1e-300)
     for j, name in enumerate(names):
-        col = lp[:, j]
-        means = np.add.reduceat(col, seg)[:-1] / np.diff(seg)
-        ptp = (np.maximum.reduceat(col, seg) - np.minimum.reduceat(col, seg))[:-1]
-        slope, icpt = np.polyfit(k, means, 1)
-        total = slope * means.size
-        scatter = float(np.std(means - (slope * k + icpt)))
-        half = 0.5 * float(np.ptp(col))
-        shape = float(np.ptp(ptp) / max(np.mean(ptp), 1e-300))
-        if (abs(total) > cfg.drift_threshold * max(half, 1e-300)
-                and abs(total) > DRIFT_LINEARITY * scatter and shape < DRIFT_SHAPE_TOL
-                and abs(total) > 10 * cfg.noise_floor):
-            checks[name].faults.append(("drift", f"probe {name} drifts {total * UM:+.3g} um "
+        if (abs(total[j]) > cfg.drift_threshold * max(half[j], 1e-300)
+                and abs(total[j]) > DRIFT_LINEARITY * scatter[j] and shape[j] < DRIFT_SHAPE_TOL
+                and abs(total[j]) > 10 * cfg.noise_floor):
+            checks[name].faults.append(("drift", f"probe {name} drifts {total[j] * UM:+.3g} um "
                                         "over the window while its orbit stays the same "
-                                        f"(+-{half * UM:.3g} um)"))
+                                        f"(+-{half[j] * UM:.3g} um)"))
 
 
 def dropout_summary(history, now: float, memory_s: float, names: tuple) -> dict:
