@@ -134,7 +134,7 @@ def summarise(rows: list[dict]) -> dict:
 
 
 TARGETS = (("rub_recall", "rub recall (rotor)", ">= 95 %"),
-           ("rub_location_exact", "rub location exact", ">= 95 %"),
+           ("rub_location_exact", "rub location exact (of the rub cases)", ">= 95 %"),
            ("transducer_recognised", "transducer faults recognised", ">= 95 %"),
            ("healthy_false_alarms", "healthy false alarms (disc)", "0"),
            ("non_rub_class_identified", "non-rub class identified (disc)", ">= 85 %"))
