@@ -352,25 +352,27 @@ def test_statuses_encode_to_diagnostics(compressor_rub_250):
 
 def test_one_settings_table_drives_the_config_and_the_node_parameters():
     """DiagnosisConfig's defaults and clamping and the node's parameter list come from the
-    one table (rotor_rub_sim.diagnosis.config.SETTINGS): an out-of-range value is forced
-    to the table's bound, and the node declares exactly the table's parameter rows."""
-    from rotor_rub_sim.diagnosis.config import ENGINE_FIELDS, SETTING, SETTINGS
+    one table of schema rows (rotor_rub_sim.diagnosis.config.SETTINGS): an out-of-range
+    value is forced to the row's bound, and the node declares exactly the table's rows
+    but the engine-only ones."""
+    from rotor_rub_sim.diagnosis.config import ENGINE_FIELDS, ENGINE_ONLY, ENGINE_SETTINGS, \
+        SETTING, SETTINGS, check
     d = DiagnosisConfig()
-    for s in SETTINGS:
-        if not s.engine:
-            continue
+    for s in ENGINE_SETTINGS:
         assert getattr(d, s.path) == s.default
         if s.kind != "str" and s.high is not None and s.path != "min_revolutions":
             hi = DiagnosisConfig(**{s.path: s.high * 10 + 1}).validated()
             lo = DiagnosisConfig(**{s.path: s.low - 1 - abs(s.low) * 10}).validated()
             assert getattr(hi, s.path) == s.high and getattr(lo, s.path) == s.low, s.path
-    assert set(ENGINE_FIELDS) - {"compliance"} == {s.path for s in SETTINGS if s.engine}
+            assert str(s.high * 10 + 1) in check(s, s.high * 10 + 1)
+    assert set(ENGINE_FIELDS) - {"compliance"} == {s.path for s in ENGINE_SETTINGS}
     assert DiagnosisConfig(min_revolutions=500, window_revolutions=40).validated() \
         .min_revolutions == 40
     assert SETTING["window_revolutions"].default == 120
+    assert check(SETTING["location_model"], "sideways").startswith("location_model = ")
     pytest.importorskip("rclpy")
     from rotor_rub_sim.nodes.diagnosis_node import PARAMETERS
-    assert list(PARAMETERS) == [s.path for s in SETTINGS if s.parameter]
+    assert list(PARAMETERS) == [s.path for s in SETTINGS if s.path not in ENGINE_ONLY]
 
 
 def test_evaluation_cases_are_data():

@@ -1,11 +1,11 @@
-"""Settings of the live diagnosis: one table, from which both the engine's
-:class:`DiagnosisConfig` (defaults, sanitising) and the ``rotor_diagnosis`` node's
-ROS parameters (descriptors, ranges, docs) are derived.
+"""Settings of the live diagnosis: one table of parameter-schema rows
+(:class:`rotor_rub_sim.core.schema.Spec`), from which both the engine's
+:class:`DiagnosisConfig` (defaults, sanitising) and the ``rotor_diagnosis`` node's ROS
+parameters (descriptors, ranges, docs, the check of an update) are derived.
 
-Each row of :data:`SETTINGS` says what a setting is (kind, default, unit, range or
-choices, one line of doc) and who reads it: ``engine`` rows are fields of
-:class:`DiagnosisConfig`, ``node`` rows are ROS parameters only (pacing, the rotor
-file); ``parameter`` False keeps an engine field off the node's parameters.
+:data:`SETTINGS` holds every row; :data:`ENGINE_SETTINGS` are the fields of
+:class:`DiagnosisConfig`, :data:`NODE_ONLY` the node's own (pacing, files,
+subscriptions) and :data:`ENGINE_ONLY` the engine fields the node does not expose.
 """
 from __future__ import annotations
 
@@ -13,6 +13,9 @@ import math
 from dataclasses import dataclass, fields
 
 import numpy as np
+
+from rotor_rub_sim.core.schema import ParamError, Spec, validate_value
+from rotor_rub_sim.core.slots import DISC_PROBE_COLUMNS, PROBE_CHANNELS
 
 TWO_PI = 2.0 * math.pi
 UM = 1e6
@@ -22,7 +25,8 @@ DISC_CHANNELS = {"compressor": ("x_compressor", "y_compressor"),
 DISCS = tuple(DISC_CHANNELS)
 CHANNELS = tuple(c for pair in DISC_CHANNELS.values() for c in pair)
 #: columns of the simulator's 8-channel probe array used for the 4 channels above
-PROBE8_COLUMNS = (0, 1, 6, 7)
+PROBE8_COLUMNS = tuple(c for disc in DISC_CHANNELS for c in DISC_PROBE_COLUMNS[disc])
+assert tuple(PROBE_CHANNELS[c] for c in PROBE8_COLUMNS) == CHANNELS
 #: synchronous orders extracted (name -> order)
 ORDERS = {"1X": 1.0, "2X": 2.0, "3X": 3.0, "1/2X": 0.5, "1/3X": 1.0 / 3.0}
 
@@ -42,146 +46,146 @@ LINE_DYNAMIC_RANGE = 1e-3  # lines below 1e-3 of the channel's largest bin (Hann
 KEY_SPLINE_HALF_WIDTH = 12  # samples either side of a mark fed to the keyphasor spline
 
 
-@dataclass(frozen=True)
-class Setting:
-    """One row of the settings table (field names as the parameter schema's ``Spec``)."""
-
-    path: str
-    kind: str                  # "int", "float", "str"
-    default: object
-    unit: str
-    doc: str
-    low: float | None = None
-    high: float | None = None
-    choices: tuple = ()
-    engine: bool = True        # a DiagnosisConfig field
-    parameter: bool = True     # a ROS parameter of rotor_diagnosis
-
-
-#: every setting of the diagnosis, engine and node (the order is the node's declaration order)
-SETTINGS = (
-    Setting("window_revolutions", "int", 120, "rev",
-            "revolutions in the sliding analysis window", 4, 10_000),
-    Setting("min_revolutions", "int", 16, "rev",
-            "fewest revolutions analysed while the window fills", 2, 10_000),
-    Setting("settle_revolutions", "int", 10, "rev",
-            "revolutions discarded after a speed change (the step's transient)", 0, 10_000,
-            parameter=False),
-    Setting("publish_rate", "float", 2.0, "Hz", "results per second (steady clock)",
-            0.01, 100.0, engine=False),
-    Setting("noise_floor", "float", 0.5e-6, "m", "probe noise RMS: significance of spectral "
-            "figures and the classifier's abs_tol", 0.0, 1e-3),
-    Setting("harmonic_threshold", "float", 0.001, "1", "rub evidence: sqrt(2X^2+3X^2)/1X of "
-            "a disc's y probe (and backward 2X/3X over forward 1X) above this", 1e-6, 10.0),
-    Setting("subharmonic_threshold", "float", 0.01, "1", "rub evidence: "
-            "sqrt(1/2X^2+1/3X^2)/1X above this", 1e-6, 10.0),
-    Setting("dc_shift_threshold", "float", 0.002, "1", "rub evidence and location: mean y "
-            "below the static position by more than this fraction of 1X", 1e-6, 10.0),
-    Setting("location_model", "str", "rotor", "", "'rotor': locate the rub from the mean "
-            "contact force at each convex point (discs' mean y through the static compliance "
-            "of the rotor in rotor_params_file); 'centre_shift': from the centre shifts alone",
-            choices=("rotor", "centre_shift"), engine=False),
-    Setting("rotor_params_file", "str", "", "", "rotor parameter YAML of location_model "
-            "'rotor' ('' = the package's default rotor, the one rotor_sim runs)", engine=False),
-    Setting("force_threshold", "float", 0.05, "N", "rub evidence and location with "
-            "location_model 'rotor': estimated mean contact force above this", 0.0, 1e6),
-    Setting("speed_tolerance", "float", 0.01, "1", "relative speed change that restarts the "
-            "window", 1e-6, 0.5),
-    Setting("max_displacement", "float", 5e-3, "m", "|sample| above this is out of the probe "
-            "range (invalid)", 1e-9, 1.0),
-    Setting("spectrum_max_order", "float", 10.0, "1", "published spectra stop at this order",
-            1.0, 1000.0),
-    Setting("n_lines", "int", 5, "", "non-synchronous lines reported per disc", 0, 50),
-    Setting("max_bad_run", "int", 5, "samples", "longer runs of invalid samples restart the "
-            "window; shorter ones are interpolated", 0, 10_000),
-    Setting("max_buffer_s", "float", 20.0, "s", "longest history kept (speed unknown)",
-            0.1, 3600.0, parameter=False),
-    # fault classes (docs/diagnosis.md, "Fault classes")
-    Setting("persistence_windows", "int", 3, "", "a new verdict must hold for this many "
-            "consecutive evaluations of new data before it is reported", 1, 100),
-    Setting("rub_symptoms", "int", 2, "", "symptom families a rub needs (one of them "
-            "position or period-n); 1 raises a rub on any single symptom", 1, 5),
-    Setting("forward_2x_threshold", "float", 0.05, "1", "misalignment / crack evidence: 2X "
-            "over 1X of the orbit above this, forward-dominant", 1e-6, 10.0),
-    Setting("reverse_fraction", "float", 0.25, "1", "2X/3X whirl with more than this "
-            "fraction backward is impact-like (rub); less is forward (misalignment, crack)",
-            0.0, 0.5),
-    Setting("preload_threshold", "float", 0.1, "1", "misalignment evidence: orbit centre "
-            "moved from its reference (baseline or probe zero) by more than this of 1X",
-            1e-6, 100.0),
-    Setting("ellipticity_threshold", "float", 0.5, "1", "misalignment evidence: backward "
-            "over forward 1X (a preloaded, flattened orbit) above this", 0.0, 1.0),
-    Setting("subsync_threshold", "float", 0.05, "1", "fluid-induced instability: a forward "
-            "sub-synchronous line at 0.35-0.52X, not 1/2X, above this fraction of 1X",
-            1e-6, 100.0),
-    Setting("critical_speed", "float", 0.0, "rad/s", "first critical speed if known (0: "
-            "unknown): a forward 2X near half of it points to a crack", 0.0, 1e6),
-    # baselines (docs/diagnosis.md, "Baselines")
-    Setting("baseline_band", "float", 0.05, "1", "relative width of a baseline speed band",
-            1e-3, 1.0),
-    Setting("vector_change_amplitude", "float", 0.25, "1", "acceptance region of the 1X / "
-            "2X vectors: relative amplitude change from the baseline", 1e-3, 100.0),
-    Setting("vector_change_phase", "float", 30.0, "deg", "acceptance region of the 1X / 2X "
-            "vectors: phase change from the baseline", 0.1, 180.0),
-    Setting("baseline_file", "str", "", "", "JSON file of the baselines and slow-roll "
-            "vectors: loaded at start, written by the capture services ('' = in memory)",
-            engine=False),
+#: the engine's settings: DiagnosisConfig's fields, in the node's declaration order
+ENGINE_SETTINGS = (
+    Spec("window_revolutions", "int", 120, "rev", 4, 10_000,
+         doc="revolutions in the sliding analysis window"),
+    Spec("min_revolutions", "int", 16, "rev", 2, 10_000,
+         doc="fewest revolutions analysed while the window fills"),
+    Spec("settle_revolutions", "int", 10, "rev", 0, 10_000,
+         doc="revolutions discarded after a speed change (the step's transient)"),
+    Spec("noise_floor", "float", 0.5e-6, "m", 0.0, 1e-3,
+         doc="probe noise RMS: significance of spectral figures and the classifier's abs_tol"),
+    Spec("harmonic_threshold", "float", 0.001, "1", 1e-6, 10.0,
+         doc="rub evidence: sqrt(2X^2+3X^2)/1X of a disc's y probe (and backward 2X/3X over "
+             "forward 1X) above this"),
+    Spec("subharmonic_threshold", "float", 0.01, "1", 1e-6, 10.0,
+         doc="rub evidence: sqrt(1/2X^2+1/3X^2)/1X above this"),
+    Spec("dc_shift_threshold", "float", 0.002, "1", 1e-6, 10.0,
+         doc="rub evidence and location: mean y below the static position by more than this "
+             "fraction of 1X"),
+    Spec("force_threshold", "float", 0.05, "N", 0.0, 1e6,
+         doc="rub evidence and location with location_model 'rotor': estimated mean contact force "
+             "above this"),
+    Spec("speed_tolerance", "float", 0.01, "1", 1e-6, 0.5,
+         doc="relative speed change that restarts the window"),
+    Spec("max_displacement", "float", 0.005, "m", 1e-9, 1.0,
+         doc="|sample| above this is out of the probe range (invalid)"),
+    Spec("spectrum_max_order", "float", 10.0, "1", 1.0, 1000.0,
+         doc="published spectra stop at this order"),
+    Spec("n_lines", "int", 5, "", 0, 50, doc="non-synchronous lines reported per disc"),
+    Spec("max_bad_run", "int", 5, "samples", 0, 10_000,
+         doc="longer runs of invalid samples restart the window; shorter ones are interpolated"),
+    Spec("max_buffer_s", "float", 20.0, "s", 0.1, 3600.0,
+         doc="longest history kept (speed unknown)"),
+    # fault classes (docs/diagnosis.md, "Decision: fault classes per disc")
+    Spec("persistence_windows", "int", 3, "", 1, 100,
+         doc="a new verdict must hold for this many consecutive evaluations of new data before it "
+             "is reported"),
+    Spec("rub_symptoms", "int", 2, "", 1, 5,
+         doc="symptom families a rub needs (one of them position or period-n); 1 raises a rub on "
+             "any single symptom"),
+    Spec("forward_2x_threshold", "float", 0.05, "1", 1e-6, 10.0,
+         doc="misalignment / crack evidence: 2X over 1X of the orbit above this, forward-dominant"),
+    Spec("reverse_fraction", "float", 0.25, "1", 0.0, 0.5,
+         doc="2X/3X whirl with more than this fraction backward is impact-like (rub); less is "
+             "forward (misalignment, crack)"),
+    Spec("preload_threshold", "float", 0.1, "1", 1e-6, 100.0,
+         doc="misalignment evidence: orbit centre moved from its reference (baseline or probe "
+             "zero) by more than this of 1X"),
+    Spec("ellipticity_threshold", "float", 0.5, "1", 0.0, 1.0,
+         doc="misalignment evidence: backward over forward 1X (a preloaded, flattened orbit) above"
+             " this"),
+    Spec("subsync_threshold", "float", 0.05, "1", 1e-6, 100.0,
+         doc="fluid-induced instability: a forward sub-synchronous line at 0.35-0.52X, not 1/2X, "
+             "above this fraction of 1X"),
+    Spec("critical_speed", "float", 0.0, "rad/s", 0.0, 1e6,
+         doc="first critical speed if known (0: unknown): a forward 2X near half of it points to a"
+             " crack"),
+    # baselines (docs/diagnosis.md, "Baselines and slow roll")
+    Spec("baseline_band", "float", 0.05, "1", 0.001, 1.0,
+         doc="relative width of a baseline speed band"),
+    Spec("vector_change_amplitude", "float", 0.25, "1", 0.001, 100.0,
+         doc="acceptance region of the 1X / 2X vectors: relative amplitude change from the "
+             "baseline"),
+    Spec("vector_change_phase", "float", 30.0, "deg", 0.1, 180.0,
+         doc="acceptance region of the 1X / 2X vectors: phase change from the baseline"),
     # transducer validation (docs/diagnosis.md, "Transducer validation")
-    Setting("gap_limit", "float", 2.5e-3, "m", "OK limits: a probe whose mean reading is "
-            "further than this from its zero is faulty", 1e-9, 1.0),
-    Setting("stuck_samples", "int", 20, "samples", "this many identical readings in a row: "
-            "the probe is stuck", 2, 1_000_000),
-    Setting("drift_threshold", "float", 0.1, "1", "a probe offset moving linearly by more "
-            "than this fraction of its orbit over the window, the orbit unchanged: drift",
-            1e-4, 100.0),
-    Setting("probe_memory_s", "float", 5.0, "s", "dropouts of the last this many seconds "
-            "count against the probe (across window restarts)", 0.0, 3600.0),
-    Setting("stale_timeout", "float", 2.0, "s", "no probe data for this long (steady clock): "
-            "WARN 'stale'", 0.01, 3600.0, engine=False),
-    Setting("speed_topic", "str", "auto", "", "'auto': subscribe to the speed topic only while "
-            "the keyphasor is missing (it is redundant otherwise); 'always'",
-            choices=("auto", "always"), engine=False),
+    Spec("gap_limit", "float", 2.5e-3, "m", 1e-9, 1.0,
+         doc="OK limits: a probe whose mean reading is further than this from its zero is faulty"),
+    Spec("stuck_samples", "int", 20, "samples", 2, 1_000_000,
+         doc="this many identical readings in a row: the probe is stuck"),
+    Spec("drift_threshold", "float", 0.1, "1", 0.0001, 100.0,
+         doc="a probe offset moving linearly by more than this fraction of its orbit over the "
+             "window, the orbit unchanged: drift"),
+    Spec("probe_memory_s", "float", 5.0, "s", 0.0, 3600.0,
+         doc="dropouts of the last this many seconds count against the probe (across window "
+             "restarts)"),
 )
+#: the engine settings the node does not expose (fixed at their defaults there)
+ENGINE_ONLY = ("settle_revolutions", "max_buffer_s")
+#: the node's own parameters (pacing, files, subscriptions)
+NODE_ONLY = (
+    Spec("publish_rate", "float", 2.0, "Hz", 0.01, 100.0, doc="results per second (steady clock)"),
+    Spec("location_model", "str", "rotor", choices=("rotor", "centre_shift"),
+         doc="'rotor': locate the rub from the mean contact force at each convex point (discs' "
+             "mean y through the static compliance of the rotor in rotor_params_file); "
+             "'centre_shift': from the centre shifts alone"),
+    Spec("rotor_params_file", "str", "",
+         doc="rotor parameter YAML of location_model 'rotor' ('' = the package's default rotor, "
+             "the one rotor_sim runs)"),
+    Spec("baseline_file", "str", "",
+         doc="JSON file of the baselines and slow-roll vectors: loaded at start, written by the "
+             "capture services ('' = in memory)"),
+    Spec("stale_timeout", "float", 2.0, "s", 0.01, 3600.0,
+         doc="no probe data for this long (steady clock): WARN 'stale'"),
+    Spec("speed_topic", "str", "auto", choices=("auto", "always"),
+         doc="'auto': subscribe to the speed topic only while the keyphasor is missing (it is "
+             "redundant otherwise); 'always'"),
+)
+#: every row of the diagnosis, engine and node
+SETTINGS = ENGINE_SETTINGS + NODE_ONLY
 SETTING = {s.path: s for s in SETTINGS}
 
 
-def sanitise(setting: Setting, value):
-    """``value`` forced into the setting's range (the default if it is not a number or not
-    one of the choices); never raises."""
-    if setting.kind == "str":
-        if setting.choices and value not in setting.choices:
-            return setting.default
-        return value if isinstance(value, str) else setting.default
+def sanitise(spec: Spec, value):
+    """``value`` forced into the row's range (the default if it is not a number, not
+    finite or not one of the choices); never raises. The engine is fed by code, not only
+    by the node's checked parameters, and must keep running."""
+    if spec.kind == "str":
+        ok = isinstance(value, str) and (not spec.choices or value in spec.choices)
+        return value if ok else spec.default
     try:
         v = float(value)
     except (TypeError, ValueError):
-        return setting.default
+        return spec.default
     if not math.isfinite(v):
-        return setting.default
-    lo = -math.inf if setting.low is None else setting.low
-    hi = math.inf if setting.high is None else setting.high
+        return spec.default
+    lo = -math.inf if spec.low is None else spec.low
+    hi = math.inf if spec.high is None else spec.high
     v = min(max(v, lo), hi)
-    return int(v) if setting.kind == "int" else v
+    return int(v) if spec.kind == "int" else v
 
 
-def check(setting: Setting, value) -> str | None:
-    """One line naming the setting and its allowed range if ``value`` is outside it."""
-    if setting.kind == "str":
-        if setting.choices and value not in setting.choices:
-            return f"{setting.path} = {value!r}: one of {', '.join(map(repr, setting.choices))}"
-        return None
+def check(spec: Spec, value) -> str | None:
+    """The schema's one line naming the setting and what is allowed, if ``value`` is not
+    (ints are accepted for floats), else None."""
+    if spec.kind == "float" and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
     try:
-        v = float(value)
-    except (TypeError, ValueError):
-        return f"{setting.path} = {value!r}: a number"
-    if not (math.isfinite(v) and (setting.low is None or v >= setting.low)
-            and (setting.high is None or v <= setting.high)):
-        return f"{setting.path} = {value!r}: in [{setting.low:g}, {setting.high:g}]"
+        validate_value(spec, value)
+    except ParamError as exc:
+        return str(exc)
     return None
 
 
 def _default(name: str):
     return SETTING[name].default
+
+
+def is_parameter(spec: Spec) -> bool:
+    """The row is a ROS parameter of the node."""
+    return spec.path not in ENGINE_ONLY
 
 
 @dataclass(frozen=True)

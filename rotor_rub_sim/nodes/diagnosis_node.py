@@ -30,8 +30,7 @@ import time
 from collections import deque
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, \
-    SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
@@ -39,11 +38,14 @@ from sensor_msgs.msg import JointState, PointCloud2, TimeReference
 from std_srvs.srv import Trigger
 
 from rotor_rub_sim.diagnosis.baseline import BaselineStore
-from rotor_rub_sim.diagnosis.config import SETTINGS, Setting, check
+from rotor_rub_sim.core.schema import Spec
+from rotor_rub_sim.diagnosis.config import SETTINGS, is_parameter
 from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine
 from rotor_rub_sim.wire import messages as msgs
-from rotor_rub_sim.wire.contract import load_contract, qos_profile
+from rotor_rub_sim.wire.contract import load_contract
 from .executors import spin_node
+from .parameters import declare, rejection
+from .qos import qos_profile
 
 NODE_NAME = "rotor_diagnosis"
 HARDWARE_ID = "rotor_diagnosis"
@@ -58,26 +60,9 @@ def _no_events() -> PublisherEventCallbacks:
     return PublisherEventCallbacks(use_default_callbacks=False)
 
 
-#: name -> settings row: the node's parameters (every ``parameter`` row of the diagnosis
-#: settings table, rotor_rub_sim.diagnosis.config.SETTINGS)
-PARAMETERS: dict[str, Setting] = {s.path: s for s in SETTINGS if s.parameter}
-
-
-def _descriptor(setting: Setting) -> ParameterDescriptor:
-    if setting.kind == "str":
-        d = ParameterDescriptor(description=setting.doc)
-        if setting.choices:
-            d.additional_constraints = "one of " + ", ".join(map(repr, setting.choices))
-        return d
-    text = f"{setting.doc} [{setting.unit}]" if setting.unit else setting.doc
-    lo, hi = setting.low, setting.high
-    d = ParameterDescriptor(description=text, additional_constraints=f"in [{lo:g}, {hi:g}]")
-    if setting.kind == "int":
-        d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
-    else:
-        d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi),
-                                                     step=0.0)]
-    return d
+#: name -> schema row: the node's parameters, every row of the diagnosis settings table
+#: (rotor_rub_sim.diagnosis.config.SETTINGS) but the engine-only ones
+PARAMETERS: dict[str, Spec] = {s.path: s for s in SETTINGS if is_parameter(s)}
 
 
 def _rotor_compliance(path: str) -> tuple:
@@ -104,8 +89,7 @@ class DiagnosisNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
-        for name, setting in PARAMETERS.items():
-            self.declare_parameter(name, setting.default, _descriptor(setting))
+        declare(self, [(spec.path, spec, spec.default) for spec in PARAMETERS.values()])
         self._engine = DiagnosisEngine(
             self._config(), baselines=_load_baselines(self.get_parameter("baseline_file").value))
         contract = load_contract()
@@ -151,10 +135,6 @@ class DiagnosisNode(Node):
         rotor of location_model 'rotor' cannot be loaded."""
         values = {n: self.get_parameter(n).value for n in PARAMETERS}
         values.update(overrides or {})
-        for name, value in values.items():
-            problem = check(PARAMETERS[name], value) if name in PARAMETERS else None
-            if problem:
-                raise ValueError(problem)
         if values["location_model"] == "rotor":
             values["compliance"] = _rotor_compliance(values["rotor_params_file"])
         return DiagnosisConfig(**{k: v for k, v in values.items()
@@ -223,6 +203,9 @@ class DiagnosisNode(Node):
     def _on_parameters(self, parameters) -> SetParametersResult:
         overrides = {p.name: p.value for p in parameters}
         try:
+            reason = rejection(PARAMETERS, parameters)     # the schema's one line
+            if reason:
+                raise ValueError(reason)
             config = self._config(overrides)
         except ValueError as exc:
             self.get_logger().warning(f"rejected parameter update: {exc}")

@@ -49,7 +49,7 @@ from rotor_rub_sim.core.fe import RotorModel
 from rotor_rub_sim.core.params import apply_overrides, default_params, table1_params
 from rotor_rub_sim.core.simulator import PROBE_CHANNELS as PROBES
 from rotor_rub_sim.core.simulator import Simulator, concat_blocks
-from rotor_rub_sim.diagnosis.config import SETTING, SETTINGS, check
+from rotor_rub_sim.diagnosis.config import ENGINE_SETTINGS, SETTING, check
 from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine, feed_block
 from rotor_rub_sim.diagnosis.faults import CLASS_NAMES as CLASSES
 from rotor_rub_sim.signals.classify import ClassifierConfig, classify
@@ -111,9 +111,9 @@ def check_case(case: dict) -> dict:
            "truth": "contact", "engine": {}, **case}
     for key, value in out["engine"].items():
         setting = SETTING.get(key)
-        if setting is None or not setting.engine:
+        if setting is None or setting not in ENGINE_SETTINGS:
             raise ValueError(f"case engine setting {key!r}: one of "
-                             f"{', '.join(s.path for s in SETTINGS if s.engine)}")
+                             f"{', '.join(s.path for s in ENGINE_SETTINGS)}")
         problem = check(setting, value)
         if problem:
             raise ValueError(f"case engine {problem}")
