@@ -39,18 +39,18 @@ def decide(cfg: DiagnosisConfig, res: DiagnosisResult) -> None:
 
 
 def confirmed_rub(res: DiagnosisResult, window_rub: RubDiagnosis) -> RubDiagnosis:
-    """The rotor-level rub of the confirmed verdicts (persistence applied)."""
+    """The rotor-level rub of the confirmed verdicts (persistence applied): the discs
+    whose verdict is rub; confidence, evidence and location certainty from this window
+    when it is a rub window too, else from the verdicts. No confirmed rub: not
+    suspected, with this window's "not a rub: only ..." note if there is one."""
     discs = tuple(n for n, d in res.discs.items() if d.verdict == "rub")
     if not discs:
-        out = RubDiagnosis(evidence=list(window_rub.evidence) if not window_rub.suspected
-                           else [])
-        return out
-    certain = window_rub.location_certain if window_rub.suspected else True
-    conf = max(res.discs[n].verdict_confidence for n in discs)
-    return RubDiagnosis(True, discs, max(conf, window_rub.confidence if window_rub.suspected
-                                         else conf),
-                        list(window_rub.evidence) or
-                        [e for n in discs for e in res.discs[n].verdict_evidence], certain)
+        return RubDiagnosis(evidence=[] if window_rub.suspected else list(window_rub.evidence))
+    if window_rub.suspected:
+        return RubDiagnosis(True, discs, window_rub.confidence, list(window_rub.evidence),
+                            window_rub.location_certain)
+    return RubDiagnosis(True, discs, max(res.discs[n].verdict_confidence for n in discs),
+                        [e for n in discs for e in res.discs[n].verdict_evidence], True)
 
 
 def levels(res: DiagnosisResult) -> None:
