@@ -268,14 +268,21 @@ class DiagnosisNode(Node):
                 status["level"] = max(int(status["level"]), 1)
                 status["message"] += " [stale: no probe data]"
         stamp = res.stamp_ns
-        self._pub_diag.publish(msgs.encode_diagnostics(stamp, statuses))
-        for disc, d in res.discs.items():
-            if d.analysed:
-                self._pub_spec[disc].publish(msgs.encode_block(f"spectrum_{disc}", stamp,
-                                                               d.spectrum))
-                self._pub_pc[disc].publish(msgs.encode_block(
-                    f"poincare_{disc}", stamp, {"t": d.poincare_t, "x": d.poincare_x,
-                                                "y": d.poincare_y}))
+        try:
+            self._pub_diag.publish(msgs.encode_diagnostics(stamp, statuses))
+            for disc, d in res.discs.items():
+                if d.analysed:
+                    self._pub_spec[disc].publish(msgs.encode_block(f"spectrum_{disc}", stamp,
+                                                                   d.spectrum))
+                    self._pub_pc[disc].publish(msgs.encode_block(
+                        f"poincare_{disc}", stamp, {"t": d.poincare_t, "x": d.poincare_x,
+                                                    "y": d.poincare_y}))
+        except Exception:   # noqa: BLE001
+            # Ctrl-C / SIGTERM shuts the context down from the signal handler, possibly
+            # while a callback of the backlog is publishing: nothing to publish to any more
+            if self.context.ok():
+                raise
+            return
         self.published += 1
 
 
