@@ -27,8 +27,10 @@ from .scenario import Scenario
 
 NODES = {"sim": "rotor_rub_sim.nodes.sim_node",
          "diagnosis": "rotor_rub_sim.nodes.diagnosis_node",
-         "recorder": "rotor_rub_sim.nodes.recorder_node"}
-STOP_ORDER = ("sim", "diagnosis", "recorder")   # the recorder last: it gets everything
+         "recorder": "rotor_rub_sim.nodes.recorder_node",
+         "foxglove": "rotor_rub_sim.nodes.foxglove_node"}
+STOP_ORDER = ("sim", "diagnosis", "recorder", "foxglove")   # the recorder after the producers
+DISC_STATUSES = ("compressor", "turbine")   # '<diagnosis node>: <disc>' status names
 
 
 @dataclass
@@ -72,8 +74,9 @@ class Supervisor:
 
     def __init__(self, scenario: Scenario, out_dir: Path, bag_root: Path,
                  status_period: float = 1.0, echo=print, monitor=None,
-                 monitor_period: float = 5.0):
+                 monitor_period: float = 5.0, foxglove: tuple[str, int] | None = None):
         self.sc = scenario
+        self.foxglove = foxglove            # (address, port) of a rotor_foxglove, or None
         stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
         self.run_info = RigRun(scenario, bag_root / f"{scenario.name}_{stamp}",
                                out_dir / f"{scenario.name}_{stamp}")
@@ -89,8 +92,10 @@ class Supervisor:
         env = _child_env()
         logs = self.run_info.out / "logs"
         logs.mkdir(parents=True, exist_ok=True)
-        # recorder + diagnosis subscribe to the probes: simulated time starts when both do
-        sim_params = {"speed": float(self.sc.speed), "wait_for_subscribers": 2}
+        # recorder + diagnosis (+ the Foxglove relay) subscribe to the probes: simulated
+        # time starts when all of them do
+        consumers = ["recorder", "diagnosis"] + (["foxglove"] if self.foxglove else [])
+        sim_params = {"speed": float(self.sc.speed), "wait_for_subscribers": len(consumers)}
         sim_params.update({ros_name(k): v for k, v in self.sc.params.items()})
         sim_params.update(self.sc.sim)
         args = {
@@ -98,7 +103,9 @@ class Supervisor:
             "diagnosis": [],
             "sim": _ros_args(sim_params),
         }
-        for key in ("recorder", "diagnosis", "sim"):   # consumers first: nothing is missed
+        if self.foxglove:
+            args["foxglove"] = _ros_args({"address": self.foxglove[0], "port": self.foxglove[1]})
+        for key in consumers + ["sim"]:   # consumers first: nothing is missed
             cmd = [sys.executable, "-m", NODES[key], "--ros-args", *args[key]]
             log = open(logs / f"{key}.log", "w")
             self.procs[key] = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,
@@ -197,7 +204,7 @@ class Supervisor:
         transition (recorded and echoed)."""
         values = {kv.key: kv.value for kv in st.values}
         self.run_info.node_status[st.name] = values
-        if st.hardware_id != "rotor_diagnosis":
+        if _short(st.name) not in DISC_STATUSES:   # the diagnosis's per-disc ones
             return
         key = st.name
         if "latency_ms" in values:
@@ -288,18 +295,24 @@ def summary_table(run: RigRun, analysis: dict | None) -> str:
     if analysis:
         sp = analysis.get("speed", {})
         lines += [f"Bag analysis (`rotor-rub-sim analyze`): {analysis.get('duration_s', 0):.2f} s, "
-                  f"speed {sp.get('min', float('nan')):.1f}-{sp.get('max', float('nan')):.1f} rad/s", "",
-                  "| disc | motion | confidence | 1X y (um) | orbit y p-p (um) |",
-                  "|---|---|---|---|---|"]
-        for disc, d in analysis.get("discs", {}).items():
+                  f"speed {sp.get('min', float('nan')):.1f}-{sp.get('max', float('nan')):.1f} rad/s", ""]
+        if sp.get("steady", True):      # over a speed change the segments table says it
+            lines += ["| disc | motion | confidence | 1X y (um) | orbit y p-p (um) |",
+                      "|---|---|---|---|---|"]
+        for disc, d in analysis.get("discs", {}).items() if sp.get("steady", True) else ():
             m = d.get("motion", {})
             lines.append(f"| {disc} | {m.get('label', '?')} | {m.get('confidence', 0):.2f} | "
                          f"{d.get('one_x', {}).get('amplitude_y_um', float('nan')):.2f} | "
                          f"{d.get('orbit', {}).get('y_pp_um', float('nan')):.2f} |")
-        lines += ["", "| convex point | disc | peak normal force (N) | in contact | impacts |",
+        lines += ([""] if sp.get("steady", True) else ["Over the whole record:", ""]) + [
+                  "| convex point | disc | peak normal force (N) | in contact | impacts |",
                   "|---|---|---|---|---|"]
         for c in analysis.get("contacts", []):
             lines.append(f"| {c['point']} | {c['disc']} | {c['peak_normal_N'] + 0.0:.2f} | "
                          f"{100 * c['contact_fraction']:.1f} % | {c['impacts']} |")
         lines.append("")
+        if analysis.get("segments"):
+            from rotor_rub_sim.bag.segments import segments_markdown
+            lines += ["Segments of the bag (motion class on holds; on ramps the 1X peak):", "",
+                      segments_markdown(analysis["segments"]), ""]
     return "\n".join(lines)

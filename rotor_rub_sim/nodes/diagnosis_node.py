@@ -5,9 +5,10 @@ Subscribes (raw CDR, contract QoS) to the probes, the keyphasor and the speed
 only -- never to the simulator's contact forces or wrenches -- and publishes at
 ``publish_rate``:
 
-- ``/diagnostics``: one DiagnosticStatus per disc, hardware_id
-  ``rotor_diagnosis``, level OK / WARN / ERROR, the figures as key values
-  (keys in ``docs/diagnosis.md``);
+- ``/diagnostics``: one DiagnosticStatus per disc, named ``<node name>: <disc>``
+  (``rotor_diagnosis: compressor``), hardware_id the rig's (parameter
+  ``hardware_id``), level OK / WARN / ERROR, the figures as key values (keys in
+  ``docs/diagnosis.md``);
 - the contract's ``spectrum_<disc>`` and ``poincare_<disc>`` PointCloud2 topics.
 
 Callbacks only queue the raw bytes; the queue is decoded and fed to the engine
@@ -44,11 +45,12 @@ from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngi
 from rotor_rub_sim.wire import messages as msgs
 from rotor_rub_sim.wire.contract import load_contract
 from .executors import spin_node
+from .identity import RIG_ID, status_prefix
+from .node_help import ParamRow, print_help_if_asked
 from .parameters import declare, rejection
 from .qos import qos_profile
 
 NODE_NAME = "rotor_diagnosis"
-HARDWARE_ID = "rotor_diagnosis"
 SPEED_HOLD_S = 2.0     # keep the speed subscription this long after (re)subscribing
 TIMER_S = 0.1          # housekeeping timer: drain the inbox, publish if nothing arrived
 
@@ -61,8 +63,12 @@ def _no_events() -> PublisherEventCallbacks:
 
 
 #: name -> schema row: the node's parameters, every row of the diagnosis settings table
-#: (rotor_rub_sim.diagnosis.config.SETTINGS) but the engine-only ones
+#: (rotor_rub_sim.diagnosis.config.SETTINGS) but the engine-only ones, and the node's
+#: identity
 PARAMETERS: dict[str, Spec] = {s.path: s for s in SETTINGS if is_parameter(s)}
+PARAMETERS["hardware_id"] = Spec(
+    "hardware_id", "str", RIG_ID, doc="hardware_id of the statuses: the rig whose probes are "
+    "diagnosed (status names are '<node name>: <disc>')")
 
 
 def _rotor_compliance(path: str) -> tuple:
@@ -257,7 +263,8 @@ class DiagnosisNode(Node):
                  or now - res.last_block_wall > self.get_parameter("stale_timeout").value)
         latency = (now - res.last_block_wall) * 1e3 if res.last_block_wall is not None \
             else math.nan
-        statuses = res.statuses(HARDWARE_ID)
+        statuses = res.statuses(self.get_parameter("hardware_id").value,
+                                name_prefix=f"{status_prefix(self)}: ")
         for status in statuses:
             status["values"]["latency_ms"] = f"{latency:.4g}"
             status["values"]["stale"] = "true" if stale else "false"
@@ -286,8 +293,28 @@ class DiagnosisNode(Node):
         self.published += 1
 
 
+def help_rows() -> list[ParamRow]:
+    rows = []
+    for spec in PARAMETERS.values():
+        allowed = f"in {spec.range_text()}" if spec.bounded else (
+            "one of " + ", ".join(spec.choices) if spec.choices else "")
+        rows.append(ParamRow(spec.path, spec.default, spec.unit, spec.doc, allowed))
+    return rows
+
+
 def main(args: list[str] | None = None) -> int:
     """Console script ``rotor_diagnosis``: spin the node until Ctrl-C."""
+    if print_help_if_asked(
+            args, NODE_NAME, "Live FFT / Poincare fault diagnosis of the rotor from the probe "
+            "stream, the keyphasor and the speed (never from the simulator's forces): one "
+            "DiagnosticStatus per disc on /diagnostics and the spectra and Poincare points on "
+            "/rotor/diagnosis/*, publish_rate times per second. Every parameter can be set "
+            "while it runs.", help_rows(),
+            ["rotor_diagnosis", "rotor_diagnosis --ros-args -p publish_rate:=5.0 "
+             "-p window_revolutions:=64",
+             "ros2 run rotor_rub_sim rotor_diagnosis --ros-args -p location_model:=centre_shift",
+             "ros2 topic echo /diagnostics     # the result"]):
+        return 0
     return spin_node(DiagnosisNode, args, bad_input=(ValueError,),
                      on_bad_input=lambda exc: print(f"{NODE_NAME}: error: {exc}",
                                                     file=sys.stderr))

@@ -12,7 +12,7 @@ from rotor_rub_sim.core.params import DISC_NAMES
 from rotor_rub_sim.core.simulator import Simulator, simulate
 from rotor_rub_sim.core.slots import DISC_PROBE_COLUMNS, STAT_FP_FAILURES
 from rotor_rub_sim.signals.classify import ClassifierConfig, classify
-from rotor_rub_sim.signals.spectrum import amplitude_spectrum, dominant_lines
+from rotor_rub_sim.signals.spectrum import amplitude_spectrum, dominant_lines, order_amplitude
 
 
 def capture_state(sim: Simulator) -> dict:
@@ -103,7 +103,15 @@ def compute_point(task: Mapping) -> dict:
     scales = _disc_scales(task["params"])
     discs = {d: _analyse_disc(res, d, task, scales[d]) for d in DISC_NAMES}
     contacts = res.contact_summary()
+    # 1X vector V (signal Re(V e^{iθ}), θ the exact shaft angle, 0 at the keyphasor) and
+    # mean position of every probe: the Bode / polar / centreline data of the point
+    one_x = order_amplitude(res.block.probes, task["sample_rate"], task["speed"],
+                            theta=res.block.theta)
+    vec = np.asarray(one_x.amplitude) * np.exp(1j * np.asarray(one_x.phase))
     record = {"discs": discs,
+              "probe_1x_re": [float(v) for v in vec.real],
+              "probe_1x_im": [float(v) for v in vec.imag],
+              "probe_mean": [float(v) for v in res.block.probes.mean(axis=0)],
               "peak_force": [c["peak_force"] + 0.0 for c in contacts],   # no -0.0
               "mean_force": [c["mean_force"] + 0.0 for c in contacts],
               "contact_fraction": [c["contact_fraction"] for c in contacts],

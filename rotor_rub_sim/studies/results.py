@@ -19,6 +19,7 @@ import numpy as np
 from rotor_rub_sim import __version__
 from rotor_rub_sim.core.params import DISC_NAMES, apply_overrides, validate
 from rotor_rub_sim.core.simulator import Simulator, simulate
+from rotor_rub_sim.core.slots import PROBE_CHANNELS
 from rotor_rub_sim.studies.definition import SWEEP_FORMAT, SweepDefinition, SweepError
 from rotor_rub_sim.studies.point import restore_state
 
@@ -108,6 +109,8 @@ class SweepResult:
         data["impacts"] = np.array([r["impacts"] for r in recs], np.int64).reshape(total, P)
         for key in ("simulated_s", "sim_wall_s", "wall_s", "cpu_s"):
             data[key] = np.array([r[key] for r in recs], float)
+        for key in ("probe_1x_re", "probe_1x_im", "probe_mean"):
+            data[key] = np.array([r[key] for r in recs], float).reshape(total, -1)
         data["fixed_point_failures"] = np.array([r["fixed_point_failures"] for r in recs],
                                                 np.int64)
         for key in states[0]:
@@ -129,6 +132,7 @@ class SweepResult:
         meta = {"format": SWEEP_FORMAT, "key": plan.key, "definition": d.to_dict(),
                 "params": plan.params, "discs": list(DISC_NAMES),
                 "points": [cp["disc"] for cp in plan.params["contact"]["convex_points"]],
+                "probes": list(PROBE_CHANNELS),
                 "code": code_version(), "sessions": sessions, "timing": timing,
                 "created": time.strftime("%Y-%m-%dT%H:%M:%S")}
         return cls(meta, data)
@@ -171,6 +175,17 @@ class SweepResult:
     @property
     def branches(self) -> tuple:
         return self.definition.branches
+
+    def one_x(self, branch: int = 0, i1: int = 0, i2: int = 0):
+        """(speeds, complex 1X vectors (S, probes) m, mean positions (S, probes) m, probe
+        names) of one case and branch, for Bode / polar / centreline plots."""
+        if "probe_1x_re" not in self.data:
+            raise SweepError("this sweep file has no 1X data (made before sweep format 2); "
+                             "rerun the sweep")
+        vec = self.data["probe_1x_re"][branch, i1, i2] + 1j * self.data["probe_1x_im"][branch,
+                                                                                      i1, i2]
+        return (self.speeds, vec, self.data["probe_mean"][branch, i1, i2],
+                tuple(self.meta.get("probes", PROBE_CHANNELS)))
 
     def physics(self) -> dict:
         """The arrays that must not depend on workers or scheduling (no timings)."""
