@@ -65,8 +65,10 @@ def main(argv=None) -> int:
             if not sep:
                 raise ValueError(f"--engine {item!r}: NAME=VALUE")
             engine[name] = json.loads(value) if value[:1] in "0123456789-." else value
-        cases = _load_cases(args.cases) if args.cases else grid(args.quick, args.window,
-                                                                 args.location, engine)
+        if args.cases:
+            cases = _load_cases(args.cases)
+        else:
+            cases = grid(args.quick, args.window, args.location, engine)
         if args.add_cases:
             cases += _load_cases(args.add_cases)
     except ValueError as exc:

@@ -354,7 +354,7 @@ def test_one_settings_table_drives_the_config_and_the_node_parameters():
     """DiagnosisConfig's defaults and clamping and the node's parameter list come from the
     one table of schema rows (rotor_rub_sim.diagnosis.config.SETTINGS): an out-of-range
     value is forced to the row's bound, and the node declares exactly the table's rows
-    but the engine-only ones."""
+    but the engine-only ones (plus the node's hardware_id)."""
     from rotor_rub_sim.diagnosis.config import ENGINE_FIELDS, ENGINE_ONLY, ENGINE_SETTINGS, \
         SETTING, SETTINGS, check
     d = DiagnosisConfig()
@@ -372,7 +372,8 @@ def test_one_settings_table_drives_the_config_and_the_node_parameters():
     assert check(SETTING["location_model"], "sideways").startswith("location_model = ")
     pytest.importorskip("rclpy")
     from rotor_rub_sim.nodes.diagnosis_node import PARAMETERS
-    assert list(PARAMETERS) == [s.path for s in SETTINGS if s.path not in ENGINE_ONLY]
+    assert list(PARAMETERS) == [s.path for s in SETTINGS if s.path not in ENGINE_ONLY] \
+        + ["hardware_id"]                                       # the node's identity
 
 
 def test_evaluation_cases_are_data():

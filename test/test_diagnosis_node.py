@@ -280,7 +280,7 @@ def test_rotor_params_file_of_the_location_model(tmp_path):
 
 
 def test_capture_baseline_service_writes_the_file_the_node_loads(listener, steady_frames,
-                                                                  tmp_path):
+                                                                 tmp_path):
     """~/capture_baseline (std_srvs/Trigger) on a full window stores its speed band and
     writes baseline_file; a node started on that file compares with it (baseline keys);
     before a full window the service answers success false with the reason."""

@@ -118,8 +118,9 @@ def test_a_single_rub_symptom_is_not_a_rub(symptom):
     if symptom == "centre only":
         comp = S.total(S.healthy(), S.offset(0.0, -4 * S.UM))
     else:
-        comp = S.total(S.healthy(), lambda th, t: (np.zeros_like(th),
-                                                    3 * S.UM * np.cos(2 * th)))
+        def line_2x(th, t):
+            return np.zeros_like(th), 3 * S.UM * np.cos(2 * th)
+        comp = S.total(S.healthy(), line_2x)
     _, res = _run(comp, S.healthy())
     assert not res.rub.suspected, res.window_rub.evidence
     assert "not a rub: only" in res.window_rub.evidence[0]

@@ -268,6 +268,7 @@ class DiagnosisEngine(ProbeWindow):
         self.baselines = store
         self._cached = None
 
+
 def feed_block(engine: DiagnosisEngine, block, noise=None, wall_time: float | None = None) -> None:
     """Feed a simulator :class:`~rotor_rub_sim.core.simulator.SampleBlock` the way
     the node receives it: probes (with ``noise.apply`` if given), keyphasor marks,

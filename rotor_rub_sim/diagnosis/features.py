@@ -18,6 +18,7 @@ from .config import LINE_DYNAMIC_RANGE, LINE_GUARD_BINS, NOISE_TOL_FACTOR, ORDER
     SIGNIFICANCE, STEADY_DRIFT, TOP_BAND, TWO_PI, UM, DiagnosisConfig
 from .results import DiscDiagnosis, OrderFigures, SpectralLine
 
+
 def disc_features(cfg: DiagnosisConfig, disc: str, cols: tuple[int, int], n: int, lp, vd,
                   fs_d: float, speed: float, fits, spec, keyed, near_bad, nbad: int,
                   phase_ref: bool) -> DiscDiagnosis:
@@ -81,6 +82,7 @@ def disc_features(cfg: DiagnosisConfig, disc: str, cols: tuple[int, int], n: int
         d.motion = classify(points, signal=yd, sample_rate=fs_d, speed=speed, config=ccfg)
     d.steady = _steady(px, py, size)
     return d
+
 
 def subtract_runout(v: np.ndarray, theta: np.ndarray, runout: dict) -> np.ndarray:
     """``v`` minus the slow-roll waveform of each column: sum_k Re(V_k e^{ik theta}) (V_k
@@ -269,5 +271,3 @@ def _steady(px: np.ndarray, py: np.ndarray, size: tuple[float, float]) -> bool:
     h = n // 2
     p = np.stack([px[ok] / size[0], py[ok] / size[1]], axis=1)
     return bool(np.linalg.norm(p[:h].mean(axis=0) - p[h:].mean(axis=0)) <= STEADY_DRIFT)
-
-

@@ -15,6 +15,7 @@ from .status import status_values
 
 LEVEL_OK, LEVEL_WARN, LEVEL_ERROR = 0, 1, 2
 
+
 @dataclass(frozen=True)
 class OrderFigures:
     """One synchronous order of a disc: amplitudes (µm) and phase lags (deg, 0..360)
@@ -135,4 +136,3 @@ class DiagnosisResult:
         return [{"name": prefix + disc, "hardware_id": hardware_id, "level": d.level,
                  "message": d.message, "values": status_values(self, d)}
                 for disc, d in self.discs.items()]
-

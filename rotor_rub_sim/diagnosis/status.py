@@ -75,4 +75,3 @@ def status_values(res, d) -> dict[str, str]:
     for key, value in sorted(res.counters.items()):
         v[f"count_{key}"] = fmt(value)
     return v
-

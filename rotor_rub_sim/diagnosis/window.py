@@ -433,5 +433,3 @@ def _dominant_speed(v: np.ndarray, fs: float) -> float | None:
     if not lines or not lines[0].frequency_hz > 0:
         return None
     return TWO_PI * lines[0].frequency_hz
-
-

@@ -74,9 +74,8 @@ PARAMETER_SETS = {
     "R_t1=12.7um": ("default", {"contact.convex_points.0.curvature_radius": 1.27e-5}),
     "delta_t2=30um": ("default", {"contact.convex_points.1.clearance": 3.0e-5}),
     "table1": ("table1", {}),
-    "table1 c=600,mu=0.3": ("table1", {"supports.0.damping": 600.0,
-                                        "supports.1.damping": 600.0,
-                                        "contact.friction": 0.3}),
+    "table1 c=600,mu=0.3": ("table1", {"supports.0.damping": 600.0, "supports.1.damping": 600.0,
+                                       "contact.friction": 0.3}),
 }
 #: every parameter set above was looked at while the thresholds were chosen: all "tune";
 #: report-only rotors come with the rig faults (docs/diagnosis_eval.md, "What is missing")

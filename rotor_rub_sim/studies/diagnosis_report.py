@@ -161,8 +161,8 @@ def class_section(c: dict) -> list[str]:
                   "| truth \\ verdict | " + " | ".join(verdicts) + " |",
                   "|---|" + "---|" * len(verdicts)]
         for t in truths:
-            lines.append(f"| {t} | " + " | ".join(str(table.get(f"{t} -> {v}", 0))
-                                               for v in verdicts) + " |")
+            cells = [str(table.get(f"{t} -> {v}", 0)) for v in verdicts]
+            lines.append(f"| {t} | " + " | ".join(cells) + " |")
         lines.append("")
     if c["missing_classes"]:
         lines += ["No case of: " + ", ".join(c["missing_classes"]) + ".", ""]
@@ -275,4 +275,3 @@ def markdown(summary: dict, rows: list[dict], meta: dict) -> str:
               "rotor_rub_sim/studies/diagnosis_eval.py); a case with `rig_faults` is "
               "refused until the simulator has them.", ""]
     return "\n".join(lines) + "\n"
-
