@@ -60,8 +60,9 @@ from .parameters import declare, rejection, value_of
 
 NODE_NAME = "rotor_sim"
 #: contract keys this node publishes (the FrameBuilder's keys plus its own status)
-SIM_TOPICS = ("probes", "contact_forces", "keyphasor", "speed", "orbit_compressor",
-              "orbit_turbine", "wrench_1", "wrench_2", "clock", "diagnostics")
+SIM_TOPICS = ("probes", "probes_true", "faults", "contact_forces", "keyphasor", "speed",
+              "orbit_compressor", "orbit_turbine", "wrench_1", "wrench_2", "clock",
+              "diagnostics")
 TF_TOPIC = "tf_static"      # published too where tf2_msgs is installed
 LAG_LIMIT_S = 0.25          # wall seconds behind schedule before simulated time is slowed
 BUDGET_FRACTION = 0.8       # share of a publish period a paced tick may spend simulating
@@ -88,7 +89,8 @@ NODE_PARAMETERS = (
          doc="simulated seconds per wall second (0: as fast as it can)"),
     Spec("probe_noise_std", "float", 0.0, "m", 0.0, 1e-3,
          doc="white Gaussian probe noise (0: off)"),
-    Spec("seed", "int", 0, "", -1, 2**31 - 1, doc="probe-noise seed (-1: from OS entropy)",
+    Spec("seed", "int", 0, "", -1, 2**31 - 1,
+         doc="seed of the probe noise, glitches and dropouts (-1: from OS entropy)",
          runtime=False),
     Spec("elements_per_segment", "int", 1, "", 1, 64,
          doc="shaft elements per segment (mesh refinement)", runtime=False),
@@ -191,7 +193,8 @@ class SimNode(Node):
         seed = int(values["seed"])
         self._frames = FrameBuilder(self._sample_rate, disc_positions(self._sim.model),
                                     ProbeNoise(float(values["probe_noise_std"]),
-                                               None if seed < 0 else seed))
+                                               None if seed < 0 else seed),
+                                    params=self._sim.params)
         contract = load_contract()
         self._pubs = {key: self.create_publisher(message_class(contract[key].type),
                                                  contract[key].name,
@@ -252,7 +255,8 @@ class SimNode(Node):
         """Load the numba kernel and the message typestore before the first tick
         (~0.3 s from a warm cache) on a throw-away simulator."""
         sim = Simulator(params, self._sim.speed, self._sample_rate, elements_per_segment)
-        FrameBuilder(self._sample_rate, self._frames.disc_z).messages(sim.advance(2))
+        FrameBuilder(self._sample_rate, self._frames.disc_z,
+                     params=params).messages(sim.advance(2))
 
     # ---- parameters ------------------------------------------------------------------
     def _validate_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
@@ -322,6 +326,7 @@ class SimNode(Node):
         if overrides:
             self._sim.update_params(overrides)
             self._frames.disc_z = disc_positions(self._sim.model)
+            self._frames.set_params(self._sim.params)
         values = {p.name: p.value for p in parameters}
         if "speed_ramp_rate" in values:
             self._ramp_rate = float(values["speed_ramp_rate"])
