@@ -4,11 +4,19 @@ truth over a list of cases: by default the grid of parameter sets, rub configura
 speeds and noise levels of rotor_rub_sim.studies.diagnosis_eval; ``--cases FILE`` takes
 the cases from a JSON list instead (``--add-cases FILE``: after the grid).
 
+``--rig``: the rig-fault grid instead (rotor_rub_sim.studies.rig_cases: every fault
+and transducer effect of the rig at two levels, alone and with rub, on the five rotors
+of RIG_ROTORS; tuning rotors default and table1, report-only the others), one speed
+and noise level per case in turn (~200 cases, a few minutes); ``--rig --full``: every
+case at every speed and noise level (6 x more, for a quiet machine).
+
 Usage:
-    .venv/bin/python scripts/evaluate_diagnosis.py            # full grid, 2 processes
-    .venv/bin/python scripts/evaluate_diagnosis.py --quick    # a small grid
+    .venv/bin/python scripts/evaluate_diagnosis.py            # full rub grid, 2 processes
+    .venv/bin/python scripts/evaluate_diagnosis.py --quick    # a small rub grid
+    nice .venv/bin/python scripts/evaluate_diagnosis.py --rig # the rig-fault grid
     .venv/bin/python scripts/evaluate_diagnosis.py --cases my_cases.json
-Writes benchmarks/results/diagnosis_eval.json and docs/diagnosis_eval.md.
+Writes benchmarks/results/diagnosis_eval.json and docs/diagnosis_eval.md (with --rig:
+benchmarks/results/diagnosis_rig_eval.json and docs/diagnosis_rig_eval.md).
 """
 from __future__ import annotations
 
@@ -23,7 +31,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from rotor_rub_sim.diagnosis.config import DiagnosisConfig  # noqa: E402
-from rotor_rub_sim.studies.diagnosis_eval import check_case, grid, run_case  # noqa: E402
+from rotor_rub_sim.studies.diagnosis_eval import RIG_ROTORS, ROLES, check_case, grid, run_case  # noqa: E402,E501
+from rotor_rub_sim.studies.rig_cases import rig_grid  # noqa: E402
 from rotor_rub_sim.studies.diagnosis_report import markdown, summarise  # noqa: E402
 
 
@@ -45,6 +54,10 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="small grid (for a smoke run)")
+    ap.add_argument("--rig", action="store_true",
+                    help="the rig-fault grid (faults and transducer effects, five rotors)")
+    ap.add_argument("--full", action="store_true",
+                    help="with --rig: every case at every speed and noise level")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--window", type=int, default=DiagnosisConfig().window_revolutions)
     ap.add_argument("--location", choices=("rotor", "centre_shift"), default="rotor",
@@ -53,9 +66,16 @@ def main(argv=None) -> int:
                     help="a diagnosis setting for every grid case (e.g. rub_symptoms=1)")
     ap.add_argument("--cases", metavar="FILE", help="JSON list of cases instead of the grid")
     ap.add_argument("--add-cases", metavar="FILE", help="JSON list of cases after the grid")
-    ap.add_argument("--json", default=str(ROOT / "benchmarks/results/diagnosis_eval.json"))
-    ap.add_argument("--markdown", default=str(ROOT / "docs/diagnosis_eval.md"))
+    ap.add_argument("--json", help="output (default benchmarks/results/diagnosis_eval.json, "
+                    "with --rig diagnosis_rig_eval.json)")
+    ap.add_argument("--markdown", help="output (default docs/diagnosis_eval.md, with --rig "
+                    "docs/diagnosis_rig_eval.md)")
     args = ap.parse_args(argv)
+    stem = "diagnosis_rig_eval" if args.rig else "diagnosis_eval"
+    args.json = args.json or str(ROOT / f"benchmarks/results/{stem}.json")
+    args.markdown = args.markdown or str(ROOT / f"docs/{stem}.md")
+    if args.full and not args.rig:
+        ap.error("--full: only with --rig (the rub grid is full without --quick)")
     if args.workers < 1:
         ap.error(f"--workers {args.workers}: at least 1")
     try:
@@ -67,6 +87,9 @@ def main(argv=None) -> int:
             engine[name] = json.loads(value) if value[:1] in "0123456789-." else value
         if args.cases:
             cases = _load_cases(args.cases)
+        elif args.rig:
+            cases = [check_case({**c, "engine": dict(engine), "location": args.location})
+                     for c in rig_grid(RIG_ROTORS, args.full, args.window, ROLES)]
         else:
             cases = grid(args.quick, args.window, args.location, engine)
         if args.add_cases:
@@ -79,6 +102,7 @@ def main(argv=None) -> int:
     wall = time.perf_counter() - wall0
     summary = summarise(rows)
     command = ("scripts/evaluate_diagnosis.py" + (" --quick" if args.quick else "")
+               + (" --rig" if args.rig else "") + (" --full" if args.full else "")
                + "".join(f" --engine {e}" for e in args.engine))
     meta = {"command": command, "cases": len(rows), "wall_s": wall, "workers": args.workers,
             "window": args.window, "location_model": args.location}

@@ -14,8 +14,10 @@ A case is a dict; the grid of :func:`grid` is the default list and ``--cases FIL
 - ``truth``: ``contact`` (rub where the core's contact flags say, else healthy) or
   ``{"compressor": class, "turbine": class}``;
 - ``engine``: diagnosis settings for this case ({name: value} of the settings table);
-- ``rig_faults``: the rig faults / transducer effects of the case (the rig-faults issue):
-  refused with a message until the simulator has them.
+- ``rig_faults``: the rig faults / transducer effects of the case
+  (:mod:`rotor_rub_sim.studies.rig_cases`: dotted ``faults.*`` / ``transducers.*``
+  overrides or a named fault with its level); such a case gets a healthy baseline of its
+  speed band and its truth from the core's fault labels (``truth`` must be ``contact``).
 
 For every case the core Simulator settles, then produces 2 x window_revolutions of
 samples in 100-sample blocks (the sim node's 100 Hz blocks at 10 kHz), optionally with
@@ -53,6 +55,9 @@ from rotor_rub_sim.diagnosis.config import ENGINE_SETTINGS, SETTING, check
 from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine, feed_block
 from rotor_rub_sim.diagnosis.faults import CLASS_NAMES as CLASSES
 from rotor_rub_sim.signals.classify import ClassifierConfig, classify
+from rotor_rub_sim.studies.rig_cases import baseline_store, check_rig_faults, measured_probes
+from rotor_rub_sim.studies.rig_cases import truth_classes, whirl_kick
+from rotor_rub_sim.studies.rig_cases import overrides as rig_overrides
 from rotor_rub_sim.wire.frames import ProbeNoise
 
 SAMPLE_RATE = 10_000.0
@@ -76,10 +81,20 @@ PARAMETER_SETS = {
     "table1": ("table1", {}),
     "table1 c=600,mu=0.3": ("table1", {"supports.0.damping": 600.0, "supports.1.damping": 600.0,
                                        "contact.friction": 0.3}),
+    # report-only rotors (issue 13): never looked at while a threshold or rule was chosen
+    "soft supports": ("default", {"supports.0.stiffness": 4.5e5, "supports.1.stiffness": 3.7e6,
+                                  "supports.0.damping": 450.0, "supports.1.damping": 450.0}),
+    "heavy discs": ("default", {"discs.compressor.mass": 12.05, "discs.turbine.mass":
+                                13.4, "contact.convex_points.0.clearance": 2.5e-5}),
+    "table1 stiff,wide": ("table1", {"supports.0.stiffness": 8.0e6, "supports.1.stiffness": 8.0e6,
+                                     "contact.convex_points.0.clearance": 3.0e-5,
+                                     "contact.convex_points.1.clearance": 1.5e-5}),
 }
-#: every parameter set above was looked at while the thresholds were chosen: all "tune";
-#: report-only rotors come with the rig faults (docs/diagnosis_eval.md, "What is missing")
-ROLES = {name: "tune" for name in PARAMETER_SETS}
+#: the report-only rotors; every other set was looked at while the thresholds were chosen
+REPORT_ROTORS = ("soft supports", "heavy discs", "table1 stiff,wide")
+ROLES = {name: "report" if name in REPORT_ROTORS else "tune" for name in PARAMETER_SETS}
+#: the rotors of the rig-fault grid: the two tuning bases and the three report-only ones
+RIG_ROTORS = ("default", "table1") + REPORT_ROTORS
 BASES = {"default": default_params, "table1": table1_params}
 CONFIGS = {
     "no rub": {"contact.convex_points.0.clearance": NO_RUB_CLEARANCE,
@@ -103,9 +118,11 @@ def check_case(case: dict) -> dict:
     if unknown:
         raise ValueError(f"case field(s) {', '.join(sorted(unknown))}: allowed "
                          f"{', '.join(sorted(CASE_KEYS))}")
-    if case.get("rig_faults"):
-        raise ValueError("case field rig_faults: the simulator has no rig faults yet "
-                         "(the rig-faults issue); such cases come in a later round")
+    if "rig_faults" in case:
+        check_rig_faults(case["rig_faults"])
+        if case.get("truth", "contact") != "contact":
+            raise ValueError("case truth: 'contact' for a rig_faults case (its truth comes "
+                             "from the fault labels)")
     out = {"overrides": {}, "noise": 0.0, "seed": 0, "window": 120, "location": "rotor",
            "truth": "contact", "engine": {}, **case}
     for key, value in out["engine"].items():
@@ -142,9 +159,15 @@ def run_case(case: dict) -> dict:
                                              **CONFIGS[case["config"]]})
     speed, noise_std = float(case["speed"]), float(case["noise"])
     window = int(case["window"])
+    rig = "rig_faults" in case
+    if rig:
+        healthy_params = params
+        params = apply_overrides(params, rig_overrides(case["rig_faults"], params, speed))
     sim = Simulator(params, speed, SAMPLE_RATE)
     rev = 2 * math.pi / speed * SAMPLE_RATE
     sim.advance(int(round(SETTLE_REVOLUTIONS * rev)), record=False)
+    if rig and params["faults"]["cross_coupling"]["enabled"]:
+        whirl_kick(sim)
     # location_model 'rotor' (the node's default): the engine knows the rotor's structure
     # (its static compliance), not the contact parameters
     compliance = (tuple(map(tuple, RotorModel.from_params(params).disc_y_compliance()))
@@ -152,13 +175,16 @@ def run_case(case: dict) -> dict:
     cfg = DiagnosisConfig(**{"window_revolutions": window,
                              "noise_floor": noise_std if noise_std > 0 else CLEAN_NOISE_FLOOR,
                              "compliance": compliance, **case["engine"]})
-    engine = DiagnosisEngine(cfg)
+    engine = DiagnosisEngine(cfg, baselines=(
+        baseline_store(healthy_params | {"transducers": params["transducers"]}, speed,
+                       noise_std, case["seed"], window) if rig else None))
     noise = ProbeNoise(noise_std, seed=case["seed"])
+    probes = measured_probes(params, noise) if rig else None
     blocks = []
     next_eval = EVAL_PERIOD_S
     for _ in range(int(math.ceil(2 * window * rev / BLOCK)) + 2):
         block = sim.advance(BLOCK)
-        feed_block(engine, block, noise)
+        feed_block(engine, block, probes.for_block(block) if rig else noise)
         blocks.append(block)
         if block.t[-1] - blocks[0].t[0] >= next_eval:   # the node's 2 Hz (persistence)
             engine.result()
@@ -209,7 +235,10 @@ def run_case(case: dict) -> dict:
                       "bottom_dwell": d.orbit.get("bottom_dwell"),
                       "rub_evidence": d.rub_evidence,
                       "transducer": [c.text() for c in d.probes.values() if not c.ok]}
-    if case["truth"] == "contact":
+    if rig:
+        truth_class = truth_classes(params, float(run.t[inwin][-1]), truth, speed)
+        truth = [truth_class[disc] == "rub" for disc in DISCS]
+    elif case["truth"] == "contact":
         truth_class = {disc: "rub" if truth[j] else "healthy" for j, disc in enumerate(DISCS)}
     else:                                     # given classes: the rub flags follow them
         truth_class = dict(case["truth"])
@@ -247,7 +276,8 @@ def sweep_label(points: np.ndarray, y: np.ndarray, speed: float, delta: float) -
 
 def grid(quick: bool, window: int, location: str = "rotor", engine: dict | None = None
          ) -> list[dict]:
-    psets = ("default", "table1 c=600,mu=0.3") if quick else tuple(PARAMETER_SETS)
+    psets = (("default", "table1 c=600,mu=0.3") if quick
+             else tuple(p for p in PARAMETER_SETS if ROLES[p] == "tune"))
     speeds = (250, 400, 550, 700) if quick else SPEEDS
     cases = []
     for i, (pset, config, speed, noise) in enumerate(
