@@ -146,6 +146,10 @@ class DiagnosisEngine(ProbeWindow):
         for c in checks.values():                  # spikes are not the shaft: drop them
             if c.spikes.size:
                 v_wide[c.spikes + (i0 - w0), CHANNELS.index(c.probe)] = np.nan
+        faulty = [CHANNELS.index(c.probe) for c in checks.values() if not c.ok]
+        if faulty:   # a faulty probe's disc gets the transducer verdict; its missing samples
+            part = v_wide[:, faulty]          # must not stop the other disc's analysis
+            v_wide[:, faulty] = np.where(np.isnan(part), 0.0, part)
         vw = v_wide[i0 - w0:i1 - w0]
         bad = np.isnan(vw)
         if bad.any(axis=1).mean() > MAX_BAD_FRACTION:

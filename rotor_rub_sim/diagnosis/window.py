@@ -215,7 +215,10 @@ class ProbeWindow:
             nbad = int(bad.any(axis=1).sum())
             self.counters["invalid_samples"] += nbad
             problems.append(f"{nbad} invalid samples")
-            cut = _end_of_last_long_run(bad.any(axis=1), self.config.max_bad_run)
+            # only a run with no valid probe at all restarts the window: one probe's long
+            # dropout or failure is that probe's transducer fault (its disc's verdict), and
+            # the other probes go on being analysed
+            cut = _end_of_last_long_run(bad.all(axis=1), self.config.max_bad_run)
             if cut is not None:
                 at = float(t[cut]) if cut < t.size else float(t[-1]) + 0.5 / fs
                 self._append(t, v)

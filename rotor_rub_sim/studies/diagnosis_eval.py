@@ -175,9 +175,9 @@ def run_case(case: dict) -> dict:
     cfg = DiagnosisConfig(**{"window_revolutions": window,
                              "noise_floor": noise_std if noise_std > 0 else CLEAN_NOISE_FLOOR,
                              "compliance": compliance, **case["engine"]})
-    engine = DiagnosisEngine(cfg, baselines=(
-        baseline_store(healthy_params | {"transducers": params["transducers"]}, speed,
-                       noise_std, case["seed"], window) if rig else None))
+    store = (baseline_store(healthy_params | {"transducers": params["transducers"]}, speed,
+                            noise_std, case["seed"], window) if rig else None)
+    engine = DiagnosisEngine(cfg, baselines=store)
     noise = ProbeNoise(noise_std, seed=case["seed"])
     probes = measured_probes(params, noise) if rig else None
     blocks = []
@@ -247,6 +247,7 @@ def run_case(case: dict) -> dict:
             "verdict_class": {disc: res.discs[disc].verdict for disc in DISCS},
             "contact_fraction": contact_fraction,
             "peak_displacement_m": peak, "in_probe_range": peak < cfg.max_displacement,
+            "baseline": (None if store is None else getattr(store, "refused", "captured")),
             "flags": res.flags, "status": res.status, "revolutions": res.revolutions,
             "suspected": res.rub.suspected, "located": list(res.rub.discs),
             "location_certain": res.rub.location_certain, "confidence": res.rub.confidence,

@@ -268,7 +268,10 @@ def _capture(params, speed, noise, seed, window):
         feed_block(engine, block, probes.for_block(block))
     store = BaselineStore()
     engine.baselines = store
-    engine.capture_baseline()
+    try:
+        engine.capture_baseline()
+    except ValueError as exc:      # the engine refuses the window: the case runs without
+        store.refused = str(exc)   # a baseline, as the node would, and the row says why
     return store
 
 
