@@ -54,6 +54,7 @@ from rotor_rub_sim.core.simulator import Simulator, concat_blocks
 from rotor_rub_sim.diagnosis.config import ENGINE_SETTINGS, SETTING, check
 from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine, feed_block
 from rotor_rub_sim.diagnosis.faults import CLASS_NAMES as CLASSES
+from rotor_rub_sim.diagnosis.faults.common import position_change
 from rotor_rub_sim.signals.classify import ClassifierConfig, classify
 from rotor_rub_sim.studies.rig_cases import baseline_store, check_rig_faults, measured_probes
 from rotor_rub_sim.studies.rig_cases import truth_classes, whirl_kick
@@ -234,6 +235,7 @@ def run_case(case: dict) -> dict:
                       "top_dwell": d.orbit.get("top_dwell"),
                       "bottom_dwell": d.orbit.get("bottom_dwell"),
                       "rub_evidence": d.rub_evidence,
+                      "centre_change_um": list(position_change(d)),
                       "transducer": [c.text() for c in d.probes.values() if not c.ok]}
     if rig:
         truth_class = truth_classes(params, float(run.t[inwin][-1]), truth, speed)

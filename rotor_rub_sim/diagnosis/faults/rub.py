@@ -32,6 +32,10 @@ from . import instability
 from .common import finite, position_change, strength
 
 TRUNCATION_DWELL = 1.3    # top dwell / bottom dwell above this: flattened towards the point
+#: a rub's normal force acts along the convex point's direction (y) and its friction
+#: across it (mu <= 0.5): a centre moved more sideways than this, |dx| / |dy|, is pushed by
+#: something else (a misalignment preload: evaluation on the rig, docs/diagnosis_eval.md)
+LATERAL_LIMIT = 0.5
 ANCHORS = ("position", "period-n")
 
 
@@ -43,7 +47,7 @@ def symptoms(cfg, d, res) -> dict[str, tuple[str, float]]:
     a1 = d.orders["1X"].amplitude_y if "1X" in d.orders else math.nan
     dy = position_change(d)[1]
     s = dy / a1 if a1 > 0 else math.nan
-    if d.dc_significant and finite(s) and s < -cfg.dc_shift_threshold:
+    if d.dc_significant and finite(s) and s < -cfg.dc_shift_threshold and along_point(d):
         out["position"] = (f"centre of {name} {dy:.3g} um from its reference ({s:+.3g} of 1X, "
                            "away from the convex point)", strength(-s, cfg.dc_shift_threshold))
     impact = finite(d.reverse_fraction) and d.reverse_fraction >= cfg.reverse_fraction
@@ -77,6 +81,13 @@ def symptoms(cfg, d, res) -> dict[str, tuple[str, float]]:
         out["1X change"] = (f"1X at {name} changed from the baseline: {d.baseline['change_1x']}",
                             strength(d.baseline["excess_1x"], 1.0))
     return out
+
+
+def along_point(d) -> bool:
+    """The disc's centre moved along its convex point's direction (at most
+    ``LATERAL_LIMIT`` sideways), as a contact force moves it."""
+    dx, dy = position_change(d)
+    return finite(dx, dy) and abs(dx) <= LATERAL_LIMIT * abs(dy)
 
 
 def contact_forces(cfg, res) -> dict[str, tuple[float, float]]:
@@ -114,6 +125,7 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
     discs = {n: d for n, d in res.discs.items() if valid.get(n, True)}
     fam = {n: symptoms(cfg, d, res) for n, d in discs.items()}
     forces = contact_forces(cfg, res) if len(discs) == len(res.discs) else {}
+    forces = {n: f for n, f in forces.items() if along_point(res.discs[n])}
     for name, (f, limit) in forces.items():
         fam[name]["position"] = (f"mean contact force at {name} {f:.3g} N (static compliance "
                                  f"x mean centre positions; > {limit:.2g} N)",
