@@ -105,7 +105,8 @@ def main(argv=None) -> int:
                + (" --rig" if args.rig else "") + (" --full" if args.full else "")
                + "".join(f" --engine {e}" for e in args.engine))
     meta = {"command": command, "cases": len(rows), "wall_s": wall, "workers": args.workers,
-            "window": args.window, "location_model": args.location}
+            "window": args.window, "location_model": args.location,
+            "grid": "rig" if args.rig else ("cases" if args.cases else "rub")}
     print(f"{sum(not r['in_probe_range'] for r in rows)} of {len(rows)} cases beyond the "
           "probe range (not scored)")
     for name, s in summary.items():

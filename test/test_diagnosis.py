@@ -378,8 +378,8 @@ def test_one_settings_table_drives_the_config_and_the_node_parameters():
 
 def test_evaluation_cases_are_data():
     """The evaluation's cases are plain dicts (scripts/evaluate_diagnosis.py --cases): a
-    bad field is one clear error naming it, a rig-fault case is refused until the rig
-    has faults, and one case runs to a per-disc truth and verdict."""
+    bad field is one clear error naming it (a rig_faults key outside faults.* /
+    transducers.*), and one case runs to a per-disc truth and verdict."""
     from rotor_rub_sim.studies.diagnosis_eval import check_case, run_case
     from rotor_rub_sim.studies.diagnosis_report import class_summary
     for bad, word in (({"pset": "nope", "config": "both", "speed": 300}, "pset"),

@@ -5,7 +5,7 @@ motion-type agreement, and the markdown of docs/diagnosis_eval.md.
 """
 from __future__ import annotations
 
-from collections import Counter
+from collections import Counter, defaultdict
 
 from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig
 
@@ -169,8 +169,53 @@ def class_section(c: dict) -> list[str]:
     return lines
 
 
+RIG_HEADER = (
+    "Grid (rotor_rub_sim/studies/rig_cases.py): every rig fault and transducer effect "
+    "(misalignment, crack, cross coupling past its stability onset, unbalance step, probe "
+    "runout, gap drift, spikes, dropouts, a stuck probe, a probe reading zeros, a failed "
+    "probe), two amplitudes each where it has one, alone (`no rub`: clearances 1 mm) and "
+    "with rub (`both`: the rotor's own clearances), one speed (300, 500, 700 rad/s; cross "
+    "coupling at its whirl speed) and probe noise (0, 0.5 um RMS) per case in turn "
+    "(`--full`: all six); rotors {rotors}. Roles: {roles}. The engine gets a healthy "
+    "baseline of the case's speed band (the same rotor and speed, clearances open, no "
+    "fault, its probe runout). Ground truth per disc: a transducer effect on one of its "
+    "probes = transducer fault (probe runout is the shaft's: in the baseline, not a "
+    "fault); else rub where the contact flags say; else the rotor fault of the labels "
+    "(core.labels.active_faults) at both discs; else healthy. Window {window} revolutions "
+    "after 150 settling revolutions, 10 kHz, 100-sample blocks.")
+
+
+def rig_section(rows: list[dict]) -> list[str]:
+    """Per rig fault and configuration: the cases whose verdict is the truth at both
+    discs, tune and report rotors apart."""
+    count = defaultdict(lambda: [0, 0, 0, 0])
+    for r in rows:
+        if not r.get("name") or "rig_faults" not in r:
+            continue
+        fault = r["name"].split("/")[1].rstrip("01")
+        c = count[(fault, r["config"])]
+        k = 0 if r["role"] == "tune" else 2
+        c[k] += 1
+        c[k + 1] += r["in_probe_range"] and r["verdict_class"] == r["truth_class"]
+    lines = ["## Per rig fault (cases with the true class at both discs)", "",
+             "| fault | configuration | tune rotors | report rotors |", "|---|---|---|---|"]
+    for (fault, config), (nt, ot, nr, orr) in sorted(count.items()):
+        lines.append(f"| {fault} | {config} | {ot}/{nt} | {orr}/{nr} |")
+    return lines + [""]
+
+
 def markdown(summary: dict, rows: list[dict], meta: dict) -> str:
     classes = ("none", "compressor", "turbine", "both")
+    if meta.get("grid") == "rig":
+        roles = Counter((r["pset"], r["role"]) for r in rows)
+        rotors = sorted({r["pset"] for r in rows})
+        lines = ["# Diagnosis evaluation on the rig's faults", "",
+                 f"Made by `{meta['command']}` ({meta['cases']} cases, {meta['wall_s']:.0f} s "
+                 f"wall, {meta['workers']} processes). " + RIG_HEADER.format(
+                     rotors=", ".join(rotors), window=meta["window"],
+                     roles="; ".join(f"{p}: {role}" for (p, role) in sorted(roles))), ""]
+        lines += rig_section(rows)
+        return _body(lines, summary, rows, classes, missing=False)
     lines = ["# Diagnosis evaluation", "",
              f"Made by `{meta['command']}` ({meta['cases']} cases, {meta['wall_s']:.0f} s wall, "
              f"{meta['workers']} processes). Grid: parameter sets {', '.join(PARAMETER_SETS)}; "
@@ -185,6 +230,10 @@ def markdown(summary: dict, rows: list[dict], meta: dict) -> str:
              "as the sweeps call it (scale = the disc's clearance delta and Omega delta; the y "
              "signal in the aperiodic branch); steady = the same label on the revolutions "
              "before and the y RMS within 10 % of it.", ""]
+    return _body(lines, summary, rows, classes, missing=True)
+
+
+def _body(lines, summary, rows, classes, missing: bool) -> str:
     for name, s in summary.items():
         det = s["detection"]
         lines += [f"## {name} ({s['cases']} cases)", "",
@@ -261,6 +310,8 @@ def markdown(summary: dict, rows: list[dict], meta: dict) -> str:
         lines.append(f"| {r['pset']} | {r['config']} | {r['speed']} | {r['noise'] * 1e6:g} | "
                      f"{d} | {r['offline'][d]} | {r['offline_xy'][d]} | "
                      f"{r['live'][d]['label']} |")
+    if not missing:
+        return "\n".join(lines) + "\n"
     lines += ["", "## What is missing", "",
               "The evaluation the diagnosis is finally judged on needs the rig faults "
               "(misalignment, crack, fluid-induced instability, unbalance change, probe "
@@ -272,6 +323,6 @@ def markdown(summary: dict, rows: list[dict], meta: dict) -> str:
               "non-rub classes and the transducer checks are tested on synthetic textbook "
               "signals instead (test/test_fault_classes.py). New cases are data: "
               "`--cases FILE` (a JSON list of case dicts, fields in "
-              "rotor_rub_sim/studies/diagnosis_eval.py); a case with `rig_faults` is "
-              "refused until the simulator has them.", ""]
+              "rotor_rub_sim/studies/diagnosis_eval.py). The rig's own faults: "
+              "`--rig` (docs/diagnosis_rig_eval.md).", ""]
     return "\n".join(lines) + "\n"

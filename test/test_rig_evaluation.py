@@ -1,0 +1,77 @@
+"""A small evaluation on the rig's own faults (rotor_rub_sim.studies.rig_cases): each
+class reaches its expected verdict on the tuning rotor, so a regression of a rule, the
+transducer checks or the evaluation's ground truth is caught. The full grid:
+``scripts/evaluate_diagnosis.py --rig`` (docs/diagnosis_rig_eval.md)."""
+from __future__ import annotations
+
+import pytest
+
+from rotor_rub_sim.core.params import apply_overrides, default_params
+from rotor_rub_sim.studies.diagnosis_eval import CONFIGS, check_case, run_case
+from rotor_rub_sim.studies.rig_cases import truth_classes, whirl_speed
+
+
+def _case(fault, config, speed, level=0, probe="y_compressor", noise=0.0):
+    spec = {} if fault == "healthy" else {"fault": fault, "level": level, "probe": probe}
+    return {"pset": "default", "config": config, "speed": speed, "noise": noise,
+            "seed": 7, "rig_faults": spec}
+
+
+WHIRL = round(whirl_speed(apply_overrides(default_params(), CONFIGS["no rub"])), 1)
+#: (case, {disc: expected verdict}): "-" = anything but rub
+CASES = [
+    (_case("healthy", "no rub", 300), {"compressor": "healthy", "turbine": "healthy"}),
+    (_case("healthy", "both", 500, noise=5e-7), {"compressor": "rub", "turbine": "rub"}),
+    (_case("stuck", "no rub", 700), {"compressor": "transducer fault", "turbine": "healthy"}),
+    (_case("failed probe", "no rub", 500, probe="x_turbine"),
+     {"compressor": "healthy", "turbine": "transducer fault"}),
+    (_case("dropout", "no rub", 300, level=1),
+     {"compressor": "transducer fault", "turbine": "healthy"}),
+    (_case("unbalance_step", "no rub", 700, level=1), {"compressor": "unbalance", "turbine": "-"}),
+    (_case("misalignment", "no rub", 700, level=1), {"compressor": "misalignment", "turbine": "-"}),
+    (_case("cross_coupling", "no rub", WHIRL),
+     {"compressor": "-", "turbine": "fluid-induced instability"}),
+    (_case("runout", "no rub", 500, level=1), {"compressor": "healthy", "turbine": "healthy"}),
+]
+
+
+@pytest.mark.parametrize("case,expected", CASES, ids=[
+    f"{c['rig_faults'].get('fault', 'healthy')}-{c['config']}" for c, _ in CASES])
+def test_rig_fault_reaches_its_verdict(case, expected):
+    row = run_case(case)
+    assert row["in_probe_range"] and row["baseline"] == "captured"
+    for disc, verdict in expected.items():
+        got = row["verdict_class"][disc]
+        if verdict == "-":
+            assert got != "rub", (disc, row["live"][disc]["rub_evidence"])
+        else:
+            assert got == verdict, (disc, got, row["live"][disc]["findings"])
+
+
+def test_truth_comes_from_the_fault_labels():
+    """A probe effect is its disc's transducer fault, runout is not a fault, a rotor
+    fault is both discs', rub where the contact flags say."""
+    p = default_params()
+    tr = apply_overrides(p, {"transducers.probes.x_turbine.failed": True,
+                             "transducers.stations.compressor.runout.mechanical": [1e-6]})
+    assert truth_classes(tr, 1.0, [True, False], 500.0) == {
+        "compressor": "rub", "turbine": "transducer fault"}
+    cr = apply_overrides(p, {"faults.crack.enabled": True})
+    assert truth_classes(cr, 1.0, [False, True], 500.0) == {
+        "compressor": "crack", "turbine": "rub"}
+    cc = apply_overrides(p, {"faults.cross_coupling.enabled": True,
+                             "faults.cross_coupling.speed_coefficient": 1.0})
+    assert truth_classes(cc, 1.0, [False, False], 500.0) == {
+        "compressor": "healthy", "turbine": "healthy"}          # below its onset: stable
+
+
+def test_rig_fault_fields_are_checked():
+    base = {"pset": "default", "config": "both", "speed": 300}
+    for spec, word in (({"fault": "gremlin"}, "fault"), ({"fault": "crack", "level": 2}, "level"),
+                       ({"fault": "stuck", "probe": "z_nowhere"}, "probe"),
+                       ({"contact.friction": 0.2}, "transducers")):
+        with pytest.raises(ValueError, match=word):
+            check_case({**base, "rig_faults": spec})
+    with pytest.raises(ValueError, match="truth"):
+        check_case({**base, "rig_faults": {}, "truth": {"compressor": "rub",
+                                                        "turbine": "rub"}})
