@@ -1,0 +1,160 @@
+"""Pareto fronts over the per-claim scores of the search candidates, and the evidence of
+which claims are met together (docs/calibration.md, "what could not be met").
+
+Two fronts, both over candidates without runaway or failure:
+
+- the **front of claims met**: the sets of claims 1–7 met by some candidate that no other
+  candidate's set contains (set inclusion; :func:`met_front`);
+- the **score front**: candidates whose vector of seven claim penalties no other candidate
+  dominates (each ≤, one <; :func:`nondominated`).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from rotor_rub_sim.studies.calibration.scoring import CLAIMS, claim_scores, claims_met, onset
+
+
+def nondominated(points) -> list:
+    """Indices of the rows of ``points`` (minimised) that no other row dominates; of equal
+    rows only the first is kept."""
+    pts = np.asarray(points, dtype=float)
+    keep = []
+    for i, p in enumerate(pts):
+        le = np.all(pts <= p, axis=1)
+        lt = np.any(pts < p, axis=1)
+        dominated = np.any(le & lt)
+        equal_before = np.any(np.all(pts[:i] == p, axis=1))
+        if not dominated and not equal_before:
+            keep.append(i)
+    return keep
+
+
+def usable(rec: dict) -> bool:
+    pen = rec.get("penalties") or {}
+    return bool(pen) and not rec.get("error") and not pen.get("runaway", 0.0)
+
+
+def met_of(rec: dict) -> frozenset:
+    return frozenset(c for c, ok in claims_met(rec["penalties"]).items() if ok)
+
+
+def met_front(recs: list) -> list:
+    """Maximal sets of claims met (no other candidate meets a strict superset), with how many
+    candidates meet exactly that set and the best of them (lowest total score)."""
+    groups: dict = {}
+    for r in recs:
+        groups.setdefault(met_of(r), []).append(r)
+    sets = [s for s in groups if s and not any(s < t for t in groups)]
+    out = []
+    for s in sorted(sets, key=lambda s: (-len(s), sorted(s))):
+        best = min(groups[s], key=lambda r: r["score"])
+        out.append({"claims": sorted(s), "count": len(groups[s]), "best": _summary(best)})
+    return out
+
+
+def _summary(r: dict) -> dict:
+    return {"id": r.get("id", r.get("stage")), "law": r["law"], "score": round(r["score"], 3),
+            "claims": {c: round(v, 3) for c, v in claim_scores(r["penalties"]).items()},
+            "critical_speeds": r.get("critical_speeds"), "labels": r.get("labels"),
+            "forces": r.get("forces"), "x": r["x"]}
+
+
+def evidence(recs: list) -> dict:
+    """How often each claim is met, which pairs are met together, the largest set."""
+    met = [met_of(r) for r in recs]
+    joint = {f"{a}&{b}": int(sum(a in m and b in m for m in met))
+             for i, a in enumerate(CLAIMS) for b in CLAIMS[i + 1:]}
+    return {"candidates": len(met), "met": {c: int(sum(c in m for m in met)) for c in CLAIMS},
+            "joint": joint, "never_together": [k for k, v in joint.items() if v == 0],
+            "most_claims_at_once": max((len(m) for m in met), default=0)}
+
+
+def report(recs: list, first_pass: list | None = None, default_met=("1", "2", "3")) -> dict:
+    """Fronts and evidence of this search (and of the first pass with it, if given); the
+    candidates that beat the default (more claims met, claims 1-3 kept)."""
+    valid = [r for r in recs if usable(r)]
+    scores = [[claim_scores(r["penalties"])[c] for c in CLAIMS] for r in valid]
+    front = [valid[i] for i in nondominated(scores)] if valid else []
+    base = frozenset(default_met)
+    beats = [r for r in valid if base <= met_of(r) and len(met_of(r)) > len(base)]
+    walls = [r["wall_s"] for r in recs if r.get("wall_s")]
+    out = {"evaluated": len(recs), "usable": len(valid),
+           "failed": sum(bool(r.get("error")) for r in recs),
+           "runaway": sum(bool((r.get("penalties") or {}).get("runaway")) for r in recs),
+           "wall_s_per_candidate": {"median": float(np.median(walls)) if walls else None,
+                                    "mean": float(np.mean(walls)) if walls else None},
+           "by_law": {law: sum(r["law"] == law for r in valid) for law in
+                      sorted({r["law"] for r in valid})},
+           "evidence": evidence(valid), "met_front": met_front(valid),
+           "score_front_size": len(front),
+           "score_front": [_summary(r) for r in sorted(front, key=lambda r: r["score"])[:50]],
+           "default_claims": sorted(base),
+           "beats_default": [_summary(r) for r in sorted(beats, key=lambda r: r["score"])]}
+    if first_pass is not None:
+        both = valid + [r for r in first_pass if usable(r)]
+        out["with_first_pass"] = {"evidence": evidence(both), "met_front": met_front(both)}
+    return out
+
+
+def markdown_table(out: dict, key: str = "met_front") -> str:
+    """The front of claims met as a markdown table (one row per maximal set)."""
+    rows = ["| claims met | candidates | best (id, law) | score | ω₁, ω₂ rad/s |",
+            "|---|---|---|---|---|"]
+    for f in out[key]:
+        b = f["best"]
+        crit = ", ".join(f"{c:.0f}" for c in (b["critical_speeds"] or []))
+        law = "printed" if b["law"].endswith("printed") else "penetration"
+        rows.append(f"| {'+'.join(f['claims'])} | {f['count']} | {b['id']} ({law}) | "
+                    f"{b['score']:.2f} | {crit} |")
+    return "\n".join(rows)
+
+
+def figure(recs: list, out: dict, path: Path) -> str:
+    """Left: the front of claims met (sets × claims). Right: every usable candidate in the
+    plane of its two forward critical speeds, marked by the claims it meets."""
+    from rotor_rub_sim.plots import figures as plots
+    valid = [r for r in recs if usable(r) and r.get("critical_speeds")]
+    fig = plots.new_figure(11.0, 4.6)
+    ax0, ax1 = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1.5]})
+    front = out["met_front"]
+    mat = np.array([[c in f["claims"] for c in CLAIMS] for f in front], dtype=float)
+    if len(mat):
+        ax0.imshow(mat, cmap="Greens", vmin=0, vmax=1.3, aspect="auto")
+        for i, f in enumerate(front):
+            ax0.text(len(CLAIMS) - 0.4, i, f"{f['count']}", va="center", fontsize=8)
+    ax0.set_xticks(range(len(CLAIMS)), [f"claim {c}" for c in CLAIMS], rotation=45, fontsize=8)
+    ax0.set_yticks(range(len(front)), ["+".join(f["claims"]) for f in front], fontsize=8)
+    ax0.set_title(f"Front of claims met ({out['usable']} candidates; count right)", fontsize=9)
+    groups = (("meets 1", lambda m: "1" in m and not ({"4", "5", "6"} & m), "C0"),
+              ("meets 4, 5 or 6", lambda m: "1" not in m and bool({"4", "5", "6"} & m), "C1"),
+              ("1 with 4, 5 or 6", lambda m: "1" in m and bool({"4", "5", "6"} & m), "C3"),
+              ("none of 1, 4, 5, 6", lambda m: not ({"1", "4", "5", "6"} & m), "0.8"))
+    for label, sel, col in groups:
+        pts = [r["critical_speeds"][:2] for r in valid if sel(met_of(r))
+               and len(r["critical_speeds"]) >= 2]
+        if pts:
+            a = np.array(pts)
+            ax1.scatter(a[:, 0], a[:, 1], s=8 if col != "0.8" else 4, c=col,
+                        label=f"{label} ({len(a)})", zorder=3 if col != "0.8" else 1)
+    for k, ls in ((440 / 2.0, "--"), (440 / 2.6, ":")):
+        ax1.axvline(k, color="k", ls=ls, lw=0.7)
+    ax1.text(440 / 2.3, ax1.get_ylim()[1], " 2T at 440 needs ω₁ ≈ 170–220", fontsize=7,
+             va="top")
+    ax1.set_xlabel("first forward critical speed ω₁ (no contact), rad/s")
+    ax1.set_ylabel("second forward critical speed ω₂, rad/s")
+    ax1.legend(fontsize=7, frameon=False, loc="lower right")
+    ax1.set_title("Candidates by claims met: the modal picture", fontsize=9)
+    return str(plots.save(fig, Path(path)))
+
+
+def onset_of(rec: dict) -> float | None:
+    """First non-1T speed of a stored record (from its label line)."""
+    tab = {}
+    for item in rec["labels"].split():
+        s, lab = item.split(":")
+        c, t = lab.split("/")
+        tab[float(s)] = {"c": c, "t": t}
+    return onset(tab)

@@ -1,0 +1,176 @@
+"""The calibration search (issue 19): the CMA-ES resumes bit for bit from its checkpoint, the
+Pareto computations agree with hand-made examples, and the claim scoring is the first pass's
+(re-scoring its stored candidates, and re-running the calibrated set)."""
+import json
+import pickle
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from rotor_rub_sim.studies.calibration import optimiser, pareto
+from rotor_rub_sim.studies.calibration.scoring import claim_scores, claims_met, score, table_from_record
+from rotor_rub_sim.studies.calibration.space import KNOB, SEEDS, knobs_of, overrides
+from rotor_rub_sim.studies.executors import make_executor
+
+ROOT = Path(__file__).resolve().parents[1]
+FIRST_PASS = ROOT / "benchmarks" / "results" / "calibration_search.json"
+ITEMS = ("c1_low", "c1_onset", "c1_2T", "c2", "c3", "c4", "c5", "c6", "c7")
+
+
+def quadratic(x, law):
+    """A cheap deterministic stand-in for a sweep: distance from a point of the unit box,
+    different for the two laws, split over the claim items."""
+    target = 0.3 if law.endswith("printed") else 0.6
+    v = float(sum((KNOB[k].to_unit(val) - target) ** 2 for k, val in x.items()))
+    pen = {k: v / len(ITEMS) for k in ITEMS}
+    pen["runaway"] = 0.0
+    return {"x": x, "law": law, "score": v, "penalties": pen, "wall_s": 0.0}
+
+
+def _candidates(d):
+    recs = optimiser.read_candidates(d)
+    return {k: {f: v for f, v in r.items() if f != "wall_s"} for k, r in sorted(recs.items())}
+
+
+def _state(d):
+    st = pickle.loads((Path(d) / optimiser.STATE).read_bytes())
+    es = st["es"]
+    return (st["restart"], st["gen"], st["pending"], st["np_random"][1].tolist(),
+            None if es is None else (es.mean.tolist(), float(es.sigma), es.C.tolist(),
+                                     int(es.countevals)))
+
+
+def test_search_resumes_bit_for_bit(tmp_path):
+    # restart_evals 24 with popsize 12: cma stops each restart after 3 generations (36), so
+    # restarts 0 -> 1 -> 2 happen inside the 80 candidates
+    kw = dict(evaluator=quadratic, log=lambda m: None, restart_evals=24, seed=3)
+    one = tmp_path / "one"
+    s = optimiser.run_search(one, 80, **kw)
+    assert s["evaluated_total"] == 80 and s["restart"] == 2
+    parts = tmp_path / "parts"
+    for budget in (7, 13, 30, 36, 37, 73, 80):   # stops mid-generation and at restarts
+        optimiser.run_search(parts, budget, **kw)
+        assert len(optimiser.read_candidates(parts)) == budget
+    assert _candidates(parts) == _candidates(one)
+    assert _state(parts) == _state(one)
+    # a later resume continues the same sequence
+    optimiser.run_search(one, 100, **kw)
+    optimiser.run_search(parts, 100, **kw)
+    assert _candidates(parts) == _candidates(one)
+    # the restarts alternate the laws and start from the first pass's sets B and P
+    recs = optimiser.read_candidates(one)
+    assert {r["law"] for r in recs.values() if r["restart"] == 0} == {SEEDS[0][1]}
+    assert {r["law"] for r in recs.values() if r["restart"] == 1} == {SEEDS[1][1]}
+
+
+def test_search_numbers_do_not_depend_on_the_executor(tmp_path):
+    kw = dict(evaluator=quadratic, log=lambda m: None, restart_evals=24, seed=3)
+    optimiser.run_search(tmp_path / "serial", 20, **kw)
+    pool = make_executor(2, None, None)
+    try:
+        optimiser.run_search(tmp_path / "pool", 20, executor=pool, workers=2, **kw)
+    finally:
+        pool.shutdown()
+    assert _candidates(tmp_path / "pool") == _candidates(tmp_path / "serial")
+
+
+def test_a_failed_evaluation_is_a_bad_score_not_a_crash(tmp_path):
+    def broken(x, law):
+        raise RuntimeError("diverged")
+    s = optimiser.run_search(tmp_path, 3, evaluator=broken, log=lambda m: None)
+    recs = list(optimiser.read_candidates(tmp_path).values())
+    assert s["evaluated_total"] == 3
+    assert all(r["score"] == optimiser.FAILED_SCORE and "diverged" in r["error"] for r in recs)
+    assert not any(pareto.usable(r) for r in recs)
+
+
+def test_nondominated_hand_made():
+    pts = [[0, 2, 1],    # 0: front
+           [1, 1, 1],    # 1: front
+           [1, 2, 1],    # 2: dominated by 0 and 1
+           [0, 2, 1],    # 3: equal to 0, dropped
+           [2, 0, 3],    # 4: front
+           [2, 1, 3]]    # 5: dominated by 4
+    assert pareto.nondominated(pts) == [0, 1, 4]
+    assert pareto.nondominated([[1.0]]) == [0]
+
+
+def _rec(name, met, score=1.0):
+    """A record whose penalties meet exactly the claims in ``met``."""
+    pen = {k: (0.0 if k[1] in met else 1.0) for k in ITEMS}
+    pen["runaway"] = 0.0
+    return {"id": name, "law": "lankarani_nikravesh", "score": score, "penalties": pen,
+            "x": {}, "critical_speeds": [170.0, 500.0]}
+
+
+def test_met_front_hand_made():
+    recs = [_rec("a", "123", 3.0), _rec("b", "123", 2.0), _rec("c", "12"), _rec("d", "47"),
+            _rec("e", "4"), _rec("f", "567"), _rec("g", "")]
+    run = dict(_rec("h", "1234567"), penalties={**_rec("h", "1234567")["penalties"],
+                                                 "runaway": 3.0})
+    assert {c for c, ok in claims_met(recs[0]["penalties"]).items() if ok} == {"1", "2", "3"}
+    front = pareto.met_front([r for r in recs + [run] if pareto.usable(r)])
+    assert [(f["claims"], f["count"], f["best"]["id"]) for f in front] == [
+        (["1", "2", "3"], 2, "b"), (["5", "6", "7"], 1, "f"), (["4", "7"], 1, "d")]
+    out = pareto.report(recs + [run])
+    assert out["runaway"] == 1 and out["usable"] == 7
+    assert out["evidence"]["met"] == {"1": 3, "2": 3, "3": 2, "4": 2, "5": 1, "6": 1, "7": 2}
+    assert out["evidence"]["joint"]["1&4"] == 0 and "1&4" in out["evidence"]["never_together"]
+    assert out["beats_default"] == []
+    assert [b["id"] for b in pareto.report(recs + [_rec("i", "1237")])["beats_default"]] == ["i"]
+
+
+def test_scoring_unchanged_on_the_first_pass_candidates():
+    """Re-score the 744 stored candidates from their labels and forces: every claim item is
+    what the first pass logged. The stored forces are rounded to 0.1 N, so c2 agrees to that
+    rounding, and a c7 or c2 difference is allowed only where the rounding decides it (a
+    stored 0.0 that was a small contact, a turbine force at the 0.5 N threshold)."""
+    cands = json.loads(FIRST_PASS.read_text())["candidates"]
+    assert len(cands) == 744
+    c7_speeds = ("470", "550", "650", "730", "800")
+    exact = 0
+    for r in cands:
+        _, pen = score(table_from_record(r))
+        for k in ITEMS:
+            d = pen[k] - r["penalties"][k]
+            if k == "c7" and d != 0:
+                assert 0 < d and any(0.0 in r["forces"][s] for s in c7_speeds), (r, pen)
+            elif k == "c2" and abs(d) > 0.05:
+                assert abs(abs(d) - 1.0) <= 0.05 and abs(r["forces"]["250"][1] - 0.5) <= 0.05
+            else:
+                assert abs(d) <= (0.05 if k == "c2" else 1e-12), (r["stage"], k, pen, r)
+        exact += all(abs(pen[k] - r["penalties"][k]) <= 1e-12 for k in ITEMS if k != "c2")
+        assert claim_scores(r["penalties"])["1"] == pytest.approx(
+            sum(r["penalties"][k] for k in ("c1_low", "c1_onset", "c1_2T")))
+    assert exact >= 700   # the rounding decides only a few
+
+
+def test_the_calibrated_set_scores_as_in_the_first_pass():
+    """One real evaluation: the first pass's chosen (rounded) set gives the same labels,
+    forces, penalties and critical speeds as logged."""
+    best = json.loads(FIRST_PASS.read_text())["best"]
+    rec = optimiser.evaluate_candidate(best["x"], best["law"])
+    assert rec["labels"] == best["labels"]
+    assert rec["forces"] == best["forces"]
+    assert rec["penalties"] == pytest.approx(best["penalties"], abs=1e-12)
+    assert rec["critical_speeds"] == best["critical_speeds"]
+
+
+def test_space_round_trip():
+    from rotor_rub_sim.core.params import apply_overrides, load_params, table1_params
+    p = load_params(ROOT / "rotor_rub_sim" / "data" / "calibrated.yaml")
+    x, law = knobs_of(p)
+    assert apply_overrides(table1_params(), overrides(x, law)) == p
+    u = optimiser.knobs_to_unit(x)
+    back = optimiser.unit_to_knobs(u)
+    assert all(back[k] == pytest.approx(x[k], rel=1e-9) for k in x)
+
+
+def test_cli_help_has_no_side_effects(tmp_path):
+    for args in ([], ["search"], ["pareto"], ["export"], ["verify"]):
+        r = subprocess.run([sys.executable, str(ROOT / "scripts" / "calibrate.py"), *args,
+                            "--help"], capture_output=True, text=True, cwd=tmp_path)
+        assert r.returncode == 0 and "usage" in r.stdout, r.stderr
+    assert list(tmp_path.iterdir()) == []
