@@ -83,12 +83,17 @@ def cmd_pareto(args) -> int:
     from rotor_rub_sim.studies.calibration import pareto
     from rotor_rub_sim.studies.calibration.optimiser import read_candidates
     recs = list(read_candidates(args.state).values())
-    first = json.loads((RESULTS / "calibration_search.json").read_text())["candidates"]
+    # the first pass (issue 7), ids "p1-<index>-<stage>" (its stages: random, seed, es0-es4)
+    first = [dict(r, id=f"p1-{i}-{r['stage']}") for i, r in enumerate(
+        json.loads((RESULTS / "calibration_search.json").read_text())["candidates"])]
     out = pareto.report(recs, first_pass=first)
-    fig = pareto.figure(recs, out, args.figure)
+    both = [r for r in recs if pareto.usable(r)] + [r for r in first if pareto.usable(r)]
+    fig = pareto.figure(both, out["with_first_pass"]["met_front"], args.figure)
     out["figure"] = str(Path(fig).relative_to(ROOT)) if Path(fig).is_relative_to(ROOT) else fig
     args.output.write_text(json.dumps(out, indent=1, ensure_ascii=False))
     print(pareto.markdown_table(out))
+    print()
+    print(pareto.markdown_table(out["with_first_pass"]))
     print(f"-> {args.output}, {fig}", file=sys.stderr)
     return 0
 

@@ -112,14 +112,14 @@ def markdown_table(out: dict, key: str = "met_front") -> str:
     return "\n".join(rows)
 
 
-def figure(recs: list, out: dict, path: Path) -> str:
-    """Left: the front of claims met (sets × claims). Right: every usable candidate in the
-    plane of its two forward critical speeds, marked by the claims it meets."""
+def figure(recs: list, front: list, path: Path) -> str:
+    """Left: a front of claims met (sets × claims, candidate counts). Middle: every usable
+    candidate in the plane of its two forward critical speeds, marked by the claims it
+    meets (the modal picture). Right: its first non-1T speed against ω₁."""
     from rotor_rub_sim.plots import figures as plots
-    valid = [r for r in recs if usable(r) and r.get("critical_speeds")]
-    fig = plots.new_figure(11.0, 4.6)
-    ax0, ax1 = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1.5]})
-    front = out["met_front"]
+    valid = [r for r in recs if usable(r) and len(r.get("critical_speeds") or ()) >= 2]
+    fig = plots.new_figure(15.0, 4.8)
+    ax0, ax1, ax2 = fig.subplots(1, 3, gridspec_kw={"width_ratios": [0.8, 1.2, 1.0]})
     mat = np.array([[c in f["claims"] for c in CLAIMS] for f in front], dtype=float)
     if len(mat):
         ax0.imshow(mat, cmap="Greens", vmin=0, vmax=1.3, aspect="auto")
@@ -127,26 +127,33 @@ def figure(recs: list, out: dict, path: Path) -> str:
             ax0.text(len(CLAIMS) - 0.4, i, f"{f['count']}", va="center", fontsize=8)
     ax0.set_xticks(range(len(CLAIMS)), [f"claim {c}" for c in CLAIMS], rotation=45, fontsize=8)
     ax0.set_yticks(range(len(front)), ["+".join(f["claims"]) for f in front], fontsize=8)
-    ax0.set_title(f"Front of claims met ({out['usable']} candidates; count right)", fontsize=9)
-    groups = (("meets 1", lambda m: "1" in m and not ({"4", "5", "6"} & m), "C0"),
-              ("meets 4, 5 or 6", lambda m: "1" not in m and bool({"4", "5", "6"} & m), "C1"),
-              ("1 with 4, 5 or 6", lambda m: "1" in m and bool({"4", "5", "6"} & m), "C3"),
-              ("none of 1, 4, 5, 6", lambda m: not ({"1", "4", "5", "6"} & m), "0.8"))
-    for label, sel, col in groups:
-        pts = [r["critical_speeds"][:2] for r in valid if sel(met_of(r))
-               and len(r["critical_speeds"]) >= 2]
-        if pts:
-            a = np.array(pts)
-            ax1.scatter(a[:, 0], a[:, 1], s=8 if col != "0.8" else 4, c=col,
-                        label=f"{label} ({len(a)})", zorder=3 if col != "0.8" else 1)
-    for k, ls in ((440 / 2.0, "--"), (440 / 2.6, ":")):
-        ax1.axvline(k, color="k", ls=ls, lw=0.7)
-    ax1.text(440 / 2.3, ax1.get_ylim()[1], " 2T at 440 needs ω₁ ≈ 170–220", fontsize=7,
-             va="top")
+    ax0.set_title(f"Front of claims met ({len(valid)} candidates)", fontsize=9)
+    groups = (("meets 1", lambda m: "1" in m, "C0", 3),
+              ("meets 7", lambda m: "7" in m and "1" not in m, "C2", 2),
+              ("meets 4, 5 or 6", lambda m: "1" not in m and bool({"4", "5", "6"} & m), "C1", 4),
+              ("none of 1, 4-7", lambda m: not ({"1", "4", "5", "6", "7"} & m), "0.8", 1))
+    for label, sel, col, z in groups:
+        pts = np.array([r["critical_speeds"][:2] for r in valid if sel(met_of(r))]).reshape(-1, 2)
+        if len(pts):
+            ax1.scatter(pts[:, 0], pts[:, 1], s=4 if z == 1 else 9, c=col, zorder=z,
+                        label=f"{label} ({len(pts)})")
     ax1.set_xlabel("first forward critical speed ω₁ (no contact), rad/s")
     ax1.set_ylabel("second forward critical speed ω₂, rad/s")
-    ax1.legend(fontsize=7, frameon=False, loc="lower right")
-    ax1.set_title("Candidates by claims met: the modal picture", fontsize=9)
+    ax1.legend(fontsize=7, frameon=False)
+    ax1.set_title("Claims met against the modal picture", fontsize=9)
+    on = [(r["critical_speeds"][0], onset_of(r), "1" in met_of(r)) for r in valid]
+    on = [t for t in on if t[1] is not None]
+    if on:
+        a = np.array(on, dtype=float)
+        ax2.scatter(a[:, 0], a[:, 1], s=5, c=np.where(a[:, 2] > 0, "C0", "0.6"))
+    xs = np.linspace(100, 450, 2)
+    for k, ls in ((2.0, "--"), (2.5, ":")):
+        ax2.plot(xs, k * xs, "k" + ls, lw=0.8, label=f"Ω = {k:g} ω₁")
+    ax2.axhline(440, color="0.5", lw=0.8)
+    ax2.set_xlabel("ω₁, rad/s")
+    ax2.set_ylabel("first non-1T speed on the run-up, rad/s")
+    ax2.legend(fontsize=7, frameon=False)
+    ax2.set_title("2T onset against ω₁ (blue: claim 1 met)", fontsize=9)
     return str(plots.save(fig, Path(path)))
 
 
