@@ -17,7 +17,7 @@ from rotor_rub_sim.core.simulator import DEFAULT_MAX_STEP
 
 
 MODES = ("independent", "runup", "coastdown", "updown")
-SWEEP_FORMAT = 1
+SWEEP_FORMAT = 2          # 2: 1X vector and mean position of every probe per point
 
 
 class SweepError(RuntimeError):
