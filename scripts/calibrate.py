@@ -49,8 +49,9 @@ def _executor(args):
         client = Client(args.scheduler)
         cluster = None
     else:
+        # loopback only, and ports the OS picks (other clusters may run on this machine)
         cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+                               host="127.0.0.1", scheduler_port=0, dashboard_address=":0")
         client = Client(cluster)
     return make_executor(None, None, client), (client, cluster)
 

@@ -74,6 +74,13 @@ def test_search_numbers_do_not_depend_on_the_executor(tmp_path):
     finally:
         pool.shutdown()
     assert _candidates(tmp_path / "pool") == _candidates(tmp_path / "serial")
+    # Dask (an in-process cluster: the stand-in objective lives in this test module)
+    from distributed import Client, LocalCluster
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                      dashboard_address=":0") as cluster, Client(cluster) as client:
+        optimiser.run_search(tmp_path / "dask", 20, executor=make_executor(None, None, client),
+                             workers=2, **kw)
+    assert _candidates(tmp_path / "dask") == _candidates(tmp_path / "serial")
 
 
 def test_a_failed_evaluation_is_a_bad_score_not_a_crash(tmp_path):
