@@ -55,6 +55,9 @@ def test_search_resumes_bit_for_bit(tmp_path):
         assert len(optimiser.read_candidates(parts)) == budget
     assert _candidates(parts) == _candidates(one)
     assert _state(parts) == _state(one)
+    # a kill mid-write: the torn line is skipped and its candidate run again
+    with open(parts / optimiser.CANDIDATES, "a") as f:
+        f.write('{"id": "r2g0i8", "score": 1')
     # a later resume continues the same sequence
     optimiser.run_search(one, 100, **kw)
     optimiser.run_search(parts, 100, **kw)

@@ -94,6 +94,16 @@ def _append(path: Path, rec: dict) -> None:
         os.fsync(f.fileno())
 
 
+def _end_torn_line(path: Path) -> None:
+    """A kill mid-write leaves a line without its newline: end it, so the next record starts
+    on its own line (the torn one is skipped by :func:`read_candidates`; re-run on resume)."""
+    if path.exists() and path.stat().st_size:
+        with open(path, "rb+") as f:
+            f.seek(-1, os.SEEK_END)
+            if f.read(1) != b"\n":
+                f.write(b"\n")
+
+
 def _save(state_dir: Path, st: dict) -> None:
     tmp = Path(state_dir) / (STATE + ".tmp")
     tmp.write_bytes(pickle.dumps(st, protocol=4))
@@ -183,6 +193,7 @@ def run_search(state_dir, budget: int, *, executor=None, workers: int = 1,
     executor = make_executor(1, None, None) if own else executor
     st = load_state(state_dir) or new_state(seed, restart_evals=restart_evals)
     done = read_candidates(state_dir)
+    _end_torn_line(state_dir / CANDIDATES)
     t0 = time.perf_counter()
     ran = 0
     try:
