@@ -37,6 +37,7 @@
   <exec_depend>python3-mcap</exec_depend>
   <exec_depend>python3-rosbags</exec_depend>
   <exec_depend>python3-pyarrow</exec_depend>
+  <exec_depend>python3-cma-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -31,6 +31,7 @@ setup(
         "distributed>=2024.1",
         "psutil>=5.9",
         "pyarrow>=14",
+        "cma>=4.6",
     ],
     zip_safe=True,
     maintainer="rotor_rub_sim developers",

@@ -18,7 +18,7 @@ ROSDEP = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-y
           "matplotlib": "python3-matplotlib", "numba": "python3-numba",
           "mcap": "python3-mcap", "mcap_ros2": "python3-mcap", "rosbags": "python3-rosbags",
           "tqdm": "python3-tqdm", "dask": "python3-dask", "distributed": "python3-distributed",
-          "psutil": "python3-psutil", "pyarrow": "python3-pyarrow"}
+          "psutil": "python3-psutil", "pyarrow": "python3-pyarrow", "cma": "python3-cma-pip"}
 ROS_PACKAGES = {"rclpy", "ament_index_python", "builtin_interfaces", "std_msgs", "sensor_msgs",
                 "geometry_msgs", "diagnostic_msgs", "rosgraph_msgs", "rcl_interfaces"}
 
