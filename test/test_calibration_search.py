@@ -168,11 +168,17 @@ def test_the_calibrated_set_scores_as_in_the_first_pass():
     assert rec["critical_speeds"] == best["critical_speeds"]
 
 
-def test_space_round_trip():
+def test_space_round_trip(tmp_path):
     from rotor_rub_sim.core.params import apply_overrides, load_params, table1_params
     p = load_params(ROOT / "rotor_rub_sim" / "data" / "calibrated.yaml")
     x, law = knobs_of(p)
     assert apply_overrides(table1_params(), overrides(x, law)) == p
+    # a candidate with the later knobs moved writes out (export) and reads back the same
+    from rotor_rub_sim.studies.calibration.verify import write_yaml
+    q = apply_overrides(table1_params(), overrides(dict(x, Rr=0.45, vreg=3.3e-5), law))
+    write_yaml(q, tmp_path / "q.yaml", "a test")
+    assert load_params(tmp_path / "q.yaml") == q
+    assert q["contact"]["friction_regularisation"] == 3.3e-5
     u = optimiser.knobs_to_unit(x)
     back = optimiser.unit_to_knobs(u)
     assert all(back[k] == pytest.approx(x[k], rel=1e-9) for k in x)

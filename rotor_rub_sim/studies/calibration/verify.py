@@ -52,6 +52,7 @@ contact:
   law: {c['law']}
   restitution: {g(c['restitution'])}
   friction: {g(c['friction'])}
+  friction_regularisation: {g(c['friction_regularisation'])}
   coating:
     youngs_modulus: {g(c['coating']['youngs_modulus'])}
     poisson_ratio: {g(c['coating']['poisson_ratio'])}
@@ -63,7 +64,7 @@ contact:
     body += f"speed_range: [{g(p['speed_range'][0])}, {g(p['speed_range'][1])}]\n"
     path.write_text(header + body)
     back = load_params(path)
-    for k in ("shaft", "discs", "supports", "unbalance_phase_difference"):
+    for k in ("shaft", "discs", "supports", "unbalance_phase_difference", "contact"):
         assert back[k] == p[k], k
 
 
