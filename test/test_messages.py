@@ -60,7 +60,8 @@ def test_contract_is_typed_and_found_in_repo():
     assert probes.qos == {"reliability": "reliable", "durability": "volatile", "depth": 200}
     assert probes.fields[0] == ("t", "s") and len(probes.fields) == 9
     assert CONTRACT.by_name("/clock").key == "clock"
-    assert CONTRACT["orbit_turbine"].qos["reliability"] == "best_effort"
+    # REP 2003: reliable, so a default subscriber (ros2 topic echo, RViz) matches every topic
+    assert {t.qos["reliability"] for t in CONTRACT} == {"reliable"}
     assert set(CONTRACT.record_default) <= set(CONTRACT.topics)
     assert CONTRACT.frame_id == "rotor"
 
@@ -83,9 +84,10 @@ def test_contract_env_override_and_validation(tmp_path, monkeypatch):
 def test_qos_profile_maps_contract_qos():
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
 
-    profile = qos_profile(CONTRACT["orbit_compressor"])
+    profile = qos_profile({**CONTRACT["orbit_compressor"].qos, "reliability": "best_effort"})
     assert profile.history == HistoryPolicy.KEEP_LAST and profile.depth == 10
     assert profile.reliability == ReliabilityPolicy.BEST_EFFORT
+    assert qos_profile(CONTRACT["orbit_compressor"]).reliability == ReliabilityPolicy.RELIABLE
     assert profile.durability == DurabilityPolicy.VOLATILE
     assert qos_profile(CONTRACT["probes"]).reliability == ReliabilityPolicy.RELIABLE
 
@@ -353,6 +355,9 @@ def test_stamp_conversion():
 
 
 CONTRACT_TYPES = sorted({t.type for t in CONTRACT})
+# tf2_msgs is not on PyPI: where it is not installed, its definition is rosbags' own text
+INSTALLED_TYPES = [t for t in CONTRACT_TYPES
+                   if (SHARE / t.split("/")[0] / "msg" / f"{t.split('/')[-1]}.msg").exists()]
 
 
 def _installed_msg(msgtype):
@@ -361,7 +366,21 @@ def _installed_msg(msgtype):
     return (SHARE / pkg / "msg" / f"{name}.msg").read_text()
 
 
-@pytest.mark.parametrize("msgtype", CONTRACT_TYPES)
+@pytest.mark.parametrize("msgtype", sorted(set(CONTRACT_TYPES) - set(INSTALLED_TYPES)))
+def test_definition_of_a_type_not_installed_parses_to_the_typestore(msgtype):
+    from rosbags.typesys import get_types_from_msg
+    text = m.message_definition(msgtype)
+    sections = text.split("\n" + "=" * 80 + "\n")
+    parsed = dict(get_types_from_msg(sections[0], msgtype))
+    for section in sections[1:]:
+        head, body = section.split("\n", 1)
+        dep = head[5:]
+        parsed.update(get_types_from_msg(body, dep if "/msg/" in dep else dep.replace("/", "/msg/")))
+    assert parsed[msgtype][1] == m.typestore().fielddefs[msgtype][1]
+    assert "geometry_msgs/TransformStamped" in text or msgtype != "tf2_msgs/msg/TFMessage"
+
+
+@pytest.mark.parametrize("msgtype", INSTALLED_TYPES)
 def test_definition_is_the_installed_msg_text(msgtype):
     from rosbags.typesys import get_types_from_msg
 
@@ -388,7 +407,7 @@ def test_definition_is_the_installed_msg_text(msgtype):
         assert fields == ref_fields, full
 
 
-@pytest.mark.parametrize("msgtype", CONTRACT_TYPES)
+@pytest.mark.parametrize("msgtype", INSTALLED_TYPES)
 def test_type_hash_matches_installed_type_description(msgtype):
     pkg, _, name = msgtype.split("/")
     info = json.loads((SHARE / pkg / "msg" / f"{name}.json").read_text())
@@ -441,3 +460,37 @@ def test_raw_publish_and_raw_subscription_over_dds(ros_context):
     assert typed[0].width == 100 and typed[0].header.stamp.sec == 7
     table = np.frombuffer(bytes(typed[0].data), dtype="<f8").reshape(100, 9)
     np.testing.assert_array_equal(table[:, 1], columns["x_compressor"])
+
+
+def test_block_with_missing_samples_is_not_dense_byte_for_byte():
+    """A probe block holding NaN (a dropout) says is_dense false, as rosbags writes it."""
+    rng = np.random.default_rng(5)
+    cls = m.typestore().types
+    names = CONTRACT["probes"].field_names
+    table = rng.standard_normal((30, len(names)))
+    table[4:9, 3] = np.nan
+    pf = cls["sensor_msgs/msg/PointField"]
+    header = cls["std_msgs/msg/Header"](stamp=cls["builtin_interfaces/msg/Time"](
+        sec=2, nanosec=5), frame_id="rotor")
+    msg = cls[m.POINTCLOUD2](
+        header=header, height=1, width=30,
+        fields=[pf(name=x, offset=8 * i, datatype=8, count=1) for i, x in enumerate(names)],
+        is_bigendian=False, point_step=8 * len(names), row_step=8 * len(names) * 30,
+        data=table.astype("<f8").reshape(-1).view(np.uint8), is_dense=False)
+    assert m.encode_block("probes", 2_000_000_005, table, dense=False) == m.serialize(
+        msg, m.POINTCLOUD2)
+
+
+def test_fault_labels_round_trip():
+    labels = [{"kind": "unbalance", "location": "turbine", "onset_time": 0.0,
+               "parameters": {"eccentricity": 2.81e-05, "mass": 10.72, "phase": 0.5}},
+              {"kind": "probe_runout", "location": "compressor", "onset_time": 1.25,
+               "parameters": {"mechanical": [1e-6, 2e-7], "notch_depth": 0.0, "seed": 3}},
+              {"kind": "probe_failure", "location": "y_turbine", "onset_time": 12.0,
+               "parameters": {"mode": "stuck"}}]
+    data = m.encode_faults(7_000_000_000, labels)
+    assert m.decode_faults(data) == (7_000_000_000, labels)
+    msg = m.decode("faults", data)
+    assert [s.name for s in msg.status] == ["unbalance", "probe_runout", "probe_failure"]
+    assert msg.status[2].hardware_id == "y_turbine"
+    assert CONTRACT["faults"].qos["durability"] == "transient_local"

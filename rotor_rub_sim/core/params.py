@@ -26,6 +26,7 @@ import yaml
 
 from .contact.registry import NAMES as LAW_NAMES
 from .schema import REQUIRED, ParamError, Spec, find, validate_value
+from .transducers import TRANSDUCER_CONTAINERS, TRANSDUCER_SCHEMA, check_transducers
 
 __all__ = ["MODEL_SCHEMA", "CONTAINERS", "DISC_NAMES", "CONTACT_LAWS", "ParamError",
            "validate", "load_params", "default_params", "table1_params", "apply_overrides",
@@ -35,6 +36,10 @@ _MISSING = REQUIRED   # what a path lookup returns for an absent key
 
 DISC_NAMES = ("compressor", "turbine")
 CONTACT_LAWS = LAW_NAMES   # core/contact/registry.py: one line per law
+STATIONS = ("compressor", "support1", "support2", "turbine")
+MISALIGNMENT_TYPES = ("parallel", "angular", "combined")
+CRACK_MODELS = ("mayes", "gasch")
+MAX_ELEMENT = 3 * 64 - 1   # the finest mesh a node accepts (64 elements per segment)
 
 
 class _Loader(yaml.SafeLoader):
@@ -72,6 +77,56 @@ def _non_negative(path: str, unit: str, high: float, doc: str, **kw) -> Spec:
 # laboratory rotor rig (steel to diamond, a disc of a tonne, supports up to rigid) and
 # keep the integrator away from values that freeze it or overflow (a clearance of
 # metres, an eccentricity that throws the disc through the casing).
+def _fault(group: str, onset: float = 0.0) -> tuple[Spec, ...]:
+    return (Spec(f"faults.{group}.enabled", "bool", False, doc=f"{group} fault present"),
+            _non_negative(f"faults.{group}.onset_time", "s", 1e6,
+                          "simulated time from which the fault acts", default=onset))
+
+
+#: the faults (docs/faults.md): each group off by default, acting from its onset_time
+_FAULT_SCHEMA: tuple[Spec, ...] = (
+    *_fault("misalignment"),
+    Spec("faults.misalignment.type", "str", "combined", choices=MISALIGNMENT_TYPES,
+         doc="misalignment of the coupling halves"),
+    Spec("faults.misalignment.element", "int", 1, low=0, high=MAX_ELEMENT,
+         doc="shaft element of the coupling, from the compressor disc (< 3 x "
+             "elements_per_segment)"),
+    Spec("faults.misalignment.offset_x", "float", 2.0e-4, "m", -0.01, 0.01,
+         doc="parallel offset of the coupling halves along x"),
+    Spec("faults.misalignment.offset_y", "float", 2.0e-4, "m", -0.01, 0.01,
+         doc="parallel offset of the coupling halves along y"),
+    Spec("faults.misalignment.angle", "float", 0.0872664626, "rad", 0.0, math.pi / 2,
+         high_open=True, doc="angular misalignment of the coupling halves"),
+    _non_negative("faults.misalignment.radial_stiffness", "N/m", 1e10,
+                  "radial stiffness of the flexible coupling", default=4.0e4),
+    _non_negative("faults.misalignment.bending_stiffness", "N/m", 1e10,
+                  "bending stiffness of the flexible coupling (ROSS's force form)",
+                  default=3.8e4),
+    *_fault("crack"),
+    Spec("faults.crack.element", "int", 1, low=0, high=MAX_ELEMENT,
+         doc="cracked shaft element, from the compressor disc (< 3 x elements_per_segment)"),
+    Spec("faults.crack.depth_ratio", "float", 0.2, "1", 0.0, 0.5, low_open=True,
+         doc="crack depth / shaft diameter"),
+    Spec("faults.crack.model", "str", "mayes", choices=CRACK_MODELS,
+         doc="breathing: mayes (cosine) or gasch (switching)"),
+    Spec("faults.crack.poisson_ratio", "float", 0.3, "1", -1.0, 0.5, low_open=True,
+         high_open=True, doc="Poisson ratio of the shaft (crack compliance)"),
+    *_fault("cross_coupling"),
+    Spec("faults.cross_coupling.station", "str", "support2", choices=STATIONS,
+         doc="where k_xy = -k_yx acts"),
+    Spec("faults.cross_coupling.stiffness", "float", 0.0, "N/m", -1e10, 1e10,
+         doc="cross-coupled stiffness k_xy at zero speed"),
+    Spec("faults.cross_coupling.speed_coefficient", "float", 0.0, "N s/m", -1e7, 1e7,
+         doc="growth of k_xy per rad/s of running speed"),
+    *_fault("unbalance_step", onset=1.0),
+    Spec("faults.unbalance_step.disc", "str", "turbine", choices=DISC_NAMES,
+         doc="disc whose unbalance steps"),
+    _non_negative("faults.unbalance_step.eccentricity", "m", 0.01,
+                  "that disc's eccentricity after the step", default=0.0),
+    Spec("faults.unbalance_step.phase", "float", 0.0, "rad", -2 * math.pi, 2 * math.pi,
+         doc="that disc's unbalance phase after the step (shaft frame)"),
+)
+
 #: every model parameter, in validation order; ``*``: a disc name or a list index
 MODEL_SCHEMA: tuple[Spec, ...] = (
     _positive("shaft.youngs_modulus", "Pa", 1e12, "Young's modulus of the shaft"),
@@ -114,11 +169,13 @@ MODEL_SCHEMA: tuple[Spec, ...] = (
          doc="convex point present (fault injection)"),
     Spec("speed_range", "floats", unit="rad/s", low=0.0, high=MAX_SPEED, length=2,
          doc="[min, max] speed of sweeps"),
+    *_FAULT_SCHEMA,
+    *TRANSDUCER_SCHEMA,   # what the probes read (core/transducers.py), all off by default
 )
 
 #: what a ``*`` in MODEL_SCHEMA stands for: a mapping with these keys, or a list this long
 CONTAINERS: dict[str, tuple[str, ...] | int] = {
-    "discs": DISC_NAMES, "supports": 2, "contact.convex_points": 2}
+    "discs": DISC_NAMES, "supports": 2, "contact.convex_points": 2, **TRANSDUCER_CONTAINERS}
 
 
 def model_spec(path: str) -> Spec:
@@ -130,8 +187,9 @@ def model_spec(path: str) -> Spec:
 
 
 # ---- validation -------------------------------------------------------------------------
-def _items(container: Any, key: str) -> Iterable[tuple[Any, Any]]:
-    """(name, item) of a ``*`` container at ``key``, after checking its shape."""
+def _items(container: Any, key: str, create: bool = False) -> Iterable[tuple[Any, Any]]:
+    """(name, item) of a ``*`` container at ``key``, after checking its shape; with
+    ``create`` (rows with defaults) a missing named container or item starts empty."""
     shape = CONTAINERS[key]
     if isinstance(shape, int):
         if container is REQUIRED:
@@ -142,6 +200,9 @@ def _items(container: Any, key: str) -> Iterable[tuple[Any, Any]]:
     else:
         if not isinstance(container, dict):
             raise ParamError(key, container, f"must be a mapping with {shape}")
+        if create:
+            for name in shape:
+                container.setdefault(name, {})
         named = ((name, container.get(name, REQUIRED)) for name in shape)
     for name, item in named:
         if not isinstance(item, dict):
@@ -157,7 +218,9 @@ def _containers(tree: dict, parts: list[str], create: bool, done: str = ""):
         yield done, tree
         return
     if rest[0] == "*":
-        for name, item in _items(tree.get(head, REQUIRED), key):
+        if create and head not in tree:
+            tree[head] = {}
+        for name, item in _items(tree.get(head, REQUIRED), key, create):
             yield from _containers(item, rest[1:], create, f"{key}.{name}")
         return
     child = tree.get(head, REQUIRED)
@@ -186,7 +249,23 @@ def validate(params: Mapping) -> dict:
     if shaft["inner_radius"] >= shaft["outer_radius"]:
         raise ParamError("shaft.inner_radius", shaft["inner_radius"],
                          f"must be < shaft.outer_radius ({shaft['outer_radius']})")
+    check_transducers(p["transducers"])
     return p
+
+
+def validate_section(name: str, section: Mapping) -> dict:
+    """A validated copy of one optional section (every row of it has a default), e.g.
+    ``validate_section("transducers", {})``: the section's defaults."""
+    p = {name: copy.deepcopy(dict(section))}
+    for spec in MODEL_SCHEMA:
+        if spec.path.split(".")[0] != name:
+            continue
+        for parent, container in _containers(p, spec.path.split("."), True):
+            container[spec.name] = validate_value(spec, container.get(spec.name, REQUIRED),
+                                                  f"{parent}.{spec.name}")
+    if name == "transducers":
+        check_transducers(p[name])
+    return p[name]
 
 
 def _set(d: dict, path: str, value: Any) -> None:

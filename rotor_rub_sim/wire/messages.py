@@ -24,6 +24,7 @@ in a bag (:func:`message_definition`) and its RIHS01 hash (:func:`type_hash`).
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import re
@@ -163,6 +164,7 @@ def encode_block(
     stamp_ns: int,
     columns,
     frame_id: str | None = None,
+    dense: bool = True,
 ) -> bytes:
     """PointCloud2 CDR bytes of one sample block of a contract block topic.
 
@@ -172,6 +174,7 @@ def encode_block(
         columns: mapping field -> 1-D array (units per contract), or an
             (n, nfields) array in contract field order.
         frame_id: header frame; default the contract's ``frame_id``.
+        dense: ``is_dense``; False when a sample may be NaN (a probe dropout).
     """
     topic = _block_topic(topic_key)
     names = topic.field_names
@@ -179,7 +182,8 @@ def encode_block(
     n, step = packed.shape[0], 8 * len(names)
     sec, nanosec = _sec_nanosec(stamp_ns)
     head = _block_template(_frame(frame_id), names)
-    return b"".join((head(sec, nanosec, n, step * n, step * n), packed.tobytes(), b"\x01"))
+    return b"".join((head(sec, nanosec, n, step * n, step * n), packed.tobytes(),
+                     b"\x01" if dense else b"\x00"))
 
 
 @lru_cache(maxsize=64)
@@ -368,6 +372,53 @@ def encode_diagnostics(stamp_ns: int, statuses: Iterable[Mapping],
     return serialize(msg, DIAGNOSTIC_ARRAY)
 
 
+# Ground truth (/rotor/truth/faults): one DiagnosticStatus per active fault, name = kind,
+# hardware_id = location, values = kind, location, onset_time and the parameters (JSON
+# text; strings as they are). DiagnosticArray rather than std_msgs/String + JSON: it
+# carries a header (the stamp every bag's log time comes from, wire.recording) and
+# Foxglove, rqt and ros2 topic echo show its key values without a decoder.
+FAULTS_HARDWARE_PREFIX = "truth"
+
+
+def _label_text(value) -> str:
+    return value if isinstance(value, str) else json.dumps(value)
+
+
+def encode_faults(stamp_ns: int, labels: Iterable[Mapping], frame_id: str | None = None) -> bytes:
+    """DiagnosticArray of ground-truth labels ``{kind, location, parameters, onset_time}``."""
+    statuses = []
+    for f in labels:
+        params = dict(f.get("parameters", {}))
+        values = {"kind": f["kind"], "location": f["location"],
+                  "onset_time": repr(float(f["onset_time"]))}
+        values.update({k: _label_text(v) for k, v in params.items()})
+        summary = ", ".join(f"{k} {_label_text(v)}" for k, v in params.items())
+        statuses.append({"name": f["kind"], "hardware_id": f["location"], "level": 0,
+                         "message": f"{f['kind']} at {f['location']} since "
+                                    f"{float(f['onset_time']):.4f} s: {summary}",
+                         "values": values})
+    return encode_diagnostics(stamp_ns, statuses, frame_id)
+
+
+def decode_faults(data: bytes | memoryview) -> tuple[int, list[dict]]:
+    """(stamp_ns, labels) from a /rotor/truth/faults message (inverse of encode_faults)."""
+    msg = deserialize(data, DIAGNOSTIC_ARRAY)
+    labels = []
+    for st in msg.status:
+        values = {kv.key: kv.value for kv in st.values}
+        kind, location = values.pop("kind"), values.pop("location")
+        onset = float(values.pop("onset_time"))
+        params = {}
+        for k, v in values.items():
+            try:
+                params[k] = json.loads(v)
+            except ValueError:
+                params[k] = v
+        labels.append({"kind": kind, "location": location, "parameters": params,
+                       "onset_time": onset})
+    return time_to_ns(msg.header.stamp), labels
+
+
 # --------------------------------------------------------------------------- definitions
 
 # rosbag2 (LocalMessageDefinitionSource) finds dependencies with this regex on
@@ -463,14 +514,50 @@ def type_hash(msgtype: str) -> str:
     return typestore().hash_rihs01(msgtype)
 
 
+# ---------------------------------------------------------------------------- /tf_static
+
+#: parent of the contract's frame ``rotor`` on /tf_static: REP 103's world frame (x
+#: forward, y left, z up; right-handed)
+WORLD_FRAME = "world"
+#: orientation of ``rotor`` in ``world`` (x, y, z, w): rotor z (the shaft axis, from the
+#: compressor disc towards the turbine disc) along world +x, rotor y (up, towards the convex
+#: points) along world +z, rotor x = y cross z along world +y. Right-handed; seen from the
+#: compressor end looking along the shaft, +x points to the left. A 120 deg turn about
+#: (1, 1, 1) / sqrt(3): columns of R are (0,1,0), (0,0,1), (1,0,0).
+ROTOR_IN_WORLD = (0.5, 0.5, 0.5, 0.5)
+
+
+def encode_tf_static(stamp_ns: int = 0, frame_id: str | None = None) -> bytes:
+    """tf2_msgs/msg/TFMessage CDR: ``world`` -> ``rotor`` (origin at the compressor disc
+    centre line, no offset). Encoded with rosbags' typestore, so bags get it without a
+    tf2_msgs install."""
+    ts = typestore()
+    T = ts.types
+    sec, nanosec = divmod(int(stamp_ns), NS_PER_S)
+    x, y, z, w = ROTOR_IN_WORLD
+    tf = T["geometry_msgs/msg/TransformStamped"](
+        header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](
+            sec=sec, nanosec=nanosec), frame_id=WORLD_FRAME),
+        child_frame_id=_frame(frame_id),
+        transform=T["geometry_msgs/msg/Transform"](
+            translation=T["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0),
+            rotation=T["geometry_msgs/msg/Quaternion"](x=x, y=y, z=z, w=w)))
+    return serialize(T["tf2_msgs/msg/TFMessage"](transforms=[tf]), "tf2_msgs/msg/TFMessage")
+
+
 __all__ = [
     "POINTCLOUD2",
+    "ROTOR_IN_WORLD",
+    "WORLD_FRAME",
+    "encode_tf_static",
     "decode",
     "decode_block",
+    "decode_faults",
     "deserialize",
     "encode_block",
     "encode_clock",
     "encode_diagnostics",
+    "encode_faults",
     "encode_keyphasor",
     "encode_orbit",
     "encode_speed",

@@ -12,6 +12,7 @@ import importlib
 
 from numba import njit
 
+from ..jit_cache import CACHE
 from .registry import LAWS
 
 _FORCES = tuple(importlib.import_module(f"{__package__}.{law.name}").normal_force
@@ -22,13 +23,13 @@ def _chain(first: int):
     """The dispatch over laws ``first`` .. last (the last one takes every other id)."""
     force = _FORCES[first]
     if first == len(_FORCES) - 1:
-        @njit(cache=True)
+        @njit(cache=CACHE)
         def last(law_id, delta, delta_dot, y, v_impact, k_h, c_e, k_lin):
             return force(delta, delta_dot, y, v_impact, k_h, c_e, k_lin)
         return last
     rest = _chain(first + 1)
 
-    @njit(cache=True)
+    @njit(cache=CACHE)
     def step(law_id, delta, delta_dot, y, v_impact, k_h, c_e, k_lin):
         if law_id == first:
             return force(delta, delta_dot, y, v_impact, k_h, c_e, k_lin)
