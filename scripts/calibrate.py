@@ -179,7 +179,9 @@ def main(argv=None) -> int:
     s.add_argument("--workers", type=int, default=1,
                    help="Dask LocalCluster worker processes (1: this process)")
     s.add_argument("--scheduler", default=None, help="a Dask scheduler address instead")
-    s.add_argument("--hours", type=float, default=None, help="stop after this wall time")
+    s.add_argument("--hours", type=float, default=None,
+                   help="stop submitting after this wall time (counted once the workers are "
+                        "up; candidates in flight are finished)")
     s.add_argument("--seed", type=int, default=7, help="seed of a fresh search")
     s.add_argument("--restart-evals", type=int, default=300,
                    help="evaluations of the first restart of a fresh search (doubles with "
