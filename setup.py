@@ -33,6 +33,7 @@ setup(
         "psutil>=5.9",
         "pyarrow>=14",
         "foxglove-sdk>=0.30",
+        "cma>=4.6",
     ],
     zip_safe=True,
     maintainer="rotor_rub_sim maintainers",

@@ -27,7 +27,7 @@ PROVIDERS = {"numpy": {"python3-numpy", "numpy"}, "scipy": {"python3-scipy", "sc
              "mcap": {"mcap", "mcap-ros2-support"}, "mcap_ros2": {"mcap-ros2-support"}}
 # no rosdep key exists (test/data/rosdep_jazzy.yaml: absent); allowed only as imports inside
 # a function, so that everything else works without them (pip install -r requirements.txt)
-PIP_ONLY = {"dask", "distributed", "foxglove", "pyarrow"}
+PIP_ONLY = {"dask", "distributed", "foxglove", "pyarrow", "cma"}
 
 
 def _imports() -> dict[str, bool]:
