@@ -7,6 +7,12 @@ relative to the default threshold; everything goes through the public
 ``DiagnosisEngine`` / ``DiagnosisConfig`` API, and the thresholds are the defaults
 documented in docs/diagnosis.md ("Thresholds and why"), written here as numbers so
 a changed default fails too.
+
+Each threshold decides whether one rub SYMPTOM is present. A rub verdict needs
+``rub_symptoms`` (default 2) corroborating symptom families, confirmed over
+``persistence_windows`` (default 3) evaluations, so the per-threshold cases run with
+one symptom and one evaluation (``SINGLE``): that isolates each threshold. The
+defaults' own boundary (one symptom is not a rub, two are) is pinned at the end.
 """
 import numpy as np
 import pytest
@@ -15,6 +21,8 @@ from rotor_rub_sim.diagnosis.engine import DiagnosisConfig, DiagnosisEngine
 
 FS, F1, REVS = 5000.0, 25.0, 130
 HARMONIC, SUBHARMONIC, DC_SHIFT, FORCE = 0.001, 0.01, 0.002, 0.05
+#: one symptom suffices and a window's verdict is final: each threshold alone decides
+SINGLE = dict(rub_symptoms=1, persistence_windows=1)
 
 
 def _run(a1, extra_y, config=None):
@@ -25,7 +33,7 @@ def _run(a1, extra_y, config=None):
     th = 2 * np.pi * F1 * t
     x, y = a1 * np.cos(th), a1 * np.sin(th)
     probes = np.stack([x, y + extra_y(th), x, y], axis=1)
-    eng = DiagnosisEngine(config or DiagnosisConfig(), sample_rate=FS)
+    eng = DiagnosisEngine(config or DiagnosisConfig(**SINGLE), sample_rate=FS)
     for i in range(0, n, 500):
         eng.add_probes(t[i:i + 500], probes[i:i + 500])
         eng.add_keyphasor(np.arange(np.ceil(t[i] * F1), np.floor(t[min(i + 499, n - 1)] * F1) + 1)
@@ -43,6 +51,7 @@ def test_defaults_are_the_documented_ones():
     c = DiagnosisConfig()
     assert (c.harmonic_threshold, c.subharmonic_threshold, c.dc_shift_threshold,
             c.force_threshold) == (HARMONIC, SUBHARMONIC, DC_SHIFT, FORCE)
+    assert (c.rub_symptoms, c.persistence_windows) == (2, 3)
 
 
 def test_clean_orbit_is_no_rub():
@@ -116,9 +125,34 @@ def test_force_threshold(factor, expect):
     threshold (10 um orbit: the allowance for the window mean, 0.002 x 1X through the
     compliance, is 0.02 N; 5 sigma of the noise 0.016 N; neither binds)."""
     a1 = 10e-6
-    cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)))
+    cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)), **SINGLE)
     res = _run(a1, lambda th: -factor * FORCE * 1e-6 + 0.0 * th, cfg)
     d = res.discs["compressor"]
     assert d.orbit["mean_contact_force_N"] == pytest.approx(factor * FORCE, rel=5e-3)
     assert bool(_evidence(res, "mean contact force at compressor")) is expect
     assert res.discs["turbine"].orbit["mean_contact_force_N"] == pytest.approx(0.0, abs=1e-3)
+
+
+def _both(a1, factor):
+    """2X and a centre pushed away from the convex point, each at ``factor`` of its
+    threshold (100 um orbit)."""
+    return lambda th: factor * HARMONIC * a1 * np.cos(2 * th) - factor * DC_SHIFT * a1
+
+
+@pytest.mark.parametrize("symptoms,expect", [(1, False), (2, True)])
+def test_default_rule_needs_two_symptoms(symptoms, expect):
+    """With the default rule (two families, one evaluation here), 2X at 1.02 of its
+    threshold alone is not a rub; 2X plus a centre shift at 1.02 of theirs is."""
+    a1 = 100e-6
+    extra = (lambda th: 1.02 * HARMONIC * a1 * np.cos(2 * th)) if symptoms == 1 \
+        else _both(a1, 1.02)
+    res = _run(a1, extra, DiagnosisConfig(persistence_windows=1))
+    assert res.rub.suspected is expect
+    if expect:
+        assert res.rub.discs == ("compressor",)
+
+
+def test_two_symptoms_below_their_thresholds_are_no_rub():
+    a1 = 100e-6
+    res = _run(a1, _both(a1, 0.98), DiagnosisConfig(persistence_windows=1))
+    assert not res.rub.suspected
