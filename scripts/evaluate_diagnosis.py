@@ -31,7 +31,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from rotor_rub_sim.diagnosis.config import DiagnosisConfig  # noqa: E402
-from rotor_rub_sim.studies.diagnosis_eval import RIG_ROTORS, ROLES, check_case, grid, run_case  # noqa: E402,E501
+from rotor_rub_sim.studies.diagnosis_eval import (  # noqa: E402
+    RIG_ROTORS, ROLES, check_case, grid, run_case)
 from rotor_rub_sim.studies.rig_cases import rig_grid  # noqa: E402
 from rotor_rub_sim.studies.diagnosis_report import markdown, summarise  # noqa: E402
 
