@@ -312,17 +312,10 @@ def _body(lines, summary, rows, classes, missing: bool) -> str:
                      f"{r['live'][d]['label']} |")
     if not missing:
         return "\n".join(lines) + "\n"
-    lines += ["", "## What is missing", "",
-              "The evaluation the diagnosis is finally judged on needs the rig faults "
-              "(misalignment, crack, fluid-induced instability, unbalance change, probe "
-              "runout and the transducer effects as simulator inputs). Until then: no case "
-              "of those classes comes from the rig (the confusion matrices above hold only "
-              "healthy and rub); all parameter sets here are 'tune' (the thresholds were "
-              "chosen looking at them), none is report-only; the rotors are two (the "
-              "calibrated default set and table1, with parameter variants), not five. The "
-              "non-rub classes and the transducer checks are tested on synthetic textbook "
-              "signals instead (test/test_fault_classes.py). New cases are data: "
-              "`--cases FILE` (a JSON list of case dicts, fields in "
-              "rotor_rub_sim/studies/diagnosis_eval.py). The rig's own faults: "
-              "`--rig` (docs/diagnosis_rig_eval.md).", ""]
+    lines += ["", "## The rig's own faults", "",
+              "This grid holds only healthy and rub cases, all on tuning rotors (the "
+              "thresholds were chosen looking at them). The rig's faults and transducer "
+              "effects, on five rotors with report-only ones: `--rig` "
+              "(docs/diagnosis_rig_eval.md). New cases are data: `--cases FILE` (a JSON "
+              "list of case dicts, fields in rotor_rub_sim/studies/diagnosis_eval.py).", ""]
     return "\n".join(lines) + "\n"
