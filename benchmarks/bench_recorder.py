@@ -150,7 +150,7 @@ def run_factor(factor: float, seconds: float, speed: float, work: Path, nice: in
                mode: str = "blocks") -> dict:
     """Recorder + publisher at one rate factor; returns the counts and the loss."""
     from rotor_rub_sim.wire.contract import load_contract
-    from rotor_rub_sim.bag.rosbag2 import bag_info
+    from rotor_rub_sim.bag.info import bag_info
 
     env = _env()
     tag = f"{mode}_x{factor:g}_{time.monotonic_ns()}"
@@ -211,7 +211,7 @@ def bag_size_per_minute(speed: float, seconds: float, work: Path) -> dict:
     import math
 
     from rotor_rub_sim.core.params import default_params
-    from rotor_rub_sim.bag.rosbag2 import bag_info
+    from rotor_rub_sim.bag.info import bag_info
     from rotor_rub_sim.bag.direct import SpeedProfile, record_run
 
     out = {}

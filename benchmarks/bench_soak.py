@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 import psutil
 
-from rotor_rub_sim.bag.rosbag2 import bag_info, read_bag
+from rotor_rub_sim.bag.info import bag_info
+from rotor_rub_sim.bag.reader import read_bag
 from rotor_rub_sim.wire.messages import decode_block
 from rotor_rub_sim.rig import Supervisor
 from rotor_rub_sim.scenario import load_scenario

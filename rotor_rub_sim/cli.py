@@ -264,7 +264,8 @@ def cmd_record_run(args) -> int:
 
 
 def cmd_bag_info(args) -> int:
-    from rotor_rub_sim.bag.rosbag2 import BagError, bag_info, info_text
+    from rotor_rub_sim.bag.metadata import BagError
+    from rotor_rub_sim.bag.info import bag_info, info_text
     try:
         if args.json:
             info = bag_info(args.bag)
@@ -287,7 +288,8 @@ def cmd_bag_info(args) -> int:
 
 
 def cmd_bag_recover(args) -> int:
-    from rotor_rub_sim.bag.rosbag2 import BagError, recover
+    from rotor_rub_sim.bag.metadata import BagError
+    from rotor_rub_sim.bag.recover import recover
     try:
         results = recover(args.bag)
     except (BagError, FileNotFoundError) as exc:
@@ -308,7 +310,7 @@ def cmd_bag_recover(args) -> int:
 def cmd_analyze(args) -> int:
     """Offline analysis of a bag: JSON summary + PNG figures (no rclpy)."""
     from rotor_rub_sim.bag.analysis import summary_dict
-    from rotor_rub_sim.bag.rosbag2 import BagError
+    from rotor_rub_sim.bag.metadata import BagError
     if args.skip < 0:
         raise ParamError("--skip", args.skip, "must be >= 0 s")
     if not args.window > 0:

@@ -25,7 +25,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from rotor_rub_sim.core.params import default_params  # noqa: E402
-from rotor_rub_sim.bag.rosbag2 import bag_info  # noqa: E402
+from rotor_rub_sim.bag.info import bag_info  # noqa: E402
 from rotor_rub_sim.bag.direct import SpeedProfile, record_run  # noqa: E402
 
 OUT = REPO / "bags" / "reference"

@@ -14,7 +14,7 @@ from recording_support import REFERENCE, ros_env, simulated_blocks
 from rotor_rub_sim.bag.analysis import (classifier_config, classify_points,  # noqa: E402
                                                  load_bag, summary_dict)
 from rotor_rub_sim.core.simulator import Simulator, concat_blocks  # noqa: E402
-from rotor_rub_sim.bag.rosbag2 import bag_info  # noqa: E402
+from rotor_rub_sim.bag.info import bag_info  # noqa: E402
 from rotor_rub_sim.bag.direct import write_run_bag  # noqa: E402
 
 FS = 10_000.0

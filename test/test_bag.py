@@ -1,4 +1,4 @@
-"""rosbag2/MCAP bags (rotor_rub_sim.bag.rosbag2): round trips through three readers,
+"""rosbag2/MCAP bags (rotor_rub_sim.bag: writer, reader, info, recover): round trips through three readers,
 summaries, schemas, splitting, compression, signal-safe close, SIGKILL recovery."""
 
 import collections
@@ -26,7 +26,7 @@ from rosbags.rosbag2 import Reader as RosbagsReader  # noqa: E402
 from rosbags.typesys import get_types_from_msg  # noqa: E402
 
 from rotor_rub_sim.wire.contract import load_contract  # noqa: E402
-from rotor_rub_sim.bag import rosbag2 as B  # noqa: E402
+from rotor_rub_sim import bag as B  # noqa: E402
 from rotor_rub_sim.wire import messages as m  # noqa: E402
 
 CONTRACT = load_contract()
@@ -361,7 +361,7 @@ CHILD = textwrap.dedent("""
     import sys
     import numpy as np
     sys.path.insert(0, {repo!r})
-    from rotor_rub_sim.bag.rosbag2 import BagWriter
+    from rotor_rub_sim.bag.writer import BagWriter
     from rotor_rub_sim.wire.messages import encode_block, encode_clock
     writer = BagWriter({path!r}, topics=["probes", "clock"], chunk_size=16 * 1024)
     base = np.arange(900.0).reshape(100, 9)

@@ -91,7 +91,7 @@ def test_qos_profile_maps_contract_qos():
 
 def test_modules_import_without_ros():
     code = ("import sys; import rotor_rub_sim.wire.contract, rotor_rub_sim.wire.messages, "
-            "rotor_rub_sim.bag.rosbag2; "
+            "rotor_rub_sim.bag; "
             "bad = [k for k in sys.modules if k.split('.')[0] in ('rclpy', 'rpyutils')]; "
             "assert not bad, bad")
     env = dict(os.environ, PYTHONPATH=str(REPO))

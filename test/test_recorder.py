@@ -26,7 +26,9 @@ from rosbags.rosbag2 import Reader as RosbagsReader  # noqa: E402
 
 from rotor_rub_sim.wire.contract import load_contract  # noqa: E402
 from rotor_rub_sim.wire import messages as m  # noqa: E402
-from rotor_rub_sim.bag.rosbag2 import BagError, bag_info, read_bag  # noqa: E402
+from rotor_rub_sim.bag.metadata import BagError  # noqa: E402
+from rotor_rub_sim.bag.info import bag_info  # noqa: E402
+from rotor_rub_sim.bag.reader import read_bag  # noqa: E402
 from rotor_rub_sim.bag.direct import write_run_bag  # noqa: E402
 from rotor_rub_sim.wire.recording import dds_padded, header_stamp_ns  # noqa: E402
 

@@ -12,7 +12,8 @@ from recording_support import REFERENCE, NodeProcess, RosSession
 
 from rotor_rub_sim.wire.contract import load_contract, qos_profile  # noqa: E402
 from rotor_rub_sim.wire import messages as m  # noqa: E402
-from rotor_rub_sim.bag.rosbag2 import bag_info, read_bag  # noqa: E402
+from rotor_rub_sim.bag.info import bag_info  # noqa: E402
+from rotor_rub_sim.bag.reader import read_bag  # noqa: E402
 from rotor_rub_sim.wire.recording import message_class  # noqa: E402
 from rotor_rub_sim.nodes.replay_node import Schedule, parse_remaps  # noqa: E402
 

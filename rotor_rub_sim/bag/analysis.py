@@ -31,7 +31,9 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from rotor_rub_sim.wire.contract import load_contract
-from rotor_rub_sim.bag.rosbag2 import bag_info, mcap_files, read_bag
+from rotor_rub_sim.bag.info import bag_info
+from rotor_rub_sim.bag.metadata import mcap_files
+from rotor_rub_sim.bag.reader import read_bag
 from rotor_rub_sim.wire.messages import decode, decode_block, time_to_ns
 from rotor_rub_sim.signals.classify import Classification, ClassifierConfig, classify
 from rotor_rub_sim.signals.spectrum import amplitude_spectrum, dominant_lines, order_amplitude

@@ -35,7 +35,8 @@ import numpy as np
 
 from rotor_rub_sim.wire.contract import load_contract
 from rotor_rub_sim.core.simulator import SampleBlock, SimulationResult, Simulator
-from rotor_rub_sim.bag.rosbag2 import DEFAULT_CHUNK_SIZE, BagWriter
+from rotor_rub_sim.bag.metadata import DEFAULT_CHUNK_SIZE
+from rotor_rub_sim.bag.writer import BagWriter
 from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise
 from rotor_rub_sim.wire.recording import dds_padded
 
@@ -134,7 +135,7 @@ class DirectRecorder:
         publish_rate: Hz, sets the block length (``sample_rate / publish_rate``).
         noise_std, seed: probe noise (m) as the node's ``probe_noise_std`` / ``seed``.
         topics, compression, chunk_size, split_size, split_duration, custom_data:
-            as :class:`rotor_rub_sim.bag.rosbag2.BagWriter`.
+            as :class:`rotor_rub_sim.bag.writer.BagWriter`.
     """
 
     def __init__(self, bag_dir, sample_rate: float, disc_z: dict[str, float], *,

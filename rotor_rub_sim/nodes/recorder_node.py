@@ -55,7 +55,8 @@ from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
 from rotor_rub_sim.wire.contract import load_contract, qos_profile
-from rotor_rub_sim.bag.rosbag2 import COMPRESSIONS, DEFAULT_CHUNK_SIZE, BagWriter
+from rotor_rub_sim.bag.metadata import COMPRESSIONS, DEFAULT_CHUNK_SIZE
+from rotor_rub_sim.bag.writer import BagWriter
 from .executors import EXECUTORS, make_executor
 from rotor_rub_sim.wire.recording import STAMP_SOURCES, default_bag_path, header_stamp_ns, message_class
 

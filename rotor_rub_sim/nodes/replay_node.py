@@ -1,6 +1,6 @@
 """``rotor_replay``: republish a recorded bag at its recorded pace, with /clock.
 
-Messages are read from the bag (``rotor_rub_sim.bag.rosbag2.read_bag``, log-time
+Messages are read from the bag (``rotor_rub_sim.bag.reader.read_bag``, log-time
 order) and published as the stored CDR bytes (``Publisher.publish(bytes)``, no
 deserialization) with the contract's QoS for contract topics, else the first
 ``offered_qos_profiles`` entry recorded for the topic. A message stamped ``s``
@@ -43,7 +43,8 @@ from rclpy.parameter import Parameter
 
 from rotor_rub_sim.wire.contract import load_contract, qos_profile
 from rotor_rub_sim.wire import messages as msgs
-from rotor_rub_sim.bag.rosbag2 import bag_info, read_bag
+from rotor_rub_sim.bag.info import bag_info
+from rotor_rub_sim.bag.reader import read_bag
 from rotor_rub_sim.wire.recording import message_class
 
 NODE_NAME = "rotor_replay"
