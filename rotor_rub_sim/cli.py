@@ -263,47 +263,63 @@ def cmd_record_run(args) -> int:
     return 0
 
 
+def _bag_error(exc) -> int:
+    print(f"rotor-rub-sim: error: {exc}", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
 def cmd_bag_info(args) -> int:
+    """Report of a bag; every chunk CRC is checked, damage is listed and exits 2."""
+    from rotor_rub_sim.bag.info import bag_info, damage_lines, info_text, verify_bag
     from rotor_rub_sim.bag.metadata import BagError
-    from rotor_rub_sim.bag.info import bag_info, info_text
     try:
+        scans = verify_bag(args.bag)
+        problems = damage_lines(scans)
         if args.json:
-            info = bag_info(args.bag)
-            print(json.dumps({"path": str(info.path), "files": [f.path for f in info.files],
-                              "size_bytes": info.size_bytes, "message_count": info.message_count,
-                              "start_ns": info.start_ns, "end_ns": info.end_ns,
-                              "duration_ns": info.duration_ns, "chunk_count": info.chunk_count,
-                              "compression": list(info.compression),
-                              "topics": [{"name": t.name, "type": t.type,
-                                          "count": info.topic_counts[t.name],
-                                          "offered_qos_profiles": list(t.offered_qos),
-                                          "type_description_hash": t.type_hash}
-                                         for t in info.topics]}))
+            try:
+                info = bag_info(args.bag)
+            except BagError:
+                info = None
+            out = {"path": str(args.bag), "ok": not problems, "damage": problems,
+                   "good_chunks": sum(len(s.chunks) for s in scans)}
+            if info is not None:
+                out.update({"files": [f.path for f in info.files],
+                            "size_bytes": info.size_bytes, "message_count": info.message_count,
+                            "start_ns": info.start_ns, "end_ns": info.end_ns,
+                            "duration_ns": info.duration_ns, "chunk_count": info.chunk_count,
+                            "compression": list(info.compression),
+                            "topics": [{"name": t.name, "type": t.type,
+                                        "count": info.topic_counts[t.name],
+                                        "offered_qos_profiles": list(t.offered_qos),
+                                        "type_description_hash": t.type_hash}
+                                       for t in info.topics]})
+            print(json.dumps(out))
         else:
-            print(info_text(args.bag), end="")
-    except (BagError, FileNotFoundError) as exc:
-        print(f"rotor-rub-sim: error: {exc}", file=sys.stderr)
-        return 1
+            print(info_text(args.bag, scans), end="")
+    except (BagError, FileNotFoundError, PermissionError) as exc:
+        return _bag_error(exc)
+    if problems:
+        return _bag_error(f"{args.bag} is damaged ({len(problems)} problem(s) above); "
+                          f"salvage it with `rotor-rub-sim bag recover {args.bag}`")
     return 0
 
 
 def cmd_bag_recover(args) -> int:
+    """Salvage a bag into a new one; the original is never written to."""
     from rotor_rub_sim.bag.metadata import BagError
-    from rotor_rub_sim.bag.recover import recover
+    from rotor_rub_sim.bag.recover import recover, recovery_lines
     try:
-        results = recover(args.bag)
-    except (BagError, FileNotFoundError) as exc:
-        print(f"rotor-rub-sim: error: {exc}", file=sys.stderr)
-        return 1
-    rows = [{"file": r.path.name, "messages": r.message_count, "rewritten": r.truncated,
-             "dropped_bytes": r.dropped_bytes} for r in results]
+        result = recover(args.bag, out=args.out)
+    except (BagError, FileNotFoundError, PermissionError, OSError) as exc:
+        return _bag_error(exc)
     if args.json:
-        print(json.dumps({"bag": str(args.bag), "files": rows}))
+        print(json.dumps({"bag": str(args.bag), "out": str(result.out) if result.out else None,
+                          "files": [{"file": r.path.name, "messages": r.message_count,
+                                     "complete": r.complete, "salvaged": r.salvaged,
+                                     "lost": r.lost, "damage": r.damage,
+                                     "torn_bytes": r.torn_bytes} for r in result.files]}))
         return 0
-    for r in rows:
-        state = (f"rebuilt, {r['dropped_bytes']} torn bytes dropped" if r["rewritten"]
-                 else "complete, untouched")
-        print(f"{r['file']}: {r['messages']} messages ({state})")
+    print("\n".join(recovery_lines(result)))
     return 0
 
 
@@ -318,8 +334,7 @@ def cmd_analyze(args) -> int:
     try:
         summary, run = summary_dict(args.bag, skip_s=args.skip, window_s=args.window)
     except (BagError, FileNotFoundError, ValueError) as exc:
-        print(f"rotor-rub-sim: error: {exc}", file=sys.stderr)
-        return 1
+        return _bag_error(exc)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     figures = []
@@ -413,13 +428,16 @@ def _add_recording_parsers(sub) -> None:
 
     sp = sub.add_parser("bag", help="bag utilities: info, recover")
     bag_sub = sp.add_subparsers(dest="bag_command", required=True)
-    bp = bag_sub.add_parser("info", help="ros2 bag info-style report from the MCAP summaries")
+    bp = bag_sub.add_parser("info", help="ros2 bag info-style report from the MCAP summaries, "
+                            "every chunk CRC checked (exit 2 if damaged)")
     bp.add_argument("bag", help="bag directory or .mcap file")
     bp.add_argument("--json", action="store_true")
     bp.set_defaults(func=cmd_bag_info)
-    bp = bag_sub.add_parser("recover", help="rebuild summary/indexes/metadata.yaml of a bag "
-                            "whose writer was killed")
+    bp = bag_sub.add_parser("recover", help="salvage every CRC-valid chunk of a damaged or "
+                            "unfinished bag into a NEW bag (the original is never written to)")
     bp.add_argument("bag", help="bag directory or .mcap file")
+    bp.add_argument("--out", help="new bag directory (.mcap for a single file); default "
+                    "<bag>_recovered beside it")
     bp.add_argument("--json", action="store_true")
     bp.set_defaults(func=cmd_bag_recover)
 

@@ -400,8 +400,12 @@ def test_sigkill_recovery(tmp_path):
     with pytest.raises(B.BagError):
         B.bag_info(path)
 
-    results = B.recover(path)
-    assert len(results) == 1 and results[0].truncated
+    before = (path / "killed_0.mcap").read_bytes()
+    result = B.recover(path)
+    assert (path / "killed_0.mcap").read_bytes() == before and result.out != path
+    assert len(result.files) == 1 and result.files[0].truncated
+    assert result.files[0].torn_bytes > 0 or result.files[0].damage == []
+    path = result.out
     got = list(B.read_bag(path, log_time_order=False))
     assert len(got) >= reported[-1]  # every message of a completed chunk survives
     base = np.arange(900.0).reshape(100, 9)
@@ -417,7 +421,8 @@ def test_sigkill_recovery(tmp_path):
     assert info.message_count == len(got)
     with RosbagsReader(path) as reader:
         assert reader.message_count == len(got)
-    assert B.recover(path)[0].truncated is False  # now complete: left alone
+    again = B.recover(path)  # now complete: nothing written
+    assert again.out is None and again.files[0].complete
 
 
 def test_recover_any_truncation_point(sample, tmp_path):
@@ -433,8 +438,8 @@ def test_recover_any_truncation_point(sample, tmp_path):
         bag = tmp_path / f"cut{cut}"
         bag.mkdir()
         (bag / f"cut{cut}_0.mcap").write_bytes(source[:cut])
-        result = B.recover(bag)[0]
-        got = [x.data for x in B.read_bag(bag, log_time_order=False)]
+        result = B.recover(bag).files[0]
+        got = [x.data for x in B.read_bag(tmp_path / f"cut{cut}_recovered", log_time_order=False)]
         assert got == order[:len(got)] and result.message_count == len(got)
         kept.append(len(got))
     assert kept[0] == kept[1] == 0

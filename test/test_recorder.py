@@ -250,19 +250,23 @@ def test_sigkill_leaves_recoverable_bag(tmp_path):
     assert not (bag / "metadata.yaml").exists()
     with pytest.raises(BagError):
         bag_info(bag)
+    before = {p.name: p.read_bytes() for p in bag.iterdir()}
     r = subprocess.run([sys.executable, "-m", "rotor_rub_sim.cli", "bag", "recover", str(bag),
                         "--json"], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
+    assert {p.name: p.read_bytes() for p in bag.iterdir()} == before  # original untouched
     report = json.loads(r.stdout)
-    assert report["files"][0]["rewritten"] and report["files"][0]["messages"] > 0
-    info = bag_info(bag)
+    out = Path(report["out"])
+    assert out == tmp_path / "killed_recovered"
+    assert not report["files"][0]["complete"] and report["files"][0]["messages"] > 0
+    info = bag_info(out)
     assert info.message_count == report["files"][0]["messages"]
     sent_set = {(s[0], s[1], s[2]) for s in sent}
-    got = [(x.topic, x.stamp_ns, x.data) for x in read_bag(bag)]
+    got = [(x.topic, x.stamp_ns, x.data) for x in read_bag(out)]
     assert all(g in sent_set for g in got)
-    with RosbagsReader(bag) as reader:
+    with RosbagsReader(out) as reader:
         assert reader.message_count == len(got)
-    r = subprocess.run([sys.executable, "-m", "rotor_rub_sim.cli", "bag", "info", str(bag)],
+    r = subprocess.run([sys.executable, "-m", "rotor_rub_sim.cli", "bag", "info", str(out)],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and f"Messages:          {len(got)}" in r.stdout
 

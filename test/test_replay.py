@@ -90,12 +90,12 @@ def _assert_spacing(t, s, rate, span=0.1):
     assert abs((t[-1] - t[0]) - expected) <= 0.25 * expected + 0.1
 
 
-def _replay(listener_keys, rename=None, timeout=30, **params):
+def _replay(listener_keys, rename=None, timeout=30, bag=BAG, **params):
     session = RosSession("test_listener")
     try:
         listener = _Listener(session, _contract_subs(listener_keys, rename))
         session.spin_in_background()
-        node = NodeProcess("replay_node", bag=str(BAG), wait_for_subscribers=1, start_delay=0.5,
+        node = NodeProcess("replay_node", bag=str(bag), wait_for_subscribers=1, start_delay=0.5,
                            **params)
         try:
             assert node.wait(timeout) == 0, node.output
@@ -144,3 +144,26 @@ def test_replay_rate_remap_and_generated_clock():
     assert np.all(np.diff(ns) == 20_000_000)  # 50 Hz of bag time
     assert ns[0] == bag_info(BAG).start_ns + 100_000_000
 
+
+
+def test_replay_of_a_damaged_bag_names_the_damage_and_plays_the_rest(tmp_path):
+    """16 flipped bytes in one chunk (issue 15): the replay warns with the byte range and
+    log times of the damaged chunk and publishes every message of the other chunks
+    (it used to stop silently at the damage and exit 0)."""
+    import shutil
+
+    from rotor_rub_sim.bag.scan import scan_file
+    bag = tmp_path / "steady_550"
+    shutil.copytree(BAG, bag)
+    file = bag / "steady_550_0.mcap"
+    data = bytearray(file.read_bytes())
+    hit = scan_file(file).chunks[0]
+    mid = (hit.offset + hit.end) // 2
+    data[mid:mid + 16] = bytes(b ^ 0xFF for b in data[mid:mid + 16])
+    file.write_bytes(bytes(data))
+    want = list(read_bag(bag, topics=["probes"], on_damage=lambda *a: None))
+    got, out = _replay(["probes"], bag=bag, rate=4.0, topics=["probes"])
+    assert f"bytes {hit.offset}..{hit.end}" in out and "skipping damaged part" in out, out
+    assert "1 damaged stretch(es) skipped" in out
+    assert [d for n, d, _ in got if n == "/rotor/probes"] == [w.data for w in want]
+    assert want and want[0].stamp_ns > hit.start_ns

@@ -1,20 +1,16 @@
 """What a bag holds, from its MCAP summaries: :func:`bag_info`, :func:`info_text`."""
 from __future__ import annotations
 
-import struct
+import mmap
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
-from mcap.exceptions import McapError
-from mcap.reader import make_reader
-
 from rotor_rub_sim.bag.metadata import (ROS_DISTRO, STORAGE_ID, BagError, FileStats, TopicSpec,
                                         mcap_files, merge_specs, spec_from_channel, time_span)
 
-# what a torn / summary-less MCAP file makes the mcap reader raise
-_RECOVERABLE = (McapError, EOFError, ValueError, KeyError, IndexError, OSError, MemoryError,
-                struct.error)
+from rotor_rub_sim.bag.reader import recover_hint
+from rotor_rub_sim.bag.scan import MAGIC, FileScan, scan_file, take_summary
 
 
 @dataclass
@@ -63,34 +59,58 @@ class BagInfo:
         return tuple(sorted({c for f in self.files for c in f.compression}))
 
 
-def read_summary(file: Path):
-    """(FileStats, [TopicSpec]) of one complete MCAP file; BagError without summary."""
-    with open(file, "rb") as stream:
-        try:
-            summary = make_reader(stream).get_summary()
-        except _RECOVERABLE as exc:
-            raise BagError(f"{file}: no readable MCAP summary ({exc}); run recover()") from exc
-    if summary is None or summary.statistics is None:
-        raise BagError(f"{file}: MCAP summary/statistics missing; run recover()")
-    stats = summary.statistics
-    specs = [spec_from_channel(c, summary.schemas.get(c.schema_id))
-             for c in summary.channels.values()]
-    topic_of = {c.id: c.topic for c in summary.channels.values()}
-    counts = {topic_of[cid]: n for cid, n in stats.channel_message_counts.items()}
+def file_summary(file: Path) -> tuple[FileStats, list[TopicSpec]]:
+    """(FileStats, [TopicSpec]) of one complete MCAP file from its summary, whose CRC
+    must be good; BagError naming the file and the recover command otherwise."""
+    file = Path(file)
+    scan = FileScan(file, file.stat().st_size)
+    if scan.size:
+        with open(file, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as buf:
+            scan.magic_ok = bytes(buf[:len(MAGIC)]) == MAGIC
+            take_summary(scan, buf)
+    if not scan.summary_ok or scan.statistics is None:
+        what = ("is not an MCAP file" if not scan.magic_ok and not scan.summary_ok else
+                "has no valid MCAP summary (the writer was killed, or the file is damaged)")
+        raise BagError(f"{file} {what}; {recover_hint(file)}")
+    stats = scan.statistics
+    specs = [spec_from_channel(c, scan.schemas.get(c.schema_id)) for c in scan.channels.values()]
+    counts = {scan.topic(cid): n for cid, n in stats.channel_message_counts.items()}
     result = FileStats(path=file.name, start_ns=stats.message_start_time,
                        end_ns=stats.message_end_time, message_count=stats.message_count,
-                       topic_counts=counts, size_bytes=file.stat().st_size,
-                       chunk_count=stats.chunk_count,
-                       compression=tuple(sorted({c.compression for c in summary.chunk_indexes})))
+                       topic_counts=counts, size_bytes=scan.size, chunk_count=stats.chunk_count,
+                       compression=tuple(sorted({c.compression for c in scan.chunk_indexes})))
     return result, specs
 
 
 def bag_info(path) -> BagInfo:
-    """BagInfo of a bag directory or single .mcap, from the MCAP summaries."""
+    """BagInfo of a bag directory or single .mcap, from the MCAP summaries (summary CRCs
+    checked; chunk CRCs are checked by :func:`verify_bag`)."""
     path = Path(path)
-    summaries = [read_summary(f) for f in mcap_files(path)]
+    summaries = [file_summary(f) for f in mcap_files(path)]
     return BagInfo(path=path, files=[s[0] for s in summaries],
                    topics=merge_specs(s[1] for s in summaries))
+
+
+def verify_bag(path) -> list[FileScan]:
+    """Walk every file of a bag checking every chunk CRC (:func:`scan_file`)."""
+    return [scan_file(f) for f in mcap_files(path)]
+
+
+def damage_lines(scans: list[FileScan]) -> list[str]:
+    """One line per problem found by :func:`verify_bag` (empty if the bag is intact)."""
+    lines = []
+    for s in scans:
+        if not s.magic_ok and not s.summary_ok and not s.chunks:
+            lines.append(f"{s.path.name}: not an MCAP file")
+            continue
+        if not s.summary_ok:
+            lines.append(f"{s.path.name}: no valid summary (writer killed, or damaged)")
+        lines += [d.describe(s.path.name, s.topic) for d in s.damage]
+        lost = s.lost_counts()
+        if lost:
+            lines.append(f"{s.path.name}: {sum(lost.values())} messages lost ("
+                         + ", ".join(f"{s.topic(c)} {n}" for c, n in sorted(lost.items())) + ")")
+    return lines
 
 
 def _format_size(size: float) -> str:
@@ -108,26 +128,44 @@ def _format_stamp(ns: int) -> str:
     return f"{when:%b} {when.day:2d} {when:%Y %H:%M:%S}.{nsec:09d} ({sec}.{nsec:09d})"
 
 
-def info_text(path) -> str:
-    """A ``ros2 bag info``-style report of a bag (times UTC)."""
-    info = bag_info(path)
-    pad = " " * 19
-    compression = ", ".join(c or "none" for c in info.compression)
-    topic_lines = [f"Topic: {t.name} | Type: {t.type} | Count: {info.topic_counts[t.name]} | "
-                   f"Serialization Format: {t.serialization_format}" for t in info.topics]
-    lines = [
-        "Files:             " + f"\n{pad}".join(f.path for f in info.files),
-        f"Bag size:          {_format_size(info.size_bytes)}",
-        f"Storage id:        {info.storage_id}",
-        f"ROS Distro:        {info.ros_distro}",
-        f"Duration:          {info.duration_ns / 1e9:.9f}s",
-        f"Start:             {_format_stamp(info.start_ns)}",
-        f"End:               {_format_stamp(info.end_ns)}",
-        f"Messages:          {info.message_count}",
-        f"Chunks:            {info.chunk_count} ({compression})",
-        "Topic information: " + f"\n{pad}".join(topic_lines),
-    ]
+def info_text(path, scans: list[FileScan] | None = None) -> str:
+    """A ``ros2 bag info``-style report of a bag (times UTC); with ``scans`` (from
+    :func:`verify_bag`) also its integrity. A bag whose summaries are unreadable gives
+    only the integrity part."""
+    try:
+        info = bag_info(path)
+    except BagError:
+        if scans is None:
+            raise
+        info = None
+    lines = []
+    if info is not None:
+        pad = " " * 19
+        compression = ", ".join(c or "none" for c in info.compression)
+        topic_lines = [f"Topic: {t.name} | Type: {t.type} | Count: {info.topic_counts[t.name]} | "
+                       f"Serialization Format: {t.serialization_format}" for t in info.topics]
+        lines += [
+            "Files:             " + f"\n{pad}".join(f.path for f in info.files),
+            f"Bag size:          {_format_size(info.size_bytes)}",
+            f"Storage id:        {info.storage_id}",
+            f"ROS Distro:        {info.ros_distro}",
+            f"Duration:          {info.duration_ns / 1e9:.9f}s",
+            f"Start:             {_format_stamp(info.start_ns)}",
+            f"End:               {_format_stamp(info.end_ns)}",
+            f"Messages:          {info.message_count}",
+            f"Chunks:            {info.chunk_count} ({compression})",
+            "Topic information: " + f"\n{pad}".join(topic_lines),
+        ]
+    if scans is not None:
+        problems = damage_lines(scans)
+        chunks = sum(len(s.chunks) for s in scans)
+        if problems:
+            lines.append(f"Integrity:         DAMAGED ({chunks} chunks with a good CRC); "
+                         f"{recover_hint(scans[0].path)}")
+            lines += [f"  {p}" for p in problems]
+        else:
+            lines.append(f"Integrity:         OK ({chunks} chunks, every CRC good)")
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["BagInfo", "bag_info", "info_text", "read_summary"]
+__all__ = ["BagInfo", "bag_info", "damage_lines", "file_summary", "info_text", "verify_bag"]

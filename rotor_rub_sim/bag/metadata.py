@@ -228,8 +228,11 @@ def mcap_files(path) -> list[Path]:
         return [path]
     if not path.is_dir():
         raise FileNotFoundError(f"no bag at {path}")
-    meta = path / "metadata.yaml"
-    if meta.is_file():
-        info = yaml.safe_load(meta.read_text(encoding="utf-8"))["rosbag2_bagfile_information"]
-        return [path / Path(p).name for p in info["relative_file_paths"]]
-    return sorted(path.glob("*.mcap"), key=split_index)
+    info = read_metadata(path)
+    if info is not None and info.get("relative_file_paths"):
+        files = [path / Path(p).name for p in info["relative_file_paths"]]
+    else:
+        files = sorted(path.glob("*.mcap"), key=split_index)
+    if not files:
+        raise BagError(f"{path} holds no .mcap files: not a bag directory")
+    return files

@@ -44,6 +44,7 @@ from rclpy.parameter import Parameter
 from rotor_rub_sim.wire.contract import load_contract, qos_profile
 from rotor_rub_sim.wire import messages as msgs
 from rotor_rub_sim.bag.info import bag_info
+from rotor_rub_sim.bag.metadata import BagError
 from rotor_rub_sim.bag.reader import read_bag
 from rotor_rub_sim.wire.recording import message_class
 
@@ -146,6 +147,8 @@ class ReplayNode(Node):
         self.published = 0
         self.loops = 0
         self.reanchors = 0
+        self.damaged = 0
+        self.error: str | None = None
         self.stop = threading.Event()
         self.done = threading.Event()
         self.get_logger().info(
@@ -202,7 +205,7 @@ class ReplayNode(Node):
         clock_period = int(round(1e9 / self.p["clock_rate"])) if self.generate_clock else 0
         next_clock = self.start_ns
         sched = None
-        for m in read_bag(self.p["bag"], topics=list(self.pubs)):
+        for m in read_bag(self.p["bag"], topics=list(self.pubs), on_damage=self._on_damage):
             if m.stamp_ns < self.start_ns:
                 continue
             if m.stamp_ns > self.end_ns:
@@ -222,6 +225,12 @@ class ReplayNode(Node):
             self.reanchors += sched.reanchors
         return True
 
+    def _on_damage(self, file, damage, scan) -> None:
+        """A damaged stretch of the bag: say which, skip it, play the rest."""
+        self.damaged += 1
+        self.get_logger().warning(f"skipping damaged part of the bag: "
+                                  f"{damage.describe(file.name, scan.topic)}")
+
     def play(self) -> None:
         """Playback thread body: wait, delay, play (loop), then signal ``done``."""
         try:
@@ -235,9 +244,13 @@ class ReplayNode(Node):
                 if not self.p["loop"]:
                     break
             self.stop.wait(LINGER_S)
+        except Exception as exc:  # noqa: BLE001 - the process must not end as if the bag were done
+            self.error = f"{type(exc).__name__}: {exc}"
+            self.get_logger().error(f"playback failed: {self.error}")
         finally:
+            damaged = f", {self.damaged} damaged stretch(es) skipped" if self.damaged else ""
             self.get_logger().info(f"published {self.published} messages ({self.loops} pass(es), "
-                                   f"schedule shifted {self.reanchors} time(s))")
+                                   f"schedule shifted {self.reanchors} time(s){damaged})")
             self.done.set()
 
 
@@ -255,7 +268,7 @@ def main(args=None) -> int:
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (ValueError, KeyError, FileNotFoundError) as exc:
+    except (ValueError, KeyError, FileNotFoundError, BagError) as exc:
         print(f"{NODE_NAME}: error: {exc}", file=sys.stderr)
         return 2
     finally:
@@ -265,7 +278,7 @@ def main(args=None) -> int:
                 thread.join(timeout=2.0)
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return 1 if node is not None and node.error else 0
 
 
 if __name__ == "__main__":
