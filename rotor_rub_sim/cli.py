@@ -11,10 +11,12 @@ import argparse
 import json
 import math
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 
+from . import cli_input
 from .core.params import ParamError, apply_overrides, default_params_path, load_params
 
 EXIT_BAD_INPUT = 2
@@ -28,6 +30,7 @@ def _floats(text: str) -> list[float]:
 
 
 def _load(args) -> dict:
+    cli_input.run_options(args)  # bad sample rate / step / mesh / settle: exit 2 before loading
     p = load_params(args.params or default_params_path())
     if getattr(args, "set", None):
         p = apply_overrides(p, args.set)
@@ -71,6 +74,23 @@ def cmd_modes(args) -> int:
     return 0
 
 
+def _progress(label: str, every_s: float = 2.0):
+    """A progress callback printing to stderr every ``every_s`` s of a long run (silent
+    for runs shorter than that): ``(stage, done, total)`` or ``(done, total)``."""
+    start = time.monotonic()
+    last = [start]
+
+    def show(*args) -> None:
+        stage, done, total = args if len(args) == 3 else ("", *args)
+        now = time.monotonic()
+        if now - last[0] >= every_s and total:
+            last[0] = now
+            print(f"rotor-rub-sim: {label}{' ' + stage if stage else ''} "
+                  f"{100.0 * done / total:5.1f} % ({now - start:.0f} s; Ctrl-C stops)",
+                  file=sys.stderr, flush=True)
+    return show
+
+
 # ---- simulate ------------------------------------------------------------------------
 def _write_history(path: Path, res) -> None:
     """Time history of the recorded part (.npz or .csv); columns documented in the README."""
@@ -85,35 +105,40 @@ def _write_history(path: Path, res) -> None:
         cols[f"normal_{j + 1}"] = b.normal[:, j]
         cols[f"friction_{j + 1}"] = b.friction[:, j]
         cols[f"contact_{j + 1}"] = b.contact[:, j].astype(float)
-    tmp = path.with_name(path.name + ".part")
-    if path.suffix == ".npz":
-        with open(tmp, "wb") as fh:
-            np.savez_compressed(fh, **cols, poincare_t=b.poincare_t, poincare_z=b.poincare_z,
-                                events=b.events, keyphasor=b.keyphasor)
-    elif path.suffix == ".csv":
-        data = np.column_stack(list(cols.values()))
-        np.savetxt(tmp, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
-    else:
+    if path.suffix not in (".npz", ".csv"):
         raise ParamError("--out", str(path), "must end in .npz or .csv")
-    tmp.replace(path)  # atomic: no half-written file
+    tmp = path.with_name(path.name + ".part")
+    try:
+        if path.suffix == ".npz":
+            with open(tmp, "wb") as fh:
+                np.savez_compressed(fh, **cols, poincare_t=b.poincare_t, poincare_z=b.poincare_z,
+                                    events=b.events, keyphasor=b.keyphasor)
+        else:
+            data = np.column_stack(list(cols.values()))
+            np.savetxt(tmp, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
+        tmp.replace(path)  # atomic: no half-written file
+    finally:
+        tmp.unlink(missing_ok=True)  # interrupted or failed: leave nothing behind
 
 
 def cmd_simulate(args) -> int:
     from .core.simulator import simulate
     p = _load(args)
-    if not (args.speed > 0 and math.isfinite(args.speed)):
-        raise ParamError("--speed", args.speed, "must be > 0 rad/s")
-    if args.settle < 0:
-        raise ParamError("--settle", args.settle, "must be >= 0 revolutions")
-    if not args.revolutions > 0:
-        raise ParamError("--revolutions", args.revolutions, "must be > 0")
-    if not args.sample_rate > 0:
-        raise ParamError("--sample-rate", args.sample_rate, "must be > 0 Hz")
+    cli_input.finite("--speed", args.speed, 0.0, low_open=True, unit="rad/s")
+    cli_input.finite("--revolutions", args.revolutions, 0.0, low_open=True)
+    cli_input.recorded_samples(
+        "--revolutions", args.revolutions, args.revolutions * 2 * math.pi / args.speed,
+        args.sample_rate, "; record a long run to disk with `rotor-rub-sim record-run --bag DIR`")
     out = Path(args.out) if args.out else None
     if out and out.suffix not in (".npz", ".csv"):
         raise ParamError("--out", str(out), "must end in .npz or .csv")
+    if out:
+        cli_input.writable_file("--out", out)
+    if getattr(args, "bag", None):
+        cli_input.new_directory("--bag", Path(args.bag))
     res = simulate(p, args.speed, args.settle, args.revolutions, args.sample_rate,
-                   elements_per_segment=args.elements_per_segment, max_step=args.max_step)
+                   elements_per_segment=args.elements_per_segment, max_step=args.max_step,
+                   progress=_progress("simulate"))
     if out:
         out.parent.mkdir(parents=True, exist_ok=True)
         _write_history(out, res)
@@ -147,9 +172,15 @@ def cmd_sweep(args) -> int:
     out = Path(args.out)
     if out.suffix != ".npz":
         raise ParamError("--out", str(out), "must end in .npz")
+    cli_input.writable_file("--out", out)
+    speeds = parse_speeds(args.speeds)
+    if speeds and all(math.isfinite(v) and v > 0 for v in speeds):
+        cli_input.recorded_samples("--revolutions", args.revolutions,
+                                   args.revolutions * 2 * math.pi / min(speeds),
+                                   args.sample_rate, " per sweep point")
     axes = tuple(parse_axis(a) for a in (args.param, args.param2) if a)
     definition = SweepDefinition(
-        speeds=tuple(parse_speeds(args.speeds)), axes=axes, mode=args.mode,
+        speeds=tuple(speeds), axes=axes, mode=args.mode,
         settle=args.settle, settle_carry=args.settle_carry if args.settle_carry is not None
         else min(args.settle, 150.0), revolutions=args.revolutions,
         sample_rate=args.sample_rate, chunks=args.chunks,
@@ -222,13 +253,6 @@ def _add_run_args(sp: argparse.ArgumentParser) -> None:
 
 
 # ---- recording: record-run, bag info / recover, analyze (issue 6) ---------------------
-def _new_bag_dir(text: str) -> str:
-    """argparse type of --bag: a directory that does not exist yet (checked before running)."""
-    if Path(text).exists():
-        raise argparse.ArgumentTypeError(f"{text!r} exists: a bag is written to a new directory")
-    return text
-
-
 def _bag_options(args) -> dict:
     return {"compression": args.compression, "chunk_size": args.chunk_size,
             "split_size": args.split_size or None, "split_duration": args.split_duration or None}
@@ -240,6 +264,8 @@ def cmd_record_run(args) -> int:
     p = _load(args)
     if not args.ramp and args.speed is None:
         raise ParamError("--speed/--ramp", None, "give --speed RAD_S or --ramp FROM:TO:RATE")
+    cli_input.finite("--duration", args.duration, 0.0, low_open=True, unit="s")
+    cli_input.finite("--hold", args.hold, 0.0, unit="s")
     try:
         if args.ramp:
             profile = SpeedProfile.parse_ramp(args.ramp, hold=args.hold)
@@ -248,12 +274,16 @@ def cmd_record_run(args) -> int:
     except ValueError as exc:
         raise ParamError("--ramp" if args.ramp else "--speed", args.ramp or args.speed,
                          str(exc)) from None
-    if args.settle < 0:
-        raise ParamError("--settle", args.settle, "must be >= 0 revolutions")
+    cli_input.finite("--publish-rate", args.publish_rate, 0.0, args.sample_rate, low_open=True,
+                     unit="Hz (at most --sample-rate)")
+    cli_input.finite("--noise-std", args.noise_std, 0.0, unit="m")
+    cli_input.new_directory("--bag", Path(args.bag),
+                            profile.duration * args.sample_rate * cli_input.BAG_BYTES_PER_SAMPLE)
     stats = record_run(p, args.bag, profile, settle_revolutions=args.settle,
                        sample_rate=args.sample_rate, publish_rate=args.publish_rate,
                        elements_per_segment=args.elements_per_segment,
-                       noise_std=args.noise_std, seed=args.seed, **_bag_options(args))
+                       noise_std=args.noise_std, seed=args.seed, progress=_progress("record-run"),
+                       **_bag_options(args))
     out = stats.as_dict()
     if args.json:
         print(json.dumps(out))
@@ -409,7 +439,7 @@ def _add_recording_parsers(sub) -> None:
     sp = sub.add_parser("record-run", help="simulate like the node (constant speed or a "
                         "run-up) and write a bag directly, no DDS")
     _add_params_args(sp)
-    sp.add_argument("--bag", required=True, type=_new_bag_dir, help="bag directory to create")
+    sp.add_argument("--bag", required=True, help="bag directory to create")
     sp.add_argument("--speed", type=float, help="rad/s (constant-speed run)")
     sp.add_argument("--duration", type=float, default=2.0, help="s recorded at constant speed")
     sp.add_argument("--ramp", metavar="FROM:TO:RATE",
@@ -474,7 +504,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--sample-rate", type=float, default=10_000.0, help="Hz")
     sp.add_argument("--max-step", type=float, default=1e-4, help="largest integrator step, s")
     sp.add_argument("--out", help="time history file (.npz or .csv)")
-    sp.add_argument("--bag", metavar="DIR", type=_new_bag_dir,
+    sp.add_argument("--bag", metavar="DIR",
                     help="also write the recorded part as a rosbag2/MCAP "
                     "bag of the contract topics (as the node + recorder would; zstd)")
     sp.add_argument("--json", action="store_true")

@@ -13,6 +13,6 @@ from rotor_rub_sim.bag.reader import BagMessage, read_bag
 from rotor_rub_sim.bag.recover import RecoveredFile, Recovery, recover
 from rotor_rub_sim.bag.writer import BagWriter
 
-__all__ = ["BagError", "BagInfo", "BagMessage", "BagWriter", "FileStats", "RecoveredFile", "Recovery",
-           "TopicSpec", "bag_info", "bag_metadata", "info_text", "mcap_files", "offered_qos",
+__all__ = ["BagError", "BagInfo", "BagMessage", "BagWriter", "FileStats", "RecoveredFile",
+           "Recovery", "TopicSpec", "bag_info", "bag_metadata", "info_text", "mcap_files", "offered_qos",
            "read_bag", "recover", "verify_bag", "write_metadata"]

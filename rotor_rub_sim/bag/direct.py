@@ -34,7 +34,8 @@ from typing import Iterable, Iterator
 import numpy as np
 
 from rotor_rub_sim.wire.contract import load_contract
-from rotor_rub_sim.core.simulator import SampleBlock, SimulationResult, Simulator
+from rotor_rub_sim.core.simulator import (SampleBlock, SimulationResult, Simulator,
+                                          advance_in_pieces)
 from rotor_rub_sim.bag.metadata import DEFAULT_CHUNK_SIZE
 from rotor_rub_sim.bag.writer import BagWriter
 from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise
@@ -302,7 +303,7 @@ def record_run(params: dict, bag_dir, profile: SpeedProfile, *,
     sim = Simulator(params, profile.start, sample_rate, elements_per_segment, **kwargs)
     B = block_samples(sample_rate, publish_rate)
     settle = int(round(settle_revolutions * 2 * math.pi / profile.start * sample_rate / B)) * B
-    sim.advance(settle, record=False)
+    advance_in_pieces(sim, settle, record=False)  # Ctrl-C lands between kernel calls
     if profile.is_ramp:
         sim.set_speed(profile.end, profile.rate)
     n_blocks = int(math.ceil(profile.duration * sample_rate / B - 1e-9))

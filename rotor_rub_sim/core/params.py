@@ -42,12 +42,21 @@ _Loader.add_implicit_resolver(
     list("-+0123456789."))
 
 
+MAX_QUOTED = 80  # characters of a bad value quoted in an error (a whole file is not echoed)
+
+
+def quoted(value: Any, limit: int = MAX_QUOTED) -> str:
+    """``repr(value)``, cut to ``limit`` characters with the length said."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
+
+
 class ParamError(ValueError):
     """A parameter is missing, of the wrong type or out of range."""
 
     def __init__(self, key: str, value: Any, allowed: str):
         self.key, self.value, self.allowed = key, value, allowed
-        super().__init__(f"{key} = {value!r}: {allowed}" if value is not _MISSING
+        super().__init__(f"{key} = {quoted(value)}: {allowed}" if value is not _MISSING
                          else f"{key}: missing ({allowed})")
 
 
@@ -224,15 +233,53 @@ def validate(params: Mapping) -> dict:
     return p
 
 
+def known_paths() -> list[str]:
+    """Dotted paths a parameter file may hold (``*``: any list index or disc name)."""
+    paths = list(_TOP) + ["shaft.segment_lengths.*", "speed_range.*"]
+    paths += [f"discs.*.{k}" for k in _DISC] + [f"supports.*.{k}" for k in _SUPPORT]
+    paths += [f"contact.convex_points.*.{k}" for k in _CONVEX]
+    return paths
+
+
+def unknown_keys(data: Any, known: Iterable[str], prefix: str = "") -> list[str]:
+    """Dotted paths in ``data`` (nested mappings / lists) that no pattern of ``known``
+    matches or leads to; ``*`` in a pattern stands for one mapping key or list index."""
+    patterns = [k.split(".") for k in known]
+    found: list[str] = []
+
+    def walk(node: Any, parts: list[str]) -> None:
+        items = (node.items() if isinstance(node, dict) else
+                 enumerate(node) if isinstance(node, list) else ())
+        for key, value in items:
+            path = parts + [str(key)]
+            fits = [p for p in patterns if len(p) >= len(path)
+                    and all(a in ("*", b) for a, b in zip(p, path))]
+            if not fits:
+                found.append(".".join(path))
+            elif not any(len(p) == len(path) for p in fits):
+                walk(value, path)
+    walk(data, prefix.split(".") if prefix else [])
+    return found
+
+
 def load_params(path: str | Path) -> dict:
-    """Load and validate a YAML parameter file."""
-    with open(path, encoding="utf-8") as fh:
-        try:
+    """Load and validate a YAML parameter file; a key the schema does not know is an
+    error naming it (a typo would otherwise silently leave the default in place)."""
+    try:
+        with open(path, encoding="utf-8") as fh:
             data = yaml.load(fh, Loader=_Loader)
-        except yaml.YAMLError as exc:
-            raise ParamError(str(path), "<file>", f"is not valid YAML ({exc})") from None
+    except yaml.YAMLError as exc:
+        raise ParamError(str(path), "<file>", f"is not valid YAML ({exc})") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else type(exc).__name__
+        raise ParamError("--params", str(path), f"cannot be read as a YAML file ({why})") \
+            from None
     if not isinstance(data, dict):
         raise ParamError(str(path), data, "must hold a mapping of parameters")
+    unknown = unknown_keys(data, known_paths())
+    if unknown:
+        raise ParamError(str(path), ", ".join(unknown), "unknown parameter(s) (a typo? the "
+                         "known ones are the keys of rotor_rub_sim/data/table1.yaml)")
     return validate(data)
 
 

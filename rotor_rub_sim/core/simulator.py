@@ -463,16 +463,39 @@ class SimulationResult:
                                "fixed_point_failures": int(self.stats[1])}}
 
 
+PIECE_SAMPLES = 20_000  # samples per kernel call of a long run (~0.1 s wall at 10 kHz)
+
+
+def advance_in_pieces(sim: "Simulator", n_samples: int, record: bool = True,
+                      progress=None) -> SampleBlock | None:
+    """``sim.advance(n_samples, record)`` in kernel calls of at most PIECE_SAMPLES
+    samples: the numba kernel holds the GIL, so a KeyboardInterrupt (Ctrl-C) and
+    ``progress(done, total)`` only come between calls. Same samples as one call
+    (tested); returns the concatenated block when recording, else None."""
+    n_samples = int(n_samples)
+    blocks, done = [], 0
+    while done < n_samples or (record and not blocks):
+        k = min(PIECE_SAMPLES, n_samples - done)
+        block = sim.advance(k, record=record)
+        if record:
+            blocks.append(block)
+        done += k
+        if progress is not None:
+            progress(done, n_samples)
+    return concat_blocks(blocks) if record else None
+
+
 def simulate(params: dict, speed: float, settle_revolutions: float = 100,
              revolutions: float = 50, sample_rate: float = 10_000.0, *,
              overrides: dict | None = None, elements_per_segment: int = 1,
              max_step: float = DEFAULT_MAX_STEP, record: str = "probes",
              initial: str = "linear", poincare_phase: float = 0.0,
-             simulator: Simulator | None = None) -> SimulationResult:
+             simulator: Simulator | None = None, progress=None) -> SimulationResult:
     """Settle for ``settle_revolutions`` then record ``revolutions`` at constant ``speed``.
 
     ``simulator``: continue from an existing state (run-up / coast-down sweeps), its
-    speed is set to ``speed`` at once.
+    speed is set to ``speed`` at once. ``progress(stage, done, total)`` (stage
+    ``"settle"`` / ``"record"``, samples) is called between kernel calls.
     """
     if speed <= 0:
         raise ValueError(f"speed = {speed!r}: must be > 0 rad/s for a steady-state run")
@@ -492,8 +515,11 @@ def simulate(params: dict, speed: float, settle_revolutions: float = 100,
     load = sim.load_kernel() if not run_segment.signatures else 0.0
     wall0 = time.perf_counter()
     rev_samples = 2 * np.pi / speed * sim.sample_rate
-    sim.advance(int(round(settle_revolutions * rev_samples)), record=False)
-    block = sim.advance(int(math.ceil(revolutions * rev_samples)))
+    settle = int(round(settle_revolutions * rev_samples))
+    report = (lambda stage: (lambda d, n: progress(stage, d, n))) if progress else (lambda _: None)
+    advance_in_pieces(sim, settle, record=False, progress=report("settle"))
+    block = advance_in_pieces(sim, int(math.ceil(revolutions * rev_samples)),
+                              progress=report("record"))
     wall += time.perf_counter() - wall0
     return SimulationResult(block, p, speed, revolutions, settle_revolutions, sim.sample_rate,
                             wall, sim.model, sim.stats.copy(), sim.h, load)

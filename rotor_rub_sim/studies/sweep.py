@@ -211,6 +211,9 @@ class SweepDefinition:
         return cls(**d)
 
 
+MAX_SPEEDS = 100_000  # speeds per sweep axis (the paper's grid: 601)
+
+
 def parse_speeds(text: str) -> list[float]:
     """``"200:800:25"`` (start:stop:step, stop included) or ``"250,470,550"``, rad/s."""
     text = text.strip()
@@ -219,9 +222,15 @@ def parse_speeds(text: str) -> list[float]:
             a, b, step = (float(s) for s in text.split(":"))
             if not step > 0 or b < a:
                 raise ValueError
+            if not (math.isfinite(a) and math.isfinite(b)):
+                raise ValueError
             n = int(math.floor((b - a) / step + 1e-9)) + 1
+            if n > MAX_SPEEDS:  # checked before the list is built: 1e-9 steps are 6e11 points
+                raise ParamError("--speeds", text, f"gives {n:.3g} speeds, at most {MAX_SPEEDS}")
             return [round(a + k * step, 9) for k in range(n)]
         return [float(s) for s in text.split(",") if s.strip()]
+    except ParamError:
+        raise
     except ValueError:
         raise ParamError("--speeds", text, "START:STOP:STEP with STEP > 0 or a comma list") \
             from None
