@@ -300,18 +300,22 @@ def _bag_error(exc) -> int:
 
 def cmd_bag_info(args) -> int:
     """Report of a bag; every chunk CRC is checked, damage is listed and exits 2."""
-    from rotor_rub_sim.bag.info import bag_info, damage_lines, info_text, verify_bag
+    from rotor_rub_sim.bag.info import bag_info, continuity, damage_lines, info_text, verify_bag
     from rotor_rub_sim.bag.metadata import BagError
     try:
         scans = verify_bag(args.bag)
         problems = damage_lines(scans)
+        gaps = continuity(args.bag)
         if args.json:
             try:
                 info = bag_info(args.bag)
             except BagError:
                 info = None
             out = {"path": str(args.bag), "ok": not problems, "damage": problems,
-                   "good_chunks": sum(len(s.chunks) for s in scans)}
+                   "good_chunks": sum(len(s.chunks) for s in scans),
+                   "continuity": {name: {**c.as_dict(), "gap_times_s": [
+                       [g.after_ns * 1e-9, g.before_ns * 1e-9] for g in c.gaps]}
+                       for name, c in gaps.items()}}
             if info is not None:
                 out.update({"files": [f.path for f in info.files],
                             "size_bytes": info.size_bytes, "message_count": info.message_count,
@@ -325,7 +329,7 @@ def cmd_bag_info(args) -> int:
                                        for t in info.topics]})
             print(json.dumps(out))
         else:
-            print(info_text(args.bag, scans), end="")
+            print(info_text(args.bag, scans, gaps), end="")
     except (BagError, FileNotFoundError, PermissionError) as exc:
         return _bag_error(exc)
     if problems:

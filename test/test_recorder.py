@@ -348,3 +348,49 @@ def test_stamp_source_receive_uses_wall_clock(tmp_path):
     assert all(before < x.stamp_ns < after for x in got)
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["custom_data"]["rotor_rub_sim.stamps"] == "receive"
+
+
+def test_gaps_stalls_and_vanished_publishers_are_reported(tmp_path):
+    """Issue 15 item 5: blocks and keyphasor marks missing from the stream are counted
+    (recorder WARN, custom_data, final line and ``bag info``); data that stops and a
+    publisher that disappears give a WARN."""
+    blocks, disc_z = simulated_blocks(550.0, n_blocks=100)
+    per_block = frame_messages(blocks, disc_z)
+    dropped_marks = 0
+    for i in (30, 31, 32):  # three probe blocks lost
+        per_block[i] = [x for x in per_block[i] if x[0] != "probes"]
+    for i in range(60, 64):  # the keyphasor marks of four blocks lost
+        dropped_marks += sum(1 for x in per_block[i] if x[0] == "keyphasor")
+        per_block[i] = [x for x in per_block[i] if x[0] != "keyphasor"]
+    assert dropped_marks >= 3
+    bag = tmp_path / "gaps"
+    rec = NodeProcess("recorder_node", output=str(bag), status_period=1.0, stall_timeout=1.0)
+    session = None
+    try:
+        rec.wait_for("recording")
+        session = RosSession("test_publisher")
+        _publish(session, per_block)
+        rec.wait_for("/rotor/probes: no message for", timeout=10)
+        session.close()
+        session = None
+        rec.wait_for("/rotor/probes: no publisher any more", timeout=10)
+        assert rec.signal(signal.SIGINT) == 0, rec.output
+    finally:
+        rec.kill()
+        if session is not None:
+            session.close()
+    out = rec.output
+    assert "new gap(s) in /rotor/probes: 97 blocks, 1 gap(s) (300 samples missing)" in out, out
+    assert "/rotor/keyphasor: " in out and f"({dropped_marks} marks missing)" in out
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    cont = json.loads(meta["custom_data"]["rotor_rub_sim.continuity"])
+    assert cont["/rotor/probes"]["gaps"] == 1 and cont["/rotor/probes"]["missing"] == 300
+    assert cont["/rotor/keyphasor"]["missing"] == dropped_marks
+    assert cont["/rotor/contact/forces"]["gaps"] == 0
+    r = subprocess.run([sys.executable, "-m", "rotor_rub_sim.cli", "bag", "info", str(bag),
+                        "--json"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    info = json.loads(r.stdout)["continuity"]
+    assert info["/rotor/probes"]["missing"] == 300
+    assert len(info["/rotor/probes"]["gap_times_s"]) == 1
+    assert info["/rotor/keyphasor"]["missing"] == dropped_marks

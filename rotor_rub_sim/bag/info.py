@@ -9,8 +9,10 @@ from pathlib import Path
 from rotor_rub_sim.bag.metadata import (ROS_DISTRO, STORAGE_ID, BagError, FileStats, TopicSpec,
                                         mcap_files, merge_specs, spec_from_channel, time_span)
 
-from rotor_rub_sim.bag.reader import recover_hint
+from rotor_rub_sim.bag.reader import read_bag, recover_hint
 from rotor_rub_sim.bag.scan import MAGIC, FileScan, scan_file, take_summary
+from rotor_rub_sim.wire.contract import load_contract
+from rotor_rub_sim.wire.continuity import Continuity, trackers
 
 
 @dataclass
@@ -96,6 +98,36 @@ def verify_bag(path) -> list[FileScan]:
     return [scan_file(f) for f in mcap_files(path)]
 
 
+def continuity(path) -> dict[str, Continuity]:
+    """Gap accounting (:mod:`rotor_rub_sim.wire.continuity`) of the sample-block and
+    keyphasor topics of a bag, in log-time order; damaged chunks are skipped (they are
+    reported by :func:`damage_lines`), so their loss shows here as gaps too."""
+    contract = load_contract()
+    keys = {}
+    for spec in merge_specs(_channel_specs(f) for f in mcap_files(path)):
+        try:
+            keys[spec.name] = contract.by_name(spec.name).key
+        except KeyError:
+            continue
+    found = trackers(keys)
+    if found:
+        for m in read_bag(path, topics=list(found), on_damage=lambda *_: None):
+            found[m.topic].add(m.data)
+    return found
+
+
+def _channel_specs(file: Path) -> list[TopicSpec]:
+    scan = FileScan(Path(file), 0)
+    with open(file, "rb") as fh:
+        if fh.seek(0, 2) == 0:
+            return []
+        with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as buf:
+            take_summary(scan, buf)
+    if not scan.summary_ok:
+        scan = scan_file(file)
+    return [spec_from_channel(c, scan.schemas.get(c.schema_id)) for c in scan.channels.values()]
+
+
 def damage_lines(scans: list[FileScan]) -> list[str]:
     """One line per problem found by :func:`verify_bag` (empty if the bag is intact)."""
     lines = []
@@ -128,10 +160,12 @@ def _format_stamp(ns: int) -> str:
     return f"{when:%b} {when.day:2d} {when:%Y %H:%M:%S}.{nsec:09d} ({sec}.{nsec:09d})"
 
 
-def info_text(path, scans: list[FileScan] | None = None) -> str:
+def info_text(path, scans: list[FileScan] | None = None,
+              gaps: dict[str, Continuity] | None = None) -> str:
     """A ``ros2 bag info``-style report of a bag (times UTC); with ``scans`` (from
-    :func:`verify_bag`) also its integrity. A bag whose summaries are unreadable gives
-    only the integrity part."""
+    :func:`verify_bag`) also its integrity, with ``gaps`` (from :func:`continuity`) the
+    gaps in sample blocks and keyphasor marks. A bag whose summaries are unreadable
+    gives only those parts."""
     try:
         info = bag_info(path)
     except BagError:
@@ -165,7 +199,10 @@ def info_text(path, scans: list[FileScan] | None = None) -> str:
             lines += [f"  {p}" for p in problems]
         else:
             lines.append(f"Integrity:         OK ({chunks} chunks, every CRC good)")
+    if gaps:
+        pad = "\n" + " " * 19
+        lines.append("Continuity:        " + pad.join(c.describe(name) for name, c in gaps.items()))
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["BagInfo", "bag_info", "damage_lines", "file_summary", "info_text", "verify_bag"]
+__all__ = ["BagInfo", "bag_info", "continuity", "damage_lines", "file_summary", "info_text", "verify_bag"]

@@ -16,6 +16,11 @@ the bag equals a direct recording of the same blocks and replays at the pace
 of simulated time; ``receive`` stores the wall-clock receive time like
 ``ros2 bag record``. See docs/recording.md.
 
+Continuity: the sample blocks (probes, contact forces) and the keyphasor marks are
+checked for gaps as they arrive (``rotor_rub_sim.wire.continuity``, from the CDR
+bytes); each status period a WARN lists the new gaps, and the totals per topic go
+into ``custom_data["rotor_rub_sim.continuity"]`` and the final report line.
+
 Shutdown: SIGINT and SIGTERM handlers close the writer (chunk, summary,
 indexes, metadata.yaml) at once -- ``BagWriter.close`` is signal-safe -- then
 the spin loop ends. A SIGKILL leaves the completed chunks on disk (the writer is
@@ -35,6 +40,9 @@ Parameters (all read once at start-up):
     queue_depth (int): minimum subscription history depth (1000).
     flush_period (float): s of wall time between chunk flushes (1.0; 0 = only full chunks).
     status_period (float): s between progress log lines (10.0; 0 = off).
+    stall_timeout (float): wall s without a message on a topic that had data before a
+        WARN says the data stopped (3.0; 0 = off); a WARN also says when the last
+        publisher of a topic is gone. Checked once per second.
     executor (str): ``events`` (rclpy.experimental.EventsExecutor) | ``single``
         (``stamp_source:=receive`` always uses ``single``).
 """
@@ -44,6 +52,7 @@ import json
 import signal
 import sys
 import threading
+import time
 from datetime import datetime, timezone
 
 import rclpy
@@ -58,6 +67,7 @@ from rotor_rub_sim.wire.contract import load_contract, qos_profile
 from rotor_rub_sim.bag.metadata import COMPRESSIONS, DEFAULT_CHUNK_SIZE
 from rotor_rub_sim.bag.writer import BagWriter
 from .executors import EXECUTORS, make_executor
+from rotor_rub_sim.wire.continuity import trackers
 from rotor_rub_sim.wire.recording import STAMP_SOURCES, default_bag_path, header_stamp_ns, message_class
 
 NODE_NAME = "rotor_recorder"
@@ -96,6 +106,11 @@ class RecorderNode(Node):
                          "rotor_rub_sim.started_utc": started.isoformat()})
         self.received = dict.fromkeys((t.name for t in self.topics), 0)
         self.written = dict.fromkeys((t.name for t in self.topics), 0)
+        self.continuity = trackers({t.name: t.key for t in self.topics})
+        self._reported_gaps = dict.fromkeys(self.continuity, 0)
+        self._watch = {t.name: {"publishers": 0, "count": 0, "since": 0.0, "stalled": False}
+                       for t in self.topics}
+        self.stall_timeout = p["stall_timeout"]
         self._closed = False
         self._subs = []
         for t in self.topics:
@@ -107,6 +122,7 @@ class RecorderNode(Node):
             self.create_timer(p["flush_period"], self.writer.flush, clock=steady)
         if p["status_period"] > 0:
             self.create_timer(p["status_period"], self._status, clock=steady)
+        self.create_timer(1.0, self._check_sources, clock=steady)
         self.get_logger().info(
             f"recording {len(self.topics)} topics to {self.path} "
             f"({p['compression']}, stamps: {self.stamp_source})")
@@ -126,6 +142,8 @@ class RecorderNode(Node):
             "queue_depth": (1000, "minimum subscription history depth (local, not compatibility)"),
             "flush_period": (1.0, "wall s between chunk flushes, bounds SIGKILL loss (0 = off)"),
             "status_period": (10.0, "wall s between progress log lines (0 = off)"),
+            "stall_timeout": (3.0, "wall s without data on a topic that had data before a "
+                                   "WARN (0 = off)"),
             "executor": ("events", "events (rclpy's C++ EventsExecutor, ~3x less CPU per "
                                    "message) | single (SingleThreadedExecutor)"),
         }
@@ -143,9 +161,12 @@ class RecorderNode(Node):
 
     def _callback(self, name: str):
         writer, received, written = self.writer, self.received, self.written
+        track = self.continuity[name].add if name in self.continuity else None
         if self.stamp_source == "receive":
             def on_message(data: bytes, info: dict) -> None:
                 received[name] += 1
+                if track is not None:
+                    track(data)
                 if writer.write(name, info["received_timestamp"], data):
                     written[name] += 1
         else:
@@ -153,6 +174,8 @@ class RecorderNode(Node):
 
             def on_message(data: bytes) -> None:
                 received[name] += 1
+                if track is not None:
+                    track(data)
                 stamp = header_stamp_ns(data)
                 if stamp is None:
                     stamp = last[0]
@@ -165,6 +188,39 @@ class RecorderNode(Node):
         self.get_logger().info(
             f"{sum(self.written.values())} messages, {len(self.writer.files)} file(s), "
             f"{self.writer.bytes_on_disk / 1e6:.1f} MB in the current file")
+        self._report_gaps()
+
+    def _report_gaps(self) -> None:
+        """WARN with the gaps found since the last report."""
+        for name, c in self.continuity.items():
+            new = c.gap_count - self._reported_gaps[name]
+            if new > 0:
+                self._reported_gaps[name] = c.gap_count
+                self.get_logger().warning(f"{new} new gap(s) in {c.describe(name)}")
+
+    def _check_sources(self) -> None:
+        """Once a second: WARN when the last publisher of a topic is gone, or data that
+        was flowing stopped for ``stall_timeout`` s; INFO when it comes back."""
+        now = time.monotonic()
+        log = self.get_logger()
+        for name, w in self._watch.items():
+            publishers = self.count_publishers(name)
+            if w["publishers"] > 0 and publishers == 0:
+                log.warning(f"{name}: no publisher any more ({self.received[name]} messages "
+                            "received)")
+            elif w["publishers"] == 0 and publishers > 0 and self.received[name]:
+                log.info(f"{name}: publisher back")
+            w["publishers"] = publishers
+            count = self.received[name]
+            if count != w["count"]:
+                if w["stalled"]:
+                    log.info(f"{name}: data resumed")
+                w.update(count=count, since=now, stalled=False)
+            elif (self.stall_timeout > 0 and count >= 2 and not w["stalled"]
+                  and now - w["since"] > self.stall_timeout):
+                w["stalled"] = True
+                log.warning(f"{name}: no message for {now - w['since']:.1f} s "
+                            f"({count} received; publishers: {publishers})")
 
     def close(self) -> None:
         """Finish the bag (idempotent; safe from a signal handler)."""
@@ -172,13 +228,17 @@ class RecorderNode(Node):
             return
         self._closed = True
         self.writer.custom_data["rotor_rub_sim.received"] = json.dumps(self.received)
+        self.writer.custom_data["rotor_rub_sim.continuity"] = json.dumps(
+            {name: c.as_dict() for name, c in self.continuity.items()})
         self.writer.close()
 
     def report(self) -> str:
         lost = {k: self.received[k] - self.written[k] for k in self.received
                 if self.received[k] != self.written[k]}
+        gaps = "; ".join(c.describe(name) for name, c in self.continuity.items() if c.gap_count)
         return (f"bag {self.path}: {sum(self.written.values())} messages written"
-                + (f", {lost} received after close (not written)" if lost else ""))
+                + (f", {lost} received after close (not written)" if lost else "")
+                + (f"; gaps: {gaps}" if gaps else ""))
 
 
 def main(args=None) -> int:
