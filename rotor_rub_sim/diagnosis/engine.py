@@ -55,6 +55,7 @@ import numpy as np
 from scipy.signal import butter, sosfiltfilt
 
 from rotor_rub_sim.signals.classify import Classification, ClassifierConfig, classify
+from rotor_rub_sim.diagnosis.marks import AHEAD, BEHIND, RESYNC, MarkGate
 from rotor_rub_sim.signals.poincare import keyphasor_sample
 from rotor_rub_sim.signals.spectrum import amplitude_spectrum, dominant_lines, full_spectrum, \
     synchronous_orders
@@ -384,6 +385,7 @@ class DiagnosisEngine:
         self._fs: float | None = self._fs_given
         self._keys: deque = deque()
         self._last_key: float | None = None
+        self._mark_gate = MarkGate()
         self._speed: _SpeedSample | None = None
         self._ref_speed: float | None = None
         self._window_start: float | None = None
@@ -596,9 +598,17 @@ class DiagnosisEngine:
         if not math.isfinite(tk):
             self._event(self._last_t, "non-finite keyphasor time", "rejected_keyphasor")
             return
-        if self._last_key is not None and tk <= self._last_key:
+        verdict = self._mark_gate.check(tk, self._last_key, self._last_t)
+        if verdict == AHEAD:
+            self._event(tk, "keyphasor mark far ahead of the probe data", "rejected_keyphasor")
+            return
+        if verdict == BEHIND:
             self._event(tk, "keyphasor mark out of order or repeated", "rejected_keyphasor")
             return
+        if verdict == RESYNC:  # the marks after the last accepted one say it was wrong
+            self.restart("keyphasor marks behind the last accepted one: resynchronised", at=tk)
+            self._keys = deque(k for k in self._keys if k < tk)
+            self._hold_until = None
         if self._window_start is not None and tk < self._window_start:
             return
         if self._hold_until is not None and tk < self._hold_until:

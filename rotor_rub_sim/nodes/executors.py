@@ -31,6 +31,9 @@ def spin_node(make_node, args=None, bad_input=(), on_bad_input=None) -> int:
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
+
+    from .discovery import default_discovery_range
+    default_discovery_range()
     rclpy.init(args=args)
     node = None
     try:

@@ -66,6 +66,7 @@ from rclpy.signals import SignalHandlerOptions
 from rotor_rub_sim.wire.contract import load_contract, qos_profile
 from rotor_rub_sim.bag.metadata import COMPRESSIONS, DEFAULT_CHUNK_SIZE
 from rotor_rub_sim.bag.writer import BagWriter
+from .discovery import default_discovery_range
 from .executors import EXECUTORS, make_executor
 from rotor_rub_sim.wire.continuity import trackers
 from rotor_rub_sim.wire.recording import STAMP_SOURCES, default_bag_path, header_stamp_ns, message_class
@@ -242,6 +243,7 @@ class RecorderNode(Node):
 
 
 def main(args=None) -> int:
+    default_discovery_range()  # LOCALHOST unless the user set a range
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     stop = threading.Event()

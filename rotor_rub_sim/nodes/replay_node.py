@@ -48,6 +48,8 @@ from rotor_rub_sim.bag.metadata import BagError
 from rotor_rub_sim.bag.reader import read_bag
 from rotor_rub_sim.wire.recording import message_class
 
+from .discovery import default_discovery_range
+
 NODE_NAME = "rotor_replay"
 CLOCK_TOPIC = "/clock"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
@@ -255,6 +257,7 @@ class ReplayNode(Node):
 
 
 def main(args=None) -> int:
+    default_discovery_range()  # LOCALHOST unless the user set a range
     rclpy.init(args=args)
     node = None
     thread = None
