@@ -14,8 +14,9 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/msg_configs",
-         [f for f in glob("msg_configs/*") if not f.endswith("scenarios")]),
+         [f for f in glob("msg_configs/*") if not f.endswith(("scenarios", "sros2"))]),
         ("share/" + package_name + "/msg_configs/scenarios", glob("msg_configs/scenarios/*.yaml")),
+        ("share/" + package_name + "/msg_configs/sros2", glob("msg_configs/sros2/*.xml")),
     ],
     python_requires=">=3.10",
     install_requires=[

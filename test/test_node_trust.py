@@ -42,3 +42,58 @@ def test_rotor_params_file_error_quotes_a_short_excerpt():
     text = str(info.value)
     assert "rotor_params_file" in text and len(text) < 300 and secret not in text
     assert secret.splitlines()[2] not in text  # an 80-character excerpt at most
+
+
+# --------------------------------------------------------------------------- SROS2 policy
+# sros2 is not installable here (no PyPI wheel), so the shipped policy is checked for
+# what sros2 needs: well-formed, format 0.2.0, one enclave per node, and for what the
+# policy is for: every contract topic named, /rotor/* published only by its producers,
+# parameters settable only from the operator enclave.
+
+def _policy():
+    import xml.etree.ElementTree as ET
+    return ET.parse(REPO / "msg_configs" / "sros2" / "policy.xml").getroot()
+
+
+def _grants(root):
+    out = {}
+    for enclave in root.iter("enclave"):
+        g = {"publish": set(), "subscribe": set(), "reply": set(), "request": set()}
+        for block in enclave.iter():
+            for mode in g:
+                if block.get(mode) == "ALLOW":
+                    g[mode] |= {"/" + e.text for e in block}
+        out[enclave.get("path").rsplit("/", 1)[1]] = g
+    return out
+
+
+def test_shipped_policy_is_generated_from_the_contract():
+    r = subprocess.run([sys.executable, str(REPO / "scripts" / "make_sros2_policy.py"),
+                        "--check"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_policy_names_every_topic_and_restricts_publishers_and_parameters():
+    from rotor_rub_sim.wire.contract import load_contract
+    contract = load_contract()
+    root = _policy()
+    assert root.tag == "policy" and root.get("version") == "0.2.0"
+    grants = _grants(root)
+    assert set(grants) == {"rotor_sim", "rotor_diagnosis", "rotor_recorder", "rotor_replay",
+                           "operator"}
+    named = set().union(*(g["publish"] | g["subscribe"] for g in grants.values()))
+    assert {t.name for t in contract} <= named
+    producers = {"rotor_sim": set(contract.record_default),
+                 "rotor_diagnosis": {"diagnostics", "spectrum_compressor", "spectrum_turbine",
+                                     "poincare_compressor", "poincare_turbine"},
+                 "rotor_replay": {t.key for t in contract}}
+    for t in contract:
+        allowed = {e for e, g in grants.items() if t.name in g["publish"]}
+        assert allowed == {e for e, keys in producers.items() if t.key in keys}, t.name
+    for enclave, g in grants.items():
+        setters = {s for s in g["request"] if s.endswith(("/set_parameters",
+                                                          "/set_parameters_atomically"))}
+        assert bool(setters) == (enclave == "operator"), enclave
+        assert not any(s.startswith("/rotor") for s in g["publish"]) or enclave in producers
+    assert {"/rotor_sim/set_parameters", "/rotor_diagnosis/set_parameters"} <= \
+        grants["operator"]["request"]
