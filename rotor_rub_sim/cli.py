@@ -11,12 +11,11 @@ import argparse
 import json
 import math
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
-from . import cli_input
+from . import cli_bag, cli_input
 from .core.params import ParamError, apply_overrides, default_params_path, load_params
 
 EXIT_BAD_INPUT = 2
@@ -74,23 +73,6 @@ def cmd_modes(args) -> int:
     return 0
 
 
-def _progress(label: str, every_s: float = 2.0):
-    """A progress callback printing to stderr every ``every_s`` s of a long run (silent
-    for runs shorter than that): ``(stage, done, total)`` or ``(done, total)``."""
-    start = time.monotonic()
-    last = [start]
-
-    def show(*args) -> None:
-        stage, done, total = args if len(args) == 3 else ("", *args)
-        now = time.monotonic()
-        if now - last[0] >= every_s and total:
-            last[0] = now
-            print(f"rotor-rub-sim: {label}{' ' + stage if stage else ''} "
-                  f"{100.0 * done / total:5.1f} % ({now - start:.0f} s; Ctrl-C stops)",
-                  file=sys.stderr, flush=True)
-    return show
-
-
 # ---- simulate ------------------------------------------------------------------------
 def _write_history(path: Path, res) -> None:
     """Time history of the recorded part (.npz or .csv); columns documented in the README."""
@@ -138,7 +120,7 @@ def cmd_simulate(args) -> int:
         cli_input.new_directory("--bag", Path(args.bag))
     res = simulate(p, args.speed, args.settle, args.revolutions, args.sample_rate,
                    elements_per_segment=args.elements_per_segment, max_step=args.max_step,
-                   progress=_progress("simulate"))
+                   progress=cli_input.progress("simulate"))
     if out:
         out.parent.mkdir(parents=True, exist_ok=True)
         _write_history(out, res)
@@ -282,7 +264,7 @@ def cmd_record_run(args) -> int:
     stats = record_run(p, args.bag, profile, settle_revolutions=args.settle,
                        sample_rate=args.sample_rate, publish_rate=args.publish_rate,
                        elements_per_segment=args.elements_per_segment,
-                       noise_std=args.noise_std, seed=args.seed, progress=_progress("record-run"),
+                       noise_std=args.noise_std, seed=args.seed, progress=cli_input.progress("record-run"),
                        **_bag_options(args))
     out = stats.as_dict()
     if args.json:
@@ -290,70 +272,6 @@ def cmd_record_run(args) -> int:
         return 0
     print(f"bag {out['path']}: {out['messages']} messages in {out['blocks']} blocks, "
           f"{out['simulated_s']:.3f} s simulated in {out['wall_s']:.2f} s wall")
-    return 0
-
-
-def _bag_error(exc) -> int:
-    print(f"rotor-rub-sim: error: {exc}", file=sys.stderr)
-    return EXIT_BAD_INPUT
-
-
-def cmd_bag_info(args) -> int:
-    """Report of a bag; every chunk CRC is checked, damage is listed and exits 2."""
-    from rotor_rub_sim.bag.info import bag_info, continuity, damage_lines, info_text, verify_bag
-    from rotor_rub_sim.bag.metadata import BagError
-    try:
-        scans = verify_bag(args.bag)
-        problems = damage_lines(scans)
-        gaps = continuity(args.bag)
-        if args.json:
-            try:
-                info = bag_info(args.bag)
-            except BagError:
-                info = None
-            out = {"path": str(args.bag), "ok": not problems, "damage": problems,
-                   "good_chunks": sum(len(s.chunks) for s in scans),
-                   "continuity": {name: {**c.as_dict(), "gap_times_s": [
-                       [g.after_ns * 1e-9, g.before_ns * 1e-9] for g in c.gaps]}
-                       for name, c in gaps.items()}}
-            if info is not None:
-                out.update({"files": [f.path for f in info.files],
-                            "size_bytes": info.size_bytes, "message_count": info.message_count,
-                            "start_ns": info.start_ns, "end_ns": info.end_ns,
-                            "duration_ns": info.duration_ns, "chunk_count": info.chunk_count,
-                            "compression": list(info.compression),
-                            "topics": [{"name": t.name, "type": t.type,
-                                        "count": info.topic_counts[t.name],
-                                        "offered_qos_profiles": list(t.offered_qos),
-                                        "type_description_hash": t.type_hash}
-                                       for t in info.topics]})
-            print(json.dumps(out))
-        else:
-            print(info_text(args.bag, scans, gaps), end="")
-    except (BagError, FileNotFoundError, PermissionError) as exc:
-        return _bag_error(exc)
-    if problems:
-        return _bag_error(f"{args.bag} is damaged ({len(problems)} problem(s) above); "
-                          f"salvage it with `rotor-rub-sim bag recover {args.bag}`")
-    return 0
-
-
-def cmd_bag_recover(args) -> int:
-    """Salvage a bag into a new one; the original is never written to."""
-    from rotor_rub_sim.bag.metadata import BagError
-    from rotor_rub_sim.bag.recover import recover, recovery_lines
-    try:
-        result = recover(args.bag, out=args.out)
-    except (BagError, FileNotFoundError, PermissionError, OSError) as exc:
-        return _bag_error(exc)
-    if args.json:
-        print(json.dumps({"bag": str(args.bag), "out": str(result.out) if result.out else None,
-                          "files": [{"file": r.path.name, "messages": r.message_count,
-                                     "complete": r.complete, "salvaged": r.salvaged,
-                                     "lost": r.lost, "damage": r.damage,
-                                     "torn_bytes": r.torn_bytes} for r in result.files]}))
-        return 0
-    print("\n".join(recovery_lines(result)))
     return 0
 
 
@@ -368,7 +286,7 @@ def cmd_analyze(args) -> int:
     try:
         summary, run = summary_dict(args.bag, skip_s=args.skip, window_s=args.window)
     except (BagError, FileNotFoundError, ValueError) as exc:
-        return _bag_error(exc)
+        return cli_bag.bag_error(exc)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     figures = []
@@ -466,14 +384,14 @@ def _add_recording_parsers(sub) -> None:
                             "every chunk CRC checked (exit 2 if damaged)")
     bp.add_argument("bag", help="bag directory or .mcap file")
     bp.add_argument("--json", action="store_true")
-    bp.set_defaults(func=cmd_bag_info)
+    bp.set_defaults(func=cli_bag.cmd_bag_info)
     bp = bag_sub.add_parser("recover", help="salvage every CRC-valid chunk of a damaged or "
                             "unfinished bag into a NEW bag (the original is never written to)")
     bp.add_argument("bag", help="bag directory or .mcap file")
     bp.add_argument("--out", help="new bag directory (.mcap for a single file); default "
                     "<bag>_recovered beside it")
     bp.add_argument("--json", action="store_true")
-    bp.set_defaults(func=cmd_bag_recover)
+    bp.set_defaults(func=cli_bag.cmd_bag_recover)
 
     sp = sub.add_parser("analyze", help="offline analysis of a bag: orbits, Poincare, spectra, "
                         "cascade, impact forces (PNG) and a JSON summary")

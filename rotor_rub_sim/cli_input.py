@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import math
 import shutil
+import sys
 import tempfile
+import time
 from pathlib import Path
 
 from rotor_rub_sim.core.params import ParamError
@@ -127,6 +129,23 @@ def new_directory(option: str, path: Path, expected_bytes: float = 0.0) -> Path:
     return path
 
 
-__all__ = ["BAG_BYTES_PER_SAMPLE", "MAX_RECORDED_SAMPLES", "MAX_SETTLE_REVOLUTIONS",
+def progress(label: str, every_s: float = 2.0):
+    """A progress callback printing to stderr every ``every_s`` s of a long run (silent
+    for runs shorter than that): ``(stage, done, total)`` or ``(done, total)``."""
+    start = time.monotonic()
+    last = [start]
+
+    def show(*args) -> None:
+        stage, done, total = args if len(args) == 3 else ("", *args)
+        now = time.monotonic()
+        if now - last[0] >= every_s and total:
+            last[0] = now
+            print(f"rotor-rub-sim: {label}{' ' + stage if stage else ''} "
+                  f"{100.0 * done / total:5.1f} % ({now - start:.0f} s; Ctrl-C stops)",
+                  file=sys.stderr, flush=True)
+    return show
+
+
+__all__ = ["progress", "BAG_BYTES_PER_SAMPLE", "MAX_RECORDED_SAMPLES", "MAX_SETTLE_REVOLUTIONS",
            "finite", "integer", "new_directory", "recorded_samples", "run_options",
            "writable_file"]

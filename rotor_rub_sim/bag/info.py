@@ -205,4 +205,5 @@ def info_text(path, scans: list[FileScan] | None = None,
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["BagInfo", "bag_info", "continuity", "damage_lines", "file_summary", "info_text", "verify_bag"]
+__all__ = ["BagInfo", "bag_info", "continuity", "damage_lines", "file_summary", "info_text",
+           "verify_bag"]
