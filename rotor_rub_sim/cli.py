@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -376,7 +377,7 @@ def _add_recording_parsers(sub) -> None:
     sp.add_argument("--seed", type=int, default=0, help="probe-noise seed")
     _add_bag_write_args(sp)
     sp.add_argument("--json", action="store_true")
-    sp.set_defaults(func=cmd_record_run)
+    sp.set_defaults(func=cmd_record_run, exit_at_once=True)
 
     sp = sub.add_parser("bag", help="bag utilities: info, recover")
     bag_sub = sp.add_subparsers(dest="bag_command", required=True)
@@ -430,7 +431,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="also write the recorded part as a rosbag2/MCAP "
                     "bag of the contract topics (as the node + recorder would; zstd)")
     sp.add_argument("--json", action="store_true")
-    sp.set_defaults(func=cmd_simulate)
+    sp.set_defaults(func=cmd_simulate, exit_at_once=True)
 
     sp = sub.add_parser("sweep", help="speed / parameter sweep (bifurcation data), resumable")
     _add_params_args(sp)
@@ -496,6 +497,13 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("rotor-rub-sim: interrupted", file=sys.stderr)
+        if getattr(args, "exit_at_once", False):
+            # simulate / record-run hold no child process and have closed their files
+            # by now; the interpreter's teardown of numba/LLVM would take another
+            # 0.3-1.5 s, so leave at once (Ctrl-C must stop within a second)
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(130)
         return 130
 
 

@@ -123,3 +123,5 @@ def test_ctrl_c_stops_within_a_second(tmp_path, cmd):
         assert list(tmp_path.iterdir()) == []
     else:
         assert all(s.ok for s in verify_bag(bag)) and bag_info(bag).message_count > 0
+        info = _cli("bag", "info", bag)  # statistics agree with the chunks: nothing "lost"
+        assert info.returncode == 0 and "Integrity:         OK" in info.stdout, info.stdout

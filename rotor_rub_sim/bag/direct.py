@@ -26,7 +26,10 @@ from __future__ import annotations
 
 import json
 import math
+import signal
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Iterable, Iterator
@@ -42,6 +45,23 @@ from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise
 from rotor_rub_sim.wire.recording import dds_padded
 
 DEFAULT_PUBLISH_RATE = 100.0  # Hz: one block per publish period (the node's default)
+_HELD_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
+
+@contextmanager
+def interrupts_deferred():
+    """Hold SIGINT/SIGTERM (main thread) while the block inside writes to the bag:
+    a KeyboardInterrupt in the middle of mcap's ``add_message`` would leave the file
+    statistics counting a message its chunk does not hold. A signal that came in
+    meanwhile is delivered when the block ends, so Ctrl-C still stops the run."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 def block_samples(sample_rate: float, publish_rate: float = DEFAULT_PUBLISH_RATE) -> int:
@@ -162,7 +182,12 @@ class DirectRecorder:
         self._recorded = {t.key for t in load_contract() if t.name in names}
 
     def add_block(self, block: SampleBlock) -> None:
-        """Write one block's messages, cut on the publish grid first."""
+        """Write one block's messages, cut on the publish grid first. A Ctrl-C waits
+        until the block is written (:func:`interrupts_deferred`)."""
+        with interrupts_deferred():
+            self._write_block(block)
+
+    def _write_block(self, block: SampleBlock) -> None:
         for piece in publish_blocks(block, self.samples_per_block, self.sample_rate):
             for key, stamp, data in self.frames.messages(piece):
                 if key not in self._recorded:
@@ -175,7 +200,8 @@ class DirectRecorder:
 
     def close(self) -> RecordingStats:
         """Finish the bag (summary, metadata.yaml); returns the statistics."""
-        self.writer.close()
+        with interrupts_deferred():
+            self.writer.close()
         self.stats.simulated_s = self.stats.samples / self.sample_rate
         self.stats.wall_s = time.perf_counter() - self._wall0
         return self.stats

@@ -463,7 +463,7 @@ class SimulationResult:
                                "fixed_point_failures": int(self.stats[1])}}
 
 
-PIECE_SAMPLES = 20_000  # samples per kernel call of a long run (~0.1 s wall at 10 kHz)
+PIECE_SAMPLES = 5_000  # samples per kernel call of a long run (~0.03 s wall at 10 kHz)
 
 
 def advance_in_pieces(sim: "Simulator", n_samples: int, record: bool = True,
