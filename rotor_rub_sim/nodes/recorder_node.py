@@ -63,7 +63,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
-from rotor_rub_sim.wire.contract import load_contract, qos_profile
+from rotor_rub_sim.wire.contract import load_contract
+
+from rotor_rub_sim.nodes.qos import qos_profile
 from rotor_rub_sim.bag.metadata import COMPRESSIONS, DEFAULT_CHUNK_SIZE
 from rotor_rub_sim.bag.writer import BagWriter
 from .discovery import default_discovery_range
