@@ -166,3 +166,19 @@ def test_complete_bag_is_not_rewritten(intact, tmp_path):
     result = recover(src)
     assert result.out is None and result.files[0].complete
     assert not (src.parent / "w550_recovered").exists()
+
+
+def test_damaged_summary_loses_nothing(intact, tmp_path):
+    """16 flipped bytes in the summary section: its CRC fails, so nothing trusts it; the
+    data section is walked instead and every message is salvaged."""
+    _, messages, scan = intact
+    at = scan.size - 200
+    assert at > scan.chunks[-1].end
+    bag, _ = _damaged(intact, tmp_path, "summary", lambda d: _flip(d, at))
+    r = _cli("bag", "info", bag)
+    assert r.returncode == 2 and "no valid summary" in r.stdout, r.stdout + r.stderr
+    assert len(list(read_bag(bag, log_time_order=False))) == len(messages)
+    result = recover(bag)
+    assert result.files[0].message_count == len(messages) and result.files[0].lost == {}
+    assert [(x.topic, x.stamp_ns, x.data) for x in read_bag(result.out, log_time_order=False)] \
+        == messages
