@@ -86,16 +86,17 @@ def _existing_ancestor(path: Path) -> Path:
     return path
 
 
-def _can_create_in(base: Path) -> bool:
-    """True if a file can be created in directory ``base`` (tried: permissions alone
-    say nothing for root or for read-only / virtual file systems)."""
-    if not base.is_dir():
-        return False
+def _writable_base(option: str, path: Path, verb: str) -> Path:
+    """The first existing ancestor of ``path``, if a file can be created in it (tried:
+    permissions alone say nothing for root or read-only / virtual file systems)."""
+    base = _existing_ancestor(path.parent)
     try:
-        with tempfile.TemporaryFile(dir=base):
-            return True
+        if base.is_dir():
+            with tempfile.TemporaryFile(dir=base):
+                return base
     except OSError:
-        return False
+        pass
+    raise ParamError(option, str(path), f"cannot be {verb} ({base} is not a writable directory)")
 
 
 def writable_file(option: str, path: Path) -> Path:
@@ -104,10 +105,7 @@ def writable_file(option: str, path: Path) -> Path:
     path = Path(path)
     if path.is_dir():
         raise ParamError(option, str(path), "is a directory, give a file name")
-    base = _existing_ancestor(path.parent)
-    if not _can_create_in(base):
-        raise ParamError(option, str(path), f"cannot be written ({base} is not a writable "
-                         "directory)")
+    _writable_base(option, path, "written")
     return path
 
 
@@ -117,10 +115,7 @@ def new_directory(option: str, path: Path, expected_bytes: float = 0.0) -> Path:
     path = Path(path)
     if path.exists():
         raise ParamError(option, str(path), "exists: a bag is written to a new directory")
-    base = _existing_ancestor(path.parent)
-    if not _can_create_in(base):
-        raise ParamError(option, str(path), f"cannot be created ({base} is not a writable "
-                         "directory)")
+    base = _writable_base(option, path, "created")
     if expected_bytes:
         free = shutil.disk_usage(base).free
         if expected_bytes > free:
