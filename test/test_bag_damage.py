@@ -182,3 +182,12 @@ def test_damaged_summary_loses_nothing(intact, tmp_path):
     assert result.files[0].message_count == len(messages) and result.files[0].lost == {}
     assert [(x.topic, x.stamp_ns, x.data) for x in read_bag(result.out, log_time_order=False)] \
         == messages
+
+
+def test_custom_data_survives_without_metadata_yaml(intact, tmp_path):
+    """metadata.yaml lost too: the custom_data comes from the file's rosbag2 record."""
+    bag, _ = _damaged(intact, tmp_path, "nometa", lambda d: d.__setitem__(1, d[1] ^ 0x01))
+    (bag / "metadata.yaml").unlink()
+    result = recover(bag)
+    meta = (result.out / "metadata.yaml").read_text()
+    assert "rotor_rub_sim.params" in meta and "rotor_rub_sim.speed_profile" in meta

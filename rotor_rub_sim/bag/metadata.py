@@ -15,7 +15,8 @@ version 9, as ROS 2 Jazzy writes it) and ``<name>_0.mcap``, ``<name>_1.mcap``,
   chunk indexes, statistics and summary offsets; log_time = publish_time =
   the stamp given to ``BagWriter.write`` (ns);
 * a ``rosbag2`` Metadata record (``serialized_metadata``: that file's own
-  metadata) so that rosbag2 can read a single file with v9 QoS enums.
+  metadata with the bag's ``custom_data``, as Jazzy's writer stores the bag's
+  metadata there) so that rosbag2 can read a single file with v9 QoS enums.
 
 Modules: :mod:`.writer` (BagWriter), :mod:`.reader` (read_bag, CRC-checked),
 :mod:`.scan` (record-level scan of damaged files), :mod:`.info` (bag_info,

@@ -16,6 +16,8 @@ import mmap
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import yaml
+
 from mcap.records import Message
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
@@ -165,10 +167,26 @@ def recover(path, out=None) -> Recovery:
         all_stats.append(stats)
         all_specs.append(specs)
     original = read_metadata(path) or {}
-    custom = dict(original.get("custom_data") or {})
+    custom = dict(original.get("custom_data") or {}) or _custom_data_of_records(scans)
     custom["rotor_rub_sim.recovered_from"] = str(path)
     write_metadata(out, bag_metadata(merge_specs(all_specs), all_stats, custom))
     return Recovery(path, out, results)
+
+
+def _custom_data_of_records(scans: list[FileScan]) -> dict:
+    """The bag's custom_data from a file's ``rosbag2`` metadata record (each closed file
+    carries it), for a bag whose metadata.yaml is gone or unreadable."""
+    for scan in scans:
+        for record in scan.metadata:
+            if record.name != ROSBAG2_METADATA:
+                continue
+            try:
+                info = yaml.safe_load(record.metadata.get("serialized_metadata", "")) or {}
+            except yaml.YAMLError:
+                continue
+            if isinstance(info, dict) and isinstance(info.get("custom_data"), dict):
+                return {str(k): str(v) for k, v in info["custom_data"].items()}
+    return {}
 
 
 def _summary_stats(scan: FileScan) -> FileStats:

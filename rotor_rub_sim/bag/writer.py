@@ -115,9 +115,10 @@ class _McapFile:
         """End the current chunk and hand it to the OS."""
         self._mcap.flush()
 
-    def close(self, topics: list[TopicSpec]) -> FileStats:
-        """Write the rosbag2 metadata record and the summary; close the file."""
-        own = bag_metadata(topics, [self.stats])
+    def close(self, topics: list[TopicSpec], custom_data: dict | None = None) -> FileStats:
+        """Write the rosbag2 metadata record (this file's metadata with the bag's
+        custom_data, as Jazzy's writer stores the bag's) and the summary; close the file."""
+        own = bag_metadata(topics, [self.stats], custom_data)
         self._mcap.add_metadata("rosbag2", {"serialized_metadata": dump_yaml(own)})
         self._mcap.finish()
         self._sink.close()
@@ -159,7 +160,11 @@ class BagWriter:
             boundary and may exceed it by up to one compressed chunk).
         split_duration: start a new file when a message stamp is at least this
             many seconds after the first stamp of the current file.
-        custom_data: optional str -> str mapping stored in metadata.yaml.
+        custom_data: optional str -> str mapping stored in metadata.yaml (and in
+            each file's ``rosbag2`` metadata record).
+        static_messages: ``{topic: CDR bytes}`` written into every file just before its
+            first message, with that message's stamp (``/tf_static``: each split file
+            places its frames on its own).
 
     ``write`` may be called from several threads. ``close`` is idempotent and
     safe from a signal handler: when the handler interrupts a ``write`` of the
@@ -171,7 +176,8 @@ class BagWriter:
 
     def __init__(self, path, topics=None, compression: str = "zstd",
                  chunk_size: int = DEFAULT_CHUNK_SIZE, split_size: int | None = None,
-                 split_duration: float | None = None, custom_data: dict | None = None):
+                 split_duration: float | None = None, custom_data: dict | None = None,
+                 static_messages: dict | None = None):
         _check_options(compression, chunk_size, split_size, split_duration)
         self.path = Path(path)
         self.compression = compression
@@ -180,6 +186,7 @@ class BagWriter:
         self.split_duration_ns = int(round(split_duration * 1e9)) if split_duration else None
         self.custom_data = {str(k): str(v) for k, v in (custom_data or {}).items()}
         self.topics, self._aliases = _topic_table(topics)
+        self._static = {self._aliases[t]: bytes(d) for t, d in (static_messages or {}).items()}
         self._done: list[FileStats] = []
         self._lock = threading.Lock()
         self._local = threading.local()
@@ -208,6 +215,9 @@ class BagWriter:
             if self._closed:
                 return False
             self._maybe_split(int(stamp_ns))
+            if self._file.stats.message_count == 0:
+                for static_name, static_data in self._static.items():
+                    self._file.write(static_name, int(stamp_ns), static_data)
             self._file.write(name, int(stamp_ns), data)
             return True
 
@@ -284,7 +294,7 @@ class BagWriter:
 
     def _finish_file(self) -> None:
         if self._file is not None:
-            self._done.append(self._file.close(self.topics))
+            self._done.append(self._file.close(self.topics, self.custom_data))
             self._file = None
 
     def _maybe_split(self, stamp_ns: int) -> None:
