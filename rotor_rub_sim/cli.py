@@ -29,6 +29,13 @@ def _floats(text: str) -> list[float]:
         raise argparse.ArgumentTypeError(f"{text!r}: expected comma-separated numbers") from None
 
 
+def _ints(text: str) -> list[int]:
+    try:
+        return [int(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected comma-separated integers") from None
+
+
 def _load(args) -> dict:
     cli_input.run_options(args)  # bad sample rate / step / mesh / settle: exit 2 before loading
     p = load_params(args.params or default_params_path())
@@ -195,6 +202,8 @@ def cmd_sweep(args) -> int:
                                                marker_size=1.0 if res.shape[3] > 100 else 6.0)
                 path = Path(args.plot) / f"bifurcation{tag.replace('/', '_')}.png"
                 plots_made.append(str(plots.save(fig, path)))
+                plots_made += [str(p) for p in _sweep_machinery_plots(res, i1, i2, tag,
+                                                                      Path(args.plot))]
     summary = res.summary()
     summary["out"] = str(out)
     summary["plots"] = plots_made
@@ -218,6 +227,28 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def _sweep_machinery_plots(res, i1: int, i2: int, tag: str, out: Path) -> list:
+    """Bode, polar and shaft-centreline plots of one sweep case, per branch."""
+    from rotor_rub_sim.plots import figures as plots
+    from rotor_rub_sim.plots.machinery import bode_figure, centreline_figure, polar_figure
+    if res.shape[3] < 2:
+        return []
+    clear = {}
+    for cp in res.case_params(i1, i2)["contact"]["convex_points"]:
+        clear.setdefault(cp["disc"], cp["clearance"])
+    made = []
+    for b, branch in enumerate(res.branches):
+        speeds, vec, mean, names = res.one_x(b, i1, i2)
+        label = f"{branch}{tag.replace('_', ' ')}"
+        name = f"{branch}{tag.replace('/', '_')}"
+        for kind, fig in (("bode", bode_figure(speeds, vec, names, title=f"Bode, {label}")),
+                          ("polar", polar_figure(speeds, vec, names, title=f"polar 1X, {label}")),
+                          ("centreline", centreline_figure(speeds, mean, names, clear,
+                                                           title=f"shaft centreline, {label}"))):
+            made.append(plots.save(fig, out / f"{kind}_{name}.png"))
+    return made
+
+
 # ---- reproduce -----------------------------------------------------------------------
 def cmd_reproduce(args) -> int:
     from rotor_rub_sim.studies.sweep import parse_speeds
@@ -236,6 +267,36 @@ def cmd_reproduce(args) -> int:
             for disc, bands in b["bands"].items():
                 print(f"    {disc:10s} " + "; ".join(bands))
     print(f"report -> {Path(args.out) / 'report.md'} ({summary['timing']['total_s']:.1f} s)")
+    return 0
+
+
+# ---- dataset -------------------------------------------------------------------------
+def cmd_dataset(args) -> int:
+    from rotor_rub_sim.studies.dataset import DatasetDefinition, DatasetError, build_dataset
+    from rotor_rub_sim.studies.sweep import parse_speeds
+    p = _load(args)
+    definition = DatasetDefinition(
+        speeds=tuple(parse_speeds(args.speeds)), scenarios=tuple(args.scenarios.split(",")),
+        unbalance_scales=tuple(args.unbalance_scales), noise_std=tuple(args.noise_std),
+        seeds=tuple(args.seeds), window_samples=args.window,
+        windows_per_run=args.windows, settle=args.settle, sample_rate=args.sample_rate)
+    try:
+        manifest = build_dataset(definition, p, args.out, workers=args.workers,
+                                 scheduler=args.scheduler, progress=not args.no_progress,
+                                 restart=args.restart)
+    except DatasetError as exc:
+        print(f"rotor-rub-sim: error: {exc}", file=sys.stderr)
+        return 1
+    s = manifest["sessions"][-1]
+    info = {"out": str(args.out), "runs": len(manifest["runs"]), "windows": manifest["windows"],
+            "complete": manifest["complete"], "computed_runs": s["computed_runs"],
+            "resumed_runs": s["resumed_runs"], "wall_s": s["wall_s"]}
+    if args.json:
+        print(json.dumps(info))
+        return 0
+    print(f"{info['windows']} windows from {info['runs']} runs ({info['computed_runs']} "
+          f"computed, {info['resumed_runs']} resumed) in {info['wall_s']:.1f} s -> {args.out} "
+          "(manifest.json, windows/, labels/)")
     return 0
 
 
@@ -265,7 +326,7 @@ def cmd_record_run(args) -> int:
     cli_input.finite("--hold", args.hold, 0.0, unit="s")
     try:
         if args.ramp:
-            profile = SpeedProfile.parse_ramp(args.ramp, hold=args.hold)
+            profile = SpeedProfile.parse_ramp(args.ramp, hold=args.hold, lead=args.lead)
         else:
             profile = SpeedProfile.constant(args.speed, args.duration)
     except ValueError as exc:
@@ -312,6 +373,8 @@ def cmd_analyze(args) -> int:
     tmp = out / "summary.json.part"
     tmp.write_text(json.dumps(summary, indent=1) + "\n", encoding="utf-8")
     tmp.replace(out / "summary.json")
+    from rotor_rub_sim.bag.segments import analysis_markdown
+    (out / "summary.md").write_text(analysis_markdown(summary) + "\n", encoding="utf-8")
     if args.json:
         print(json.dumps(summary))
         return 0
@@ -321,13 +384,20 @@ def cmd_analyze(args) -> int:
           f"{'' if sp['steady'] else ' (speed change)'}, {len(summary['gaps'])} gap(s)")
     for disc, d in summary["discs"].items():
         m, one = d["motion"], d.get("one_x", {})
+        if not sp["steady"]:
+            print(f"  {disc:10s} orbit y p-p {d['orbit']['y_pp_um']:8.2f} um over the record; "
+                  "motion and 1X per segment below")
+            continue
         print(f"  {disc:10s} {m['label']:7s} (confidence {m['confidence']:.2f}), "
               f"1X y {one.get('amplitude_y_um', float('nan')):8.2f} um, "
               f"orbit y p-p {d['orbit']['y_pp_um']:8.2f} um")
     for c in summary["contacts"]:
         print(f"  point {c['point']} ({c['disc']}): peak {c['peak_normal_N']:9.2f} N, "
               f"in contact {100 * c['contact_fraction']:5.1f} %, {c['impacts']} impacts")
-    print(f"  -> {out / 'summary.json'}" + (f", {', '.join(figures)}" if figures else ""))
+    if not sp["steady"]:
+        from rotor_rub_sim.bag.segments import segments_markdown
+        print(segments_markdown(summary["segments"]))
+    print(f"  -> {out / 'summary.json'}, summary.md" + (f", {', '.join(figures)}" if figures else ""))
     return 0
 
 
@@ -382,6 +452,8 @@ def _add_recording_parsers(sub) -> None:
     sp.add_argument("--ramp", metavar="FROM:TO:RATE",
                     help="run-up/coast-down: rad/s, rad/s, rad/s^2 (replaces --speed)")
     sp.add_argument("--hold", type=float, default=0.0, help="s recorded at TO after a ramp")
+    sp.add_argument("--lead", type=float, default=0.0,
+                    help="s recorded at FROM before a ramp starts")
     sp.add_argument("--settle", type=float, default=100,
                     help="revolutions at the (start) speed before recording")
     sp.add_argument("--sample-rate", type=float, default=10_000.0, help="Hz")
@@ -484,6 +556,28 @@ def build_parser() -> argparse.ArgumentParser:
                     default="runup")
     _add_run_args(sp)
     sp.set_defaults(func=cmd_reproduce)
+
+    sp = sub.add_parser("dataset", help="labelled windows over a grid of scenarios "
+                        "(Parquet + manifest), resumable")
+    _add_params_args(sp)
+    sp.add_argument("--out", required=True, help="dataset directory")
+    sp.add_argument("--speeds", required=True,
+                    help="rad/s: START:STOP:STEP (STOP included) or a comma list")
+    sp.add_argument("--scenarios", default="unbalance,rub_compressor,rub_turbine,rub_both",
+                    help="comma list of fault scenarios: unbalance (no rub), rub_compressor, "
+                         "rub_turbine, rub_both (default: all four)")
+    sp.add_argument("--unbalance-scales", type=_floats, default=[1.0],
+                    help="factors on both discs' eccentricity, comma-separated (default 1)")
+    sp.add_argument("--noise-std", type=_floats, default=[0.0],
+                    help="probe noise levels, m, comma-separated (default 0)")
+    sp.add_argument("--seeds", type=_ints, default=[0],
+                    help="probe-noise seeds, comma-separated integers (default 0)")
+    sp.add_argument("--window", type=int, default=4096, help="samples per window")
+    sp.add_argument("--windows", type=int, default=4, help="windows per run and noise/seed")
+    sp.add_argument("--settle", type=float, default=200, help="revolutions before the windows")
+    sp.add_argument("--sample-rate", type=float, default=10_000.0, help="Hz")
+    _add_run_args(sp)
+    sp.set_defaults(func=cmd_dataset)
 
     _add_recording_parsers(sub)
     sp = sub.add_parser("demo", help="the whole rig on a scenario: rotor_sim + rotor_diagnosis "
