@@ -56,7 +56,7 @@ from scipy.signal import butter, sosfiltfilt
 
 from rotor_rub_sim.core.slots import DISC_PROBE_COLUMNS
 from rotor_rub_sim.signals.classify import Classification, ClassifierConfig, classify
-from rotor_rub_sim.diagnosis.marks import AHEAD, BEHIND, RESYNC, MarkGate
+from rotor_rub_sim.diagnosis.marks import BEHIND, RESYNC, MarkGate
 from rotor_rub_sim.signals.poincare import keyphasor_sample
 from rotor_rub_sim.signals.spectrum import amplitude_spectrum, dominant_lines, full_spectrum, \
     synchronous_orders
@@ -599,10 +599,9 @@ class DiagnosisEngine:
         if not math.isfinite(tk):
             self._event(self._last_t, "non-finite keyphasor time", "rejected_keyphasor")
             return
-        verdict = self._mark_gate.check(tk, self._last_key, self._last_t)
-        if verdict == AHEAD:
-            self._event(tk, "keyphasor mark far ahead of the probe data", "rejected_keyphasor")
-            return
+        repeated = (self._last_key is not None and tk <= self._last_key
+                    and any(abs(k - tk) <= 1e-9 for k in self._keys))
+        verdict = self._mark_gate.check(tk, self._last_key, repeated)
         if verdict == BEHIND:
             self._event(tk, "keyphasor mark out of order or repeated", "rejected_keyphasor")
             return
@@ -610,6 +609,7 @@ class DiagnosisEngine:
             self.restart("keyphasor marks behind the last accepted one: resynchronised", at=tk)
             self._keys = deque(k for k in self._keys if k < tk)
             self._hold_until = None
+            self._ref_speed = None  # the outlier's interval set it
         if self._window_start is not None and tk < self._window_start:
             return
         if self._hold_until is not None and tk < self._hold_until:
