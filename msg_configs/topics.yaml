@@ -5,11 +5,18 @@
 #
 # Units: SI (m, m/s, N, rad, rad/s, s) unless a field name says otherwise.
 # Stamps: simulated time. Frame ids: `rotor` is the casing-fixed frame with
-# z along the shaft (origin at the compressor disc), x horizontal, y up
-# (towards the convex points).
+# z along the shaft (origin at the compressor disc, +z towards the turbine
+# disc), y up (towards the convex points), x = y cross z horizontal
+# (right-handed: seen from the compressor end looking along the shaft, +x
+# points left). /tf_static places it in REP 103's `world` (z up): rotor z along
+# world +x, rotor y along world +z, rotor x along world +y
+# (rotor_rub_sim.wire.messages.encode_tf_static).
 #
 # qos: reliability (reliable|best_effort), durability (volatile|transient_local),
-# depth (keep_last).
+# depth (keep_last). Every topic is reliable, as REP 2003 asks of drivers: a
+# default (reliable) subscriber -- ros2 topic echo, RViz, a user's node --
+# matches every publisher (a best-effort publisher would give it nothing and an
+# incompatible-QoS event); best-effort subscribers still match.
 version: 1
 frame_id: rotor
 
@@ -73,19 +80,19 @@ topics:
     name: /rotor/orbit/compressor
     type: geometry_msgs/msg/PointStamped
     rate: publish_rate
-    qos: {reliability: best_effort, durability: volatile, depth: 10}
+    qos: {reliability: reliable, durability: volatile, depth: 10}
     description: Compressor disc centre (x, y in m; z its axial position) at the block's last sample.
   orbit_turbine:
     name: /rotor/orbit/turbine
     type: geometry_msgs/msg/PointStamped
     rate: publish_rate
-    qos: {reliability: best_effort, durability: volatile, depth: 10}
+    qos: {reliability: reliable, durability: volatile, depth: 10}
     description: Turbine disc centre at the block's last sample.
   wrench_1:
     name: /rotor/contact/point1/wrench
     type: geometry_msgs/msg/WrenchStamped
     rate: publish_rate
-    qos: {reliability: best_effort, durability: volatile, depth: 10}
+    qos: {reliability: reliable, durability: volatile, depth: 10}
     description: >
       Force of convex point 1 on the compressor disc at the block's sample of
       peak normal force (force.x friction, force.y = -normal); stamp of that sample.
@@ -93,7 +100,7 @@ topics:
     name: /rotor/contact/point2/wrench
     type: geometry_msgs/msg/WrenchStamped
     rate: publish_rate
-    qos: {reliability: best_effort, durability: volatile, depth: 10}
+    qos: {reliability: reliable, durability: volatile, depth: 10}
     description: Same for convex point 2 on the turbine disc.
   clock:
     name: /clock
@@ -107,9 +114,24 @@ topics:
     rate: 1 Hz (simulator), diagnosis publish_rate (diagnosis node)
     qos: {reliability: reliable, durability: volatile, depth: 50}
     description: >
-      Simulator status (hardware_id rotor_sim: realtime factor, lag, samples),
-      and one status per disc from the diagnosis node (hardware_id
-      rotor_diagnosis).
+      Simulator status ("rotor_sim: simulator": realtime factor, lag,
+      samples) and one status per disc from the diagnosis node
+      ("rotor_diagnosis: compressor", "rotor_diagnosis: turbine"). Status
+      names start with the publishing node's own name (remapped or namespaced,
+      without the leading /); hardware_id is the rig's ("rotor_rig" unless the
+      nodes' hardware_id parameter says otherwise).
+      msg_configs/diagnostic_analyzers.yaml groups them for diagnostic_aggregator.
+  tf_static:
+    name: /tf_static
+    type: tf2_msgs/msg/TFMessage
+    rate: once (latched)
+    qos: {reliability: reliable, durability: transient_local, depth: 1}
+    description: >
+      The static transform world -> rotor (REP 103), so RViz and Foxglove's 3D
+      panel can place the orbits and forces. rotor_sim publishes it where
+      tf2_msgs is installed; the recorder and direct recording write it into
+      every bag (encoded without tf2_msgs), stamped with the first message of
+      each file.
   spectrum_compressor:
     name: /rotor/diagnosis/spectrum/compressor
     type: sensor_msgs/msg/PointCloud2

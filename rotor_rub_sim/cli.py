@@ -70,7 +70,7 @@ def _add_params_args(sp: argparse.ArgumentParser) -> None:
 # ---- modes ---------------------------------------------------------------------------
 def cmd_modes(args) -> int:
     from .core.fe import RotorModel
-    from .core.modal import critical_speeds, modes
+    from .core.modal import critical_speeds, modes, stability_onset
     p = _load(args)
     model = RotorModel.from_params(p, args.elements_per_segment)
     speeds = args.speeds
@@ -80,6 +80,9 @@ def cmd_modes(args) -> int:
               "modes": [[m.as_dict() for m in modes(model, s, args.n_modes)] for s in speeds]}
     if args.critical:
         result["critical_speeds"] = critical_speeds(model, args.critical)
+    if model.cross_coupling is not None:   # where the least damped mode's damping crosses 0
+        lo, hi = p["speed_range"]
+        result["stability_onset"] = stability_onset(model, 0.0, max(hi, 1.0) * 4)
     if args.json:
         print(json.dumps(result))
         return 0
@@ -92,6 +95,10 @@ def cmd_modes(args) -> int:
     if args.critical:
         print("forward critical speeds (rad/s): "
               + ", ".join(f"{c:.2f}" for c in result["critical_speeds"]))
+    if "stability_onset" in result:
+        onset = result["stability_onset"]
+        print("cross coupling: " + (f"stability onset {onset:.2f} rad/s" if onset is not None
+                                    else "no stability onset up to 4x the sweep's top speed"))
     return 0
 
 
@@ -411,7 +418,11 @@ def cmd_demo(args) -> int:
             print(f"{name:16s} {sc.duration:5.1f} s  {sc.description}")
         return 0
     sc = load_scenario(args.scenario).with_duration(args.duration)
-    run = Supervisor(sc, Path(args.out), Path(args.bags)).run()
+    foxglove = (args.foxglove_address, args.foxglove_port) if args.foxglove else None
+    if foxglove:
+        print(f"rig: Foxglove live view on ws://{foxglove[0]}:{foxglove[1]} (Foxglove app: "
+              "Open connection; layout msg_configs/foxglove_layout.json)")
+    run = Supervisor(sc, Path(args.out), Path(args.bags), foxglove=foxglove).run()
     if not run.bag.exists():
         print(f"rotor-rub-sim: error: no bag was written ({run.bag}); see {run.out / 'logs'}",
               file=sys.stderr)
@@ -591,6 +602,13 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--skip", type=float, default=1.0,
                     help="s of the bag skipped by the analysis (start-up transient)")
     sp.add_argument("--list", action="store_true", help="list the shipped scenarios")
+    sp.add_argument("--foxglove", action="store_true",
+                    help="also start rotor_foxglove: a Foxglove WebSocket server relaying the "
+                         "topics live (Foxglove app: Open connection, ws://localhost:PORT)")
+    sp.add_argument("--foxglove-port", type=int, default=8765,
+                    help="port of the Foxglove server (default 8765)")
+    sp.add_argument("--foxglove-address", default="127.0.0.1",
+                    help="address it listens on (default 127.0.0.1: this machine only)")
     sp.set_defaults(func=cmd_demo)
     return ap
 

@@ -34,7 +34,6 @@ import sys
 import threading
 import time
 
-import rclpy
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
@@ -55,13 +54,15 @@ from rotor_rub_sim.wire import messages as msgs
 from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise, sample_stamp_ns
 from rotor_rub_sim.wire.recording import message_class
 from .executors import spin_node
+from .identity import RIG_ID, status_prefix
+from .node_help import ParamRow, print_help_if_asked
 from .parameters import declare, rejection, value_of
 
 NODE_NAME = "rotor_sim"
-HARDWARE_ID = "rotor_sim"
 #: contract keys this node publishes (the FrameBuilder's keys plus its own status)
 SIM_TOPICS = ("probes", "contact_forces", "keyphasor", "speed", "orbit_compressor",
               "orbit_turbine", "wrench_1", "wrench_2", "clock", "diagnostics")
+TF_TOPIC = "tf_static"      # published too where tf2_msgs is installed
 LAG_LIMIT_S = 0.25          # wall seconds behind schedule before simulated time is slowed
 BUDGET_FRACTION = 0.8       # share of a publish period a paced tick may spend simulating
 DIAGNOSTICS_PERIOD_S = 1.0
@@ -96,6 +97,8 @@ NODE_PARAMETERS = (
              "(a recorder or diagnosis started alongside misses nothing)", runtime=False),
     Spec("wait_timeout", "float", 30.0, "s", 0.0, 3600.0, low_open=True,
          doc="start anyway after this long waiting for subscribers", runtime=False),
+    Spec("hardware_id", "str", RIG_ID, doc="hardware_id of the /diagnostics status: the rig "
+         "this node simulates (the status name is '<node name>: simulator')", runtime=False),
 )
 
 
@@ -194,6 +197,7 @@ class SimNode(Node):
                                                  contract[key].name,
                                                  qos_profile(contract[key]))
                       for key in SIM_TOPICS}
+        self._publish_tf_static(contract[TF_TOPIC])
         self._warm_up(params, int(values["elements_per_segment"]))
 
         self._period = period = 1.0 / float(values["publish_rate"])
@@ -206,6 +210,8 @@ class SimNode(Node):
                             float(values["rate_factor"]), now)
         self._window = (now, 0, 0, 0.0)   # wall, sample, slowdowns, busy s at last report
 
+        self._hardware_id = str(values["hardware_id"])
+        self._status_name = f"{status_prefix(self)}: simulator"
         self._wait_for = int(values["wait_for_subscribers"])
         self._wait_until = now + float(values["wait_timeout"])
 
@@ -231,6 +237,17 @@ class SimNode(Node):
         return {self._model_paths[p.name]: value_of(p) for p in parameters
                 if p.name in self._model_paths}
 
+    def _publish_tf_static(self, topic) -> None:
+        """world -> rotor on /tf_static (transient local: late joiners get it), where
+        tf2_msgs is installed; bags carry it either way (recording.with_tf_static)."""
+        try:
+            cls = message_class(topic.type)
+        except (ImportError, AttributeError):
+            self.get_logger().info(f"{topic.type} not installed: no {topic.name}")
+            return
+        self._pubs[TF_TOPIC] = self.create_publisher(cls, topic.name, qos_profile(topic))
+        self._pubs[TF_TOPIC].publish(msgs.encode_tf_static())
+
     def _warm_up(self, params: dict, elements_per_segment: int) -> None:
         """Load the numba kernel and the message typestore before the first tick
         (~0.3 s from a warm cache) on a throw-away simulator."""
@@ -245,7 +262,7 @@ class SimNode(Node):
         overrides = self._model_overrides(parameters)
         if reason is None and overrides:
             try:
-                apply_overrides(self._sim.params, overrides)
+                self._sim.check_update(overrides)   # ranges, and the mesh for fault elements
             except ParamError as exc:
                 reason = str(exc)
         if reason is not None:
@@ -409,13 +426,41 @@ class SimNode(Node):
         }
         stamp = int(sample_stamp_ns(index, self._sample_rate))
         self._pubs["diagnostics"].publish(msgs.encode_diagnostics(stamp, [{
-            "name": f"{NODE_NAME}: simulator", "hardware_id": HARDWARE_ID, "level": level,
+            "name": self._status_name, "hardware_id": self._hardware_id, "level": level,
             "message": message, "values": values}]))
+
+
+def help_rows() -> list[ParamRow]:
+    """The --help table: the node's own parameters, then every model parameter."""
+    rows = []
+    for name, spec, default in parameter_rows(default_params()):
+        allowed = f"in {spec.range_text()}" if spec.bounded else (
+            "one of " + ", ".join(spec.choices) if spec.choices else "")
+        if not spec.runtime:
+            allowed = f"{allowed}, read-only" if allowed else "read-only"
+        rows.append(ParamRow(name, default, spec.unit, spec.doc, allowed))
+    return rows
+
+
+HELP_EXAMPLES = [
+    "rotor_sim --ros-args -p speed:=550.0",
+    "rotor_sim --ros-args --params-file msg_configs/rotor_sim.params.yaml -p rate_factor:=0.0",
+    "ros2 run rotor_rub_sim rotor_sim --ros-args "
+    "-p contact.convex_points.point1.clearance:=1.0e-05",
+    "ros2 param set /rotor_sim speed 400.0    # while it runs (ramped at speed_ramp_rate)",
+]
 
 
 def main(args: list[str] | None = None) -> int:
     """Console script ``rotor_sim``: spin the node until Ctrl-C (exit 2 on a bad parameter,
     1 if the pacing thread failed)."""
+    if print_help_if_asked(args, NODE_NAME, "The dual-disc rotor with unbalance and rub-impact, "
+                           "simulated in real time (rate_factor x wall clock) and published on "
+                           "the contract topics of msg_configs/topics.yaml (probe blocks at "
+                           "sample_rate, orbits, contact forces, keyphasor, speed, /clock, "
+                           "/diagnostics). Parameters marked read-only are fixed at start-up; "
+                           "the others can be set while it runs.", help_rows(), HELP_EXAMPLES):
+        return 0
     return spin_node(SimNode, args,
                      (ParamError, InvalidParameterValueException, InvalidParameterTypeException),
                      lambda exc: get_logger(NODE_NAME).fatal(f"bad parameter: {exc}"))
