@@ -83,7 +83,8 @@ def test_policy_names_every_topic_and_restricts_publishers_and_parameters():
                            "operator"}
     named = set().union(*(g["publish"] | g["subscribe"] for g in grants.values()))
     assert {t.name for t in contract} <= named
-    producers = {"rotor_sim": set(contract.record_default),
+    sim_keys = set(contract.record_default) | ({"tf_static"} & {t.key for t in contract})
+    producers = {"rotor_sim": sim_keys,
                  "rotor_diagnosis": {"diagnostics", "spectrum_compressor", "spectrum_turbine",
                                      "poincare_compressor", "poincare_turbine"},
                  "rotor_replay": {t.key for t in contract}}

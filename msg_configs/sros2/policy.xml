@@ -16,6 +16,7 @@
             <topic>rotor/contact/point2/wrench</topic>
             <topic>clock</topic>
             <topic>diagnostics</topic>
+            <topic>tf_static</topic>
             <topic>rosout</topic>
             <topic>parameter_events</topic>
           </topics>
@@ -82,6 +83,7 @@
             <topic>rotor/contact/point2/wrench</topic>
             <topic>clock</topic>
             <topic>diagnostics</topic>
+            <topic>tf_static</topic>
             <topic>rotor/diagnosis/spectrum/compressor</topic>
             <topic>rotor/diagnosis/spectrum/turbine</topic>
             <topic>rotor/diagnosis/poincare/compressor</topic>
@@ -114,6 +116,7 @@
             <topic>rotor/contact/point2/wrench</topic>
             <topic>clock</topic>
             <topic>diagnostics</topic>
+            <topic>tf_static</topic>
             <topic>rotor/diagnosis/spectrum/compressor</topic>
             <topic>rotor/diagnosis/spectrum/turbine</topic>
             <topic>rotor/diagnosis/poincare/compressor</topic>
@@ -154,6 +157,7 @@
             <topic>rotor/contact/point2/wrench</topic>
             <topic>clock</topic>
             <topic>diagnostics</topic>
+            <topic>tf_static</topic>
             <topic>rotor/diagnosis/spectrum/compressor</topic>
             <topic>rotor/diagnosis/spectrum/turbine</topic>
             <topic>rotor/diagnosis/poincare/compressor</topic>

@@ -2,7 +2,7 @@
 
 Who may do what on the DDS graph (docs/security.md): one enclave per node,
 
-* ``rotor_sim`` publishes the simulator's topics (everything of ``record_default``);
+* ``rotor_sim`` publishes the simulator's topics (``record_default`` and ``/tf_static``);
 * ``rotor_diagnosis`` subscribes to probes, keyphasor and speed and publishes
   ``/diagnostics`` and the diagnosis topics;
 * ``rotor_recorder`` subscribes to every contract topic, publishes none;
@@ -29,6 +29,7 @@ PARAMETER_SERVICES = ("describe_parameters", "get_parameter_types", "get_paramet
                       "get_type_description")
 WRITES_PARAMETERS = ("set_parameters", "set_parameters_atomically")
 DIAGNOSIS_INPUTS = ("probes", "keyphasor", "speed")
+SIM_EXTRA_OUTPUTS = ("tf_static",)  # published by rotor_sim besides record_default
 DIAGNOSIS_OUTPUTS = ("diagnostics", "spectrum_compressor", "spectrum_turbine",
                      "poincare_compressor", "poincare_turbine")
 NODES = ("rotor_sim", "rotor_diagnosis", "rotor_recorder", "rotor_replay")
@@ -44,7 +45,7 @@ def roles(contract=None) -> dict[str, dict[str, list[str]]]:
     contract = contract or load_contract()
     name = {t.key: t.name for t in contract}
     everything = [t.name for t in contract]
-    sim = [name[k] for k in contract.record_default]
+    sim = [name[k] for k in (*contract.record_default, *SIM_EXTRA_OUTPUTS) if k in name]
     return {
         "rotor_sim": {"publish": sim, "subscribe": [], "request": []},
         "rotor_diagnosis": {"publish": [name[k] for k in DIAGNOSIS_OUTPUTS],
