@@ -103,13 +103,34 @@ def cmd_modes(args) -> int:
 
 
 # ---- simulate ------------------------------------------------------------------------
-def _write_history(path: Path, res) -> None:
+def _measured(res, noise_std: float, seed: int):
+    """What the probes read over the recorded part, and the ground-truth labels: the
+    FrameBuilder's transducers and timeline on the node's 100 Hz block grid, so the
+    file holds what ``--bag`` (and the node with the same seed) holds."""
+    from rotor_rub_sim.bag.direct import DEFAULT_PUBLISH_RATE, block_samples, publish_blocks
+    from .core.labels import FaultTimeline
+    from .core.transducers import ProbeNoise, Transducers
+    probes = Transducers(res.params["transducers"], res.sample_rate,
+                         ProbeNoise(noise_std, seed))
+    timeline = FaultTimeline(res.params)
+    parts = []
+    for piece in publish_blocks(res.block, block_samples(res.sample_rate, DEFAULT_PUBLISH_RATE),
+                                res.sample_rate):
+        parts.append(probes.apply(piece.t, piece.theta, piece.probes))
+        timeline.at(float(piece.t[-1]))
+    measured = np.concatenate(parts) if parts else res.block.probes.copy()
+    return measured, timeline
+
+
+def _write_history(path: Path, res, measured: np.ndarray, timeline) -> None:
     """Time history of the recorded part (.npz or .csv); columns documented in the README."""
     from .core.simulator import PROBE_CHANNELS
     b = res.block
     cols = {"t": b.t, "theta": b.theta, "speed": b.speed}
     for i, name in enumerate(PROBE_CHANNELS):
-        cols[name] = b.probes[:, i]
+        cols[name] = measured[:, i]
+    for i, name in enumerate(PROBE_CHANNELS):
+        cols["true_" + name] = b.probes[:, i]
     for i, name in enumerate(PROBE_CHANNELS):
         cols["v" + name] = b.probe_velocities[:, i]
     for j in range(b.normal.shape[1]):
@@ -119,14 +140,18 @@ def _write_history(path: Path, res) -> None:
     if path.suffix not in (".npz", ".csv"):
         raise ParamError("--out", str(path), "must end in .npz or .csv")
     tmp = path.with_name(path.name + ".part")
+    labels = timeline.to_json()
     try:
         if path.suffix == ".npz":
             with open(tmp, "wb") as fh:
                 np.savez_compressed(fh, **cols, poincare_t=b.poincare_t, poincare_z=b.poincare_z,
-                                    events=b.events, keyphasor=b.keyphasor)
+                                    events=b.events, keyphasor=b.keyphasor,
+                                    faults=np.array(labels))
         else:
             data = np.column_stack(list(cols.values()))
             np.savetxt(tmp, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
+            side = path.with_name(path.stem + ".faults.json")
+            side.write_text(labels + "\n", encoding="utf-8")
         tmp.replace(path)  # atomic: no half-written file
     finally:
         tmp.unlink(missing_ok=True)  # interrupted or failed: leave nothing behind
@@ -137,6 +162,7 @@ def cmd_simulate(args) -> int:
     p = _load(args)
     cli_input.finite("--speed", args.speed, 0.0, low_open=True, unit="rad/s")
     cli_input.finite("--revolutions", args.revolutions, 0.0, low_open=True)
+    cli_input.finite("--noise-std", args.noise_std, 0.0, unit="m")
     cli_input.recorded_samples(
         "--revolutions", args.revolutions, args.revolutions * 2 * math.pi / args.speed,
         args.sample_rate, "; record a long run to disk with `rotor-rub-sim record-run --bag DIR`")
@@ -152,10 +178,10 @@ def cmd_simulate(args) -> int:
                    progress=cli_input.progress("simulate"))
     if out:
         out.parent.mkdir(parents=True, exist_ok=True)
-        _write_history(out, res)
+        _write_history(out, res, *_measured(res, args.noise_std, args.seed))
     if getattr(args, "bag", None):
         from rotor_rub_sim.bag.direct import write_run_bag
-        write_run_bag(res, args.bag)
+        write_run_bag(res, args.bag, noise_std=args.noise_std, seed=args.seed)
     summary = res.summary()
     if args.json:
         print(json.dumps(summary))
@@ -222,7 +248,7 @@ def cmd_sweep(args) -> int:
           f"realtime factor {t['realtime_factor_per_core']:.0f} per core) -> {out}")
     for case in summary["cases"]:
         name = ", ".join(f"{k}={v}" for k, v in case.items()
-                         if k not in ("bands", "peak_force_N"))
+                         if k not in ("bands", "peak_force_N", "faults"))
         print(f"  {name}")
         for disc, bands in case["bands"].items():
             print(f"    {disc:10s} " + "; ".join(bands))
@@ -347,8 +373,8 @@ def cmd_record_run(args) -> int:
     stats = record_run(p, args.bag, profile, settle_revolutions=args.settle,
                        sample_rate=args.sample_rate, publish_rate=args.publish_rate,
                        elements_per_segment=args.elements_per_segment,
-                       noise_std=args.noise_std, seed=args.seed, progress=cli_input.progress("record-run"),
-                       **_bag_options(args))
+                       noise_std=args.noise_std, seed=args.seed,
+                       progress=cli_input.progress("record-run"), **_bag_options(args))
     out = stats.as_dict()
     if args.json:
         print(json.dumps(out))
@@ -414,8 +440,12 @@ def cmd_demo(args) -> int:
     from .scenario import available, load_scenario
     if args.list:
         for name in available():
-            sc = load_scenario(name)
-            print(f"{name:16s} {sc.duration:5.1f} s  {sc.description}")
+            try:
+                sc = load_scenario(name)
+            except ParamError as exc:   # e.g. a fault this tree does not model
+                print(f"{name:20s}   not runnable here: {exc}")
+                continue
+            print(f"{name:20s} {sc.duration:5.1f} s  {sc.description}")
         return 0
     sc = load_scenario(args.scenario).with_duration(args.duration)
     foxglove = (args.foxglove_address, args.foxglove_port) if args.foxglove else None
@@ -523,7 +553,12 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--revolutions", type=float, default=50, help="revolutions recorded")
     sp.add_argument("--sample-rate", type=float, default=10_000.0, help="Hz")
     sp.add_argument("--max-step", type=float, default=1e-4, help="largest integrator step, s")
-    sp.add_argument("--out", help="time history file (.npz or .csv)")
+    sp.add_argument("--out", help="time history file (.npz or .csv): what the probes read, "
+                    "the true displacements (true_*), forces and the fault labels")
+    sp.add_argument("--noise-std", type=float, default=0.0,
+                    help="probe noise, m (the transducer model's white noise)")
+    sp.add_argument("--seed", type=int, default=0,
+                    help="seed of the probe noise, glitches and dropouts")
     sp.add_argument("--bag", metavar="DIR",
                     help="also write the recorded part as a rosbag2/MCAP "
                     "bag of the contract topics (as the node + recorder would; zstd)")

@@ -22,7 +22,7 @@ import_module("rotor_rub_sim.nodes." + sys.argv[1]).main([])
 
 
 @pytest.mark.parametrize("module", ["sim_node", "diagnosis_node", "recorder_node",
-                                    "replay_node"])
+                                    "replay_node", "foxglove_node"])
 @pytest.mark.parametrize("preset", [None, "SUBNET"])
 def test_default_discovery_range_is_localhost_unless_set(module, preset):
     env = {k: v for k, v in os.environ.items() if k != "ROS_AUTOMATIC_DISCOVERY_RANGE"}
@@ -80,7 +80,7 @@ def test_policy_names_every_topic_and_restricts_publishers_and_parameters():
     assert root.tag == "policy" and root.get("version") == "0.2.0"
     grants = _grants(root)
     assert set(grants) == {"rotor_sim", "rotor_diagnosis", "rotor_recorder", "rotor_replay",
-                           "operator"}
+                           "rotor_foxglove", "operator"}
     named = set().union(*(g["publish"] | g["subscribe"] for g in grants.values()))
     assert {t.name for t in contract} <= named
     sim_keys = set(contract.record_default) | ({"tf_static"} & {t.key for t in contract})

@@ -7,6 +7,8 @@
         <profile ns="/" node="rotor_sim">
           <topics publish="ALLOW">
             <topic>rotor/probes</topic>
+            <topic>rotor/truth/probes</topic>
+            <topic>rotor/truth/faults</topic>
             <topic>rotor/contact/forces</topic>
             <topic>rotor/keyphasor</topic>
             <topic>rotor/speed</topic>
@@ -74,6 +76,8 @@
           </topics>
           <topics subscribe="ALLOW">
             <topic>rotor/probes</topic>
+            <topic>rotor/truth/probes</topic>
+            <topic>rotor/truth/faults</topic>
             <topic>rotor/contact/forces</topic>
             <topic>rotor/keyphasor</topic>
             <topic>rotor/speed</topic>
@@ -107,6 +111,8 @@
         <profile ns="/" node="rotor_replay">
           <topics publish="ALLOW">
             <topic>rotor/probes</topic>
+            <topic>rotor/truth/probes</topic>
+            <topic>rotor/truth/faults</topic>
             <topic>rotor/contact/forces</topic>
             <topic>rotor/keyphasor</topic>
             <topic>rotor/speed</topic>
@@ -139,6 +145,45 @@
         </profile>
       </profiles>
     </enclave>
+    <enclave path="/rotor_rub_sim/rotor_foxglove">
+      <profiles>
+        <profile ns="/" node="rotor_foxglove">
+          <topics publish="ALLOW">
+            <topic>rosout</topic>
+            <topic>parameter_events</topic>
+          </topics>
+          <topics subscribe="ALLOW">
+            <topic>rotor/probes</topic>
+            <topic>rotor/truth/probes</topic>
+            <topic>rotor/truth/faults</topic>
+            <topic>rotor/contact/forces</topic>
+            <topic>rotor/keyphasor</topic>
+            <topic>rotor/speed</topic>
+            <topic>rotor/orbit/compressor</topic>
+            <topic>rotor/orbit/turbine</topic>
+            <topic>rotor/contact/point1/wrench</topic>
+            <topic>rotor/contact/point2/wrench</topic>
+            <topic>clock</topic>
+            <topic>diagnostics</topic>
+            <topic>tf_static</topic>
+            <topic>rotor/diagnosis/spectrum/compressor</topic>
+            <topic>rotor/diagnosis/spectrum/turbine</topic>
+            <topic>rotor/diagnosis/poincare/compressor</topic>
+            <topic>rotor/diagnosis/poincare/turbine</topic>
+            <topic>parameter_events</topic>
+          </topics>
+          <services reply="ALLOW">
+            <service>~/describe_parameters</service>
+            <service>~/get_parameter_types</service>
+            <service>~/get_parameters</service>
+            <service>~/list_parameters</service>
+            <service>~/set_parameters</service>
+            <service>~/set_parameters_atomically</service>
+            <service>~/get_type_description</service>
+          </services>
+        </profile>
+      </profiles>
+    </enclave>
     <enclave path="/rotor_rub_sim/operator">
       <profiles>
         <profile ns="/" node="*">
@@ -148,6 +193,8 @@
           </topics>
           <topics subscribe="ALLOW">
             <topic>rotor/probes</topic>
+            <topic>rotor/truth/probes</topic>
+            <topic>rotor/truth/faults</topic>
             <topic>rotor/contact/forces</topic>
             <topic>rotor/keyphasor</topic>
             <topic>rotor/speed</topic>

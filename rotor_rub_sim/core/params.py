@@ -26,6 +26,7 @@ import yaml
 
 from .contact.registry import NAMES as LAW_NAMES
 from .schema import REQUIRED, ParamError, Spec, find, validate_value
+from .transducers import TRANSDUCER_CONTAINERS, TRANSDUCER_SCHEMA, check_transducers
 
 __all__ = ["MODEL_SCHEMA", "CONTAINERS", "DISC_NAMES", "CONTACT_LAWS", "ParamError",
            "validate", "load_params", "default_params", "table1_params", "apply_overrides",
@@ -169,11 +170,12 @@ MODEL_SCHEMA: tuple[Spec, ...] = (
     Spec("speed_range", "floats", unit="rad/s", low=0.0, high=MAX_SPEED, length=2,
          doc="[min, max] speed of sweeps"),
     *_FAULT_SCHEMA,
+    *TRANSDUCER_SCHEMA,   # what the probes read (core/transducers.py), all off by default
 )
 
 #: what a ``*`` in MODEL_SCHEMA stands for: a mapping with these keys, or a list this long
 CONTAINERS: dict[str, tuple[str, ...] | int] = {
-    "discs": DISC_NAMES, "supports": 2, "contact.convex_points": 2}
+    "discs": DISC_NAMES, "supports": 2, "contact.convex_points": 2, **TRANSDUCER_CONTAINERS}
 
 
 def model_spec(path: str) -> Spec:
@@ -185,8 +187,9 @@ def model_spec(path: str) -> Spec:
 
 
 # ---- validation -------------------------------------------------------------------------
-def _items(container: Any, key: str) -> Iterable[tuple[Any, Any]]:
-    """(name, item) of a ``*`` container at ``key``, after checking its shape."""
+def _items(container: Any, key: str, create: bool = False) -> Iterable[tuple[Any, Any]]:
+    """(name, item) of a ``*`` container at ``key``, after checking its shape; with
+    ``create`` (rows with defaults) a missing named container or item starts empty."""
     shape = CONTAINERS[key]
     if isinstance(shape, int):
         if container is REQUIRED:
@@ -197,6 +200,9 @@ def _items(container: Any, key: str) -> Iterable[tuple[Any, Any]]:
     else:
         if not isinstance(container, dict):
             raise ParamError(key, container, f"must be a mapping with {shape}")
+        if create:
+            for name in shape:
+                container.setdefault(name, {})
         named = ((name, container.get(name, REQUIRED)) for name in shape)
     for name, item in named:
         if not isinstance(item, dict):
@@ -212,7 +218,9 @@ def _containers(tree: dict, parts: list[str], create: bool, done: str = ""):
         yield done, tree
         return
     if rest[0] == "*":
-        for name, item in _items(tree.get(head, REQUIRED), key):
+        if create and head not in tree:
+            tree[head] = {}
+        for name, item in _items(tree.get(head, REQUIRED), key, create):
             yield from _containers(item, rest[1:], create, f"{key}.{name}")
         return
     child = tree.get(head, REQUIRED)
@@ -241,7 +249,23 @@ def validate(params: Mapping) -> dict:
     if shaft["inner_radius"] >= shaft["outer_radius"]:
         raise ParamError("shaft.inner_radius", shaft["inner_radius"],
                          f"must be < shaft.outer_radius ({shaft['outer_radius']})")
+    check_transducers(p["transducers"])
     return p
+
+
+def validate_section(name: str, section: Mapping) -> dict:
+    """A validated copy of one optional section (every row of it has a default), e.g.
+    ``validate_section("transducers", {})``: the section's defaults."""
+    p = {name: copy.deepcopy(dict(section))}
+    for spec in MODEL_SCHEMA:
+        if spec.path.split(".")[0] != name:
+            continue
+        for parent, container in _containers(p, spec.path.split("."), True):
+            container[spec.name] = validate_value(spec, container.get(spec.name, REQUIRED),
+                                                  f"{parent}.{spec.name}")
+    if name == "transducers":
+        check_transducers(p[name])
+    return p[name]
 
 
 def _set(d: dict, path: str, value: Any) -> None:

@@ -255,6 +255,9 @@ class Simulator:
         """Apply dotted-path overrides atomically (ParamError leaves everything unchanged).
         A fault enabled with an onset_time already past acts from the next sample."""
         new = self.check_update(overrides)
+        if all(str(k).startswith("transducers.") for k in overrides):
+            self.params = new   # what the probes read, not the rotor: nothing to rebuild
+            return
         self._configure(new)
         for j in range(len(self.points)):
             if not self.pt_int[j, 0]:

@@ -5,7 +5,7 @@ Who may do what on the DDS graph (docs/security.md): one enclave per node,
 * ``rotor_sim`` publishes the simulator's topics (``record_default`` and ``/tf_static``);
 * ``rotor_diagnosis`` subscribes to probes, keyphasor and speed and publishes
   ``/diagnostics`` and the diagnosis topics;
-* ``rotor_recorder`` subscribes to every contract topic, publishes none;
+* ``rotor_recorder`` and ``rotor_foxglove`` subscribe to every contract topic, publish none;
 * ``rotor_replay`` publishes every contract topic (it stands in for the simulator:
   give its enclave keys only where bags are replayed);
 * ``operator`` (``ros2 param set``, a GUI) subscribes to every topic and is the only
@@ -32,7 +32,7 @@ DIAGNOSIS_INPUTS = ("probes", "keyphasor", "speed")
 SIM_EXTRA_OUTPUTS = ("tf_static",)  # published by rotor_sim besides record_default
 DIAGNOSIS_OUTPUTS = ("diagnostics", "spectrum_compressor", "spectrum_turbine",
                      "poincare_compressor", "poincare_turbine")
-NODES = ("rotor_sim", "rotor_diagnosis", "rotor_recorder", "rotor_replay")
+NODES = ("rotor_sim", "rotor_diagnosis", "rotor_recorder", "rotor_replay", "rotor_foxglove")
 CONFIGURABLE = ("rotor_sim", "rotor_diagnosis")  # nodes whose parameters change at run time
 
 
@@ -52,6 +52,7 @@ def roles(contract=None) -> dict[str, dict[str, list[str]]]:
                             "subscribe": [name[k] for k in DIAGNOSIS_INPUTS], "request": []},
         "rotor_recorder": {"publish": [], "subscribe": everything, "request": []},
         "rotor_replay": {"publish": everything, "subscribe": [], "request": []},
+        "rotor_foxglove": {"publish": [], "subscribe": everything, "request": []},
         "operator": {"publish": [], "subscribe": everything,
                      "request": [f"/{node}/{s}" for node in CONFIGURABLE
                                  for s in PARAMETER_SERVICES]},
