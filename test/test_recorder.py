@@ -416,7 +416,9 @@ def test_gaps_stalls_and_vanished_publishers_are_reported(tmp_path):
         if session is not None:
             session.close()
     out = rec.output
-    assert "new gap(s) in /rotor/probes: 97 blocks, 1 gap(s) (300 samples missing)" in out, out
+    assert re.search(r"WARN.*new gap\(s\) in /rotor/probes: \d+ blocks, 1 gap\(s\) "
+                     r"\(300 samples missing\)", out), out
+    assert "gaps: /rotor/probes: 97 blocks, 1 gap(s) (300 samples missing)" in out, out  # final
     assert "/rotor/keyphasor: " in out and f"({dropped_marks} marks missing)" in out
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     cont = json.loads(meta["custom_data"]["rotor_rub_sim.continuity"])

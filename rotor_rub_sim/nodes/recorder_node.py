@@ -217,9 +217,11 @@ class RecorderNode(Node):
         for name, w in self._watch.items():
             publishers = self.count_publishers(name)
             if w["publishers"] > 0 and publishers == 0:
+                w["gone"] = True
                 log.warning(f"{name}: no publisher any more ({self.received[name]} messages "
                             "received)")
-            elif w["publishers"] == 0 and publishers > 0 and self.received[name]:
+            elif publishers > 0 and w.get("gone"):
+                w["gone"] = False
                 log.info(f"{name}: publisher back")
             w["publishers"] = publishers
             count = self.received[name]
