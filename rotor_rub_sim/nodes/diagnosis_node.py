@@ -25,9 +25,10 @@ analysed data.
 from __future__ import annotations
 
 import math
-from collections import deque
+import os
 import sys
 import time
+from collections import deque
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
@@ -35,19 +36,21 @@ from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from sensor_msgs.msg import JointState, PointCloud2, TimeReference
+from std_srvs.srv import Trigger
 
+from rotor_rub_sim.diagnosis.baseline import BaselineStore
+from rotor_rub_sim.core.schema import Spec
+from rotor_rub_sim.diagnosis.config import SETTINGS, is_parameter
 from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine
+from rotor_rub_sim.wire import messages as msgs
 from rotor_rub_sim.wire.contract import load_contract
-from rotor_rub_sim.nodes.qos import qos_profile
 from .executors import spin_node
 from .identity import RIG_ID, status_prefix
 from .node_help import ParamRow, print_help_if_asked
 from .parameters import declare, rejection
-from ..core.schema import Spec
-from rotor_rub_sim.wire import messages as msgs
+from .qos import qos_profile
 
 NODE_NAME = "rotor_diagnosis"
-_D = DiagnosisConfig()
 SPEED_HOLD_S = 2.0     # keep the speed subscription this long after (re)subscribing
 TIMER_S = 0.1          # housekeeping timer: drain the inbox, publish if nothing arrived
 
@@ -59,52 +62,13 @@ def _no_events() -> PublisherEventCallbacks:
     return PublisherEventCallbacks(use_default_callbacks=False)
 
 
-#: every DiagnosisConfig field plus pacing and subscriptions
-PARAMETERS = (
-    Spec("window_revolutions", "int", _D.window_revolutions, "rev", 4, 10_000,
-         doc="revolutions in the sliding analysis window"),
-    Spec("min_revolutions", "int", _D.min_revolutions, "rev", 2, 10_000,
-         doc="fewest revolutions analysed while the window fills"),
-    Spec("publish_rate", "float", 2.0, "Hz", 0.01, 100.0,
-         doc="results per second (steady clock)"),
-    Spec("noise_floor", "float", _D.noise_floor, "m", 0.0, 1e-3,
-         doc="probe noise RMS: significance of spectral figures and the classifier's abs_tol"),
-    Spec("harmonic_threshold", "float", _D.harmonic_threshold, "1", 1e-6, 10.0,
-         doc="rub evidence: sqrt(2X^2+3X^2)/1X of a disc's y probe (and backward 2X/3X over "
-             "forward 1X) above this"),
-    Spec("subharmonic_threshold", "float", _D.subharmonic_threshold, "1", 1e-6, 10.0,
-         doc="rub evidence: sqrt(1/2X^2+1/3X^2)/1X above this"),
-    Spec("dc_shift_threshold", "float", _D.dc_shift_threshold, "1", 1e-6, 10.0,
-         doc="rub evidence and location: mean y below the static position by more than this "
-             "fraction of 1X"),
-    Spec("location_model", "str", "rotor", choices=("rotor", "centre_shift"),
-         doc="'rotor': locate the rub from the mean contact force at each convex point (discs' "
-             "mean y through the static compliance of the rotor in rotor_params_file); "
-             "'centre_shift': from the centre shifts alone"),
-    Spec("rotor_params_file", "str", "",
-         doc="rotor parameter YAML of location_model 'rotor' ('' = the package's default "
-             "rotor, the one rotor_sim runs)"),
-    Spec("force_threshold", "float", _D.force_threshold, "N", 0.0, 1e6,
-         doc="rub evidence and location with location_model 'rotor': estimated mean contact "
-             "force above this"),
-    Spec("speed_tolerance", "float", _D.speed_tolerance, "1", 1e-6, 0.5,
-         doc="relative speed change that restarts the window"),
-    Spec("max_displacement", "float", _D.max_displacement, "m", 1e-9, 1.0,
-         doc="|sample| above this is out of the probe range (invalid)"),
-    Spec("spectrum_max_order", "float", _D.spectrum_max_order, "1", 1.0, 1000.0,
-         doc="published spectra stop at this order"),
-    Spec("n_lines", "int", _D.n_lines, "", 0, 50, doc="non-synchronous lines reported per disc"),
-    Spec("max_bad_run", "int", _D.max_bad_run, "samples", 0, 10_000,
-         doc="longer runs of invalid samples restart the window; shorter ones are interpolated"),
-    Spec("stale_timeout", "float", 2.0, "s", 0.01, 3600.0,
-         doc="no probe data for this long (steady clock): WARN 'stale'"),
-    Spec("speed_topic", "str", "auto", choices=("auto", "always"),
-         doc="'auto': subscribe to the speed topic only while the keyphasor is missing (it is "
-             "redundant otherwise); 'always'"),
-    Spec("hardware_id", "str", RIG_ID, doc="hardware_id of the statuses: the rig whose probes "
-         "are diagnosed (status names are '<node name>: <disc>')"),
-)
-_SPECS = {spec.path: spec for spec in PARAMETERS}
+#: name -> schema row: the node's parameters, every row of the diagnosis settings table
+#: (rotor_rub_sim.diagnosis.config.SETTINGS) but the engine-only ones, and the node's
+#: identity
+PARAMETERS: dict[str, Spec] = {s.path: s for s in SETTINGS if is_parameter(s)}
+PARAMETERS["hardware_id"] = Spec(
+    "hardware_id", "str", RIG_ID, doc="hardware_id of the statuses: the rig whose probes are "
+    "diagnosed (status names are '<node name>: <disc>')")
 
 
 def _rotor_compliance(path: str) -> tuple:
@@ -118,13 +82,22 @@ def _rotor_compliance(path: str) -> tuple:
     return tuple(map(tuple, RotorModel.from_params(params).disc_y_compliance()))
 
 
+def _load_baselines(path: str) -> BaselineStore:
+    """The baselines in ``path`` ('' or a file not written yet: none); ValueError naming
+    the parameter if the file is unreadable."""
+    if not path or not os.path.exists(path):
+        return BaselineStore()
+    return BaselineStore.load(path)
+
+
 class DiagnosisNode(Node):
     """Probes, keyphasor, speed in; diagnostics, spectra, Poincaré points out."""
 
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
-        declare(self, [(spec.path, spec, spec.default) for spec in PARAMETERS])
-        self._engine = DiagnosisEngine(self._config())
+        declare(self, [(spec.path, spec, spec.default) for spec in PARAMETERS.values()])
+        self._engine = DiagnosisEngine(
+            self._config(), baselines=_load_baselines(self.get_parameter("baseline_file").value))
         contract = load_contract()
         self._pub_diag = self.create_publisher(DiagnosticArray, contract["diagnostics"].name,
                                                qos_profile(contract["diagnostics"]),
@@ -142,6 +115,13 @@ class DiagnosisNode(Node):
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(TIMER_S, self._on_timer, clock=self._steady)
         self.add_on_set_parameters_callback(self._on_parameters)
+        # baselines on request: the window now becomes the baseline of its speed band, or
+        # its vectors the slow-roll (runout) vectors; both written to baseline_file
+        self.create_service(Trigger, "~/capture_baseline",
+                            lambda req, resp: self._capture(resp, self._engine.capture_baseline))
+        self.create_service(Trigger, "~/capture_slow_roll",
+                            lambda req, resp: self._capture(resp,
+                                                            self._engine.capture_slow_roll))
         self.published = 0
         self.get_logger().info(f"diagnosing {', '.join(DISCS)} at {1 / self._period:g} Hz, "
                                f"window {self._engine.config.window_revolutions} rev")
@@ -159,7 +139,7 @@ class DiagnosisNode(Node):
     def _config(self, overrides: dict | None = None) -> DiagnosisConfig:
         """Engine settings from the parameters; ValueError (naming the parameter) if the
         rotor of location_model 'rotor' cannot be loaded."""
-        values = {n: self.get_parameter(n).value for n in _SPECS}
+        values = {n: self.get_parameter(n).value for n in PARAMETERS}
         values.update(overrides or {})
         if values["location_model"] == "rotor":
             values["compliance"] = _rotor_compliance(values["rotor_params_file"])
@@ -229,18 +209,44 @@ class DiagnosisNode(Node):
     def _on_parameters(self, parameters) -> SetParametersResult:
         overrides = {p.name: p.value for p in parameters}
         try:
-            reason = rejection(_SPECS, parameters)
+            reason = rejection(PARAMETERS, parameters)     # the schema's one line
             if reason:
                 raise ValueError(reason)
             config = self._config(overrides)
         except ValueError as exc:
             self.get_logger().warning(f"rejected parameter update: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
+        if "baseline_file" in overrides:
+            try:
+                store = _load_baselines(overrides["baseline_file"])
+            except ValueError as exc:
+                self.get_logger().warning(f"rejected parameter update: {exc}")
+                return SetParametersResult(successful=False, reason=str(exc))
+            self._engine.set_baselines(store)
         if "publish_rate" in overrides:
             self._period = 1.0 / float(overrides["publish_rate"])
             self._next_due = time.monotonic() + self._period
         self._engine.reconfigure(config)
         return SetParametersResult(successful=True)
+
+    def _capture(self, response, capture):
+        """Run a capture on the current window, persist the store, answer the Trigger."""
+        self._drain()
+        try:
+            message = capture()
+            path = self.get_parameter("baseline_file").value
+            if path:
+                self._engine.baselines.save(path)
+                message += f", written to {path}"
+            else:
+                message += " (in memory only: baseline_file is '')"
+            response.success = True
+        except (ValueError, OSError) as exc:
+            message = str(exc)
+            response.success = False
+        response.message = message
+        self.get_logger().info(f"capture: {message}")
+        return response
 
     # ---- output -----------------------------------------------------------------------
     def _maybe_publish(self) -> None:
@@ -269,20 +275,27 @@ class DiagnosisNode(Node):
                 status["level"] = max(int(status["level"]), 1)
                 status["message"] += " [stale: no probe data]"
         stamp = res.stamp_ns
-        self._pub_diag.publish(msgs.encode_diagnostics(stamp, statuses))
-        for disc, d in res.discs.items():
-            if d.analysed:
-                self._pub_spec[disc].publish(msgs.encode_block(f"spectrum_{disc}", stamp,
-                                                               d.spectrum))
-                self._pub_pc[disc].publish(msgs.encode_block(
-                    f"poincare_{disc}", stamp, {"t": d.poincare_t, "x": d.poincare_x,
-                                                "y": d.poincare_y}))
+        try:
+            self._pub_diag.publish(msgs.encode_diagnostics(stamp, statuses))
+            for disc, d in res.discs.items():
+                if d.analysed:
+                    self._pub_spec[disc].publish(msgs.encode_block(f"spectrum_{disc}", stamp,
+                                                                   d.spectrum))
+                    self._pub_pc[disc].publish(msgs.encode_block(
+                        f"poincare_{disc}", stamp, {"t": d.poincare_t, "x": d.poincare_x,
+                                                    "y": d.poincare_y}))
+        except Exception:   # noqa: BLE001
+            # Ctrl-C / SIGTERM shuts the context down from the signal handler, possibly
+            # while a callback of the backlog is publishing: nothing to publish to any more
+            if self.context.ok():
+                raise
+            return
         self.published += 1
 
 
 def help_rows() -> list[ParamRow]:
     rows = []
-    for spec in PARAMETERS:
+    for spec in PARAMETERS.values():
         allowed = f"in {spec.range_text()}" if spec.bounded else (
             "one of " + ", ".join(spec.choices) if spec.choices else "")
         rows.append(ParamRow(spec.path, spec.default, spec.unit, spec.doc, allowed))

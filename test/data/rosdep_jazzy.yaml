@@ -95,6 +95,9 @@ jazzy_packages:
   std_msgs:
     repository: common_interfaces
     version: 5.3.8-1
+  std_srvs:
+    repository: common_interfaces
+    version: 5.3.8-1
   tf2_msgs:
     repository: geometry2
     version: 0.36.22-1
