@@ -11,7 +11,7 @@ import collections
 import pytest
 import yaml
 
-from rotor_rub_sim.bag.rosbag2 import BagWriter, bag_info, read_bag
+from rotor_rub_sim.bag import BagWriter, bag_info, read_bag
 from rotor_rub_sim.wire import messages as m
 from rotor_rub_sim.wire.contract import load_contract
 
