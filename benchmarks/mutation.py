@@ -72,7 +72,9 @@ GROUPS = {
                 "test/test_machinery.py", {}),
     "cdr": (["rotor_rub_sim/wire/cdr.py"],
             f"{PYTEST} test/test_cdr_layout.py test/test_messages.py", {}),
-    "bag": (["rotor_rub_sim/bag/rosbag2.py"],
+    # the bag layer after its split (the stored bag result is of the former rosbag2.py)
+    "bag": ([f"rotor_rub_sim/bag/{m}.py" for m in ("writer", "reader", "metadata", "info",
+                                                   "recover", "scan")],
             f"{PYTEST} test/test_bag_metadata.py test/test_bag.py", {}),
 }
 

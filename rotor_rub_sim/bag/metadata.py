@@ -40,9 +40,9 @@ STORAGE_ID = "mcap"
 PROFILE = Profile.ROS2
 SCHEMA_ENCODING = SchemaEncoding.ROS2
 MESSAGE_ENCODING = MessageEncoding.CDR
-# the library name in every file header; kept as it was before the module split so
-# that bags stay byte-identical
-LIBRARY = f"rotor_rub_sim.bag.rosbag2; {LIBRARY_IDENTIFIER}"
+# the writer's name in every file header: the bag layer, not a module path, so that a
+# module move does not change the bytes of a bag
+LIBRARY = f"rotor_rub_sim.bag; {LIBRARY_IDENTIFIER}"
 DEFAULT_CHUNK_SIZE = 768 * 1024  # bytes of uncompressed chunk data (rosbag2/libmcap default)
 COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
                 "none": CompressionType.NONE}
