@@ -261,9 +261,11 @@ def cmd_sweep(args) -> int:
 
 
 def _sweep_machinery_plots(res, i1: int, i2: int, tag: str, out: Path) -> list:
-    """Bode, polar and shaft-centreline plots of one sweep case, per branch."""
+    """Bode, polar, shaft-centreline and full-spectrum cascade plots of one sweep case,
+    per branch."""
     from rotor_rub_sim.plots import figures as plots
-    from rotor_rub_sim.plots.machinery import bode_figure, centreline_figure, polar_figure
+    from rotor_rub_sim.plots.machinery import (bode_figure, centreline_figure,
+                                               full_cascade_figure, polar_figure)
     if res.shape[3] < 2:
         return []
     clear = {}
@@ -277,7 +279,10 @@ def _sweep_machinery_plots(res, i1: int, i2: int, tag: str, out: Path) -> list:
         for kind, fig in (("bode", bode_figure(speeds, vec, names, title=f"Bode, {label}")),
                           ("polar", polar_figure(speeds, vec, names, title=f"polar 1X, {label}")),
                           ("centreline", centreline_figure(speeds, mean, names, clear,
-                                                           title=f"shaft centreline, {label}"))):
+                                                           title=f"shaft centreline, {label}")),
+                          ("full_cascade", full_cascade_figure(
+                              {d: res.full_cascade(d, b, i1, i2) for d in res.discs},
+                              title=f"full-spectrum cascade, {label}"))):
             made.append(plots.save(fig, out / f"{kind}_{name}.png"))
     return made
 

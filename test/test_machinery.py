@@ -150,7 +150,8 @@ def test_analyze_segments_a_run_up_bag(hold_ramp_hold, tmp_path):
 def test_sweep_1x_equals_frequency_domain_and_plots(tmp_path):
     """A carried-state run-up sweep of the no-contact rotor: the 1X vector of every probe
     at every point equals the frequency-domain solution (1e-5 relative, 0.01°), and
-    `sweep --plot` writes the Bode, polar and centreline PNGs."""
+    `sweep --plot` writes the Bode, polar, centreline and full-cascade PNGs; the full
+    spectrum of each point holds the forward and backward 1X whirl of the same solution."""
     from rotor_rub_sim.cli import main
     from rotor_rub_sim.studies.sweep import SweepResult
     out = tmp_path / "s.npz"
@@ -168,8 +169,25 @@ def test_sweep_1x_equals_frequency_domain_and_plots(tmp_path):
     assert np.abs(np.abs(vec) / np.abs(ref) - 1).max() < 1e-5
     assert np.abs(np.angle(vec / ref, deg=True)).max() < 0.01
     assert np.abs(mean).max() < 1e-3 * np.abs(ref).max()
-    for kind in ("bode", "polar", "centreline"):
+    for kind in ("bode", "polar", "centreline", "full_cascade"):
         assert (tmp_path / "figs" / f"{kind}_runup.png").stat().st_size > 10_000
+    # full spectrum per point: the forward 1X line is the disc's forward whirl radius
+    # |X + iY| / 2 of the frequency-domain solution, the backward one |X* + iY*| / 2
+    from rotor_rub_sim.core.slots import DISC_PROBE_COLUMNS
+    from rotor_rub_sim.studies.point import full_spectrum_orders
+    orders = full_spectrum_orders()
+    fwd, bwd = np.argmin(np.abs(orders - 1.0)), np.argmin(np.abs(orders + 1.0))
+    for j, disc in enumerate(res.discs):
+        cx, cy = DISC_PROBE_COLUMNS[disc]
+        spectra = res.data["full_spectrum"][0, 0, 0, :, j]
+        want_f = np.abs(ref[:, cx] + 1j * ref[:, cy]) / 2
+        want_b = np.abs(np.conj(ref[:, cx]) + 1j * np.conj(ref[:, cy])) / 2
+        assert spectra[:, fwd] == pytest.approx(want_f, rel=2e-3)
+        assert spectra[:, bwd] == pytest.approx(want_b, rel=2e-3, abs=1e-3 * want_f.max())
+        cascade = res.full_cascade(disc)
+        assert cascade.amplitude.shape == (len(speeds), len(cascade.frequency_hz))
+        k = np.argmin(np.abs(cascade.frequency_hz - speeds[-1] / (2 * np.pi)))
+        assert cascade.amplitude[-1, k] == pytest.approx(want_f[-1], rel=2e-3)
 
 
 def test_coast_down_segments_and_figures(tmp_path):

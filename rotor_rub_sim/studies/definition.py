@@ -17,7 +17,8 @@ from rotor_rub_sim.core.simulator import DEFAULT_MAX_STEP
 
 
 MODES = ("independent", "runup", "coastdown", "updown")
-SWEEP_FORMAT = 2          # 2: 1X vector and mean position of every probe per point
+SWEEP_FORMAT = 3          # 2: 1X vector and mean position of every probe per point;
+                          # 3: each disc's full spectrum per point (order bins)
 
 
 class SweepError(RuntimeError):

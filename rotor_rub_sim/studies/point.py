@@ -12,7 +12,36 @@ from rotor_rub_sim.core.params import DISC_NAMES
 from rotor_rub_sim.core.simulator import Simulator, simulate
 from rotor_rub_sim.core.slots import DISC_PROBE_COLUMNS, STAT_FP_FAILURES
 from rotor_rub_sim.signals.classify import ClassifierConfig, classify
-from rotor_rub_sim.signals.spectrum import amplitude_spectrum, dominant_lines, order_amplitude
+from rotor_rub_sim.signals.spectrum import (amplitude_spectrum, dominant_lines, full_spectrum,
+                                            order_amplitude)
+
+#: the order grid of a point's full spectrum (signed: backward whirl < 0 < forward):
+#: bins of 1/40 X up to 4X, each holding the largest line inside it, so points at
+#: different speeds stack into one cascade (``SweepResult.full_cascade``)
+FULL_SPECTRUM_MAX_ORDER = 4.0
+FULL_SPECTRUM_BINS = 321
+
+
+def full_spectrum_orders() -> np.ndarray:
+    """Centres of the order bins of :func:`binned_full_spectrum`."""
+    return np.linspace(-FULL_SPECTRUM_MAX_ORDER, FULL_SPECTRUM_MAX_ORDER, FULL_SPECTRUM_BINS)
+
+
+def binned_full_spectrum(x: np.ndarray, y: np.ndarray, sample_rate: float,
+                         speed: float) -> np.ndarray:
+    """Full spectrum (whirl radius, input unit) of the orbit ``x + i y`` on the order
+    grid: each bin the largest forward (order > 0) or backward (< 0) line in it."""
+    fs = full_spectrum(x, y, sample_rate, speed=speed)
+    f = fs.forward.frequency_hz
+    order = np.r_[-f[:0:-1], f] * (2 * np.pi / speed)
+    amp = np.r_[fs.backward.amplitude[:0:-1], fs.forward.amplitude]
+    centres = full_spectrum_orders()
+    half = (centres[1] - centres[0]) / 2
+    idx = np.round((order - centres[0]) / (2 * half)).astype(np.int64)
+    keep = (idx >= 0) & (idx < len(centres))
+    out = np.zeros(len(centres))
+    np.maximum.at(out, idx[keep], amp[keep])
+    return out
 
 
 def capture_state(sim: Simulator) -> dict:
@@ -108,7 +137,11 @@ def compute_point(task: Mapping) -> dict:
     one_x = order_amplitude(res.block.probes, task["sample_rate"], task["speed"],
                             theta=res.block.theta)
     vec = np.asarray(one_x.amplitude) * np.exp(1j * np.asarray(one_x.phase))
+    full = {d: binned_full_spectrum(res.block.probes[:, cx], res.block.probes[:, cy],
+                                    task["sample_rate"], task["speed"]).tolist()
+            for d, (cx, cy) in DISC_PROBE_COLUMNS.items()}
     record = {"discs": discs,
+              "full_spectrum": [full[d] for d in DISC_NAMES],
               "probe_1x_re": [float(v) for v in vec.real],
               "probe_1x_im": [float(v) for v in vec.imag],
               "probe_mean": [float(v) for v in res.block.probes.mean(axis=0)],

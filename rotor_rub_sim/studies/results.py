@@ -113,6 +113,7 @@ class SweepResult:
             data[key] = np.array([r[key] for r in recs], float)
         for key in ("probe_1x_re", "probe_1x_im", "probe_mean"):
             data[key] = np.array([r[key] for r in recs], float).reshape(total, -1)
+        data["full_spectrum"] = np.array([r["full_spectrum"] for r in recs], float)
         data["fixed_point_failures"] = np.array([r["fixed_point_failures"] for r in recs],
                                                 np.int64)
         for key in states[0]:
@@ -191,6 +192,30 @@ class SweepResult:
                                                                                       i1, i2]
         return (self.speeds, vec, self.data["probe_mean"][branch, i1, i2],
                 tuple(self.meta.get("probes", PROBE_CHANNELS)))
+
+    def full_cascade(self, disc: str, branch: int = 0, i1: int = 0, i2: int = 0):
+        """The full-spectrum cascade of one disc over the sweep's speeds, as a
+        :class:`rotor_rub_sim.signals.tracking.FullCascade` (amplitude in m, signed Hz on
+        a common grid up to 4X of the top speed; each point's order bins mapped to Hz)."""
+        from rotor_rub_sim.signals.tracking import FullCascade
+        from rotor_rub_sim.studies.point import FULL_SPECTRUM_MAX_ORDER, full_spectrum_orders
+        if "full_spectrum" not in self.data:
+            raise SweepError("this sweep file has no full spectra (made before sweep "
+                             "format 3); rerun the sweep")
+        orders = full_spectrum_orders()
+        amp = self.data["full_spectrum"][branch, i1, i2, :, self.discs.index(disc)]
+        speeds = self.speeds
+        top = FULL_SPECTRUM_MAX_ORDER * float(np.max(speeds)) / (2 * math.pi)
+        hz = np.linspace(-top, top, 2 * len(orders) - 1)
+        rows = []
+        for s, a in zip(speeds, amp):
+            # nearest order bin of each Hz cell; cells beyond this point's 4X are empty
+            o = hz * 2 * math.pi / s
+            j = np.round((o - orders[0]) / (orders[1] - orders[0])).astype(np.int64)
+            row = np.where((j >= 0) & (j < len(orders)), a[np.clip(j, 0, len(orders) - 1)], 0.0)
+            rows.append(row)
+        return FullCascade(np.zeros(len(speeds)), np.asarray(speeds, float), hz,
+                           np.array(rows))
 
     def physics(self) -> dict:
         """The arrays that must not depend on workers or scheduling (no timings)."""
