@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .core.params import ParamError, apply_overrides, default_params_path, load_params
+from .studies.dataset_grid import FAULT_SCENARIOS, RUBS, TRANSDUCER_SETUPS
 
 EXIT_BAD_INPUT = 2
 
@@ -25,6 +26,10 @@ def _floats(text: str) -> list[float]:
         return [float(s) for s in text.split(",") if s.strip()]
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r}: expected comma-separated numbers") from None
+
+
+def _names(text: str) -> tuple[str, ...]:
+    return tuple(s.strip() for s in text.split(",") if s.strip())
 
 
 def _ints(text: str) -> list[int]:
@@ -295,7 +300,8 @@ def cmd_dataset(args) -> int:
     from rotor_rub_sim.studies.sweep import parse_speeds
     p = _load(args)
     definition = DatasetDefinition(
-        speeds=tuple(parse_speeds(args.speeds)), scenarios=tuple(args.scenarios.split(",")),
+        speeds=tuple(parse_speeds(args.speeds)), faults=_names(args.faults),
+        rubs=_names(args.rubs), transducers=_names(args.transducers),
         unbalance_scales=tuple(args.unbalance_scales), noise_std=tuple(args.noise_std),
         seeds=tuple(args.seeds), window_samples=args.window,
         windows_per_run=args.windows, settle=args.settle, sample_rate=args.sample_rate)
@@ -636,9 +642,15 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--out", required=True, help="dataset directory")
     sp.add_argument("--speeds", required=True,
                     help="rad/s: START:STOP:STEP (STOP included) or a comma list")
-    sp.add_argument("--scenarios", default="unbalance,rub_compressor,rub_turbine,rub_both",
-                    help="comma list of fault scenarios: unbalance (no rub), rub_compressor, "
-                         "rub_turbine, rub_both (default: all four)")
+    sp.add_argument("--faults", default=",".join(FAULT_SCENARIOS),
+                    help=f"comma list of rotor fault scenarios: {', '.join(FAULT_SCENARIOS)} "
+                         "(default: all)")
+    sp.add_argument("--rubs", default="none,both",
+                    help=f"comma list of rub conditions, each with every fault: "
+                         f"{', '.join(RUBS)} (default: none,both)")
+    sp.add_argument("--transducers", default="ideal",
+                    help=f"comma list of transducer setups: {', '.join(TRANSDUCER_SETUPS)} "
+                         "(default: ideal)")
     sp.add_argument("--unbalance-scales", type=_floats, default=[1.0],
                     help="factors on both discs' eccentricity, comma-separated (default 1)")
     sp.add_argument("--noise-std", type=_floats, default=[0.0],

@@ -1,33 +1,41 @@
 """Labelled datasets for machine learning: windows of probe signals over a grid of
 scenarios with their ground truth, written to Parquet with a manifest.
 
-A :class:`DatasetDefinition` is a grid: fault scenarios (:data:`SCENARIOS`: which
-convex points may rub), unbalance scales, speeds, probe-noise levels (the
-transducer effect available today) and noise seeds. One **run** per (scenario,
-unbalance scale, speed) is simulated at constant speed (settle, then
-``windows_per_run`` consecutive windows of ``window_samples`` samples); every
-(noise level, seed) of the grid adds its noise to the same run, so each run gives
-``windows_per_run × len(noise_std) × len(seeds)`` windows. Runs are independent
-tasks on the sweeps' executors (in process, process pool, Dask) and each is a pure
-function of its parameters and seeds: the dataset does not depend on the worker
-count or the scheduler.
+A :class:`DatasetDefinition` is a grid (names in :mod:`.dataset_grid`): rotor fault
+scenarios (``faults``: none, misalignment parallel / angular, crack Mayes / Gasch,
+cross coupling past its stability onset, unbalance step), rub conditions (``rubs``:
+which convex points are enabled), transducer setups (``transducers``: ideal, runout,
+drift, glitches, dropouts, a failed probe, 45-degree mountings), unbalance scales,
+speeds, probe-noise levels and seeds. One **run** per (fault, rub, unbalance scale,
+speed) is simulated at constant speed (settle, then ``windows_per_run`` consecutive
+windows of ``window_samples`` samples); every (transducer setup, noise level, seed)
+reads the same run through :class:`core.transducers.Transducers` (the model the
+nodes' FrameBuilder uses), so each run gives ``windows_per_run × len(transducers) ×
+len(noise_std) × len(seeds)`` windows. Runs are independent tasks on the sweeps'
+executors (in process, process pool, Dask) and each is a pure function of its
+parameters and seeds: the dataset does not depend on the worker count or the scheduler.
 
 Files in the output directory:
 
 * ``manifest.json``: format, package version and ``git describe``, the definition,
-  the base parameter set, every run with its parameter overrides and its part file,
-  the noise seeds, the label schema (:data:`LABEL_SCHEMA`), the sessions that wrote it;
-* ``windows/part-NNNNN.parquet``: one row per window: ids, scenario, speed, noise,
-  seed, start time, the 8 probe channels (m, fixed-size float64 lists, noise
-  added), the keyphasor marks inside the window (s from the window start), and the
-  ground-truth impact-force channels ``truth_normal_1/2`` (N; not a measurement);
+  the base parameter set, every run with its parameter overrides (model and per
+  transducer setup) and its part file, the label schema (:data:`LABEL_SCHEMA`), the
+  sessions that wrote it;
+* ``windows/part-NNNNN.parquet``: one row per window: ids, fault, rub, transducer
+  setup, speed, noise, seed, start time, the 8 probe channels as the probes read them
+  (m, fixed-size float64 lists; NaN where a probe is missing), the same 8 true
+  displacements ``true_<channel>``, the keyphasor marks inside the window (s from the
+  window start), the impact-force channels ``truth_normal_1/2`` (N) and the contact
+  flags ``truth_contact_1/2`` (penetration > 0: a contact law clips a pulling force to 0
+  while still in contact, so the flag, not the force, says when a rub touches);
 * ``labels/part-NNNNN.parquet``: the labels in long form, **one row per (window,
-  fault)**: ``kind`` (``unbalance``, ``rub``; new fault kinds of the rig are new
-  values with their own rows), ``location`` (the disc), ``present`` (from the
-  run's parameters), ``active`` (measured in the window: the rub touched at least
-  once), ``onset_time``, ``parameters`` (JSON; a rub's ``convex_point``),
-  ``severity`` with ``severity_unit``, and for rubs the window's measured
-  ``contact_fraction``, ``peak_normal_N``, ``impacts`` (:data:`LABEL_SCHEMA`).
+  label)**, the labels being :func:`core.labels.active_faults` at the window's last
+  sample (the ground truth the node publishes: rotor faults and transducer effects; a
+  fault without a row is absent from the window):
+  ``kind``, ``location``, ``onset_time``, ``parameters`` (JSON), ``active`` and
+  ``acting_fraction`` (the share of the window at or after the onset), ``severity``
+  with ``severity_unit``, and for rubs the window's measured ``contact_fraction``,
+  ``peak_normal_N``, ``impacts`` (a rub is ``active`` when it touched).
 
 Resume: a run is done when its windows part exists (each part is written to a
 temporary name and renamed, labels first); running the same definition again skips
@@ -49,31 +57,40 @@ import numpy as np
 from rotor_rub_sim import __version__
 from rotor_rub_sim.core.params import (DISC_NAMES, MAX_SPEED, ParamError, apply_overrides,
                                         validate)
+from rotor_rub_sim.core.labels import active_faults
 from rotor_rub_sim.core.simulator import DEFAULT_MAX_STEP, simulate
 from rotor_rub_sim.core.slots import PROBE_CHANNELS
+from rotor_rub_sim.core.transducers import ProbeNoise, Transducers
+from rotor_rub_sim.studies.dataset_grid import (FAULT_SCENARIOS, RUBS, TRANSDUCER_SETUPS,
+                                                check_names, fault_overrides, recorded_span,
+                                                rub_overrides, transducer_overrides)
 from rotor_rub_sim.studies.checkpoint import canonical_json
 from rotor_rub_sim.studies.executors import make_executor, wait_first
 from rotor_rub_sim.studies.results import code_version
 
-DATASET_FORMAT = 1
+DATASET_FORMAT = 2
 MAX_NOISE_STD = 1e-3      # m, the node's probe_noise_std limit
-#: fault scenario -> which convex points are enabled (point 1 faces the compressor disc)
-SCENARIOS = {"unbalance": (False, False), "rub_compressor": (True, False),
-             "rub_turbine": (False, True), "rub_both": (True, True)}
 LABEL_SCHEMA = {
     "window_id": "int64: the window (windows table)",
-    "kind": "string: unbalance | rub (new fault kinds of the rig add values, one row each)",
-    "location": "string: the disc (unbalance; rub: the disc its convex point faces)",
-    "present": "bool: the fault is in the run's parameters",
-    "active": "bool: measured in the window (rub: in contact at least one sample)",
+    "kind": "string: core.labels kinds: unbalance, rub, misalignment, crack, cross_coupling, "
+            "unbalance_change, probe_runout, probe_gap_offset, probe_glitches, "
+            "probe_dropouts, probe_failure, ...",
+    "location": "string: disc, shaft element, station or probe (core.labels)",
+    "active": "bool: rub: in contact at least one sample; others: acts in the window",
     "onset_time": "float64: s of simulated time from which the fault acts (0: always)",
-    "parameters": "string: JSON of the fault's parameters (rub: convex_point, clearance, ...)",
-    "severity": "float64: unbalance m*e (kg m); rub: contact fraction of the window",
-    "severity_unit": "string: kg m | fraction",
+    "acting_fraction": "float64: share of the window's samples at or after the onset",
+    "parameters": "string: JSON of the label's parameters (core.labels)",
+    "severity": "float64 or null: unbalance m*e (kg m); rub: contact fraction; "
+                "crack: depth ratio",
+    "severity_unit": "string or null: kg m | fraction | 1",
     "contact_fraction": "float64 or null: rub rows, fraction of samples in contact",
     "peak_normal_N": "float64 or null: rub rows, peak normal force in the window (N)",
     "impacts": "int64 or null: rub rows, contact onsets in the window",
 }
+_LABEL_TYPES = {"window_id": "int64", "kind": "string", "location": "string",
+                "active": "bool_", "onset_time": "float64", "acting_fraction": "float64",
+                "parameters": "string", "severity": "float64", "severity_unit": "string",
+                "contact_fraction": "float64", "peak_normal_N": "float64", "impacts": "int64"}
 
 
 class DatasetError(RuntimeError):
@@ -85,7 +102,9 @@ class DatasetDefinition:
     """The grid and the windowing (all the dataset depends on, besides the parameters)."""
 
     speeds: tuple
-    scenarios: tuple = ("unbalance", "rub_compressor", "rub_turbine", "rub_both")
+    faults: tuple = FAULT_SCENARIOS
+    rubs: tuple = ("none", "both")
+    transducers: tuple = ("ideal",)
     unbalance_scales: tuple = (1.0,)
     noise_std: tuple = (0.0,)
     seeds: tuple = (0,)
@@ -97,7 +116,10 @@ class DatasetDefinition:
 
     def __post_init__(self):
         for key in ("speeds", "unbalance_scales", "noise_std"):
-            vals = tuple(float(v) for v in getattr(self, key))
+            try:
+                vals = tuple(float(v) for v in getattr(self, key))
+            except (TypeError, ValueError):
+                raise ParamError(key, getattr(self, key), "numbers") from None
             object.__setattr__(self, key, vals)
             if not vals:
                 raise ParamError(key, [], "needs at least one value")
@@ -107,11 +129,11 @@ class DatasetDefinition:
             raise ParamError("unbalance_scales", list(self.unbalance_scales), "finite, >= 0")
         if any(not (0 <= s <= MAX_NOISE_STD) for s in self.noise_std):
             raise ParamError("noise_std", list(self.noise_std), f"in [0, {MAX_NOISE_STD:g}] m")
-        object.__setattr__(self, "scenarios", tuple(self.scenarios))
+        object.__setattr__(self, "faults", check_names("faults", self.faults, FAULT_SCENARIOS))
+        object.__setattr__(self, "rubs", check_names("rubs", self.rubs, tuple(RUBS)))
+        object.__setattr__(self, "transducers", check_names("transducers", self.transducers,
+                                                            TRANSDUCER_SETUPS))
         object.__setattr__(self, "seeds", tuple(int(s) for s in self.seeds))
-        bad = [s for s in self.scenarios if s not in SCENARIOS]
-        if bad or not self.scenarios:
-            raise ParamError("scenarios", list(self.scenarios), f"one or more of {list(SCENARIOS)}")
         if not self.seeds or any(s < 0 for s in self.seeds):
             raise ParamError("seeds", list(self.seeds), "one or more integers >= 0")
         for key in ("window_samples", "windows_per_run"):
@@ -129,45 +151,80 @@ class DatasetDefinition:
                              "in (0, 1e6] Hz / (0, 0.01] s")
 
     def runs(self) -> list[dict]:
-        """One entry per simulated run: id, scenario, unbalance scale, speed."""
+        """One entry per simulated run: id, fault scenario, rub, unbalance scale, speed."""
         out = []
-        for sc in self.scenarios:
-            for scale in self.unbalance_scales:
-                for speed in self.speeds:
-                    out.append({"run_id": len(out), "scenario": sc, "unbalance_scale": scale,
-                                "speed": speed})
+        for fault in self.faults:
+            for rub in self.rubs:
+                for scale in self.unbalance_scales:
+                    for speed in self.speeds:
+                        out.append({"run_id": len(out), "fault": fault, "rub": rub,
+                                    "unbalance_scale": scale, "speed": speed})
         return out
+
+    def span(self, speed: float) -> tuple:
+        """(first sample index, samples, rate, window samples) a run at ``speed`` records."""
+        return recorded_span(self.settle, speed, self.sample_rate, self.window_samples,
+                             self.windows_per_run)
 
     @property
     def windows_per_run_total(self) -> int:
-        """Windows one run contributes (all noise levels and seeds)."""
-        return self.windows_per_run * len(self.noise_std) * len(self.seeds)
+        """Windows one run contributes (all transducer setups, noise levels and seeds)."""
+        return self.windows_per_run * len(self.transducers) * len(self.noise_std) * \
+            len(self.seeds)
 
     def to_dict(self) -> dict:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
 
 
-def run_overrides(base: Mapping, run: Mapping) -> dict:
-    """Parameter overrides of a run: enabled convex points, scaled eccentricities."""
-    ov = {}
-    for j, on in enumerate(SCENARIOS[run["scenario"]]):
-        ov[f"contact.convex_points.{j}.enabled"] = bool(on)
-    for disc in DISC_NAMES:
-        ov[f"discs.{disc}.eccentricity"] = base["discs"][disc]["eccentricity"] * \
-            run["unbalance_scale"]
+def run_overrides(base: Mapping, run: Mapping, definition: DatasetDefinition) -> dict:
+    """Parameter overrides of a run: scaled eccentricities, enabled convex points, the
+    fault scenario's ``faults`` group."""
+    ov = {f"discs.{disc}.eccentricity": base["discs"][disc]["eccentricity"] *
+          run["unbalance_scale"] for disc in DISC_NAMES}
+    ov.update(rub_overrides(run["rub"]))
+    scaled = apply_overrides(base, ov)
+    ov.update(fault_overrides(run["fault"], scaled, run["speed"],
+                              definition.span(run["speed"])))
     return ov
 
 
 # ---------------------------------------------------------------------------- one run
-def _noise(std: float, seed: int, run_id: int, shape) -> np.ndarray:
-    """Reproducible white probe noise of one (run, seed): independent of worker order."""
-    if std == 0.0:
-        return np.zeros(shape)
-    return np.random.default_rng([int(seed), int(run_id)]).normal(0.0, std, shape)
+def _seed(seed: int, run_id: int) -> int:
+    """One integer seed per (noise seed, run): the noise, glitch and dropout draws do not
+    depend on worker order."""
+    return int(np.random.SeedSequence([int(seed), int(run_id)]).generate_state(1)[0])
+
+
+def _label_rows(labels: list, t: np.ndarray, rate: float, normal, contact) -> list[dict]:
+    """Label rows of one window from core.labels.active_faults at its last sample, with
+    the rub measurements of the window (a fault acts on the samples at or after its
+    onset: the same half-sample tolerance as core.transducers' failure time)."""
+    rows = []
+    for f in labels:
+        on = f["onset_time"]
+        acting = t >= on - 0.5 / rate
+        row = {"kind": f["kind"], "location": f["location"],
+               "active": bool(acting.any()), "onset_time": on,
+               "acting_fraction": float(acting.mean()),
+               "parameters": json.dumps(f["parameters"], sort_keys=True)}
+        if f["kind"] == "unbalance":
+            row.update(severity=f["parameters"]["mass_eccentricity"], severity_unit="kg m")
+        elif f["kind"] == "crack":
+            row.update(severity=f["parameters"]["depth_ratio"], severity_unit="1")
+        elif f["kind"] == "rub":
+            j = f["parameters"]["convex_point"]
+            c = contact[:, j]
+            frac = float(c.mean())
+            row.update(active=bool(c.any()), severity=frac, severity_unit="fraction",
+                       contact_fraction=frac, peak_normal_N=float(normal[:, j].max()) + 0.0,
+                       impacts=int(np.count_nonzero(c[1:] & ~c[:-1]) + int(c[0])))
+        rows.append(row)
+    return rows
 
 
 def compute_run(task: Mapping) -> dict:
-    """Simulate one run and cut its windows and label rows (module level: picklable).
+    """Simulate one run, read it through every transducer setup, cut its windows and
+    label rows (module level: picklable).
 
     Returns {"windows": {column: list}, "labels": {column: list}} (plain Python / numpy
     values, turned into Parquet by the caller)."""
@@ -176,81 +233,58 @@ def compute_run(task: Mapping) -> dict:
     run, params = task["run"], task["params"]
     W, K = d.window_samples, d.windows_per_run
     speed = run["speed"]
-    revs = K * W / d.sample_rate * speed / (2 * math.pi)
+    first, n, rate, _ = span = d.span(speed)
+    revs = n / d.sample_rate * speed / (2 * math.pi)
     res = simulate(params, speed, d.settle, revs + 1.0, d.sample_rate, max_step=d.max_step)
     b = res.block
-    n = K * W
-    if len(b.t) < n:
-        raise DatasetError(f"run {run['run_id']}: {len(b.t)} samples < {n}")
-    t, probes, normal, contact = b.t[:n], b.probes[:n], b.normal[:n], b.contact[:n]
-    faults = fault_rows(params)
-    win = {k: [] for k in ("window_id", "run_id", "scenario", "unbalance_scale", "speed",
-                           "noise_std", "seed", "window_index", "t0", "sample_rate")}
+    if len(b.t) < n or round(b.t[0] * rate) != first:
+        raise DatasetError(f"run {run['run_id']}: recorded {len(b.t)} samples from "
+                           f"{b.t[0] if len(b.t) else None} s, expected {n} from {first / rate} s")
+    t, true, theta = b.t[:n], b.probes[:n], b.theta[:n]
+    normal, contact = b.normal[:n], b.contact[:n]
+    win = {k: [] for k in ("window_id", "run_id", "fault", "rub", "transducers",
+                           "unbalance_scale", "speed", "noise_std", "seed", "window_index",
+                           "t0", "sample_rate")}
     win.update({name: [] for name in PROBE_CHANNELS})
-    win.update({"keyphasor": [], "truth_normal_1": [], "truth_normal_2": []})
+    win.update({f"true_{name}": [] for name in PROBE_CHANNELS})
+    win.update({"keyphasor": [], "truth_normal_1": [], "truth_normal_2": [],
+                "truth_contact_1": [], "truth_contact_2": []})
     lab = {k: [] for k in LABEL_SCHEMA}
     wid = run["run_id"] * d.windows_per_run_total
-    for ni, std in enumerate(d.noise_std):
-        for seed in d.seeds:
-            noisy = probes + _noise(std, seed, run["run_id"], probes.shape)
-            for k in range(K):
-                s = slice(k * W, (k + 1) * W)
-                t0 = float(t[s][0])
-                for key, val in (("window_id", wid), ("run_id", run["run_id"]),
-                                 ("scenario", run["scenario"]),
-                                 ("unbalance_scale", run["unbalance_scale"]),
-                                 ("speed", speed), ("noise_std", std), ("seed", seed),
-                                 ("window_index", k), ("t0", t0),
-                                 ("sample_rate", d.sample_rate)):
-                    win[key].append(val)
-                for c, name in enumerate(PROBE_CHANNELS):
-                    win[name].append(noisy[s, c])
-                keys = b.keyphasor[(b.keyphasor >= t0) & (b.keyphasor <= float(t[s][-1]))]
-                win["keyphasor"].append(keys - t0)
-                for j in range(2):
-                    win[f"truth_normal_{j + 1}"].append(normal[s, j])
-                for f in faults:
-                    row = {"window_id": wid, **f}
-                    if f["kind"] == "rub":
-                        j = json.loads(f["parameters"])["convex_point"]
-                        c = contact[s, j]
-                        frac = float(c.mean())
-                        row.update(active=bool(c.any()), severity=frac, contact_fraction=frac,
-                                   peak_normal_N=float(normal[s, j].max()) + 0.0,
-                                   impacts=int(np.count_nonzero(c[1:] & ~c[:-1]) + int(c[0])))
-                    for key in LABEL_SCHEMA:
-                        lab[key].append(row.get(key))
-                wid += 1
+    for setup in d.transducers:
+        p = apply_overrides(params, transducer_overrides(setup, span))
+        for std in d.noise_std:
+            for seed in d.seeds:
+                # the model FrameBuilder uses, over the whole run at once (its draws are
+                # per sample, so this equals reading it block by block)
+                probes = Transducers(p["transducers"], rate,
+                                     ProbeNoise(std, _seed(seed, run["run_id"])))
+                measured = probes.apply(t, theta, true)
+                for k in range(K):
+                    s = slice(k * W, (k + 1) * W)
+                    t0 = float(t[s][0])
+                    for key, val in (("window_id", wid), ("run_id", run["run_id"]),
+                                     ("fault", run["fault"]), ("rub", run["rub"]),
+                                     ("transducers", setup),
+                                     ("unbalance_scale", run["unbalance_scale"]),
+                                     ("speed", speed), ("noise_std", std), ("seed", seed),
+                                     ("window_index", k), ("t0", t0), ("sample_rate", rate)):
+                        win[key].append(val)
+                    for c, name in enumerate(PROBE_CHANNELS):
+                        win[name].append(measured[s, c])
+                        win[f"true_{name}"].append(true[s, c])
+                    keys = b.keyphasor[(b.keyphasor >= t0) & (b.keyphasor <= float(t[s][-1]))]
+                    win["keyphasor"].append(keys - t0)
+                    for j in range(2):
+                        win[f"truth_normal_{j + 1}"].append(normal[s, j])
+                        win[f"truth_contact_{j + 1}"].append(contact[s, j])
+                    for row in _label_rows(active_faults(p, float(t[s][-1])), t[s], rate,
+                                           normal[s], contact[s]):
+                        row["window_id"] = wid
+                        for key in LABEL_SCHEMA:
+                            lab[key].append(row.get(key))
+                    wid += 1
     return {"windows": win, "labels": lab, "simulated_s": float(res.simulated_time_s)}
-
-
-def fault_rows(params: Mapping) -> list[dict]:
-    """The run's faults as label rows before measurement: every disc's unbalance and
-    every convex point's rub, present or not (absent ones are the negatives).
-
-    Same vocabulary as the rig's ground truth (kind, location, parameters, onset_time);
-    the faults of the ``faults`` parameter group (misalignment, crack, ...) are to be
-    added here as further rows once the simulator has them.
-    """
-    rows = []
-    for disc in DISC_NAMES:
-        d = params["discs"][disc]
-        me = float(d["mass"]) * float(d["eccentricity"])
-        rows.append({"kind": "unbalance", "location": disc, "present": me > 0,
-                     "active": me > 0, "onset_time": 0.0,
-                     "parameters": json.dumps({"eccentricity": d["eccentricity"],
-                                               "mass_eccentricity": me}),
-                     "severity": me, "severity_unit": "kg m"})
-    c = params["contact"]
-    for j, cp in enumerate(c["convex_points"]):
-        rows.append({"kind": "rub", "location": cp["disc"], "present": bool(cp["enabled"]),
-                     "onset_time": 0.0,
-                     "parameters": json.dumps({"convex_point": j, "clearance": cp["clearance"],
-                                               "curvature_radius": cp["curvature_radius"],
-                                               "law": c["law"], "friction": c["friction"],
-                                               "restitution": c["restitution"]}),
-                     "severity_unit": "fraction"})
-    return rows
 
 
 # ---------------------------------------------------------------------------- files
@@ -258,10 +292,11 @@ def _tables(result: dict, window_samples: int):
     import pyarrow as pa
     win = dict(result["windows"])
     arrays, names = [], []
-    sample_list = pa.list_(pa.float64(), window_samples)
     for key, values in win.items():
-        if key in PROBE_CHANNELS or key.startswith("truth_normal"):
-            flat = np.concatenate(values) if values else np.zeros(0)
+        if key in PROBE_CHANNELS or key.startswith(("true_", "truth_")):
+            flags = key.startswith("truth_contact")
+            flat = np.concatenate(values) if values else np.zeros(0, bool if flags else float)
+            sample_list = pa.list_(pa.bool_() if flags else pa.float64(), window_samples)
             arrays.append(pa.FixedSizeListArray.from_arrays(pa.array(flat), window_samples)
                           .cast(sample_list))
         elif key == "keyphasor":
@@ -272,11 +307,7 @@ def _tables(result: dict, window_samples: int):
         names.append(key)
     windows = pa.Table.from_arrays(arrays, names=names)
     lab = result["labels"]
-    types = {"window_id": pa.int64(), "kind": pa.string(), "location": pa.string(),
-             "present": pa.bool_(), "active": pa.bool_(), "onset_time": pa.float64(),
-             "parameters": pa.string(), "severity": pa.float64(),
-             "severity_unit": pa.string(), "contact_fraction": pa.float64(),
-             "peak_normal_N": pa.float64(), "impacts": pa.int64()}
+    types = {k: getattr(pa, v)() for k, v in _LABEL_TYPES.items()}
     labels = pa.Table.from_arrays([pa.array(lab[k], types[k]) for k in LABEL_SCHEMA],
                                   names=list(LABEL_SCHEMA))
     return windows, labels
@@ -323,7 +354,9 @@ def build_dataset(definition: DatasetDefinition, params: Mapping, out: str | Pat
     runs = d.runs()
     run_params = {}
     for r in runs:        # every run validated before anything is simulated
-        r["overrides"] = run_overrides(base, r)
+        r["overrides"] = run_overrides(base, r, d)
+        r["transducer_overrides"] = {name: transducer_overrides(name, d.span(r["speed"]))
+                                     for name in d.transducers}
         r["part"] = part_name(r["run_id"])
         run_params[r["run_id"]] = apply_overrides(base, r["overrides"])
     out = Path(out)
@@ -350,10 +383,17 @@ def build_dataset(definition: DatasetDefinition, params: Mapping, out: str | Pat
                 "windows_per_run": d.windows_per_run_total,
                 "windows": len(runs) * d.windows_per_run_total,
                 "channels": list(PROBE_CHANNELS), "channel_unit": "m",
-                "truth_channels": {"truth_normal_1": "N, convex point 1 (compressor)",
-                                   "truth_normal_2": "N, convex point 2 (turbine)"},
-                "noise": {"kind": "white Gaussian, added to every probe channel",
-                          "rng": "numpy default_rng([seed, run_id])"},
+                "truth_channels": {**{f"true_{c}": "m, the true displacement probe "
+                                      f"{c} reads" for c in PROBE_CHANNELS},
+                                   "truth_normal_1": "N, convex point 1 (compressor)",
+                                   "truth_normal_2": "N, convex point 2 (turbine)",
+                                   "truth_contact_1": "bool, convex point 1 in contact "
+                                                      "(penetration > 0; the force is 0 "
+                                                      "where the law's damping would pull)",
+                                   "truth_contact_2": "bool, convex point 2 in contact"},
+                "noise": {"kind": "core.transducers.Transducers (white noise, glitches, "
+                                  "dropouts drawn from the seed)",
+                          "rng": "SeedSequence([seed, run_id])"},
                 "label_schema": LABEL_SCHEMA, "complete": False,
                 "sessions": sessions + [session]}
     _write_json(manifest_path, manifest)
@@ -404,5 +444,5 @@ def load_dataset(out: str | Path):
     return manifest, windows, labels
 
 
-__all__ = ["DATASET_FORMAT", "LABEL_SCHEMA", "SCENARIOS", "DatasetDefinition", "DatasetError",
-           "build_dataset", "compute_run", "fault_rows", "load_dataset", "part_name", "run_overrides"]
+__all__ = ["DATASET_FORMAT", "LABEL_SCHEMA", "DatasetDefinition", "DatasetError",
+           "build_dataset", "compute_run", "load_dataset", "part_name", "run_overrides"]
