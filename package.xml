@@ -37,7 +37,8 @@
   <exec_depend>mcap-ros2-support</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <!-- No rosdep key, imported only where used: dask/distributed (sweep with a
-       scheduler), pyarrow (dataset) and foxglove-sdk (rotor_foxglove): pip install -r requirements.txt -->
+       scheduler), pyarrow (dataset), foxglove-sdk (rotor_foxglove) and cma (calibration
+       search): pip install -r requirements.txt -->
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>
