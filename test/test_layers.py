@@ -13,7 +13,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "rotor_rub_sim"
 
 #: bottom up; a module may import its own layer and the ones before it
 LAYERS = ("core", "signals", "diagnosis", "wire", "bag", "plots", "studies", "scenario",
-          "nodes", "rig", "cli_input", "cli_bag", "cli")
+          "nodes", "rig", "cli_input", "cli_common", "cli_bag", "cli_studies", "cli")
 #: layers that must run without ROS
 NO_ROS = ("core", "signals", "diagnosis", "wire", "bag", "plots", "studies", "scenario")
 ROS_CLIENT = ("rclpy",)
