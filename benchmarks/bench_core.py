@@ -6,6 +6,10 @@ Real-time factor of the simulation on table1 (data/table1.yaml) at 550 rad/s, bo
 Also the same run with every fault on (misalignment, crack, cross coupling below its
 onset, an unbalance step; issue 12 target: still >= 100x), the accuracy of that run
 against the Radau reference (rtol 1e-10) and the cost of mesh refinement. Prints a table and writes benchmarks/results/core.json.
+Issue 16: the modal kernel against the dense propagation (``modal=False``, the old
+kernel's arithmetic) measured alternately in the same run (ratios: the machine may be
+loaded), the truncated fine meshes, and the floor: the bare block-diagonal step (no
+contact, no output) against the full kernel with the contacts off and on.
 
     .venv/bin/python benchmarks/bench_core.py [--repeats 5] [--seconds 5]
 """
@@ -19,6 +23,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from numba import njit
 
 from rotor_rub_sim.core.params import apply_overrides, table1_params
 from rotor_rub_sim.core.reference import reference_simulate
@@ -36,8 +42,8 @@ ALL_FAULTS = {   # every fault of docs/faults.md on, the rotor still stable at 5
 }
 
 
-def realtime_factor(params, speed, seconds, repeats, eps=1, record=True):
-    sim = Simulator(params, speed, 10_000.0, elements_per_segment=eps)
+def realtime_factor(params, speed, seconds, repeats, eps=1, record=True, **kw):
+    sim = Simulator(params, speed, 10_000.0, elements_per_segment=eps, **kw)
     n = int(seconds * 10_000)
     sim.advance(n, record=record)  # untimed: JIT cache load, transient, first-touch of buffers
     out = []
@@ -47,6 +53,58 @@ def realtime_factor(params, speed, seconds, repeats, eps=1, record=True):
         out.append(seconds / (time.perf_counter() - t0))
     both = bool(len(blk) and blk.contact[:, 0].any() and blk.contact[:, 1].any()) if record else None
     return statistics.median(out), out, both, sim.stats.copy()
+
+
+def alternating(params, speed, seconds, repeats, eps, variants):
+    """Median real-time factor of each variant (Simulator keywords), measured in turn
+    (A, B, A, B, ...) so a changing machine load hits all alike."""
+    sims = {name: Simulator(params, speed, 10_000.0, elements_per_segment=eps, **kw)
+            for name, kw in variants.items()}
+    n = int(seconds * 10_000)
+    for sim in sims.values():
+        sim.advance(n)          # untimed: cache load, transient
+    runs = {name: [] for name in sims}
+    for _ in range(repeats):
+        for name, sim in sims.items():
+            t0 = time.perf_counter()
+            sim.advance(n)
+            runs[name].append(seconds / (time.perf_counter() - t0))
+    return {name: statistics.median(r) for name, r in runs.items()}
+
+
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def _bare_modal_steps(Pb, q, n_steps):
+    """The floor: n_steps of the 2x2-block propagation alone (no input, no output)."""
+    for _ in range(n_steps):
+        for b in range(q.shape[0] // 2):
+            a0 = q[2 * b]
+            a1 = q[2 * b + 1]
+            q[2 * b] = Pb[0, b, 0] * a0 + Pb[0, b, 1] * a1
+            q[2 * b + 1] = Pb[0, b, 2] * a0 + Pb[0, b, 3] * a1
+    return q[0]
+
+
+def floor(params, speed, seconds, repeats, eps=1):
+    """Real-time factors of the bare modal step, the kernel with the contacts off, on."""
+    sim = Simulator(params, speed, 10_000.0, elements_per_segment=eps)
+    sim.advance(10)
+    tab = next(iter(sim._tables.values()))
+    q = sim._q.copy()
+    n = int(seconds * 10_000) * sim.steps_per_sample
+    _bare_modal_steps(tab.Pb, q, 10)
+    bare = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        _bare_modal_steps(tab.Pb, q, n)
+        bare.append(seconds / (time.perf_counter() - t0))
+    off = apply_overrides(params, {"contact.convex_points.0.enabled": False,
+                                   "contact.convex_points.1.enabled": False})
+    free, _, _, _ = realtime_factor(off, speed, seconds, repeats, eps, record=False)
+    free_rec, _, _, _ = realtime_factor(off, speed, seconds, repeats, eps)
+    full, _, _, _ = realtime_factor(params, speed, seconds, repeats, eps)
+    return {"bare_modal_step": statistics.median(bare), "kernel_contacts_off_no_record": free,
+            "kernel_contacts_off": free_rec, "kernel_contacts_on": full,
+            "modal_coordinates": int(q.shape[0])}
 
 
 def accuracy(params, speed, revolutions):
@@ -87,10 +145,21 @@ def main():
     print(f"  all faults on: median {fmed:.1f}x (runs {', '.join(f'{r:.0f}' for r in fruns)}), "
           f"both contacts={fboth}; {fmed / med:.2f} of the faults-off median in this run")
     mesh = {}
-    for eps in (1, 4, 8):
-        m, _, _, _ = realtime_factor(p, args.speed, 1.0, 3, eps)
-        mesh[3 * eps] = m
-        print(f"  {3 * eps:2d} elements: {m:8.1f}x real time")
+    for eps in (1, 4, 8, 16):
+        r = alternating(p, args.speed, 1.0 if eps < 16 else 0.5, 3, eps,
+                        {"modal": {}, "dense": {"modal": False}})
+        mesh[3 * eps] = r
+        sim = Simulator(p, args.speed, 10_000.0, elements_per_segment=eps)
+        sim.advance(1)
+        kept = next(iter(sim._tables.values())).modes_kept
+        print(f"  {3 * eps:2d} elements: modal ({kept}/{2 * sim.model.ndof} modes) "
+              f"{r['modal']:8.1f}x real time, dense {r['dense']:8.1f}x: "
+              f"ratio {r['modal'] / r['dense']:.2f}")
+    fl = floor(p, args.speed, args.seconds, args.repeats)
+    print(f"floor (3 elements, {fl['modal_coordinates']} modal coordinates): bare modal step "
+          f"{fl['bare_modal_step']:.0f}x; kernel, contacts off, no output "
+          f"{fl['kernel_contacts_off_no_record']:.0f}x; contacts off, 10 kHz output "
+          f"{fl['kernel_contacts_off']:.0f}x; contacts on {fl['kernel_contacts_on']:.0f}x")
     acc = accuracy(p, args.speed, 8)
     print(f"accuracy vs Radau rtol 1e-10 over 8 revolutions: peak force "
           f"{100 * max(acc['peak_force_rel_error']):.3f} %, Poincare y "
@@ -100,7 +169,7 @@ def main():
            "both_contacts_active": both, "realtime_factor_median": med, "runs": runs,
            "all_faults": {"realtime_factor_median": fmed, "runs": fruns,
                           "both_contacts_active": fboth, "ratio_to_faults_off": fmed / med},
-           "mesh_realtime_factor": mesh, "accuracy": acc,
+           "mesh_realtime_factor": mesh, "floor": fl, "accuracy": acc,
            "integrator_stats": {"events": int(stats[STAT_EVENTS]),
                                 "fixed_point_failures": int(stats[STAT_FP_FAILURES]),
                                 "substeps": int(stats[STAT_SUBSTEPS])}}

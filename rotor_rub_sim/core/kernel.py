@@ -288,21 +288,29 @@ def _switch_modes(z, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf, n_ev, s
 
 @njit(cache=True, fastmath={"reassoc", "contract"})
 def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, cstate, t0, theta0,
-                speed, accel, next_target, Phi, Gd, G1, pt_int, pt_real, glob, rec_rows,
-                rec, rec_force, rec_flag, n_rec0, pc_buf, pc_t, n_pc0, ev_buf, n_ev0,
-                stats, step_counter, fdot, flt_int, mis_par, crk_rows, crk_par, FGd, FG1):
+                speed, accel, next_target, modal, Phi, Gd, G1, Cout, Dout, CG1, pt_int,
+                pt_real, glob, Crec, Drec, rec_inv, rec, rec_force, rec_flag, n_rec0, pc_buf, pc_t, n_pc0, ev_buf,
+                n_ev0, stats, step_counter, fdot, flt_int, mis_par, crk_rows, crk_par, FGd, FG1):
     """Advance ``n_steps`` main steps of size ``hstep`` (s) within a speed segment.
 
     The segment starts at time t0 (s) with shaft angle theta0, speed and constant accel;
     this call starts ``step0`` main steps into it. Every time and angle is computed from
     the integer step index in the segment (t = t0 + k hstep), so neither round-off nor
-    the way a run is cut into calls changes the result. A sample is
-    recorded every ``steps_per_sample`` main steps (phase kept in the persistent
-    ``step_counter[0]``): rec = z[rec_rows], rec_force = (normal, friction) per point,
-    rec_flag = in-contact. Poincare stops where the shaft angle reaches
-    ``next_target[0]`` (then it moves on by 2 pi): pc_t, pc_buf (full state). Contact
-    events go to ev_buf rows (time, point, kind 1 onset / 0 separation, y-velocity,
-    penetration y - clearance at the located event).
+    the way a run is cut into calls changes the result.
+
+    ``z`` is the propagated state: modal coordinates q with ``modal`` = 1 (Phi: (L, N/2, 4)
+    2x2 blocks, modal_tables.py), the physical state with 0 (Phi: (L, N, N) dense). The
+    kernel reads the physics through outputs o = Cout z + Dout f (order: y, y' of each
+    point, x' of each point, cos and sin of the shaft angle, the crack element's x and y
+    rows); CG1 = Cout G1 + Dout is the end outputs' response to the end inputs.
+    pt_int columns 1-3 and crk_rows are output indices.
+
+    A sample is recorded every ``steps_per_sample`` main steps (phase kept in the
+    persistent ``step_counter[0]``): rec = (Crec z + Drec f)[rec_inv] (the recorded rows
+    of the physical state, each distinct row computed once), rec_force = (normal, friction) per point, rec_flag = in-contact. Poincare stops
+    where the shaft angle reaches ``next_target[0]`` (then it moves on by 2 pi): pc_t,
+    pc_buf = [z, f, sub-unit remainder (s)]. Contact events go to ev_buf rows (time, point,
+    kind 1 onset / 0 separation, y-velocity, penetration y - clearance at the event).
     stats: [events, fixed-point non-convergences, max fixed-point iterations,
     total fixed-point iterations, sub-steps]. ``fdot``: force rate of the last sub-step
     (persistent, so results do not depend on how a run is cut into calls).
@@ -316,7 +324,8 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
     N = z.shape[0]
     m = f.shape[0]
     P = pt_int.shape[0]
-    ndof = (N - 2) // 2
+    nout = Cout.shape[0]
+    ang = 3 * P                 # output index of cos(theta); sin(theta) next
     unit_total = np.int64(1) << levels
     unit = hstep / unit_total
     c_e, mu = glob[GLOB_RESTITUTION], glob[GLOB_FRICTION]
@@ -328,10 +337,25 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
     ck = fc0 + n_mis            # the crack's two columns
     n_flt = n_mis + (2 if crk_on else 0)
     mc = m - n_flt              # contact columns
+    has_d = False               # a direct feed-through (truncated modes' static correction)
+    for r in range(nout):
+        for k in range(m):
+            if Dout[r, k] != 0.0:
+                has_d = True
     z1 = np.empty(N)
     f1 = np.empty(m)
     fnew = np.empty(m)
     ofree = np.empty(3 * P)
+    o0 = np.empty(nout)         # outputs of the accepted state
+    o1 = np.empty(nout)         # outputs of the sub-step end (rows < hi_row)
+    for r in range(nout):
+        acc = 0.0
+        for i in range(N):
+            acc += Cout[r, i] * z[i]
+        for k in range(m):
+            acc += Dout[r, k] * f[k]
+        o0[r] = acc
+    orec = np.empty(Crec.shape[0])
     flags = np.zeros(P, np.int64)
     n_rec = n_rec0
     n_pc = n_pc0
@@ -357,13 +381,14 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
         switched = False         # modes just switched here: take this unit, no event check
         while pos < unit_total:
             if stop_unit == pos:
-                # Poincare state; the sub-unit remainder is added to positions to first order
-                rem = tau_s - pos * unit
+                # Poincare state; the sub-unit remainder is added to positions to first
+                # order by the simulator (stored last)
                 if n_pc < pc_buf.shape[0]:
                     for i in range(N):
                         pc_buf[n_pc, i] = z[i]
-                    for i in range(ndof):
-                        pc_buf[n_pc, i] += z[ndof + i] * rem
+                    for k in range(m):
+                        pc_buf[n_pc, N + k] = f[k]
+                    pc_buf[n_pc, N + m] = tau_s - pos * unit
                     pc_t[n_pc] = t_start + tau_s
                     n_pc += 1
                 next_target[0] += 2.0 * np.pi
@@ -385,11 +410,18 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
             speed_end = speed + accel * (t_end - t0)
             n_sub += 1
             # ---- ETD2 sub-step (z, f) -> (z1, f1): z1 = Phi z + Gd f + G1 f1
-            for i in range(N):
-                acc = 0.0
-                for k in range(N):
-                    acc += Phi[lv, i, k] * z[k]
-                z1[i] = acc
+            if modal != 0:
+                for b in range(N // 2):
+                    a0 = z[2 * b]
+                    a1 = z[2 * b + 1]
+                    z1[2 * b] = Phi[lv, b, 0] * a0 + Phi[lv, b, 1] * a1
+                    z1[2 * b + 1] = Phi[lv, b, 2] * a0 + Phi[lv, b, 3] * a1
+            else:
+                for i in range(N):
+                    acc = 0.0
+                    for k in range(N):
+                        acc += Phi[lv, i, k] * z[k]
+                    z1[i] = acc
             loaded = False
             contact_loaded = False
             for k in range(m):
@@ -414,12 +446,25 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
             for j in range(P):
                 if pt_int[j, 0] != 0 and cstate[j, 0] != 0.0:
                     any_contact = True
+            # free end outputs C z1 of the rows this sub-step needs
+            hi_row = 2 * P
+            if crk_on:
+                hi_row = nout
+            elif n_flt > 0:
+                hi_row = ang + 2
+            elif any_contact:
+                hi_row = ang
+            for r in range(hi_row):
+                acc = 0.0
+                for i in range(N):
+                    acc += Cout[r, i] * z1[i]
+                o1[r] = acc
             if any_contact or n_flt > 0:
-                # implicit end forces: outputs o = o_free + C G1 f1, fixed point for f1
+                # implicit end forces: outputs o = o_free + CG1 f1, fixed point for f1
                 # from the force-rate predictor f + fdot tau
                 for j in range(P):
                     for c in range(3):
-                        ofree[3 * j + c] = z1[pt_int[j, 1 + c]]
+                        ofree[3 * j + c] = o1[pt_int[j, 1 + c]]
                 if any_contact:
                     for k in range(mc):
                         f1[k] = f[k] + fdot[k] * tau
@@ -427,9 +472,9 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                     for k in range(mc):
                         f1[k] = 0.0
                 if n_flt > 0:
-                    # the angle states carry no input: z1's are the end shaft angle's
-                    ce = z1[N - 2]
-                    se = z1[N - 1]
+                    # the angle states carry no input: the free end's are the end angle's
+                    ce = o1[ang]
+                    se = o1[ang + 1]
                     if n_mis > 0:
                         f1[fc0], f1[fc0 + 1] = _misalignment(ce, se, mis_par)
                         fnew[fc0] = f1[fc0]
@@ -454,17 +499,17 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                             ry = crk_rows[1, r4]
                             wx = crk_par[4 + r4]
                             wy = crk_par[8 + r4]
-                            ax = z1[rx]
-                            ay = z1[ry]
+                            ax = o1[rx]
+                            ay = o1[ry]
                             for k in range(0 if any_contact else fc0, ck):
-                                ax += G1[lv, rx, k] * f1[k]
-                                ay += G1[lv, ry, k] * f1[k]
+                                ax += CG1[lv, rx, k] * f1[k]
+                                ay += CG1[lv, ry, k] * f1[k]
                             qx += wx * ax
                             qy += wy * ay
-                            sxx += wx * G1[lv, rx, ck]
-                            sxy += wx * G1[lv, rx, ck + 1]
-                            syx += wy * G1[lv, ry, ck]
-                            syy += wy * G1[lv, ry, ck + 1]
+                            sxx += wx * CG1[lv, rx, ck]
+                            sxy += wx * CG1[lv, rx, ck + 1]
+                            syx += wy * CG1[lv, ry, ck]
+                            syy += wy * CG1[lv, ry, ck + 1]
                         a11 = 1.0 - dx * sxx
                         a12 = -dx * sxy
                         a21 = -dy * syx
@@ -490,9 +535,9 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                         ov = ofree[3 * j + 1]
                         ox = ofree[3 * j + 2]
                         for k in range(m):
-                            oy += G1[lv, ry, k] * f1[k]
-                            ov += G1[lv, rv, k] * f1[k]
-                            ox += G1[lv, rx, k] * f1[k]
+                            oy += CG1[lv, ry, k] * f1[k]
+                            ov += CG1[lv, rv, k] * f1[k]
+                            ox += CG1[lv, rx, k] * f1[k]
                         fnew[2 * j], fnew[2 * j + 1] = _point_force(
                             law, oy, ov, ox, pt_real[j, 0], pt_real[j, 1], pt_real[j, 2],
                             cstate[j, 1], c_e, mu, k_lin, v_reg, speed_end)
@@ -524,6 +569,12 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                         fk = f1[fc0 + q]
                         for i in range(N):
                             z1[i] += FG1[lv, q, i] * fk
+                # the end outputs: linear in f1
+                for r in range(hi_row):
+                    acc = o1[r]
+                    for k in range(m):
+                        acc += CG1[lv, r, k] * f1[k]
+                    o1[r] = acc
             else:
                 for k in range(m):
                     f1[k] = 0.0
@@ -539,7 +590,7 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                     ry = pt_int[j, 1]
                     rv = pt_int[j, 2]
                     c0 = pt_real[j, 0]
-                    if _crosses(z[ry] - c0, z1[ry] - c0, z[rv] * tau, z1[rv] * tau,
+                    if _crosses(o0[ry] - c0, o1[ry] - c0, o0[rv] * tau, o1[rv] * tau,
                                 cstate[j, 0] != 0.0):
                         flags[j] = 1
                         found = True
@@ -548,24 +599,40 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                         if not hinted:
                             # jump to the unit the cubic Hermite puts the event in
                             hinted = True
-                            s = _event_hint(z, z1, tau, pt_int, pt_real, cstate, flags)
+                            s = _event_hint(o0, o1, tau, pt_int, pt_real, cstate, flags)
                             ev_stop = pos + min(size - 1, np.int64(np.floor(s * size)))
                         else:
                             cap = size >> 1   # bisect: the event lies in this sub-step
                         continue
                     # finest unit: switch modes at its start, then take it in the new mode
                     t_ev = t_start + pos * unit
-                    n_ev = _switch_modes(z, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf,
-                                        n_ev, stats)
+                    for r in range(nout):
+                        acc = 0.0
+                        for i in range(N):
+                            acc += Cout[r, i] * z[i]
+                        for k in range(m):
+                            acc += Dout[r, k] * f[k]
+                        o0[r] = acc
+                    n_ev = _switch_modes(o0, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf,
+                                         n_ev, stats)
                     speed_ev = speed + accel * (t_ev - t0)
                     for j in range(P):
                         f[2 * j] = 0.0
                         f[2 * j + 1] = 0.0
                         if pt_int[j, 0] != 0 and cstate[j, 0] != 0.0:
                             f[2 * j], f[2 * j + 1] = _point_force(
-                                law, z[pt_int[j, 1]], z[pt_int[j, 2]], z[pt_int[j, 3]],
+                                law, o0[pt_int[j, 1]], o0[pt_int[j, 2]], o0[pt_int[j, 3]],
                                 pt_real[j, 0], pt_real[j, 1], pt_real[j, 2], cstate[j, 1],
                                 c_e, mu, k_lin, v_reg, speed_ev)
+                    if has_d:
+                        # the feed-through sees the new forces
+                        for r in range(nout):
+                            acc = 0.0
+                            for i in range(N):
+                                acc += Cout[r, i] * z[i]
+                            for k in range(m):
+                                acc += Dout[r, k] * f[k]
+                            o0[r] = acc
                     for k in range(m):
                         fdot[k] = 0.0
                     cap = unit_total
@@ -576,6 +643,8 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
             # ---- accept
             for i in range(N):
                 z[i] = z1[i]
+            for r in range(hi_row):
+                o0[r] = o1[r]
             for k in range(m):
                 fdot[k] = (f1[k] - f[k]) / tau
                 f[k] = f1[k]
@@ -584,8 +653,15 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
         if step_counter[0] >= steps_per_sample:
             step_counter[0] = 0
             if n_rec < rec.shape[0]:
-                for c in range(rec_rows.shape[0]):
-                    rec[n_rec, c] = z[rec_rows[c]]
+                for r in range(Crec.shape[0]):
+                    acc = 0.0
+                    for i in range(N):
+                        acc += Crec[r, i] * z[i]
+                    for k in range(m):
+                        acc += Drec[r, k] * f[k]
+                    orec[r] = acc
+                for c in range(rec_inv.shape[0]):
+                    rec[n_rec, c] = orec[rec_inv[c]]
                 for j in range(P):
                     rec_force[n_rec, 2 * j] = -f[2 * j + 1]
                     rec_force[n_rec, 2 * j + 1] = f[2 * j]
@@ -596,3 +672,20 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
     stats[STAT_FP_TOTAL] += n_fp
     stats[STAT_SUBSTEPS] += n_sub
     return n_rec, n_pc, n_ev
+
+
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def map_rows(qf, n0, n1, nq, m, T, R, out):
+    """out[i] = T q_i + R f_i for the buffer rows i in [n0, n1) (qf row = [q, f, ...]).
+
+    The same summation order for every row (no BLAS, whose blocking depends on the
+    number of rows): a run cut into blocks of any size maps to the same bits.
+    """
+    for i in range(n0, n1):
+        for r in range(T.shape[0]):
+            acc = 0.0
+            for k in range(nq):
+                acc += T[r, k] * qf[i, k]
+            for k in range(m):
+                acc += R[r, k] * qf[i, nq + k]
+            out[i - n0, r] = acc

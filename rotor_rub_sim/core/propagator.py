@@ -22,7 +22,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
 
 from .fe import RotorModel
 
@@ -101,6 +100,8 @@ def build_tables(model: RotorModel, speed: float, accel: float, h: float,
     """
     if levels % RADIX_BITS or levels <= 0:
         raise ValueError(f"levels = {levels}: must be a positive multiple of {RADIX_BITS}")
+    from scipy.linalg import expm   # here: scipy's import (~0.1 s) only where dense tables are built
+
     A, B = augmented_system(model, speed, accel, input_dofs, input_loads)
     N, m = B.shape
     digits = levels // RADIX_BITS

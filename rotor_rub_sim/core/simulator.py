@@ -21,7 +21,8 @@ from .contact import hertz_stiffness, law_id
 from .faults import onset_samples, with_active
 from .faults.inputs import fault_inputs
 from .fe import RotorModel, check_mesh
-from .kernel import _forces, run_segment
+from .kernel import _forces, map_rows, run_segment
+from .modal_tables import build_modal_tables, dense_as_kernel_tables
 from .params import DISC_NAMES, apply_overrides, validate
 from .propagator import build_tables
 from .slots import (GLOB_FRICTION, GLOB_FRICTION_REG, GLOB_LINEAR_STIFFNESS, GLOB_RESTITUTION,
@@ -33,6 +34,13 @@ DEFAULT_LEVELS = 12            # contact onset located to max_step / 2**12 (24 n
 RAMP_SEGMENT_DSPEED = 0.5      # rad/s: linear-part tables are rebuilt after this speed change
 RAMP_SEGMENT_MAX = 0.02        # s
 TABLE_CACHE_SIZE = 8           # propagation table sets kept (LRU)
+# Default modal band: modes up to one period per main step (|lambda| <= 2 pi / h) are
+# propagated, faster ones replaced by their static response to the inputs. The inputs
+# are held linear over a step (ETD2), contact episodes last 1-5 ms (~10-50 steps) and
+# the sample rate's Nyquist is pi / h or below: a mode beyond 2 pi / h follows its
+# input quasi-statically (docs/performance.md). The 3-element mesh (highest mode
+# 44 000 rad/s at h = 1e-4 s) keeps every mode.
+KEEP_BAND_PER_STEP = 2 * math.pi
 
 
 class Simulator:
@@ -48,7 +56,8 @@ class Simulator:
     def __init__(self, params: dict, speed: float, sample_rate: float = 10_000.0,
                  elements_per_segment: int = 1, max_step: float = DEFAULT_MAX_STEP,
                  levels: int = DEFAULT_LEVELS, record: str = "probes",
-                 initial: str = "linear", poincare_phase: float = 0.0):
+                 initial: str = "linear", poincare_phase: float = 0.0,
+                 modal: bool = True, keep_band: float | None = None):
         if not (sample_rate > 0 and math.isfinite(sample_rate)):
             raise ValueError(f"sample_rate = {sample_rate!r}: must be > 0 (Hz)")
         if not (max_step > 0):
@@ -61,6 +70,14 @@ class Simulator:
         self.steps_per_sample = max(1, math.ceil(1.0 / (sample_rate * max_step) - 1e-9))
         self.h = 1.0 / (self.sample_rate * self.steps_per_sample)
         self.levels = int(levels)
+        # propagation in real modal coordinates (exact; the dense tables where the
+        # eigenbasis is not good to round-off); keep_band (rad/s): modes kept (inf: all)
+        self.modal = bool(modal)
+        self.keep_band = KEEP_BAND_PER_STEP / self.h if keep_band is None else float(keep_band)
+        if not self.keep_band > 0:
+            raise ValueError(f"keep_band = {keep_band!r}: must be > 0 (rad/s)")
+        self._q = None           # the kernel's state (modal coordinates of self._basis)
+        self._basis = None       # key of the tables self._q belongs to; None: project z
         self.elements_per_segment = elements_per_segment
         self._record_mode = record
         self.speed = float(speed)
@@ -136,8 +153,23 @@ class Simulator:
         self._n_rec_dofs = len(dofs)
         rows = np.concatenate([dofs, n + dofs, pd, n + pd])
         self.rec_rows = rows.astype(np.int64)
+        # the kernel records each distinct row once (the probe rows repeat)
+        self._rec_unique, inv = np.unique(self.rec_rows, return_inverse=True)
+        self._rec_inverse = inv.astype(np.int64)
         self.faults = fault_inputs(self.model, 2 * P)
+        # the kernel's outputs: y, y' of each point, x' of each point, cos/sin theta,
+        # the crack element's rows (kernel.run_segment); pt_int/crk_rows as output indices
+        N = 2 * n + 2
+        self.out_rows = np.concatenate([
+            np.array([[iy, iyd] for _, iy, iyd, _ in self.pt_int], np.int64).reshape(-1),
+            self.pt_int[:, 3], [N - 2, N - 1], self.faults.crk_rows.reshape(-1)]).astype(np.int64)
+        self.kpt_int = self.pt_int.copy()
+        self.kpt_int[:, 1] = 2 * np.arange(P)
+        self.kpt_int[:, 2] = 2 * np.arange(P) + 1
+        self.kpt_int[:, 3] = 2 * P + np.arange(P)
+        self.kcrk_rows = (3 * P + 2 + np.arange(8, dtype=np.int64)).reshape(2, 4)
         self._tables.clear()
+        self._basis = None
         if self.z is not None:
             self._sync_fault_inputs()
 
@@ -177,6 +209,7 @@ class Simulator:
             raise ValueError(f"state: u and v must have shape ({n},)")
         self.z[:n] = u
         self.z[n:2 * n] = v
+        self._basis = None
         self.f[:] = 0.0
         self._fdot[:] = 0.0
         self.cstate[:] = 0.0
@@ -194,7 +227,7 @@ class Simulator:
     _STATE_ARRAYS = ("z", "f", "_fdot", "cstate", "_next_target", "_step_counter", "stats")
     _STATE_SCALARS = ("speed", "target_speed", "ramp_rate", "theta")
     #: capture_state keys that may hold None (a sweep stores them as JSON text)
-    NULLABLE_STATE_KEYS = ("_seg",)
+    NULLABLE_STATE_KEYS = ("_seg", "_q", "_basis")
 
     def capture_state(self) -> dict:
         """The dynamic state as JSON-able values (exact float round trip)."""
@@ -203,6 +236,9 @@ class Simulator:
         st["sample_index"] = int(self.sample_index)
         st["_seg"] = None if self._seg is None else [
             x if x is None or isinstance(x, int) else float(x) for x in self._seg]
+        # the kernel's own state, so a restore continues bit for bit (not re-projected)
+        st["_q"] = None if self._basis is None else self._q.tolist()
+        st["_basis"] = None if self._basis is None else [float(x) for x in self._basis]
         return st
 
     def restore_state(self, state: dict) -> None:
@@ -217,6 +253,9 @@ class Simulator:
             setattr(self, k, float(state[k]))
         seg = state.get("_seg")
         self._seg = None if seg is None else tuple(seg)
+        q, basis = state.get("_q"), state.get("_basis")
+        self._basis = None if q is None or basis is None else tuple(basis)
+        self._q = None if self._basis is None else np.array(q, float)
 
     def load_kernel(self) -> float:
         """Load the compiled kernel now; return the seconds it took (state unchanged).
@@ -277,17 +316,42 @@ class Simulator:
         return self.sample_index / self.sample_rate
 
     def tables(self, speed: float, accel: float):
-        """Propagation tables at (speed, accel), from a small LRU cache (~0.6 MB a set:
-        ramps visit each speed once, steady runs and sweeps revisit a few)."""
+        """Kernel tables (modal_tables.ModalTables; dense ones in that interface where the
+        modal form is off or not exact) at (speed, accel), from a small LRU cache (ramps
+        visit each speed once, steady runs and sweeps revisit a few)."""
         key = (round(speed, 9), round(accel, 9))
         tab = self._tables.pop(key, None)
         if tab is None:
-            tab = build_tables(self.model, speed, accel, self.h, self.levels, self.input_dofs,
-                               self.faults.loads)
+            tab = build_modal_tables(self.model, speed, accel, self.h, self.levels,
+                                     self.input_dofs, self.faults.loads, self.out_rows,
+                                     self.keep_band) if self.modal else None
+            if tab is None:
+                tab = dense_as_kernel_tables(
+                    build_tables(self.model, speed, accel, self.h, self.levels,
+                                 self.input_dofs, self.faults.loads), self.out_rows)
         self._tables[key] = tab          # most recently used last
         while len(self._tables) > TABLE_CACHE_SIZE:
             self._tables.pop(next(iter(self._tables)))
         return tab
+
+    @staticmethod
+    def _table_key(speed: float, accel: float) -> tuple:
+        return (round(speed, 9), round(accel, 9))
+
+    @staticmethod
+    def _physical(tab, qf: np.ndarray, rows=None) -> np.ndarray:
+        """Rows ``rows`` (all: None) of z from rows [q, f] of the kernel's buffers."""
+        nq = tab.T.shape[1]
+        if not tab.modal:
+            return qf[:, :nq] if rows is None else qf[:, rows]
+        T, R, inverse = tab.T, tab.R, None
+        if rows is not None:
+            uniq, inverse = np.unique(rows, return_inverse=True)   # the probe rows repeat
+            T, R = T[uniq], R[uniq]
+        out = np.empty((qf.shape[0], T.shape[0]))
+        map_rows(qf, 0, qf.shape[0], nq, R.shape[1], np.ascontiguousarray(T),
+                 np.ascontiguousarray(R), out)
+        return out if inverse is None else out[:, inverse]
 
     # ---- stepping --------------------------------------------------------------------
     # A speed segment is a stretch of constant acceleration: (first sample index, shaft
@@ -344,6 +408,9 @@ class Simulator:
         """Output buffers of one advance: sized for every sample and for the Poincare
         crossings and contact events the speeds can give (none if not recording)."""
         N, P = self.z.shape[0], len(self.points)
+        # [q, f, remainder] per Poincare crossing (q: at most N long); f may gain the fault
+        # columns (at most 4) at an onset inside this advance
+        width = N + 2 * P + 4
         cap = n_samples if record else 0
         dur = n_samples / self.sample_rate
         n_pc_max = max_poincare if max_poincare is not None else int(
@@ -351,9 +418,9 @@ class Simulator:
         if not record:
             n_pc_max = 0
         return Buffers(record, np.empty((cap, len(self.rec_rows))), np.empty((cap, 2 * P)),
-                        np.empty((cap, P)), np.empty((n_pc_max, N)), np.empty(n_pc_max),
-                        np.empty((8 * (n_pc_max + 4) * P + 64, 5)) if record
-                        else np.empty((0, 5)))
+                       np.empty((cap, P)), np.empty((n_pc_max, N)), np.empty(n_pc_max),
+                       np.empty((8 * (n_pc_max + 4) * P + 64, 5)) if record
+                       else np.empty((0, 5)), np.empty((n_pc_max, width + 1)))
 
     def _run_segment(self, buf: Buffers, left: int) -> int:
         """Up to ``left`` samples within the current speed segment (one kernel call);
@@ -365,20 +432,37 @@ class Simulator:
         if switch is not None:   # stop at the next fault onset
             k = min(k, switch - self.sample_index)
         n_seg = (k_end - k0) if k_end is not None else 0
-        tab = self.tables(w0 + 0.5 * accel * n_seg / self.sample_rate, accel)
+        w_tab = w0 + 0.5 * accel * n_seg / self.sample_rate
+        tab = self.tables(w_tab, accel)
+        key = self._table_key(w_tab, accel)
         if self.sample_index == k0:
             # the shaft-angle states start each segment exactly
             self.z[-2] = math.cos(th0)
             self.z[-1] = math.sin(th0)
+            self._basis = None
+        if self._basis != key:
+            # into this segment's coordinates (the dropped modes of a truncated basis
+            # are in R f: quasi-static)
+            self._q = self.z.copy() if not tab.modal else tab.Tinv @ (self.z - tab.R @ self.f)
+            self._basis = key
+        n_pc0 = buf.n_pc
         buf.n_rec, buf.n_pc, buf.n_ev = run_segment(
             self.law, (self.sample_index - k0) * self.steps_per_sample,
             k * self.steps_per_sample, self.steps_per_sample, self.levels, self.h,
-            self.z, self.f, self.cstate, k0 / self.sample_rate, th0, w0, accel,
-            self._next_target, tab.Phi, tab.Gd, tab.Gam1, self.pt_int, self.pt_real, self.glob,
-            self.rec_rows, buf.rec, buf.rec_force, buf.rec_flag, buf.n_rec, buf.pc_buf,
-            buf.pc_t, buf.n_pc, buf.ev_buf, buf.n_ev, self.stats, self._step_counter,
-            self._fdot, self.faults.flt_int, self.faults.mis_par, self.faults.crk_rows,
-            self.faults.crk_par, tab.FGd, tab.FG1)
+            self._q, self.f, self.cstate, k0 / self.sample_rate, th0, w0, accel,
+            self._next_target, tab.modal, tab.Pb, tab.Gd, tab.G1, tab.C, tab.D, tab.CG1,
+            self.kpt_int, self.pt_real, self.glob, tab.T[self._rec_unique],
+            tab.R[self._rec_unique], self._rec_inverse, buf.rec, buf.rec_force, buf.rec_flag,
+            buf.n_rec, buf.qf_pc, buf.pc_t, buf.n_pc, buf.ev_buf, buf.n_ev, self.stats,
+            self._step_counter, self._fdot, self.faults.flt_int, self.faults.mis_par,
+            self.kcrk_rows, self.faults.crk_par, tab.FGd, tab.FG1)
+        self.z[:] = self._physical(tab, np.concatenate([self._q, self.f])[None])[0]
+        if buf.n_pc > n_pc0:
+            zp = self._physical(tab, buf.qf_pc[n_pc0:buf.n_pc])
+            nd = self.model.ndof
+            rem_col = tab.T.shape[1] + self.f.shape[0]
+            zp[:, :nd] += zp[:, nd:2 * nd] * buf.qf_pc[n_pc0:buf.n_pc, rem_col:rem_col + 1]
+            buf.pc_buf[n_pc0:buf.n_pc] = zp
         th_k, w_k = self._seg_state(self.sample_index + np.arange(1, k + 1))
         if buf.record:
             buf.theta.append(th_k)
@@ -490,11 +574,12 @@ def simulate(params: dict, speed: float, settle_revolutions: float = 100,
              overrides: dict | None = None, elements_per_segment: int = 1,
              max_step: float = DEFAULT_MAX_STEP, record: str = "probes",
              initial: str = "linear", poincare_phase: float = 0.0,
-             simulator: Simulator | None = None) -> SimulationResult:
+             simulator: Simulator | None = None, keep_band: float | None = None
+             ) -> SimulationResult:
     """Settle for ``settle_revolutions`` then record ``revolutions`` at constant ``speed``.
 
     ``simulator``: continue from an existing state (run-up / coast-down sweeps), its
-    speed is set to ``speed`` at once.
+    speed is set to ``speed`` at once. ``keep_band`` (rad/s): modes kept (None: 2 pi / step).
     """
     if speed <= 0:
         raise ValueError(f"speed = {speed!r}: must be > 0 rad/s for a steady-state run")
@@ -504,7 +589,8 @@ def simulate(params: dict, speed: float, settle_revolutions: float = 100,
     wall0 = time.perf_counter()
     if simulator is None:
         sim = Simulator(p, speed, sample_rate, elements_per_segment, max_step,
-                        record=record, initial=initial, poincare_phase=poincare_phase)
+                        record=record, initial=initial, poincare_phase=poincare_phase,
+                        keep_band=keep_band)
     else:
         sim = simulator
         sim.set_speed(speed)

@@ -1,0 +1,198 @@
+"""Propagation tables in real block-diagonal modal coordinates (issue 16).
+
+The augmented first-order system z' = A z + B f of :mod:`propagator` is
+diagonalised, A = V diag(lambda) V^-1. A complex-conjugate pair (lambda, v, w = row
+of V^-1) becomes one real 2-vector q = (Re w z, Im w z) with z = 2 Re(v c); a real
+eigenvalue one real coordinate (two of them share a 2x2 block). Over a step tau the
+complex coordinate c = w z moves exactly as
+
+    c(t + tau) = e^{lambda tau} c + tau (phi1 - phi2)(lambda tau) (w B) f(t)
+                 + tau phi2(lambda tau) (w B) f(t + tau)
+
+(phi1(x) = (e^x - 1)/x, phi2(x) = (e^x - 1 - x)/x^2: ETD2 with the first-order
+hold, the same scheme as the dense tables), so each 2x2 block costs 4 multiplies
+instead of a dense N x N row. Unbalance needs nothing extra: the shaft-angle states
+are part of A, and the eigenvectors of their eigenvalues +-i Omega carry the rotor's
+forced response. The kernel reads the contact/fault outputs (disc y, y', x', shaft
+angle, crack element rows) through C = T[out_rows] and writes q; the simulator
+maps q back to z = T q (+ R f, the static correction of truncated modes).
+
+Truncation (``keep_band``): rotor modes with |lambda| above the band are dropped and
+replaced by their quasi-static response to the inputs (residual flexibility /
+mode acceleration): z ~ T q + R f, R = -sum_dropped v w B / lambda = -A^-1 B -
+(kept part), which the kernel sees as a direct feed-through D = R[out_rows] of the
+implicit end forces. The angle modes are always kept.
+
+``None`` is returned where the modal form is not exact to round-off (a defective or
+ill-conditioned eigenbasis, e.g. undamped repeated eigenvalues): the caller then
+uses the dense tables.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .propagator import RADIX_BITS, augmented_system
+
+COND_LIMIT = 1e12         # eigenbasis condition number beyond which the dense path is used
+RECON_RTOL = 1e-8         # |V L V^-1 - A| / max|A| allowed (max|A|: the stiffest mode)
+
+
+@dataclass(frozen=True)
+class ModalTables:
+    """Kernel tables of the block-diagonal form (shapes: L sub-step sizes, Nq modal
+    coordinates, m inputs, o outputs; the index convention of :class:`propagator.Tables`)."""
+
+    Pb: np.ndarray     # (L, Nq/2, 4) 2x2 block of each pair: [p00, p01, p10, p11]
+    Gd: np.ndarray     # (L, Nq, m)
+    G1: np.ndarray     # (L, Nq, m)
+    FGd: np.ndarray    # (L, q, Nq) fault columns of Gd, transposed
+    FG1: np.ndarray    # (L, q, Nq)
+    C: np.ndarray      # (o, Nq) outputs from q
+    D: np.ndarray      # (o, m) outputs' direct feed-through (static correction)
+    CG1: np.ndarray    # (L, o, m) C G1 + D: the end outputs' response to the end inputs
+    T: np.ndarray      # (N, Nq) z = T q + R f
+    Tinv: np.ndarray   # (Nq, N) q = Tinv (z - R f)
+    R: np.ndarray      # (N, m)
+    h: float
+    speed: float
+    accel: float
+    modes_kept: int    # rotor modes (eigenvalues) kept of 2 ndof
+    modal: int = 1
+
+
+def sub_step_lengths(h: float, levels: int) -> np.ndarray:
+    """Length of each table entry: h, then j h / 16^d (d = 1..levels/4, j = 1..15)."""
+    digits = levels // RADIX_BITS
+    out = [h]
+    for d in range(1, digits + 1):
+        out += [j * h / 16.0**d for j in range(1, 16)]
+    return np.array(out)
+
+
+def phi12(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """phi1(x) = (e^x - 1)/x and phi2(x) = (e^x - 1 - x)/x^2, complex x, full precision
+    (Taylor series below |x| = 1, where the closed forms cancel)."""
+    x = np.asarray(x, complex)
+    small = np.abs(x) < 1.0
+    p1 = np.empty_like(x)
+    p2 = np.empty_like(x)
+    xs = x[small]
+    s1 = np.zeros_like(xs)
+    s2 = np.zeros_like(xs)
+    term = np.ones_like(xs)          # x^k / k!
+    for k in range(0, 30):
+        s1 += term / (k + 1)         # x^k / (k+1)!
+        s2 += term / ((k + 1) * (k + 2))
+        term = term * xs / (k + 1)
+    p1[small], p2[small] = s1, s2
+    xb = x[~small]
+    e = np.exp(xb)
+    p1[~small] = (e - 1.0) / xb
+    p2[~small] = (e - 1.0 - xb) / (xb * xb)
+    return p1, p2
+
+
+def build_modal_tables(model, speed: float, accel: float, h: float, levels: int,
+                       input_dofs, input_loads, out_rows, keep_band: float | None = None
+                       ) -> ModalTables | None:
+    """Modal tables at (speed, accel) or None if the eigenbasis is not good to round-off.
+
+    ``out_rows``: rows of z the kernel reads (in its output order); ``keep_band``
+    (rad/s): keep the rotor modes with |lambda| <= keep_band (None: all).
+    """
+    A, B = augmented_system(model, speed, accel, input_dofs, input_loads)
+    N, m = B.shape
+    lam, V = np.linalg.eig(A)
+    try:
+        W = np.linalg.inv(V)
+    except np.linalg.LinAlgError:
+        return None
+    if np.linalg.cond(V) > COND_LIMIT:
+        return None
+    recon = (V * lam) @ W
+    if not np.all(np.isfinite(recon)) or \
+            np.abs(recon - A).max() > RECON_RTOL * max(np.abs(A).max(), 1e-300):
+        return None
+    # angle modes: eigenvectors with a shaft-angle component (the block-triangular A
+    # gives the rotor modes none)
+    ang = np.abs(V[N - 2:, :]).max(axis=0) > 1e-8 * np.abs(V).max(axis=0)
+    if ang.sum() != 2:
+        return None
+    keep = ang | (np.abs(lam) <= keep_band if keep_band is not None else True)
+    pairs, reals = [], []
+    for k in range(N):
+        if not keep[k]:
+            continue
+        if lam[k].imag > 0:
+            # its conjugate must be the next one (LAPACK's order)
+            if k + 1 >= N or lam[k + 1] != np.conj(lam[k]):
+                return None
+            pairs.append(k)
+        elif lam[k].imag == 0:
+            reals.append(k)
+    if len(reals) % 2:
+        reals.append(-1)                 # padding coordinate: no dynamics, no coupling
+    nq = 2 * len(pairs) + len(reals)
+    T = np.zeros((N, nq))
+    Tinv = np.zeros((nq, N))
+    WB = W @ B
+    lens = sub_step_lengths(h, levels)
+    L = len(lens)
+    Pb = np.zeros((L, nq // 2, 4))
+    Gd = np.zeros((L, nq, m))
+    G1 = np.zeros((L, nq, m))
+    for b, k in enumerate(pairs):
+        T[:, 2 * b] = 2.0 * V[:, k].real
+        T[:, 2 * b + 1] = -2.0 * V[:, k].imag
+        Tinv[2 * b] = W[k].real
+        Tinv[2 * b + 1] = W[k].imag
+        x = lam[k] * lens
+        e = np.exp(x)
+        p1, p2 = phi12(x)
+        Pb[:, b] = np.stack([e.real, -e.imag, e.imag, e.real], axis=1)
+        gd = (lens * (p1 - p2))[:, None] * WB[k][None, :]
+        g1 = (lens * p2)[:, None] * WB[k][None, :]
+        Gd[:, 2 * b], Gd[:, 2 * b + 1] = gd.real, gd.imag
+        G1[:, 2 * b], G1[:, 2 * b + 1] = g1.real, g1.imag
+    off = 2 * len(pairs)
+    for r, k in enumerate(reals):
+        i = off + r
+        if k < 0:
+            continue
+        T[:, i] = V[:, k].real
+        Tinv[i] = W[k].real
+        x = lam[k].real * lens
+        p1, p2 = phi12(x)
+        Pb[:, i // 2, 0 if r % 2 == 0 else 3] = np.exp(x)
+        Gd[:, i] = (lens * (p1 - p2).real)[:, None] * WB[k].real[None, :]
+        G1[:, i] = (lens * p2.real)[:, None] * WB[k].real[None, :]
+    dropped = ~keep
+    if dropped.any():
+        # quasi-static response of the dropped modes: -sum v w B / lambda (real: pairs)
+        R = -((V[:, dropped] / lam[dropped]) @ WB[dropped]).real
+    else:
+        R = np.zeros((N, m))
+    rows = np.asarray(out_rows, np.int64)
+    C = np.ascontiguousarray(T[rows])
+    D = np.ascontiguousarray(R[rows])
+    CG1 = np.ascontiguousarray(np.einsum("oq,lqm->lom", C, G1) + D[None])
+    q = 0 if input_loads is None else input_loads.shape[1]
+    FGd = np.ascontiguousarray(Gd[:, :, m - q:].transpose(0, 2, 1))
+    FG1 = np.ascontiguousarray(G1[:, :, m - q:].transpose(0, 2, 1))
+    return ModalTables(Pb, Gd, G1, FGd, FG1, C, D, CG1, T, Tinv, R, h, speed, accel,
+                       int(keep[~ang].sum()))
+
+
+def dense_as_kernel_tables(tab, out_rows) -> ModalTables:
+    """The dense tables in the kernel's modal interface (T = I, C = selected rows of I)."""
+    N = tab.Phi.shape[1]
+    m = tab.Gd.shape[2]
+    rows = np.asarray(out_rows, np.int64)
+    C = np.ascontiguousarray(np.eye(N)[rows])
+    D = np.zeros((len(rows), m))
+    CG1 = np.ascontiguousarray(tab.Gam1[:, rows, :])
+    return ModalTables(tab.Phi, tab.Gd, np.ascontiguousarray(tab.Gam1), tab.FGd, tab.FG1, C, D,
+                       CG1, np.eye(N), np.eye(N), np.zeros((N, m)), tab.h, tab.speed,
+                       tab.accel, N - 2, modal=0)
