@@ -73,3 +73,57 @@ def test_modal_run_equals_dense_run(speed, faults):
     n = dense.u.shape[1]
     assert np.abs(dense.poincare_z[:, :n] - modal.poincare_z[:, :n]).max() < 1e-8 * amp
     assert np.array_equal(dense.contact, modal.contact)
+
+
+@pytest.fixture(scope="module")
+def truncation_runs():
+    """12 and 24 elements at 250 and 550 rad/s: default band (2 pi / h) and every mode."""
+    p = table1_params()
+    out = {}
+    for eps in (4, 8):
+        for speed in (250.0, 550.0):
+            out[eps, speed] = [simulate(p, speed, settle_revolutions=60, revolutions=10,
+                                        elements_per_segment=eps, keep_band=band)
+                               for band in (None, np.inf)]
+    return out
+
+
+@pytest.mark.parametrize("eps", [4, 8])
+@pytest.mark.parametrize("speed", [250.0, 550.0])
+def test_truncated_model_within_half_percent_of_the_full_one(truncation_runs, eps, speed):
+    """Peak normal force of each point and Poincare y of both discs within 0.5 %."""
+    cut, full = truncation_runs[eps, speed]
+    assert cut.stats[0] > 0   # contacts rub
+    for a, b in zip(cut.contact_summary(), full.contact_summary()):
+        assert abs(a["peak_force"] - b["peak_force"]) <= 5e-3 * b["peak_force"] + 1e-12
+    for disc in ("compressor", "turbine"):
+        y, yf = cut.poincare(disc)[0], full.poincare(disc)[0]
+        assert len(y) == len(yf) > 5
+        assert np.abs(y - yf).max() <= 5e-3 * np.abs(yf).max()
+
+
+def test_truncation_keeps_the_band_and_corrects_statically():
+    """24 elements: the modes above 2 pi / h are dropped; the static correction makes the
+    static response to a contact force exact (R = K^-1 B minus the kept modes' part)."""
+    p = table1_params()
+    sim = Simulator(p, 300.0, elements_per_segment=8)
+    tab = sim.tables(300.0, 0.0)
+    assert tab.modal == 1 and tab.modes_kept < 2 * sim.model.ndof // 2
+    n = sim.model.ndof
+    # the static deflection under the unit inputs: from the kept modes (q = -Lambda^-1 w B)
+    # plus R, it must equal K(300)^-1 b
+    full = build_modal_tables(sim.model, 300.0, 0.0, sim.h, sim.levels, sim.input_dofs,
+                              sim.faults.loads, sim.out_rows)
+    lam_h = tab.h
+    # the steady response to constant inputs after many main steps: q_inf = (I - Phi)^-1 Gam0
+    nq = tab.T.shape[1]
+    blocks = np.zeros((nq, nq))
+    for b in range(nq // 2):
+        blocks[2 * b:2 * b + 2, 2 * b:2 * b + 2] = tab.Pb[0, b].reshape(2, 2)
+    gam0 = tab.Gd[0] + tab.G1[0]
+    q_inf = np.linalg.solve(np.eye(nq) - blocks, gam0)
+    u_static = (tab.T @ q_inf + tab.R)[:n]
+    ref = np.linalg.solve(sim.model.stiffness_at(300.0), np.eye(n)[:, sim.input_dofs])
+    u_ref = ref[:, :len(sim.input_dofs)]
+    assert full.modes_kept == 2 * n and lam_h > 0
+    assert np.abs(u_static[:, :len(sim.input_dofs)] - u_ref).max() < 1e-6 * np.abs(u_ref).max()

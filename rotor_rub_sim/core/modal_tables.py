@@ -35,8 +35,8 @@ import numpy as np
 
 from .propagator import RADIX_BITS, augmented_system
 
-COND_LIMIT = 1e12         # eigenbasis condition number beyond which the dense path is used
-RECON_RTOL = 1e-8         # |V L V^-1 - A| / max|A| allowed (max|A|: the stiffest mode)
+COND_LIMIT = 1e8          # eigenbasis condition number beyond which the dense path is used
+RECON_RTOL = 1e-9         # |V L V^-1 - A| / max|A| allowed (velocity-scaled A; ~ cond eps)
 
 
 @dataclass(frozen=True)
@@ -104,17 +104,25 @@ def build_modal_tables(model, speed: float, accel: float, h: float, levels: int,
     """
     A, B = augmented_system(model, speed, accel, input_dofs, input_loads)
     N, m = B.shape
-    lam, V = np.linalg.eig(A)
+    # velocities scaled by the stiffest frequency: |A_s| ~ omega_max instead of
+    # omega_max^2, so the fine meshes' eigenbases stay good to round-off
+    n = (N - 2) // 2
+    scale = np.ones(N)
+    scale[n:2 * n] = 1.0 / np.sqrt(max(np.abs(A[n:2 * n, :n]).max(), 1e-300))
+    As = A * scale[:, None] / scale[None, :]
+    lam, Vs = np.linalg.eig(As)
     try:
-        W = np.linalg.inv(V)
+        Ws = np.linalg.inv(Vs)
     except np.linalg.LinAlgError:
         return None
-    if np.linalg.cond(V) > COND_LIMIT:
+    if np.linalg.norm(Vs, 1) * np.linalg.norm(Ws, 1) > COND_LIMIT:   # 1-norm condition
         return None
-    recon = (V * lam) @ W
+    recon = (Vs * lam) @ Ws
     if not np.all(np.isfinite(recon)) or \
-            np.abs(recon - A).max() > RECON_RTOL * max(np.abs(A).max(), 1e-300):
+            np.abs(recon - As).max() > RECON_RTOL * max(np.abs(As).max(), 1e-300):
         return None
+    V = Vs / scale[:, None]
+    W = Ws * scale[None, :]
     # angle modes: eigenvectors with a shaft-angle component (the block-triangular A
     # gives the rotor modes none)
     ang = np.abs(V[N - 2:, :]).max(axis=0) > 1e-8 * np.abs(V).max(axis=0)
