@@ -79,6 +79,10 @@ def _bare_modal_steps(Pb, q, n_steps):
         for b in range(q.shape[0] // 2):
             a0 = q[2 * b]
             a1 = q[2 * b + 1]
+            if abs(a0) < 1e-200:     # as the kernel: no subnormals
+                a0 = 0.0
+            if abs(a1) < 1e-200:
+                a1 = 0.0
             q[2 * b] = Pb[0, b, 0] * a0 + Pb[0, b, 1] * a1
             q[2 * b + 1] = Pb[0, b, 2] * a0 + Pb[0, b, 3] * a1
     return q[0]

@@ -42,6 +42,7 @@ from .slots import (GLOB_FRICTION, GLOB_FRICTION_REG, GLOB_LINEAR_STIFFNESS, GLO
 
 MAX_FP_ITER = 60
 FP_RTOL = 1e-7   # relative tolerance of the implicit end force: far below the O(h^2) error
+TINY = 1e-200    # |modal coordinate| flushed to zero (the states are ~1e-9..1e2 in SI units)
 
 
 @njit(cache=True)
@@ -414,6 +415,13 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                 for b in range(N // 2):
                     a0 = z[2 * b]
                     a1 = z[2 * b + 1]
+                    # a decayed mode is flushed to zero before it turns subnormal: each
+                    # subnormal operand costs ~100 cycles (the dense form mixes modes, so
+                    # it never met them)
+                    if abs(a0) < TINY:
+                        a0 = 0.0
+                    if abs(a1) < TINY:
+                        a1 = 0.0
                     z1[2 * b] = Phi[lv, b, 0] * a0 + Phi[lv, b, 1] * a1
                     z1[2 * b + 1] = Phi[lv, b, 2] * a0 + Phi[lv, b, 3] * a1
             else:
