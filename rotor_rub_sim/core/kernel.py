@@ -681,19 +681,3 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
     stats[STAT_SUBSTEPS] += n_sub
     return n_rec, n_pc, n_ev
 
-
-@njit(cache=True, fastmath={"reassoc", "contract"})
-def map_rows(qf, n0, n1, nq, m, T, R, out):
-    """out[i] = T q_i + R f_i for the buffer rows i in [n0, n1) (qf row = [q, f, ...]).
-
-    The same summation order for every row (no BLAS, whose blocking depends on the
-    number of rows): a run cut into blocks of any size maps to the same bits.
-    """
-    for i in range(n0, n1):
-        for r in range(T.shape[0]):
-            acc = 0.0
-            for k in range(nq):
-                acc += T[r, k] * qf[i, k]
-            for k in range(m):
-                acc += R[r, k] * qf[i, nq + k]
-            out[i - n0, r] = acc

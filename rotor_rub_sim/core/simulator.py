@@ -21,7 +21,7 @@ from .contact import hertz_stiffness, law_id
 from .faults import onset_samples, with_active
 from .faults.inputs import fault_inputs
 from .fe import RotorModel, check_mesh
-from .kernel import _forces, map_rows, run_segment
+from .kernel import _forces, run_segment
 from .modal_tables import build_modal_tables, dense_as_kernel_tables
 from .params import DISC_NAMES, apply_overrides, validate
 from .propagator import build_tables
@@ -339,19 +339,19 @@ class Simulator:
         return (round(speed, 9), round(accel, 9))
 
     @staticmethod
-    def _physical(tab, qf: np.ndarray, rows=None) -> np.ndarray:
-        """Rows ``rows`` (all: None) of z from rows [q, f] of the kernel's buffers."""
+    def _physical(tab, qf: np.ndarray) -> np.ndarray:
+        """z from rows [q, f, ...] of the kernel's buffers: z = T q + R f.
+
+        One matrix-vector product per row (the same summation order whatever the number
+        of rows, so a run cut into blocks of any size maps to the same bits)."""
         nq = tab.T.shape[1]
         if not tab.modal:
-            return qf[:, :nq] if rows is None else qf[:, rows]
-        T, R, inverse = tab.T, tab.R, None
-        if rows is not None:
-            uniq, inverse = np.unique(rows, return_inverse=True)   # the probe rows repeat
-            T, R = T[uniq], R[uniq]
-        out = np.empty((qf.shape[0], T.shape[0]))
-        map_rows(qf, 0, qf.shape[0], nq, R.shape[1], np.ascontiguousarray(T),
-                 np.ascontiguousarray(R), out)
-        return out if inverse is None else out[:, inverse]
+            return qf[:, :nq].copy()
+        m = tab.R.shape[1]
+        out = np.empty((qf.shape[0], tab.T.shape[0]))
+        for i in range(qf.shape[0]):
+            out[i] = tab.T @ qf[i, :nq] + tab.R @ qf[i, nq:nq + m]
+        return out
 
     # ---- stepping --------------------------------------------------------------------
     # A speed segment is a stretch of constant acceleration: (first sample index, shaft
