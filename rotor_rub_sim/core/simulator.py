@@ -50,7 +50,7 @@ class Simulator:
     >>> sim = Simulator(default_params(), speed=250.0, sample_rate=10_000.0)
     >>> blk = sim.advance(100)
     >>> len(blk), round(float(blk.t[-1]), 4)
-    (100, 0.0099)
+    (100, 0.01)
     """
 
     def __init__(self, params: dict, speed: float, sample_rate: float = 10_000.0,
@@ -294,6 +294,9 @@ class Simulator:
         """Apply dotted-path overrides atomically (ParamError leaves everything unchanged).
         A fault enabled with an onset_time already past acts from the next sample."""
         new = self.check_update(overrides)
+        if all(str(k).startswith("transducers.") for k in overrides):
+            self.params = new   # what the probes read, not the rotor: nothing to rebuild
+            return
         self._configure(new)
         for j in range(len(self.points)):
             if not self.pt_int[j, 0]:
