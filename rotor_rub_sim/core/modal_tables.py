@@ -60,6 +60,9 @@ class ModalTables:
     accel: float
     modes_kept: int    # rotor modes (eigenvalues) kept of 2 ndof
     modal: int = 1
+    truncated: bool = False   # modes dropped: R is not zero
+    Crec: np.ndarray = None   # (r, Nq) the recorded distinct rows of T (set by the simulator)
+    Drec: np.ndarray = None   # (r, m) the same of R
 
 
 def sub_step_lengths(h: float, levels: int) -> np.ndarray:
@@ -179,7 +182,7 @@ def build_modal_tables(model, speed: float, accel: float, h: float, levels: int,
     dropped = ~keep
     if dropped.any():
         # quasi-static response of the dropped modes: -sum v w B / lambda (real: pairs)
-        R = -((V[:, dropped] / lam[dropped]) @ WB[dropped]).real
+        R = np.ascontiguousarray(-((V[:, dropped] / lam[dropped]) @ WB[dropped]).real)
     else:
         R = np.zeros((N, m))
     rows = np.asarray(out_rows, np.int64)
@@ -190,7 +193,7 @@ def build_modal_tables(model, speed: float, accel: float, h: float, levels: int,
     FGd = np.ascontiguousarray(Gd[:, :, m - q:].transpose(0, 2, 1))
     FG1 = np.ascontiguousarray(G1[:, :, m - q:].transpose(0, 2, 1))
     return ModalTables(Pb, Gd, G1, FGd, FG1, C, D, CG1, T, Tinv, R, h, speed, accel,
-                       int(keep[~ang].sum()))
+                       int(keep[~ang].sum()), truncated=bool(dropped.any()))
 
 
 def dense_as_kernel_tables(tab, out_rows) -> ModalTables:

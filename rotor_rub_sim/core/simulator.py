@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -332,6 +332,8 @@ class Simulator:
                 tab = dense_as_kernel_tables(
                     build_tables(self.model, speed, accel, self.h, self.levels,
                                  self.input_dofs, self.faults.loads), self.out_rows)
+            tab = replace(tab, Crec=np.ascontiguousarray(tab.T[self._rec_unique]),
+                          Drec=np.ascontiguousarray(tab.R[self._rec_unique]))
         self._tables[key] = tab          # most recently used last
         while len(self._tables) > TABLE_CACHE_SIZE:
             self._tables.pop(next(iter(self._tables)))
@@ -353,7 +355,9 @@ class Simulator:
         m = tab.R.shape[1]
         out = np.empty((qf.shape[0], tab.T.shape[0]))
         for i in range(qf.shape[0]):
-            out[i] = tab.T @ qf[i, :nq] + tab.R @ qf[i, nq:nq + m]
+            out[i] = tab.T @ qf[i, :nq]
+            if tab.truncated:
+                out[i] += tab.R @ qf[i, nq:nq + m]
         return out
 
     # ---- stepping --------------------------------------------------------------------
@@ -454,12 +458,16 @@ class Simulator:
             k * self.steps_per_sample, self.steps_per_sample, self.levels, self.h,
             self._q, self.f, self.cstate, k0 / self.sample_rate, th0, w0, accel,
             self._next_target, tab.modal, tab.Pb, tab.Gd, tab.G1, tab.C, tab.D, tab.CG1,
-            self.kpt_int, self.pt_real, self.glob, tab.T[self._rec_unique],
-            tab.R[self._rec_unique], self._rec_inverse, buf.rec, buf.rec_force, buf.rec_flag,
+            self.kpt_int, self.pt_real, self.glob, tab.Crec, tab.Drec, self._rec_inverse, buf.rec, buf.rec_force, buf.rec_flag,
             buf.n_rec, buf.qf_pc, buf.pc_t, buf.n_pc, buf.ev_buf, buf.n_ev, self.stats,
             self._step_counter, self._fdot, self.faults.flt_int, self.faults.mis_par,
             self.kcrk_rows, self.faults.crk_par, tab.FGd, tab.FG1)
-        self.z[:] = self._physical(tab, np.concatenate([self._q, self.f])[None])[0]
+        if tab.modal:    # the physical state (same shapes every call: the same bits)
+            np.dot(tab.T, self._q, out=self.z)
+            if tab.truncated:
+                self.z += tab.R @ self.f
+        else:
+            self.z[:] = self._q
         if buf.n_pc > n_pc0:
             zp = self._physical(tab, buf.qf_pc[n_pc0:buf.n_pc])
             nd = self.model.ndof
