@@ -61,7 +61,6 @@ class Buffers:
     pc_buf: np.ndarray       # (crossings, N) state at the Poincare phase
     pc_t: np.ndarray         # (crossings,)
     ev_buf: np.ndarray       # (events, 5)
-    qf_pc: np.ndarray = None  # (crossings, >= Nq + m + 1) [q, f, remainder] per crossing
     n_rec: int = 0
     n_pc: int = 0
     n_ev: int = 0

@@ -291,8 +291,9 @@ def _switch_modes(z, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf, n_ev, s
 @njit(cache=CACHE, fastmath={"reassoc", "contract"})
 def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, cstate, t0, theta0,
                 speed, accel, next_target, modal, Phi, Gd, G1, Cout, Dout, CG1, pt_int,
-                pt_real, glob, Crec, Drec, rec_inv, rec, rec_force, rec_flag, n_rec0, pc_buf, pc_t, n_pc0, ev_buf,
-                n_ev0, stats, step_counter, fdot, flt_int, mis_par, crk_rows, crk_par, FGd, FG1):
+                pt_real, glob, Crec, Drec, rec_inv, Tz, Rz, rec, rec_force, rec_flag, n_rec0,
+                pc_buf, pc_t, n_pc0, ev_buf, n_ev0, stats, step_counter, fdot, flt_int,
+                mis_par, crk_rows, crk_par, FGd, FG1):
     """Advance ``n_steps`` main steps of size ``hstep`` (s) within a speed segment.
 
     The segment starts at time t0 (s) with shaft angle theta0, speed and constant accel;
@@ -309,9 +310,11 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
 
     A sample is recorded every ``steps_per_sample`` main steps (phase kept in the
     persistent ``step_counter[0]``): rec = (Crec z + Drec f)[rec_inv] (the recorded rows
-    of the physical state, each distinct row computed once), rec_force = (normal, friction) per point, rec_flag = in-contact. Poincare stops
+    of the physical state, each distinct row computed once), rec_force = (normal,
+    friction) per point, rec_flag = in-contact. Poincare stops
     where the shaft angle reaches ``next_target[0]`` (then it moves on by 2 pi): pc_t,
-    pc_buf = [z, f, sub-unit remainder (s)]. Contact events go to ev_buf rows (time, point,
+    pc_buf = the physical state Tz z + Rz f, the sub-unit remainder added to the
+    positions to first order. Contact events go to ev_buf rows (time, point,
     kind 1 onset / 0 separation, y-velocity, penetration y - clearance at the event).
     stats: [events, fixed-point non-convergences, max fixed-point iterations,
     total fixed-point iterations, sub-steps]. ``fdot``: force rate of the last sub-step
@@ -383,14 +386,20 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
         switched = False         # modes just switched here: take this unit, no event check
         while pos < unit_total:
             if stop_unit == pos:
-                # Poincare state; the sub-unit remainder is added to positions to first
-                # order by the simulator (stored last)
+                # Poincare state; the sub-unit remainder is added to positions to first order
+                rem = tau_s - pos * unit
                 if n_pc < pc_buf.shape[0]:
-                    for i in range(N):
-                        pc_buf[n_pc, i] = z[i]
-                    for k in range(m):
-                        pc_buf[n_pc, N + k] = f[k]
-                    pc_buf[n_pc, N + m] = tau_s - pos * unit
+                    nz = Tz.shape[0]
+                    for r in range(nz):
+                        acc = 0.0
+                        for i in range(N):
+                            acc += Tz[r, i] * z[i]
+                        for k in range(m):
+                            acc += Rz[r, k] * f[k]
+                        pc_buf[n_pc, r] = acc
+                    nd = (nz - 2) // 2
+                    for r in range(nd):
+                        pc_buf[n_pc, r] += pc_buf[n_pc, nd + r] * rem
                     pc_t[n_pc] = t_start + tau_s
                     n_pc += 1
                 next_target[0] += 2.0 * np.pi

@@ -343,23 +343,6 @@ class Simulator:
     def _table_key(speed: float, accel: float) -> tuple:
         return (round(speed, 9), round(accel, 9))
 
-    @staticmethod
-    def _physical(tab, qf: np.ndarray) -> np.ndarray:
-        """z from rows [q, f, ...] of the kernel's buffers: z = T q + R f.
-
-        One matrix-vector product per row (the same summation order whatever the number
-        of rows, so a run cut into blocks of any size maps to the same bits)."""
-        nq = tab.T.shape[1]
-        if not tab.modal:
-            return qf[:, :nq].copy()
-        m = tab.R.shape[1]
-        out = np.empty((qf.shape[0], tab.T.shape[0]))
-        for i in range(qf.shape[0]):
-            out[i] = tab.T @ qf[i, :nq]
-            if tab.truncated:
-                out[i] += tab.R @ qf[i, nq:nq + m]
-        return out
-
     # ---- stepping --------------------------------------------------------------------
     # A speed segment is a stretch of constant acceleration: (first sample index, shaft
     # angle, speed, accel, last sample index or None). Angles and times inside it are
@@ -415,9 +398,6 @@ class Simulator:
         """Output buffers of one advance: sized for every sample and for the Poincare
         crossings and contact events the speeds can give (none if not recording)."""
         N, P = self.z.shape[0], len(self.points)
-        # [q, f, remainder] per Poincare crossing (q: at most N long); f may gain the fault
-        # columns (at most 4) at an onset inside this advance
-        width = N + 2 * P + 4
         cap = n_samples if record else 0
         dur = n_samples / self.sample_rate
         n_pc_max = max_poincare if max_poincare is not None else int(
@@ -427,7 +407,7 @@ class Simulator:
         return Buffers(record, np.empty((cap, len(self.rec_rows))), np.empty((cap, 2 * P)),
                        np.empty((cap, P)), np.empty((n_pc_max, N)), np.empty(n_pc_max),
                        np.empty((8 * (n_pc_max + 4) * P + 64, 5)) if record
-                       else np.empty((0, 5)), np.empty((n_pc_max, width + 1)))
+                       else np.empty((0, 5)))
 
     def _run_segment(self, buf: Buffers, left: int) -> int:
         """Up to ``left`` samples within the current speed segment (one kernel call);
@@ -452,14 +432,14 @@ class Simulator:
             # are in R f: quasi-static)
             self._q = self.z.copy() if not tab.modal else tab.Tinv @ (self.z - tab.R @ self.f)
             self._basis = key
-        n_pc0 = buf.n_pc
         buf.n_rec, buf.n_pc, buf.n_ev = run_segment(
             self.law, (self.sample_index - k0) * self.steps_per_sample,
             k * self.steps_per_sample, self.steps_per_sample, self.levels, self.h,
             self._q, self.f, self.cstate, k0 / self.sample_rate, th0, w0, accel,
             self._next_target, tab.modal, tab.Pb, tab.Gd, tab.G1, tab.C, tab.D, tab.CG1,
-            self.kpt_int, self.pt_real, self.glob, tab.Crec, tab.Drec, self._rec_inverse, buf.rec, buf.rec_force, buf.rec_flag,
-            buf.n_rec, buf.qf_pc, buf.pc_t, buf.n_pc, buf.ev_buf, buf.n_ev, self.stats,
+            self.kpt_int, self.pt_real, self.glob, tab.Crec, tab.Drec, self._rec_inverse,
+            tab.T, tab.R, buf.rec, buf.rec_force, buf.rec_flag,
+            buf.n_rec, buf.pc_buf, buf.pc_t, buf.n_pc, buf.ev_buf, buf.n_ev, self.stats,
             self._step_counter, self._fdot, self.faults.flt_int, self.faults.mis_par,
             self.kcrk_rows, self.faults.crk_par, tab.FGd, tab.FG1)
         if tab.modal:    # the physical state (same shapes every call: the same bits)
@@ -468,12 +448,6 @@ class Simulator:
                 self.z += tab.R @ self.f
         else:
             self.z[:] = self._q
-        if buf.n_pc > n_pc0:
-            zp = self._physical(tab, buf.qf_pc[n_pc0:buf.n_pc])
-            nd = self.model.ndof
-            rem_col = tab.T.shape[1] + self.f.shape[0]
-            zp[:, :nd] += zp[:, nd:2 * nd] * buf.qf_pc[n_pc0:buf.n_pc, rem_col:rem_col + 1]
-            buf.pc_buf[n_pc0:buf.n_pc] = zp
         th_k, w_k = self._seg_state(self.sample_index + np.arange(1, k + 1))
         if buf.record:
             buf.theta.append(th_k)
