@@ -154,19 +154,23 @@ def build_modal_tables(model, speed: float, accel: float, h: float, levels: int,
     Pb = np.zeros((L, nq // 2, 4))
     Gd = np.zeros((L, nq, m))
     G1 = np.zeros((L, nq, m))
-    for b, k in enumerate(pairs):
-        T[:, 2 * b] = 2.0 * V[:, k].real
-        T[:, 2 * b + 1] = -2.0 * V[:, k].imag
-        Tinv[2 * b] = W[k].real
-        Tinv[2 * b + 1] = W[k].imag
-        x = lam[k] * lens
+    if pairs:
+        # all pairs at once (a sweep builds a table set per speed)
+        kp = np.array(pairs)
+        nb = len(pairs)
+        T[:, 0:2 * nb:2] = 2.0 * V[:, kp].real
+        T[:, 1:2 * nb:2] = -2.0 * V[:, kp].imag
+        Tinv[0:2 * nb:2] = W[kp].real
+        Tinv[1:2 * nb:2] = W[kp].imag
+        x = lens[:, None] * lam[kp][None, :]                  # (L, nb)
         e = np.exp(x)
-        p1, p2 = phi12(x)
-        Pb[:, b] = np.stack([e.real, -e.imag, e.imag, e.real], axis=1)
-        gd = (lens * (p1 - p2))[:, None] * WB[k][None, :]
-        g1 = (lens * p2)[:, None] * WB[k][None, :]
-        Gd[:, 2 * b], Gd[:, 2 * b + 1] = gd.real, gd.imag
-        G1[:, 2 * b], G1[:, 2 * b + 1] = g1.real, g1.imag
+        p1, p2 = phi12(x.ravel())
+        p1, p2 = p1.reshape(x.shape), p2.reshape(x.shape)
+        Pb[:, :nb] = np.stack([e.real, -e.imag, e.imag, e.real], axis=2)
+        gd = (lens[:, None] * (p1 - p2))[:, :, None] * WB[kp][None, :, :]   # (L, nb, m)
+        g1 = (lens[:, None] * p2)[:, :, None] * WB[kp][None, :, :]
+        Gd[:, 0:2 * nb:2], Gd[:, 1:2 * nb:2] = gd.real, gd.imag
+        G1[:, 0:2 * nb:2], G1[:, 1:2 * nb:2] = g1.real, g1.imag
     off = 2 * len(pairs)
     for r, k in enumerate(reals):
         i = off + r
