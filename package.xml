@@ -20,6 +20,7 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>tf2_msgs</exec_depend>
@@ -36,7 +37,8 @@
   <exec_depend>mcap-ros2-support</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <!-- No rosdep key, imported only where used: dask/distributed (sweep with a
-       scheduler), pyarrow (dataset) and foxglove-sdk (rotor_foxglove): pip install -r requirements.txt -->
+       scheduler), pyarrow (dataset), foxglove-sdk (rotor_foxglove) and cma (calibration
+       search): pip install -r requirements.txt -->
 
   <test_depend>ament_copyright</test_depend>
   <test_depend>ament_flake8</test_depend>

@@ -23,7 +23,9 @@ FS = 10_000.0
 WINDOW = 48                      # revolutions (multiple of 2 and 3 for the 1/2X, 1/3X fits)
 NO_RUB = {"contact.convex_points.0.clearance": 1e-3, "contact.convex_points.1.clearance": 1e-3}
 COMPRESSOR_ONLY = {"contact.convex_points.1.enabled": False}
-CONFIG = DiagnosisConfig(window_revolutions=WINDOW, min_revolutions=16, noise_floor=0.5e-6)
+# one evaluation per test (persistence_windows 1): the persistence has its own tests
+CONFIG = DiagnosisConfig(window_revolutions=WINDOW, min_revolutions=16, noise_floor=0.5e-6,
+                         persistence_windows=1)
 
 
 def _steady_sim(overrides: dict, speed: float, settle: int = 150) -> Simulator:
@@ -138,9 +140,11 @@ def test_mean_contact_forces_from_the_static_compliance_locate_both_discs():
         sim.advance(int(round(150 * 2 * math.pi / 550.0 * FS)), record=False)
         blocks = _blocks(sim, 2 * window + 2)
         run = concat_blocks(blocks)
-        shift_only = DiagnosisConfig(window_revolutions=window, noise_floor=1e-9)
+        shift_only = DiagnosisConfig(window_revolutions=window, noise_floor=1e-9,
+                                     persistence_windows=1)
         with_model = DiagnosisConfig(window_revolutions=window, noise_floor=1e-9,
-                                     compliance=tuple(map(tuple, compliance)))
+                                     compliance=tuple(map(tuple, compliance)),
+                                     persistence_windows=1)
         _, res0 = _diagnose(blocks, 0.0, shift_only)
         _, res = _diagnose(blocks, 0.0, with_model)
         assert set(res.rub.discs) == truth
@@ -344,3 +348,51 @@ def test_statuses_encode_to_diagnostics(compressor_rub_250):
     stamp, cols = msgs.decode_block("spectrum_compressor",
                                     msgs.encode_block("spectrum_compressor", res.stamp_ns, spec))
     assert stamp == res.stamp_ns and cols["order"].max() <= CONFIG.spectrum_max_order
+
+
+def test_one_settings_table_drives_the_config_and_the_node_parameters():
+    """DiagnosisConfig's defaults and clamping and the node's parameter list come from the
+    one table of schema rows (rotor_rub_sim.diagnosis.config.SETTINGS): an out-of-range
+    value is forced to the row's bound, and the node declares exactly the table's rows
+    but the engine-only ones (plus the node's hardware_id)."""
+    from rotor_rub_sim.diagnosis.config import ENGINE_FIELDS, ENGINE_ONLY, ENGINE_SETTINGS, \
+        SETTING, SETTINGS, check
+    d = DiagnosisConfig()
+    for s in ENGINE_SETTINGS:
+        assert getattr(d, s.path) == s.default
+        if s.kind != "str" and s.high is not None and s.path != "min_revolutions":
+            hi = DiagnosisConfig(**{s.path: s.high * 10 + 1}).validated()
+            lo = DiagnosisConfig(**{s.path: s.low - 1 - abs(s.low) * 10}).validated()
+            assert getattr(hi, s.path) == s.high and getattr(lo, s.path) == s.low, s.path
+            assert str(s.high * 10 + 1) in check(s, s.high * 10 + 1)
+    assert set(ENGINE_FIELDS) - {"compliance"} == {s.path for s in ENGINE_SETTINGS}
+    assert DiagnosisConfig(min_revolutions=500, window_revolutions=40).validated() \
+        .min_revolutions == 40
+    assert SETTING["window_revolutions"].default == 120
+    assert check(SETTING["location_model"], "sideways").startswith("location_model = ")
+    pytest.importorskip("rclpy")
+    from rotor_rub_sim.nodes.diagnosis_node import PARAMETERS
+    assert list(PARAMETERS) == [s.path for s in SETTINGS if s.path not in ENGINE_ONLY] \
+        + ["hardware_id"]                                       # the node's identity
+
+
+def test_evaluation_cases_are_data():
+    """The evaluation's cases are plain dicts (scripts/evaluate_diagnosis.py --cases): a
+    bad field is one clear error naming it, a rig-fault case is refused until the rig
+    has faults, and one case runs to a per-disc truth and verdict."""
+    from rotor_rub_sim.studies.diagnosis_eval import check_case, run_case
+    from rotor_rub_sim.studies.diagnosis_report import class_summary
+    for bad, word in (({"pset": "nope", "config": "both", "speed": 300}, "pset"),
+                      ({"pset": "table1", "config": "both", "speed": 300, "colour": 1}, "colour"),
+                      ({"pset": "table1", "config": "both", "speed": 300,
+                        "rig_faults": {"misalignment": 1}}, "rig_faults"),
+                      ({"pset": "table1", "config": "both", "speed": 300,
+                        "engine": {"rub_symptoms": 0}}, "rub_symptoms")):
+        with pytest.raises(ValueError, match=word):
+            check_case(bad)
+    row = run_case({"pset": "table1", "config": "compressor only", "speed": 250,
+                    "noise": 5e-7, "window": WINDOW, "role": "report"})
+    assert row["truth_class"] == {"compressor": "rub", "turbine": "healthy"}
+    assert row["verdict_class"] == row["truth_class"] and row["role"] == "report"
+    fig = class_summary([row])["figures"]
+    assert fig["rub_recall"] == 1.0 and fig["transducer_recognised"] is None
