@@ -164,7 +164,9 @@ def test_the_calibrated_set_scores_as_in_the_first_pass():
     rec = optimiser.evaluate_candidate(best["x"], best["law"])
     assert rec["labels"] == best["labels"]
     assert rec["forces"] == best["forces"]
-    assert rec["penalties"] == pytest.approx(best["penalties"], abs=1e-12)
+    # the log was made with the dense propagator; the modal one differs by round-off,
+    # which the sweep amplifies to ~1e-8 in a penalty (labels and forces stay equal)
+    assert rec["penalties"] == pytest.approx(best["penalties"], abs=1e-6)
     assert rec["critical_speeds"] == best["critical_speeds"]
 
 
