@@ -28,7 +28,8 @@ from numba import njit
 
 from rotor_rub_sim.core.params import apply_overrides, table1_params
 from rotor_rub_sim.core.reference import reference_simulate
-from rotor_rub_sim.core.simulator import Simulator, simulate
+from rotor_rub_sim.core.simulator import Simulator
+from rotor_rub_sim.core.runs import simulate
 from rotor_rub_sim.core.slots import STAT_EVENTS, STAT_FP_FAILURES, STAT_SUBSTEPS
 
 

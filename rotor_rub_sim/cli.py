@@ -112,7 +112,7 @@ def _write_history(path: Path, res, measured: np.ndarray, timeline) -> None:
 
 
 def cmd_simulate(args) -> int:
-    from .core.simulator import simulate
+    from .core.runs import simulate
     p = _load(args)
     cli_input.finite("--speed", args.speed, 0.0, low_open=True, unit="rad/s")
     cli_input.finite("--revolutions", args.revolutions, 0.0, low_open=True)

@@ -9,7 +9,7 @@ import pytest
 from rotor_rub_sim.signals.classify import ClassifierConfig, classify
 from rotor_rub_sim.studies.sweep import SweepDefinition, run_sweep
 from rotor_rub_sim.core.params import load_params
-from rotor_rub_sim.core.simulator import simulate
+from rotor_rub_sim.core.runs import simulate
 
 CALIBRATED = Path(__file__).resolve().parents[1] / "rotor_rub_sim" / "data" / "calibrated.yaml"
 CLEARANCE = 2.0e-5

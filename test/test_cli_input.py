@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from rotor_rub_sim.bag import bag_info, verify_bag
-from rotor_rub_sim.core import simulator as S
+from rotor_rub_sim.core import runs as S
 from rotor_rub_sim.core.params import (ParamError, data_path, default_params, known_paths,
                                        load_params, unknown_keys)
 

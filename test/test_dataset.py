@@ -14,7 +14,8 @@ from rotor_rub_sim.cli import main  # noqa: E402
 from rotor_rub_sim.core.fe import RotorModel  # noqa: E402
 from rotor_rub_sim.core.modal import growth_rate, stability_onset  # noqa: E402
 from rotor_rub_sim.core.params import apply_overrides, default_params, validate  # noqa: E402
-from rotor_rub_sim.core.simulator import PROBE_CHANNELS, simulate  # noqa: E402
+from rotor_rub_sim.core.simulator import PROBE_CHANNELS  # noqa: E402
+from rotor_rub_sim.core.runs import simulate
 from rotor_rub_sim.studies.dataset import (DatasetDefinition, DatasetError,  # noqa: E402
                                            build_dataset, load_dataset, run_overrides)
 from rotor_rub_sim.studies.dataset_grid import (CROSS_COUPLING_ONSET_RATIO,  # noqa: E402

@@ -35,7 +35,8 @@ from rotor_rub_sim.signals.classify import ClassifierConfig, classify  # noqa: E
 from rotor_rub_sim.wire.contract import load_contract  # noqa: E402
 from rotor_rub_sim.nodes.qos import qos_profile  # noqa: E402
 from rotor_rub_sim.core.params import default_params  # noqa: E402
-from rotor_rub_sim.core.simulator import Simulator, simulate  # noqa: E402
+from rotor_rub_sim.core.simulator import Simulator  # noqa: E402
+from rotor_rub_sim.core.runs import simulate
 from rotor_rub_sim.wire import messages as msgs  # noqa: E402
 from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise  # noqa: E402
 from rotor_rub_sim.nodes.domains import quiet_domain  # noqa: E402

@@ -18,7 +18,8 @@ from rotor_rub_sim.core.fe import RotorModel, shaft_element
 from rotor_rub_sim.core.modal import growth_rate, stability_onset
 from rotor_rub_sim.core.params import ParamError, apply_overrides, table1_params
 from rotor_rub_sim.core.reference import reference_simulate
-from rotor_rub_sim.core.simulator import Simulator, simulate
+from rotor_rub_sim.core.simulator import Simulator
+from rotor_rub_sim.core.runs import simulate
 
 ROSS = json.loads((Path(__file__).parent / "data" / "ross_faults.json").read_text())
 NO_CONTACT = {"contact.convex_points.0.enabled": False, "contact.convex_points.1.enabled": False}

@@ -17,7 +17,7 @@ from rotor_rub_sim.core.frequency import unbalance_response
 from rotor_rub_sim.core.kernel import _point_force
 from rotor_rub_sim.core.params import apply_overrides, default_params, table1_params
 from rotor_rub_sim.core.propagator import augmented_system
-from rotor_rub_sim.core.simulator import simulate
+from rotor_rub_sim.core.runs import simulate
 
 PARAMS = {"default": default_params, "table1": table1_params}
 

@@ -11,7 +11,8 @@ from rotor_rub_sim.core.fe import RotorModel
 from rotor_rub_sim.core.frequency import steady_state
 from rotor_rub_sim.core.params import apply_overrides, table1_params
 from rotor_rub_sim.core.reference import reference_simulate
-from rotor_rub_sim.core.simulator import Simulator, concat_blocks, simulate
+from rotor_rub_sim.core.simulator import Simulator, concat_blocks
+from rotor_rub_sim.core.runs import simulate
 
 NO_CONTACT = {"contact.convex_points.0.enabled": False, "contact.convex_points.1.enabled": False}
 

@@ -11,7 +11,8 @@ import pytest
 from rotor_rub_sim.core.modal_tables import build_modal_tables, phi12
 from rotor_rub_sim.core.params import apply_overrides, table1_params
 from rotor_rub_sim.core.propagator import build_tables
-from rotor_rub_sim.core.simulator import Simulator, simulate
+from rotor_rub_sim.core.simulator import Simulator
+from rotor_rub_sim.core.runs import simulate
 
 ALL_FAULTS = {"faults.misalignment.enabled": True, "faults.crack.enabled": True,
               "faults.crack.model": "gasch", "faults.crack.depth_ratio": 0.3,

@@ -12,7 +12,8 @@ from rotor_rub_sim.studies.sweep import (Axis, SweepDefinition, SweepError, Swee
                                           capture_state, checkpoint_path, parse_speeds,
                                           restore_state, run_sweep, speed_bands)
 from rotor_rub_sim.core.params import ParamError, default_params
-from rotor_rub_sim.core.simulator import Simulator, simulate
+from rotor_rub_sim.core.simulator import Simulator
+from rotor_rub_sim.core.runs import simulate
 
 FAST = dict(settle=30, settle_carry=15, revolutions=24, n_lines=3)
 RUNUP = SweepDefinition(speeds=(300.0, 450.0, 600.0), mode="runup",

@@ -43,8 +43,8 @@ import numpy as np
 from rotor_rub_sim.wire.contract import load_contract
 from rotor_rub_sim.core.params import validate
 from rotor_rub_sim.core.fe import disc_positions
-from rotor_rub_sim.core.simulator import (SampleBlock, SimulationResult, Simulator,
-                                          advance_in_pieces)
+from rotor_rub_sim.core.simulator import SampleBlock, Simulator
+from rotor_rub_sim.core.runs import SimulationResult, advance_in_pieces
 from rotor_rub_sim.bag.metadata import DEFAULT_CHUNK_SIZE
 from rotor_rub_sim.bag.writer import BagWriter
 from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise

@@ -58,7 +58,8 @@ from rotor_rub_sim import __version__
 from rotor_rub_sim.core.params import (DISC_NAMES, MAX_SPEED, ParamError, apply_overrides,
                                         validate)
 from rotor_rub_sim.core.labels import active_faults
-from rotor_rub_sim.core.simulator import DEFAULT_MAX_STEP, simulate
+from rotor_rub_sim.core.simulator import DEFAULT_MAX_STEP
+from rotor_rub_sim.core.runs import simulate
 from rotor_rub_sim.core.slots import PROBE_CHANNELS
 from rotor_rub_sim.core.transducers import ProbeNoise, Transducers
 from rotor_rub_sim.studies.dataset_grid import (FAULT_SCENARIOS, RUBS, TRANSDUCER_SETUPS,

@@ -9,7 +9,8 @@ from typing import Mapping
 import numpy as np
 
 from rotor_rub_sim.core.params import DISC_NAMES
-from rotor_rub_sim.core.simulator import Simulator, simulate
+from rotor_rub_sim.core.simulator import Simulator
+from rotor_rub_sim.core.runs import simulate
 from rotor_rub_sim.core.slots import DISC_PROBE_COLUMNS, STAT_FP_FAILURES
 from rotor_rub_sim.signals.classify import ClassifierConfig, classify
 from rotor_rub_sim.signals.spectrum import (amplitude_spectrum, dominant_lines, full_spectrum,

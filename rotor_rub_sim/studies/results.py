@@ -20,7 +20,8 @@ import numpy as np
 from rotor_rub_sim import __version__
 from rotor_rub_sim.core.labels import active_faults
 from rotor_rub_sim.core.params import DISC_NAMES, apply_overrides, validate
-from rotor_rub_sim.core.simulator import Simulator, simulate
+from rotor_rub_sim.core.simulator import Simulator
+from rotor_rub_sim.core.runs import simulate
 from rotor_rub_sim.core.slots import PROBE_CHANNELS
 from rotor_rub_sim.studies.definition import SWEEP_FORMAT, SweepDefinition, SweepError
 from rotor_rub_sim.studies.point import restore_state
