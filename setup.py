@@ -15,8 +15,9 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
         ("share/" + package_name + "/msg_configs",
-         [f for f in glob("msg_configs/*") if not f.endswith("scenarios")]),
+         [f for f in glob("msg_configs/*") if not f.endswith(("scenarios", "sros2"))]),
         ("share/" + package_name + "/msg_configs/scenarios", glob("msg_configs/scenarios/*.yaml")),
+        ("share/" + package_name + "/msg_configs/sros2", glob("msg_configs/sros2/*.xml")),
     ],
     python_requires=">=3.10",
     install_requires=[

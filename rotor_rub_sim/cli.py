@@ -10,58 +10,15 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from .core.params import ParamError, apply_overrides, default_params_path, load_params
-
-EXIT_BAD_INPUT = 2
-
-
-def _floats(text: str) -> list[float]:
-    try:
-        return [float(s) for s in text.split(",") if s.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected comma-separated numbers") from None
-
-
-def _ints(text: str) -> list[int]:
-    try:
-        return [int(s) for s in text.split(",") if s.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected comma-separated integers") from None
-
-
-def _load(args) -> dict:
-    p = load_params(args.params or default_params_path())
-    if getattr(args, "set", None):
-        p = apply_overrides(p, args.set)
-    return p
-
-
-def params_help() -> str:
-    """The model parameters ``--set`` accepts, one line each, from the schema."""
-    from .core.params import MODEL_SCHEMA, CONTAINERS
-    from .core.schema import describe
-    lines = ["model parameters (--set PATH=VALUE; * is "
-             + ", ".join(f"{k}: {'/'.join(v) if isinstance(v, tuple) else f'0..{v - 1}'}"
-                         for k, v in CONTAINERS.items()) + "):"]
-    lines += [f"  {spec.path:<40} {describe(spec)}" for spec in MODEL_SCHEMA]
-    return "\n".join(lines)
-
-
-def _add_params_args(sp: argparse.ArgumentParser) -> None:
-    sp.add_argument("--params", help="parameter YAML (default: the shipped calibrated.yaml)")
-    sp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="override a parameter by its dotted path, e.g. "
-                         "contact.coating.youngs_modulus=1e11 (repeatable; paths, units "
-                         "and ranges below)")
-    sp.formatter_class = argparse.RawDescriptionHelpFormatter
-    sp.epilog = params_help()
-    sp.add_argument("--elements-per-segment", type=int, default=1,
-                    help="mesh refinement: shaft elements per segment (default 1, the paper's mesh)")
+from . import cli_bag, cli_input, cli_studies
+from .cli_common import EXIT_BAD_INPUT, _add_params_args, _floats, _load
+from .core.params import ParamError
 
 
 # ---- modes ---------------------------------------------------------------------------
@@ -134,40 +91,45 @@ def _write_history(path: Path, res, measured: np.ndarray, timeline) -> None:
         cols[f"normal_{j + 1}"] = b.normal[:, j]
         cols[f"friction_{j + 1}"] = b.friction[:, j]
         cols[f"contact_{j + 1}"] = b.contact[:, j].astype(float)
+    if path.suffix not in (".npz", ".csv"):
+        raise ParamError("--out", str(path), "must end in .npz or .csv")
     tmp = path.with_name(path.name + ".part")
     labels = timeline.to_json()
-    if path.suffix == ".npz":
-        with open(tmp, "wb") as fh:
-            np.savez_compressed(fh, **cols, poincare_t=b.poincare_t, poincare_z=b.poincare_z,
-                                events=b.events, keyphasor=b.keyphasor, faults=np.array(labels))
-    elif path.suffix == ".csv":
-        data = np.column_stack(list(cols.values()))
-        np.savetxt(tmp, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
-        side = path.with_name(path.stem + ".faults.json")
-        side.write_text(labels + "\n", encoding="utf-8")
-    else:
-        raise ParamError("--out", str(path), "must end in .npz or .csv")
-    tmp.replace(path)  # atomic: no half-written file
+    try:
+        if path.suffix == ".npz":
+            with open(tmp, "wb") as fh:
+                np.savez_compressed(fh, **cols, poincare_t=b.poincare_t, poincare_z=b.poincare_z,
+                                    events=b.events, keyphasor=b.keyphasor,
+                                    faults=np.array(labels))
+        else:
+            data = np.column_stack(list(cols.values()))
+            np.savetxt(tmp, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
+            side = path.with_name(path.stem + ".faults.json")
+            side.write_text(labels + "\n", encoding="utf-8")
+        tmp.replace(path)  # atomic: no half-written file
+    finally:
+        tmp.unlink(missing_ok=True)  # interrupted or failed: leave nothing behind
 
 
 def cmd_simulate(args) -> int:
-    from .core.simulator import simulate
+    from .core.runs import simulate
     p = _load(args)
-    if not (args.speed > 0 and math.isfinite(args.speed)):
-        raise ParamError("--speed", args.speed, "must be > 0 rad/s")
-    if args.settle < 0:
-        raise ParamError("--settle", args.settle, "must be >= 0 revolutions")
-    if not args.revolutions > 0:
-        raise ParamError("--revolutions", args.revolutions, "must be > 0")
-    if not args.sample_rate > 0:
-        raise ParamError("--sample-rate", args.sample_rate, "must be > 0 Hz")
-    if not (args.noise_std >= 0 and math.isfinite(args.noise_std)):
-        raise ParamError("--noise-std", args.noise_std, "must be >= 0 m")
+    cli_input.finite("--speed", args.speed, 0.0, low_open=True, unit="rad/s")
+    cli_input.finite("--revolutions", args.revolutions, 0.0, low_open=True)
+    cli_input.finite("--noise-std", args.noise_std, 0.0, unit="m")
+    cli_input.recorded_samples(
+        "--revolutions", args.revolutions, args.revolutions * 2 * math.pi / args.speed,
+        args.sample_rate, "; record a long run to disk with `rotor-rub-sim record-run --bag DIR`")
     out = Path(args.out) if args.out else None
     if out and out.suffix not in (".npz", ".csv"):
         raise ParamError("--out", str(out), "must end in .npz or .csv")
+    if out:
+        cli_input.writable_file("--out", out)
+    if getattr(args, "bag", None):
+        cli_input.new_directory("--bag", Path(args.bag))
     res = simulate(p, args.speed, args.settle, args.revolutions, args.sample_rate,
-                   elements_per_segment=args.elements_per_segment, max_step=args.max_step)
+                   elements_per_segment=args.elements_per_segment, max_step=args.max_step,
+                   progress=cli_input.progress("simulate"))
     if out:
         out.parent.mkdir(parents=True, exist_ok=True)
         _write_history(out, res, *_measured(res, args.noise_std, args.seed))
@@ -194,149 +156,7 @@ def cmd_simulate(args) -> int:
     return 0
 
 
-# ---- sweep ---------------------------------------------------------------------------
-def cmd_sweep(args) -> int:
-    from rotor_rub_sim.studies.sweep import SweepDefinition, parse_axis, parse_speeds, run_sweep
-    p = _load(args)
-    out = Path(args.out)
-    if out.suffix != ".npz":
-        raise ParamError("--out", str(out), "must end in .npz")
-    axes = tuple(parse_axis(a) for a in (args.param, args.param2) if a)
-    definition = SweepDefinition(
-        speeds=tuple(parse_speeds(args.speeds)), axes=axes, mode=args.mode,
-        settle=args.settle, settle_carry=args.settle_carry if args.settle_carry is not None
-        else min(args.settle, 150.0), revolutions=args.revolutions,
-        sample_rate=args.sample_rate, chunks=args.chunks,
-        elements_per_segment=args.elements_per_segment)
-    res = run_sweep(definition, p, out, workers=args.workers, scheduler=args.scheduler,
-                    progress=not args.no_progress, restart=args.restart)
-    plots_made = []
-    if args.plot:
-        from rotor_rub_sim.plots import figures as plots
-        B, N1, N2, _ = res.shape
-        for i1 in range(N1):
-            for i2 in range(N2):
-                tag = "".join(f"_{a.name}={a.labels[i]}" for a, i in zip(axes, (i1, i2)))
-                fig = plots.bifurcation_figure(res, i1=i1, i2=i2, title=tag.strip("_") or None,
-                                               marker_size=1.0 if res.shape[3] > 100 else 6.0)
-                path = Path(args.plot) / f"bifurcation{tag.replace('/', '_')}.png"
-                plots_made.append(str(plots.save(fig, path)))
-                plots_made += [str(p) for p in _sweep_machinery_plots(res, i1, i2, tag,
-                                                                      Path(args.plot))]
-    summary = res.summary()
-    summary["out"] = str(out)
-    summary["plots"] = plots_made
-    if args.json:
-        print(json.dumps(summary, ensure_ascii=False))
-        return 0
-    t = summary["timing"]
-    print(f"{t['points']} points in {t['wall_s']:.1f} s ({t['points_per_s'] or 0:.2f} points/s, "
-          f"realtime factor {t['realtime_factor_per_core']:.0f} per core) -> {out}")
-    for case in summary["cases"]:
-        name = ", ".join(f"{k}={v}" for k, v in case.items()
-                         if k not in ("bands", "peak_force_N", "faults"))
-        print(f"  {name}")
-        for disc, bands in case["bands"].items():
-            print(f"    {disc:10s} " + "; ".join(bands))
-        for pk in case["peak_force_N"]:
-            print(f"    point {pk['point']} ({pk['disc']}): peak {pk['max']:.1f} N "
-                  f"at {pk['at_speed']:g} rad/s")
-    for path in plots_made:
-        print(f"  plot -> {path}")
-    return 0
-
-
-def _sweep_machinery_plots(res, i1: int, i2: int, tag: str, out: Path) -> list:
-    """Bode, polar and shaft-centreline plots of one sweep case, per branch."""
-    from rotor_rub_sim.plots import figures as plots
-    from rotor_rub_sim.plots.machinery import bode_figure, centreline_figure, polar_figure
-    if res.shape[3] < 2:
-        return []
-    clear = {}
-    for cp in res.case_params(i1, i2)["contact"]["convex_points"]:
-        clear.setdefault(cp["disc"], cp["clearance"])
-    made = []
-    for b, branch in enumerate(res.branches):
-        speeds, vec, mean, names = res.one_x(b, i1, i2)
-        label = f"{branch}{tag.replace('_', ' ')}"
-        name = f"{branch}{tag.replace('/', '_')}"
-        for kind, fig in (("bode", bode_figure(speeds, vec, names, title=f"Bode, {label}")),
-                          ("polar", polar_figure(speeds, vec, names, title=f"polar 1X, {label}")),
-                          ("centreline", centreline_figure(speeds, mean, names, clear,
-                                                           title=f"shaft centreline, {label}"))):
-            made.append(plots.save(fig, out / f"{kind}_{name}.png"))
-    return made
-
-
-# ---- reproduce -----------------------------------------------------------------------
-def cmd_reproduce(args) -> int:
-    from rotor_rub_sim.studies.sweep import parse_speeds
-    from rotor_rub_sim.studies.reproduce import reproduce
-    p = _load(args)
-    speeds = parse_speeds(args.speeds) if args.speeds else None
-    summary = reproduce(args.out, p, quick=args.quick, speeds=speeds, mode=args.mode,
-                        workers=args.workers, scheduler=args.scheduler,
-                        progress=not args.no_progress, restart=args.restart)
-    if args.json:
-        print(json.dumps(summary, ensure_ascii=False))
-        return 0
-    for e in summary["studies"]:
-        for branch, b in e["branches"].items():
-            print(f"{e['figure']:8s} {e['title']} [{branch}]")
-            for disc, bands in b["bands"].items():
-                print(f"    {disc:10s} " + "; ".join(bands))
-    print(f"report -> {Path(args.out) / 'report.md'} ({summary['timing']['total_s']:.1f} s)")
-    return 0
-
-
-# ---- dataset -------------------------------------------------------------------------
-def cmd_dataset(args) -> int:
-    from rotor_rub_sim.studies.dataset import DatasetDefinition, DatasetError, build_dataset
-    from rotor_rub_sim.studies.sweep import parse_speeds
-    p = _load(args)
-    definition = DatasetDefinition(
-        speeds=tuple(parse_speeds(args.speeds)), scenarios=tuple(args.scenarios.split(",")),
-        unbalance_scales=tuple(args.unbalance_scales), noise_std=tuple(args.noise_std),
-        seeds=tuple(args.seeds), window_samples=args.window,
-        windows_per_run=args.windows, settle=args.settle, sample_rate=args.sample_rate)
-    try:
-        manifest = build_dataset(definition, p, args.out, workers=args.workers,
-                                 scheduler=args.scheduler, progress=not args.no_progress,
-                                 restart=args.restart)
-    except DatasetError as exc:
-        print(f"rotor-rub-sim: error: {exc}", file=sys.stderr)
-        return 1
-    s = manifest["sessions"][-1]
-    info = {"out": str(args.out), "runs": len(manifest["runs"]), "windows": manifest["windows"],
-            "complete": manifest["complete"], "computed_runs": s["computed_runs"],
-            "resumed_runs": s["resumed_runs"], "wall_s": s["wall_s"]}
-    if args.json:
-        print(json.dumps(info))
-        return 0
-    print(f"{info['windows']} windows from {info['runs']} runs ({info['computed_runs']} "
-          f"computed, {info['resumed_runs']} resumed) in {info['wall_s']:.1f} s -> {args.out} "
-          "(manifest.json, windows/, labels/)")
-    return 0
-
-
-def _add_run_args(sp: argparse.ArgumentParser) -> None:
-    sp.add_argument("--workers", type=int, default=None,
-                    help="worker processes (default: all cores; 1 = in this process)")
-    sp.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786")
-    sp.add_argument("--restart", action="store_true",
-                    help="discard the checkpoint of an interrupted run instead of resuming")
-    sp.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
-    sp.add_argument("--json", action="store_true")
-
-
 # ---- recording: record-run, bag info / recover, analyze (issue 6) ---------------------
-def _new_bag_dir(text: str) -> str:
-    """argparse type of --bag: a directory that does not exist yet (checked before running)."""
-    if Path(text).exists():
-        raise argparse.ArgumentTypeError(f"{text!r} exists: a bag is written to a new directory")
-    return text
-
-
 def _bag_options(args) -> dict:
     return {"compression": args.compression, "chunk_size": args.chunk_size,
             "split_size": args.split_size or None, "split_duration": args.split_duration or None}
@@ -348,6 +168,8 @@ def cmd_record_run(args) -> int:
     p = _load(args)
     if not args.ramp and args.speed is None:
         raise ParamError("--speed/--ramp", None, "give --speed RAD_S or --ramp FROM:TO:RATE")
+    cli_input.finite("--duration", args.duration, 0.0, low_open=True, unit="s")
+    cli_input.finite("--hold", args.hold, 0.0, unit="s")
     try:
         if args.ramp:
             profile = SpeedProfile.parse_ramp(args.ramp, hold=args.hold, lead=args.lead)
@@ -356,12 +178,16 @@ def cmd_record_run(args) -> int:
     except ValueError as exc:
         raise ParamError("--ramp" if args.ramp else "--speed", args.ramp or args.speed,
                          str(exc)) from None
-    if args.settle < 0:
-        raise ParamError("--settle", args.settle, "must be >= 0 revolutions")
+    cli_input.finite("--publish-rate", args.publish_rate, 0.0, args.sample_rate, low_open=True,
+                     unit="Hz (at most --sample-rate)")
+    cli_input.finite("--noise-std", args.noise_std, 0.0, unit="m")
+    cli_input.new_directory("--bag", Path(args.bag),
+                            profile.duration * args.sample_rate * cli_input.BAG_BYTES_PER_SAMPLE)
     stats = record_run(p, args.bag, profile, settle_revolutions=args.settle,
                        sample_rate=args.sample_rate, publish_rate=args.publish_rate,
                        elements_per_segment=args.elements_per_segment,
-                       noise_std=args.noise_std, seed=args.seed, **_bag_options(args))
+                       noise_std=args.noise_std, seed=args.seed,
+                       progress=cli_input.progress("record-run"), **_bag_options(args))
     out = stats.as_dict()
     if args.json:
         print(json.dumps(out))
@@ -371,52 +197,10 @@ def cmd_record_run(args) -> int:
     return 0
 
 
-def cmd_bag_info(args) -> int:
-    from rotor_rub_sim.bag.rosbag2 import BagError, bag_info, info_text
-    try:
-        if args.json:
-            info = bag_info(args.bag)
-            print(json.dumps({"path": str(info.path), "files": [f.path for f in info.files],
-                              "size_bytes": info.size_bytes, "message_count": info.message_count,
-                              "start_ns": info.start_ns, "end_ns": info.end_ns,
-                              "duration_ns": info.duration_ns, "chunk_count": info.chunk_count,
-                              "compression": list(info.compression),
-                              "topics": [{"name": t.name, "type": t.type,
-                                          "count": info.topic_counts[t.name],
-                                          "offered_qos_profiles": list(t.offered_qos),
-                                          "type_description_hash": t.type_hash}
-                                         for t in info.topics]}))
-        else:
-            print(info_text(args.bag), end="")
-    except (BagError, FileNotFoundError) as exc:
-        print(f"rotor-rub-sim: error: {exc}", file=sys.stderr)
-        return 1
-    return 0
-
-
-def cmd_bag_recover(args) -> int:
-    from rotor_rub_sim.bag.rosbag2 import BagError, recover
-    try:
-        results = recover(args.bag)
-    except (BagError, FileNotFoundError) as exc:
-        print(f"rotor-rub-sim: error: {exc}", file=sys.stderr)
-        return 1
-    rows = [{"file": r.path.name, "messages": r.message_count, "rewritten": r.truncated,
-             "dropped_bytes": r.dropped_bytes} for r in results]
-    if args.json:
-        print(json.dumps({"bag": str(args.bag), "files": rows}))
-        return 0
-    for r in rows:
-        state = (f"rebuilt, {r['dropped_bytes']} torn bytes dropped" if r["rewritten"]
-                 else "complete, untouched")
-        print(f"{r['file']}: {r['messages']} messages ({state})")
-    return 0
-
-
 def cmd_analyze(args) -> int:
     """Offline analysis of a bag: JSON summary + PNG figures (no rclpy)."""
     from rotor_rub_sim.bag.analysis import summary_dict
-    from rotor_rub_sim.bag.rosbag2 import BagError
+    from rotor_rub_sim.bag.metadata import BagError
     if args.skip < 0:
         raise ParamError("--skip", args.skip, "must be >= 0 s")
     if not args.window > 0:
@@ -424,8 +208,7 @@ def cmd_analyze(args) -> int:
     try:
         summary, run = summary_dict(args.bag, skip_s=args.skip, window_s=args.window)
     except (BagError, FileNotFoundError, ValueError) as exc:
-        print(f"rotor-rub-sim: error: {exc}", file=sys.stderr)
-        return 1
+        return cli_bag.bag_error(exc)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     figures = []
@@ -517,7 +300,7 @@ def _add_recording_parsers(sub) -> None:
     sp = sub.add_parser("record-run", help="simulate like the node (constant speed or a "
                         "run-up) and write a bag directly, no DDS")
     _add_params_args(sp)
-    sp.add_argument("--bag", required=True, type=_new_bag_dir, help="bag directory to create")
+    sp.add_argument("--bag", required=True, help="bag directory to create")
     sp.add_argument("--speed", type=float, help="rad/s (constant-speed run)")
     sp.add_argument("--duration", type=float, default=2.0, help="s recorded at constant speed")
     sp.add_argument("--ramp", metavar="FROM:TO:RATE",
@@ -534,19 +317,22 @@ def _add_recording_parsers(sub) -> None:
     sp.add_argument("--seed", type=int, default=0, help="probe-noise seed")
     _add_bag_write_args(sp)
     sp.add_argument("--json", action="store_true")
-    sp.set_defaults(func=cmd_record_run)
+    sp.set_defaults(func=cmd_record_run, exit_at_once=True)
 
     sp = sub.add_parser("bag", help="bag utilities: info, recover")
     bag_sub = sp.add_subparsers(dest="bag_command", required=True)
-    bp = bag_sub.add_parser("info", help="ros2 bag info-style report from the MCAP summaries")
+    bp = bag_sub.add_parser("info", help="ros2 bag info-style report from the MCAP summaries, "
+                            "every chunk CRC checked (exit 2 if damaged)")
     bp.add_argument("bag", help="bag directory or .mcap file")
     bp.add_argument("--json", action="store_true")
-    bp.set_defaults(func=cmd_bag_info)
-    bp = bag_sub.add_parser("recover", help="rebuild summary/indexes/metadata.yaml of a bag "
-                            "whose writer was killed")
+    bp.set_defaults(func=cli_bag.cmd_bag_info)
+    bp = bag_sub.add_parser("recover", help="salvage every CRC-valid chunk of a damaged or "
+                            "unfinished bag into a NEW bag (the original is never written to)")
     bp.add_argument("bag", help="bag directory or .mcap file")
+    bp.add_argument("--out", help="new bag directory (.mcap for a single file); default "
+                    "<bag>_recovered beside it")
     bp.add_argument("--json", action="store_true")
-    bp.set_defaults(func=cmd_bag_recover)
+    bp.set_defaults(func=cli_bag.cmd_bag_recover)
 
     sp = sub.add_parser("analyze", help="offline analysis of a bag: orbits, Poincare, spectra, "
                         "cascade, impact forces (PNG) and a JSON summary")
@@ -586,72 +372,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="probe noise, m (the transducer model's white noise)")
     sp.add_argument("--seed", type=int, default=0,
                     help="seed of the probe noise, glitches and dropouts")
-    sp.add_argument("--bag", metavar="DIR", type=_new_bag_dir,
+    sp.add_argument("--bag", metavar="DIR",
                     help="also write the recorded part as a rosbag2/MCAP "
                     "bag of the contract topics (as the node + recorder would; zstd)")
     sp.add_argument("--json", action="store_true")
-    sp.set_defaults(func=cmd_simulate)
+    sp.set_defaults(func=cmd_simulate, exit_at_once=True)
 
-    sp = sub.add_parser("sweep", help="speed / parameter sweep (bifurcation data), resumable")
-    _add_params_args(sp)
-    sp.add_argument("--speeds", required=True,
-                    help="rad/s: START:STOP:STEP (STOP included) or a comma list")
-    sp.add_argument("--param", metavar="PATH=v1,v2,...",
-                    help="first parameter axis, a dotted path and its values")
-    sp.add_argument("--param2", metavar="PATH=v1,v2,...", help="second parameter axis")
-    sp.add_argument("--mode", choices=("independent", "runup", "coastdown", "updown"),
-                    default="independent",
-                    help="independent points, or state carried along the speed axis "
-                         "(runup, coastdown, or both: updown)")
-    sp.add_argument("--settle", type=float, default=300,
-                    help="revolutions to settle from a fresh start")
-    sp.add_argument("--settle-carry", type=float, default=None,
-                    help="revolutions to settle after a speed step with carried state "
-                         "(default min(settle, 150))")
-    sp.add_argument("--revolutions", type=float, default=300, help="revolutions recorded")
-    sp.add_argument("--sample-rate", type=float, default=10_000.0, help="Hz")
-    sp.add_argument("--chunks", type=int, default=1,
-                    help="split the run-up into this many contiguous chains (each starts "
-                         "fresh), to use more cores on a single speed axis")
-    sp.add_argument("--out", required=True, help="result file (.npz)")
-    sp.add_argument("--plot", metavar="DIR", help="also write bifurcation diagrams (PNG) here")
-    _add_run_args(sp)
-    sp.set_defaults(func=cmd_sweep)
-
-    sp = sub.add_parser("reproduce", help="the paper's Figs. 7-19, a Markdown + JSON report")
-    _add_params_args(sp)
-    sp.add_argument("--out", required=True, help="output directory")
-    sp.add_argument("--quick", action="store_true",
-                    help="coarse grid, few revolutions (tests/CI); default: 200-800 rad/s "
-                         "in 1 rad/s steps")
-    sp.add_argument("--speeds", help="override the speed grid (START:STOP:STEP or list)")
-    sp.add_argument("--mode", choices=("runup", "coastdown", "updown", "independent"),
-                    default="runup")
-    _add_run_args(sp)
-    sp.set_defaults(func=cmd_reproduce)
-
-    sp = sub.add_parser("dataset", help="labelled windows over a grid of scenarios "
-                        "(Parquet + manifest), resumable")
-    _add_params_args(sp)
-    sp.add_argument("--out", required=True, help="dataset directory")
-    sp.add_argument("--speeds", required=True,
-                    help="rad/s: START:STOP:STEP (STOP included) or a comma list")
-    sp.add_argument("--scenarios", default="unbalance,rub_compressor,rub_turbine,rub_both",
-                    help="comma list of fault scenarios: unbalance (no rub), rub_compressor, "
-                         "rub_turbine, rub_both (default: all four)")
-    sp.add_argument("--unbalance-scales", type=_floats, default=[1.0],
-                    help="factors on both discs' eccentricity, comma-separated (default 1)")
-    sp.add_argument("--noise-std", type=_floats, default=[0.0],
-                    help="probe noise levels, m, comma-separated (default 0)")
-    sp.add_argument("--seeds", type=_ints, default=[0],
-                    help="probe-noise seeds, comma-separated integers (default 0)")
-    sp.add_argument("--window", type=int, default=4096, help="samples per window")
-    sp.add_argument("--windows", type=int, default=4, help="windows per run and noise/seed")
-    sp.add_argument("--settle", type=float, default=200, help="revolutions before the windows")
-    sp.add_argument("--sample-rate", type=float, default=10_000.0, help="Hz")
-    _add_run_args(sp)
-    sp.set_defaults(func=cmd_dataset)
-
+    cli_studies.add_parsers(sub)
     _add_recording_parsers(sub)
     sp = sub.add_parser("demo", help="the whole rig on a scenario: rotor_sim + rotor_diagnosis "
                                      "+ rotor_recorder, live status, bag, figures, summary")
@@ -685,6 +412,13 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("rotor-rub-sim: interrupted", file=sys.stderr)
+        if getattr(args, "exit_at_once", False):
+            # simulate / record-run hold no child process and have closed their files
+            # by now; the interpreter's teardown of numba/LLVM would take another
+            # 0.3-1.5 s, so leave at once (Ctrl-C must stop within a second)
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(130)
         return 130
 
 

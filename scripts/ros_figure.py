@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from rotor_rub_sim.bag.rosbag2 import bag_info, read_bag  # noqa: E402
+from rotor_rub_sim.bag import bag_info, read_bag  # noqa: E402
 from rotor_rub_sim.wire import messages as m  # noqa: E402
 
 LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}

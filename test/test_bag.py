@@ -1,4 +1,4 @@
-"""rosbag2/MCAP bags (rotor_rub_sim.bag.rosbag2): round trips through three readers,
+"""rosbag2/MCAP bags (rotor_rub_sim.bag: writer, reader, info, recover): round trips through three readers,
 summaries, schemas, splitting, compression, signal-safe close, SIGKILL recovery."""
 
 import collections
@@ -26,7 +26,7 @@ from rosbags.rosbag2 import Reader as RosbagsReader  # noqa: E402
 from rosbags.typesys import get_types_from_msg  # noqa: E402
 
 from rotor_rub_sim.wire.contract import load_contract  # noqa: E402
-from rotor_rub_sim.bag import rosbag2 as B  # noqa: E402
+from rotor_rub_sim import bag as B  # noqa: E402
 from rotor_rub_sim.wire import messages as m  # noqa: E402
 
 CONTRACT = load_contract()
@@ -416,7 +416,7 @@ CHILD = textwrap.dedent("""
     import sys
     import numpy as np
     sys.path.insert(0, {repo!r})
-    from rotor_rub_sim.bag.rosbag2 import BagWriter
+    from rotor_rub_sim.bag.writer import BagWriter
     from rotor_rub_sim.wire.messages import encode_block, encode_clock
     writer = BagWriter({path!r}, topics=["probes", "clock"], chunk_size=16 * 1024)
     base = np.arange(900.0).reshape(100, 9)
@@ -455,8 +455,12 @@ def test_sigkill_recovery(tmp_path):
     with pytest.raises(B.BagError):
         B.bag_info(path)
 
-    results = B.recover(path)
-    assert len(results) == 1 and results[0].truncated
+    before = (path / "killed_0.mcap").read_bytes()
+    result = B.recover(path)
+    assert (path / "killed_0.mcap").read_bytes() == before and result.out != path
+    assert len(result.files) == 1 and result.files[0].truncated
+    assert result.files[0].torn_bytes > 0 or result.files[0].damage == []
+    path = result.out
     got = list(B.read_bag(path, log_time_order=False))
     assert len(got) >= reported[-1]  # every message of a completed chunk survives
     base = np.arange(900.0).reshape(100, 9)
@@ -472,7 +476,8 @@ def test_sigkill_recovery(tmp_path):
     assert info.message_count == len(got)
     with RosbagsReader(path) as reader:
         assert reader.message_count == len(got)
-    assert B.recover(path)[0].truncated is False  # now complete: left alone
+    again = B.recover(path)  # now complete: nothing written
+    assert again.out is None and again.files[0].complete
 
 
 def test_recover_any_truncation_point(sample, tmp_path):
@@ -488,8 +493,8 @@ def test_recover_any_truncation_point(sample, tmp_path):
         bag = tmp_path / f"cut{cut}"
         bag.mkdir()
         (bag / f"cut{cut}_0.mcap").write_bytes(source[:cut])
-        result = B.recover(bag)[0]
-        got = [x.data for x in B.read_bag(bag, log_time_order=False)]
+        result = B.recover(bag).files[0]
+        got = [x.data for x in B.read_bag(tmp_path / f"cut{cut}_recovered", log_time_order=False)]
         assert got == order[:len(got)] and result.message_count == len(got)
         kept.append(len(got))
     assert kept[0] == kept[1] == 0

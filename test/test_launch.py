@@ -50,7 +50,7 @@ def test_installed_launch_file_runs_the_rig_and_ctrl_c_stops_it_cleanly(colcon_i
     """ros2 launch rotor_rub_sim rig.launch.py record:=true, then Ctrl-C (SIGINT to the
     process group, as a terminal sends it): every node "finished cleanly", launch exits 0,
     the bag is closed and holds the simulator's messages."""
-    from rotor_rub_sim.bag.rosbag2 import bag_info
+    from rotor_rub_sim.bag.info import bag_info
     installed = colcon_install / "share" / "rotor_rub_sim" / "launch" / "rig.launch.py"
     assert installed.is_file()
     site = next(colcon_install.glob("lib/python3*/site-packages"))

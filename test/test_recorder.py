@@ -26,7 +26,9 @@ from rosbags.rosbag2 import Reader as RosbagsReader  # noqa: E402
 
 from rotor_rub_sim.wire.contract import load_contract  # noqa: E402
 from rotor_rub_sim.wire import messages as m  # noqa: E402
-from rotor_rub_sim.bag.rosbag2 import BagError, bag_info, read_bag  # noqa: E402
+from rotor_rub_sim.bag.metadata import BagError  # noqa: E402
+from rotor_rub_sim.bag.info import bag_info  # noqa: E402
+from rotor_rub_sim.bag.reader import read_bag  # noqa: E402
 from rotor_rub_sim.bag.direct import write_run_bag  # noqa: E402
 from rotor_rub_sim.wire.recording import dds_padded, header_stamp_ns  # noqa: E402
 
@@ -264,19 +266,23 @@ def test_sigkill_leaves_recoverable_bag(tmp_path):
     assert not (bag / "metadata.yaml").exists()
     with pytest.raises(BagError):
         bag_info(bag)
+    before = {p.name: p.read_bytes() for p in bag.iterdir()}
     r = subprocess.run([sys.executable, "-m", "rotor_rub_sim.cli", "bag", "recover", str(bag),
                         "--json"], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
+    assert {p.name: p.read_bytes() for p in bag.iterdir()} == before  # original untouched
     report = json.loads(r.stdout)
-    assert report["files"][0]["rewritten"] and report["files"][0]["messages"] > 0
-    info = bag_info(bag)
+    out = Path(report["out"])
+    assert out == tmp_path / "killed_recovered"
+    assert not report["files"][0]["complete"] and report["files"][0]["messages"] > 0
+    info = bag_info(out)
     assert info.message_count == report["files"][0]["messages"]
     sent_set = {(s[0], s[1], s[2]) for s in sent}
-    got = [(x.topic, x.stamp_ns, x.data) for x in read_bag(bag)]
+    got = [(x.topic, x.stamp_ns, x.data) for x in read_bag(out)]
     assert all(g in sent_set for g in _published(got)) and [g for g in got if g[0] == TF]
-    with RosbagsReader(bag) as reader:
+    with RosbagsReader(out) as reader:
         assert reader.message_count == len(got)
-    r = subprocess.run([sys.executable, "-m", "rotor_rub_sim.cli", "bag", "info", str(bag)],
+    r = subprocess.run([sys.executable, "-m", "rotor_rub_sim.cli", "bag", "info", str(out)],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and f"Messages:          {len(got)}" in r.stdout
 
@@ -378,3 +384,51 @@ def test_double_signal_closes_the_bag_once(tmp_path):
     info = bag_info(bag)
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert 0 < meta["message_count"] == info.message_count <= len(sent)
+
+
+def test_gaps_stalls_and_vanished_publishers_are_reported(tmp_path):
+    """Issue 15 item 5: blocks and keyphasor marks missing from the stream are counted
+    (recorder WARN, custom_data, final line and ``bag info``); data that stops and a
+    publisher that disappears give a WARN."""
+    blocks, disc_z = simulated_blocks(550.0, n_blocks=100)
+    per_block = frame_messages(blocks, disc_z)
+    dropped_marks = 0
+    for i in (30, 31, 32):  # three probe blocks lost
+        per_block[i] = [x for x in per_block[i] if x[0] != "probes"]
+    for i in range(60, 64):  # the keyphasor marks of four blocks lost
+        dropped_marks += sum(1 for x in per_block[i] if x[0] == "keyphasor")
+        per_block[i] = [x for x in per_block[i] if x[0] != "keyphasor"]
+    assert dropped_marks >= 3
+    bag = tmp_path / "gaps"
+    rec = NodeProcess("recorder_node", output=str(bag), status_period=1.0, stall_timeout=1.0)
+    session = None
+    try:
+        rec.wait_for("recording")
+        session = RosSession("test_publisher")
+        _publish(session, per_block)
+        rec.wait_for("/rotor/probes: no message for", timeout=10)
+        session.close()
+        session = None
+        rec.wait_for("/rotor/probes: no publisher any more", timeout=10)
+        assert rec.signal(signal.SIGINT) == 0, rec.output
+    finally:
+        rec.kill()
+        if session is not None:
+            session.close()
+    out = rec.output
+    assert re.search(r"WARN.*new gap\(s\) in /rotor/probes: \d+ blocks, 1 gap\(s\) "
+                     r"\(300 samples missing\)", out), out
+    assert "gaps: /rotor/probes: 97 blocks, 1 gap(s) (300 samples missing)" in out, out  # final
+    assert "/rotor/keyphasor: " in out and f"({dropped_marks} marks missing)" in out
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    cont = json.loads(meta["custom_data"]["rotor_rub_sim.continuity"])
+    assert cont["/rotor/probes"]["gaps"] == 1 and cont["/rotor/probes"]["missing"] == 300
+    assert cont["/rotor/keyphasor"]["missing"] == dropped_marks
+    assert cont["/rotor/contact/forces"]["gaps"] == 0
+    r = subprocess.run([sys.executable, "-m", "rotor_rub_sim.cli", "bag", "info", str(bag),
+                        "--json"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    info = json.loads(r.stdout)["continuity"]
+    assert info["/rotor/probes"]["missing"] == 300
+    assert len(info["/rotor/probes"]["gap_times_s"]) == 1
+    assert info["/rotor/keyphasor"]["missing"] == dropped_marks

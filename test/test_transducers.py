@@ -322,7 +322,7 @@ def test_framebuilder_publishes_measured_true_and_latched_labels():
 
 def test_direct_recording_holds_both_channels_and_the_labels(tmp_path):
     from rotor_rub_sim.bag.direct import SpeedProfile, record_run
-    from rotor_rub_sim.bag.rosbag2 import read_bag
+    from rotor_rub_sim.bag.reader import read_bag
     from rotor_rub_sim.wire import messages as msgs
     p = apply_overrides(BASE, {"transducers.probes.x_compressor.gap_offset": 1e-4})
     record_run(p, tmp_path / "bag", SpeedProfile.constant(400.0, 0.1), settle_revolutions=2)

@@ -19,7 +19,7 @@ from recording_support import NodeProcess
 import rclpy  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 
-from rotor_rub_sim.bag.rosbag2 import read_bag  # noqa: E402
+from rotor_rub_sim.bag.reader import read_bag  # noqa: E402
 from rotor_rub_sim.core.params import apply_overrides, default_params  # noqa: E402
 from rotor_rub_sim.core.simulator import PROBE_CHANNELS, Simulator  # noqa: E402
 from rotor_rub_sim.core.transducers import Transducers  # noqa: E402

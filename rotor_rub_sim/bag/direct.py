@@ -30,7 +30,10 @@ from __future__ import annotations
 
 import json
 import math
+import signal
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Iterable, Iterator
@@ -40,12 +43,31 @@ import numpy as np
 from rotor_rub_sim.wire.contract import load_contract
 from rotor_rub_sim.core.params import validate
 from rotor_rub_sim.core.fe import disc_positions
-from rotor_rub_sim.core.simulator import SampleBlock, SimulationResult, Simulator
-from rotor_rub_sim.bag.rosbag2 import DEFAULT_CHUNK_SIZE, BagWriter
+from rotor_rub_sim.core.simulator import SampleBlock, Simulator
+from rotor_rub_sim.core.runs import SimulationResult, advance_in_pieces
+from rotor_rub_sim.bag.metadata import DEFAULT_CHUNK_SIZE
+from rotor_rub_sim.bag.writer import BagWriter
 from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise
 from rotor_rub_sim.wire.recording import dds_padded, with_tf_static
 
 DEFAULT_PUBLISH_RATE = 100.0  # Hz: one block per publish period (the node's default)
+_HELD_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
+
+@contextmanager
+def interrupts_deferred():
+    """Hold SIGINT/SIGTERM (main thread) while the block inside writes to the bag:
+    a KeyboardInterrupt in the middle of mcap's ``add_message`` would leave the file
+    statistics counting a message its chunk does not hold. A signal that came in
+    meanwhile is delivered when the block ends, so Ctrl-C still stops the run."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 def block_samples(sample_rate: float, publish_rate: float = DEFAULT_PUBLISH_RATE) -> int:
@@ -139,7 +161,7 @@ class DirectRecorder:
             ``transducers`` section) and the ground-truth labels (``faults``). Without
             them: ideal probes and no labels.
         topics, compression, chunk_size, split_size, split_duration, custom_data:
-            as :class:`rotor_rub_sim.bag.rosbag2.BagWriter`.
+            as :class:`rotor_rub_sim.bag.writer.BagWriter`.
     """
 
     def __init__(self, bag_dir, sample_rate: float, disc_z: dict[str, float], *,
@@ -170,7 +192,12 @@ class DirectRecorder:
         self._recorded = {t.key for t in load_contract() if t.name in names}
 
     def add_block(self, block: SampleBlock) -> None:
-        """Write one block's messages, cut on the publish grid first."""
+        """Write one block's messages, cut on the publish grid first. A Ctrl-C waits
+        until the block is written (:func:`interrupts_deferred`)."""
+        with interrupts_deferred():
+            self._write_block(block)
+
+    def _write_block(self, block: SampleBlock) -> None:
         for piece in publish_blocks(block, self.samples_per_block, self.sample_rate):
             for key, stamp, data in self.frames.messages(piece):
                 if key not in self._recorded:
@@ -183,7 +210,8 @@ class DirectRecorder:
 
     def close(self) -> RecordingStats:
         """Finish the bag (summary, metadata.yaml); returns the statistics."""
-        self.writer.close()
+        with interrupts_deferred():
+            self.writer.close()
         self.stats.simulated_s = self.stats.samples / self.sample_rate
         self.stats.wall_s = time.perf_counter() - self._wall0
         return self.stats
@@ -316,7 +344,7 @@ def record_run(params: dict, bag_dir, profile: SpeedProfile, *,
     sim = Simulator(params, profile.start, sample_rate, elements_per_segment, **kwargs)
     B = block_samples(sample_rate, publish_rate)
     settle = int(round(settle_revolutions * 2 * math.pi / profile.start * sample_rate / B)) * B
-    sim.advance(settle, record=False)
+    advance_in_pieces(sim, settle, record=False)  # Ctrl-C lands between kernel calls
     lead_blocks = int(round(profile.lead * sample_rate / B)) if profile.is_ramp else 0
     if profile.is_ramp and lead_blocks == 0:
         sim.set_speed(profile.end, profile.rate)

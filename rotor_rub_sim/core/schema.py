@@ -37,13 +37,22 @@ class _Missing:
 REQUIRED: Any = _Missing()
 
 
+MAX_QUOTED = 80  # characters of a bad value quoted in an error (a whole file is not echoed)
+
+
+def quoted(value: Any, limit: int = MAX_QUOTED) -> str:
+    """``repr(value)``, cut to ``limit`` characters with the length said."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
+
+
 class ParamError(ValueError):
     """A parameter is missing, of the wrong type or out of range: one line naming
-    the key, the value and what is allowed."""
+    the key, the value (at most :data:`MAX_QUOTED` characters of it) and what is allowed."""
 
     def __init__(self, key: str, value: Any, allowed: str):
         self.key, self.value, self.allowed = key, value, allowed
-        super().__init__(f"{key} = {value!r}: {allowed}" if value is not REQUIRED
+        super().__init__(f"{key} = {quoted(value)}: {allowed}" if value is not REQUIRED
                          else f"{key}: missing ({allowed})")
 
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from rotor_rub_sim.signals.spectrum import amplitude_spectrum, dominant_lines
 
+from .marks import BEHIND, RESYNC, MarkGate
 from .config import CHANNELS, CLOCK_RESET_S, GAP_FACTOR, PROBE8_COLUMNS, TWO_PI, \
     DiagnosisConfig
 
@@ -62,6 +63,7 @@ class ProbeWindow:
         self._fs: float | None = self._fs_given
         self._keys: deque = deque()
         self._last_key: float | None = None
+        self._mark_gate = MarkGate()
         self._speed: _SpeedSample | None = None
         self._ref_speed: float | None = None
         self._window_start: float | None = None
@@ -281,9 +283,17 @@ class ProbeWindow:
         if not math.isfinite(tk):
             self._event(self._last_t, "non-finite keyphasor time", "rejected_keyphasor")
             return
-        if self._last_key is not None and tk <= self._last_key:
+        repeated = (self._last_key is not None and tk <= self._last_key
+                    and any(abs(k - tk) <= 1e-9 for k in self._keys))
+        verdict = self._mark_gate.check(tk, self._last_key, repeated)
+        if verdict == BEHIND:
             self._event(tk, "keyphasor mark out of order or repeated", "rejected_keyphasor")
             return
+        if verdict == RESYNC:  # the marks after the last accepted one say it was wrong
+            self.restart("keyphasor marks behind the last accepted one: resynchronised", at=tk)
+            self._keys = deque(k for k in self._keys if k < tk)
+            self._hold_until = None
+            self._ref_speed = None  # the outlier's interval set it
         if self._window_start is not None and tk < self._window_start:
             return
         if self._hold_until is not None and tk < self._hold_until:

@@ -81,6 +81,9 @@ def spin_node(make_node, args=None, bad_input=(), on_bad_input=None) -> int:
     """
     import rclpy
     from rclpy.signals import SignalHandlerOptions
+
+    from .discovery import default_discovery_range
+    default_discovery_range()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopOnSignal()
     node = None

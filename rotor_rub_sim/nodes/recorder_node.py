@@ -19,8 +19,15 @@ of simulated time; ``receive`` stores the wall-clock receive time like
 Shutdown: SIGINT and SIGTERM handlers close the writer (chunk, summary,
 indexes, metadata.yaml) at once -- ``BagWriter.close`` is signal-safe -- then
 the spin loop ends. A SIGKILL leaves the completed chunks on disk (the writer is
-flushed every ``flush_period`` s); ``rotor-rub-sim bag recover DIR`` rebuilds
-the summary.
+flushed every ``flush_period`` s); ``rotor-rub-sim bag recover DIR`` salvages
+them into a new bag.
+
+Continuity: the sample blocks (probes, contact forces) and the keyphasor marks are
+checked for gaps as they arrive (``rotor_rub_sim.wire.continuity``, from the CDR
+bytes); each status period a WARN lists the new gaps, and the totals per topic go
+into ``custom_data["rotor_rub_sim.continuity"]`` and the final report line. Once a
+second a WARN says when the last publisher of a topic is gone, or data that was
+flowing stopped for ``stall_timeout`` s.
 
 Parameters (all read once at start-up):
     output (str): bag directory; '' = ``<output_root>/rotor_<UTC time>``.
@@ -35,6 +42,8 @@ Parameters (all read once at start-up):
     queue_depth (int): minimum subscription history depth (1000).
     flush_period (float): s of wall time between chunk flushes (1.0; 0 = only full chunks).
     status_period (float): s between progress log lines (10.0; 0 = off).
+    stall_timeout (float): wall s without a message on a topic that had data before a
+        WARN says the data stopped (3.0; 0 = off).
     executor (str): ``events`` (rclpy.experimental.EventsExecutor) | ``single``
         (``stamp_source:=receive`` always uses ``single``).
 """
@@ -42,6 +51,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from datetime import datetime, timezone
 
 import rclpy
@@ -54,7 +64,10 @@ from rclpy.signals import SignalHandlerOptions
 from rotor_rub_sim.wire.contract import load_contract
 
 from rotor_rub_sim.nodes.qos import qos_profile
-from rotor_rub_sim.bag.rosbag2 import COMPRESSIONS, DEFAULT_CHUNK_SIZE, BagWriter
+from rotor_rub_sim.bag.metadata import COMPRESSIONS, DEFAULT_CHUNK_SIZE
+from rotor_rub_sim.bag.writer import BagWriter
+from rotor_rub_sim.wire.continuity import trackers
+from .discovery import default_discovery_range
 from .executors import EXECUTORS, StopOnSignal, make_executor, spin_until_stopped
 from .node_help import ParamRow, print_help_if_asked
 from rotor_rub_sim.wire.recording import STAMP_SOURCES, default_bag_path, header_stamp_ns, \
@@ -79,6 +92,8 @@ PARAMETERS = {
                     "compatibility)"),
     "flush_period": (1.0, "s", "wall s between chunk flushes, bounds SIGKILL loss (0 = off)"),
     "status_period": (10.0, "s", "wall s between progress log lines (0 = off)"),
+    "stall_timeout": (3.0, "s", "wall s without data on a topic that had data before a WARN "
+                      "(0 = off)"),
     "executor": ("events", "", "events (rclpy's C++ EventsExecutor, ~3x less CPU per "
                  "message) | single (SingleThreadedExecutor)"),
 }
@@ -121,6 +136,11 @@ class RecorderNode(Node):
                          "rotor_rub_sim.started_utc": started.isoformat()})
         self.received = dict.fromkeys((t.name for t in self.topics), 0)
         self.written = dict.fromkeys((t.name for t in self.topics), 0)
+        self.continuity = trackers({t.name: t.key for t in self.topics})
+        self._reported_gaps = dict.fromkeys(self.continuity, 0)
+        self._watch = {t.name: {"publishers": 0, "count": 0, "since": 0.0, "stalled": False}
+                       for t in self.topics}
+        self.stall_timeout = p["stall_timeout"]
         self._closed = False
         self._subs = []
         for t in self.topics:
@@ -132,6 +152,7 @@ class RecorderNode(Node):
             self.create_timer(p["flush_period"], self.writer.flush, clock=steady)
         if p["status_period"] > 0:
             self.create_timer(p["status_period"], self._status, clock=steady)
+        self.create_timer(1.0, self._check_sources, clock=steady)
         self.get_logger().info(
             f"recording {len(self.topics)} topics to {self.path} "
             f"({p['compression']}, stamps: {self.stamp_source})")
@@ -151,9 +172,12 @@ class RecorderNode(Node):
 
     def _callback(self, name: str):
         writer, received, written = self.writer, self.received, self.written
+        track = self.continuity[name].add if name in self.continuity else None
         if self.stamp_source == "receive":
             def on_message(data: bytes, info: dict) -> None:
                 received[name] += 1
+                if track is not None:
+                    track(data)
                 if writer.write(name, info["received_timestamp"], data):
                     written[name] += 1
         else:
@@ -161,6 +185,8 @@ class RecorderNode(Node):
 
             def on_message(data: bytes) -> None:
                 received[name] += 1
+                if track is not None:
+                    track(data)
                 stamp = header_stamp_ns(data)
                 if stamp is None:
                     stamp = last[0]
@@ -173,6 +199,41 @@ class RecorderNode(Node):
         self.get_logger().info(
             f"{sum(self.written.values())} messages, {len(self.writer.files)} file(s), "
             f"{self.writer.bytes_on_disk / 1e6:.1f} MB in the current file")
+        self._report_gaps()
+
+    def _report_gaps(self) -> None:
+        """WARN with the gaps found since the last report."""
+        for name, c in self.continuity.items():
+            new = c.gap_count - self._reported_gaps[name]
+            if new > 0:
+                self._reported_gaps[name] = c.gap_count
+                self.get_logger().warning(f"{new} new gap(s) in {c.describe(name)}")
+
+    def _check_sources(self) -> None:
+        """Once a second: WARN when the last publisher of a topic is gone, or data that
+        was flowing stopped for ``stall_timeout`` s; INFO when it comes back."""
+        now = time.monotonic()
+        log = self.get_logger()
+        for name, w in self._watch.items():
+            publishers = self.count_publishers(name)
+            if w["publishers"] > 0 and publishers == 0:
+                w["gone"] = True
+                log.warning(f"{name}: no publisher any more ({self.received[name]} messages "
+                            "received)")
+            elif publishers > 0 and w.get("gone"):
+                w["gone"] = False
+                log.info(f"{name}: publisher back")
+            w["publishers"] = publishers
+            count = self.received[name]
+            if count != w["count"]:
+                if w["stalled"]:
+                    log.info(f"{name}: data resumed")
+                w.update(count=count, since=now, stalled=False)
+            elif (self.stall_timeout > 0 and count >= 2 and not w["stalled"]
+                  and now - w["since"] > self.stall_timeout):
+                w["stalled"] = True
+                log.warning(f"{name}: no message for {now - w['since']:.1f} s "
+                            f"({count} received; publishers: {publishers})")
 
     def close(self) -> None:
         """Finish the bag (idempotent; safe from a signal handler)."""
@@ -180,13 +241,17 @@ class RecorderNode(Node):
             return
         self._closed = True
         self.writer.custom_data["rotor_rub_sim.received"] = json.dumps(self.received)
+        self.writer.custom_data["rotor_rub_sim.continuity"] = json.dumps(
+            {name: c.as_dict() for name, c in self.continuity.items()})
         self.writer.close()
 
     def report(self) -> str:
         lost = {k: self.received[k] - self.written[k] for k in self.received
                 if self.received[k] != self.written[k]}
+        gaps = "; ".join(c.describe(name) for name, c in self.continuity.items() if c.gap_count)
         return (f"bag {self.path}: {sum(self.written.values())} messages written"
-                + (f", {lost} received after close (not written)" if lost else ""))
+                + (f", {lost} received after close (not written)" if lost else "")
+                + (f"; gaps: {gaps}" if gaps else ""))
 
 
 def main(args=None) -> int:
@@ -202,6 +267,7 @@ def main(args=None) -> int:
              "rotor_recorder --ros-args -p \"topics:=[probes, keyphasor, clock]\"",
              "ros2 run rotor_rub_sim rotor_recorder --ros-args -p all:=true"]):
         return 0
+    default_discovery_range()  # LOCALHOST unless the user set a range
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     holder: list[RecorderNode] = []
     # the handler closes the bag at once (BagWriter.close is signal-safe); the second and

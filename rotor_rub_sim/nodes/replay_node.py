@@ -1,6 +1,6 @@
 """``rotor_replay``: republish a recorded bag at its recorded pace, with /clock.
 
-Messages are read from the bag (``rotor_rub_sim.bag.rosbag2.read_bag``, log-time
+Messages are read from the bag (``rotor_rub_sim.bag.reader.read_bag``, log-time
 order) and published as the stored CDR bytes (``Publisher.publish(bytes)``, no
 deserialization) with the contract's QoS for contract topics, else the first
 ``offered_qos_profiles`` entry recorded for the topic. A message stamped ``s``
@@ -46,10 +46,14 @@ from rotor_rub_sim.wire.contract import load_contract
 
 from rotor_rub_sim.nodes.qos import qos_profile
 from rotor_rub_sim.wire import messages as msgs
-from rotor_rub_sim.bag.rosbag2 import bag_info, read_bag
+from rotor_rub_sim.bag.info import bag_info
+from rotor_rub_sim.bag.metadata import BagError
+from rotor_rub_sim.bag.reader import read_bag
 from rotor_rub_sim.wire.recording import message_class
 from .executors import StopOnSignal, spin_until_stopped
 from .node_help import ParamRow, print_help_if_asked
+
+from .discovery import default_discovery_range
 
 NODE_NAME = "rotor_replay"
 CLOCK_TOPIC = "/clock"
@@ -169,6 +173,8 @@ class ReplayNode(Node):
         self.published = 0
         self.loops = 0
         self.reanchors = 0
+        self.damaged = 0
+        self.error: str | None = None
         self.stop = threading.Event()
         self.done = threading.Event()
         self.get_logger().info(
@@ -210,7 +216,7 @@ class ReplayNode(Node):
         clock_period = int(round(1e9 / self.p["clock_rate"])) if self.generate_clock else 0
         next_clock = self.start_ns
         sched = None
-        for m in read_bag(self.p["bag"], topics=list(self.pubs)):
+        for m in read_bag(self.p["bag"], topics=list(self.pubs), on_damage=self._on_damage):
             if m.stamp_ns < self.start_ns:
                 continue
             if m.stamp_ns > self.end_ns:
@@ -230,6 +236,12 @@ class ReplayNode(Node):
             self.reanchors += sched.reanchors
         return True
 
+    def _on_damage(self, file, damage, scan) -> None:
+        """A damaged stretch of the bag: say which, skip it, play the rest."""
+        self.damaged += 1
+        self.get_logger().warning(f"skipping damaged part of the bag: "
+                                  f"{damage.describe(file.name, scan.topic)}")
+
     def play(self) -> None:
         """Run the playback thread: wait, delay, replay the bag (looping if asked), signal done."""
         try:
@@ -243,9 +255,13 @@ class ReplayNode(Node):
                 if not self.p["loop"]:
                     break
             self.stop.wait(LINGER_S)
+        except Exception as exc:  # noqa: BLE001 - the process must not end as if the bag were done
+            self.error = f"{type(exc).__name__}: {exc}"
+            self.get_logger().error(f"playback failed: {self.error}")
         finally:
+            damaged = f", {self.damaged} damaged stretch(es) skipped" if self.damaged else ""
             self.get_logger().info(f"published {self.published} messages ({self.loops} pass(es), "
-                                   f"schedule shifted {self.reanchors} time(s))")
+                                   f"schedule shifted {self.reanchors} time(s){damaged})")
             self.done.set()
 
 
@@ -261,6 +277,7 @@ def main(args=None) -> int:
              "ros2 run rotor_rub_sim rotor_replay --ros-args -p bag:=bags/w550 "
              "-r /rotor/probes:=/replay/probes"]):
         return 0
+    default_discovery_range()  # LOCALHOST unless the user set a range
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopOnSignal()
     node = None
@@ -273,7 +290,7 @@ def main(args=None) -> int:
         executor.add_node(node)
         spin_until_stopped(executor, stop,
                            done=lambda: node.done.is_set() and node.p["exit_on_end"])
-    except (ValueError, KeyError, FileNotFoundError) as exc:
+    except (ValueError, KeyError, FileNotFoundError, BagError) as exc:
         print(f"{NODE_NAME}: error: {exc}", file=sys.stderr)
         return 2
     finally:
@@ -284,7 +301,7 @@ def main(args=None) -> int:
             node.destroy_node()
         rclpy.try_shutdown()
         stop.ignore_from_now_on()
-    return 0
+    return 1 if node is not None and node.error else 0
 
 
 if __name__ == "__main__":

@@ -1,0 +1,130 @@
+"""Modal propagation (issue 16) against the dense propagator it replaces.
+
+The block-diagonal modal form propagates the same linear system with the same ETD2 /
+event-location scheme, so with every mode kept it must give the dense answer to
+round-off (contacts rubbing, faults on); truncated with the static correction it
+must stay within 0.5 % of the full model in peak force and Poincare y.
+"""
+import numpy as np
+import pytest
+
+from rotor_rub_sim.core.modal_tables import build_modal_tables, phi12
+from rotor_rub_sim.core.params import apply_overrides, table1_params
+from rotor_rub_sim.core.propagator import build_tables
+from rotor_rub_sim.core.simulator import Simulator
+from rotor_rub_sim.core.runs import simulate
+
+ALL_FAULTS = {"faults.misalignment.enabled": True, "faults.crack.enabled": True,
+              "faults.crack.model": "gasch", "faults.crack.depth_ratio": 0.3,
+              "faults.cross_coupling.enabled": True,
+              "faults.cross_coupling.station": "compressor",
+              "faults.cross_coupling.speed_coefficient": 200.0}
+
+
+def test_phi_functions_series_and_closed_form_agree():
+    x = np.array([1e-12, 0.3 + 0.2j, 0.999, 1.001, -3.0 + 40j, -40.0])
+    p1, p2 = phi12(x)
+    ref1 = np.array([1 + x[0] / 2, *((np.exp(x[1:]) - 1) / x[1:])])
+    assert np.allclose(p1, ref1, rtol=1e-12)
+    # phi2 = (phi1 - 1) / x
+    assert np.allclose(p2[1:], (p1[1:] - 1) / x[1:], rtol=1e-9)
+    assert p2[0] == pytest.approx(0.5)
+
+
+def test_modal_tables_reproduce_the_dense_tables():
+    """T Phi_blocks T^-1 and T Gam are the dense tables at every tabled sub-step size."""
+    p = apply_overrides(table1_params(), ALL_FAULTS)
+    sim = Simulator(p, 550.0, modal=False)
+    dense = build_tables(sim.model, 550.0, 3.0, sim.h, sim.levels, sim.input_dofs,
+                         sim.faults.loads)
+    modal = build_modal_tables(sim.model, 550.0, 3.0, sim.h, sim.levels, sim.input_dofs,
+                               sim.faults.loads, sim.out_rows)
+    assert modal is not None and modal.modes_kept == 2 * sim.model.ndof
+    nq = modal.T.shape[1]
+    for lv in (0, 1, 17, len(dense.Phi) - 1):
+        blocks = np.zeros((nq, nq))
+        for b in range(nq // 2):
+            blocks[2 * b:2 * b + 2, 2 * b:2 * b + 2] = modal.Pb[lv, b].reshape(2, 2)
+        phi = modal.T @ blocks @ modal.Tinv
+        scale = np.abs(dense.Phi[lv]).max(axis=1, keepdims=True)
+        assert np.abs(phi - dense.Phi[lv]).max() / scale.max() < 1e-9
+        for mine, ref in ((modal.T @ modal.Gd[lv], dense.Gd[lv]),
+                          (modal.T @ modal.G1[lv], dense.Gam1[lv])):
+            err = np.abs(mine - ref).max(axis=0) / np.abs(ref).max(axis=0)
+            assert np.all(err < 1e-8), err
+
+
+@pytest.mark.parametrize("faults", [False, True])
+@pytest.mark.parametrize("speed", [250.0, 550.0])
+def test_modal_run_equals_dense_run(speed, faults):
+    """Contacts rubbing (both at 550 rad/s), faults on or off, 0.4 s: the same samples,
+    the same contact events, probes and forces equal to round-off."""
+    p = apply_overrides(table1_params(), ALL_FAULTS) if faults else table1_params()
+    runs = []
+    for modal in (False, True):
+        sim = Simulator(p, speed, modal=modal)
+        runs.append(sim.advance(4000))
+        assert next(iter(sim._tables.values())).modal == int(modal)
+    dense, modal = runs
+    assert len(dense.events) == len(modal.events) > 10
+    assert np.allclose(dense.events[:, :3], modal.events[:, :3], rtol=0, atol=1e-9)
+    amp = np.abs(dense.probes).max()
+    assert np.abs(dense.probes - modal.probes).max() < 1e-8 * amp
+    assert np.abs(dense.normal - modal.normal).max() < 1e-8 * dense.normal.max()
+    n = dense.u.shape[1]
+    assert np.abs(dense.poincare_z[:, :n] - modal.poincare_z[:, :n]).max() < 1e-8 * amp
+    assert np.array_equal(dense.contact, modal.contact)
+
+
+@pytest.fixture(scope="module")
+def truncation_runs():
+    """12 and 24 elements at 250 and 550 rad/s: default band (2 pi / h) and every mode."""
+    p = table1_params()
+    out = {}
+    for eps in (4, 8):
+        for speed in (250.0, 550.0):
+            out[eps, speed] = [simulate(p, speed, settle_revolutions=60, revolutions=10,
+                                        elements_per_segment=eps, keep_band=band)
+                               for band in (None, np.inf)]
+    return out
+
+
+@pytest.mark.parametrize("eps", [4, 8])
+@pytest.mark.parametrize("speed", [250.0, 550.0])
+def test_truncated_model_within_half_percent_of_the_full_one(truncation_runs, eps, speed):
+    """Peak normal force of each point and Poincare y of both discs within 0.5 %."""
+    cut, full = truncation_runs[eps, speed]
+    assert cut.stats[0] > 0   # contacts rub
+    for a, b in zip(cut.contact_summary(), full.contact_summary()):
+        assert abs(a["peak_force"] - b["peak_force"]) <= 5e-3 * b["peak_force"] + 1e-12
+    for disc in ("compressor", "turbine"):
+        y, yf = cut.poincare(disc)[0], full.poincare(disc)[0]
+        assert len(y) == len(yf) > 5
+        assert np.abs(y - yf).max() <= 5e-3 * np.abs(yf).max()
+
+
+def test_truncation_keeps_the_band_and_corrects_statically():
+    """24 elements: the modes above 2 pi / h are dropped; the static correction makes the
+    static response to a contact force exact (R = K^-1 B minus the kept modes' part)."""
+    p = table1_params()
+    sim = Simulator(p, 300.0, elements_per_segment=8)
+    tab = sim.tables(300.0, 0.0)
+    assert tab.modal == 1 and tab.modes_kept < 2 * sim.model.ndof // 2
+    n = sim.model.ndof
+    # the static deflection under the unit inputs: from the kept modes (q = -Lambda^-1 w B)
+    # plus R, it must equal K(300)^-1 b
+    full = build_modal_tables(sim.model, 300.0, 0.0, sim.h, sim.levels, sim.input_dofs,
+                              sim.faults.loads, sim.out_rows)
+    lam_h = tab.h
+    # the steady response to constant inputs after many main steps: q_inf = (I - Phi)^-1 Gam0
+    nq = tab.T.shape[1]
+    blocks = np.zeros((nq, nq))
+    for b in range(nq // 2):
+        blocks[2 * b:2 * b + 2, 2 * b:2 * b + 2] = tab.Pb[0, b].reshape(2, 2)
+    gam0 = tab.Gd[0] + tab.G1[0]
+    q_inf = np.linalg.solve(np.eye(nq) - blocks, gam0)
+    u_static = (tab.T @ q_inf + tab.R)[:n]
+    ref = np.linalg.solve(sim.model.stiffness_at(300.0), np.eye(n)[:, sim.input_dofs])
+    u_ref = ref[:, :len(sim.input_dofs)]
+    assert full.modes_kept == 2 * n and lam_h > 0
+    assert np.abs(u_static[:, :len(sim.input_dofs)] - u_ref).max() < 1e-6 * np.abs(u_ref).max()
