@@ -9,4 +9,4 @@ cd "$root"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( ($$ % 200) + 1 ))}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export MPLBACKEND=Agg
-exec "$root/.venv/bin/rotor-rub-sim" demo "$@"
+exec "${ROTOR_RUB_SIM_VENV:-$root/.venv}/bin/rotor-rub-sim" demo "$@"

@@ -9,7 +9,7 @@ cd "$root"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( ($$ % 200) + 1 ))}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export MPLBACKEND=Agg
-"$root/.venv/bin/python" -m pytest test "$@"
+"${ROTOR_RUB_SIM_VENV:-$root/.venv}/bin/python" -m pytest test "$@"
 rc=$?
 if [ "$rc" -eq 5 ]; then
   echo "test.sh: pytest collected no tests: failing" >&2
