@@ -6,6 +6,7 @@ before ``rclpy.init``: no node, no DDS participant, no file.
 """
 from __future__ import annotations
 
+import enum
 import sys
 import textwrap
 from dataclasses import dataclass
@@ -48,6 +49,13 @@ def _default_text(value) -> str:
     if value is None:
         return "unset"
     return str(value)
+
+
+def table_rows(parameters) -> list[ParamRow]:
+    """Help rows of a node's ``{name: (default, unit, description)}`` table (the recorder's
+    and replay's); a ``Parameter.Type`` default (a typed empty array) is listed as none."""
+    return [ParamRow(name, None if isinstance(default, enum.Enum) else default, unit, text)
+            for name, (default, unit, text) in parameters.items()]
 
 
 def help_text(executable: str, summary: str, rows: list[ParamRow], examples: list[str],

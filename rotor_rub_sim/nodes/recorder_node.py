@@ -69,7 +69,7 @@ from rotor_rub_sim.bag.writer import BagWriter
 from rotor_rub_sim.wire.continuity import trackers
 from .discovery import default_discovery_range
 from .executors import EXECUTORS, StopOnSignal, make_executor, spin_until_stopped
-from .node_help import ParamRow, print_help_if_asked
+from .node_help import print_help_if_asked, table_rows
 from rotor_rub_sim.wire.recording import STAMP_SOURCES, default_bag_path, header_stamp_ns, \
     message_class, with_tf_static
 
@@ -260,8 +260,7 @@ def main(args=None) -> int:
             "rosbag2 bag with MCAP storage, stamped with simulated time; Ctrl-C / SIGTERM "
             "closes the bag (summary, metadata.yaml). Without --help it starts recording "
             "at once.",
-            [ParamRow(n, None if d is Parameter.Type.STRING_ARRAY else d, u, t)
-             for n, (d, u, t) in PARAMETERS.items()],
+            table_rows(PARAMETERS),
             ["rotor_recorder                       # -> bags/rotor_<UTC>/",
              "rotor_recorder --ros-args -p output:=bags/rub_550 -p compression:=lz4",
              "rotor_recorder --ros-args -p \"topics:=[probes, keyphasor, clock]\"",

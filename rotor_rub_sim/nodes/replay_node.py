@@ -51,7 +51,7 @@ from rotor_rub_sim.bag.metadata import BagError
 from rotor_rub_sim.bag.reader import read_bag
 from rotor_rub_sim.wire.recording import message_class
 from .executors import StopOnSignal, spin_until_stopped
-from .node_help import ParamRow, print_help_if_asked
+from .node_help import print_help_if_asked, table_rows
 
 from .discovery import default_discovery_range
 
@@ -270,8 +270,7 @@ def main(args=None) -> int:
             args, NODE_NAME, "Republish a recorded bag (the stored CDR bytes, contract QoS) at "
             "its recorded pace scaled by rate, with /clock (recorded or generated), so "
             "use_sim_time consumers and the diagnosis run on it as on the live simulator.",
-            [ParamRow(n, None if d is Parameter.Type.STRING_ARRAY else d, u, t)
-             for n, (d, u, t) in PARAMETERS.items()],
+            table_rows(PARAMETERS),
             ["rotor_replay --ros-args -p bag:=bags/reference/steady_550",
              "rotor_replay --ros-args -p bag:=bags/w550 -p rate:=0.1 -p loop:=true",
              "ros2 run rotor_rub_sim rotor_replay --ros-args -p bag:=bags/w550 "
