@@ -8,6 +8,7 @@ nodes use their own rclpy Context initialised with that domain id.
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -159,3 +160,20 @@ def frame_messages(blocks, disc_z, sample_rate: float = 10_000.0):
     from rotor_rub_sim.wire.frames import FrameBuilder
     fb = FrameBuilder(sample_rate, disc_z)
     return [fb.messages(b) for b in blocks]
+
+
+def wait_recorded(rec: "NodeProcess", sim: "NodeProcess", more_than: int,
+                  timeout: float) -> None:
+    """Wait until the recorder's status line reports more than ``more_than`` messages."""
+    deadline = time.monotonic() + timeout
+    while not any(int(n) > more_than for n in re.findall(r"\]: (\d+) messages", rec.output)):
+        assert time.monotonic() < deadline, rec.output + sim.output
+        time.sleep(0.1)
+
+
+def stop_sim_then_recorder(sim: "NodeProcess", rec: "NodeProcess") -> None:
+    """SIGINT the simulator, let its last messages arrive, then SIGINT the recorder,
+    which must exit 0 (bag closed)."""
+    sim.signal(signal.SIGINT)
+    time.sleep(0.3)
+    assert rec.signal(signal.SIGINT) == 0, rec.output

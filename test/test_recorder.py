@@ -18,7 +18,8 @@ import pytest
 import yaml
 
 from recording_support import (REPO, NodeProcess, RosSession, contract_publishers,
-                               frame_messages, ros_env, simulated_blocks, wait_matched)
+                               frame_messages, ros_env, simulated_blocks,
+                               stop_sim_then_recorder, wait_matched, wait_recorded)
 
 from mcap.reader import make_reader  # noqa: E402
 from mcap_ros2.decoder import DecoderFactory  # noqa: E402
@@ -317,14 +318,9 @@ def test_recording_rotor_sim_equals_direct_simulation(tmp_path):
         rec.wait_for("recording")
         sim = NodeProcess("sim_node", speed=550.0, rate_factor=1.0)
         sim.wait_for("simulating")
-        deadline = time.monotonic() + 20  # discovery can take seconds on a loaded machine
-        while not any(int(n) > 0 for n in re.findall(r"\]: (\d+) messages", rec.output)):
-            assert time.monotonic() < deadline, rec.output + sim.output
-            time.sleep(0.1)
+        wait_recorded(rec, sim, 0, 20)  # discovery can take seconds on a loaded machine
         time.sleep(1.5)
-        sim.signal(signal.SIGINT)
-        time.sleep(0.3)
-        assert rec.signal(signal.SIGINT) == 0, rec.output
+        stop_sim_then_recorder(sim, rec)
     finally:
         rec.kill()
         if sim is not None:

@@ -7,14 +7,12 @@ References: core.transducers.Transducers and core.simulator.Simulator offline (t
 same samples), core.labels.active_faults, the contract's QoS."""
 from __future__ import annotations
 
-import re
-import signal
 import time
 
 import numpy as np
 
 from test_sim_node import DOMAINS, Listener, running_node   # the node harness
-from recording_support import NodeProcess
+from recording_support import NodeProcess, stop_sim_then_recorder, wait_recorded
 
 import rclpy  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
@@ -120,13 +118,8 @@ def test_live_bag_holds_measured_true_and_labels(tmp_path):
         rec.wait_for("recording")
         sim = NodeProcess("sim_node", speed=550.0, rate_factor=1.0, **sets)
         sim.wait_for("simulating")
-        deadline = time.monotonic() + 25
-        while not any(int(n) > 300 for n in re.findall(r"\]: (\d+) messages", rec.output)):
-            assert time.monotonic() < deadline, rec.output + sim.output
-            time.sleep(0.1)
-        sim.signal(signal.SIGINT)
-        time.sleep(0.3)
-        assert rec.signal(signal.SIGINT) == 0, rec.output
+        wait_recorded(rec, sim, 300, 25)
+        stop_sim_then_recorder(sim, rec)
     finally:
         rec.kill()
         if sim is not None:
