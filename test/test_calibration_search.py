@@ -157,16 +157,21 @@ def test_scoring_unchanged_on_the_first_pass_candidates():
     assert exact >= 700   # the rounding decides only a few
 
 
-def test_the_calibrated_set_scores_as_in_the_first_pass():
+def test_the_calibrated_set_scores_as_in_the_first_pass(monkeypatch):
     """One real evaluation: the first pass's chosen (rounded) set gives the same labels,
-    forces, penalties and critical speeds as logged."""
+    forces, penalties and critical speeds as logged. The log was made with the dense
+    propagator, so the evaluation runs on it (the search runs serially in this process);
+    the modal propagator equals it to round-off (test_modal.py), which the sweep amplifies
+    to ~1e-8 in a penalty."""
+    import functools
+    from rotor_rub_sim.core.simulator import Simulator
+    from rotor_rub_sim.studies import point
+    monkeypatch.setattr(point, "Simulator", functools.partial(Simulator, modal=False))
     best = json.loads(FIRST_PASS.read_text())["best"]
     rec = optimiser.evaluate_candidate(best["x"], best["law"])
     assert rec["labels"] == best["labels"]
     assert rec["forces"] == best["forces"]
-    # the log was made with the dense propagator; the modal one differs by round-off,
-    # which the sweep amplifies to ~1e-8 in a penalty (labels and forces stay equal)
-    assert rec["penalties"] == pytest.approx(best["penalties"], abs=1e-6)
+    assert rec["penalties"] == pytest.approx(best["penalties"], abs=1e-12)
     assert rec["critical_speeds"] == best["critical_speeds"]
 
 
