@@ -99,6 +99,17 @@ def test_advance_in_pieces_gives_the_same_samples():
         np.testing.assert_array_equal(getattr(one.block, name), getattr(pieces.block, name))
 
 
+def test_advance_reports_progress_between_pieces_and_refuses_a_bad_piece():
+    from rotor_rub_sim.core.simulator import Simulator
+    sim = Simulator(default_params(), 550.0)
+    seen = []
+    block = sim.advance(12_000, piece=5_000, progress=lambda d, n: seen.append((d, n)))
+    assert seen == [(5_000, 12_000), (10_000, 12_000), (12_000, 12_000)]
+    assert len(block) == 12_000 and block.probes.flags.c_contiguous
+    with pytest.raises(ValueError, match="piece = 0: must be >= 1"):
+        sim.advance(10, piece=0)
+
+
 @pytest.mark.parametrize("cmd", ["simulate", "record-run"])
 def test_ctrl_c_stops_within_a_second(tmp_path, cmd):
     """A long run shows progress and stops within 1 s of SIGINT: simulate leaves no file,

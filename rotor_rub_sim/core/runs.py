@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .blocks import SampleBlock, concat_blocks
+from .blocks import SampleBlock
 from .fe import RotorModel
 from .kernel import run_segment
 from .params import DISC_NAMES, apply_overrides, validate
@@ -88,18 +88,12 @@ def advance_in_pieces(sim: "Simulator", n_samples: int, record: bool = True,
     """``sim.advance(n_samples, record)`` in kernel calls of at most PIECE_SAMPLES
     samples: the numba kernel holds the GIL, so a KeyboardInterrupt (Ctrl-C) and
     ``progress(done, total)`` only come between calls. Same samples as one call
-    (tested); returns the concatenated block when recording, else None."""
+    (tested); returns the block when recording, else None."""
     n_samples = int(n_samples)
-    blocks, done = [], 0
-    while done < n_samples or (record and not blocks):
-        k = min(PIECE_SAMPLES, n_samples - done)
-        block = sim.advance(k, record=record)
-        if record:
-            blocks.append(block)
-        done += k
-        if progress is not None:
-            progress(done, n_samples)
-    return concat_blocks(blocks) if record else None
+    block = sim.advance(n_samples, record=record, piece=PIECE_SAMPLES, progress=progress)
+    if n_samples == 0 and progress is not None:
+        progress(0, 0)
+    return block if record else None
 
 
 def simulate(params: dict, speed: float, settle_revolutions: float = 100,
@@ -120,7 +114,10 @@ def simulate(params: dict, speed: float, settle_revolutions: float = 100,
         raise ValueError(f"speed = {speed!r}: must be > 0 rad/s for a steady-state run")
     if settle_revolutions < 0 or revolutions <= 0:
         raise ValueError("settle_revolutions must be >= 0 and revolutions > 0")
-    p = apply_overrides(params, overrides) if overrides else validate(params)
+    if simulator is not None and not overrides and params == simulator.params:
+        p = simulator.params   # validated when the simulator was made (sweeps: every point)
+    else:
+        p = apply_overrides(params, overrides) if overrides else validate(params)
     wall0 = time.perf_counter()
     if simulator is None:
         sim = Simulator(p, speed, sample_rate, elements_per_segment, max_step,

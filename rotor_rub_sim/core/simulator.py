@@ -371,28 +371,38 @@ class Simulator:
         T = (k - k0) / self.sample_rate
         return th0 + w0 * T + 0.5 * a * T * T, w0 + a * T
 
-    def advance(self, n_samples: int, record: bool = True, max_poincare: int | None = None
-                ) -> SampleBlock:
+    def advance(self, n_samples: int, record: bool = True, max_poincare: int | None = None,
+                *, piece: int | None = None, progress=None) -> SampleBlock:
         """Advance by ``n_samples`` samples; return what was recorded (empty arrays if not).
 
         In speed segments (constant acceleration, :meth:`_new_segment`): each is one
-        kernel call (:meth:`_run_segment`) writing into the block's buffers."""
+        kernel call (:meth:`_run_segment`) writing into the block's buffers. ``piece``:
+        at most that many samples per kernel call (the kernel holds the GIL: Ctrl-C and
+        ``progress(done, n_samples)`` land between calls); the samples do not depend on
+        it, and the block is filled in place (no joining of per-piece blocks)."""
         n_samples = int(n_samples)
         if n_samples < 0:
             raise ValueError(f"n_samples = {n_samples}: must be >= 0")
+        if piece is not None and piece < 1:
+            raise ValueError(f"piece = {piece!r}: must be >= 1 sample")
         buf = self._buffers(n_samples, record, max_poincare)
         left = n_samples
         while left > 0:
-            if self._seg is None or (self._seg[4] is not None
-                                     and self.sample_index >= self._seg[4]):
-                self._new_segment()
-            if self._onsets and self._active_at(self.sample_index) != self._active:
-                self._configure(self.params)   # a fault's onset: exact at this sample
-            left -= self._run_segment(buf, left)
-            if buf.n_pc >= len(buf.pc_t) and record:
+            chunk = left if piece is None else min(left, piece)
+            left -= chunk
+            while chunk > 0:
+                if self._seg is None or (self._seg[4] is not None
+                                         and self.sample_index >= self._seg[4]):
+                    self._new_segment()
+                if self._onsets and self._active_at(self.sample_index) != self._active:
+                    self._configure(self.params)   # a fault's onset: exact at this sample
+                chunk -= self._run_segment(buf, chunk)
+                if buf.n_pc >= len(buf.pc_t) and record:
+                    self._resync_target()
+            if not record:
                 self._resync_target()
-        if not record:
-            self._resync_target()
+            if progress is not None:
+                progress(n_samples - left, n_samples)
         return self._block(buf, n_samples)
 
     def _buffers(self, n_samples: int, record: bool, max_poincare: int | None) -> Buffers:
@@ -471,7 +481,10 @@ class Simulator:
         return SampleBlock(
             t=t[:n_rec] if buf.record else np.zeros(0), theta=cat(buf.theta),
             speed=cat(buf.speed), u=rec[:n_rec, :nr], v=rec[:n_rec, nr:2 * nr],
-            probes=rec[:n_rec, 2 * nr:2 * nr + 8], probe_velocities=rec[:n_rec, 2 * nr + 8:],
+            # the probe channels contiguous: every consumer reads them column-wise, and a
+            # reduction over a strided view of the wide buffer is ~10x slower than the copy
+            probes=np.ascontiguousarray(rec[:n_rec, 2 * nr:2 * nr + 8]),
+            probe_velocities=np.ascontiguousarray(rec[:n_rec, 2 * nr + 8:]),
             normal=buf.rec_force[:n_rec, 0::2], friction=buf.rec_force[:n_rec, 1::2],
             contact=buf.rec_flag[:n_rec].astype(bool), poincare_t=buf.pc_t[:buf.n_pc].copy(),
             poincare_z=buf.pc_buf[:buf.n_pc].copy(), keyphasor=cat(buf.keys),
