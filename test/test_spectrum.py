@@ -114,3 +114,40 @@ def test_order_fit_follows_a_speed_ramp_through_theta():
     theta = 150.0 * T + 0.5 * 40.0 * T**2
     comp = order_amplitude(2.0 * np.cos(theta + 0.9), FS, 150.0, theta=theta)
     assert (comp.amplitude, comp.phase) == pytest.approx((2.0, 0.9), abs=1e-12)
+
+
+@pytest.mark.parametrize("window", ["hann", "boxcar", "blackman", "hamming", ("tukey", 0.3)])
+def test_window_gain_from_its_lines_equals_the_dtft_sum(window):
+    """Cosine-sum windows are summed from their few DFT lines (Dirichlet kernels); the
+    value must be the DTFT over the samples to round-off, at every offset and length."""
+    from rotor_rub_sim.signals.spectrum import _window, _window_gain, _window_lines
+    for n in (64, 1001, 47_006):
+        w = _window(window, n)
+        m = np.arange(n)
+        for d in (0.0, 0.13, 0.5, 0.77, 1.0, 1.5):
+            direct = abs(np.sum(w * np.exp(-2j * np.pi * d * m / n))) / w.sum()
+            assert _window_gain(w, d, window) == pytest.approx(direct, abs=1e-12)
+    lines = _window_lines(window, 64)
+    assert (lines is None) == (window == ("tukey", 0.3))   # not a short cosine sum
+    if window == "hann":
+        assert [k for k, _ in lines] == [0.0, 1.0, -1.0]
+
+
+def test_order_fit_by_normal_equations_equals_least_squares():
+    """The joint order fit solves the normal equations when they are well conditioned:
+    the SVD least-squares answer to round-off, multi-channel too; short records take
+    the SVD itself."""
+    from rotor_rub_sim.signals.spectrum import synchronous_orders
+    rng = np.random.default_rng(3)
+    theta = np.cumsum(rng.uniform(0.01, 0.02, 20_000))
+    x = rng.normal(size=(20_000, 4)) + 3 * np.cos(theta + 0.4)[:, None]
+    orders = (1.0, 2.0, 0.5)
+    A = np.column_stack([np.ones_like(theta)] + [f(k * theta) for k in orders
+                                                  for f in (np.cos, np.sin)])
+    coef = np.linalg.lstsq(A, x, rcond=None)[0]
+    got = synchronous_orders(x, 1.0, 1.0, orders, theta=theta)
+    for i, c in enumerate(got):
+        a, b = coef[1 + 2 * i], coef[2 + 2 * i]
+        np.testing.assert_allclose(c.amplitude, np.hypot(a, b), rtol=1e-10, atol=1e-13)
+    short = synchronous_orders(x[:20], 1.0, 1.0, orders, theta=theta[:20])
+    assert np.all(np.isfinite(short[0].amplitude))

@@ -24,7 +24,10 @@ backward whirl ``exp(-iωt)``.
 """
 from __future__ import annotations
 
+import cmath
+import math
 from dataclasses import dataclass, replace
+from functools import lru_cache
 from typing import Sequence, Union
 
 import numpy as np
@@ -113,9 +116,20 @@ class OrderComponent:
     phase: float | np.ndarray
 
 
+@lru_cache(maxsize=32)
+def _window_cached(window: WindowSpec, n: int) -> np.ndarray:
+    w = get_window(window, n, fftbins=True)
+    w.flags.writeable = False     # shared between calls
+    return w
+
+
 def _window(window: WindowSpec, n: int) -> np.ndarray:
-    """Periodic (DFT-even) window, so that on-bin sines are read exactly."""
-    return get_window(window, n, fftbins=True)
+    """Periodic (DFT-even) window, so that on-bin sines are read exactly (cached: sweeps
+    and the live diagnosis ask for the same few lengths again and again)."""
+    try:
+        return _window_cached(window, n)
+    except TypeError:            # an unhashable window spec (e.g. a list)
+        return get_window(window, n, fftbins=True)
 
 
 def _orders(frequency_hz, speed: float | None):
@@ -186,13 +200,48 @@ def full_spectrum(x: np.ndarray, y: np.ndarray, sample_rate: float, window: Wind
                         Spectrum(freq, backward, window, n, speed))
 
 
-def _window_gain(w: np.ndarray, delta: float) -> float:
-    """|W(δ)| / W(0): the window's response to a sine ``delta`` bins off centre."""
-    n = np.arange(w.size)
-    return float(np.abs(np.sum(w * np.exp(-2j * np.pi * delta * n / w.size))) / w.sum())
+@lru_cache(maxsize=32)
+def _window_lines(window: WindowSpec, n: int) -> tuple[tuple[float, complex], ...] | None:
+    """The non-zero DFT bins (signed index k, value / W(0)) of a periodic window with few
+    of them (the cosine-sum windows: boxcar 1, Hann 3, Blackman 5), else None."""
+    w = _window(window, n)
+    lines = np.fft.fft(w)
+    keep = np.flatnonzero(np.abs(lines) > 1e-12 * np.abs(lines).max())
+    if len(keep) > 16:
+        return None
+    k = np.where(keep > n // 2, keep - n, keep).astype(float)
+    return tuple(zip(k.tolist(), (lines[keep] / w.sum()).tolist()))
 
 
-def _refine_peak(amp: np.ndarray, k: int, w: np.ndarray) -> tuple[float, float]:
+def _window_gain(w: np.ndarray, delta: float, window: WindowSpec | None = None) -> float:
+    """|W(δ)| / W(0): the window's response to a sine ``delta`` bins off centre.
+
+    With ``window`` (its spec) a cosine-sum window is summed from its few DFT lines,
+    W(δ) = 1/N Σ_k Ŵ_k D_N(δ - k) with the Dirichlet kernel D_N (the same value to
+    round-off in O(1) instead of O(N)); otherwise the DTFT sum over the samples.
+    """
+    n = w.size
+    lines = None
+    if window is not None:
+        try:
+            lines = _window_lines(window, n)
+        except TypeError:
+            lines = None
+    if lines is None:
+        m = np.arange(n)
+        return float(np.abs(np.sum(w * np.exp(-2j * np.pi * delta * m / n))) / w.sum())
+    # D_N(x) = exp(-i pi x (N-1)/N) sin(pi x) / sin(pi x / N), N at x = 0; scalar
+    # arithmetic: a handful of lines, called ~20 times per refined peak
+    acc = 0j
+    for k, c in lines:
+        x = delta - k
+        mag = float(n) if abs(x) < 1e-12 else math.sin(math.pi * x) / math.sin(math.pi * x / n)
+        acc += c * mag * cmath.exp(-1j * math.pi * x * (n - 1) / n)
+    return abs(acc) / n
+
+
+def _refine_peak(amp: np.ndarray, k: int, w: np.ndarray,
+                 window: WindowSpec | None = None) -> tuple[float, float]:
     """Offset (bins) and gain correction of the line peaking at bin ``k``.
 
     The ratio of the larger neighbour to the peak, ``|W(1-δ)| / |W(δ)|``, is
@@ -204,7 +253,7 @@ def _refine_peak(amp: np.ndarray, k: int, w: np.ndarray) -> tuple[float, float]:
     ratio = max(right, left) / amp[k]
 
     def mismatch(d: float) -> float:
-        return _window_gain(w, 1.0 - d) - ratio * _window_gain(w, d)
+        return _window_gain(w, 1.0 - d, window) - ratio * _window_gain(w, d, window)
 
     if mismatch(0.0) >= 0.0:
         delta = 0.0
@@ -212,7 +261,7 @@ def _refine_peak(amp: np.ndarray, k: int, w: np.ndarray) -> tuple[float, float]:
         delta = 0.5
     else:
         delta = brentq(mismatch, 0.0, 0.5, xtol=1e-12)
-    return side * delta, _window_gain(w, delta)
+    return side * delta, _window_gain(w, delta, window)
 
 
 def dominant_lines(spec: Spectrum, n: int = 5, min_rel: float = 0.05,
@@ -245,7 +294,7 @@ def dominant_lines(spec: Spectrum, n: int = 5, min_rel: float = 0.05,
     df = spec.frequency_hz[1] - spec.frequency_hz[0]
     lines = []
     for k in peaks:
-        delta, gain = _refine_peak(amp, int(k), w)
+        delta, gain = _refine_peak(amp, int(k), w, spec.window)
         freq = spec.frequency_hz[k] + delta * df
         order = _orders(float(freq), spec.speed)
         lines.append(Line(float(freq), float(amp[k] / gain), order))
@@ -264,7 +313,15 @@ def _fit(x: np.ndarray, theta: np.ndarray, orders: Sequence[float]) -> list[Orde
     columns = [np.ones_like(theta)]
     for k in orders:
         columns += [np.cos(k * theta), np.sin(k * theta)]
-    coef = np.linalg.lstsq(np.stack(columns, axis=1), x, rcond=None)[0]
+    A = np.stack(columns, axis=1)
+    # normal equations: the columns are near-orthogonal on any record of a few periods
+    # (cond(AᵀA) ~ 2), so this is the least-squares solution to round-off at a fraction
+    # of an SVD's cost; short or degenerate records take the SVD
+    AtA = A.T @ A
+    if len(theta) >= 8 * A.shape[1] and np.linalg.cond(AtA) < 1e6:
+        coef = np.linalg.solve(AtA, A.T @ x)
+    else:
+        coef = np.linalg.lstsq(A, x, rcond=None)[0]
     result = []
     for i, k in enumerate(orders):
         a, b = coef[1 + 2 * i], coef[2 + 2 * i]
