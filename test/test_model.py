@@ -105,3 +105,23 @@ def test_supports_set_the_first_mode():
                                               "supports.1.stiffness": 1.5e6})
     f_soft = modes(RotorModel.from_params(soft), 0.0, 1)[0].frequency
     assert f_soft < 409.9 * 0.8
+
+
+def test_critical_speeds_scan_equals_a_full_scan_of_each_branch(model):
+    """critical_speeds scans the grid once for every branch and stops when all have
+    crossed: the same brackets, so the same roots, as scanning the whole grid branch by
+    branch (written out here)."""
+    from scipy.optimize import brentq
+    grid = np.linspace(0.0, 3000.0, 200)
+
+    def branch(s, k):
+        return [m.frequency for m in modes(model, s) if m.whirl == "forward"][:k + 1][-1] - s
+
+    want = []
+    for k in range(3):
+        g = [branch(s, k) for s in grid]
+        for a, b, ga, gb in zip(grid[:-1], grid[1:], g[:-1], g[1:]):
+            if ga > 0 >= gb:
+                want.append(brentq(lambda s: branch(s, k), a, b, xtol=1e-9))
+                break
+    assert critical_speeds(model, 3, 3000.0) == want

@@ -89,16 +89,23 @@ def critical_speeds(model: RotorModel, n: int = 2, max_speed: float = 5000.0,
     Each forward branch k is followed on a grid up to ``max_speed`` and the crossing
     refined by Brent's method.
     """
-    out = []
     speeds = np.linspace(0.0, max_speed, grid)
-    for k in range(n):
-        g = [(_forward_frequencies(model, s, k + 1)[-1] - s) for s in speeds]
-        for a, b, ga, gb in zip(speeds[:-1], speeds[1:], g[:-1], g[1:]):
-            if ga > 0 >= gb:
-                out.append(brentq(lambda s: _forward_frequencies(model, s, k + 1)[-1] - s,
-                                  a, b, xtol=1e-9))
-                break
-    return out
+    found: dict[int, float] = {}
+    prev = None
+    # one eigen-solution per grid speed serves every branch; the scan stops once each
+    # branch has crossed (branch k: the (k+1)-th forward frequency, or the highest there is)
+    for s in speeds:
+        f = _forward_frequencies(model, s, n)
+        g = [f[min(k, len(f) - 1)] - s for k in range(n)]
+        if prev is not None:
+            for k in range(n):
+                if k not in found and prev[1][k] > 0 >= g[k]:
+                    found[k] = brentq(lambda x, k=k: _forward_frequencies(model, x, k + 1)[-1]
+                                      - x, prev[0], s, xtol=1e-9)
+        if len(found) == n:
+            break
+        prev = (s, g)
+    return [found[k] for k in range(n) if k in found]
 
 
 def growth_rate(model: RotorModel, speed: float) -> tuple[float, Mode]:
