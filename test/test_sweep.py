@@ -38,6 +38,34 @@ def test_two_workers_same_numbers_as_one(serial):
     assert_same(serial, run_sweep(RUNUP, workers=2, progress=False))
 
 
+def test_reused_simulator_gives_the_numbers_of_fresh_ones(serial, monkeypatch):
+    """A chain's next point restores its state into the simulator of the previous one
+    (point._REUSE) instead of building the model again: the same bits as a fresh
+    simulator per point."""
+    from rotor_rub_sim.studies import point
+    made = []
+    real = point.Simulator
+
+    def fresh(*a, **kw):
+        made.append(1)
+        return real(*a, **kw)
+
+    monkeypatch.setattr(point, "Simulator", fresh)
+    point._REUSE.entries = []
+    run_sweep(RUNUP, workers=1, progress=False)
+    assert len(made) == 2            # one per chain (two friction values), not one per point
+    made.clear()
+    orig = point._new_simulator
+
+    def no_reuse(task):
+        point._REUSE.entries = []
+        return orig(task)
+
+    monkeypatch.setattr(point, "_new_simulator", no_reuse)
+    assert_same(serial, run_sweep(RUNUP, workers=1, progress=False))
+    assert len(made) == 6            # every point built its own
+
+
 def test_dask_local_cluster_same_numbers_as_one(serial):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(processes=False, n_workers=2, threads_per_worker=1,

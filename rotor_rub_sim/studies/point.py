@@ -3,7 +3,9 @@ its task, so any executor may run it), and the simulator state carried between p
 """
 from __future__ import annotations
 
+import threading
 import time
+from functools import lru_cache
 from typing import Mapping
 
 import numpy as np
@@ -55,22 +57,52 @@ def restore_state(sim: Simulator, state: Mapping) -> None:
     sim.restore_state(dict(state))
 
 
+#: the simulators this thread made, per model (a few: the serial executor interleaves the
+#: chains of a parameter grid): a chain's next point restores its state into one instead
+#: of building the model again (restore_state sets everything advance reads, so the
+#: numbers are those of a fresh simulator: any executor gives the same bits)
+_REUSE = threading.local()
+REUSE_SLOTS = 8
+
+
 def _new_simulator(task: Mapping) -> Simulator:
     kw = {"max_step": task["max_step"], "elements_per_segment": task["elements_per_segment"]}
+    key = (task["sample_rate"], kw["max_step"], kw["elements_per_segment"])
+    slots = getattr(_REUSE, "entries", None)
+    if slots is None:
+        slots = _REUSE.entries = []
     if task["state"] is None:
-        return Simulator(task["params"], task["speed"], task["sample_rate"], **kw)
-    sim = Simulator(task["params"], task["state"]["speed"], task["sample_rate"], initial="rest",
-                    **kw)
-    restore_state(sim, task["state"])
+        sim = Simulator(task["params"], task["speed"], task["sample_rate"], **kw)
+    else:
+        hit = next((i for i, (k, p, _) in enumerate(slots)
+                    if k == key and p == task["params"]), None)
+        if hit is not None:
+            sim = slots.pop(hit)[2]
+        else:
+            sim = Simulator(task["params"], task["state"]["speed"], task["sample_rate"],
+                            initial="rest", **kw)
+        restore_state(sim, task["state"])
+    slots[:] = [e for e in slots if not (e[0] == key and e[1] == task["params"])]
+    slots.append((key, task["params"], sim))     # most recent last
+    del slots[:-REUSE_SLOTS]
     return sim
 
 
+@lru_cache(maxsize=8)
+def _decimation_filter(q: int) -> np.ndarray:
+    """scipy.signal.decimate's FIR (ftype="fir"): 20 q + 1 Hamming taps, cutoff 1/q,
+    designed once per q instead of once per call."""
+    from scipy.signal import firwin
+    return firwin(20 * q + 1, 1.0 / q, window="hamming")
+
+
 def _decimate(x: np.ndarray, fs: float, q: int) -> tuple[np.ndarray, float]:
-    """FIR anti-aliased decimation by q (x unchanged when too short): (x, new rate)."""
+    """FIR anti-aliased decimation by q (x unchanged when too short): (x, new rate).
+    The same numbers as ``scipy.signal.decimate(x, q, ftype="fir", zero_phase=True)``."""
     if q <= 1 or len(x) < 64 * q:
         return x, fs
-    from scipy.signal import decimate
-    return decimate(x, q, ftype="fir", zero_phase=True), fs / q
+    from scipy.signal import resample_poly
+    return resample_poly(x, 1, q, window=_decimation_filter(q)), fs / q
 
 
 def _disc_scales(params: Mapping) -> dict:
