@@ -162,7 +162,10 @@ def test_the_calibrated_set_scores_as_in_the_first_pass(monkeypatch):
     forces, penalties and critical speeds as logged. The log was made with the dense
     propagator, so the evaluation runs on it (the search runs serially in this process);
     the modal propagator equals it to round-off (test_modal.py), which the sweep amplifies
-    to ~1e-8 in a penalty."""
+    to ~1e-8 in a penalty. The same holds across CPUs: the log was made on one without
+    AVX-512; on an AVX-512 machine numba's code and libm round differently and the 250 rad/s
+    force (c2 = |log F/28|) moves by 2e-10 relative, so the penalties are held to 1e-9,
+    the labels and the logged forces exactly."""
     import functools
     from rotor_rub_sim.core.simulator import Simulator
     from rotor_rub_sim.studies import point
@@ -171,7 +174,7 @@ def test_the_calibrated_set_scores_as_in_the_first_pass(monkeypatch):
     rec = optimiser.evaluate_candidate(best["x"], best["law"])
     assert rec["labels"] == best["labels"]
     assert rec["forces"] == best["forces"]
-    assert rec["penalties"] == pytest.approx(best["penalties"], abs=1e-12)
+    assert rec["penalties"] == pytest.approx(best["penalties"], abs=1e-9)
     assert rec["critical_speeds"] == best["critical_speeds"]
 
 
