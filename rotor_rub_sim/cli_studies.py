@@ -178,7 +178,15 @@ def add_parsers(sub) -> None:
     _add_run_args(sp)
     sp.set_defaults(func=cmd_sweep)
 
-    sp = sub.add_parser("reproduce", help="the paper's Figs. 7-19, a Markdown + JSON report")
+    sp = sub.add_parser("reproduce", help="the paper's Figs. 7-19, a Markdown + JSON report",
+                        description="One run-up sweep over the paper's studies, then its "
+                        "figures: per study the two bifurcation diagrams (compressor and "
+                        "turbine disc, Poincaré y against 200-800 rad/s) beside the paper's "
+                        "description of each speed band and the labels this run gives there; "
+                        "responses, impact forces, Campbell diagram; report.md / report.json. "
+                        "A finished OUT/sweep.npz of the same grid and parameters is reused "
+                        "(figures and report redrawn, nothing recomputed; --restart "
+                        "recomputes).")
     _add_params_args(sp)
     sp.add_argument("--out", required=True, help="output directory")
     sp.add_argument("--quick", action="store_true",

@@ -13,8 +13,9 @@ or orders (multiples of the running frequency Ω/2π).
 """
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -178,13 +179,39 @@ def plot_campbell(ax, camp: dict, critical: Sequence[float] = (), *,
 
 # ------------------------------------------------------------------------- figures
 def bifurcation_figure(result, *, branch: int | None = None, i1: int = 0, i2: int = 0,
-                       title: str | None = None, marker_size: float = 1.0) -> Figure:
+                       title: str | None = None, marker_size: float = 1.0,
+                       xlim: tuple[float, float] | None = None,
+                       ylim: Mapping[str, tuple[float, float]] | None = None,
+                       bands: Sequence[tuple[float, float]] = (),
+                       side_text: Sequence[str] = (), side_chars: int = 78) -> Figure:
     """Fig. 7 style: Poincaré y of both discs against Ω; one column per branch
-    (run-up / coast-down) unless ``branch`` picks one. ``result``: SweepResult."""
+    (run-up / coast-down) unless ``branch`` picks one. ``result``: SweepResult.
+
+    The paper's layout (``reproduce``): ``xlim`` (rad/s) and ``ylim`` (per disc, m)
+    fix the axes ranges; ``bands`` (lo, hi) speed intervals are shaded alternately
+    and numbered 1, 2, ... at the top of every panel; ``side_text`` paragraphs are
+    wrapped to ``side_chars`` characters in a text column right of the panels (the
+    description of the numbered bands).
+    """
     branches = range(result.shape[0]) if branch is None else [branch]
     discs = result.discs
-    fig = new_figure(5.5 * len(branches) + 1.0, 6.5)
-    axes = fig.subplots(len(discs), len(branches), squeeze=False, sharex=True)
+    nb = len(branches)
+    fig = new_figure(5.5 * nb + 1.0 + (5.2 if side_text else 0.0), 6.5)
+    if side_text:
+        gs = fig.add_gridspec(len(discs), nb + 1, width_ratios=[5.5] * nb + [5.2])
+        axes = np.array([[fig.add_subplot(gs[r, c]) for c in range(nb)]
+                         for r in range(len(discs))])
+        for r in range(1, len(discs)):
+            for c in range(nb):
+                axes[r, c].sharex(axes[0, c])
+        side = fig.add_subplot(gs[:, nb])
+        side.set_axis_off()
+        side.text(0.0, 1.0, "\n".join(textwrap.fill(p, side_chars, subsequent_indent="   ")
+                                      for p in side_text),
+                  transform=side.transAxes, va="top", ha="left", fontsize=6.8,
+                  linespacing=1.25)
+    else:
+        axes = fig.subplots(len(discs), nb, squeeze=False, sharex=True)
     clear = {}
     for cp in result.case_params(i1, i2)["contact"]["convex_points"]:
         clear.setdefault(cp["disc"], cp["clearance"])
@@ -196,11 +223,27 @@ def bifurcation_figure(result, *, branch: int | None = None, i1: int = 0, i2: in
                              legend=(c == 0 and r == 0), clearance=clear.get(disc))
             ax.set_title(f"{'(a)' if r == 0 else '(b)'} {disc} disc — {result.branches[b]}",
                          fontsize=9)
+            if xlim is not None:
+                ax.set_xlim(*xlim)
+            if ylim is not None and disc in ylim:
+                ax.set_ylim(ylim[disc][0] * UM, ylim[disc][1] * UM)
+            _number_bands(ax, bands)
             if r < len(discs) - 1:
                 ax.set_xlabel("")
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
+
+
+def _number_bands(ax, bands: Sequence[tuple[float, float]]) -> None:
+    """Shade speed bands alternately and number them 1, 2, ... at the panel's top."""
+    from matplotlib.transforms import blended_transform_factory
+    trans = blended_transform_factory(ax.transData, ax.transAxes)
+    for k, (lo, hi) in enumerate(bands):
+        if k % 2 == 0:
+            ax.axvspan(lo, hi, color="0.92", zorder=0, lw=0)
+        ax.text(0.5 * (lo + hi), 0.985, str(k + 1), transform=trans, ha="center", va="top",
+                fontsize=6.5, color="0.25")
 
 
 def _tail(res, revolutions: float) -> slice:

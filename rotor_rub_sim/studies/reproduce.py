@@ -6,7 +6,11 @@ clearances), in run-up mode (state carried from one speed to the next, as the
 jumps of a bifurcation diagram need), then continues the Table 1 run-up at the
 paper's panel speeds (:data:`PANEL_SPEEDS`) on the same attractor to draw the
 waveform / orbit / Poincaré / spectrum panels (Figs. 8–9) and the impact
-forces (Figs. 10–11), and draws the Campbell diagram. It writes PNGs, a
+forces (Figs. 10–11), and draws the Campbell diagram. Each bifurcation figure is laid
+out like the paper's (:func:`paper_bifurcation_figure`: (a) compressor and (b) turbine
+disc, Poincaré y against Ω over 200–800 rad/s, one y range per disc for all studies)
+with the paper's description band by band (:data:`PAPER_BANDS`, in our words) beside
+what this run's classifier labels give in each band (:func:`band_rows`). It writes PNGs, a
 Markdown report (``report.md``) and a JSON summary (``report.json``) holding
 per study and disc the speed bands of each motion type and the peak forces,
 next to the paper's own statements, and how long each stage took.
@@ -16,6 +20,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -45,6 +50,92 @@ STUDIES = (
      "complexity and amplitude change only slightly."),
 )
 PANEL_SPEEDS = (250.0, 470.0, 550.0, 650.0, 730.0, 800.0)   # Figs. 8–11
+
+#: the speed range of every bifurcation diagram of the paper (rad/s, §3)
+PAPER_SPEED_RANGE = (200.0, 800.0)
+
+
+@dataclass(frozen=True)
+class PaperBand:
+    """One speed band of a bifurcation diagram as the paper describes it (our words).
+
+    A speed s is in the band when lo <= s < hi (the top of the paper's range belongs to
+    the last band). ``expect``: the motion labels the description allows; "nT" stands
+    for any periodic label, "non-1T" for any label but 1T and unknown; empty when the
+    paper does not describe the band (no verdict then). ``short``: a few characters for
+    the figure's band strip.
+    """
+
+    lo: float
+    hi: float
+    paper: str
+    expect: tuple = ()
+    short: str = ""
+
+    def contains(self, speed: float) -> bool:
+        return self.lo <= speed < self.hi or speed == self.hi == PAPER_SPEED_RANGE[1]
+
+    def allows(self, label: str) -> bool:
+        periodic = label.endswith("T") and label[:-1].isdigit()
+        return any(label == e or (e == "nT" and periodic)
+                   or (e == "non-1T" and label not in ("1T", "unknown")) for e in self.expect)
+
+
+_FIG7 = (
+    PaperBand(200, 440, "1T: one Poincaré point per disc, regular waveform and orbit "
+              "(shown at 250 rad/s).", ("1T",), "1T"),
+    PaperBand(440, 450, "jump of both discs' amplitude at 440 rad/s; both discs go into 2T.",
+              ("2T",), "jump"),
+    PaperBand(450, 480, "2T or QP; two Poincaré points at 470 rad/s.", ("2T", "QP"), "2T/QP"),
+    PaperBand(480, 550, "the 2T loses stability and 1T returns (band ends not given).",
+              ("1T",), "1T"),
+    PaperBand(550, 610, "QP: Poincaré points on a closed curve (window entered at 550).",
+              ("QP",), "QP"),
+    PaperBand(610, 650, "after the QP window, 1T again before the 650 rad/s 2T (band ends "
+              "not given).", ("1T", "QP"), "1T"),
+    PaperBand(650, 730, "2T with two attractors in the Poincaré map, stated at 650 rad/s "
+              "(the rest of the band is not described).", ("2T",), "2T"),
+    PaperBand(730, 800, "4T from about 730 rad/s (shown at 730 and 800).", ("4T",), "4T"),
+)
+
+
+def _as_fig7(note: str) -> tuple:
+    return tuple(PaperBand(b.lo, b.hi, f"{note} Fig. 7 here: {b.paper}", b.expect, b.short)
+                 for b in _FIG7)
+
+
+#: per study key: the paper's description of its bifurcation diagram, band by band
+PAPER_BANDS = {
+    "table1": _FIG7,
+    "xi90": (
+        PaperBand(200, 800, "mainly periodic or QP over the whole range; the compressor's jump "
+                  "sits at about the Fig. 7 speed with a clearly smaller amplitude; the "
+                  "turbine disc has no jump and about the Fig. 7 amplitude.",
+                  ("nT", "QP"), "periodic/QP"),),
+    "xi180": (
+        PaperBand(200, 670, "not described band by band; the compressor's amplitude is smaller "
+                  "than at ξ = 0° and 90°.", (), "–"),
+        PaperBand(670, 800, "stable 1T on both discs.", ("1T",), "1T"),),
+    "Rt1": (
+        PaperBand(200, 420, "before the jump; 1T as in Fig. 7 (implied, not stated).", ("1T",),
+                  "1T"),
+        PaperBand(420, 545, "jump at 420 rad/s; what follows up to the QP window is not "
+                  "described.", (), "jump"),
+        PaperBand(545, 575, "QP, a much shorter window than in Fig. 7.", ("QP",), "QP"),
+        PaperBand(575, 800, "simple 1T at the higher speeds instead of Fig. 7's 1T/2T/3T/4T "
+                  "sequence; amplitudes change little.", ("1T",), "1T"),),
+    "Rt2": _as_fig7("jump at 440 rad/s and no clear change from Fig. 7."),
+    "dt1": (
+        PaperBand(200, 280, "not described.", (), "–"),
+        PaperBand(280, 330, "a richer response than Fig. 7 in this range (more than 1T).",
+                  ("non-1T",), "rich"),
+        PaperBand(330, 420, "not described.", (), "–"),
+        PaperBand(420, 800, "jump at 420 rad/s, smaller than Fig. 7's at 440; then regular 1T "
+                  "and 2T over a wide range, with a shorter QP stretch.", ("1T", "2T"),
+                  "1T/2T"),),
+    "dt2": _as_fig7("complexity and amplitude change only slightly from Fig. 7."),
+}
+AGREES, PARTLY = 0.75, 0.0      # share of a band's speeds with an allowed label: verdicts
 PAPER_FORCES = "250 rad/s: compressor ≈ 28 N, turbine 0; 470/550/650 rad/s: turbine > " \
                "compressor; 730/800 rad/s: compressor > turbine."
 
@@ -56,6 +147,148 @@ QUICK = {"speeds": "200:800:50", "settle": 60, "settle_carry": 30, "revolutions"
 
 def study_axis() -> Axis:
     return Axis.cases("study", {key: ov for key, _, _, ov, _ in STUDIES})
+
+
+# ---------------------------------------------------------------- paper vs ours, by band
+def study_index(result, key: str) -> int:
+    """Index of study ``key`` on the result's study axis (its first parameter axis)."""
+    labels = list(result.definition.axes[0].labels) if result.definition.axes else []
+    if key not in labels:
+        raise KeyError(f"study {key!r} is not on this sweep's axis (has {labels})")
+    return labels.index(key)
+
+
+def _share_text(labels: Sequence[str]) -> dict:
+    n = len(labels)
+    counts = {}
+    for lab in labels:
+        counts[lab] = counts.get(lab, 0) + 1
+    order = sorted(counts, key=lambda lab: (-counts[lab], lab))
+    return {lab: counts[lab] / n for lab in order}
+
+
+def band_rows(result, key: str, branch: int = 0) -> list[dict]:
+    """The paper's bands of study ``key`` (:data:`PAPER_BANDS`) against the labels of the
+    sweep ``result`` (branch ``branch``): per band and disc the share of each label over
+    the band's speeds, the share the paper's description allows, and a verdict
+    ("agrees" >= 75 %, "partly" > 0, "no", "–" where the paper does not describe the
+    band or no speed of the grid falls in it)."""
+    i = study_index(result, key)
+    sp = result.speeds
+    labels = result.data["label"][branch, i, 0]
+    rows = []
+    for n, band in enumerate(PAPER_BANDS[key], 1):
+        sel = [k for k, s in enumerate(sp) if band.contains(float(s))]
+        row = {"band": n, "lo": band.lo, "hi": band.hi, "paper": band.paper,
+               "expect": list(band.expect), "speeds": [float(sp[k]) for k in sel], "discs": {}}
+        for j, disc in enumerate(result.discs):
+            labs = [str(labels[k, j]) for k in sel]
+            share = float(np.mean([band.allows(lab) for lab in labs])) \
+                if labs and band.expect else None
+            verdict = "–" if share is None else \
+                ("agrees" if share >= AGREES else "partly" if share > PARTLY else "no")
+            shares = _share_text(labs) if labs else {}
+            row["discs"][disc] = {
+                "labels": shares, "allowed_share": share, "verdict": verdict,
+                "text": ", ".join(f"{lab} {100 * f:.0f} %" for lab, f in shares.items())
+                or "no speed in this band"}
+        rows.append(row)
+    return rows
+
+
+def largest_y(result, key: str, branch: int = 0) -> dict:
+    """Per disc the largest y (m) of the recorded responses over the paper's speed range:
+    the top of a bifurcation diagram, the "vibration amplitude" the paper compares."""
+    i = study_index(result, key)
+    sel = (result.speeds >= PAPER_SPEED_RANGE[0]) & (result.speeds <= PAPER_SPEED_RANGE[1])
+    y = result.data["y_max"][branch, i, 0][sel if sel.any() else slice(None)]
+    return {d: float(np.nanmax(y[:, j])) for j, d in enumerate(result.discs)}
+
+
+def bifurcation_ylim(result, branch: int = 0, pad: float = 0.05) -> dict:
+    """Per disc one y range (m) for the diagrams of every study on the sweep, so that
+    amplitudes compare across figures as the paper compares them (clearance included)."""
+    out = {}
+    for j, disc in enumerate(result.discs):
+        y = result.data["poincare_y"][branch, :, :, :, j]
+        clear = [cp["clearance"] for i1 in range(result.shape[1])
+                 for cp in result.case_params(i1, 0)["contact"]["convex_points"]
+                 if cp["disc"] == disc]
+        lo = min(float(np.nanmin(y)), *clear) if np.isfinite(y).any() else min(clear)
+        hi = max(float(np.nanmax(y)), *clear) if np.isfinite(y).any() else max(clear)
+        span = max(hi - lo, 1e-6)
+        out[disc] = (lo - pad * span, hi + pad * span)
+    return out
+
+
+def _side_text(result, key: str, branch: int, rows: list) -> list[str]:
+    fig_no = next(f for k, f, *_ in STUDIES if k == key)
+    n = len(result.speeds)
+    step = float(np.median(np.diff(result.speeds))) if n > 1 else 0.0
+    out = [f"Numbered bands: what the paper says of its {fig_no} (our words) and what this "
+           f"run gives ({result.branches[branch]}, {n} speeds"
+           + (f", {step:g} rad/s apart" if step else "") + "; share of the speeds of the band "
+           "per label of the project classifier, and whether the paper's description "
+           "allows it).", ""]
+    for r in rows:
+        ours = "; ".join(f"{d} {v['text']}" + (f" ({v['verdict']})" if v["verdict"] != "–"
+                                              else "") for d, v in r["discs"].items())
+        out += [f"{r['band']}. {r['lo']:g}–{r['hi']:g} rad/s. Paper: {r['paper']}",
+                f"   Ours: {ours}.", ""]
+    amp = largest_y(result, key, branch)
+    ref = largest_y(result, "table1", branch) \
+        if key != "table1" and "table1" in result.definition.axes[0].labels else None
+    line = "Top of the orbits (largest y over the range): " + ", ".join(
+        f"{d} {v * 1e6:.0f} µm" + (f" (Table 1: {ref[d] * 1e6:.0f})" if ref else "")
+        for d, v in amp.items())
+    first = first_off_1t(result, key, branch)
+    off = "First speed off 1T: " + ", ".join(
+        f"{d} {v:g} rad/s" if v is not None else f"{d} none" for d, v in first.items())
+    return out + [line + ".", off + "."]
+
+
+def first_off_1t(result, key: str, branch: int = 0) -> dict:
+    """Per disc the lowest speed (rad/s) whose label is not 1T, None if every one is 1T
+    (where the paper's "jump" out of 1T would sit)."""
+    i = study_index(result, key)
+    lab = result.data["label"][branch, i, 0]
+    out = {}
+    for j, disc in enumerate(result.discs):
+        off = [float(s) for s, x in zip(result.speeds, lab[:, j]) if str(x) != "1T"]
+        out[disc] = off[0] if off else None
+    return out
+
+
+def paper_bifurcation_figure(result, key: str, branch: int = 0, ylim: Mapping | None = None):
+    """The paper's bifurcation figure of study ``key``: (a) compressor and (b) turbine
+    disc, Poincaré y (µm) against Ω over 200–800 rad/s on one branch, y ranges
+    ``ylim`` (default :func:`bifurcation_ylim`), the paper's bands shaded and numbered,
+    and beside them the paper's description per band with what this run gives."""
+    from rotor_rub_sim.plots import figures as plots
+    i = study_index(result, key)
+    fig_no, title = next((f, t) for k, f, t, *_ in STUDIES if k == key)
+    rows = band_rows(result, key, branch)
+    sp = result.speeds
+    xlim = (min(PAPER_SPEED_RANGE[0], float(sp.min())), max(PAPER_SPEED_RANGE[1], float(sp.max())))
+    return plots.bifurcation_figure(
+        result, branch=branch, i1=i, title=f"{fig_no}: bifurcation diagrams, {title}",
+        marker_size=6.0 if len(sp) <= 30 else 3.0 if len(sp) <= 300 else 1.0, xlim=xlim,
+        ylim=ylim if ylim is not None else bifurcation_ylim(result, branch),
+        bands=[(b.lo, b.hi) for b in PAPER_BANDS[key]],
+        side_text=_side_text(result, key, branch, rows))
+
+
+def finished_sweep(path: Path, definition: SweepDefinition, params: Mapping):
+    """The finished sweep at ``path`` if it is of this definition and these parameters
+    (same plan key), else None: ``reproduce`` then redraws without recomputing."""
+    if not path.exists():
+        return None
+    from rotor_rub_sim.studies.sweep import SweepResult, plan_sweep
+    try:
+        result = SweepResult.load(path)
+    except (OSError, ValueError, KeyError):
+        return None
+    return result if result.meta.get("key") == plan_sweep(definition, params).key else None
 
 
 def reproduce(out_dir: str | Path, params: Mapping | None = None, *, quick: bool = False,
@@ -81,16 +314,21 @@ def reproduce(out_dir: str | Path, params: Mapping | None = None, *, quick: bool
                                  revolutions=cfg["revolutions"])
     timing = {}
     t0 = time.perf_counter()
-    result = run_sweep(definition, base, out / "sweep.npz", workers=workers,
-                       scheduler=scheduler, progress=progress, restart=restart)
+    result = None if restart else finished_sweep(out / "sweep.npz", definition, base)
+    reused = result is not None
+    if result is None:
+        result = run_sweep(definition, base, out / "sweep.npz", workers=workers,
+                           scheduler=scheduler, progress=progress, restart=restart)
     timing["sweep_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
     figures = {}
-    for i, (key, fig_no, title, _, _) in enumerate(STUDIES):
-        fig = plots.bifurcation_figure(result, i1=i, title=f"{fig_no}: {title}",
-                                       marker_size=1.0 if len(grid) > 100 else 6.0)
-        figures[key] = plots.save(fig, out / f"bifurcation_{key}.png").name
+    for b, branch in enumerate(result.branches):
+        ylim = bifurcation_ylim(result, b)
+        for key, *_ in STUDIES:
+            name = f"bifurcation_{key}.png" if b == 0 else f"bifurcation_{key}_{branch}.png"
+            fig = paper_bifurcation_figure(result, key, b, ylim)
+            figures[key if b == 0 else f"{key}_{branch}"] = plots.save(fig, out / name).name
     timing["bifurcation_plots_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
@@ -117,6 +355,7 @@ def reproduce(out_dir: str | Path, params: Mapping | None = None, *, quick: bool
     timing["total_s"] = time.perf_counter() - t_start
 
     summary = _summary(result, runs, camp["critical_speeds"], figures, timing, quick, mode)
+    summary["sweep_reused"] = reused
     (out / "report.json").write_text(json.dumps(summary, indent=1, ensure_ascii=False))
     (out / "report.md").write_text(_markdown(summary))
     return summary
@@ -135,7 +374,10 @@ def _summary(result, runs, critical, figures, timing, quick, mode) -> dict:
                 "peak_force_N": [{"point": j + 1, "disc": result.meta["points"][j],
                                   "max": float(pk[:, j].max()),
                                   "at_speed": float(sp[int(np.argmax(pk[:, j]))])}
-                                 for j in range(pk.shape[1])]}
+                                 for j in range(pk.shape[1])],
+                "paper_bands": band_rows(result, key, b),
+                "largest_y_um": {d: v * 1e6 for d, v in largest_y(result, key, b).items()},
+                "first_off_1T": first_off_1t(result, key, b)}
         studies.append(entry)
     panels = []
     for res in runs:
@@ -183,6 +425,12 @@ def _markdown(s: dict) -> str:
     for e in s["studies"]:
         lines += [f"### {e['figure']}: {e['title']}", "", f"Paper: {e['paper']}", "",
                   f"![{e['figure']}]({e['image']})", ""]
+        for branch, b in e["branches"].items():
+            lines += band_table(b["paper_bands"], branch) + [""]
+            lines += [f"{branch}: top of the orbits " + ", ".join(
+                f"{d} {v:.0f} µm" for d, v in b["largest_y_um"].items()) + "; first speed "
+                "off 1T " + ", ".join(f"{d} {v:g} rad/s" if v is not None else f"{d} none"
+                                      for d, v in b["first_off_1T"].items()) + ".", ""]
     lines += ["## Figs. 8–11: responses and impact forces at the paper's speeds", "",
               "Each panel continues the Table 1 run-up from its stored state at that speed "
               "(same attractor as the bifurcation diagram).", "",
@@ -198,3 +446,17 @@ def _markdown(s: dict) -> str:
     lines += [""] + [f"![{k}]({v})" for k, v in s["figures"].items()
                      if k.startswith(("response_", "impact_"))] + [""]
     return "\n".join(lines)
+
+
+def band_table(rows: list, branch: str = "runup") -> list[str]:
+    """Markdown lines: the 'paper says / we get' table of :func:`band_rows`."""
+    discs = list(rows[0]["discs"]) if rows else []
+    out = ["| band (rad/s) | paper says | " + " | ".join(f"{d}: we get ({branch})"
+                                                      for d in discs) + " |",
+           "|---|---|" + "---|" * len(discs)]
+    for r in rows:
+        cells = [v["text"] + (f" — **{v['verdict']}**" if v["verdict"] != "–" else "")
+                 for v in r["discs"].values()]
+        out.append(f"| {r['band']}. {r['lo']:g}–{r['hi']:g} | {r['paper']} | "
+                   + " | ".join(cells) + " |")
+    return out
