@@ -99,3 +99,14 @@ def test_paper_bands_allow_labels_as_described():
         bands = rp.PAPER_BANDS[key]
         assert bands[0].lo == rp.PAPER_SPEED_RANGE[0] and bands[-1].hi == rp.PAPER_SPEED_RANGE[1]
         assert all(a.hi == b.lo for a, b in zip(bands, bands[1:]))
+
+
+def test_a_finished_sweep_of_the_same_plan_is_reused(result, tmp_path):
+    path = result.save(tmp_path / "sweep.npz")
+    d, p = result.definition, result.meta["params"]
+    again = rp.finished_sweep(path, d, p)
+    assert again is not None and again.meta["key"] == result.meta["key"]
+    other = SweepDefinition(speeds=d.speeds, axes=d.axes, mode=d.mode, settle=d.settle,
+                            settle_carry=d.settle_carry, revolutions=d.revolutions + 1)
+    assert rp.finished_sweep(path, other, p) is None
+    assert rp.finished_sweep(tmp_path / "none.npz", d, p) is None
