@@ -99,12 +99,14 @@ _FIG7 = (
 )
 
 
-def _as_fig7(note: str) -> tuple:
-    return tuple(PaperBand(b.lo, b.hi, f"{note} Fig. 7 here: {b.paper}", b.expect, b.short)
+def _as_fig7() -> tuple:
+    """Fig. 7's bands, for the studies the paper finds little changed from it."""
+    return tuple(PaperBand(b.lo, b.hi, f"as Fig. 7: {b.paper}", b.expect, b.short)
                  for b in _FIG7)
 
 
-#: per study key: the paper's description of its bifurcation diagram, band by band
+#: per study key: the paper's description of its bifurcation diagram, band by band (its
+#: remarks on the whole figure, amplitudes and jump speeds, are the summary in STUDIES)
 PAPER_BANDS = {
     "table1": _FIG7,
     "xi90": (
@@ -124,7 +126,7 @@ PAPER_BANDS = {
         PaperBand(545, 575, "QP, a much shorter window than in Fig. 7.", ("QP",), "QP"),
         PaperBand(575, 800, "simple 1T at the higher speeds instead of Fig. 7's 1T/2T/3T/4T "
                   "sequence; amplitudes change little.", ("1T",), "1T"),),
-    "Rt2": _as_fig7("jump at 440 rad/s and no clear change from Fig. 7."),
+    "Rt2": _as_fig7(),
     "dt1": (
         PaperBand(200, 280, "not described.", (), "–"),
         PaperBand(280, 330, "a richer response than Fig. 7 in this range (more than 1T).",
@@ -133,7 +135,7 @@ PAPER_BANDS = {
         PaperBand(420, 800, "jump at 420 rad/s, smaller than Fig. 7's at 440; then regular 1T "
                   "and 2T over a wide range, with a shorter QP stretch.", ("1T", "2T"),
                   "1T/2T"),),
-    "dt2": _as_fig7("complexity and amplitude change only slightly from Fig. 7."),
+    "dt2": _as_fig7(),
 }
 AGREES, PARTLY = 0.75, 0.0      # share of a band's speeds with an allowed label: verdicts
 PAPER_FORCES = "250 rad/s: compressor ≈ 28 N, turbine 0; 470/550/650 rad/s: turbine > " \
@@ -222,14 +224,14 @@ def bifurcation_ylim(result, branch: int = 0, pad: float = 0.05) -> dict:
 
 
 def _side_text(result, key: str, branch: int, rows: list) -> list[str]:
-    fig_no = next(f for k, f, *_ in STUDIES if k == key)
+    fig_no, summary = next((f, p) for k, f, _, _, p in STUDIES if k == key)
     n = len(result.speeds)
     step = float(np.median(np.diff(result.speeds))) if n > 1 else 0.0
     out = [f"Numbered bands: what the paper says of its {fig_no} (our words) and what this "
            f"run gives ({result.branches[branch]}, {n} speeds"
            + (f", {step:g} rad/s apart" if step else "") + "; share of the speeds of the band "
            "per label of the project classifier, and whether the paper's description "
-           "allows it).", ""]
+           "allows it).", "", f"Paper, in short: {summary}", ""]
     for r in rows:
         ours = "; ".join(f"{d} {v['text']}" + (f" ({v['verdict']})" if v["verdict"] != "–"
                                               else "") for d, v in r["discs"].items())
@@ -242,8 +244,13 @@ def _side_text(result, key: str, branch: int, rows: list) -> list[str]:
         f"{d} {v * 1e6:.0f} µm" + (f" (Table 1: {ref[d] * 1e6:.0f})" if ref else "")
         for d, v in amp.items())
     first = first_off_1t(result, key, branch)
+    ref1 = first_off_1t(result, "table1", branch) if ref else None
+
+    def _speed(v):
+        return "none" if v is None else f"{v:g} rad/s"
     off = "First speed off 1T: " + ", ".join(
-        f"{d} {v:g} rad/s" if v is not None else f"{d} none" for d, v in first.items())
+        f"{d} {_speed(v)}" + (f" (Table 1: {_speed(ref1[d])})" if ref1 else "")
+        for d, v in first.items())
     return out + [line + ".", off + "."]
 
 
