@@ -169,6 +169,10 @@ def _share_text(labels: Sequence[str]) -> dict:
     return {lab: counts[lab] / n for lab in order}
 
 
+def _percent(f: float) -> str:
+    return f"{100 * f:.0f} %" if f >= 0.005 else "<1 %"
+
+
 def band_rows(result, key: str, branch: int = 0) -> list[dict]:
     """The paper's bands of study ``key`` (:data:`PAPER_BANDS`) against the labels of the
     sweep ``result`` (branch ``branch``): per band and disc the share of each label over
@@ -192,7 +196,7 @@ def band_rows(result, key: str, branch: int = 0) -> list[dict]:
             shares = _share_text(labs) if labs else {}
             row["discs"][disc] = {
                 "labels": shares, "allowed_share": share, "verdict": verdict,
-                "text": ", ".join(f"{lab} {100 * f:.0f} %" for lab, f in shares.items())
+                "text": ", ".join(f"{lab} {_percent(f)}" for lab, f in shares.items())
                 or "no speed in this band"}
         rows.append(row)
     return rows
@@ -412,8 +416,11 @@ def _markdown(s: dict) -> str:
         f"{'quick' if s['quick'] else 'full'} grid: {len(sp)} speeds {sp[0]:g}–{sp[-1]:g} rad/s, "
         f"mode {s['mode']}, settle {d['settle']:g} rev (fresh) / {d['settle_carry']:g} rev "
         f"(carried), {d['revolutions']:g} rev recorded per point.", "",
-        f"Time: total {t['total_s']:.1f} s (sweep {t['sweep_s']:.1f} s for {st['points']} "
-        f"points, {st['points_per_s'] or 0:.1f} points/s, realtime factor per core "
+        f"Time: total {t['total_s']:.1f} s ("
+        + (f"sweep reused from sweep.npz, which took {st['wall_s']:.1f} s"
+           if s.get("sweep_reused") else f"sweep {t['sweep_s']:.1f} s")
+        + f" for {st['points']} points, {st['points_per_s'] or 0:.1f} points/s, realtime "
+        f"factor per core "
         f"{st['realtime_factor_per_core']:.0f}; panel runs {t['panel_runs_s']:.1f} s; plots "
         f"{t['bifurcation_plots_s'] + t['panel_plots_s']:.1f} s).", "",
         "Forward critical speeds (no contact): "
