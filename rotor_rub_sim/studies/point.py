@@ -67,7 +67,9 @@ REUSE_SLOTS = 8
 
 def _new_simulator(task: Mapping) -> Simulator:
     kw = {"max_step": task["max_step"], "elements_per_segment": task["elements_per_segment"]}
-    key = (task["sample_rate"], kw["max_step"], kw["elements_per_segment"])
+    # what the simulator is built with, the factory included (a test may swap it for a
+    # dense-propagator one: its simulators must not serve later sweeps)
+    key = (Simulator, task["sample_rate"], kw["max_step"], kw["elements_per_segment"])
     slots = getattr(_REUSE, "entries", None)
     if slots is None:
         slots = _REUSE.entries = []
