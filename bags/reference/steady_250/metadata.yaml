@@ -5,7 +5,7 @@ rosbag2_bagfile_information:
     nanoseconds: 999900000
   starting_time:
     nanoseconds_since_epoch: 2510100000
-  message_count: 840
+  message_count: 942
   topics_with_message_count:
   - topic_metadata:
       name: /rotor/probes
@@ -29,6 +29,50 @@ rosbag2_bagfile_information:
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
     message_count: 100
+  - topic_metadata:
+      name: /rotor/truth/probes
+      type: sensor_msgs/msg/PointCloud2
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 200
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
+    message_count: 100
+  - topic_metadata:
+      name: /rotor/truth/faults
+      type: diagnostic_msgs/msg/DiagnosticArray
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 1
+        reliability: reliable
+        durability: transient_local
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
+    message_count: 1
   - topic_metadata:
       name: /rotor/contact/forces
       type: sensor_msgs/msg/PointCloud2
@@ -102,7 +146,7 @@ rosbag2_bagfile_information:
       offered_qos_profiles:
       - history: keep_last
         depth: 10
-        reliability: best_effort
+        reliability: reliable
         durability: volatile
         deadline:
           sec: 9223372036
@@ -124,7 +168,7 @@ rosbag2_bagfile_information:
       offered_qos_profiles:
       - history: keep_last
         depth: 10
-        reliability: best_effort
+        reliability: reliable
         durability: volatile
         deadline:
           sec: 9223372036
@@ -146,7 +190,7 @@ rosbag2_bagfile_information:
       offered_qos_profiles:
       - history: keep_last
         depth: 10
-        reliability: best_effort
+        reliability: reliable
         durability: volatile
         deadline:
           sec: 9223372036
@@ -168,7 +212,7 @@ rosbag2_bagfile_information:
       offered_qos_profiles:
       - history: keep_last
         depth: 10
-        reliability: best_effort
+        reliability: reliable
         durability: volatile
         deadline:
           sec: 9223372036
@@ -227,6 +271,28 @@ rosbag2_bagfile_information:
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
     message_count: 0
+  - topic_metadata:
+      name: /tf_static
+      type: tf2_msgs/msg/TFMessage
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 1
+        reliability: reliable
+        durability: transient_local
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
+    message_count: 1
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -237,7 +303,7 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 2510100000
     duration:
       nanoseconds: 999900000
-    message_count: 840
+    message_count: 942
   custom_data:
     rotor_rub_sim.source: direct
     rotor_rub_sim.stamps: header
@@ -247,7 +313,7 @@ rosbag2_bagfile_information:
     rotor_rub_sim.seed: ''
     rotor_rub_sim.reference: steady_250
     rotor_rub_sim.speed_profile: '{"start": 250.0, "end": 250.0, "rate": 0.0, "hold":
-      0.0, "duration": 1.0}'
+      0.0, "lead": 0.0, "duration": 1.0}'
     rotor_rub_sim.settle_samples: '25100'
     rotor_rub_sim.params: '{"contact": {"coating": {"poisson_ratio": 0.3, "youngs_modulus":
       57900000000.0}, "convex_points": [{"clearance": 2e-05, "curvature_radius": 0.000127,
@@ -257,9 +323,53 @@ rosbag2_bagfile_information:
       2000000.0, "restitution": 0.367}, "discs": {"compressor": {"diametral_inertia":
       0.03856, "eccentricity": 2.81e-05, "mass": 9.64, "polar_inertia": 0.07712, "radius":
       0.125}, "turbine": {"diametral_inertia": 0.0268, "eccentricity": 2.81e-05, "mass":
-      10.72, "polar_inertia": 0.0536, "radius": 0.1}}, "shaft": {"density": 7850.0,
-      "inner_radius": 0.01584, "outer_radius": 0.0264, "segment_lengths": [0.123,
-      0.4, 0.12], "youngs_modulus": 206000000000.0}, "speed_range": [200.0, 800.0],
-      "supports": [{"damping": 692.0, "stiffness": 639000.0}, {"damping": 688.0, "stiffness":
-      5320000.0}], "unbalance_phase_difference": 0.0}'
+      10.72, "polar_inertia": 0.0536, "radius": 0.1}}, "faults": {"crack": {"depth_ratio":
+      0.2, "element": 1, "enabled": false, "model": "mayes", "onset_time": 0.0, "poisson_ratio":
+      0.3}, "cross_coupling": {"enabled": false, "onset_time": 0.0, "speed_coefficient":
+      0.0, "station": "support2", "stiffness": 0.0}, "misalignment": {"angle": 0.0872664626,
+      "bending_stiffness": 38000.0, "element": 1, "enabled": false, "offset_x": 0.0002,
+      "offset_y": 0.0002, "onset_time": 0.0, "radial_stiffness": 40000.0, "type":
+      "combined"}, "unbalance_step": {"disc": "turbine", "eccentricity": 0.0, "enabled":
+      false, "onset_time": 1.0, "phase": 0.0}}, "shaft": {"density": 7850.0, "inner_radius":
+      0.01584, "outer_radius": 0.0264, "segment_lengths": [0.123, 0.4, 0.12], "youngs_modulus":
+      206000000000.0}, "speed_range": [200.0, 800.0], "supports": [{"damping": 692.0,
+      "stiffness": 639000.0}, {"damping": 688.0, "stiffness": 5320000.0}], "transducers":
+      {"probes": {"x_compressor": {"drift": 0.0, "drift_time_constant": 600.0, "dropout_duration":
+      0.01, "dropout_mode": "missing", "dropout_rate": 0.0, "failed": false, "failure_mode":
+      "missing", "failure_time": 0.0, "gap_offset": 0.0, "glitch_amplitude": 5e-05,
+      "glitch_rate": 0.0, "sensitivity_error": 0.0}, "x_support1": {"drift": 0.0,
+      "drift_time_constant": 600.0, "dropout_duration": 0.01, "dropout_mode": "missing",
+      "dropout_rate": 0.0, "failed": false, "failure_mode": "missing", "failure_time":
+      0.0, "gap_offset": 0.0, "glitch_amplitude": 5e-05, "glitch_rate": 0.0, "sensitivity_error":
+      0.0}, "x_support2": {"drift": 0.0, "drift_time_constant": 600.0, "dropout_duration":
+      0.01, "dropout_mode": "missing", "dropout_rate": 0.0, "failed": false, "failure_mode":
+      "missing", "failure_time": 0.0, "gap_offset": 0.0, "glitch_amplitude": 5e-05,
+      "glitch_rate": 0.0, "sensitivity_error": 0.0}, "x_turbine": {"drift": 0.0, "drift_time_constant":
+      600.0, "dropout_duration": 0.01, "dropout_mode": "missing", "dropout_rate":
+      0.0, "failed": false, "failure_mode": "missing", "failure_time": 0.0, "gap_offset":
+      0.0, "glitch_amplitude": 5e-05, "glitch_rate": 0.0, "sensitivity_error": 0.0},
+      "y_compressor": {"drift": 0.0, "drift_time_constant": 600.0, "dropout_duration":
+      0.01, "dropout_mode": "missing", "dropout_rate": 0.0, "failed": false, "failure_mode":
+      "missing", "failure_time": 0.0, "gap_offset": 0.0, "glitch_amplitude": 5e-05,
+      "glitch_rate": 0.0, "sensitivity_error": 0.0}, "y_support1": {"drift": 0.0,
+      "drift_time_constant": 600.0, "dropout_duration": 0.01, "dropout_mode": "missing",
+      "dropout_rate": 0.0, "failed": false, "failure_mode": "missing", "failure_time":
+      0.0, "gap_offset": 0.0, "glitch_amplitude": 5e-05, "glitch_rate": 0.0, "sensitivity_error":
+      0.0}, "y_support2": {"drift": 0.0, "drift_time_constant": 600.0, "dropout_duration":
+      0.01, "dropout_mode": "missing", "dropout_rate": 0.0, "failed": false, "failure_mode":
+      "missing", "failure_time": 0.0, "gap_offset": 0.0, "glitch_amplitude": 5e-05,
+      "glitch_rate": 0.0, "sensitivity_error": 0.0}, "y_turbine": {"drift": 0.0, "drift_time_constant":
+      600.0, "dropout_duration": 0.01, "dropout_mode": "missing", "dropout_rate":
+      0.0, "failed": false, "failure_mode": "missing", "failure_time": 0.0, "gap_offset":
+      0.0, "glitch_amplitude": 5e-05, "glitch_rate": 0.0, "sensitivity_error": 0.0}},
+      "quantisation_step": 0.0, "scale_factor": 7870.0, "seed": 0, "stations": {"compressor":
+      {"mounting_angles_deg": [0.0, 90.0], "runout": {"electrical": [0.0], "mechanical":
+      [0.0], "notch_angle": 0.0, "notch_depth": 0.0, "notch_width": 0.02}}, "support1":
+      {"mounting_angles_deg": [0.0, 90.0], "runout": {"electrical": [0.0], "mechanical":
+      [0.0], "notch_angle": 0.0, "notch_depth": 0.0, "notch_width": 0.02}}, "support2":
+      {"mounting_angles_deg": [0.0, 90.0], "runout": {"electrical": [0.0], "mechanical":
+      [0.0], "notch_angle": 0.0, "notch_depth": 0.0, "notch_width": 0.02}}, "turbine":
+      {"mounting_angles_deg": [0.0, 90.0], "runout": {"electrical": [0.0], "mechanical":
+      [0.0], "notch_angle": 0.0, "notch_depth": 0.0, "notch_width": 0.02}}}}, "unbalance_phase_difference":
+      0.0}'
   ros_distro: jazzy
