@@ -191,3 +191,31 @@ def test_custom_data_survives_without_metadata_yaml(intact, tmp_path):
     result = recover(bag)
     meta = (result.out / "metadata.yaml").read_text()
     assert "rotor_rub_sim.params" in meta and "rotor_rub_sim.speed_profile" in meta
+
+
+def test_a_file_killed_while_written_keeps_the_custom_data_known_at_open(tmp_path):
+    """A SIGKILL leaves a file with no rosbag2 record and no metadata.yaml: the record the
+    writer puts in every file at open still gives recover the custom_data of that moment
+    (the parameters of a direct recording); what was added later is not claimed."""
+    import os
+    import signal
+    code = ("import os, signal, sys\n"
+            "from rotor_rub_sim.bag.writer import BagWriter\n"
+            "from rotor_rub_sim.wire.messages import encode_clock\n"
+            "w = BagWriter(sys.argv[1], topics=[('/clock', 'rosgraph_msgs/msg/Clock')],\n"
+            "              chunk_size=4096, custom_data={'rotor_rub_sim.params': '{\"a\": 1}'})\n"
+            "for k in range(2000):\n"
+            "    w.write('/clock', k * 1000, encode_clock(k * 1000))\n"
+            "w.custom_data['late'] = 'x'\n"
+            "w.flush()\n"
+            "os.kill(os.getpid(), signal.SIGKILL)\n")
+    bag = tmp_path / "killed"
+    r = subprocess.run([sys.executable, "-c", code, str(bag)], cwd=REPO, env=ros_env(),
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == -signal.SIGKILL, r.stderr
+    assert not (bag / "metadata.yaml").exists()
+    result = recover(bag)
+    assert result.files[0].message_count == 2000
+    meta = (result.out / "metadata.yaml").read_text()
+    assert "rotor_rub_sim.params" in meta and "late" not in meta
+    assert os.path.exists(result.out)

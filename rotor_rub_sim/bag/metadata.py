@@ -43,6 +43,10 @@ MESSAGE_ENCODING = MessageEncoding.CDR
 # the writer's name in every file header: the bag layer, not a module path, so that a
 # module move does not change the bytes of a bag
 LIBRARY = f"rotor_rub_sim.bag; {LIBRARY_IDENTIFIER}"
+#: name of the MCAP metadata record holding the bag's custom_data as known when a file was
+#: opened (written at once; Jazzy's own "rosbag2" record, with the final custom_data, only
+#: at close): what a file SIGKILLed while being written still carries
+OPEN_METADATA = "rotor_rub_sim.custom_data"
 DEFAULT_CHUNK_SIZE = 768 * 1024  # bytes of uncompressed chunk data (rosbag2/libmcap default)
 COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
                 "none": CompressionType.NONE}

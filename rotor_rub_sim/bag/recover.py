@@ -22,9 +22,10 @@ from mcap.records import Message
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 
-from rotor_rub_sim.bag.metadata import (DEFAULT_CHUNK_SIZE, LIBRARY, PROFILE, BagError, FileStats,
-                                        bag_metadata, dump_yaml, merge_specs, read_metadata,
-                                        spec_from_channel, split_index, write_metadata)
+from rotor_rub_sim.bag.metadata import (DEFAULT_CHUNK_SIZE, LIBRARY, OPEN_METADATA, PROFILE,
+                                        BagError, FileStats, bag_metadata, dump_yaml,
+                                        merge_specs, read_metadata, spec_from_channel,
+                                        split_index, write_metadata)
 from rotor_rub_sim.bag.scan import MAGIC, FileScan, chunk_at, scan_file
 from rotor_rub_sim.bag.writer import Sink
 
@@ -175,7 +176,9 @@ def recover(path, out=None) -> Recovery:
 
 def _custom_data_of_records(scans: list[FileScan]) -> dict:
     """The bag's custom_data from a file's ``rosbag2`` metadata record (each closed file
-    carries it), for a bag whose metadata.yaml is gone or unreadable."""
+    carries it), for a bag whose metadata.yaml is gone or unreadable; failing that (one
+    file SIGKILLed while being written), from the record the writer puts in every file
+    when it opens it (:data:`OPEN_METADATA`: the custom_data known then)."""
     for scan in scans:
         for record in scan.metadata:
             if record.name != ROSBAG2_METADATA:
@@ -186,6 +189,10 @@ def _custom_data_of_records(scans: list[FileScan]) -> dict:
                 continue
             if isinstance(info, dict) and isinstance(info.get("custom_data"), dict):
                 return {str(k): str(v) for k, v in info["custom_data"].items()}
+    for scan in scans:
+        for record in scan.metadata:
+            if record.name == OPEN_METADATA:
+                return {str(k): str(v) for k, v in record.metadata.items()}
     return {}
 
 

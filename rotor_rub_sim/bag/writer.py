@@ -21,7 +21,7 @@ import yaml
 from mcap.writer import Writer as McapWriter
 
 from rotor_rub_sim.bag.metadata import (COMPRESSIONS, DEFAULT_CHUNK_SIZE, DEFAULT_QOS, LIBRARY,
-                                        PROFILE, SCHEMA_ENCODING, FileStats, TopicSpec,
+                                        OPEN_METADATA, PROFILE, SCHEMA_ENCODING, FileStats, TopicSpec,
                                         bag_metadata, dump_yaml, offered_qos, write_metadata)
 from rotor_rub_sim.wire.contract import Topic, load_contract
 from rotor_rub_sim.wire.messages import message_definition, type_hash
@@ -88,7 +88,8 @@ class Sink:
 class _McapFile:
     """One MCAP file of a bag being written: schemas, channels, messages, statistics."""
 
-    def __init__(self, path: Path, topics: list[TopicSpec], compression: str, chunk_size: int):
+    def __init__(self, path: Path, topics: list[TopicSpec], compression: str, chunk_size: int,
+                 custom_data: dict | None = None):
         self.path = path
         self.compression = compression
         self._sink = Sink(path)
@@ -96,6 +97,11 @@ class _McapFile:
                                 compression=COMPRESSIONS[compression])
         self._mcap.start(profile=PROFILE, library=LIBRARY)
         self._channels = _register_topics(self._mcap, topics)
+        if custom_data:
+            # the custom_data known at open, on disk at once: the rosbag2 record comes only
+            # at close, so a file SIGKILLed while being written keeps its parameters
+            # (recover reads this record when neither metadata.yaml nor that one exists)
+            self._mcap.add_metadata(OPEN_METADATA, dict(custom_data))
         self._sequence = dict.fromkeys(self._channels, 0)
         self.stats = FileStats(path.name)
 
@@ -290,7 +296,8 @@ class BagWriter:
 
     def _open_file(self) -> _McapFile:
         name = f"{self.path.name}_{len(self._done)}.mcap"
-        return _McapFile(self.path / name, self.topics, self.compression, self.chunk_size)
+        return _McapFile(self.path / name, self.topics, self.compression, self.chunk_size,
+                         self.custom_data)
 
     def _finish_file(self) -> None:
         if self._file is not None:
