@@ -8,7 +8,10 @@ the cases from a JSON list instead (``--add-cases FILE``: after the grid).
 and transducer effect of the rig at two levels, alone and with rub, on the five rotors
 of RIG_ROTORS; tuning rotors default and table1, report-only the others), one speed
 and noise level per case in turn (~200 cases, a few minutes); ``--rig --full``: every
-case at every speed and noise level (6 x more, for a quiet machine).
+case at every speed and noise level (6 x more, for a quiet machine). ``--role tune``
+(or ``report``): only the cases of that role's rotors, the same cases as in the whole
+grid (a fast loop while tuning: look only at the tune rotors); the results then go to
+``..._tune.json`` and no markdown unless ``--markdown`` is given.
 
 Usage:
     .venv/bin/python scripts/evaluate_diagnosis.py            # full rub grid, 2 processes
@@ -59,6 +62,8 @@ def main(argv=None) -> int:
                     help="the rig-fault grid (faults and transducer effects, five rotors)")
     ap.add_argument("--full", action="store_true",
                     help="with --rig: every case at every speed and noise level")
+    ap.add_argument("--role", choices=("tune", "report"),
+                    help="only the cases of this role (the same cases as in the whole grid)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--window", type=int, default=DiagnosisConfig().window_revolutions)
     ap.add_argument("--location", choices=("rotor", "centre_shift"), default="rotor",
@@ -73,8 +78,11 @@ def main(argv=None) -> int:
                     "docs/diagnosis_rig_eval.md)")
     args = ap.parse_args(argv)
     stem = "diagnosis_rig_eval" if args.rig else "diagnosis_eval"
+    if args.role:       # a part of the grid: not the committed results, no docs by default
+        args.json = args.json or str(ROOT / f"benchmarks/results/{stem}_{args.role}.json")
     args.json = args.json or str(ROOT / f"benchmarks/results/{stem}.json")
-    args.markdown = args.markdown or str(ROOT / f"docs/{stem}.md")
+    if not args.role:
+        args.markdown = args.markdown or str(ROOT / f"docs/{stem}.md")
     if args.full and not args.rig:
         ap.error("--full: only with --rig (the rub grid is full without --quick)")
     if args.workers < 1:
@@ -95,6 +103,8 @@ def main(argv=None) -> int:
             cases = grid(args.quick, args.window, args.location, engine)
         if args.add_cases:
             cases += _load_cases(args.add_cases)
+        if args.role:
+            cases = [c for c in cases if c["role"] == args.role]
     except ValueError as exc:
         ap.error(str(exc))
     wall0 = time.perf_counter()
@@ -104,6 +114,7 @@ def main(argv=None) -> int:
     summary = summarise(rows)
     command = ("scripts/evaluate_diagnosis.py" + (" --quick" if args.quick else "")
                + (" --rig" if args.rig else "") + (" --full" if args.full else "")
+               + (f" --role {args.role}" if args.role else "")
                + "".join(f" --engine {e}" for e in args.engine))
     meta = {"command": command, "cases": len(rows), "wall_s": wall, "workers": args.workers,
             "window": args.window, "location_model": args.location,
@@ -123,8 +134,9 @@ def main(argv=None) -> int:
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
     with open(args.json, "w", encoding="utf-8") as fh:
         json.dump({"meta": meta, "summary": summary, "cases": rows}, fh, indent=1, default=float)
-    Path(args.markdown).write_text(markdown(summary, rows, meta), encoding="utf-8")
-    print(f"wrote {args.json} and {args.markdown}")
+    if args.markdown:
+        Path(args.markdown).write_text(markdown(summary, rows, meta), encoding="utf-8")
+    print(f"wrote {args.json}" + (f" and {args.markdown}" if args.markdown else ""))
     return 0
 
 

@@ -66,7 +66,8 @@ from .results import LEVEL_WARN, DiagnosisResult, DiscDiagnosis, OrderFigures, R
     SpectralLine
 from .rules import confirmed_rub, decide, levels
 from .status import status_values
-from .transducer import ProbeCheck, check_drift, check_probes, dropout_fault, dropout_summary
+from .transducer import SPIKE_LOCK_SAMPLES, ProbeCheck, check_drift, check_probes, \
+    dropout_fault, dropout_summary, shaft_locked, spike_memory_fault
 from .window import ProbeWindow, interpolate_nan
 
 
@@ -86,6 +87,9 @@ class DiagnosisEngine(ProbeWindow):
         super().__init__(config, sample_rate)
         self.baselines = baselines or BaselineStore()
         self._verdicts = VerdictFilter()
+        # probe -> sample times of the spikes found on it (kept across window restarts, as
+        # the dropouts: a sporadic spike need not fall in the current window)
+        self.spike_times: dict[str, dict] = {p: {} for p in CHANNELS}   # time -> phase
 
     def result(self) -> DiagnosisResult:
         """Diagnosis of the current window (cached until new input arrives)."""
@@ -143,9 +147,11 @@ class DiagnosisEngine(ProbeWindow):
             res.flags.append(f"window filling: {revs}/{cfg.window_revolutions} revolutions")
             self._flag_restart(res.flags)
         checks = self._check_probes(v_wide[i0 - w0:i1 - w0], revs, fs)
+        self._shaft_locked_spikes(checks, tw, marks, speed, fs)
         for c in checks.values():                  # spikes are not the shaft: drop them
             if c.spikes.size:
                 v_wide[c.spikes + (i0 - w0), CHANNELS.index(c.probe)] = np.nan
+        self._remembered_spikes(checks)
         faulty = [CHANNELS.index(c.probe) for c in checks.values() if not c.ok]
         if faulty:   # a faulty probe's disc gets the transducer verdict; its missing samples
             part = v_wide[:, faulty]          # must not stop the other disc's analysis
@@ -205,6 +211,45 @@ class DiagnosisEngine(ProbeWindow):
         pairs = tuple((2 * j, 2 * j + 1) for j in range(len(DISCS)))
         return check_probes(cfg, CHANNELS, v, revs, memory, cfg.probe_memory_s * fs, pairs)
 
+    def _shaft_locked_spikes(self, checks: dict, tw, marks, speed: float, fs: float) -> None:
+        """Remember each probe's spikes (time -> keyphasor phase) and drop those another
+        one repeats at the same shaft phase (a notch: the shaft's, not the probe's)."""
+        now, memory = self._last_t or 0.0, self.config.probe_memory_s
+        tol = max(math.radians(3.0), SPIKE_LOCK_SAMPLES * speed / fs)
+        for p, c in checks.items():
+            mem = self.spike_times[p]
+            for x in [x for x in mem if x < now - memory]:
+                del mem[x]
+            if not c.spikes.size:
+                continue
+            times = tw[c.spikes]
+            phases = np.interp(times, marks, TWO_PI * np.arange(marks.size)) % TWO_PI
+            mem.update(zip(times.tolist(), phases.tolist()))
+            keys = np.fromiter(mem, dtype=float)
+            locked = dict(zip(keys.tolist(), shaft_locked(
+                keys, np.fromiter(mem.values(), dtype=float), tol, 1.5 / fs).tolist()))
+            keep = np.array([not locked[x] for x in times.tolist()], dtype=bool)
+            if not keep.all():
+                c.spikes = c.spikes[keep]
+                if not c.spikes.size:
+                    c.faults = [f for f in c.faults if f[0] != "spike"]
+
+    def _remembered_spikes(self, checks: dict) -> None:
+        """The spike fault of a probe whose spikes of the last ``probe_memory_s`` (not
+        shaft-locked) are not in this window."""
+        now, memory = self._last_t or 0.0, self.config.probe_memory_s
+        fs = self._fs or 1.0
+        for p, mem in self.spike_times.items():
+            if not mem or any(k == "spike" for k, _ in checks[p].faults):
+                continue
+            keys = np.fromiter(mem, dtype=float)
+            speed = self._ref_speed or 0.0
+            tol = max(math.radians(3.0), SPIKE_LOCK_SAMPLES * speed / fs)
+            locked = shaft_locked(keys, np.fromiter(mem.values(), dtype=float), tol, 1.5 / fs)
+            fault = spike_memory_fault(p, keys[~locked], now, memory)
+            if fault:
+                checks[p].faults.append(fault)
+
     def _shells(self, res: DiagnosisResult, why: str, checks: dict | None = None
                 ) -> DiagnosisResult:
         """Empty disc results of a window that cannot be analysed; a probe that keeps
@@ -219,6 +264,7 @@ class DiagnosisEngine(ProbeWindow):
                 fault = dropout_fault(p, memory.get(p), cfg.probe_memory_s * fs)
                 if fault:
                     checks[p].faults.append(fault)
+            self._remembered_spikes(checks)
         res.discs = {}
         for disc, pair in DISC_CHANNELS.items():
             d = DiscDiagnosis(disc, message=why)

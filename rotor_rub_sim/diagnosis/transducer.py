@@ -10,12 +10,18 @@ one probe (invalid samples NaN) and look for what no shaft motion can produce:
   a probe reading 0), or more than ``ZERO_FRACTION`` of the samples exactly 0: a turning
   shaft never gives the same float reading for milliseconds;
 - **spikes**: single-sample excursions from the neighbours' mean (second difference)
-  larger than ``SPIKE_SIGMAS`` robust sigmas and ``SPIKE_ORBIT_FRACTION`` of the orbit,
-  few (sporadic, not once per revolution: a rub's impact kinks repeat and are small)
-  and not seen at the same instant on the disc's other probe;
+  larger than ``SPIKE_SIGMAS`` robust sigmas and either ``SPIKE_ORBIT_FRACTION`` of the
+  orbit or of the shape of a lone sample off the curve (the neighbours' residuals
+  -1/2 of it, within ``SPIKE_SHAPE_TOL``: an impact's kink, a change of slope, gives
+  residuals of one sign on the one or two samples beside it, never this), few
+  (sporadic, not once per revolution: a rub's impact kinks repeat) and not seen at the
+  same instant on the disc's other probe; a spike is remembered for ``probe_memory_s``
+  (sporadic spikes need not fall in the current window: :func:`spike_memory_fault`);
 - **dropouts**: non-finite samples (NaN) of this probe in runs of ``DROPOUT_RUN`` or more,
   or more than ``DROPOUT_FRACTION`` of the window, counting those of the last
   ``probe_memory_s`` seconds (a long dropout restarts the window, the memory keeps it);
+  spikes at the same shaft phase in different revolutions are the shaft's (a notch:
+  runout), not the probe's (:func:`shaft_locked`);
 - **drift**: the per-revolution mean moves linearly by more than ``drift_threshold`` of
   the probe's orbit over the window while the per-revolution peak-to-peak stays the
   same: the offset moves, the motion does not.
@@ -33,6 +39,8 @@ SPIKE_SIGMAS = 12.0         # spike: second difference above 12 robust sigmas ..
 SPIKE_ORBIT_FRACTION = 0.25  # ... and above a quarter of the probe's orbit half-size
 SPIKE_MAX_PER_REV = 0.25    # more spike events than 1 per 4 revolutions: periodic, not spikes
 SPIKE_PARTNER_SIGMAS = 4.0  # the other probe of the disc quiet (below this) at the spike
+SPIKE_SHAPE_TOL = 0.2       # lone-sample shape: each neighbour's residual -(0.5 +- 0.2) of it
+SPIKE_LOCK_SAMPLES = 2.0    # spikes this many samples' shaft angle apart (>= 3 deg): one phase
 DROPOUT_RUN = 3             # a run of this many non-finite samples is a dropout ...
 DROPOUT_FRACTION = 0.01     # ... and so is more than 1 % of the window non-finite
 DRIFT_SHAPE_TOL = 0.03      # per-revolution peak-to-peak constant within 3 % for a drift
@@ -61,17 +69,35 @@ def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return edges[0::2], edges[1::2]
 
 
-def _spike_residual(v: np.ndarray) -> np.ndarray:
+def _spike_residual(v: np.ndarray, signed: bool = False) -> np.ndarray:
     """|v[i] - (v[i-1] + v[i+1]) / 2| per column (0 at the ends, NaN next to an invalid
-    sample): a single-sample excursion gives its full height, a smooth motion only
-    h^2 v'' / 2, a kink (an impact) |dv| h / 2."""
+    sample): a single-sample excursion gives its full height (and -1/2 of it at either
+    neighbour), a smooth motion only h^2 v'' / 2, a kink (an impact) |dv| h / 2 at the
+    one or two samples beside it, of one sign. ``signed``: without the absolute value."""
     r = np.zeros_like(v)
     inner = r[1:-1]
     np.add(v[:-2], v[2:], out=inner)
     inner *= -0.5
     inner += v[1:-1]
-    np.abs(inner, out=inner)
+    if not signed:
+        np.abs(inner, out=inner)
     return r
+
+
+def lone_sample(r: np.ndarray, hits: np.ndarray) -> np.ndarray:
+    """For each index of ``hits`` in the signed residual ``r`` of one probe: True when
+    both neighbours' residuals are -(0.5 +- SPIKE_SHAPE_TOL) of it (one sample off the
+    curve, the shape of a spike; a kink gives residuals of one sign)."""
+    ok = (hits > 0) & (hits < r.size - 1)
+    out = np.zeros(hits.size, dtype=bool)
+    h = hits[ok]
+    if h.size:
+        c = r[h]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            left, right = r[h - 1] / c, r[h + 1] / c
+        out[ok] = ((np.abs(left + 0.5) <= SPIKE_SHAPE_TOL)
+                   & (np.abs(right + 0.5) <= SPIKE_SHAPE_TOL))
+    return out
 
 
 def _robust_sigma(r: np.ndarray) -> np.ndarray:
@@ -111,7 +137,8 @@ def check_probes(cfg: DiagnosisConfig, names: tuple, v: np.ndarray, revs: int,
     n = v.shape[0]
     finite = np.isfinite(v)
     partner = {a: b for a, b in pairs} | {b: a for a, b in pairs}
-    resid = _spike_residual(v).T                       # NaN next to invalid samples
+    signed = _spike_residual(v, signed=True).T         # NaN next to invalid samples
+    resid = np.abs(signed)
     sigma = np.nan_to_num(_robust_sigma(resid.T))
     revs = max(revs, 1)
     for j, name in enumerate(names):
@@ -141,9 +168,11 @@ def check_probes(cfg: DiagnosisConfig, names: tuple, v: np.ndarray, revs: int,
                              f"row ({good[s0[np.argmax(s1 - s0)]] * UM:.4g} um)"))
         # spikes
         half = 0.5 * float(np.ptp(good))
-        limit = max(SPIKE_SIGMAS * sigma[j], SPIKE_ORBIT_FRACTION * half,
-                    SPIKE_SIGMAS * 1.25 * cfg.noise_floor)
-        hits = np.flatnonzero(resid[j] > limit)             # NaN compares False
+        floor = max(SPIKE_SIGMAS * sigma[j], SPIKE_SIGMAS * 1.25 * cfg.noise_floor)
+        hits = np.flatnonzero(resid[j] > floor)             # NaN compares False
+        if hits.size:        # large against the orbit, or small with a spike's shape
+            hits = hits[(resid[j][hits] > SPIKE_ORBIT_FRACTION * half)
+                        | lone_sample(signed[j], hits)]
         if hits.size:
             k = partner.get(j)
             if k is not None:
@@ -160,6 +189,32 @@ def check_probes(cfg: DiagnosisConfig, names: tuple, v: np.ndarray, revs: int,
                                  f"{peak * UM:.3g} um off its neighbours (orbit +-"
                                  f"{half * UM:.3g} um)"))
     return checks
+
+
+def shaft_locked(times: np.ndarray, phases: np.ndarray, tol: float,
+                 min_gap: float) -> np.ndarray:
+    """True for each spike (sample time, keyphasor phase rad) that another one repeats at
+    the same shaft phase (within ``tol`` rad) more than ``min_gap`` s apart: a notch or a
+    scratch on the shaft (runout, in the baseline), not a glitch of the probe, which comes
+    at random instants."""
+    t = np.asarray(times, dtype=float)
+    ph = np.asarray(phases, dtype=float)
+    if t.size < 2:
+        return np.zeros(t.size, dtype=bool)
+    dph = np.abs(np.angle(np.exp(1j * (ph[:, None] - ph[None, :]))))
+    apart = np.abs(t[:, None] - t[None, :]) > min_gap
+    return ((dph <= tol) & apart).any(axis=1)
+
+
+def spike_memory_fault(name: str, times, now: float, memory_s: float) -> tuple | None:
+    """The spike fault of a probe from the times of the spikes found on it (``times``)
+    in the last ``memory_s`` before ``now``, or None: sporadic spikes need not fall in
+    the current window, a probe that spiked a moment ago is still suspect."""
+    recent = [t for t in times if now - memory_s <= t <= now]
+    if not recent:
+        return None
+    return ("spike", f"probe {name}: {len(recent)} spike(s) in the last {memory_s:g} s "
+            f"(latest {now - max(recent):.2g} s ago)")
 
 
 def check_drift(cfg: DiagnosisConfig, checks: dict, names: tuple, lp: np.ndarray,
@@ -205,4 +260,5 @@ def dropout_summary(history, now: float, memory_s: float, names: tuple) -> dict:
     return out
 
 
-__all__ = ["ProbeCheck", "check_drift", "check_probes", "dropout_summary", "dropout_fault"]
+__all__ = ["ProbeCheck", "check_drift", "check_probes", "dropout_summary", "dropout_fault",
+           "lone_sample", "shaft_locked", "spike_memory_fault"]

@@ -230,6 +230,7 @@ def run_case(case: dict) -> dict:
                       "verdict": d.verdict, "window_class": d.fault,
                       "findings": [(f.cls, f.confidence) for f in d.findings],
                       "ratio_2x": d.ratio_2x, "ratio_3x": d.ratio_3x,
+                      "comb_ratio": d.comb_ratio,
                       "reverse_fraction": d.reverse_fraction,
                       "ellipticity_1x": d.ellipticity_1x, "subsync": d.subsync,
                       "top_dwell": d.orbit.get("top_dwell"),
@@ -238,7 +239,9 @@ def run_case(case: dict) -> dict:
                       "centre_change_um": list(position_change(d)),
                       "transducer": [c.text() for c in d.probes.values() if not c.ok]}
     if rig:
-        truth_class = truth_classes(params, float(run.t[inwin][-1]), truth, speed)
+        truth_class = truth_classes(params, float(run.t[inwin][-1]), truth, speed,
+                                    probes.events, cfg.probe_memory_s)
+        unseen = truth_class != truth_classes(params, float(run.t[inwin][-1]), truth, speed)
         truth = [truth_class[disc] == "rub" for disc in DISCS]
     elif case["truth"] == "contact":
         truth_class = {disc: "rub" if truth[j] else "healthy" for j, disc in enumerate(DISCS)}
@@ -246,6 +249,7 @@ def run_case(case: dict) -> dict:
         truth_class = dict(case["truth"])
         truth = [truth_class[disc] == "rub" for disc in DISCS]
     return {**case, "truth_spec": case["truth"], "truth": truth, "truth_class": truth_class,
+            "transducer_effect_unseen": bool(rig and unseen),
             "verdict_class": {disc: res.discs[disc].verdict for disc in DISCS},
             "contact_fraction": contact_fraction,
             "peak_displacement_m": peak, "in_probe_range": peak < cfg.max_displacement,

@@ -13,6 +13,10 @@ shaft-locked and in the baseline, see below) = "transducer fault"; else rub wher
 contact flags say; else the machine fault of the labels (misalignment, crack,
 cross_coupling past its onset = "fluid-induced instability", unbalance_change =
 "unbalance") on both discs (a shaft or a stage fault moves both); else healthy.
+Glitches and dropouts come at random (Poisson) instants: such an effect is a fault of
+the probe only once it has produced an event within the engine's probe memory
+(``probe_memory_s``) before the end of the analysed window; before that the probe reads
+true and the case is scored as without it (the report counts these cases).
 
 The engine gets a healthy baseline of the case's speed band, as a condition-monitoring
 engineer takes one on the new machine: the same rotor at the same speed with its
@@ -173,9 +177,22 @@ def whirl_kick(sim, amplitude: float = KICK) -> None:
     sim.set_state(sim.z[:n] + scale * shape, sim.z[n:2 * n].copy())
 
 
-def truth_classes(params: dict, t: float, contact: list[bool], speed: float) -> dict:
-    """{disc: class} of the ground truth at ``t`` (see the module's docstring)."""
+#: transducer effects of random events: a fault of the probe only once an event happened
+POISSON_KINDS = ("probe_glitches", "probe_dropouts")
+
+
+def truth_classes(params: dict, t: float, contact: list[bool], speed: float,
+                  events: dict | None = None, memory_s: float = math.inf) -> dict:
+    """{disc: class} of the ground truth at ``t`` (see the module's docstring). With
+    ``events`` (probe -> sample times of its glitches / dropped samples, from
+    :class:`measured_probes`), a glitch or dropout effect counts only if it produced an
+    event in the ``memory_s`` before ``t``: a probe whose random fault has not shown yet
+    reads true, and no method could tell (the engine's own memory of dropouts and
+    spikes, ``probe_memory_s``, is the same span)."""
     labels = active_faults(params, t)
+    if events is not None:
+        labels = [f for f in labels if f["kind"] not in POISSON_KINDS
+                  or any(t - memory_s <= e <= t for e in events.get(f["location"], ()))]
     probe_disc = {f"{a}_{d}": d for d in DISCS for a in "xy"}
     machine = None
     for f in labels:
@@ -233,20 +250,32 @@ def _healthy(params: dict) -> dict:
 
 class measured_probes:
     """What the probes read (core.transducers: the case's effects and probe noise, as
-    the sim node publishes them), in the form ``feed_block`` takes as its noise."""
+    the sim node publishes them), in the form ``feed_block`` takes as its noise.
+    ``events``: probe -> sample times of the glitches and dropped samples its Poisson
+    effects produced (a glitch: the reading off the true one by half the glitch
+    amplitude or more; a dropout: a non-finite reading), for :func:`truth_classes`."""
 
     def __init__(self, params: dict, noise):
-        from rotor_rub_sim.core.transducers import Transducers
+        from rotor_rub_sim.core.transducers import PROBES, Transducers
         from .diagnosis_eval import SAMPLE_RATE
         self.transducers = Transducers(params["transducers"], SAMPLE_RATE, noise)
         self._block = None
+        probes = params["transducers"]["probes"]
+        self._glitch = np.array([0.5 * probes[p]["glitch_amplitude"] if probes[p]["glitch_rate"]
+                                 else np.inf for p in PROBES])
+        self._names = PROBES
+        self.events = {p: [] for p in PROBES}
 
     def for_block(self, block):
         self._block = block
         return self
 
     def apply(self, true):
-        return self.transducers.apply(self._block.t, self._block.theta, true)
+        out = self.transducers.apply(self._block.t, self._block.theta, true)
+        hit = ~np.isfinite(out) | (np.abs(out - true) >= self._glitch)
+        for j in np.flatnonzero(hit.any(axis=0)):
+            self.events[self._names[j]].extend(self._block.t[hit[:, j]].tolist())
+        return out
 
 
 def _capture(params, speed, noise, seed, window):

@@ -1,16 +1,30 @@
-"""Crack (breathing): a forward 2X (and often 3X) without a preload, strongest when the
-speed is near half the first critical (the 2X resonance); with ``critical_speed`` unknown
-the 2X alone says less (confidence capped at 0.7)."""
+"""Crack (breathing): a 2X (and often 3X) without a coupling's preload, strongest when
+the speed is near half the first critical (the 2X resonance); with ``critical_speed``
+unknown the 2X alone says less (confidence capped at 0.7). Two routes:
+
+- a forward 2X (common.forward_2x) without a preload: the textbook crack near the 2X
+  resonance, where the forward mode amplifies it;
+- a sagging shaft: the weight breathes the crack open and shut once a turn, a 2X force
+  of fixed (vertical) direction, so the 2X orbit is a line (about half of it backward)
+  and the mean stiffness drops, so the centre sags. A 2X above ``harmonic_threshold``
+  and outside its baseline acceptance region, with the centre moved away from the
+  convex point (significant, at most ``rub.LATERAL_LIMIT`` sideways) but against a
+  rub's friction (rub.friction_side false): the 2X and the sag of a crack, not the push
+  of a contact. Confidence capped at ``SAG_CONFIDENCE`` (a rub with almost no friction
+  would look the same).
+"""
 from __future__ import annotations
 
 import math
 
-from .common import Finding, forward_2x, preloaded, strength
+from .common import Finding, finite, forward_2x, position_change, preloaded, strength
+
+SAG_CONFIDENCE = 0.7
 
 
 def assess(cfg, d, res) -> Finding | None:
     if not forward_2x(cfg, d):
-        return None
+        return sag(cfg, d)
     if preloaded(cfg, d)[0]:
         return None                                   # preloaded: misalignment.py
     ev = [f"forward 2X {d.ratio_2x:.3g} of 1X without a preload"]
@@ -26,3 +40,21 @@ def assess(cfg, d, res) -> Finding | None:
     else:
         conf = min(conf, 0.7)
     return Finding("crack", conf, ev)
+
+
+def sag(cfg, d) -> Finding | None:
+    """The second route of the module docstring: a changed 2X with a sag."""
+    from .rub import LATERAL_LIMIT, friction_side
+    b = d.baseline
+    if not (b and b.get("outside_2x") and finite(d.ratio_2x)
+            and d.ratio_2x > cfg.harmonic_threshold):
+        return None
+    dx, dy = position_change(d)
+    if not (finite(dx, dy) and dy < -d.centre_noise_um and abs(dx) <= LATERAL_LIMIT * abs(dy)
+            and not friction_side(d)):
+        return None
+    ev = [f"2X {d.ratio_2x:.3g} of 1X changed from the baseline ({b['change_2x']}; backward "
+          f"share {d.reverse_fraction:.2f})",
+          f"centre sagged {dy:.3g} um, sideways {dx:+.3g} um: against a rub's friction"]
+    return Finding("crack", min(SAG_CONFIDENCE, strength(d.ratio_2x, cfg.harmonic_threshold)),
+                   ev)

@@ -18,7 +18,9 @@ A rub needs ``rub_symptoms`` (2) families or more, one of them ``position`` or
 ``period-n`` (the two that a probe runout, a coupling or a breathing crack do not make;
 ``rub_symptoms`` 1: any single family, the old rule); it is located at the
 discs whose centre (or force) says so; if none does, at the disc with the lowest centre,
-"location uncertain".
+"location uncertain". The model-based forces need the y probes only: with an x probe
+faulty the other disc keeps them; with a y probe faulty the discs left fall back to the
+model-free centre shifts.
 """
 from __future__ import annotations
 
@@ -26,7 +28,7 @@ import math
 
 import numpy as np
 
-from ..config import NON1T_CONFIDENCE, SIGNIFICANCE, UM
+from ..config import DISC_CHANNELS, NON1T_CONFIDENCE, SIGNIFICANCE, UM
 from ..results import RubDiagnosis
 from . import instability
 from .common import finite, position_change, strength
@@ -83,11 +85,32 @@ def symptoms(cfg, d, res) -> dict[str, tuple[str, float]]:
     return out
 
 
+def y_valid(d) -> bool:
+    """The disc's y probe (along its convex point) passed the transducer checks."""
+    check = d.probes.get(DISC_CHANNELS[d.disc][1]) if d.disc in DISC_CHANNELS else None
+    return check is None or check.ok
+
+
 def along_point(d) -> bool:
     """The disc's centre moved along its convex point's direction (at most
-    ``LATERAL_LIMIT`` sideways), as a contact force moves it."""
+    ``LATERAL_LIMIT`` sideways) and not against the friction (:func:`friction_side`),
+    as a contact force moves it."""
     dx, dy = position_change(d)
-    return finite(dx, dy) and abs(dx) <= LATERAL_LIMIT * abs(dy)
+    return finite(dx, dy) and abs(dx) <= LATERAL_LIMIT * abs(dy) and friction_side(d)
+
+
+def friction_side(d) -> bool:
+    """The centre did not move sideways against a rub's friction. The shaft turns
+    forward (+x towards +y, the whirl convention of the features): at a convex point on
+    +y its surface slides towards -x, so the friction on the shaft pushes it to +x (the
+    whirl of the centre, forward, slides the same way there). A centre pushed away from
+    the point must therefore not have moved to -x by more than its noise
+    (``centre_noise_um``); one that did was pushed by something else: a breathing crack's
+    sag under the weight, a coupling's preload (evaluation on the rig: the crack's
+    centre moved to -x, every rub's to +x by about the friction coefficient times the
+    push, docs/diagnosis_rig_eval.md)."""
+    dx = position_change(d)[0]
+    return finite(dx) and dx > -d.centre_noise_um
 
 
 def contact_forces(cfg, res) -> dict[str, tuple[float, float]]:
@@ -95,7 +118,11 @@ def contact_forces(cfg, res) -> dict[str, tuple[float, float]]:
     and the static compliance (``cfg.compliance``): f = -C^-1 mean(y), positive pushing
     the disc away from its point. Each estimate goes into the disc's orbit figures.
     Returns {disc: (force, limit)} of those above ``force_threshold``, 5 sigma of the probe
-    noise and the spread a non-whole period of motion leaves in a window mean."""
+    noise and the spread a non-whole period of motion leaves in a window mean, whose
+    lateral force (the same compliance applied to the mean x: the supports taken
+    isotropic) is a friction's (:func:`friction_force_ok`; not checked with an x probe
+    faulty). The lateral test is in forces, not centres: a disc lifted by the other's
+    rub moves sideways through the cross compliance too."""
     if cfg.compliance is None:
         return {}
     names = tuple(res.discs)
@@ -104,6 +131,8 @@ def contact_forces(cfg, res) -> dict[str, tuple[float, float]]:
         return {}
     cinv = np.linalg.inv(np.asarray(cfg.compliance))
     force = -cinv @ ybar
+    xbar = np.array([position_change(res.discs[n])[0] for n in names]) / UM
+    friction = cinv @ xbar if x_valid(res) and np.all(np.isfinite(xbar)) else None
     n = max(res.n_samples, 1)
     sigma = np.sqrt((cinv ** 2).sum(axis=1)) * cfg.noise_floor / math.sqrt(n)
     a1 = np.array([(res.discs[n].orders["1X"].amplitude_y if "1X" in res.discs[n].orders
@@ -113,9 +142,28 @@ def contact_forces(cfg, res) -> dict[str, tuple[float, float]]:
     for j, name in enumerate(names):
         res.discs[name].orbit["mean_contact_force_N"] = float(force[j])
         limit = max(cfg.force_threshold, SIGNIFICANCE * sigma[j], spread[j])
-        if force[j] > limit:
+        if friction is not None:
+            res.discs[name].orbit["mean_lateral_force_N"] = float(friction[j])
+        if force[j] > limit and (friction is None or friction_force_ok(
+                force[j], friction[j], SIGNIFICANCE * sigma[j])):
             out[name] = (float(force[j]), float(limit))
     return out
+
+
+def friction_force_ok(normal: float, lateral: float, noise: float) -> bool:
+    """The mean lateral (x) force that goes with a normal force at a convex point is a
+    rub's friction: on the friction side (+x, :func:`friction_side`, within ``noise``)
+    and at most ``LATERAL_LIMIT`` of the normal force."""
+    return -noise < lateral <= LATERAL_LIMIT * normal + noise
+
+
+def x_valid(res) -> bool:
+    """Every disc's x probe passed the transducer checks (the lateral forces need them)."""
+    for d in res.discs.values():
+        check = d.probes.get(DISC_CHANNELS[d.disc][0]) if d.disc in DISC_CHANNELS else None
+        if check is not None and not check.ok:
+            return False
+    return True
 
 
 def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
@@ -124,8 +172,11 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
     (``valid`` False) give no symptom and take no part in the model-based location."""
     discs = {n: d for n, d in res.discs.items() if valid.get(n, True)}
     fam = {n: symptoms(cfg, d, res) for n, d in discs.items()}
-    forces = contact_forces(cfg, res) if len(discs) == len(res.discs) else {}
-    forces = {n: f for n, f in forces.items() if along_point(res.discs[n])}
+    # the forces need only the y probes (the contact's normal direction): a faulty x probe
+    # does not take the model-based estimate away from the other disc; its own disc is
+    # neither located nor given a symptom (its verdict is the transducer fault)
+    forces = contact_forces(cfg, res) if all(y_valid(d) for d in res.discs.values()) else {}
+    forces = {n: f for n, f in forces.items() if n in discs}
     for name, (f, limit) in forces.items():
         fam[name]["position"] = (f"mean contact force at {name} {f:.3g} N (static compliance "
                                  f"x mean centre positions; > {limit:.2g} N)",

@@ -1,0 +1,221 @@
+"""The rules added after the rig-fault evaluation (docs/diagnosis_rig_eval.md), each at
+its boundary (just inside / just outside), on hand-made arrays and features, not on the
+simulator:
+
+- spikes: the shape of one sample off the curve (its neighbours' residuals -1/2 of it)
+  against an impact's kink; spikes repeating at one shaft phase (a notch) are the
+  shaft's; a spike is remembered for ``probe_memory_s``;
+- a rub's friction: the centre (and, with the rotor model, the mean lateral force) not
+  pushed against the friction of a forward-turning shaft at a +y convex point;
+- the model-based forces need the y probes only (a faulty x probe on one disc leaves the
+  other disc's rub located);
+- a crack's sag: a changed 2X with the centre sagged against the friction is a crack.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from rotor_rub_sim.diagnosis.config import DiagnosisConfig
+from rotor_rub_sim.diagnosis.engine import DiagnosisEngine
+from rotor_rub_sim.diagnosis.faults import crack
+from rotor_rub_sim.diagnosis.faults import rub as rub_rule
+from rotor_rub_sim.diagnosis.results import DiagnosisResult, DiscDiagnosis, OrderFigures
+from rotor_rub_sim.diagnosis.transducer import SPIKE_SHAPE_TOL, ProbeCheck, check_probes, \
+    lone_sample, shaft_locked, spike_memory_fault
+
+CHANNELS = ("x_compressor", "y_compressor", "x_turbine", "y_turbine")
+PAIRS = ((0, 1), (2, 3))
+
+
+# ---- spikes -------------------------------------------------------------------------------
+def _residual(v):
+    r = np.zeros_like(v)
+    r[1:-1] = v[1:-1] - 0.5 * (v[:-2] + v[2:])
+    return r
+
+
+@pytest.mark.parametrize("ratio, expect", [(-0.5 + 0.98 * SPIKE_SHAPE_TOL, True),
+                                           (-0.5 - 0.98 * SPIKE_SHAPE_TOL, True),
+                                           (-0.5 + 1.02 * SPIKE_SHAPE_TOL, False),
+                                           (-0.5 - 1.02 * SPIKE_SHAPE_TOL, False)])
+def test_lone_sample_shape_tolerance(ratio, expect):
+    r = np.zeros(11)
+    r[5], r[4], r[6] = 1.0, ratio, -0.5
+    assert bool(lone_sample(r, np.array([5]))[0]) is expect
+
+
+def test_a_spike_has_the_lone_sample_shape_and_a_kink_has_not():
+    t = np.arange(200)
+    spike = np.where(t == 100, 1.0, 0.0)
+    kink = np.where(t > 100, 0.3 * (t - 100.4), 0.0)       # a change of slope between samples
+    assert lone_sample(_residual(spike), np.array([100]))[0]
+    k = int(np.argmax(np.abs(_residual(kink))))
+    assert not lone_sample(_residual(kink), np.array([k]))[0]
+    assert not lone_sample(_residual(kink), np.array([100, 101])).any()
+
+
+def _orbit(n=12_000, a=460e-6, fs=10_000.0, f=80.0, seed=3):
+    t = np.arange(n) / fs
+    th = 2 * np.pi * f * t
+    rng = np.random.default_rng(seed)
+    v = np.stack([a * np.cos(th), a * np.sin(th)] * 2, axis=1)
+    return v + 0.5e-6 * rng.standard_normal(v.shape)
+
+
+def test_a_spike_small_against_the_orbit_is_found_by_its_shape():
+    """50 um on a +-460 um orbit: below the quarter-orbit rule, found by its shape (the
+    rig case table1/spike1 was missed before)."""
+    v = _orbit()
+    v[5000, 1] += 50e-6
+    checks = check_probes(DiagnosisConfig(), CHANNELS, v, 96, {}, 50_000, PAIRS)
+    assert [k for k, _ in checks["y_compressor"].faults] == ["spike"]
+    assert checks["y_compressor"].spikes.tolist() == [5000]
+    assert all(checks[p].ok for p in CHANNELS if p != "y_compressor")
+
+
+def test_a_kink_of_a_like_residual_is_not_a_spike():
+    """A short impact-like bump (a triangle: changes of slope between samples) whose
+    residuals reach 30 um, far above the noise and below the quarter-orbit rule: its
+    residuals beside each kink have one sign, not a spike's shape."""
+    v = _orbit()
+    k = np.arange(v.shape[0]) - 5000.4
+    s = 30e-6 / 0.6                                # slope change 2s: residual 2s x 0.3
+    v[:, 1] += s * np.maximum(0.0, 5.0 - np.abs(k))
+    r = np.abs(_residual(v[:, 1]))
+    assert r.max() > 25e-6
+    checks = check_probes(DiagnosisConfig(), CHANNELS, v, 96, {}, 50_000, PAIRS)
+    assert checks["y_compressor"].ok, checks["y_compressor"].text()
+
+
+@pytest.mark.parametrize("dphi, expect", [(0.98, True), (1.02, False)])
+def test_shaft_locked_spikes_tolerance(dphi, expect):
+    tol = math.radians(3.0)
+    locked = shaft_locked(np.array([0.10, 0.30]), np.array([1.0, 1.0 + dphi * tol]), tol, 1e-3)
+    assert locked.tolist() == [expect, expect]
+
+
+def test_shaft_locked_needs_another_revolution():
+    tol = math.radians(3.0)
+    assert not shaft_locked(np.array([0.1, 0.1001]), np.array([1.0, 1.0]), tol, 1e-3).any()
+    assert not shaft_locked(np.array([0.1]), np.array([1.0]), tol, 1e-3).any()
+
+
+@pytest.mark.parametrize("age, expect", [(4.99, True), (5.01, False)])
+def test_spike_memory_span(age, expect):
+    fault = spike_memory_fault("y_turbine", [10.0 - age], 10.0, 5.0)
+    assert (fault is not None) is expect
+    if expect:
+        assert fault[0] == "spike" and "y_turbine" in fault[1]
+
+
+def test_engine_remembers_a_spike_the_window_has_left_and_forgets_it_later():
+    fs, f1 = 5000.0, 25.0
+    cfg = DiagnosisConfig(window_revolutions=16, probe_memory_s=3.0)
+    eng = DiagnosisEngine(cfg, sample_rate=fs)
+    t = np.arange(int(6.0 * fs)) / fs
+    th = 2 * np.pi * f1 * t
+    v = np.stack([20e-6 * np.cos(th), 20e-6 * np.sin(th)] * 2, axis=1)
+    v += 0.05e-6 * np.random.default_rng(1).standard_normal(v.shape)
+    v[int(0.3 * fs), 3] += 10e-6                            # one spike at 0.3 s on y_turbine
+    seen = {}
+    for i in range(0, t.size, 500):
+        eng.add_probes(t[i:i + 500], v[i:i + 500])
+        eng.add_keyphasor(np.arange(np.ceil(t[i] * f1), np.floor(t[i + 499] * f1) + 1) / f1)
+        res = eng.result()
+        seen[round(float(t[i + 499]), 1)] = res.discs["turbine"].probes["y_turbine"].ok
+    assert not seen[1.0] and not seen[3.2]          # the window (0.64 s) left it at ~1 s
+    assert seen[3.5] and seen[5.9]                  # forgotten 3 s after it
+    assert res.discs["compressor"].probes["y_compressor"].ok
+
+
+# ---- friction, forces, crack sag --------------------------------------------------------
+def _disc(name, dx, dy, a1=50.0, noise=0.1, ratio_2x=0.02, baseline=None):
+    d = DiscDiagnosis(name, analysed=True)
+    d.orders["1X"] = OrderFigures(1.0, a1, a1, 0.0, 0.0)
+    d.orbit = {"mean_x_um": dx, "mean_y_um": dy, "top_dwell": 0.2, "bottom_dwell": 0.2}
+    d.centre_noise_um = noise
+    d.dc_significant = abs(dy) > noise
+    d.whirl = {"1X": (a1, 0.0), "2X": (0.0, 0.0), "3X": (0.0, 0.0)}
+    d.ratio_2x, d.reverse_fraction = ratio_2x, 0.5
+    d.baseline = baseline or {}
+    d.probes = {p: ProbeCheck(p) for p in CHANNELS if p.endswith(name)}
+    return d
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_friction_side_boundary(factor, expect):
+    """The centre pushed away from the convex point (-y) and sideways against the
+    friction (-x) by just less / just more than its noise."""
+    d = _disc("compressor", -factor * 0.1, -5.0)
+    assert rub_rule.friction_side(d) is expect
+    assert rub_rule.along_point(d) is expect
+
+
+@pytest.mark.parametrize("lateral, expect", [(-0.98, True), (-1.02, False), (0.5 * 10 + 0.98, True),
+                                             (0.5 * 10 + 1.02, False)])
+def test_friction_force_boundary(lateral, expect):
+    """normal 10 N, noise 1 N: the lateral force on the friction side (> -noise) and at
+    most LATERAL_LIMIT (0.5) of the normal force (+ noise)."""
+    assert rub_rule.LATERAL_LIMIT == 0.5
+    assert rub_rule.friction_force_ok(10.0, lateral, 1.0) is expect
+
+
+def _result(discs):
+    res = DiagnosisResult("ok", n_samples=10_000, speed=300.0)
+    res.discs = {d.disc: d for d in discs}
+    return res
+
+
+def test_forces_need_only_the_y_probes():
+    """A rub at the compressor (mean y pushed 20 um, +x by friction). The turbine's x
+    probe faulty: the forces still locate it (before, any faulty probe disabled them).
+    The turbine's y probe faulty: no model-based force (model-free centre shifts only)."""
+    cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)), noise_floor=0.5e-6)
+
+    def case(faulty):
+        comp, turb = _disc("compressor", 2.0, -20.0), _disc("turbine", 0.0, 0.0)
+        if faulty:
+            turb.probes[faulty].faults.append(("stuck", f"probe {faulty} stuck"))
+        res = _result([comp, turb])
+        rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": not faulty})
+        return comp, rub
+    for faulty in (None, "x_turbine"):
+        comp, rub = case(faulty)
+        assert any("mean contact force at compressor" in e for e in comp.rub_evidence)
+        assert ("mean_lateral_force_N" in comp.orbit) is (faulty is None)
+    comp, rub = case("y_turbine")
+    assert not any("mean contact force" in e for e in comp.rub_evidence)
+    assert any("centre of compressor" in e for e in comp.rub_evidence)
+
+
+def test_a_push_against_the_friction_is_no_contact_force():
+    comp = _disc("compressor", -2.0, -20.0)                 # -x: against the friction
+    turb = _disc("turbine", 0.0, 0.0)
+    cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)), noise_floor=0.5e-6)
+    res = _result([comp, turb])
+    assert rub_rule.contact_forces(cfg, res) == {}
+    assert comp.orbit["mean_contact_force_N"] > 1.0 and comp.orbit["mean_lateral_force_N"] < 0
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_crack_sag_against_the_friction_boundary(factor, expect):
+    """A changed 2X with the centre sagged 5 um and moved to -x by just less / just more
+    than its noise: a crack's sag only beyond it."""
+    base = {"outside_2x": True, "change_2x": "y 0 -> 1 um", "outside_1x": False}
+    d = _disc("turbine", -factor * 0.1, -5.0, baseline=base)
+    found = crack.sag(DiagnosisConfig(), d)
+    assert (found is not None) is expect
+    if expect:
+        assert found.cls == "crack" and found.confidence <= crack.SAG_CONFIDENCE
+        assert any("against a rub's friction" in e for e in found.evidence)
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_crack_sag_needs_a_2x_above_the_harmonic_threshold(factor, expect):
+    base = {"outside_2x": True, "change_2x": "y 0 -> 1 um", "outside_1x": False}
+    d = _disc("turbine", -1.0, -5.0, ratio_2x=factor * DiagnosisConfig().harmonic_threshold,
+              baseline=base)
+    assert (crack.sag(DiagnosisConfig(), d) is not None) is expect
