@@ -219,3 +219,125 @@ def test_crack_sag_needs_a_2x_above_the_harmonic_threshold(factor, expect):
     d = _disc("turbine", -1.0, -5.0, ratio_2x=factor * DiagnosisConfig().harmonic_threshold,
               baseline=base)
     assert (crack.sag(DiagnosisConfig(), d) is not None) is expect
+
+
+# ---- misalignment, crack vector change, whirl onset, persistence, drift ---------------
+from rotor_rub_sim.diagnosis.faults import instability, misalignment  # noqa: E402
+from rotor_rub_sim.diagnosis.persistence import VerdictFilter  # noqa: E402
+from rotor_rub_sim.diagnosis.results import RubDiagnosis  # noqa: E402
+from rotor_rub_sim.diagnosis.transducer import check_drift  # noqa: E402
+
+BASE_2X = {"outside_2x": True, "change_2x": "y 0 -> 0.1 um", "outside_1x": False,
+           "change_1x": "inside", "excess_1x": 0.2}
+
+
+def _res(rub=False):
+    r = DiagnosisResult("ok", speed=300.0)
+    r.rub = RubDiagnosis(rub)
+    return r
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_small_preload_misalignment_lateral_boundary(factor, expect):
+    """A changed 2X, the 1X steady, the centre moved 2 um down and sideways by just
+    less / just more than LATERAL_LIMIT of that: a coupling's preload only beyond it
+    (along the convex point's direction it is a contact's push, or a crack's sag)."""
+    d = _disc("compressor", factor * 0.5 * 2.0, -2.0, baseline=dict(BASE_2X))
+    found = misalignment.small_preload(DiagnosisConfig(), d, _res())
+    assert (found is not None) is expect
+    if expect:
+        assert found.cls == "misalignment"
+        assert found.confidence <= misalignment.SMALL_PRELOAD_CONFIDENCE
+
+
+def test_small_preload_needs_no_rub_a_steady_1x_and_a_significant_move():
+    cfg = DiagnosisConfig()
+    d = _disc("compressor", 1.0, 1.0, baseline=dict(BASE_2X))
+    assert misalignment.small_preload(cfg, d, _res()) is not None      # lifted: towards the point
+    assert misalignment.small_preload(cfg, d, _res(rub=True)) is None  # the rub lifts it
+    d.baseline["outside_1x"] = True
+    assert misalignment.small_preload(cfg, d, _res()) is None          # 1X changed: crack.py
+    d = _disc("compressor", 0.098, 0.0, noise=0.1, baseline=dict(BASE_2X))
+    assert misalignment.small_preload(cfg, d, _res()) is None          # within its noise
+    d = _disc("compressor", 0.102, 0.0, noise=0.1, baseline=dict(BASE_2X))
+    assert misalignment.small_preload(cfg, d, _res()) is not None
+
+
+def test_crack_vector_change_needs_1x_and_2x_changed_and_no_rub():
+    cfg = DiagnosisConfig()
+    base = dict(BASE_2X, outside_1x=True, change_1x="y 20 -> 30 um")
+    d = _disc("turbine", 0.0, 3.0, baseline=base)
+    found = crack.vector_change(cfg, d, _res())
+    assert found.cls == "crack" and found.confidence <= crack.VECTOR_CONFIDENCE
+    assert crack.vector_change(cfg, d, _res(rub=True)) is None
+    d.baseline["outside_2x"] = False
+    assert crack.vector_change(cfg, d, _res()) is None                 # 1X alone: unbalance
+
+
+@pytest.mark.parametrize("fwd, bwd, expect", [
+    (0.98 * 0.05 * 20, 0.4, False),                 # below the threshold, not circular
+    (1.02 * 0.05 * 20, 0.4, True),                  # above it, forward >= 2 x backward
+    (0.98 * instability.ONSET_FRACTION * 0.05 * 20, 0.0, False),
+    (1.02 * instability.ONSET_FRACTION * 0.05 * 20, 0.0, True),   # circular: from 0.4 of it
+    (1.02 * instability.ONSET_FRACTION * 0.05 * 20,
+     1.02 * instability.ONSET_FRACTION * 0.05 * 20 / (0.98 * instability.CIRCULAR), False)])
+def test_whirl_line_boundaries(fwd, bwd, expect):
+    d = _disc("compressor", 0.0, 0.0, a1=20.0)
+    d.subsync = {"order": 0.45, "forward": fwd, "backward": bwd}
+    assert (instability.whirl_line(DiagnosisConfig(), d) is not None) is expect
+
+
+def _window(f, cls):
+    from rotor_rub_sim.diagnosis.faults import Finding
+    f.fault = cls
+    f.findings = [] if cls == "healthy" else [Finding(cls, 0.8, [cls])]
+    return f
+
+
+def test_persistence_changing_fault_is_raised_after_k_windows():
+    """healthy, then windows of instability / rub / instability (a growing whirl): after
+    k = 3 of them the verdict is the class most of them had; one odd window changes
+    nothing, and k windows of one class still do as before."""
+    vf = VerdictFilter()
+    d = DiscDiagnosis("turbine")
+    vf.update(_window(d, "healthy"), 3)
+    assert d.verdict == "healthy"
+    for cls in ("fluid-induced instability", "rub"):
+        vf.update(_window(d, cls), 3)
+        assert d.verdict == "healthy"
+    vf.update(_window(d, "fluid-induced instability"), 3)
+    assert d.verdict == "fluid-induced instability"
+    vf.update(_window(d, "rub"), 3)                          # one odd window
+    vf.update(_window(d, "fluid-induced instability"), 3)    # agrees: the odd one forgotten
+    vf.update(_window(d, "rub"), 3)
+    vf.update(_window(d, "rub"), 3)
+    assert d.verdict == "fluid-induced instability"
+    vf.update(_window(d, "rub"), 3)
+    assert d.verdict == "rub"
+
+
+def test_persistence_mixed_windows_wait_for_a_majority_class():
+    vf = VerdictFilter()
+    d = DiscDiagnosis("turbine")
+    vf.update(_window(d, "healthy"), 3)
+    for cls in ("crack", "misalignment", "unbalance"):
+        vf.update(_window(d, cls), 3)
+    assert d.verdict == "unbalance"                 # a tie of the last 3: the latest
+
+
+def test_drift_threshold_default_and_boundary():
+    """The default drift_threshold (0.03 of the orbit half-size over the window): an
+    offset ramp just below / above it on a +-100 um orbit, 30 samples a revolution."""
+    assert DiagnosisConfig().drift_threshold == 0.03
+    revs, per = 120, 30
+    n = revs * per
+    th = 2 * np.pi * np.arange(n) / per
+    marks = np.arange(revs + 1) * per
+    for factor, expect in ((0.95, False), (1.05, True)):
+        lp = np.stack([100e-6 * np.cos(th), 100e-6 * np.sin(th)] * 2, axis=1)
+        half = 0.5 * (np.ptp(lp[:, 3]) + factor * 0.03 * 100e-6)
+        lp[:, 3] += factor * 0.03 * half * np.arange(n) / n
+        checks = {p: ProbeCheck(p) for p in CHANNELS}
+        check_drift(DiagnosisConfig(noise_floor=1e-9), checks, CHANNELS, lp, marks)
+        assert (not checks["y_turbine"].ok) is expect, (factor, checks["y_turbine"].faults)
+        assert all(checks[p].ok for p in CHANNELS[:3])

@@ -115,7 +115,7 @@ ENGINE_SETTINGS = (
          doc="OK limits: a probe whose mean reading is further than this from its zero is faulty"),
     Spec("stuck_samples", "int", 20, "samples", 2, 1_000_000,
          doc="this many identical readings in a row: the probe is stuck"),
-    Spec("drift_threshold", "float", 0.1, "1", 0.0001, 100.0,
+    Spec("drift_threshold", "float", 0.03, "1", 0.0001, 100.0,
          doc="a probe offset moving linearly by more than this fraction of its orbit over the "
              "window, the orbit unchanged: drift"),
     Spec("probe_memory_s", "float", 5.0, "s", 0.0, 3600.0,

@@ -1,7 +1,10 @@
 """Persistence: a disc's verdict changes only when the new class has been the class of
 ``persistence_windows`` consecutive evaluations of new data (an alarm delay, both ways,
 so one odd window neither raises nor clears an alarm). The first verdict after start-up
-is "healthy" at once if the first window is; any fault needs the k windows.
+is "healthy" at once if the first window is; any fault needs the k windows. Windows
+that all disagree with the verdict but not with one another (a growing whirl: healthy,
+then instability, then its rub) change it too after k of them: to the class most of the
+last k had (ties: the latest), so a changing fault does not leave an alarm unraised.
 """
 from __future__ import annotations
 
@@ -15,6 +18,14 @@ class _DiscState:
     evidence: tuple = ()
     candidate: str = ""
     count: int = 0
+    recent: list = None          # classes of the consecutive windows unlike the verdict
+
+
+def _majority(classes: list) -> str:
+    """The class most of ``classes`` are; ties: the latest of them."""
+    counts = {c: classes.count(c) for c in classes}
+    top = max(counts.values())
+    return next(c for c in reversed(classes) if counts[c] == top)
 
 
 class VerdictFilter:
@@ -29,17 +40,21 @@ class VerdictFilter:
         ``pending``. A window whose class is "unknown" (no analysis) changes nothing."""
         st = self._state.setdefault(d.disc, _DiscState())
         finding = d.findings[0] if d.findings else None
+        if st.recent is None:
+            st.recent = []
         if d.fault != "unknown":
             if d.fault == st.verdict:
-                st.candidate, st.count = "", 0
+                st.candidate, st.count, st.recent = "", 0, []
                 if finding is not None:
                     st.confidence, st.evidence = finding.confidence, tuple(finding.evidence)
             else:
                 st.count = st.count + 1 if d.fault == st.candidate else 1
                 st.candidate = d.fault
+                st.recent = (st.recent + [d.fault])[-k:]
                 first_healthy = st.verdict == "unknown" and d.fault == "healthy"
-                if st.count >= k or first_healthy:
-                    st.verdict, st.candidate, st.count = d.fault, "", 0
+                mixed = len(st.recent) >= k and d.fault == _majority(st.recent)
+                if st.count >= k or first_healthy or mixed:
+                    st.verdict, st.candidate, st.count, st.recent = d.fault, "", 0, []
                     st.confidence = finding.confidence if finding else 1.0
                     st.evidence = tuple(finding.evidence) if finding else ()
         d.verdict = st.verdict

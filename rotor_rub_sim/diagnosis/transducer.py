@@ -17,14 +17,14 @@ one probe (invalid samples NaN) and look for what no shaft motion can produce:
   (sporadic, not once per revolution: a rub's impact kinks repeat) and not seen at the
   same instant on the disc's other probe; a spike is remembered for ``probe_memory_s``
   (sporadic spikes need not fall in the current window: :func:`spike_memory_fault`);
+  spikes at the same shaft phase in different revolutions are the shaft's (a notch:
+  runout), not the probe's (:func:`shaft_locked`);
 - **dropouts**: non-finite samples (NaN) of this probe in runs of ``DROPOUT_RUN`` or more,
   or more than ``DROPOUT_FRACTION`` of the window, counting those of the last
   ``probe_memory_s`` seconds (a long dropout restarts the window, the memory keeps it);
-  spikes at the same shaft phase in different revolutions are the shaft's (a notch:
-  runout), not the probe's (:func:`shaft_locked`);
-- **drift**: the per-revolution mean moves linearly by more than ``drift_threshold`` of
-  the probe's orbit over the window while the per-revolution peak-to-peak stays the
-  same: the offset moves, the motion does not.
+- **drift**: the mean (over groups of revolutions) moves linearly by more than
+  ``drift_threshold`` of the probe's orbit over the window while the peak-to-peak stays
+  the same: the offset moves, the motion does not.
 """
 from __future__ import annotations
 
@@ -45,6 +45,7 @@ DROPOUT_RUN = 3             # a run of this many non-finite samples is a dropout
 DROPOUT_FRACTION = 0.01     # ... and so is more than 1 % of the window non-finite
 DRIFT_SHAPE_TOL = 0.03      # per-revolution peak-to-peak constant within 3 % for a drift
 DRIFT_LINEARITY = 4.0       # drift >= 4 x the scatter of the per-revolution means about it
+DRIFT_MEANS = 12            # ... of about this many means, each over whole revolutions
 
 
 @dataclass
@@ -219,9 +220,10 @@ def spike_memory_fault(name: str, times, now: float, memory_s: float) -> tuple |
 
 def check_drift(cfg: DiagnosisConfig, checks: dict, names: tuple, lp: np.ndarray,
                 marks_idx: np.ndarray) -> None:
-    """Add the drift fault to ``checks``: per revolution (``marks_idx``: sample index of
-    each mark in ``lp``, the window low-passed at 12X, decimated or not: 30 or more
-    samples per revolution keep the peak-to-peak within 0.6 %) the mean moves linearly
+    """Add the drift fault to ``checks``: over groups of revolutions (about
+    ``DRIFT_MEANS`` of them; ``marks_idx``: sample index of each mark in ``lp``, the
+    window low-passed at 12X, decimated or not: 30 or more samples per revolution keep
+    the peak-to-peak within 0.6 %) the mean moves linearly
     by more than ``drift_threshold`` of the orbit half-size, at least
     ``DRIFT_LINEARITY`` times the scatter about the line, while the per-revolution
     peak-to-peak stays within ``DRIFT_SHAPE_TOL``: the offset moves, the motion does
@@ -230,6 +232,11 @@ def check_drift(cfg: DiagnosisConfig, checks: dict, names: tuple, lp: np.ndarray
     seg = seg[(seg >= 0) & (seg < lp.shape[0])]
     if seg.size < 9:
         return
+    # means over groups of revolutions: a mean over whole revolutions cut at sample
+    # boundaries errs by up to the orbit / samples per revolution, at each cut; a group
+    # of g revolutions has the same error once, over g times the span
+    g = max(1, (seg.size - 1) // DRIFT_MEANS)
+    seg = seg[::g]
     k = np.arange(seg.size - 1, dtype=float)
     means = np.add.reduceat(lp, seg, axis=0)[:-1] / np.diff(seg)[:, None]
     ptp = (np.maximum.reduceat(lp, seg, axis=0) - np.minimum.reduceat(lp, seg, axis=0))[:-1]

@@ -11,7 +11,11 @@ unknown the 2X alone says less (confidence capped at 0.7). Two routes:
   convex point (significant, at most ``rub.LATERAL_LIMIT`` sideways) but against a
   rub's friction (rub.friction_side false): the 2X and the sag of a crack, not the push
   of a contact. Confidence capped at ``SAG_CONFIDENCE`` (a rub with almost no friction
-  would look the same).
+  would look the same);
+- the 1X and the 2X vectors both outside their baseline acceptance regions (the 2X above
+  ``harmonic_threshold``) with no rub found on the rotor: the stiffness asymmetry of a
+  crack changes the unbalance response as well as adding the 2X (a coupling leaves the
+  1X, an unbalance change the 2X); confidence capped at ``VECTOR_CONFIDENCE``.
 """
 from __future__ import annotations
 
@@ -20,11 +24,12 @@ import math
 from .common import Finding, finite, forward_2x, position_change, preloaded, strength
 
 SAG_CONFIDENCE = 0.7
+VECTOR_CONFIDENCE = 0.6
 
 
 def assess(cfg, d, res) -> Finding | None:
     if not forward_2x(cfg, d):
-        return sag(cfg, d)
+        return sag(cfg, d) or vector_change(cfg, d, res)
     if preloaded(cfg, d)[0]:
         return None                                   # preloaded: misalignment.py
     ev = [f"forward 2X {d.ratio_2x:.3g} of 1X without a preload"]
@@ -57,4 +62,17 @@ def sag(cfg, d) -> Finding | None:
           f"share {d.reverse_fraction:.2f})",
           f"centre sagged {dy:.3g} um, sideways {dx:+.3g} um: against a rub's friction"]
     return Finding("crack", min(SAG_CONFIDENCE, strength(d.ratio_2x, cfg.harmonic_threshold)),
+                   ev)
+
+
+def vector_change(cfg, d, res) -> Finding | None:
+    """The third route of the module docstring: the 1X and the 2X changed together."""
+    b = d.baseline
+    if res.rub.suspected or not (b and b.get("outside_1x") and b.get("outside_2x")
+                                 and finite(d.ratio_2x) and d.ratio_2x > cfg.harmonic_threshold):
+        return None
+    ev = [f"1X and 2X vectors changed from the baseline: 1X {b['change_1x']}; 2X "
+          f"{b['change_2x']}",
+          f"2X {d.ratio_2x:.3g} of 1X (backward share {d.reverse_fraction:.2f})"]
+    return Finding("crack", min(VECTOR_CONFIDENCE, strength(d.ratio_2x, cfg.harmonic_threshold)),
                    ev)

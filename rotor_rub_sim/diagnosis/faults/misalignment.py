@@ -5,15 +5,23 @@ moved from the baseline, significant) with the 1X inside its baseline acceptance
 is a misalignment too: a coupling's static load moves the journal without changing the
 unbalance response (evaluation on the rig: its misalignment gives a preload and a small,
 mostly backward 2X, so the forward-2X route alone never saw it); confidence capped at
-``PRELOAD_ONLY_CONFIDENCE``."""
+``PRELOAD_ONLY_CONFIDENCE``. A changed 2X with a centre moved by less than that (but
+significantly, against its noise) is a misalignment too when the move is one no contact
+makes (sideways of the convex point's direction by more than ``rub.LATERAL_LIMIT``, or
+towards the point), the 1X inside its baseline acceptance region (a coupling's forces are
+static and 2X; a crack changes the 1X too, crack.py) and no rub is found on the rotor (a rub lifts the other disc and adds
+a 2X): the coupling's preload and its 2X, whatever the 2X's whirl direction (the rig's
+misalignment, as ROSS's, whirls its 2X mostly backward); confidence capped at
+``SMALL_PRELOAD_CONFIDENCE``."""
 from __future__ import annotations
 
 import math
 
-from .common import Finding, forward_2x, position_change, preloaded, strength
+from .common import Finding, finite, forward_2x, position_change, preloaded, strength
 
 
 PRELOAD_ONLY_CONFIDENCE = 0.8
+SMALL_PRELOAD_CONFIDENCE = 0.7
 
 
 def assess(cfg, d, res) -> Finding | None:
@@ -23,7 +31,7 @@ def assess(cfg, d, res) -> Finding | None:
     two_x = forward_2x(cfg, d)
     steady_1x = bool(d.baseline) and not d.baseline.get("outside_1x")
     if not ((two_x and (preload or flat)) or (preload and steady_1x)):
-        return None
+        return small_preload(cfg, d, res)
     if two_x:
         ev = [f"forward 2X {d.ratio_2x:.3g} of 1X (backward share {d.reverse_fraction:.2f})"]
         conf = strength(d.ratio_2x, cfg.forward_2x_threshold)
@@ -37,3 +45,24 @@ def assess(cfg, d, res) -> Finding | None:
     if flat:
         ev.append(f"flattened 1X orbit (backward/forward {d.ellipticity_1x:.2f})")
     return Finding("misalignment", conf, ev)
+
+
+def small_preload(cfg, d, res) -> Finding | None:
+    """The last route of the module docstring: a changed 2X with a small preload."""
+    from .rub import LATERAL_LIMIT
+    b = d.baseline
+    if res.rub.suspected or not (b and b.get("outside_2x") and not b.get("outside_1x")
+                                 and finite(d.ratio_2x) and d.ratio_2x > cfg.harmonic_threshold):
+        return None
+    dx, dy = position_change(d)
+    dist = math.hypot(dx, dy) if finite(dx, dy) else math.nan
+    if not (finite(dist) and dist > d.centre_noise_um):
+        return None
+    if not (abs(dx) > LATERAL_LIMIT * abs(dy) or dy > 0):
+        return None                      # along a contact's push: a rub's or a crack's sag
+    ev = [f"2X {d.ratio_2x:.3g} of 1X changed from the baseline ({b['change_2x']}; backward "
+          f"share {d.reverse_fraction:.2f})",
+          f"orbit centre moved {dist:.3g} um towards {math.degrees(math.atan2(dy, dx)):.0f} deg "
+          "(no contact pushes it that way): a preload"]
+    return Finding("misalignment", min(SMALL_PRELOAD_CONFIDENCE,
+                                       strength(d.ratio_2x, cfg.harmonic_threshold)), ev)
