@@ -341,3 +341,16 @@ def test_drift_threshold_default_and_boundary():
         check_drift(DiagnosisConfig(noise_floor=1e-9), checks, CHANNELS, lp, marks)
         assert (not checks["y_turbine"].ok) is expect, (factor, checks["y_turbine"].faults)
         assert all(checks[p].ok for p in CHANNELS[:3])
+
+
+def test_small_preload_not_with_a_faulty_probe_on_the_other_disc():
+    """The other disc's x probe faulty: a rub there would lift this disc and add a 2X,
+    unseen; no misalignment is claimed from the small preload."""
+    cfg = DiagnosisConfig()
+    d = _disc("compressor", 1.0, 1.0, baseline=dict(BASE_2X))
+    other = _disc("turbine", 0.0, 0.0)
+    res = _result([d, other])
+    res.rub = RubDiagnosis(False)
+    assert misalignment.small_preload(cfg, d, res) is not None
+    other.probes["x_turbine"].faults.append(("stuck", "probe x_turbine stuck"))
+    assert misalignment.small_preload(cfg, d, res) is None

@@ -9,7 +9,10 @@ mostly backward 2X, so the forward-2X route alone never saw it); confidence capp
 significantly, against its noise) is a misalignment too when the move is one no contact
 makes (sideways of the convex point's direction by more than ``rub.LATERAL_LIMIT``, or
 towards the point), the 1X inside its baseline acceptance region (a coupling's forces are
-static and 2X; a crack changes the 1X too, crack.py) and no rub is found on the rotor (a rub lifts the other disc and adds
+static and 2X; a crack changes the 1X too, crack.py), no rub is found on the rotor and
+every probe of the other disc is sound (a rub there, unseen behind a faulty probe, would
+lift this disc and add a 2X: found on the report rotors of the rig evaluation, where it
+gave healthy discs beside a faulty probe a misalignment verdict) (a rub lifts the other disc and adds
 a 2X): the coupling's preload and its 2X, whatever the 2X's whirl direction (the rig's
 misalignment, as ROSS's, whirls its 2X mostly backward); confidence capped at
 ``SMALL_PRELOAD_CONFIDENCE``."""
@@ -51,7 +54,8 @@ def small_preload(cfg, d, res) -> Finding | None:
     """The last route of the module docstring: a changed 2X with a small preload."""
     from .rub import LATERAL_LIMIT
     b = d.baseline
-    if res.rub.suspected or not (b and b.get("outside_2x") and not b.get("outside_1x")
+    unseen = any(not c.ok for o in res.discs.values() if o is not d for c in o.probes.values())
+    if res.rub.suspected or unseen or not (b and b.get("outside_2x") and not b.get("outside_1x")
                                  and finite(d.ratio_2x) and d.ratio_2x > cfg.harmonic_threshold):
         return None
     dx, dy = position_change(d)
