@@ -354,3 +354,11 @@ def test_small_preload_not_with_a_faulty_probe_on_the_other_disc():
     assert misalignment.small_preload(cfg, d, res) is not None
     other.probes["x_turbine"].faults.append(("stuck", "probe x_turbine stuck"))
     assert misalignment.small_preload(cfg, d, res) is None
+
+
+def test_crack_sag_not_beside_a_rub():
+    """A rub found on the rotor moves the other disc, sideways too: no sag reading."""
+    base = {"outside_2x": True, "change_2x": "y 0 -> 1 um", "outside_1x": False}
+    d = _disc("turbine", -1.0, -5.0, baseline=base)
+    assert crack.sag(DiagnosisConfig(), d, _res()) is not None
+    assert crack.sag(DiagnosisConfig(), d, _res(rub=True)) is None

@@ -65,6 +65,20 @@ def test_truth_comes_from_the_fault_labels():
         "compressor": "healthy", "turbine": "healthy"}          # below its onset: stable
 
 
+@pytest.mark.parametrize("age, expect", [(4.99, "transducer fault"), (5.01, "healthy")])
+def test_a_random_probe_effect_counts_once_it_produced_an_event(age, expect):
+    """Glitches (and dropouts) at Poisson instants: the probe is faulty once one came
+    within the probe memory (5 s) before the end of the window; none: it reads true."""
+    p = apply_overrides(default_params(), {
+        "transducers.probes.y_compressor.glitch_rate": 0.5,
+        "transducers.probes.y_compressor.glitch_amplitude": 1e-4})
+    t = 10.0
+    assert truth_classes(p, t, [False, False], 500.0)["compressor"] == "transducer fault"
+    assert truth_classes(p, t, [False, False], 500.0, {}, 5.0)["compressor"] == "healthy"
+    got = truth_classes(p, t, [False, False], 500.0, {"y_compressor": [t - age]}, 5.0)
+    assert got == {"compressor": expect, "turbine": "healthy"}
+
+
 def test_rig_fault_fields_are_checked():
     base = {"pset": "default", "config": "both", "speed": 300}
     for spec, word in (({"fault": "gremlin"}, "fault"), ({"fault": "crack", "level": 2}, "level"),

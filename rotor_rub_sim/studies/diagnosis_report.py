@@ -181,8 +181,11 @@ RIG_HEADER = (
     "fault, its probe runout). Ground truth per disc: a transducer effect on one of its "
     "probes = transducer fault (probe runout is the shaft's: in the baseline, not a "
     "fault); else rub where the contact flags say; else the rotor fault of the labels "
-    "(core.labels.active_faults) at both discs; else healthy. Window {window} revolutions "
-    "after 150 settling revolutions, 10 kHz, 100-sample blocks.")
+    "(core.labels.active_faults) at both discs; else healthy. Glitches and dropouts come at "
+    "random instants: such an effect is a fault of the probe once it has produced an "
+    "event within the engine's probe memory (5 s) before the end of the window; "
+    "{unseen} case(s) had one that produced none and are scored without it. Window "
+    "{window} revolutions after 150 settling revolutions, 10 kHz, 100-sample blocks.")
 
 
 def rig_section(rows: list[dict]) -> list[str]:
@@ -213,6 +216,7 @@ def markdown(summary: dict, rows: list[dict], meta: dict) -> str:
                  f"Made by `{meta['command']}` ({meta['cases']} cases, {meta['wall_s']:.0f} s "
                  f"wall, {meta['workers']} processes). " + RIG_HEADER.format(
                      rotors=", ".join(rotors), window=meta["window"],
+                     unseen=sum(bool(r.get("transducer_effect_unseen")) for r in rows),
                      roles="; ".join(f"{p}: {role}" for (p, role) in sorted(roles))), ""]
         lines += rig_section(rows)
         return _body(lines, summary, rows, classes, missing=False)

@@ -29,7 +29,7 @@ VECTOR_CONFIDENCE = 0.6
 
 def assess(cfg, d, res) -> Finding | None:
     if not forward_2x(cfg, d):
-        return sag(cfg, d) or vector_change(cfg, d, res)
+        return sag(cfg, d, res) or vector_change(cfg, d, res)
     if preloaded(cfg, d)[0]:
         return None                                   # preloaded: misalignment.py
     ev = [f"forward 2X {d.ratio_2x:.3g} of 1X without a preload"]
@@ -47,10 +47,14 @@ def assess(cfg, d, res) -> Finding | None:
     return Finding("crack", conf, ev)
 
 
-def sag(cfg, d) -> Finding | None:
-    """The second route of the module docstring: a changed 2X with a sag."""
+def sag(cfg, d, res=None) -> Finding | None:
+    """The second route of the module docstring: a changed 2X with a sag, no rub found on
+    the rotor (a rub at one disc moves the other through the cross compliance, sideways
+    too, so that disc's centre says nothing of friction)."""
     from .rub import LATERAL_LIMIT, friction_side
     b = d.baseline
+    if res is not None and res.rub.suspected:
+        return None
     if not (b and b.get("outside_2x") and finite(d.ratio_2x)
             and d.ratio_2x > cfg.harmonic_threshold):
         return None

@@ -7,7 +7,9 @@ Symptom families (docs/diagnosis.md, "Rub"):
   rotor's static compliance, a mean contact force above ``force_threshold``;
 - ``impact harmonics``: 2X/3X (or their backward whirl) above ``harmonic_threshold``
   of 1X with at least ``reverse_fraction`` of that whirl backward: one-sided impulses
-  excite both directions, a coupling or a crack mostly forward;
+  excite both directions, a coupling or a crack mostly forward; with a baseline of the
+  speed band, only with the 2X outside its acceptance region (harmonics the healthy
+  machine had, a runout or a notch, are not a rub's);
 - ``truncated orbit``: the orbit dwells longer near its convex-point side than the
   opposite side (top / bottom dwell above ``TRUNCATION_DWELL``);
 - ``period-n``: 1/2X, 1/3X above ``subharmonic_threshold`` or a steady non-1T Poincaré
@@ -52,7 +54,10 @@ def symptoms(cfg, d, res) -> dict[str, tuple[str, float]]:
     if d.dc_significant and finite(s) and s < -cfg.dc_shift_threshold and along_point(d):
         out["position"] = (f"centre of {name} {dy:.3g} um from its reference ({s:+.3g} of 1X, "
                            "away from the convex point)", strength(-s, cfg.dc_shift_threshold))
-    impact = finite(d.reverse_fraction) and d.reverse_fraction >= cfg.reverse_fraction
+    # with a baseline of the band, harmonics it already had (a runout, a notch) are not new
+    new_2x = not d.baseline or bool(d.baseline.get("outside_2x"))
+    impact = (finite(d.reverse_fraction) and d.reverse_fraction >= cfg.reverse_fraction
+              and new_2x)
     for label, value in (("harmonics 2X/3X", d.harmonic_ratio),
                          ("backward whirl at 2X/3X", d.backward_harmonic_ratio)):
         if impact and finite(value) and value > cfg.harmonic_threshold:
