@@ -55,7 +55,6 @@ def disc_features(cfg: DiagnosisConfig, disc: str, cols: tuple[int, int], n: int
     b2, b3 = (_peak_near(bwd, k * k1) for k in (2.0, 3.0))
     b2, b3 = (b if b > bin_noise else 0.0 for b in (b2, b3))
     d.backward_harmonic_ratio = _ratio(math.hypot(b2, b3), d.forward_1x)
-    d.comb_ratio = comb_ratio(fwd, bwd, k1, bin_noise)
     d.subsync = subsynchronous_whirl(fwd, bwd, k1, bin_noise)
 
     order_axis = spec.frequency_hz / (speed / TWO_PI)
@@ -130,25 +129,6 @@ def whirl_figures(d: DiscDiagnosis, fits, cols: tuple[int, int], floor: float) -
     d.ratio_3x = _ratio(f3 + b3, size1)
     d.reverse_fraction = _ratio(b2 + b3, f2 + b2 + f3 + b3)
     d.ellipticity_1x = _ratio(b1, f1)
-
-
-#: the orders of the higher-harmonic comb (an impact's, above the 2X, 3X of any
-#: nonlinearity), up to what the 12X low-pass keeps flat
-COMB_ORDERS = (4, 5, 6, 7, 8)
-
-
-def comb_ratio(fwd: np.ndarray, bwd: np.ndarray, k1: float, noise: float) -> float:
-    """The whirl (forward + backward, the semi-major axis of each order's ellipse) of the
-    4X..8X comb over that of 2X and 3X, root-sum-square, lines above ``noise`` only (NaN
-    without a 2X/3X). Repeated impacts are short force pulses: their harmonics fall off
-    slowly and the comb is a good part of the 2X/3X; a smooth nonlinearity (a breathing
-    crack's stiffness, a coupling) gives a 2X, some 3X and almost nothing above."""
-    def whirl(k):
-        f, b = _peak_near(fwd, k * k1), _peak_near(bwd, k * k1)
-        return (f if f > noise else 0.0) + (b if b > noise else 0.0)
-    low = math.hypot(whirl(2.0), whirl(3.0))
-    high = math.sqrt(sum(whirl(float(k)) ** 2 for k in COMB_ORDERS))
-    return _ratio(high, low) if low > 0 else math.nan
 
 
 def subsynchronous_whirl(fwd: np.ndarray, bwd: np.ndarray, k1: float,

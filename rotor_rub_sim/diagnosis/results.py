@@ -52,7 +52,6 @@ class DiscDiagnosis:
     backward_harmonic_ratio: float = math.nan           # sqrt(B2² + B3²) / F1
     harmonic_ratio: float = math.nan                    # sqrt(2X² + 3X²) / 1X (y)
     subharmonic_ratio: float = math.nan                 # sqrt(½X² + ⅓X²) / 1X (y)
-    comb_ratio: float = math.nan                        # rss whirl 4X..8X / rss whirl 2X, 3X
     orbit: dict = field(default_factory=dict)           # orbit-shape features
     vectors: dict = field(default_factory=dict)         # order -> (X, Y) complex µm
     raw_vectors: dict = field(default_factory=dict)     # the same before slow-roll compensation

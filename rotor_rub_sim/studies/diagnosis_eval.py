@@ -230,7 +230,6 @@ def run_case(case: dict) -> dict:
                       "verdict": d.verdict, "window_class": d.fault,
                       "findings": [(f.cls, f.confidence) for f in d.findings],
                       "ratio_2x": d.ratio_2x, "ratio_3x": d.ratio_3x,
-                      "comb_ratio": d.comb_ratio,
                       "reverse_fraction": d.reverse_fraction,
                       "ellipticity_1x": d.ellipticity_1x, "subsync": d.subsync,
                       "top_dwell": d.orbit.get("top_dwell"),
