@@ -111,9 +111,10 @@ def friction_side(d) -> bool:
     whirl of the centre, forward, slides the same way there). A centre pushed away from
     the point must therefore not have moved to -x by more than its noise
     (``centre_noise_um``); one that did was pushed by something else: a breathing crack's
-    sag under the weight, a coupling's preload (evaluation on the rig: the crack's
-    centre moved to -x, every rub's to +x by about the friction coefficient times the
-    push, docs/diagnosis_rig_eval.md)."""
+    sag under the weight, a coupling's preload (evaluation on the rig, tuning rotors:
+    every crack's centre moved to -x, every rub's to +x by about the friction
+    coefficient times the push; on two report-only rotors cracks moved to +x: the
+    crack's sign is not fixed, docs/diagnosis_eval.md)."""
     dx = position_change(d)[0]
     return finite(dx) and dx > -d.centre_noise_um
 
