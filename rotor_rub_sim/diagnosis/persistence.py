@@ -8,7 +8,7 @@ last k had (ties: the latest), so a changing fault does not leave an alarm unrai
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 
 @dataclass
@@ -18,7 +18,7 @@ class _DiscState:
     evidence: tuple = ()
     candidate: str = ""
     count: int = 0
-    recent: list = None          # classes of the consecutive windows unlike the verdict
+    recent: list = field(default_factory=list)   # classes of the windows unlike the verdict
 
 
 def _majority(classes: list) -> str:
@@ -40,8 +40,6 @@ class VerdictFilter:
         ``pending``. A window whose class is "unknown" (no analysis) changes nothing."""
         st = self._state.setdefault(d.disc, _DiscState())
         finding = d.findings[0] if d.findings else None
-        if st.recent is None:
-            st.recent = []
         if d.fault != "unknown":
             if d.fault == st.verdict:
                 st.candidate, st.count, st.recent = "", 0, []
