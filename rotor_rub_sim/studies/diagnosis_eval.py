@@ -238,7 +238,9 @@ def run_case(case: dict) -> dict:
                       "centre_change_um": list(position_change(d)),
                       "transducer": [c.text() for c in d.probes.values() if not c.ok]}
     if rig:
-        truth_class = truth_classes(params, float(run.t[inwin][-1]), truth, speed)
+        truth_class = truth_classes(params, float(run.t[inwin][-1]), truth, speed,
+                                    probes.events, cfg.probe_memory_s)
+        unseen = truth_class != truth_classes(params, float(run.t[inwin][-1]), truth, speed)
         truth = [truth_class[disc] == "rub" for disc in DISCS]
     elif case["truth"] == "contact":
         truth_class = {disc: "rub" if truth[j] else "healthy" for j, disc in enumerate(DISCS)}
@@ -246,6 +248,7 @@ def run_case(case: dict) -> dict:
         truth_class = dict(case["truth"])
         truth = [truth_class[disc] == "rub" for disc in DISCS]
     return {**case, "truth_spec": case["truth"], "truth": truth, "truth_class": truth_class,
+            "transducer_effect_unseen": bool(rig and unseen),
             "verdict_class": {disc: res.discs[disc].verdict for disc in DISCS},
             "contact_fraction": contact_fraction,
             "peak_displacement_m": peak, "in_probe_range": peak < cfg.max_displacement,
