@@ -326,6 +326,11 @@ def test_other_compressions(tmp_path, compression):
 def test_writer_rejects_bad_input(tmp_path):
     with pytest.raises(ValueError):
         B.BagWriter(tmp_path / "a", compression="gzip")
+    for bad, field in (dict(split_size=0), "split_size"), (dict(chunk_size=0), "chunk_size"), \
+            (dict(split_duration=0.0), "split_duration"):
+        with pytest.raises(ValueError, match=field):
+            B.BagWriter(tmp_path / "a", **bad)
+        assert not (tmp_path / "a").exists()
     with B.BagWriter(tmp_path / "b", topics=["clock", ("/extra", "std_msgs/msg/String")]) as w:
         with pytest.raises(KeyError):
             w.write("/rotor/probes", 0, b"")

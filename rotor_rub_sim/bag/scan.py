@@ -77,7 +77,7 @@ class Damage:
         return self.end - self.offset
 
     def describe(self, file_name: str, topic_of=None) -> str:
-        """'w_0.mcap bytes 3994290..4487202 (log time 4.610..5.170 s, 502 messages:
+        """'w_0.mcap bytes 3994290..4487202 (log time 4.610..5.170 s; 502 messages:
         /rotor/probes 56, ...): chunk fails its CRC / decompression'."""
         parts = []
         if self.start_ns is not None:

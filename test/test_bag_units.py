@@ -1,0 +1,528 @@
+"""Hand-computed checks of the bag layer's small parts: per-file statistics, the
+metadata mapping, QoS entries, topic forms, the writer's bookkeeping and split rule,
+the info formatting. Fast (no simulation), so the bag group's mutation run can use
+them on every mutant."""
+from pathlib import Path
+
+import pytest
+import yaml
+
+from rotor_rub_sim.bag import info as I
+from rotor_rub_sim.bag import metadata as M
+from rotor_rub_sim.bag.reader import read_bag
+from rotor_rub_sim.bag.writer import BagWriter
+
+STRING = ("/extra", "std_msgs/msg/String")
+
+
+def _string(text: str) -> bytes:
+    """CDR of std_msgs/String by hand: encapsulation (CDR LE), uint32 length incl. NUL."""
+    raw = text.encode() + b"\0"
+    return b"\x00\x01\x00\x00" + len(raw).to_bytes(4, "little") + raw
+
+
+# --------------------------------------------------------------------------- statistics
+
+def test_file_stats_out_of_order_stamps():
+    s = M.FileStats("b_0.mcap")
+    assert s.duration_ns == 0
+    for topic, stamp in (("/a", 50), ("/b", 30), ("/a", 90), ("/a", 70)):
+        s.add(topic, stamp)
+    assert (s.start_ns, s.end_ns, s.message_count, s.duration_ns) == (30, 90, 4, 60)
+    assert s.topic_counts == {"/a": 3, "/b": 1}
+    one = M.FileStats("c")
+    one.add("/a", 7)
+    assert (one.start_ns, one.end_ns, one.duration_ns) == (7, 7, 0)
+
+
+def test_time_span_skips_empty_files():
+    a, b, empty = M.FileStats("a"), M.FileStats("b"), M.FileStats("e")
+    a.add("/x", 100)
+    a.add("/x", 200)
+    b.add("/x", 150)
+    b.add("/x", 400)
+    assert M.time_span([empty, a, b]) == (100, 400)
+    assert M.time_span([empty]) == (0, 0) and M.time_span([]) == (0, 0)
+
+
+def test_bag_metadata_counts_per_topic_over_files():
+    a, b = M.FileStats("bag_0.mcap"), M.FileStats("bag_1.mcap")
+    for stamp in (10, 20):
+        a.add("/x", stamp)
+    b.add("/y", 35)
+    topics = [M.TopicSpec("/x", "t/msg/X"), M.TopicSpec("/y", "t/msg/Y"),
+              M.TopicSpec("/z", "t/msg/Z")]
+    meta = M.bag_metadata(topics, [a, b], {"k": "v"})
+    counts = {e["topic_metadata"]["name"]: e["message_count"]
+              for e in meta["topics_with_message_count"]}
+    assert counts == {"/x": 2, "/y": 1, "/z": 0}
+    assert meta["message_count"] == 3
+    assert meta["duration"] == {"nanoseconds": 25}
+    assert meta["starting_time"] == {"nanoseconds_since_epoch": 10}
+    assert meta["relative_file_paths"] == ["bag_0.mcap", "bag_1.mcap"]
+    assert [(f["path"], f["starting_time"]["nanoseconds_since_epoch"],
+             f["duration"]["nanoseconds"], f["message_count"]) for f in meta["files"]] == [
+        ("bag_0.mcap", 10, 10, 2), ("bag_1.mcap", 35, 0, 1)]
+    assert meta["custom_data"] == {"k": "v"} and M.bag_metadata(topics, [a])["custom_data"] is None
+    assert (meta["version"], meta["storage_identifier"], meta["ros_distro"]) == (9, "mcap", "jazzy")
+
+
+def test_offered_qos_infinite_is_int64_max_ns():
+    """rmw's infinite duration is INT64_MAX ns, written as sec / nsec."""
+    q = M.offered_qos({"reliability": "best_effort", "depth": 3})
+    for key in ("deadline", "lifespan", "liveliness_lease_duration"):
+        assert q[key]["sec"] * 10**9 + q[key]["nsec"] == 2**63 - 1
+        assert 0 <= q[key]["nsec"] < 10**9
+    assert (q["reliability"], q["durability"], q["depth"], q["history"]) == (
+        "best_effort", "volatile", 3, "keep_last")
+    d = M.offered_qos({})
+    assert (d["reliability"], d["durability"], d["depth"]) == ("reliable", "volatile", 10)
+    assert d["liveliness"] == "automatic" and d["avoid_ros_namespace_conventions"] is False
+
+
+def test_split_index_sorts_numerically():
+    names = [Path(p) for p in ("b_10.mcap", "b_2.mcap", "other.mcap", "b_0.mcap")]
+    assert [p.name for p in sorted(names, key=M.split_index)] == [
+        "other.mcap", "b_0.mcap", "b_2.mcap", "b_10.mcap"]
+    assert M.split_index(Path("b_3.mcap")) == (3, "b_3.mcap")
+
+
+def test_mcap_files_without_metadata_and_errors(tmp_path):
+    bag = tmp_path / "b"
+    bag.mkdir()
+    with pytest.raises(M.BagError, match="no .mcap files"):
+        M.mcap_files(bag)
+    with pytest.raises(FileNotFoundError):
+        M.mcap_files(tmp_path / "missing")
+    for name in ("b_10.mcap", "b_2.mcap"):
+        (bag / name).write_bytes(b"")
+    assert [p.name for p in M.mcap_files(bag)] == ["b_2.mcap", "b_10.mcap"]
+    assert M.mcap_files(bag / "b_2.mcap") == [bag / "b_2.mcap"]
+    (bag / "metadata.yaml").write_text(": not yaml : [")
+    assert M.read_metadata(bag) is None
+    assert [p.name for p in M.mcap_files(bag)] == ["b_2.mcap", "b_10.mcap"]
+    (bag / "metadata.yaml").write_text(yaml.safe_dump(
+        {"rosbag2_bagfile_information": {"relative_file_paths": ["x/b_10.mcap"]}}))
+    assert M.mcap_files(bag) == [bag / "b_10.mcap"]
+
+
+# --------------------------------------------------------------------------- writer
+
+def test_topic_forms_and_their_qos(tmp_path):
+    qos = {"reliability": "best_effort", "durability": "transient_local", "depth": 4}
+    with BagWriter(tmp_path / "t", topics=[("/a", "std_msgs/msg/String", qos),
+                                           ["/b", "std_msgs/msg/String"]]) as w:
+        assert [t.name for t in w.topics] == ["/a", "/b"]
+        a, b = w.topics
+        assert (a.offered_qos[0]["reliability"], a.offered_qos[0]["durability"],
+                a.offered_qos[0]["depth"]) == ("best_effort", "transient_local", 4)
+        assert (b.offered_qos[0]["reliability"], b.offered_qos[0]["depth"]) == ("reliable", 10)
+    meta = yaml.safe_load((tmp_path / "t" / "metadata.yaml").read_text())
+    entries = meta["rosbag2_bagfile_information"]["topics_with_message_count"]
+    assert entries[0]["topic_metadata"]["offered_qos_profiles"][0]["depth"] == 4
+    for bad in [("/a",), ("/a", "std_msgs/msg/String", qos, "extra"), 42]:
+        with pytest.raises(TypeError, match="cannot make a bag topic"):
+            BagWriter(tmp_path / "bad", topics=[bad])
+    with pytest.raises(ValueError, match="given twice"):
+        BagWriter(tmp_path / "bad", topics=[STRING, STRING])
+    with pytest.raises(ValueError, match="at least one topic"):
+        BagWriter(tmp_path / "bad", topics=[])
+    assert not (tmp_path / "bad").exists()
+
+
+def test_writer_bookkeeping_across_a_duration_split(tmp_path):
+    """split_duration 1 s: a stamp exactly 1 s after the file's first opens the next file,
+    1 ns less does not."""
+    w = BagWriter(tmp_path / "d", topics=[STRING], split_duration=1.0)
+    assert (w.files, w.message_count, w.closed) == (["d_0.mcap"], 0, False)
+    t0 = 5 * 10**9
+    for stamp in (t0, t0 + 10**9 - 1):
+        assert w.write("/extra", stamp, _string("a"))
+    assert w.files == ["d_0.mcap"] and w.message_count == 2
+    assert w.write("/extra", t0 + 10**9, _string("b"))        # exactly 1 s: new file
+    assert w.files == ["d_0.mcap", "d_1.mcap"] and w.message_count == 3
+    assert [f["message_count"] for f in w.metadata()["files"]] == [2]   # closed files only
+    assert w.write("/extra", t0 + 2 * 10**9 - 1, _string("c"))
+    assert w.files == ["d_0.mcap", "d_1.mcap"]
+    w.close()
+    assert w.closed and w.files == ["d_0.mcap", "d_1.mcap"] and w.message_count == 4
+    assert w.bytes_on_disk == 0
+    assert w.write("/extra", t0 + 3 * 10**9, _string("late")) is False
+    w.close()                                                    # idempotent
+    meta = yaml.safe_load((tmp_path / "d" / "metadata.yaml").read_text())
+    files = meta["rosbag2_bagfile_information"]["files"]
+    assert [(f["path"], f["message_count"], f["duration"]["nanoseconds"]) for f in files] == [
+        ("d_0.mcap", 2, 10**9 - 1), ("d_1.mcap", 2, 10**9 - 1)]
+    assert [m.stamp_ns for m in read_bag(tmp_path / "d")] == [
+        t0, t0 + 10**9 - 1, t0 + 10**9, t0 + 2 * 10**9 - 1]
+
+
+def test_writer_size_split_and_static_messages(tmp_path):
+    """split_size 1 byte: every write after the first of a file (checked before the write,
+    once the file has a message) opens a new file; the static message leads each file."""
+    static = _string("frames")
+    with BagWriter(tmp_path / "s", topics=[STRING, ("/static", "std_msgs/msg/String")],
+                   split_size=1, chunk_size=1, static_messages={"/static": static}) as w:
+        for k in range(3):
+            w.write("/extra", 100 + k, _string(str(k)))
+            assert w.bytes_on_disk > 0 and len(w.files) == k + 1
+    msgs = [(m.topic, m.stamp_ns, bytes(m.data)) for m in read_bag(tmp_path / "s")]
+    assert msgs == [x for k in range(3) for x in (("/static", 100 + k, static),
+                                                  ("/extra", 100 + k, _string(str(k))))]
+    assert w.files == ["s_0.mcap", "s_1.mcap", "s_2.mcap"] and w.message_count == 6
+
+
+def test_close_from_another_thread_closes_at_once(tmp_path):
+    """Only a close from inside this thread's own write is deferred: a close from a thread
+    that never wrote finishes the bag before it returns."""
+    import threading
+    w = BagWriter(tmp_path / "c", topics=[STRING])
+    w.write("/extra", 1, _string("x"))
+    t = threading.Thread(target=w.close)
+    t.start()
+    t.join(10)
+    assert w.closed and (tmp_path / "c" / "metadata.yaml").is_file()
+    assert [m.stamp_ns for m in read_bag(tmp_path / "c")] == [1]
+
+
+# --------------------------------------------------------------------------- info
+
+@pytest.mark.parametrize("size, text", [
+    (0, "0 B"), (1023, "1023 B"), (1024, "1.0 KiB"), (1536, "1.5 KiB"),
+    (5 * 2**20, "5.0 MiB"), (3 * 2**30 + 2**29, "3.5 GiB"), (2**40, "1024.0 GiB")])
+def test_format_size(size, text):
+    assert I._format_size(size) == text
+
+
+def test_format_stamp():
+    assert I._format_stamp(1_500_000_000) == "Jan  1 1970 00:00:01.500000000 (1.500000000)"
+    # 1 700 000 000 s = 2023-11-14 22:13:20 UTC
+    assert I._format_stamp(1_700_000_000_123_456_789) == (
+        "Nov 14 2023 22:13:20.123456789 (1700000000.123456789)")
+
+
+def test_bag_info_totals_over_files():
+    a = M.FileStats("b_0.mcap", 10, 40, 3, {"/x": 2, "/y": 1}, 1000, 2, ("zstd",))
+    b = M.FileStats("b_1.mcap", 50, 90, 2, {"/x": 2}, 500, 1, ("", "zstd"))
+    info = I.BagInfo(Path("b"), [a, b], [M.TopicSpec("/x", "T"), M.TopicSpec("/y", "T"),
+                                         M.TopicSpec("/z", "T")])
+    assert info.message_count == 5
+    assert info.topic_counts == {"/x": 4, "/y": 1, "/z": 0}
+    assert (info.start_ns, info.end_ns, info.duration_ns) == (10, 90, 80)
+    assert (info.size_bytes, info.chunk_count, info.compression) == (1500, 3, ("", "zstd"))
+
+
+# --------------------------------------------------------------------------- damage
+
+from rotor_rub_sim.bag import BagError  # noqa: E402
+from rotor_rub_sim.bag.reader import file_layout  # noqa: E402
+from rotor_rub_sim.bag.recover import recover, recovery_lines  # noqa: E402
+from rotor_rub_sim.bag.scan import MAGIC, scan_file  # noqa: E402
+
+TOPICS = [STRING, ("/other", "std_msgs/msg/String")]
+
+
+@pytest.fixture(scope="module")
+def small_bag(tmp_path_factory):
+    """120 messages on two topics (every third on /other), stamps 1000 + 10 k ns,
+    uncompressed ~600-byte chunks: a dozen chunks; with its messages and a scan."""
+    path = tmp_path_factory.mktemp("small") / "s"
+    sent = []
+    with BagWriter(path, topics=TOPICS, compression="none", chunk_size=600) as w:
+        for k in range(120):
+            topic = "/other" if k % 3 == 0 else "/extra"
+            w.write(topic, 1000 + 10 * k, _string(f"message {k:03d}"))
+            sent.append((topic, 1000 + 10 * k, _string(f"message {k:03d}")))
+    return path, sent, scan_file(path / "s_0.mcap")
+
+
+def _copy(small_bag, tmp_path, edit, truncate=None):
+    src, _, _ = small_bag
+    data = bytearray((src / "s_0.mcap").read_bytes())
+    edit(data)
+    bag = tmp_path / "d"
+    bag.mkdir()
+    (bag / "s_0.mcap").write_bytes(bytes(data[:truncate]))
+    (bag / "metadata.yaml").write_bytes((src / "metadata.yaml").read_bytes())
+    return bag
+
+
+def _sent_in(chunk, sent):
+    return [m for m in sent if chunk.start_ns <= m[1] <= chunk.end_ns]
+
+
+def test_scan_of_an_intact_file(small_bag):
+    path, sent, scan = small_bag
+    assert scan.ok and scan.magic_ok and scan.summary_ok and not scan.damage
+    assert scan.torn_tail == 0 and scan.lost_counts() == {}
+    assert len(scan.chunks) >= 8
+    assert scan.statistics.chunk_count == len(scan.chunks)
+    by_topic = {scan.topic(c): n for c, n in scan.salvaged_counts().items()}
+    assert by_topic == {"/other": 40, "/extra": 80}
+    # the chunks partition the messages in order: consecutive stamp ranges
+    assert scan.chunks[0].start_ns == 1000 and scan.chunks[-1].end_ns == 1000 + 10 * 119
+    assert sum(len(_sent_in(c, sent)) for c in scan.chunks) == 120
+    for c in scan.chunks:
+        assert sum(c.counts.values()) == len(_sent_in(c, sent))
+    assert scan.topic(999) == "<channel 999>"
+    layout = file_layout(path / "s_0.mcap", (path / "s_0.mcap").read_bytes())
+    assert layout.magic_ok and layout.summary_ok
+    assert [(c.offset, c.end) for c in layout.chunks] == [(c.offset, c.end) for c in scan.chunks]
+
+
+def test_flipped_chunk_data_loses_exactly_that_chunk(small_bag, tmp_path):
+    _, sent, scan = small_bag
+    bad = scan.chunks[3]
+    bag = _copy(small_bag, tmp_path, lambda d: d.__setitem__(
+        slice(bad.end - 20, bad.end - 4), bytes(b ^ 0xFF for b in d[bad.end - 20:bad.end - 4])))
+    s = scan_file(bag / "s_0.mcap")
+    (damage,) = s.damage
+    assert (damage.offset, damage.end, damage.reason) == (
+        bad.offset, bad.end, "chunk fails its CRC / decompression")
+    assert (damage.start_ns, damage.end_ns) == (bad.start_ns, bad.end_ns)
+    assert damage.counts == bad.counts                      # from its message indexes
+    assert s.lost_counts() == {c: n for c, n in bad.counts.items()}
+    assert not s.ok and s.summary_ok and s.torn_tail == 0
+    lost = _sent_in(bad, sent)
+    kept = [m for m in sent if m not in lost]
+    with pytest.raises(BagError, match="damaged bag"):
+        list(read_bag(bag))
+    seen = []
+    got = [(m.topic, m.stamp_ns, bytes(m.data)) for m in
+           read_bag(bag, on_damage=lambda f, d, sc: seen.append((d.offset, d.end)))]
+    assert got == kept and seen == [(bad.offset, bad.end)]
+    result = recover(bag, tmp_path / "out")
+    assert [(m.topic, m.stamp_ns, bytes(m.data)) for m in read_bag(tmp_path / "out")] == kept
+    (f,) = result.files
+    assert f.message_count == len(kept) and not f.complete and f.truncated
+    assert f.lost == {t: sum(1 for m in lost if m[0] == t) for t in {m[0] for m in lost}}
+    lines = recovery_lines(result)
+    assert lines[0].startswith(f"s_0.mcap: {len(kept)} messages salvaged, {len(lost)} "
+                               "messages lost (")
+    assert lines[1].startswith(f"  damaged: s_0.mcap bytes {bad.offset}..{bad.end} (log time")
+    assert lines[-1].startswith(f"recovered bag -> {tmp_path / 'out'} ({len(kept)} messages)")
+
+
+def test_intact_bag_is_not_recovered(small_bag, tmp_path):
+    path, _, _ = small_bag
+    result = recover(path, tmp_path / "never")
+    assert result.out is None and not (tmp_path / "never").exists()
+    assert recovery_lines(result) == [f"{path}: complete, every chunk CRC-valid; nothing written",
+                                      "s_0.mcap: 120 messages, complete"]
+
+
+def test_damaged_record_header_resyncs_on_the_next_chunk(small_bag, tmp_path):
+    """A chunk's opcode overwritten: no record there; the walk resumes at the next chunk
+    whose CRC is good (the message indexes of the lost chunk are skipped with it)."""
+    _, sent, scan = small_bag
+    bad, nxt = scan.chunks[2], scan.chunks[3]
+    bag = _copy(small_bag, tmp_path, lambda d: d.__setitem__(bad.offset, 0xEE))
+    s = scan_file(bag / "s_0.mcap")
+    (damage,) = s.damage
+    assert (damage.offset, damage.end) == (bad.offset, nxt.offset)
+    assert damage.reason == "unreadable record (damaged record header)"
+    assert (damage.start_ns, damage.end_ns) == (bad.start_ns, bad.end_ns)   # chunk index
+    assert [c.offset for c in s.chunks] == [c.offset for c in scan.chunks if c is not bad]
+
+
+def test_cut_at_a_chunk_boundary_with_a_damaged_chunk_counts_from_its_indexes(small_bag,
+                                                                             tmp_path):
+    """No summary (the file ends where chunk 5 began), chunk 4 damaged: its message
+    indexes still say what was lost; nothing is torn."""
+    _, sent, scan = small_bag
+    bad, cut = scan.chunks[4], scan.chunks[5].offset
+    bag = _copy(small_bag, tmp_path, lambda d: d.__setitem__(bad.end - 10, d[bad.end - 10] ^ 1),
+                truncate=cut)
+    s = scan_file(bag / "s_0.mcap")
+    assert not s.summary_ok and s.statistics is None and s.torn_tail == 0
+    (damage,) = s.damage
+    assert damage.counts == bad.counts and s.lost_counts() == bad.counts
+    assert len(s.chunks) == 4
+
+
+def test_flipped_magic_and_a_clean_cut_lose_an_unknown_number(small_bag, tmp_path):
+    """No summary, no damaged chunk, only a bad magic: nothing says what the file held
+    beyond the cut, so the loss is unknown (None), not zero."""
+    _, sent, scan = small_bag
+    cut = scan.chunks[5].offset
+    bag = _copy(small_bag, tmp_path, lambda d: d.__setitem__(1, d[1] ^ 0xFF), truncate=cut)
+    s = scan_file(bag / "s_0.mcap")
+    assert [(d.offset, d.end, d.reason) for d in s.damage] == [(0, len(MAGIC), "bad file magic")]
+    assert s.torn_tail == 0 and s.lost_counts() is None and len(s.chunks) == 5
+    result = recover(bag, tmp_path / "out")
+    assert result.files[0].lost is None
+    assert "unknown number of messages lost" in recovery_lines(result)[0]
+    kept = [m for c in scan.chunks[:5] for m in _sent_in(c, sent)]
+    assert [(m.topic, m.stamp_ns, bytes(m.data)) for m in read_bag(tmp_path / "out")] == kept
+
+
+def test_torn_tail(small_bag, tmp_path):
+    _, sent, scan = small_bag
+    mid = (scan.chunks[6].offset + scan.chunks[6].end) // 2
+    bag = _copy(small_bag, tmp_path, lambda d: None, truncate=mid)
+    s = scan_file(bag / "s_0.mcap")
+    assert s.torn_tail == mid - scan.chunks[6].offset
+    assert [(d.offset, d.end) for d in s.damage] == [(scan.chunks[6].offset, mid)]
+    assert "torn tail" in s.damage[0].reason and s.lost_counts() is None
+
+
+def test_record_shorter_than_a_chunk_header_is_damage_not_a_crash(tmp_path):
+    """MAGIC, then a record with the chunk opcode and 39 content bytes (one fewer than a
+    chunk's fixed fields) ending the file: a damaged record, the scan does not raise."""
+    f = tmp_path / "x.mcap"
+    f.write_bytes(MAGIC + b"\x06" + (39).to_bytes(8, "little") + bytes(39))
+    s = scan_file(f)
+    assert [(d.offset, d.end, d.reason) for d in s.damage] == [
+        (8, 56, "chunk fails its CRC / decompression")]
+    assert s.chunks == [] and s.torn_tail == 0
+
+
+def test_empty_file_reads_nothing(tmp_path):
+    f = tmp_path / "e_0.mcap"
+    f.write_bytes(b"")
+    assert list(read_bag(f)) == []
+    assert scan_file(f).damage == [] and not scan_file(f).magic_ok
+
+
+def test_log_time_order_across_overlapping_chunks(tmp_path):
+    """Stamps written out of order (two interleaved clocks), so chunks overlap in time:
+    read back in log-time order, ties in file order; file order on request."""
+    stamps = [s for k in range(60) for s in (1000 + 10 * k, 1300 + 10 * k)]
+    with BagWriter(tmp_path / "o", topics=[STRING], compression="none", chunk_size=400) as w:
+        for i, s in enumerate(stamps):
+            w.write("/extra", s, _string(f"{i:03d}"))
+    assert len(scan_file(tmp_path / "o" / "o_0.mcap").chunks) >= 4
+    got = [(m.stamp_ns, bytes(m.data)) for m in read_bag(tmp_path / "o")]
+    want = sorted(((s, _string(f"{i:03d}")) for i, s in enumerate(stamps)),
+                  key=lambda x: (x[0], x[1]))
+    assert got == want
+    assert [m.stamp_ns for m in read_bag(tmp_path / "o", log_time_order=False)] == stamps
+
+
+def test_reading_decodes_chunks_only_as_needed(small_bag, monkeypatch):
+    """The log-time merge decodes a chunk only when it may hold the next message: the
+    first message of a bag whose chunks follow each other in time costs one chunk, the
+    message after the first chunk's last one the second chunk, and so on."""
+    import rotor_rub_sim.bag.reader as R
+    path, sent, scan = small_bag
+    decoded = []
+    real = R._messages
+
+    def counting(buf, chunk):
+        decoded.append(chunk.offset)
+        return real(buf, chunk)
+    monkeypatch.setattr(R, "_messages", counting)
+    it = read_bag(path)
+    assert next(it).stamp_ns == 1000 and decoded == [scan.chunks[0].offset]
+    per_chunk = sum(scan.chunks[0].counts.values())
+    for _ in range(per_chunk):          # past the first chunk: the second is decoded
+        next(it)
+    assert decoded == [scan.chunks[0].offset, scan.chunks[1].offset]
+    assert len(list(it)) == 120 - per_chunk - 1 and len(decoded) == len(scan.chunks)
+
+
+def test_summary_without_crc_that_does_not_parse_is_ignored(small_bag, tmp_path):
+    """Footer summary CRC 0 (none written) and a summary that does not decode (a byte of
+    the schema name flipped to invalid UTF-8): no summary, the chunks are still found."""
+    _, _, scan = small_bag
+    summary_start = scan.chunks[-1].end
+
+    def edit(d):
+        size = len(d)
+        d[size - 12:size - 8] = bytes(4)                 # footer's summary_crc
+        start = int.from_bytes(d[size - 37 + 9: size - 37 + 17], "little")
+        assert start >= summary_start
+        d[start + 15] ^= 0xFF
+    bag = _copy(small_bag, tmp_path, edit)
+    s = scan_file(bag / "s_0.mcap")
+    assert not s.summary_ok and s.statistics is None
+    assert [c.offset for c in s.chunks] == [c.offset for c in scan.chunks]
+    assert sum(s.salvaged_counts().values()) == 120
+
+
+def test_damage_size_and_description():
+    from rotor_rub_sim.bag.scan import Damage
+    d = Damage(100, 350, "chunk fails its CRC / decompression", 1_500_000_000, 2_250_000_000,
+               {2: 3, 1: 4})
+    assert d.size == 250
+    assert d.describe("w_0.mcap", {1: "/a", 2: "/b"}.get) == (
+        "w_0.mcap bytes 100..350 (log time 1.500..2.250 s; 7 messages: /a 4, /b 3): "
+        "chunk fails its CRC / decompression")
+    assert Damage(0, 8, "bad file magic").describe("x.mcap") == "x.mcap bytes 0..8: bad file magic"
+    assert Damage(5, 9, "r", counts={3: 1}).describe("x") == (
+        "x bytes 5..9 (1 messages: <channel 3> 1): r")
+
+
+def test_bag_info_errors_name_what_is_wrong(small_bag, tmp_path):
+    _, _, scan = small_bag
+    cut = _copy(small_bag, tmp_path, lambda d: None, truncate=scan.chunks[5].offset)
+    with pytest.raises(M.BagError, match="has no valid MCAP summary.*bag recover"):
+        I.bag_info(cut)
+    text = tmp_path / "t" / "t_0.mcap"
+    text.parent.mkdir()
+    text.write_text("not a bag at all, just some text\n" * 3)
+    with pytest.raises(M.BagError, match="is not an MCAP file"):
+        I.bag_info(text.parent)
+
+
+def test_channel_specs_of_complete_cut_and_empty_files(small_bag, tmp_path):
+    path, _, scan = small_bag
+    names = [("/extra", "std_msgs/msg/String"), ("/other", "std_msgs/msg/String")]
+    assert [(s.name, s.type) for s in I._channel_specs(path / "s_0.mcap")] == names
+    cut = _copy(small_bag, tmp_path, lambda d: None, truncate=scan.chunks[5].offset)
+    assert [(s.name, s.type) for s in I._channel_specs(cut / "s_0.mcap")] == names
+    empty = tmp_path / "e.mcap"
+    empty.write_bytes(b"")
+    assert I._channel_specs(empty) == []
+
+
+def test_info_text_of_the_small_bag(small_bag):
+    from rotor_rub_sim.wire.continuity import Continuity
+    path, _, scan = small_bag
+    size = (path / "s_0.mcap").stat().st_size
+    text = I.info_text(path, scans=I.verify_bag(path),
+                       gaps={"/a": Continuity("blocks"), "/b": Continuity("marks")})
+    lines = text.splitlines()
+    assert lines[0] == "Files:             s_0.mcap"
+    assert lines[1] == f"Bag size:          {I._format_size(size)}"
+    assert "Duration:          0.000001190s" in lines          # 119 × 10 ns
+    assert "Start:             Jan  1 1970 00:00:00.000001000 (0.000001000)" in lines
+    assert "Messages:          120" in lines
+    assert f"Chunks:            {len(scan.chunks)} (none)" in lines
+    assert "Topic information: Topic: /extra | Type: std_msgs/msg/String | Count: 80 | " \
+           "Serialization Format: cdr" in lines
+    assert " " * 19 + "Topic: /other | Type: std_msgs/msg/String | Count: 40 | " \
+           "Serialization Format: cdr" in lines
+    assert f"Integrity:         OK ({len(scan.chunks)} chunks, every CRC good)" in lines
+    assert lines[-2:] == ["Continuity:        /a: 0 blocks, no gap",
+                          " " * 19 + "/b: 0 marks, no gap"]
+    assert text.endswith("\n")
+
+
+def test_unreadable_metadata_record_is_named_as_such(small_bag, tmp_path):
+    """The rosbag2 metadata record with its map length overwritten (2 GiB, past the
+    record): damage named 'unreadable metadata record', spanning exactly that record."""
+    needle = b"\x07\x00\x00\x00rosbag2"              # the record's name string
+    spans = {}
+
+    def edit(d):
+        at = d.find(needle)
+        spans["record"] = (at - 9, at + int.from_bytes(d[at - 8:at], "little"))
+        d[at + 11:at + 15] = b"\xff\xff\xff\x7f"
+    bag = _copy(small_bag, tmp_path, edit)
+    s = scan_file(bag / "s_0.mcap")
+    assert [(d.offset, d.end, d.reason) for d in s.damage] == [
+        (*spans["record"], "unreadable metadata record")]
+    assert len(s.chunks) == len(small_bag[2].chunks) and s.metadata == []
+
+
+def test_file_shorter_than_the_magic(tmp_path):
+    """A writer killed inside its first write: 5 bytes of the magic. Bad magic, nothing
+    torn, no chunk; recover still takes it for MCAP (an empty salvage)."""
+    f = tmp_path / "k_0.mcap"
+    f.write_bytes(MAGIC[:5])
+    s = scan_file(f)
+    assert [(d.offset, d.end, d.reason) for d in s.damage] == [(0, 8, "bad file magic")]
+    assert s.torn_tail == 0 and s.chunks == [] and not s.magic_ok
+    result = recover(f, tmp_path / "k_rec.mcap")
+    assert result.message_count == 0 and list(read_bag(tmp_path / "k_rec.mcap")) == []
