@@ -67,15 +67,19 @@ GROUPS = {
                f"{PYTEST} test/test_params.py test/test_param_docs.py test/test_doctests.py "
                "-k 'not docstring_examples or params'", {}),
     "modal": (["rotor_rub_sim/core/modal.py"], f"{PYTEST} test/test_model.py", {}),
+    # signals: test_machinery's three bag tests (record a run, analyse it, plot it:
+    # ~35 s, they test bag/analysis and the figures) are left out, so a surviving
+    # mutant costs ~15 s; the fast hand-computed tests run first (-x stops there)
     "signals": (["rotor_rub_sim/signals"],
-                f"{PYTEST} test/test_spectrum.py test/test_poincare.py test/test_classify.py "
-                "test/test_machinery.py", {}),
+                f"{PYTEST} test/test_tracking_segments.py test/test_spectrum.py "
+                "test/test_poincare.py test/test_classify.py test/test_machinery.py "
+                "-k 'not analyze_segments and not coast_down and not sweep_1x'", {}),
     "cdr": (["rotor_rub_sim/wire/cdr.py"],
             f"{PYTEST} test/test_cdr_layout.py test/test_messages.py", {}),
     # the bag layer after its split (the stored bag result is of the former rosbag2.py)
     "bag": ([f"rotor_rub_sim/bag/{m}.py" for m in ("writer", "reader", "metadata", "info",
                                                    "recover", "scan")],
-            f"{PYTEST} test/test_bag_metadata.py test/test_bag.py", {}),
+            f"{PYTEST} test/test_bag_units.py test/test_bag_metadata.py test/test_bag.py", {}),
 }
 
 # Operators not applied, and why:
@@ -93,7 +97,13 @@ EXCLUDED = [r"core/ReplaceBinaryOperator_.*_(FloorDiv|Mod|LShift|RShift|BitOr|Bi
 # behaviour (judged from its diff)
 _ANNOTATION = ("a local / attribute annotation inside a function is never evaluated "
                "(PEP 526): 'bytes | str' -> 'bytes + str' changes nothing")
-EQUIVALENT: dict[tuple[str, int, str], str] = {
+# found by rule, not listed: '|' -> '-', '+', ... inside an annotation that is never
+# evaluated (see _unevaluated_bitor_lines)
+_ANNOTATION_RULE = ("'|' in an annotation Python never evaluates (a string under 'from "
+                    "__future__ import annotations', or a local variable annotation): "
+                    "'X | None' -> 'X - None' changes nothing")
+# a value may be (reason, text): then only the mutant whose changed line holds that text
+EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/fe.py", 98, "core/ReplaceBinaryOperator_Add_Sub"):
         "base - X with X = 0 (the x DOF's offset in the node) is base + X",
     ("rotor_rub_sim/wire/cdr.py", 32, "core/ReplaceBinaryOperator_BitOr_*"): _ANNOTATION,
@@ -112,6 +122,29 @@ EQUIVALENT: dict[tuple[str, int, str], str] = {
        "an annotation under 'from __future__ import annotations' is a string, never "
        "evaluated" for line in (340, 384)},
     ("rotor_rub_sim/wire/cdr.py", 63, "core/ReplaceBinaryOperator_BitOr_*"): _ANNOTATION,
+    ("rotor_rub_sim/core/params.py", 190, "core/ReplaceFalseWithTrue"):
+        "_items(..., create=False) default: its one caller (_containers) always passes "
+        "create, so the default is never used",
+    ("rotor_rub_sim/bag/scan.py", 38, "core/NumberReplacer"):
+        ("CHUNK_FIXED 41 instead of 40 (one term + 1): it only refuses a 40-byte chunk "
+         "record, i.e. one with no compression name and no data, whose CRC (of nothing) "
+         "is 0, which chunk_at refuses anyway; the - 1 variants are killed",
+         ("= 9 + 8 + 8 + 4 + 4 + 8", "= 8 + 9 + 8 + 4 + 4 + 8", "= 8 + 8 + 9 + 4 + 4 + 8",
+          "= 8 + 8 + 8 + 5 + 4 + 8", "= 8 + 8 + 8 + 4 + 5 + 8", "= 8 + 8 + 8 + 4 + 4 + 9")),
+    ("rotor_rub_sim/bag/scan.py", 222, "core/NumberReplacer"):
+        "'start == 0 or not 8 <= start <= footer_at': any start below len(MAGIC) = 8 is "
+        "refused by the range test anyway, so 'start == -1' / '== 1' change nothing",
+    ("rotor_rub_sim/bag/scan.py", 341, "core/ReplaceComparisonOperator_Eq_GtE"):
+        "head[0] >= DATA_END: DATA_END (0x0F) is the largest MCAP opcode and _head returns "
+        "None for unknown opcodes, so >= is ==",
+    ("rotor_rub_sim/bag/metadata.py", 133, "core/NumberReplacer"):
+        ("end_ns: 'message_count == -1 or stamp > end_ns' on the first message: end_ns "
+         "starts at 0 and MCAP log times are unsigned, so stamp > 0 or stamp == 0 = end_ns "
+         "give the same end", "message_count == -1 or stamp_ns > self.end_ns"),
+    ("rotor_rub_sim/bag/recover.py", 73, "core/ReplaceComparisonOperator_Lt_LtE"):
+        "_is_mcap reads the first len(MAGIC) bytes only when scan.magic_ok is False; "
+        "scan_file sets magic_ok from those same bytes, so a full-length start never "
+        "equals MAGIC there and '<=' is '<'",
     ("rotor_rub_sim/core/contact/dispatch.py", 34, "core/ReplaceComparisonOperator_Eq_LtE"):
         "law_id <= first in the dispatch chain: the step of law k is reached only by ids "
         ">= k (the earlier steps returned), so <= is ==",
@@ -245,11 +278,75 @@ def _sample(db: Path, n: int, seed: int = 14) -> None:
     return len(pending)
 
 
+def _unevaluated_bitor_lines(module: str) -> set[int]:
+    """Lines of ``module`` (as in the checkout) whose every ``|`` is inside an annotation
+    that Python never evaluates: any annotation under ``from __future__ import
+    annotations`` (PEP 563), else a local variable annotation in a function (PEP 526)."""
+    import ast
+    try:
+        tree = ast.parse((ROOT / module).read_text())
+    except (OSError, SyntaxError):
+        return set()
+    future = any(isinstance(n, ast.ImportFrom) and n.module == "__future__"
+                 and any(a.name == "annotations" for a in n.names) for n in tree.body)
+    inert: set[int] = set()
+
+    def mark(ann):
+        for n in ast.walk(ann):
+            if isinstance(n, ast.BinOp) and isinstance(n.op, ast.BitOr):
+                inert.add(id(n))
+
+    def visit(node, in_function):
+        for child in ast.iter_child_nodes(node):
+            func = isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda))
+            if future and isinstance(child, ast.arg) and child.annotation is not None:
+                mark(child.annotation)
+            if future and isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)) \
+                    and child.returns is not None:
+                mark(child.returns)
+            if isinstance(child, ast.AnnAssign) and (future or in_function):
+                mark(child.annotation)
+            visit(child, in_function or func)
+
+    visit(tree, False)
+    lines: dict[int, bool] = {}
+    for n in ast.walk(tree):
+        if isinstance(n, ast.BinOp) and isinstance(n.op, ast.BitOr):
+            lines[n.lineno] = lines.get(n.lineno, True) and id(n) in inert
+    return {line for line, all_inert in lines.items() if all_inert}
+
+
+def _removed_line(diff: str | None) -> str | None:
+    """The original text of the (single) line a mutant changed, from its diff."""
+    removed = [ln[1:] for ln in (diff or "").splitlines()
+               if ln.startswith("-") and not ln.startswith("---")]
+    return removed[0] if len(removed) == 1 else None
+
+
+def _added_line(diff: str | None) -> str:
+    added = [ln[1:] for ln in (diff or "").splitlines()
+             if ln.startswith("+") and not ln.startswith("+++")]
+    return "\n".join(added)
+
+
 def _why_equivalent(row: dict) -> str | None:
     for (module, line, pattern), why in EQUIVALENT.items():
         if (row["module"] == module and row["line"] == line
                 and fnmatch.fnmatchcase(row["operator"], pattern)):
+            if isinstance(why, tuple):       # (reason, text(s) the mutated line holds)
+                why, must = why
+                must = (must,) if isinstance(must, str) else must
+                if not any(m in _added_line(row.get("diff")) for m in must):
+                    continue
             return why
+    if fnmatch.fnmatchcase(row["operator"], "core/ReplaceBinaryOperator_BitOr_*"):
+        # judged on the checkout's source: only if that line is still the mutated one
+        src = ROOT / row["module"]
+        text = src.read_text().splitlines() if src.is_file() else []
+        same = 0 < row["line"] <= len(text) and text[row["line"] - 1] == _removed_line(
+            row.get("diff"))
+        if same and row["line"] in _unevaluated_bitor_lines(row["module"]):
+            return _ANNOTATION_RULE
     return None
 
 
