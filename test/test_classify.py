@@ -234,3 +234,104 @@ def test_bad_speed_is_ignored_by_the_spectrum():
                       sample_rate=20.0, speed=float("nan"))
     assert result.label == "QP"
     assert result.evidence["spectrum"]["vote"] == -1.0
+
+
+# --- the evidence against the documented rules (docs/classification.md) ----------
+
+def test_zero_one_test_equals_the_direct_sums():
+    """The FFT-based 0-1 test against the papers' sums written out with loops
+    (test/independent/zero_one.py), same documented c draw: equal to round-off."""
+    from independent.zero_one import zero_one
+    sequences = {"logistic": _logistic(200), "two tone": _two_tone(200)[:, 0],
+                 "sine + offset": 0.7 + np.cos(2.0 * np.arange(150))}
+    for name, phi in sequences.items():
+        for seed in (0, 5):
+            got = zero_one_test(phi, n_c=12, seed=seed)
+            want = zero_one(phi, n_c=12, seed=seed)
+            assert got == pytest.approx(want, rel=1e-9, abs=1e-9), (name, seed)
+
+
+@pytest.mark.parametrize("n", [1, 3])
+def test_periodic_evidence_residual_clusters_and_confidence(n):
+    """residual[m] = scatter_m / tol for every m tried; confidence = 1 - residual[n]
+    when the cluster cross-check holds (n clusters, n distinct means)."""
+    result = classify(_noisy(_distinct_points(n), 3 * NOISE))
+    ev = result.evidence
+    assert (result.period, ev["clusters"], ev["distinct_points"]) == (n, n, n)
+    assert ev["cluster_check"] is True
+    assert sorted(ev["residual"]) == list(range(1, n + 1))
+    assert 0.0 < ev["residual"][n] < 1.0
+    assert result.confidence == pytest.approx(1.0 - ev["residual"][n], rel=1e-12)
+    assert all(ev["residual"][m] > 1.0 for m in range(1, n))
+
+
+def test_min_points_is_eight():
+    """Eight valid points are enough (a 1T sequence), seven are not."""
+    assert classify(_distinct_points(1, count=8)).label == "1T"
+    assert classify(_distinct_points(1, count=7)).kind == "unknown"
+
+
+def _check_votes(result, spectrum: bool):
+    """Votes, score and confidence of an aperiodic result by the documented rules:
+    zero_one = clip((K - 0.5) / 0.4), curve = +0.3 at share <= 0.3 to -1 at >= 0.8,
+    weights 1 / 1.5 / 1, confidence = |score| / largest score reachable on that side
+    (chaos: the curve vote gives at most +0.3; quasi-periodic: 1)."""
+    ev = result.evidence
+    votes = ev["votes"]
+    assert votes["zero_one"] == pytest.approx(min(1.0, max(-1.0, (ev["K"] - 0.5) / 0.4)))
+    share = ev["rotation_order"]
+    curve = 0.3 if share <= 0.3 else -1.0 if share >= 0.8 else 0.3 - 1.3 * (share - 0.3) / 0.5
+    assert votes["curve"] == pytest.approx(curve)
+    weights = {"zero_one": 1.0, "curve": 1.5, "spectrum": 1.0}
+    assert set(votes) == ({"zero_one", "curve", "spectrum"} if spectrum
+                          else {"zero_one", "curve"})
+    if spectrum:
+        assert votes["spectrum"] == ev["spectrum"]["vote"]
+    total = sum(weights[k] for k in votes)
+    score = sum(weights[k] * votes[k] for k in votes) / total
+    assert ev["score"] == pytest.approx(score)
+    reach = (1.0 + 1.5 * 0.3 + (1.0 if spectrum else 0.0)) / total if score > 0 else 1.0
+    assert result.kind == ("chaotic" if score > 0 else "quasi-periodic")
+    assert result.confidence == pytest.approx(min(1.0, abs(score) / reach))
+
+
+def test_vote_arithmetic_quasi_periodic_with_and_without_spectrum():
+    t = np.arange(0.0, 2 * np.pi * 500, 0.05)
+    signal = np.cos(t) + np.cos(np.sqrt(2) * t)
+    for kwargs in ({}, dict(signal=signal, sample_rate=20.0, speed=1.0)):
+        result = classify(_two_tone(), **kwargs)
+        assert result.evidence["votes"]["zero_one"] == -1.0        # K < 0.1: clipped
+        _check_votes(result, spectrum=bool(kwargs))
+
+
+def test_vote_arithmetic_chaotic_with_and_without_spectrum(lorenz):
+    for kwargs in ({}, dict(signal=lorenz[1], sample_rate=20.0)):
+        result = classify(lorenz[0], **kwargs)
+        assert result.kind == "chaotic"
+        _check_votes(result, spectrum=bool(kwargs))
+    # the Hénon map: chaotic from the points alone
+    _check_votes(classify(_henon()), spectrum=False)
+
+
+def test_spectral_lines_in_metres_and_the_ten_percent_rule():
+    """Two-tone in metres (10 µm): amplitudes far below 1 do not change the rule. An
+    incommensurate line at 20 % of the strongest non-1X line is listed, one at 5 % is not."""
+    t = np.arange(0.0, 2 * np.pi * 500, 0.05)
+    signal = 1e-5 * (np.cos(t) + np.cos(np.sqrt(2) * t) + 0.2 * np.cos(np.sqrt(5) * t)
+                     + 0.05 * np.cos(np.sqrt(3) * t))
+    result = classify(_two_tone(), signal=signal, sample_rate=20.0, speed=1.0)
+    spectral = result.evidence["spectrum"]
+    assert spectral["incommensurate_hz"] == pytest.approx(
+        [np.sqrt(2) / (2 * np.pi), np.sqrt(5) / (2 * np.pi)], rel=1e-3)
+    assert spectral["vote"] == -1.0
+    # nonsync share: the power off the 1X line, of the whole (amplitudes 1, 1, 0.2, 0.05)
+    assert spectral["nonsync_fraction"] == pytest.approx(
+        (1 + 0.04 + 0.0025) / (2 + 0.04 + 0.0025), rel=1e-2)
+
+
+def test_constant_signal_has_no_spectral_evidence():
+    """A constant probe (mean removed: no power at all) votes 0 with a share of 0, not NaN."""
+    result = classify(_two_tone(), signal=np.full(256, 3e-5), sample_rate=20.0, speed=1.0)
+    spectral = result.evidence["spectrum"]
+    assert spectral["nonsync_fraction"] == 0.0 and spectral["vote"] == 0.0
+    assert spectral["line_fraction"] == 0.0 and spectral["incommensurate_hz"] == []

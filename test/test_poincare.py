@@ -97,6 +97,8 @@ def test_keyphasor_sample_reads_the_phase():
     keys = section_times(0.0, speed, 0.0, 1.0)
     at_key = keyphasor_sample(t, x, keys)
     assert np.allclose(at_key.values, np.cos(phi), atol=1e-10)
+    # no offset: every mark inside the record is a sample time, the last one too
+    np.testing.assert_array_equal(at_key.t, keys[(keys >= t[0]) & (keys <= t[-1])])
     quarter = keyphasor_sample(t, x, keys, phase_offset=0.25)
     assert quarter.t.size == keys.size - 1
     assert np.allclose(quarter.values, np.cos(phi + np.pi / 2), atol=1e-9)
