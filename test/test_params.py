@@ -94,3 +94,21 @@ def test_every_number_has_a_finite_range():
         if spec.numeric:
             assert spec.low is not None and spec.high is not None, spec.path
             assert math.isfinite(spec.low) and math.isfinite(spec.high), spec.path
+
+
+def test_validate_section_gives_that_sections_defaults_only():
+    """One optional section validated alone: its defaults (docs/sim_node.md table), no
+    key of another section; a value given is kept, a bad one named."""
+    from rotor_rub_sim.core.params import validate_section
+    faults = validate_section("faults", {})
+    assert sorted(faults) == ["crack", "cross_coupling", "misalignment", "unbalance_step"]
+    assert all(f["enabled"] is False for f in faults.values())
+    assert faults["crack"]["depth_ratio"] == 0.2 and faults["crack"]["model"] == "mayes"
+    assert faults["unbalance_step"]["onset_time"] == 1.0
+    assert faults["misalignment"]["radial_stiffness"] == 4.0e4
+    t = validate_section("transducers", {"scale_factor": 7000.0})
+    assert t["scale_factor"] == 7000.0 and t["quantisation_step"] == 0.0 and t["seed"] == 0
+    assert "shaft" not in t and "contact" not in t
+    assert validate_section("transducers", {})["scale_factor"] == 7870.0
+    with pytest.raises(ParamError, match="faults.crack.depth_ratio"):
+        validate_section("faults", {"crack": {"depth_ratio": 0.9}})
