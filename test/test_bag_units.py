@@ -526,3 +526,61 @@ def test_file_shorter_than_the_magic(tmp_path):
     assert s.torn_tail == 0 and s.chunks == [] and not s.magic_ok
     result = recover(f, tmp_path / "k_rec.mcap")
     assert result.message_count == 0 and list(read_bag(tmp_path / "k_rec.mcap")) == []
+
+
+def test_sequence_numbers_count_per_topic(small_bag):
+    """Each channel's messages carry sequence 0, 1, 2, ... of that topic alone."""
+    from mcap.reader import make_reader
+    path, _, _ = small_bag
+    seqs: dict = {}
+    with open(path / "s_0.mcap", "rb") as f:
+        for _, channel, message in make_reader(f).iter_messages(log_time_order=False):
+            seqs.setdefault(channel.topic, []).append(message.sequence)
+    assert seqs == {"/other": list(range(40)), "/extra": list(range(80))}
+
+
+def test_chunk_header_with_an_absurd_name_length_is_damage_not_a_crash(tmp_path):
+    """A chunk record whose compression-name length reads 4 GiB (a flipped header): the
+    scan names the damage instead of reading past the file."""
+    body = (0).to_bytes(8, "little") * 2 + (0).to_bytes(8, "little") \
+        + (1).to_bytes(4, "little") + (0xFFFFFF00).to_bytes(4, "little") + bytes(8)
+    f = tmp_path / "n.mcap"
+    f.write_bytes(MAGIC + b"\x06" + len(body).to_bytes(8, "little") + body)
+    s = scan_file(f)
+    assert [(d.offset, d.end, d.reason) for d in s.damage] == [
+        (8, 8 + 9 + 40, "chunk fails its CRC / decompression")]
+
+
+def test_a_topic_lost_entirely_is_counted(tmp_path):
+    """/rare has one message, in a chunk that is then damaged: lost 1 of /rare (none of it
+    salvaged), besides the /extra messages of that chunk."""
+    path = tmp_path / "r"
+    with BagWriter(path, topics=[STRING, ("/rare", "std_msgs/msg/String")],
+                   compression="none", chunk_size=600) as w:
+        for k in range(100):
+            w.write("/extra", 1000 + 10 * k, _string(f"message {k:03d}"))
+            if k == 50:
+                w.write("/rare", 1000 + 10 * k, _string("rare"))
+    file = path / "r_0.mcap"
+    scan = scan_file(file)
+    (bad,) = [c for c in scan.chunks if c.start_ns <= 1500 <= c.end_ns]
+    data = bytearray(file.read_bytes())
+    data[bad.end - 10] ^= 1
+    file.write_bytes(bytes(data))
+    lost = scan_file(file).lost_counts()
+    names = {scan.topic(c): n for c, n in lost.items()}
+    assert names == {"/rare": 1, "/extra": sum(bad.counts.values()) - 1}
+
+
+def test_empty_mcap_without_statistics_reads_as_empty(tmp_path):
+    """Another writer's MCAP with a summary but no Statistics record and no chunk index
+    (nothing was written): empty, no error."""
+    from mcap.writer import Writer
+    f = tmp_path / "e.mcap"
+    with open(f, "wb") as fh:
+        w = Writer(fh, use_statistics=False)
+        w.start(profile="ros2", library="test")
+        w.register_schema("std_msgs/msg/String", "ros2msg", b"string data")
+        w.finish()
+    assert list(read_bag(f)) == []
+    assert file_layout(f, f.read_bytes()).chunks == []
