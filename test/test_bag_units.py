@@ -584,3 +584,26 @@ def test_empty_mcap_without_statistics_reads_as_empty(tmp_path):
         w.finish()
     assert list(read_bag(f)) == []
     assert file_layout(f, f.read_bytes()).chunks == []
+
+
+def test_default_chunk_size_is_768_kib_of_uncompressed_data(tmp_path):
+    """20 messages of 100 KiB, uncompressed, default chunk size: a chunk closes at the
+    first message that takes it to >= 768 KiB, the 8th (800 KiB): chunks of 8, 8, 4."""
+    payload = b"\x00\x01\x00\x00" + (100 * 1024 - 8).to_bytes(4, "little") \
+        + b"x" * (100 * 1024 - 9) + b"\0"
+    with BagWriter(tmp_path / "big", topics=[STRING], compression="none") as w:
+        for k in range(20):
+            w.write("/extra", k, payload)
+    scan = scan_file(tmp_path / "big" / "big_0.mcap")
+    assert [sum(c.counts.values()) for c in scan.chunks] == [8, 8, 4]
+
+
+def test_tail_shorter_than_a_record_header_is_torn(small_bag, tmp_path):
+    """The file cut 5 bytes into the record after chunk 3's indexes (fewer bytes than a
+    record header): a 5-byte torn tail, no error."""
+    _, _, scan = small_bag
+    cut = scan.chunks[4].offset + 5
+    bag = _copy(small_bag, tmp_path, lambda d: None, truncate=cut)
+    s = scan_file(bag / "s_0.mcap")
+    assert s.torn_tail == 5 and [(d.offset, d.end) for d in s.damage] == [(cut - 5, cut)]
+    assert len(s.chunks) == 4
