@@ -62,11 +62,22 @@ GROUPS = {
                   f"{PYTEST} test/test_independent.py test/test_model.py "
                   "-k 'unbalance or frequency_response or excites'", {}),
     "propagator": (["rotor_rub_sim/core/propagator.py"],
-                   f"{PYTEST} test/test_independent.py -k augmented", {}),
+                   f"{PYTEST} test/test_independent.py test/test_modal.py "
+                   "-k 'augmented or modal_run_equals_dense or modal_tables'", {}),
     "params": (["rotor_rub_sim/core/params.py"],
                f"{PYTEST} test/test_params.py test/test_param_docs.py test/test_doctests.py "
                "-k 'not docstring_examples or params'", {}),
-    "modal": (["rotor_rub_sim/core/modal.py"], f"{PYTEST} test/test_model.py", {}),
+    "modal": (["rotor_rub_sim/core/modal.py", "rotor_rub_sim/core/modal_tables.py"],
+              f"{PYTEST} test/test_model.py test/test_modal.py", {}),
+    # the kernel itself is not mutated here, so its numba cache (keyed on the jitted
+    # sources) stays valid: one compilation in the baseline, then ~1 s loads
+    "transducers": (["rotor_rub_sim/core/transducers.py"],
+                    f"{PYTEST} test/test_transducers.py -k 'not analyze_reads'", {}),
+    "faults": (["rotor_rub_sim/core/faults"],
+               f"{PYTEST} test/test_faults.py -k 'not radau'", {}),
+    "simulator": (["rotor_rub_sim/core/simulator.py", "rotor_rub_sim/core/runs.py"],
+                  f"{PYTEST} test/test_integrator.py test/test_faults.py "
+                  "-k 'not radau and not matches_ross'", {}),
     # signals: test_machinery's three bag tests (record a run, analyse it, plot it:
     # ~35 s, they test bag/analysis and the figures) are left out, so a surviving
     # mutant costs ~15 s; the fast hand-computed tests run first (-x stops there)
@@ -131,6 +142,21 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "is 0, which chunk_at refuses anyway; the - 1 variants are killed",
          ("= 9 + 8 + 8 + 4 + 4 + 8", "= 8 + 9 + 8 + 4 + 4 + 8", "= 8 + 8 + 9 + 4 + 4 + 8",
           "= 8 + 8 + 8 + 5 + 4 + 8", "= 8 + 8 + 8 + 4 + 5 + 8", "= 8 + 8 + 8 + 4 + 4 + 9")),
+    ("rotor_rub_sim/bag/scan.py", 355, "core/NumberReplacer"):
+        ("_next_chunk from pos instead of pos + 1: it is called only where _head(pos) found "
+         "no plausible record, and chunk_at(pos) needs the same (chunk opcode, end within "
+         "the limit), so the search fails at pos and goes on at pos + 1 anyway",
+         "_next_chunk(buf, pos + 0, limit)"),
+    ("rotor_rub_sim/bag/recover.py", 161, "core/NumberReplacer"):
+        ("scans[-1] for scans[0] where the bag is one file: files = [path], one scan",
+         "scans[ -1]"),
+    ("rotor_rub_sim/bag/metadata.py", 120, "core/NumberReplacer"):
+        "FileStats.size_bytes default: every FileStats whose size is read gets it set first "
+        "(writer close, recover's salvage, info.file_summary); recover's _summary_stats "
+        "leaves it unset but only its counts are used",
+    ("rotor_rub_sim/bag/metadata.py", 222, "core/ReplaceUnaryOperator_USub_Invert"):
+        "split_index of a name without _<i>: ~1 = -2 instead of -1; only its order against "
+        "the split numbers >= 0 matters, and both sort first",
     ("rotor_rub_sim/bag/scan.py", 222, "core/NumberReplacer"):
         "'start == 0 or not 8 <= start <= footer_at': any start below len(MAGIC) = 8 is "
         "refused by the range test anyway, so 'start == -1' / '== 1' change nothing",
@@ -259,6 +285,51 @@ def run_group(name: str, timeout: float, sample: int | None) -> dict:
     (RESULTS / f"mutation_{name}.json").write_text(json.dumps(result, indent=1) + "\n")
     shutil.rmtree(work, ignore_errors=True)
     return result
+
+
+def recheck_group(name: str, timeout: float) -> dict:
+    """Run each stored survivor of ``name`` (not judged equivalent) again, against the
+    tests as they are now: its diff applied to a scratch copy, the group's tests run.
+    Tests are only ever added, so the mutants already killed stay killed and the
+    sample stays the same; the result counts who is killed now."""
+    f = RESULTS / f"mutation_{name}.json"
+    d = _rescore(json.loads(f.read_text()))
+    modules, command, extra = GROUPS[name]
+    work = _scratch_copy()
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
+    env.update(extra)
+    env["PYTHONPATH"] = str(work)
+    env.setdefault("MPLBACKEND", "Agg")
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    t0 = time.time()
+    still, now_killed = [], []
+    for row in d["survivors"]:
+        diff = "\n".join(ln for ln in (row.get("diff") or "").splitlines()
+                         if not ln.startswith("--- mutation diff")) + "\n"
+        (work / "m.diff").write_text(diff)
+        applied = subprocess.run(["patch", "-p1", "-s", "-i", "m.diff"], cwd=work,
+                                 capture_output=True)
+        if applied.returncode != 0:
+            still.append(dict(row, recheck="diff no longer applies"))
+            continue
+        try:
+            r = subprocess.run(command, shell=True, cwd=work, env=env, capture_output=True,
+                               timeout=timeout)
+            killed = r.returncode != 0
+        except subprocess.TimeoutExpired:
+            killed = True
+        subprocess.run(["patch", "-p1", "-R", "-s", "-i", "m.diff"], cwd=work, check=True)
+        (now_killed if killed else still).append(row)
+    shutil.rmtree(work, ignore_errors=True)
+    d["killed"] += len(now_killed)
+    d["survived"] -= len(now_killed)
+    d["survivors"] = still
+    d.setdefault("rechecked_killed", []).extend(
+        dict(module=r["module"], line=r["line"], operator=r["operator"]) for r in now_killed)
+    d["recheck_s"] = round(d.get("recheck_s", 0.0) + time.time() - t0, 1)
+    d = _rescore(d)
+    f.write_text(json.dumps(d, indent=1) + "\n")
+    return d
 
 
 def _sample(db: Path, n: int, seed: int = 14) -> None:
@@ -407,18 +478,25 @@ def report_quiet() -> dict:
 
 
 def markdown_table(groups: dict) -> str:
-    lines = ["| group | modules | mutants run | killed | survived (equivalent) | score | time |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| group | modules | population | mutants run | killed | survived (equivalent) "
+             "| score | 95 % CI | wall time | command |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for g, d in groups.items():
-        mods = ", ".join(f"`{m.replace('rotor_rub_sim/', '')}`" for m in GROUPS[g][0])
-        run = f"{d['mutants']} of {d['population']} (random)" if d.get("score_95ci") \
-            else str(d["mutants"])
+        mods = ", ".join(f"`{m.replace('rotor_rub_sim/', '')}`" for m in GROUPS[g][0]) \
+            if g in GROUPS else "(removed group)"
+        sampled = bool(d.get("score_95ci"))
+        run = f"{d['mutants']} (random)" if sampled else f"{d['mutants']} (all)"
         score = "n/a" if d["score"] is None else f"{100 * d['score']:.1f} %"
-        if d.get("score_95ci"):
-            lo, hi = d["score_95ci"]
-            score += f" ({100 * lo:.0f}–{100 * hi:.0f} %)"
-        lines.append(f"| {g} | {mods} | {run} | {d['killed']} | {d['survived']} "
-                     f"({d['equivalent']}) | {score} | {d['wall_s'] / 60:.1f} min |")
+        ci = (f"{100 * d['score_95ci'][0]:.0f}–{100 * d['score_95ci'][1]:.0f} %" if sampled
+              else "exact (every mutant)")
+        cmd = f"`mutation.py --sample {d['mutants']} {g}`" if sampled else f"`mutation.py {g}`"
+        recheck = ""
+        if d.get("recheck_s"):
+            recheck = f" + {d['recheck_s'] / 60:.1f} min recheck"
+            cmd += f", then `--recheck {g}`"
+        lines.append(f"| {g} | {mods} | {d['population']} | {run} | {d['killed']} | "
+                     f"{d['survived']} ({d['equivalent']}) | {score} | {ci} | "
+                     f"{d['wall_s'] / 60:.1f} min{recheck} | {cmd} |")
     return "\n".join(lines)
 
 
@@ -429,7 +507,7 @@ def report() -> dict:
         f.write_text(json.dumps(d, indent=1) + "\n")
         groups[d["group"]] = {k: d.get(k) for k in (
             "population", "mutants", "killed", "survived", "equivalent", "score", "score_95ci",
-            "wall_s", "s_per_mutant")}
+            "wall_s", "s_per_mutant", "recheck_s")}
     (RESULTS / "mutation.json").write_text(json.dumps(groups, indent=1) + "\n")
     for g, d in groups.items():
         score = "n/a" if d["score"] is None else f"{100 * d['score']:.1f} %"
@@ -449,6 +527,8 @@ def main(argv=None) -> int:
     ap.add_argument("--list", action="store_true", help="print the groups and exit")
     ap.add_argument("--report", action="store_true", help="summarise stored results")
     ap.add_argument("--markdown", action="store_true", help="with --report: a markdown table")
+    ap.add_argument("--recheck", action="store_true",
+                    help="run the stored survivors of the groups again against today's tests")
     ap.add_argument("--timeout", type=float, default=120.0, help="s per mutant (default 120)")
     ap.add_argument("--sample", type=int, default=None,
                     help="run a random sample of N mutants per group (fixed seed)")
@@ -466,6 +546,13 @@ def main(argv=None) -> int:
         return 2
     if a.report and a.markdown:
         print(markdown_table(report_quiet()))
+        return 0
+    if a.recheck:
+        for g in a.groups:
+            r = recheck_group(g, a.timeout)
+            print(f"{g}: recheck: {len(r['rechecked_killed'])} of the survivors now killed, "
+                  f"{r['survived']} survive", flush=True)
+        report()
         return 0
     for g in a.groups:
         r = run_group(g, a.timeout, a.sample)

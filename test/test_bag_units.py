@@ -607,3 +607,44 @@ def test_tail_shorter_than_a_record_header_is_torn(small_bag, tmp_path):
     s = scan_file(bag / "s_0.mcap")
     assert s.torn_tail == 5 and [(d.offset, d.end) for d in s.damage] == [(cut - 5, cut)]
     assert len(s.chunks) == 4
+
+
+def test_footer_with_a_wrong_opcode_is_not_a_footer(small_bag, tmp_path):
+    """The footer's opcode byte damaged (and no summary CRC to catch it): no summary is
+    taken from it; the chunks are still all found."""
+    _, _, scan = small_bag
+
+    def edit(d):
+        size = len(d)
+        d[size - 12:size - 8] = bytes(4)                 # summary_crc: none
+        d[size - 37] = 0x03                              # Footer (0x02) -> Schema
+    bag = _copy(small_bag, tmp_path, edit)
+    s = scan_file(bag / "s_0.mcap")
+    assert not s.summary_ok and s.statistics is None
+    assert [c.offset for c in s.chunks] == [c.offset for c in scan.chunks]
+
+
+def test_times_are_not_read_from_a_record_that_is_not_a_chunk(small_bag, tmp_path):
+    """No summary (cut after chunk 5) and chunk 2's opcode zeroed: the damaged stretch has
+    no log times (nothing still says them), rather than times read from a non-chunk."""
+    _, _, scan = small_bag
+    bad, cut = scan.chunks[2], scan.chunks[5].offset
+    bag = _copy(small_bag, tmp_path, lambda d: d.__setitem__(bad.offset, 0x00), truncate=cut)
+    s = scan_file(bag / "s_0.mcap")
+    (damage,) = s.damage
+    assert (damage.offset, damage.end) == (bad.offset, scan.chunks[3].offset)
+    assert damage.start_ns is None and damage.end_ns is None
+    # the same stretch with its chunk opcode intact but a bad CRC: the header says
+    (tmp_path / "2").mkdir()
+    bag2 = _copy(small_bag, tmp_path / "2",
+                 lambda d: d.__setitem__(bad.end - 10, d[bad.end - 10] ^ 1), truncate=cut)
+    (d2,) = scan_file(bag2 / "s_0.mcap").damage
+    assert (d2.start_ns, d2.end_ns) == (bad.start_ns, bad.end_ns)
+
+
+def test_an_empty_bag_is_intact(tmp_path):
+    """No message written: one file with magic and summary and no chunk, no damage line."""
+    BagWriter(tmp_path / "e", topics=[STRING]).close()
+    scans = I.verify_bag(tmp_path / "e")
+    assert I.damage_lines(scans) == [] and scans[0].ok and scans[0].chunks == []
+    assert I.bag_info(tmp_path / "e").message_count == 0
