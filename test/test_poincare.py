@@ -102,3 +102,26 @@ def test_keyphasor_sample_reads_the_phase():
     quarter = keyphasor_sample(t, x, keys, phase_offset=0.25)
     assert quarter.t.size == keys.size - 1
     assert np.allclose(quarter.values, np.cos(phi + np.pi / 2), atol=1e-9)
+
+
+def test_section_times_of_a_run_up_through_zero_speed():
+    """Ω = -10 + 20 τ: backwards until τ = 0.5 s (θ = -2.5 rad there), then forward;
+    crossings of θ = 2πm only after the turn: τ_m = 0.5 + sqrt((2.5 + 2πm) / 10)
+    (θ - θ_lo = 10 (τ - 0.5)²), m = 0 .. 9 up to τ = 3 s (θ = 60 rad)."""
+    times = section_times(0.0, -10.0, 0.0, 3.0, accel=20.0)
+    m = np.arange(10)
+    np.testing.assert_allclose(times, 0.5 + np.sqrt((2.5 + 2 * np.pi * m) / 10.0),
+                               rtol=0, atol=1e-12)
+
+
+def test_section_of_a_record_with_negative_times():
+    """The time origin is arbitrary: θ = Ω t sampled on [-0.5, 0.5] s crosses 2πm at
+    t = 2πm / Ω, also before t = 0."""
+    speed = 300.0
+    t = np.arange(-0.5, 0.5, 1 / FS)
+    x = np.cos(speed * t)
+    sec = poincare_from_samples(t, speed * t, x)
+    m = np.arange(np.ceil(speed * t[0] / (2 * np.pi)), np.floor(speed * t[-1] / (2 * np.pi)) + 1)
+    m = m[(2 * np.pi * m / speed > t[0]) & (2 * np.pi * m / speed < t[-1])]
+    np.testing.assert_allclose(sec.t, 2 * np.pi * m / speed, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(sec.y, 1.0, atol=1e-9)

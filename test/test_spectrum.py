@@ -114,3 +114,44 @@ def test_order_fit_follows_a_speed_ramp_through_theta():
     theta = 150.0 * T + 0.5 * 40.0 * T**2
     comp = order_amplitude(2.0 * np.cos(theta + 0.9), FS, 150.0, theta=theta)
     assert (comp.amplitude, comp.phase) == pytest.approx((2.0, 0.9), abs=1e-12)
+
+
+def test_line_exactly_between_two_bins():
+    """Two equal largest bins: the line is half-way between them and reads its amplitude
+    divided by Hann's half-bin gain 8 / (3 pi) (Harris 1978), so 1 / 0.8488."""
+    from rotor_rub_sim.signals.spectrum import Spectrum
+    df = FS / N
+    amp = np.zeros(N // 2 + 1)
+    amp[119:123] = [0.2, 1.0, 1.0, 0.2]
+    spec = Spectrum(np.arange(amp.size) * df, amp, "hann", N)
+    (line,) = dominant_lines(spec, n=1)
+    assert line.frequency_hz == pytest.approx(120.5 * df, abs=1e-9)
+    assert line.amplitude == pytest.approx(3 * np.pi / 8, rel=1e-5)
+    assert HANN_SCALLOP == pytest.approx(8 / (3 * np.pi), abs=1e-4)
+
+
+def test_zero_hz_and_nyquist_bins_read_the_amplitude():
+    """Boxcar, no mean removal: an offset c reads c at 0 Hz, A (-1)^n reads A at Nyquist
+    (|X| = c N and A N there, the one-sided factor 2 not applied)."""
+    n = np.arange(N)
+    spec = amplitude_spectrum(0.7 + 0.3 * (-1.0) ** n, FS, window="boxcar", remove_mean=False)
+    assert spec.amplitude[0] == pytest.approx(0.7, rel=1e-12)
+    assert spec.amplitude[-1] == pytest.approx(0.3, rel=1e-12)
+    assert spec.frequency_hz[-1] == FS / 2
+    odd = amplitude_spectrum(0.7 + np.zeros(N - 1), FS, window="boxcar", remove_mean=False)
+    assert odd.amplitude[0] == pytest.approx(0.7, rel=1e-12)
+
+
+def test_order_fit_default_time_origin_is_zero():
+    """Sample j at j / fs and the keyphasor at t = 0 unless told: 3 cos(Ωt + 0.5) reads
+    phase 0.5 at 10.25 rev/s (an origin of 1 s would add 0.25 rev = π/2)."""
+    w = 2 * np.pi * 10.25
+    x = 3 * np.cos(w * T + 0.5)
+    c = order_amplitude(x, FS, w)
+    assert (c.amplitude, c.phase) == (pytest.approx(3.0, rel=1e-12), pytest.approx(0.5, abs=1e-12))
+    (j,) = synchronous_orders(x, FS, w, (1.0,))
+    assert j.phase == pytest.approx(0.5, abs=1e-12)
+    shifted = order_amplitude(x, FS, w, t0=0.1, key_time=0.1)
+    assert shifted.phase == pytest.approx(0.5, abs=1e-12)
+    late = order_amplitude(x, FS, w, key_time=0.01)              # θ = Ω (t - 0.01)
+    assert late.phase == pytest.approx(np.angle(np.exp(1j * (0.5 + w * 0.01))), abs=1e-12)
