@@ -157,6 +157,9 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/bag/metadata.py", 222, "core/ReplaceUnaryOperator_USub_Invert"):
         "split_index of a name without _<i>: ~1 = -2 instead of -1; only its order against "
         "the split numbers >= 0 matters, and both sort first",
+    ("rotor_rub_sim/signals/tracking.py", 130, "core/NumberReplacer"):
+        ("reshape(-2, nc): numpy (2.x here) takes any negative size as the unknown one, "
+         "like -1", "reshape(- 2, nc)"),
     ("rotor_rub_sim/bag/scan.py", 222, "core/NumberReplacer"):
         "'start == 0 or not 8 <= start <= footer_at': any start below len(MAGIC) = 8 is "
         "refused by the range test anyway, so 'start == -1' / '== 1' change nothing",

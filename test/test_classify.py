@@ -335,3 +335,20 @@ def test_constant_signal_has_no_spectral_evidence():
     spectral = result.evidence["spectrum"]
     assert spectral["nonsync_fraction"] == 0.0 and spectral["vote"] == 0.0
     assert spectral["line_fraction"] == 0.0 and spectral["incommensurate_hz"] == []
+
+
+def test_outliers_beyond_the_cluster_radius_are_counted_and_halve_confidence():
+    """500 points at the origin and two at 0.05 and 0.1 (scale 1, max_period 1, so tol
+    0.01, cluster radius 0.04): the RMS scatter 0.005 makes it 1T, but the points form
+    3 clusters against 1 distinct mean, so the cross-check fails and the confidence
+    1 - scatter / tol is halved (docs/classification.md)."""
+    pts = np.zeros((502, 2))
+    pts[500, 0], pts[501, 0] = 0.05, 0.1
+    result = classify(pts, config=ClassifierConfig(max_period=1, scale=1.0))
+    ev = result.evidence
+    assert result.label == "1T"
+    assert (ev["clusters"], ev["distinct_points"], ev["cluster_check"]) == (3, 1, False)
+    mean = pts.mean(axis=0)
+    scatter = np.sqrt(np.mean(np.sum((pts - mean) ** 2, axis=1)))
+    assert ev["residual"][1] == pytest.approx(scatter / 0.01, rel=1e-12)
+    assert result.confidence == pytest.approx(0.5 * (1 - scatter / 0.01), rel=1e-12)

@@ -125,3 +125,11 @@ def test_section_of_a_record_with_negative_times():
     m = m[(2 * np.pi * m / speed > t[0]) & (2 * np.pi * m / speed < t[-1])]
     np.testing.assert_allclose(sec.t, 2 * np.pi * m / speed, rtol=0, atol=1e-10)
     np.testing.assert_allclose(sec.y, 1.0, atol=1e-9)
+
+
+def test_crossing_in_the_last_sample_interval_is_found():
+    """θ = Ω t reaches 2π half a sample before the record ends: that crossing is found."""
+    t = np.arange(0, 101) / FS                     # 0 .. 5 ms
+    speed = 2 * np.pi / (t[-1] - 0.5 / FS)
+    sec = poincare_from_samples(t, speed * t, np.sin(speed * t))
+    np.testing.assert_allclose(sec.t, [2 * np.pi / speed], rtol=0, atol=1e-12)
