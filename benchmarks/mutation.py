@@ -160,6 +160,14 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/signals/tracking.py", 130, "core/NumberReplacer"):
         ("reshape(-2, nc): numpy (2.x here) takes any negative size as the unknown one, "
          "like -1", "reshape(- 2, nc)"),
+    ("rotor_rub_sim/signals/classify.py", 274, "core/ReplaceBinaryOperator_FloorDiv_Add"):
+        ("idx + n for idx // n in the curve test: the indices of class i are i + n j; the "
+         "three-gap share counts equal index steps between angular neighbours, unchanged "
+         "by any k -> a k + b, and both are such maps of j", "idx[classes == i] + n)"),
+    ("rotor_rub_sim/signals/spectrum.py", 239, "core/ReplaceComparisonOperator_Gt_Eq"):
+        "dominant_lines' early return 'not any(amp == 0)': amp[0] is zeroed just before, so "
+        "it never returns early; without a positive bin (all zero, or NaN) find_peaks finds "
+        "no peak above 0.05 * max, so the result is [] either way",
     ("rotor_rub_sim/bag/scan.py", 222, "core/NumberReplacer"):
         "'start == 0 or not 8 <= start <= footer_at': any start below len(MAGIC) = 8 is "
         "refused by the range test anyway, so 'start == -1' / '== 1' change nothing",
