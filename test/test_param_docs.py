@@ -7,6 +7,7 @@ import math
 import runpy
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from rotor_rub_sim.core.params import (ParamError, apply_overrides, load_params, ros_name,
@@ -125,14 +126,17 @@ def test_documented_bounds_hold_at_the_bound():
             bound = _exact(text)
             if bound is None:
                 continue
-            step = 1 if spec.kind == "int" else max(abs(bound), 1.0) * 1e-9
+            # one step outward: the next integer, or the next float (a bound moved in its
+            # last digits, 1e10 -> 10000000001, fails here)
+            outside = bound + outward if spec.kind == "int" else float(
+                np.nextafter(bound, outward * np.inf))
             if closed:
                 validate_value(spec, _as_value(spec, bound))
             else:
                 with pytest.raises(ParamError):
                     validate_value(spec, _as_value(spec, bound))
             with pytest.raises(ParamError):
-                validate_value(spec, _as_value(spec, bound + outward * step))
+                validate_value(spec, _as_value(spec, outside))
             checked += 1
     assert checked > 100
 
