@@ -66,7 +66,8 @@ GROUPS = {
                    "-k 'augmented or modal_run_equals_dense or modal_tables'", {}),
     "params": (["rotor_rub_sim/core/params.py"],
                f"{PYTEST} test/test_params.py test/test_param_docs.py test/test_doctests.py "
-               "-k 'not docstring_examples or params'", {}),
+               "test/test_cli_input.py -k '(not docstring_examples or params) and "
+               "(not test_cli_input or unknown_keys)'", {}),
     "modal": (["rotor_rub_sim/core/modal.py", "rotor_rub_sim/core/modal_tables.py"],
               f"{PYTEST} test/test_model.py test/test_modal.py", {}),
     # the kernel itself is not mutated here, so its numba cache (keyed on the jitted
@@ -168,6 +169,9 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
         "dominant_lines' early return 'not any(amp == 0)': amp[0] is zeroed just before, so "
         "it never returns early; without a positive bin (all zero, or NaN) find_peaks finds "
         "no peak above 0.05 * max, so the result is [] either way",
+    ("rotor_rub_sim/core/params.py", 302, "core/ReplaceComparisonOperator_Eq_LtE"):
+        "unknown_keys: every pattern in 'fits' has len(p) >= len(path) (the filter just "
+        "above), so len(p) <= len(path) is len(p) == len(path)",
     ("rotor_rub_sim/bag/scan.py", 222, "core/NumberReplacer"):
         "'start == 0 or not 8 <= start <= footer_at': any start below len(MAGIC) = 8 is "
         "refused by the range test anyway, so 'start == -1' / '== 1' change nothing",
