@@ -69,7 +69,9 @@ GROUPS = {
                "test/test_cli_input.py -k '(not docstring_examples or params) and "
                "(not test_cli_input or unknown_keys)'", {}),
     "modal": (["rotor_rub_sim/core/modal.py", "rotor_rub_sim/core/modal_tables.py"],
-              f"{PYTEST} test/test_model.py test/test_modal.py", {}),
+              f"{PYTEST} test/test_model.py test/test_modal.py "
+              "test/test_faults.py::test_cross_coupling_onset_from_eigenvalues_and_time_response",
+              {}),
     # the kernel itself is not mutated here, so its numba cache (keyed on the jitted
     # sources) stays valid: one compilation in the baseline, then ~1 s loads
     "transducers": (["rotor_rub_sim/core/transducers.py"],
@@ -172,6 +174,16 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/params.py", 302, "core/ReplaceComparisonOperator_Eq_LtE"):
         "unknown_keys: every pattern in 'fits' has len(p) >= len(path) (the filter just "
         "above), so len(p) <= len(path) is len(p) == len(path)",
+    ("rotor_rub_sim/core/modal_tables.py", 141, "core/ReplaceBinaryOperator_Add_Div"):
+        ("k / 1 >= N for k + 1 >= N: LAPACK returns a complex pair of a real matrix with "
+         "the positive imaginary part first and its conjugate next, so an eigenvalue with "
+         "Im > 0 is never the last one and the guard never decides", "if k / 1 >= N"),
+    ("rotor_rub_sim/core/modal.py", 38, "core/ReplaceBinaryOperator_FloorDiv_Pow"):
+        "_whirl's node count ndof ** 4 for ndof // 4: it only caps vec[0::4] (ndof / 4 "
+        "entries), and any cap >= ndof / 4 takes all of them",
+    ("rotor_rub_sim/core/modal.py", 86, "core/NumberReplacer"):
+        "critical_speeds' grid 199 / 201 for 200: the grid only brackets each crossing, "
+        "Brent's method then finds it to 1e-9 rad/s either way",
     ("rotor_rub_sim/bag/scan.py", 222, "core/NumberReplacer"):
         "'start == 0 or not 8 <= start <= footer_at': any start below len(MAGIC) = 8 is "
         "refused by the range test anyway, so 'start == -1' / '== 1' change nothing",

@@ -105,3 +105,25 @@ def test_supports_set_the_first_mode():
                                               "supports.1.stiffness": 1.5e6})
     f_soft = modes(RotorModel.from_params(soft), 0.0, 1)[0].frequency
     assert f_soft < 409.9 * 0.8
+
+
+def test_damping_ratio_sign_and_growth_rate_agree(model):
+    """Damped supports: every mode decays, 0 < zeta < 1, and growth_rate is the largest
+    Re(lambda) = -zeta omega / sqrt(1 - zeta^2) of those modes (negative); undamped
+    supports (and no other damping): zeta = 0 to round-off."""
+    from rotor_rub_sim.core.modal import growth_rate
+    for speed in (0.0, 300.0, 800.0):
+        ms = modes(model, speed)
+        assert all(0.0 < m.damping_ratio < 1.0 for m in ms)
+        rate, mode = growth_rate(model, speed)
+        re = [-m.damping_ratio * m.frequency / np.sqrt(1 - m.damping_ratio**2) for m in ms]
+        assert rate == pytest.approx(max(re), rel=1e-9) and rate < 0
+        assert mode.frequency == pytest.approx(ms[int(np.argmax(re))].frequency, rel=1e-9)
+    p = apply_overrides(table1_params(), {"supports.0.damping": 0.0, "supports.1.damping": 0.0})
+    free = RotorModel.from_params(p)
+    assert all(abs(m.damping_ratio) < 1e-9 for m in modes(free, 300.0))
+
+
+def test_critical_speeds_default_is_the_first_two(model):
+    assert critical_speeds(model) == pytest.approx(critical_speeds(model, 2), rel=1e-12)
+    assert len(critical_speeds(model)) == 2
