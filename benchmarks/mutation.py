@@ -184,6 +184,9 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/modal.py", 86, "core/NumberReplacer"):
         "critical_speeds' grid 199 / 201 for 200: the grid only brackets each crossing, "
         "Brent's method then finds it to 1e-9 rad/s either way",
+    ("rotor_rub_sim/core/transducers.py", 205, "core/NumberReplacer"):
+        ("reshape(-2): numpy (2.x here) takes any negative size as the unknown one",
+         "reshape(- 2)"),
     ("rotor_rub_sim/bag/scan.py", 222, "core/NumberReplacer"):
         "'start == 0 or not 8 <= start <= footer_at': any start below len(MAGIC) = 8 is "
         "refused by the range test anyway, so 'start == -1' / '== 1' change nothing",

@@ -385,3 +385,16 @@ def test_sweep_stores_the_faults_of_each_case(tmp_path):
     cases = res.summary()["cases"]
     assert [("rub", "turbine") in _kinds(c["faults"]) for c in cases] == [True, False]
     assert res.meta["faults"]["1,0"] == cases[1]["faults"]
+
+
+def test_runout_phases_cover_the_whole_turn_and_keep_their_draw():
+    """Runout harmonic phases: uniform over [0, 2 pi) (over 50 seeds the largest of 3200
+    draws is within 1 % of a turn of 2 pi, the smallest of 0), one independent draw per
+    station, the same for the same seed."""
+    from rotor_rub_sim.core.transducers import MAX_HARMONICS, runout_phases
+    ph = np.stack([runout_phases(seed) for seed in range(50)])
+    assert ph.shape == (50, len(STATIONS), 2, MAX_HARMONICS)
+    assert ph.min() >= 0.0 and ph.max() < 2 * np.pi
+    assert ph.max() > 0.99 * 2 * np.pi and ph.min() < 0.01 * 2 * np.pi
+    assert np.array_equal(runout_phases(7), runout_phases(7))
+    assert not np.allclose(ph[0, 0], ph[0, 1])
