@@ -398,3 +398,26 @@ def test_runout_phases_cover_the_whole_turn_and_keep_their_draw():
     assert ph.max() > 0.99 * 2 * np.pi and ph.min() < 0.01 * 2 * np.pi
     assert np.array_equal(runout_phases(7), runout_phases(7))
     assert not np.allclose(ph[0, 0], ph[0, 1])
+
+
+@pytest.mark.parametrize("mode", ["missing", "stuck"])
+def test_overlapping_dropouts_by_hand(mode):
+    """Dropouts of 10 samples on x_turbine starting at 5 and 12 (the second inside the
+    first: one dropout 5..22), at 30 and 35 (30..45) and at 45, where 30..45 has just
+    ended (a new one, 45..55, stuck at the reading of sample 44). Stuck values are the
+    reading just before each dropout began (samples 4, 29 and 44)."""
+    cfg = _config(**{"probes.x_turbine.dropout_rate": 1.0,
+                     "probes.x_turbine.dropout_duration": 10 / FS,
+                     "probes.x_turbine.dropout_mode": mode})
+    model = Transducers(cfg, FS)
+    i = PROBES.index("x_turbine")
+    raw = np.arange(80 * len(PROBES), dtype=float).reshape(80, len(PROBES))
+    out = raw.copy()
+    starts = np.zeros(out.shape, bool)
+    starts[[5, 12, 30, 35, 45], i] = True
+    model._dropouts(out, starts, 0)
+    want = raw[:, i].copy()
+    for s0, s1, before in ((5, 22, 4), (30, 45, 29), (45, 55, 44)):
+        want[s0:s1] = np.nan if mode == "missing" else raw[before, i]
+    np.testing.assert_array_equal(out[:, i], want)
+    assert np.array_equal(np.delete(out, i, axis=1), np.delete(raw, i, axis=1))
