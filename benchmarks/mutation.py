@@ -187,6 +187,9 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/transducers.py", 205, "core/NumberReplacer"):
         ("reshape(-2): numpy (2.x here) takes any negative size as the unknown one",
          "reshape(- 2)"),
+    ("rotor_rub_sim/core/faults/inputs.py", 84, "core/NumberReplacer"):
+        ("crk_par = np.zeros(13): one trailing zero more; the kernel and forces() read "
+         "indices 0-11 only", "np.zeros( 13)"),
     ("rotor_rub_sim/bag/scan.py", 222, "core/NumberReplacer"):
         "'start == 0 or not 8 <= start <= footer_at': any start below len(MAGIC) = 8 is "
         "refused by the range test anyway, so 'start == -1' / '== 1' change nothing",

@@ -370,3 +370,20 @@ def test_onset_between_samples_acts_from_the_next_sample():
     assert np.array_equal(runs[0], runs[1])
     assert np.array_equal(runs[0][:1001], plain[:1001])
     assert not np.array_equal(runs[0][1001:1010], plain[1001:1010])
+
+
+@pytest.mark.parametrize("model", ["mayes", "gasch"])
+def test_python_fault_inputs_equal_the_kernels(model):
+    """FaultInputs.forces (the Python evaluation used at the start of a run and after a
+    fault change) against the kernel's own, carried from step to step: after 1234 steps
+    with misalignment and a crack on, both give the same inputs at the same state (to
+    round-off: the kernel sums in another order)."""
+    p = apply_overrides(table1_params(), {
+        "faults.misalignment.enabled": True, "faults.crack.enabled": True,
+        "faults.crack.model": model, "faults.crack.depth_ratio": 0.3})
+    sim = Simulator(p, 550.0)
+    sim.advance(1234)
+    mc = 2 * len(sim.points)
+    kernel = sim.f[mc:].copy()
+    assert kernel.shape == (4,) and np.all(np.abs(kernel) > 0)
+    np.testing.assert_allclose(sim.faults.forces(sim.z), kernel, rtol=1e-9, atol=0)
