@@ -190,6 +190,9 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/faults/inputs.py", 84, "core/NumberReplacer"):
         ("crk_par = np.zeros(13): one trailing zero more; the kernel and forces() read "
          "indices 0-11 only", "np.zeros( 13)"),
+    ("rotor_rub_sim/core/faults/__init__.py", 55, "core/ReplaceComparisonOperator_Gt_NotEq"):
+        "ecc != 0 for ecc > 0: eccentricities are validated >= 0 (schema row "
+        "[0, 0.01]), before and after an unbalance step",
     ("rotor_rub_sim/bag/scan.py", 222, "core/NumberReplacer"):
         "'start == 0 or not 8 <= start <= footer_at': any start below len(MAGIC) = 8 is "
         "refused by the range test anyway, so 'start == -1' / '== 1' change nothing",
