@@ -261,3 +261,38 @@ def test_speed_ramp_tracks_quasi_static_response():
     for i in (5000, 19000):
         r = np.hypot(blk.probes[i - 50:i + 50, 0], blk.probes[i - 50:i + 50, 1]).max()
         assert r == pytest.approx(disc_orbit_radius(model, blk.speed[i])["compressor"], rel=2e-2)
+
+
+def test_keyphasor_marks_are_the_whole_turns_once_each():
+    """Constant 550 rad/s from theta = 0: marks at t_n = 2 pi n / 550, n = 1, 2, ...,
+    each once, also when the run is cut into blocks at arbitrary samples."""
+    p = apply_overrides(table1_params(), NO_CONTACT)
+    whole = Simulator(p, 550.0).advance(3000)
+    n = np.arange(1, len(whole.keyphasor) + 1)
+    np.testing.assert_allclose(whole.keyphasor, 2 * np.pi * n / 550.0, rtol=0, atol=1e-12)
+    assert len(whole.keyphasor) == int(550.0 * 3000 / 10_000.0 / (2 * np.pi))
+    sim = Simulator(p, 550.0)
+    parts = [sim.advance(k).keyphasor for k in (1, 113, 114, 1000, 1772)]
+    np.testing.assert_allclose(np.concatenate(parts), whole.keyphasor, rtol=0, atol=1e-12)
+
+
+def test_recording_chosen_dofs():
+    """record = DOF indices: those columns of 'all'; any index outside [0, ndof) refused."""
+    p = apply_overrides(table1_params(), NO_CONTACT)
+    full = Simulator(p, 550.0, record="all").advance(200)
+    some = Simulator(p, 550.0, record=[1, 3]).advance(200)
+    assert np.array_equal(some.u, full.u[:, [1, 3]]) and np.array_equal(some.v, full.v[:, [1, 3]])
+    ndof = full.u.shape[1]
+    for bad in ([-1, 2], [0, ndof], []):
+        with pytest.raises(ValueError, match="DOF"):
+            Simulator(p, 550.0, record=bad)
+
+
+def test_run_summary_numbers_points_from_one_and_times_itself():
+    import time
+    t0 = time.perf_counter()
+    r = simulate(table1_params(), 550.0, settle_revolutions=2, revolutions=3)
+    elapsed = time.perf_counter() - t0
+    assert [c["point"] for c in r.contact_summary()] == [1, 2]
+    assert 0.0 < r.wall_time_s <= elapsed
+    assert r.realtime_factor == pytest.approx(r.simulated_time_s / r.wall_time_s)
