@@ -193,6 +193,11 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/faults/__init__.py", 55, "core/ReplaceComparisonOperator_Gt_NotEq"):
         "ecc != 0 for ecc > 0: eccentricities are validated >= 0 (schema row "
         "[0, 0.01]), before and after an unbalance step",
+    ("rotor_rub_sim/core/simulator.py", 326, "core/NumberReplacer"):
+        ("the tables' LRU key rounds speed / accel to 9 decimals; 10 (or 8) only changes "
+         "whether two values within ~1e-9 of each other share an entry (a shared entry is "
+         "the tables of a speed / accel that close)", ("round(speed, 10)", "round(speed, 8)",
+                                             "round(accel, 10)", "round(accel, 8)")),
     ("rotor_rub_sim/bag/scan.py", 222, "core/NumberReplacer"):
         "'start == 0 or not 8 <= start <= footer_at': any start below len(MAGIC) = 8 is "
         "refused by the range test anyway, so 'start == -1' / '== 1' change nothing",
