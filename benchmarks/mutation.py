@@ -350,16 +350,33 @@ def recheck_group(name: str, timeout: float) -> dict:
         (work / "m.diff").write_text(diff)
         applied = subprocess.run(["patch", "-p1", "-s", "-i", "m.diff"], cwd=work,
                                  capture_output=True)
+        saved = None
         if applied.returncode != 0:
-            still.append(dict(row, recheck="diff no longer applies"))
-            continue
+            # difflib's diffs of a file's last line carry a phantom empty line that patch
+            # refuses: put the one changed line in by hand if it is still that line
+            old = [ln[1:] for ln in diff.splitlines() if ln.startswith("-")
+                   and not ln.startswith("---") and ln[1:].strip()]
+            new = [ln[1:] for ln in diff.splitlines() if ln.startswith("+")
+                   and not ln.startswith("+++") and ln[1:].strip()]
+            src = work / row["module"]
+            text = src.read_text().split("\n")
+            if len(old) == len(new) == 1 and text[row["line"] - 1] == old[0]:
+                saved = src.read_text()
+                text[row["line"] - 1] = new[0]
+                src.write_text("\n".join(text))
+            else:
+                still.append(dict(row, recheck="diff no longer applies"))
+                continue
         try:
             r = subprocess.run(command, shell=True, cwd=work, env=env, capture_output=True,
                                timeout=timeout)
             killed = r.returncode != 0
         except subprocess.TimeoutExpired:
             killed = True
-        subprocess.run(["patch", "-p1", "-R", "-s", "-i", "m.diff"], cwd=work, check=True)
+        if saved is None:
+            subprocess.run(["patch", "-p1", "-R", "-s", "-i", "m.diff"], cwd=work, check=True)
+        else:
+            (work / row["module"]).write_text(saved)
         (now_killed if killed else still).append(row)
     shutil.rmtree(work, ignore_errors=True)
     d["killed"] += len(now_killed)

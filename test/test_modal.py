@@ -128,3 +128,32 @@ def test_truncation_keeps_the_band_and_corrects_statically():
     u_ref = ref[:, :len(sim.input_dofs)]
     assert full.modes_kept == 2 * n and lam_h > 0
     assert np.abs(u_static[:, :len(sim.input_dofs)] - u_ref).max() < 1e-6 * np.abs(u_ref).max()
+
+
+def test_modal_tables_of_an_overdamped_rotor_reproduce_the_dense_tables():
+    """Soft (100 N/m), heavily damped (1e6 N s/m) supports: some modes are overdamped
+    (real eigenvalues, the modal form's real-mode branch), and the modal tables still
+    are the dense ones at every tabled sub-step size."""
+    p = apply_overrides(table1_params(), {"supports.0.damping": 1e6, "supports.1.damping": 1e6,
+                                          "supports.0.stiffness": 100.0,
+                                          "supports.1.stiffness": 100.0})
+    sim = Simulator(p, 550.0, modal=False)
+    lam = np.linalg.eigvals(sim.model.state_matrix(550.0))
+    assert np.sum(lam.imag == 0) >= 2
+    dense = build_tables(sim.model, 550.0, 3.0, sim.h, sim.levels, sim.input_dofs,
+                         sim.faults.loads)
+    modal = build_modal_tables(sim.model, 550.0, 3.0, sim.h, sim.levels, sim.input_dofs,
+                               sim.faults.loads, sim.out_rows)
+    assert modal is not None and modal.modes_kept == 2 * sim.model.ndof
+    nq = modal.T.shape[1]
+    assert modal.Pb.shape[1] == nq // 2
+    for lv in (0, 1, len(dense.Phi) - 1):
+        blocks = np.zeros((nq, nq))
+        for b in range(nq // 2):
+            blocks[2 * b:2 * b + 2, 2 * b:2 * b + 2] = modal.Pb[lv, b].reshape(2, 2)
+        phi = modal.T @ blocks @ modal.Tinv
+        assert np.abs(phi - dense.Phi[lv]).max() / np.abs(dense.Phi[lv]).max() < 1e-9
+        for mine, ref in ((modal.T @ modal.Gd[lv], dense.Gd[lv]),
+                          (modal.T @ modal.G1[lv], dense.Gam1[lv])):
+            err = np.abs(mine - ref).max(axis=0) / np.abs(ref).max(axis=0)
+            assert np.all(err < 1e-8), err
