@@ -198,6 +198,15 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "whether two values within ~1e-9 of each other share an entry (a shared entry is "
          "the tables of a speed / accel that close)", ("round(speed, 10)", "round(speed, 8)",
                                              "round(accel, 10)", "round(accel, 8)")),
+    ("rotor_rub_sim/core/modal_tables.py", 38, "core/NumberReplacer"):
+        ("COND_LIMIT 1e8 +- 1: only an eigenbasis whose condition number lies within 1 of "
+         "1e8 takes the other path (modal or dense), and both give the answer to ~1e-8 there",
+         ("COND_LIMIT = 100000001.0", "COND_LIMIT = 99999999.0")),
+    ("rotor_rub_sim/core/propagator.py", 123, "core/ReplaceComparisonOperator_Gt_NotEq"):
+        "j != 1 for j > 1 with j in range(1, 16): the same",
+    ("rotor_rub_sim/core/propagator.py", 131, "core/NumberReplacer"):
+        ("q = -1 without fault loads: the slices [m - q:] = [m + 1:] and [m:] of an "
+         "m-column array are both empty", "q = -1 if input_loads is None"),
     ("rotor_rub_sim/bag/scan.py", 222, "core/NumberReplacer"):
         "'start == 0 or not 8 <= start <= footer_at': any start below len(MAGIC) = 8 is "
         "refused by the range test anyway, so 'start == -1' / '== 1' change nothing",
