@@ -62,20 +62,38 @@ GROUPS = {
                   f"{PYTEST} test/test_independent.py test/test_model.py "
                   "-k 'unbalance or frequency_response or excites'", {}),
     "propagator": (["rotor_rub_sim/core/propagator.py"],
-                   f"{PYTEST} test/test_independent.py -k augmented", {}),
+                   f"{PYTEST} test/test_independent.py test/test_modal.py "
+                   "-k 'augmented or modal_run_equals_dense or modal_tables'", {}),
     "params": (["rotor_rub_sim/core/params.py"],
                f"{PYTEST} test/test_params.py test/test_param_docs.py test/test_doctests.py "
-               "-k 'not docstring_examples or params'", {}),
-    "modal": (["rotor_rub_sim/core/modal.py"], f"{PYTEST} test/test_model.py", {}),
+               "test/test_cli_input.py -k '(not docstring_examples or params) and "
+               "(not test_cli_input or unknown_keys)'", {}),
+    "modal": (["rotor_rub_sim/core/modal.py", "rotor_rub_sim/core/modal_tables.py"],
+              f"{PYTEST} test/test_model.py test/test_modal.py "
+              "test/test_faults.py::test_cross_coupling_onset_from_eigenvalues_and_time_response",
+              {}),
+    # the kernel itself is not mutated here, so its numba cache (keyed on the jitted
+    # sources) stays valid: one compilation in the baseline, then ~1 s loads
+    "transducers": (["rotor_rub_sim/core/transducers.py"],
+                    f"{PYTEST} test/test_transducers.py -k 'not analyze_reads'", {}),
+    "faults": (["rotor_rub_sim/core/faults"],
+               f"{PYTEST} test/test_faults.py -k 'not radau'", {}),
+    "simulator": (["rotor_rub_sim/core/simulator.py", "rotor_rub_sim/core/runs.py"],
+                  f"{PYTEST} test/test_integrator.py test/test_faults.py "
+                  "-k 'not radau and not matches_ross'", {}),
+    # signals: test_machinery's three bag tests (record a run, analyse it, plot it:
+    # ~35 s, they test bag/analysis and the figures) are left out, so a surviving
+    # mutant costs ~15 s; the fast hand-computed tests run first (-x stops there)
     "signals": (["rotor_rub_sim/signals"],
-                f"{PYTEST} test/test_spectrum.py test/test_poincare.py test/test_classify.py "
-                "test/test_machinery.py", {}),
+                f"{PYTEST} test/test_tracking_segments.py test/test_spectrum.py "
+                "test/test_poincare.py test/test_classify.py test/test_machinery.py "
+                "-k 'not analyze_segments and not coast_down and not sweep_1x'", {}),
     "cdr": (["rotor_rub_sim/wire/cdr.py"],
             f"{PYTEST} test/test_cdr_layout.py test/test_messages.py", {}),
     # the bag layer after its split (the stored bag result is of the former rosbag2.py)
     "bag": ([f"rotor_rub_sim/bag/{m}.py" for m in ("writer", "reader", "metadata", "info",
                                                    "recover", "scan")],
-            f"{PYTEST} test/test_bag_metadata.py test/test_bag.py", {}),
+            f"{PYTEST} test/test_bag_units.py test/test_bag_metadata.py test/test_bag.py", {}),
 }
 
 # Operators not applied, and why:
@@ -93,7 +111,13 @@ EXCLUDED = [r"core/ReplaceBinaryOperator_.*_(FloorDiv|Mod|LShift|RShift|BitOr|Bi
 # behaviour (judged from its diff)
 _ANNOTATION = ("a local / attribute annotation inside a function is never evaluated "
                "(PEP 526): 'bytes | str' -> 'bytes + str' changes nothing")
-EQUIVALENT: dict[tuple[str, int, str], str] = {
+# found by rule, not listed: '|' -> '-', '+', ... inside an annotation that is never
+# evaluated (see _unevaluated_bitor_lines)
+_ANNOTATION_RULE = ("'|' in an annotation Python never evaluates (a string under 'from "
+                    "__future__ import annotations', or a local variable annotation): "
+                    "'X | None' -> 'X - None' changes nothing")
+# a value may be (reason, text): then only the mutant whose changed line holds that text
+EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/fe.py", 98, "core/ReplaceBinaryOperator_Add_Sub"):
         "base - X with X = 0 (the x DOF's offset in the node) is base + X",
     ("rotor_rub_sim/wire/cdr.py", 32, "core/ReplaceBinaryOperator_BitOr_*"): _ANNOTATION,
@@ -112,6 +136,91 @@ EQUIVALENT: dict[tuple[str, int, str], str] = {
        "an annotation under 'from __future__ import annotations' is a string, never "
        "evaluated" for line in (340, 384)},
     ("rotor_rub_sim/wire/cdr.py", 63, "core/ReplaceBinaryOperator_BitOr_*"): _ANNOTATION,
+    ("rotor_rub_sim/core/params.py", 190, "core/ReplaceFalseWithTrue"):
+        "_items(..., create=False) default: its one caller (_containers) always passes "
+        "create, so the default is never used",
+    ("rotor_rub_sim/bag/scan.py", 38, "core/NumberReplacer"):
+        ("CHUNK_FIXED 41 instead of 40 (one term + 1): it only refuses a 40-byte chunk "
+         "record, i.e. one with no compression name and no data, whose CRC (of nothing) "
+         "is 0, which chunk_at refuses anyway; the - 1 variants are killed",
+         ("= 9 + 8 + 8 + 4 + 4 + 8", "= 8 + 9 + 8 + 4 + 4 + 8", "= 8 + 8 + 9 + 4 + 4 + 8",
+          "= 8 + 8 + 8 + 5 + 4 + 8", "= 8 + 8 + 8 + 4 + 5 + 8", "= 8 + 8 + 8 + 4 + 4 + 9")),
+    ("rotor_rub_sim/bag/scan.py", 355, "core/NumberReplacer"):
+        ("_next_chunk from pos instead of pos + 1: it is called only where _head(pos) found "
+         "no plausible record, and chunk_at(pos) needs the same (chunk opcode, end within "
+         "the limit), so the search fails at pos and goes on at pos + 1 anyway",
+         "_next_chunk(buf, pos + 0, limit)"),
+    ("rotor_rub_sim/bag/recover.py", 161, "core/NumberReplacer"):
+        ("scans[-1] for scans[0] where the bag is one file: files = [path], one scan",
+         "scans[ -1]"),
+    ("rotor_rub_sim/bag/metadata.py", 120, "core/NumberReplacer"):
+        "FileStats.size_bytes default: every FileStats whose size is read gets it set first "
+        "(writer close, recover's salvage, info.file_summary); recover's _summary_stats "
+        "leaves it unset but only its counts are used",
+    ("rotor_rub_sim/bag/metadata.py", 222, "core/ReplaceUnaryOperator_USub_Invert"):
+        "split_index of a name without _<i>: ~1 = -2 instead of -1; only its order against "
+        "the split numbers >= 0 matters, and both sort first",
+    ("rotor_rub_sim/signals/tracking.py", 130, "core/NumberReplacer"):
+        ("reshape(-2, nc): numpy (2.x here) takes any negative size as the unknown one, "
+         "like -1", "reshape(- 2, nc)"),
+    ("rotor_rub_sim/signals/classify.py", 274, "core/ReplaceBinaryOperator_FloorDiv_Add"):
+        ("idx + n for idx // n in the curve test: the indices of class i are i + n j; the "
+         "three-gap share counts equal index steps between angular neighbours, unchanged "
+         "by any k -> a k + b, and both are such maps of j", "idx[classes == i] + n)"),
+    ("rotor_rub_sim/signals/spectrum.py", 239, "core/ReplaceComparisonOperator_Gt_Eq"):
+        "dominant_lines' early return 'not any(amp == 0)': amp[0] is zeroed just before, so "
+        "it never returns early; without a positive bin (all zero, or NaN) find_peaks finds "
+        "no peak above 0.05 * max, so the result is [] either way",
+    ("rotor_rub_sim/core/params.py", 302, "core/ReplaceComparisonOperator_Eq_LtE"):
+        "unknown_keys: every pattern in 'fits' has len(p) >= len(path) (the filter just "
+        "above), so len(p) <= len(path) is len(p) == len(path)",
+    ("rotor_rub_sim/core/modal_tables.py", 141, "core/ReplaceBinaryOperator_Add_Div"):
+        ("k / 1 >= N for k + 1 >= N: LAPACK returns a complex pair of a real matrix with "
+         "the positive imaginary part first and its conjugate next, so an eigenvalue with "
+         "Im > 0 is never the last one and the guard never decides", "if k / 1 >= N"),
+    ("rotor_rub_sim/core/modal.py", 38, "core/ReplaceBinaryOperator_FloorDiv_Pow"):
+        "_whirl's node count ndof ** 4 for ndof // 4: it only caps vec[0::4] (ndof / 4 "
+        "entries), and any cap >= ndof / 4 takes all of them",
+    ("rotor_rub_sim/core/modal.py", 86, "core/NumberReplacer"):
+        "critical_speeds' grid 199 / 201 for 200: the grid only brackets each crossing, "
+        "Brent's method then finds it to 1e-9 rad/s either way",
+    ("rotor_rub_sim/core/transducers.py", 205, "core/NumberReplacer"):
+        ("reshape(-2): numpy (2.x here) takes any negative size as the unknown one",
+         "reshape(- 2)"),
+    ("rotor_rub_sim/core/faults/inputs.py", 84, "core/NumberReplacer"):
+        ("crk_par = np.zeros(13): one trailing zero more; the kernel and forces() read "
+         "indices 0-11 only", "np.zeros( 13)"),
+    ("rotor_rub_sim/core/faults/__init__.py", 55, "core/ReplaceComparisonOperator_Gt_NotEq"):
+        "ecc != 0 for ecc > 0: eccentricities are validated >= 0 (schema row "
+        "[0, 0.01]), before and after an unbalance step",
+    ("rotor_rub_sim/core/simulator.py", 326, "core/NumberReplacer"):
+        ("the tables' LRU key rounds speed / accel to 9 decimals; 10 (or 8) only changes "
+         "whether two values within ~1e-9 of each other share an entry (a shared entry is "
+         "the tables of a speed / accel that close)", ("round(speed, 10)", "round(speed, 8)",
+                                             "round(accel, 10)", "round(accel, 8)")),
+    ("rotor_rub_sim/core/modal_tables.py", 38, "core/NumberReplacer"):
+        ("COND_LIMIT 1e8 +- 1: only an eigenbasis whose condition number lies within 1 of "
+         "1e8 takes the other path (modal or dense), and both give the answer to ~1e-8 there",
+         ("COND_LIMIT = 100000001.0", "COND_LIMIT = 99999999.0")),
+    ("rotor_rub_sim/core/propagator.py", 123, "core/ReplaceComparisonOperator_Gt_NotEq"):
+        "j != 1 for j > 1 with j in range(1, 16): the same",
+    ("rotor_rub_sim/core/propagator.py", 131, "core/NumberReplacer"):
+        ("q = -1 without fault loads: the slices [m - q:] = [m + 1:] and [m:] of an "
+         "m-column array are both empty", "q = -1 if input_loads is None"),
+    ("rotor_rub_sim/bag/scan.py", 222, "core/NumberReplacer"):
+        "'start == 0 or not 8 <= start <= footer_at': any start below len(MAGIC) = 8 is "
+        "refused by the range test anyway, so 'start == -1' / '== 1' change nothing",
+    ("rotor_rub_sim/bag/scan.py", 341, "core/ReplaceComparisonOperator_Eq_GtE"):
+        "head[0] >= DATA_END: DATA_END (0x0F) is the largest MCAP opcode and _head returns "
+        "None for unknown opcodes, so >= is ==",
+    ("rotor_rub_sim/bag/metadata.py", 133, "core/NumberReplacer"):
+        ("end_ns: 'message_count == -1 or stamp > end_ns' on the first message: end_ns "
+         "starts at 0 and MCAP log times are unsigned, so stamp > 0 or stamp == 0 = end_ns "
+         "give the same end", "message_count == -1 or stamp_ns > self.end_ns"),
+    ("rotor_rub_sim/bag/recover.py", 73, "core/ReplaceComparisonOperator_Lt_LtE"):
+        "_is_mcap reads the first len(MAGIC) bytes only when scan.magic_ok is False; "
+        "scan_file sets magic_ok from those same bytes, so a full-length start never "
+        "equals MAGIC there and '<=' is '<'",
     ("rotor_rub_sim/core/contact/dispatch.py", 34, "core/ReplaceComparisonOperator_Eq_LtE"):
         "law_id <= first in the dispatch chain: the step of law k is reached only by ids "
         ">= k (the earlier steps returned), so <= is ==",
@@ -228,6 +337,68 @@ def run_group(name: str, timeout: float, sample: int | None) -> dict:
     return result
 
 
+def recheck_group(name: str, timeout: float) -> dict:
+    """Run each stored survivor of ``name`` (not judged equivalent) again, against the
+    tests as they are now: its diff applied to a scratch copy, the group's tests run.
+    Tests are only ever added, so the mutants already killed stay killed and the
+    sample stays the same; the result counts who is killed now."""
+    f = RESULTS / f"mutation_{name}.json"
+    d = _rescore(json.loads(f.read_text()))
+    modules, command, extra = GROUPS[name]
+    work = _scratch_copy()
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
+    env.update(extra)
+    env["PYTHONPATH"] = str(work)
+    env.setdefault("MPLBACKEND", "Agg")
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    t0 = time.time()
+    still, now_killed = [], []
+    for row in d["survivors"]:
+        diff = "\n".join(ln for ln in (row.get("diff") or "").splitlines()
+                         if not ln.startswith("--- mutation diff")) + "\n"
+        (work / "m.diff").write_text(diff)
+        applied = subprocess.run(["patch", "-p1", "-s", "-i", "m.diff"], cwd=work,
+                                 capture_output=True)
+        saved = None
+        if applied.returncode != 0:
+            # difflib's diffs of a file's last line carry a phantom empty line that patch
+            # refuses: put the one changed line in by hand if it is still that line
+            old = [ln[1:] for ln in diff.splitlines() if ln.startswith("-")
+                   and not ln.startswith("---") and ln[1:].strip()]
+            new = [ln[1:] for ln in diff.splitlines() if ln.startswith("+")
+                   and not ln.startswith("+++") and ln[1:].strip()]
+            src = work / row["module"]
+            text = src.read_text().split("\n")
+            if len(old) == len(new) == 1 and text[row["line"] - 1] == old[0]:
+                saved = src.read_text()
+                text[row["line"] - 1] = new[0]
+                src.write_text("\n".join(text))
+            else:
+                still.append(dict(row, recheck="diff no longer applies"))
+                continue
+        try:
+            r = subprocess.run(command, shell=True, cwd=work, env=env, capture_output=True,
+                               timeout=timeout)
+            killed = r.returncode != 0
+        except subprocess.TimeoutExpired:
+            killed = True
+        if saved is None:
+            subprocess.run(["patch", "-p1", "-R", "-s", "-i", "m.diff"], cwd=work, check=True)
+        else:
+            (work / row["module"]).write_text(saved)
+        (now_killed if killed else still).append(row)
+    shutil.rmtree(work, ignore_errors=True)
+    d["killed"] += len(now_killed)
+    d["survived"] -= len(now_killed)
+    d["survivors"] = still
+    d.setdefault("rechecked_killed", []).extend(
+        dict(module=r["module"], line=r["line"], operator=r["operator"]) for r in now_killed)
+    d["recheck_s"] = round(d.get("recheck_s", 0.0) + time.time() - t0, 1)
+    d = _rescore(d)
+    f.write_text(json.dumps(d, indent=1) + "\n")
+    return d
+
+
 def _sample(db: Path, n: int, seed: int = 14) -> None:
     """Keep a uniform random sample of ``n`` of the pending (not filtered) mutants: on a
     big module the score is then an estimate (the summary gives its 95 % interval)."""
@@ -245,11 +416,75 @@ def _sample(db: Path, n: int, seed: int = 14) -> None:
     return len(pending)
 
 
+def _unevaluated_bitor_lines(module: str) -> set[int]:
+    """Lines of ``module`` (as in the checkout) whose every ``|`` is inside an annotation
+    that Python never evaluates: any annotation under ``from __future__ import
+    annotations`` (PEP 563), else a local variable annotation in a function (PEP 526)."""
+    import ast
+    try:
+        tree = ast.parse((ROOT / module).read_text())
+    except (OSError, SyntaxError):
+        return set()
+    future = any(isinstance(n, ast.ImportFrom) and n.module == "__future__"
+                 and any(a.name == "annotations" for a in n.names) for n in tree.body)
+    inert: set[int] = set()
+
+    def mark(ann):
+        for n in ast.walk(ann):
+            if isinstance(n, ast.BinOp) and isinstance(n.op, ast.BitOr):
+                inert.add(id(n))
+
+    def visit(node, in_function):
+        for child in ast.iter_child_nodes(node):
+            func = isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda))
+            if future and isinstance(child, ast.arg) and child.annotation is not None:
+                mark(child.annotation)
+            if future and isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)) \
+                    and child.returns is not None:
+                mark(child.returns)
+            if isinstance(child, ast.AnnAssign) and (future or in_function):
+                mark(child.annotation)
+            visit(child, in_function or func)
+
+    visit(tree, False)
+    lines: dict[int, bool] = {}
+    for n in ast.walk(tree):
+        if isinstance(n, ast.BinOp) and isinstance(n.op, ast.BitOr):
+            lines[n.lineno] = lines.get(n.lineno, True) and id(n) in inert
+    return {line for line, all_inert in lines.items() if all_inert}
+
+
+def _removed_line(diff: str | None) -> str | None:
+    """The original text of the (single) line a mutant changed, from its diff."""
+    removed = [ln[1:] for ln in (diff or "").splitlines()
+               if ln.startswith("-") and not ln.startswith("---")]
+    return removed[0] if len(removed) == 1 else None
+
+
+def _added_line(diff: str | None) -> str:
+    added = [ln[1:] for ln in (diff or "").splitlines()
+             if ln.startswith("+") and not ln.startswith("+++")]
+    return "\n".join(added)
+
+
 def _why_equivalent(row: dict) -> str | None:
     for (module, line, pattern), why in EQUIVALENT.items():
         if (row["module"] == module and row["line"] == line
                 and fnmatch.fnmatchcase(row["operator"], pattern)):
+            if isinstance(why, tuple):       # (reason, text(s) the mutated line holds)
+                why, must = why
+                must = (must,) if isinstance(must, str) else must
+                if not any(m in _added_line(row.get("diff")) for m in must):
+                    continue
             return why
+    if fnmatch.fnmatchcase(row["operator"], "core/ReplaceBinaryOperator_BitOr_*"):
+        # judged on the checkout's source: only if that line is still the mutated one
+        src = ROOT / row["module"]
+        text = src.read_text().splitlines() if src.is_file() else []
+        same = 0 < row["line"] <= len(text) and text[row["line"] - 1] == _removed_line(
+            row.get("diff"))
+        if same and row["line"] in _unevaluated_bitor_lines(row["module"]):
+            return _ANNOTATION_RULE
     return None
 
 
@@ -310,18 +545,25 @@ def report_quiet() -> dict:
 
 
 def markdown_table(groups: dict) -> str:
-    lines = ["| group | modules | mutants run | killed | survived (equivalent) | score | time |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| group | modules | population | mutants run | killed | survived (equivalent) "
+             "| score | 95 % CI | wall time | command |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for g, d in groups.items():
-        mods = ", ".join(f"`{m.replace('rotor_rub_sim/', '')}`" for m in GROUPS[g][0])
-        run = f"{d['mutants']} of {d['population']} (random)" if d.get("score_95ci") \
-            else str(d["mutants"])
+        mods = ", ".join(f"`{m.replace('rotor_rub_sim/', '')}`" for m in GROUPS[g][0]) \
+            if g in GROUPS else "(removed group)"
+        sampled = bool(d.get("score_95ci"))
+        run = f"{d['mutants']} (random)" if sampled else f"{d['mutants']} (all)"
         score = "n/a" if d["score"] is None else f"{100 * d['score']:.1f} %"
-        if d.get("score_95ci"):
-            lo, hi = d["score_95ci"]
-            score += f" ({100 * lo:.0f}–{100 * hi:.0f} %)"
-        lines.append(f"| {g} | {mods} | {run} | {d['killed']} | {d['survived']} "
-                     f"({d['equivalent']}) | {score} | {d['wall_s'] / 60:.1f} min |")
+        ci = (f"{100 * d['score_95ci'][0]:.0f}–{100 * d['score_95ci'][1]:.0f} %" if sampled
+              else "exact (every mutant)")
+        cmd = f"`mutation.py --sample {d['mutants']} {g}`" if sampled else f"`mutation.py {g}`"
+        recheck = ""
+        if d.get("recheck_s"):
+            recheck = f" + {d['recheck_s'] / 60:.1f} min recheck"
+            cmd += f", then `--recheck {g}`"
+        lines.append(f"| {g} | {mods} | {d['population']} | {run} | {d['killed']} | "
+                     f"{d['survived']} ({d['equivalent']}) | {score} | {ci} | "
+                     f"{d['wall_s'] / 60:.1f} min{recheck} | {cmd} |")
     return "\n".join(lines)
 
 
@@ -332,7 +574,7 @@ def report() -> dict:
         f.write_text(json.dumps(d, indent=1) + "\n")
         groups[d["group"]] = {k: d.get(k) for k in (
             "population", "mutants", "killed", "survived", "equivalent", "score", "score_95ci",
-            "wall_s", "s_per_mutant")}
+            "wall_s", "s_per_mutant", "recheck_s")}
     (RESULTS / "mutation.json").write_text(json.dumps(groups, indent=1) + "\n")
     for g, d in groups.items():
         score = "n/a" if d["score"] is None else f"{100 * d['score']:.1f} %"
@@ -352,6 +594,8 @@ def main(argv=None) -> int:
     ap.add_argument("--list", action="store_true", help="print the groups and exit")
     ap.add_argument("--report", action="store_true", help="summarise stored results")
     ap.add_argument("--markdown", action="store_true", help="with --report: a markdown table")
+    ap.add_argument("--recheck", action="store_true",
+                    help="run the stored survivors of the groups again against today's tests")
     ap.add_argument("--timeout", type=float, default=120.0, help="s per mutant (default 120)")
     ap.add_argument("--sample", type=int, default=None,
                     help="run a random sample of N mutants per group (fixed seed)")
@@ -369,6 +613,13 @@ def main(argv=None) -> int:
         return 2
     if a.report and a.markdown:
         print(markdown_table(report_quiet()))
+        return 0
+    if a.recheck:
+        for g in a.groups:
+            r = recheck_group(g, a.timeout)
+            print(f"{g}: recheck: {len(r['rechecked_killed'])} of the survivors now killed, "
+                  f"{r['survived']} survive", flush=True)
+        report()
         return 0
     for g in a.groups:
         r = run_group(g, a.timeout, a.sample)
