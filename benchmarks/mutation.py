@@ -478,13 +478,16 @@ def _why_equivalent(row: dict) -> str | None:
                     continue
             return why
     if fnmatch.fnmatchcase(row["operator"], "core/ReplaceBinaryOperator_BitOr_*"):
-        # judged on the checkout's source: only if that line is still the mutated one
+        # judged on the checkout's source, on the line that still holds the mutated text
+        # (where the code above it moved since the run: the nearest line equal to it)
         src = ROOT / row["module"]
         text = src.read_text().splitlines() if src.is_file() else []
-        same = 0 < row["line"] <= len(text) and text[row["line"] - 1] == _removed_line(
-            row.get("diff"))
-        if same and row["line"] in _unevaluated_bitor_lines(row["module"]):
-            return _ANNOTATION_RULE
+        removed = _removed_line(row.get("diff"))
+        at = [i + 1 for i, t in enumerate(text) if t == removed]
+        if at:
+            line = min(at, key=lambda i: abs(i - row["line"]))
+            if line in _unevaluated_bitor_lines(row["module"]):
+                return _ANNOTATION_RULE
     return None
 
 
