@@ -181,6 +181,10 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/modal.py", 38, "core/ReplaceBinaryOperator_FloorDiv_Pow"):
         "_whirl's node count ndof ** 4 for ndof // 4: it only caps vec[0::4] (ndof / 4 "
         "entries), and any cap >= ndof / 4 takes all of them",
+    ("rotor_rub_sim/core/modal.py", 42, "core/ReplaceComparisonOperator_Lt_LtE"):
+        "_whirl's 'forward if s < 0' as s <= 0: s = sum Im(conj(x) y) is exactly 0 only for a "
+        "planar mode (x and y in phase at every node), which whirls neither way; either "
+        "word is as right for it",
     ("rotor_rub_sim/core/modal.py", 86, "core/NumberReplacer"):
         "critical_speeds' grid 199 / 201 for 200: the grid only brackets each crossing, "
         "Brent's method then finds it to 1e-9 rad/s either way",

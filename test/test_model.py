@@ -147,3 +147,29 @@ def test_damping_ratio_sign_and_growth_rate_agree(model):
 def test_critical_speeds_default_is_the_first_two(model):
     assert critical_speeds(model) == pytest.approx(critical_speeds(model, 2), rel=1e-12)
     assert len(critical_speeds(model)) == 2
+
+
+def test_growth_rate_counts_whirl_roots_only():
+    """Very soft, heavily damped supports (1e4 N/m, 1e6 N s/m): at standstill the rigid-body
+    pairs are overdamped, real roots near -k/c = -0.01 /s that decay slower than any whirl
+    mode, and growth_rate leaves them out (whirl modes only, as documented); spinning at
+    300 rad/s the gyroscopic moments turn such a pair into a precession of a few
+    micro-rad/s, which is a whirl root and counts."""
+    from rotor_rub_sim.core.modal import growth_rate
+    p = apply_overrides(table1_params(), {"supports.0.damping": 1e6, "supports.1.damping": 1e6,
+                                          "supports.0.stiffness": 1e4,
+                                          "supports.1.stiffness": 1e4})
+    soft = RotorModel.from_params(p)
+    lam = np.linalg.eigvals(soft.state_matrix(0.0))
+    real = lam[np.abs(lam.imag) <= 1e-6]
+    whirl = lam[lam.imag > 1e-6]
+    assert real.real.max() == pytest.approx(-0.01, rel=1e-5)
+    assert real.real.max() > whirl.real.max()
+    rate, mode = growth_rate(soft, 0.0)
+    assert rate == pytest.approx(whirl.real.max(), rel=1e-9) and mode.frequency > 1.0
+    lam = np.linalg.eigvals(soft.state_matrix(300.0))
+    slow = lam[(lam.imag > 1e-6) & (lam.imag < 1e-3)]
+    assert len(slow) and np.abs(lam).max() > 1e6
+    rate, mode = growth_rate(soft, 300.0)
+    assert rate == pytest.approx(slow.real.max(), rel=1e-9)
+    assert rate == pytest.approx(-0.01, rel=1e-5) and 1e-6 < mode.frequency < 1e-3

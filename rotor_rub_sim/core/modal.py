@@ -109,7 +109,15 @@ def critical_speeds(model: RotorModel, n: int = 2, max_speed: float = 5000.0,
 
 
 def growth_rate(model: RotorModel, speed: float) -> tuple[float, Mode]:
-    """Largest real part of the eigenvalues (1/s; > 0: unstable) at ``speed`` and its mode."""
+    """Largest real part of the whirl eigenvalues (1/s; > 0: unstable) at ``speed`` and
+    its mode.
+
+    Whirl eigenvalues are those with Im(lambda) > 1e-6 rad/s (and above 1e-15 |lambda|max,
+    the round-off of the eigen-solution): overdamped roots (real lambda) are left out,
+    as they decay for every admissible rotor (support stiffness and damping >= 0; cross
+    coupling drives whirl modes), even when one of them decays the slowest; a slow
+    gyroscopic precession of such a pair (Im lambda of a few micro-rad/s) counts.
+    """
     A = model.state_matrix(speed)
     lam, vecs = np.linalg.eig(A)
     keep = lam.imag > 1e-6 * max(1.0, np.abs(lam).max() * 1e-9)
