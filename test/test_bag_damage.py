@@ -219,3 +219,31 @@ def test_a_file_killed_while_written_keeps_the_custom_data_known_at_open(tmp_pat
     meta = (result.out / "metadata.yaml").read_text()
     assert "rotor_rub_sim.params" in meta and "late" not in meta
     assert os.path.exists(result.out)
+
+
+def test_a_file_written_without_crcs_is_read_not_called_damaged(tmp_path):
+    """MCAP lets a writer leave the CRCs out (0 = "do not check"): such a file is valid and
+    is read in full; only the resync search through damaged bytes refuses CRC-less chunk
+    look-alikes."""
+    from mcap.writer import Writer
+    from rotor_rub_sim.bag.scan import chunk_at
+    from rotor_rub_sim.wire.messages import encode_clock, message_definition
+    path = tmp_path / "nocrc.mcap"
+    with open(path, "wb") as f:
+        w = Writer(f, chunk_size=2048, enable_crcs=False)
+        w.start(profile="ros2", library="test")
+        sid = w.register_schema("rosgraph_msgs/msg/Clock", "ros2msg",
+                                message_definition("rosgraph_msgs/msg/Clock").encode())
+        cid = w.register_channel("/clock", "cdr", sid)
+        for k in range(500):
+            w.add_message(cid, log_time=k * 1000, data=encode_clock(k * 1000),
+                          publish_time=k * 1000)
+        w.finish()
+    scan = scan_file(path)
+    assert len(scan.chunks) > 5 and not scan.damage
+    got = [x.stamp_ns for x in read_bag(path)]
+    assert got == [k * 1000 for k in range(500)]
+    buf = path.read_bytes()
+    first = scan.chunks[0]
+    assert chunk_at(buf, first.offset, first.end) is not None
+    assert chunk_at(buf, first.offset, first.end, resync=True) is None

@@ -159,8 +159,13 @@ def _head(buf, pos: int, limit: int) -> tuple[int, int] | None:
     return opcode, end
 
 
-def chunk_at(buf, pos: int, limit: int) -> tuple[Chunk, int, list] | None:
-    """(chunk, end offset, its records) if a CRC-valid chunk starts at ``pos``, else None."""
+def chunk_at(buf, pos: int, limit: int, resync: bool = False) -> tuple[Chunk, int, list] | None:
+    """(chunk, end offset, its records) if a valid chunk starts at ``pos``, else None.
+
+    A chunk written without a CRC (``uncompressed_crc`` 0: valid MCAP, "do not check")
+    is accepted where a record is known to start (the record walk, an index offset) if
+    it decompresses and parses; on a ``resync`` (a search through damaged bytes for the
+    next chunk opcode) there is nothing to tell it from a look-alike, so it is not."""
     if pos + RECORD_HEAD + CHUNK_FIXED > limit or buf[pos] != Opcode.CHUNK:
         return None
     (length,) = struct.unpack_from("<Q", buf, pos + 1)
@@ -175,7 +180,7 @@ def chunk_at(buf, pos: int, limit: int) -> tuple[Chunk, int, list] | None:
     (data_len,) = struct.unpack_from("<Q", buf, body + 32 + name_len)
     if name.decode("latin-1") not in COMPRESSION_NAMES or 32 + name_len + 8 + data_len != length:
         return None
-    if crc == 0:  # written without CRC: nothing to check it against, do not trust it on a resync
+    if crc == 0 and resync:  # written without CRC: nothing to check a look-alike against
         return None
     try:
         chunk = Chunk.read(_stream(buf, body, end))
@@ -200,7 +205,7 @@ def _next_chunk(buf, pos: int, limit: int):
         pos = buf.find(chunk_opcode, pos, limit)
         if pos < 0:
             return None
-        found = chunk_at(buf, pos, limit)
+        found = chunk_at(buf, pos, limit, resync=True)
         if found is not None:
             return (pos, *found)
         pos += 1
