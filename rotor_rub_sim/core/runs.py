@@ -129,7 +129,8 @@ def simulate(params: dict, speed: float, settle_revolutions: float = 100,
     wall = time.perf_counter() - wall0   # model, modes, tables: part of the run
     # the first kernel call in a process loads it (~0.2 s): not part of the run's timing;
     # once loaded (sweeps call simulate per speed) there is nothing to do
-    load = sim.load_kernel() if not run_segment.signatures else 0.0
+    # (NUMBA_DISABLE_JIT: a plain function, nothing to load)
+    load = sim.load_kernel() if not getattr(run_segment, "signatures", True) else 0.0
     wall0 = time.perf_counter()
     rev_samples = 2 * np.pi / speed * sim.sample_rate
     settle = int(round(settle_revolutions * rev_samples))
