@@ -296,3 +296,13 @@ def test_run_summary_numbers_points_from_one_and_times_itself():
     assert [c["point"] for c in r.contact_summary()] == [1, 2]
     assert 0.0 < r.wall_time_s <= elapsed
     assert r.realtime_factor == pytest.approx(r.simulated_time_s / r.wall_time_s)
+
+
+def test_standstill_gives_no_poincare_points_and_no_error():
+    """At 0 rad/s with no ramp the shaft angle never reaches the next section: no Poincare
+    point, no keyphasor mark, the probes still sampled (the shaft at rest settles)."""
+    sim = Simulator(table1_params(), 0.0)
+    block = sim.advance(500)
+    assert len(block.poincare_t) == 0 and len(block.keyphasor) == 0
+    assert block.probes.shape == (500, 8) and np.all(np.isfinite(block.probes))
+    assert sim.theta == 0.0
