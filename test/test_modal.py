@@ -31,15 +31,22 @@ def test_phi_functions_series_and_closed_form_agree():
     assert p2[0] == pytest.approx(0.5)
 
 
-def test_modal_tables_reproduce_the_dense_tables():
-    """T Phi_blocks T^-1 and T Gam are the dense tables at every tabled sub-step size."""
-    p = apply_overrides(table1_params(), ALL_FAULTS)
-    sim = Simulator(p, 550.0, modal=False)
+def _dense_and_modal_tables(sim):
+    """The dense and the (untruncated) modal tables of ``sim``'s model at 550 rad/s and an
+    acceleration of 3 rad/s^2."""
     dense = build_tables(sim.model, 550.0, 3.0, sim.h, sim.levels, sim.input_dofs,
                          sim.faults.loads)
     modal = build_modal_tables(sim.model, 550.0, 3.0, sim.h, sim.levels, sim.input_dofs,
                                sim.faults.loads, sim.out_rows)
     assert modal is not None and modal.modes_kept == 2 * sim.model.ndof
+    return dense, modal
+
+
+def test_modal_tables_reproduce_the_dense_tables():
+    """T Phi_blocks T^-1 and T Gam are the dense tables at every tabled sub-step size."""
+    p = apply_overrides(table1_params(), ALL_FAULTS)
+    sim = Simulator(p, 550.0, modal=False)
+    dense, modal = _dense_and_modal_tables(sim)
     nq = modal.T.shape[1]
     for lv in (0, 1, 17, len(dense.Phi) - 1):
         blocks = np.zeros((nq, nq))
@@ -140,11 +147,7 @@ def test_modal_tables_of_an_overdamped_rotor_reproduce_the_dense_tables():
     sim = Simulator(p, 550.0, modal=False)
     lam = np.linalg.eigvals(sim.model.state_matrix(550.0))
     assert np.sum(lam.imag == 0) >= 2
-    dense = build_tables(sim.model, 550.0, 3.0, sim.h, sim.levels, sim.input_dofs,
-                         sim.faults.loads)
-    modal = build_modal_tables(sim.model, 550.0, 3.0, sim.h, sim.levels, sim.input_dofs,
-                               sim.faults.loads, sim.out_rows)
-    assert modal is not None and modal.modes_kept == 2 * sim.model.ndof
+    dense, modal = _dense_and_modal_tables(sim)
     nq = modal.T.shape[1]
     assert modal.Pb.shape[1] == nq // 2
     for lv in (0, 1, len(dense.Phi) - 1):
