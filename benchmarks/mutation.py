@@ -83,11 +83,13 @@ GROUPS = {
                   "-k 'not radau and not matches_ross'", {}),
     # the kernel interpreted (NUMBA_DISABLE_JIT: the same arithmetic in Python, no 15-30 s
     # recompilation per mutant); test_faults checks its fault inputs (crack, misalignment,
-    # cross coupling), test_integrator the rest against the frequency-domain solution,
-    # energy conservation, block partitions, exact sample and Poincare times
+    # cross coupling; against Radau too), test_modal's dense-vs-modal runs the dense path,
+    # test_integrator the rest against the frequency-domain solution, energy
+    # conservation, block partitions, exact sample and Poincare times, a standstill
     "kernel": (["rotor_rub_sim/core/kernel.py"],
-               f"{PYTEST} test/test_faults.py test/test_integrator.py "
-               "-k 'not radau and not matches_ross'",
+               f"{PYTEST} test/test_faults.py test/test_modal.py test/test_integrator.py "
+               "-k 'not matches_ross and (not radau or faults_match_radau) and "
+               "(not test_modal or modal_run_equals_dense)'",
                {"NUMBA_DISABLE_JIT": "1"}),
     # signals: test_machinery's three bag tests (record a run, analyse it, plot it:
     # ~35 s, they test bag/analysis and the figures) are left out, so a surviving
