@@ -314,7 +314,9 @@ class SimNode(Node):
     def destroy_node(self) -> None:
         self._stop.set()
         if self._pacing.is_alive() and self._pacing is not threading.current_thread():
-            self._pacing.join(timeout=2.0)
+            # the thread stops after its current tick; under load the first tick (the
+            # kernel's cache load) can take seconds, and its publishers must outlive it
+            self._pacing.join(timeout=10.0)
         super().destroy_node()
 
     def _apply_parameters(self, parameters: list[Parameter]) -> None:
