@@ -13,6 +13,7 @@ found missing are recorded as absent, so the test can say so).
 """
 from __future__ import annotations
 
+import argparse
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -34,11 +35,14 @@ def package_xml_dependencies() -> list[str]:
     return sorted({e.text.strip() for e in root if e.tag in DEP_TAGS})
 
 
-def main(argv: list[str]) -> int:
-    if len(argv) != 2:
-        print(__doc__, file=sys.stderr)
-        return 2
-    distro = Path(argv[1])
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 epilog=__doc__.split("\n\n", 1)[1],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("rosdistro", type=Path, help="a checkout of github.com/ros/rosdistro")
+    distro = ap.parse_args(argv).rosdistro
+    if not (distro / "rosdep" / "base.yaml").is_file():
+        ap.error(f"rosdistro = {distro}: not a rosdistro checkout (no rosdep/base.yaml)")
     rules = {}
     for name in ("base.yaml", "python.yaml"):
         rules.update({k: (name, v) for k, v in
@@ -74,4 +78,4 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv))
+    sys.exit(main())

@@ -7,6 +7,7 @@ default model parameters (test_sim_node keeps the two equal).
 """
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 from rotor_rub_sim.core.params import DEFAULT_FILE, default_params
@@ -54,7 +55,11 @@ def _nest(rows) -> dict:
     return tree
 
 
-def main() -> int:
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--output", type=Path, default=OUT, help=f"file to write (default {OUT})")
+    out = ap.parse_args(argv).output
     rows = sim_node.parameter_rows(default_params())
     node_rows = rows[:len(sim_node.NODE_PARAMETERS)]
     model_rows = rows[len(sim_node.NODE_PARAMETERS):]
@@ -77,8 +82,8 @@ def main() -> int:
         lines.append(f"    {name}: {_fmt(default)}{unit}")
     lines.append("    # model (rotor_rub_sim.core.params; all changeable at run time)")
     _emit(_nest(model_rows), 4, {name: spec.unit for name, spec, _ in model_rows}, "", lines)
-    OUT.write_text("\n".join(lines) + "\n")
-    print(f"-> {OUT}")
+    out.write_text("\n".join(lines) + "\n")
+    print(f"-> {out}")
     return 0
 
 

@@ -7,6 +7,7 @@ blocks, convex-point normal forces, and the last /diagnostics status of each nod
 """
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -27,11 +28,14 @@ def _columns(bag, key):
     return {name: np.concatenate([b[name] for b in blocks]) for name in blocks[0]}
 
 
-def main(argv: list[str]) -> int:
-    if len(argv) != 3:
-        print(__doc__, file=sys.stderr)
-        return 2
-    bag, out = Path(argv[1]), Path(argv[2])
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 epilog=__doc__.split("\n\n", 1)[1],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("bag", type=Path, help="a bag directory or .mcap file of the rig")
+    ap.add_argument("out", type=Path, help="PNG to write")
+    a = ap.parse_args(argv)
+    bag, out = a.bag, a.out
     probes, forces = _columns(bag, "probes"), _columns(bag, "contact_forces")
     status = {}
     for x in read_bag(bag, topics=["diagnostics"]):
@@ -71,4 +75,4 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv))
+    sys.exit(main())

@@ -92,3 +92,40 @@ def test_cli_help_has_no_side_effect(sub, tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith("usage:")
     assert list(tmp_path.iterdir()) == []
+
+
+SCRIPTS = sorted(str(p.relative_to(REPO)) for d in ("scripts", "benchmarks")
+                 for p in (REPO / d).glob("*.py"))
+
+
+def _tree_state() -> dict:
+    """mtime and size of every file under the repo's own folders (not .venv or caches, and
+    not the calibration search's live state, which a search running beside the tests
+    appends to)."""
+    out = {}
+    for d in ("scripts", "benchmarks", "msg_configs", "bags", "docs", "test/data",
+              "rotor_rub_sim/data"):
+        for p in (REPO / d).rglob("*"):
+            if p.is_file() and "__pycache__" not in p.parts \
+                    and "calibration_cmaes" not in p.parts:
+                st = p.stat()
+                out[str(p)] = (st.st_mtime_ns, st.st_size)
+    return out
+
+
+def test_every_script_answers_help_without_side_effects(tmp_path):
+    """scripts/*.py and benchmarks/*.py: --help exits 0 with a usage line, writes nothing
+    (neither in the repo nor in the working directory). make_params_file.py once wrote its
+    file on --help."""
+    assert len(SCRIPTS) >= 15
+    before = _tree_state()
+    failures = []
+    for script in SCRIPTS:
+        proc = subprocess.run([sys.executable, str(REPO / script), "--help"], cwd=tmp_path,
+                              env=dict(ros_env(), PYTHONPATH=str(REPO)), capture_output=True,
+                              text=True, timeout=120)
+        if proc.returncode != 0 or not proc.stdout.startswith("usage:"):
+            failures.append((script, proc.returncode, proc.stdout[:200], proc.stderr[-300:]))
+    assert failures == []
+    assert list(tmp_path.iterdir()) == []
+    assert _tree_state() == before
