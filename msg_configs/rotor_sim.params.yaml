@@ -24,36 +24,37 @@ rotor_sim:
     shaft:
       youngs_modulus: 2.06e+11  # Pa
       density: 7850.0  # kg/m^3
-      outer_radius: 0.0264  # m
-      inner_radius: 0.01584  # m
-      segment_lengths: [0.123, 0.4, 0.12]  # m
+      outer_radius: 0.0286111  # m
+      inner_radius: 0.0176587  # m
+      segment_lengths: [0.123953, 0.4, 0.117659]  # m
     discs:
       compressor:
-        mass: 9.64  # kg
-        diametral_inertia: 0.03856  # kg m^2
-        polar_inertia: 0.07712  # kg m^2
+        mass: 10.0429  # kg
+        diametral_inertia: 0.0401718  # kg m^2
+        polar_inertia: 0.0803435  # kg m^2
         radius: 0.125  # m
-        eccentricity: 2.81e-05  # m
+        eccentricity: 3.18655e-05  # m
       turbine:
-        mass: 10.72  # kg
-        diametral_inertia: 0.0268  # kg m^2
-        polar_inertia: 0.0536  # kg m^2
+        mass: 11.6095  # kg
+        diametral_inertia: 0.0290238  # kg m^2
+        polar_inertia: 0.0580475  # kg m^2
         radius: 0.1  # m
-        eccentricity: 2.81e-05  # m
+        eccentricity: 3.18655e-05  # m
     supports:
       support1:
-        stiffness: 6.39e+05  # N/m
-        damping: 692.0  # N s/m
+        stiffness: 5.75831e+05  # N/m
+        damping: 923.13  # N s/m
       support2:
-        stiffness: 5.32e+06  # N/m
-        damping: 688.0  # N s/m
+        stiffness: 6.50269e+06  # N/m
+        damping: 703.399  # N s/m
     unbalance_phase_difference: 0.0  # rad
     contact:
       law: lankarani_nikravesh
-      restitution: 0.367
-      friction: 0.16
+      restitution: 0.357062
+      friction: 0.161886
+      friction_regularisation: 1.52021e-06  # m/s
       coating:
-        youngs_modulus: 5.79e+10  # Pa
+        youngs_modulus: 7.58215e+10  # Pa
         poisson_ratio: 0.3
       convex_points:
         point1:
@@ -67,7 +68,6 @@ rotor_sim:
           clearance: 2.0e-05  # m
           enabled: true
       impact_velocity_floor: 1.0e-04  # m/s
-      friction_regularisation: 1.0e-06  # m/s
       linear_stiffness: 2.0e+06  # N/m
     speed_range: [200.0, 800.0]  # rad/s
     faults:

@@ -1,6 +1,8 @@
-"""The calibrated parameter set (issue 7) loads, keeps what the paper states, and still
-shows a few of its headline claims (docs/calibration.md), so a change to the model,
-the integrator or the classifier that breaks the calibration is caught. < 20 s."""
+"""The calibrated parameter sets load, keep what the paper states, and still show a few of
+their headline claims (docs/calibration.md), so a change to the model, the integrator or
+the classifier that breaks the calibration is caught: the default (second pass, issue 19:
+claims 1, 2, 3 and 5) and the first pass's set (issue 7: claims 1-3; the diagnosis was
+tuned on it). < 30 s."""
 from pathlib import Path
 
 import numpy as np
@@ -11,13 +13,24 @@ from rotor_rub_sim.studies.sweep import SweepDefinition, run_sweep
 from rotor_rub_sim.core.params import load_params
 from rotor_rub_sim.core.runs import simulate
 
-CALIBRATED = Path(__file__).resolve().parents[1] / "rotor_rub_sim" / "data" / "calibrated.yaml"
+DATA = Path(__file__).resolve().parents[1] / "rotor_rub_sim" / "data"
+CALIBRATED = DATA / "calibrated.yaml"
+FIRST_PASS = DATA / "calibrated_first_pass.yaml"
 CLEARANCE = 2.0e-5
+#: the short run-up of each set: speed -> (compressor, turbine) label, as the fine
+#: verification (scripts/calibrate.py verify) has them
+RUNUPS = {
+    "default": {380.0: "1T", 420.0: "1T", 440.0: "2T", 460.0: "2T", 470.0: "2T", 480.0: "2T",
+                500.0: "2T", 520.0: "2T", 560.0: "1T", 600.0: "1T", 620.0: "1T", 640.0: "1T",
+                650.0: "2T"},
+    "first pass": {380.0: "1T", 420.0: "1T", 440.0: None, 460.0: "2T", 470.0: "2T",
+                   480.0: "2T", 500.0: None, 520.0: "1T"},   # None: not checked
+}
 
 
-@pytest.fixture(scope="module")
-def params():
-    return load_params(CALIBRATED)
+@pytest.fixture(scope="module", params=["default", "first pass"])
+def params(request):
+    return request.param, load_params(CALIBRATED if request.param == "default" else FIRST_PASS)
 
 
 def _label(res, disc, speed):
@@ -27,7 +40,8 @@ def _label(res, disc, speed):
 
 
 def test_file_validates_and_keeps_what_the_paper_states(params):
-    text = CALIBRATED.read_text()
+    name, params = params
+    text = (CALIBRATED if name == "default" else FIRST_PASS).read_text()
     assert text.startswith("#") and "scripts/calibrate.py" in text.split("shaft:")[0]
     cps = params["contact"]["convex_points"]
     assert [c["disc"] for c in cps] == ["compressor", "turbine"]
@@ -42,6 +56,7 @@ def test_file_validates_and_keeps_what_the_paper_states(params):
 
 def test_250_rad_s_only_the_compressor_disc_rubs_about_28_N(params):
     """Claim 2: at 250 rad/s only the compressor disc rubs, peak impact force ~28 N (1T)."""
+    _, params = params
     res = simulate(params, 250.0, settle_revolutions=300, revolutions=100)
     comp, turb = res.contact_summary()
     assert comp["disc"] == "compressor" and turb["disc"] == "turbine"
@@ -54,16 +69,19 @@ def test_250_rad_s_only_the_compressor_disc_rubs_about_28_N(params):
 
 def test_runup_jumps_from_1T_into_2T_near_450_then_1T_again(params):
     """Claims 1 and 3 on a short run-up (state carried speed to speed, as in the report):
-    1T at 420 rad/s, both discs 2T at 460-480 rad/s, 1T again at 520 rad/s."""
-    speeds = (380.0, 420.0, 440.0, 460.0, 470.0, 480.0, 500.0, 520.0)
+    1T at 420 rad/s, both discs 2T at 460-480 rad/s, 1T again after it (520 rad/s for the
+    first pass, 560-640 for the default); for the default also claim 5: 2T at 650 rad/s
+    after that 1T window."""
+    name, params = params
+    want = RUNUPS[name]
+    speeds = tuple(want)
     d = SweepDefinition(speeds=speeds, mode="runup", settle=200, settle_carry=100,
                         revolutions=100)
     res = run_sweep(d, params, workers=1, progress=False)
     lab = {s: tuple(res.data["label"][0, 0, 0, k]) for k, s in enumerate(speeds)}
-    assert lab[380.0] == ("1T", "1T") and lab[420.0] == ("1T", "1T"), lab
-    for s in (460.0, 470.0, 480.0):
-        assert lab[s] == ("2T", "2T"), (s, lab)
-    assert lab[520.0] == ("1T", "1T"), lab
+    for s, label in want.items():
+        if label is not None:
+            assert lab[s] == (label, label), (s, lab)
     # claim 7 at 470 rad/s: both discs rub, the turbine disc harder
     k = speeds.index(470.0)
     fc, ft = res.data["peak_force"][0, 0, 0, k]

@@ -178,11 +178,32 @@ def test_the_calibrated_set_scores_as_in_the_first_pass(monkeypatch):
     assert rec["critical_speeds"] == best["critical_speeds"]
 
 
+def _close(a, b, rel):
+    """Nested params equal, floats to ``rel``."""
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(
+            _close(a[k], b[k], rel) for k in a)
+    if isinstance(a, list):
+        return isinstance(b, list) and len(a) == len(b) and all(
+            _close(u, v, rel) for u, v in zip(a, b))
+    if isinstance(a, float) and not isinstance(b, bool):
+        return b == pytest.approx(a, rel=rel, abs=0.0)
+    return a == b
+
+
 def test_space_round_trip(tmp_path):
     from rotor_rub_sim.core.params import apply_overrides, load_params, table1_params
-    p = load_params(ROOT / "rotor_rub_sim" / "data" / "calibrated.yaml")
+    data = ROOT / "rotor_rub_sim" / "data"
+    # the first pass's set was rounded on its knobs: exact
+    p = load_params(data / "calibrated_first_pass.yaml")
     x, law = knobs_of(p)
     assert apply_overrides(table1_params(), overrides(x, law)) == p
+    # the default was exported with each value to 6 significant digits (the disc inertias
+    # too, which the space scales with the mass): equal to that rounding
+    d = load_params(data / "calibrated.yaml")
+    xd, lawd = knobs_of(d)
+    back = apply_overrides(table1_params(), overrides(xd, lawd))
+    assert _close(back, d, 1e-5)
     # a candidate with the later knobs moved writes out (export) and reads back the same
     from rotor_rub_sim.studies.calibration.verify import write_yaml
     q = apply_overrides(table1_params(), overrides(dict(x, Rr=0.45, vreg=3.3e-5), law))

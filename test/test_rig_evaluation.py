@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from rotor_rub_sim.core.params import apply_overrides, default_params
+from rotor_rub_sim.core.params import apply_overrides, default_params, first_pass_params
 from rotor_rub_sim.studies.diagnosis_eval import CONFIGS, check_case, run_case
 from rotor_rub_sim.studies.rig_cases import truth_classes, whirl_speed
 
@@ -17,7 +17,7 @@ def _case(fault, config, speed, level=0, probe="y_compressor", noise=0.0):
             "seed": 7, "rig_faults": spec}
 
 
-WHIRL = round(whirl_speed(apply_overrides(default_params(), CONFIGS["no rub"])), 1)
+WHIRL = round(whirl_speed(apply_overrides(first_pass_params(), CONFIGS["no rub"])), 1)
 #: (case, {disc: expected verdict}): "-" = anything but rub
 CASES = [
     (_case("healthy", "no rub", 300), {"compressor": "healthy", "turbine": "healthy"}),

@@ -331,7 +331,8 @@ def load_params(path: str | Path) -> dict:
     return validate(data)
 
 
-DEFAULT_FILE = "calibrated.yaml"   # the package default (data/): table1 calibrated (docs/calibration.md)
+DEFAULT_FILE = "calibrated.yaml"   # the package default (data/): the second calibration pass (docs/calibration.md)
+FIRST_PASS_FILE = "calibrated_first_pass.yaml"   # the default before it; the diagnosis was tuned on it
 
 
 def data_path(name: str) -> Path:
@@ -352,6 +353,12 @@ def table1_params() -> dict:
 def default_params() -> dict:
     """The shipped default parameter set, validated."""
     return load_params(default_params_path())
+
+
+def first_pass_params() -> dict:
+    """The first calibration pass's set (``data/calibrated_first_pass.yaml``), validated:
+    the default until the second pass, and the diagnosis's main tuning rotor."""
+    return load_params(data_path(FIRST_PASS_FILE))
 
 
 def parse_value(text: str) -> Any:

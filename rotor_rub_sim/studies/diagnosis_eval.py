@@ -48,7 +48,7 @@ import time
 import numpy as np
 
 from rotor_rub_sim.core.fe import RotorModel
-from rotor_rub_sim.core.params import apply_overrides, default_params, table1_params
+from rotor_rub_sim.core.params import apply_overrides, first_pass_params, table1_params
 from rotor_rub_sim.core.simulator import PROBE_CHANNELS as PROBES
 from rotor_rub_sim.core.simulator import Simulator, concat_blocks
 from rotor_rub_sim.diagnosis.config import ENGINE_SETTINGS, SETTING, check
@@ -69,10 +69,12 @@ STEADY_RMS_CHANGE = 0.10   # a disc whose y RMS changes more between the windows
 CLEAN_NOISE_FLOOR = 1.0e-9  # noise_floor given to the engine for noise-free probes (1 nm)
 EVAL_PERIOD_S = 0.5         # the engine evaluates every 0.5 s of data, as the node at 2 Hz
 
-#: name -> (base set, overrides). "default" is the package default (data/calibrated.yaml,
-#: docs/calibration.md), "table1" the reconstruction data/table1.yaml. The paper's parameter
-#: studies (Sect. 3) on the default; table1 (1T everywhere) and a lightly damped table1
-#: variant with more friction (quasi-periodic responses).
+#: name -> (base set, overrides). "default" is the first calibration pass's set
+#: (data/calibrated_first_pass.yaml, the package default while the thresholds were tuned;
+#: kept fixed so the tune/report split stays as it was, docs/calibration.md), "table1" the
+#: reconstruction data/table1.yaml. The paper's parameter studies (Sect. 3) on that set;
+#: table1 (1T everywhere) and a lightly damped table1 variant with more friction
+#: (quasi-periodic responses).
 PARAMETER_SETS = {
     "default": ("default", {}),
     "xi=90deg": ("default", {"unbalance_phase_difference": math.pi / 2}),
@@ -96,7 +98,7 @@ REPORT_ROTORS = ("soft supports", "heavy discs", "table1 stiff,wide")
 ROLES = {name: "report" if name in REPORT_ROTORS else "tune" for name in PARAMETER_SETS}
 #: the rotors of the rig-fault grid: the two tuning bases and the three report-only ones
 RIG_ROTORS = ("default", "table1") + REPORT_ROTORS
-BASES = {"default": default_params, "table1": table1_params}
+BASES = {"default": first_pass_params, "table1": table1_params}
 CONFIGS = {
     "no rub": {"contact.convex_points.0.clearance": NO_RUB_CLEARANCE,
                "contact.convex_points.1.clearance": NO_RUB_CLEARANCE},
