@@ -2,7 +2,7 @@
 """Write the reference bags under bags/reference/<name>/ by direct recording.
 
 Each bag is what ``rotor_recorder`` would record from ``rotor_sim`` with the
-shipped parameters (table1), probe noise off: the simulator is advanced in
+package default parameters (data/calibrated.yaml), probe noise off: the simulator is advanced in
 100-sample blocks (10 kHz, 100 Hz publish rate) after settling 100 revolutions
 at the start speed, and every block goes through the node's FrameBuilder into
 a zstd-compressed rosbag2/MCAP bag (``rotor_rub_sim.bag.direct.record_run``).

@@ -48,8 +48,10 @@ def test_analyze_cli_writes_figures_and_summary_without_rclpy(tmp_path):
         assert d["motion"]["label"] and d["poincare_points"] >= 80
         assert d["one_x"]["amplitude_y_um"] > 0
     c1, c2 = summary["contacts"]
-    assert c1["disc"] == "compressor" and c1["peak_normal_N"] > 0 and 0 < c1["contact_fraction"] < 1
-    assert c1["impacts"] > 0 and c2["disc"] == "turbine"
+    # at 550 rad/s the default's compressor disc stays on its convex point (in contact all
+    # the time, no new impact); the turbine disc hits once a revolution
+    assert c1["disc"] == "compressor" and c1["peak_normal_N"] > 0 and 0 < c1["contact_fraction"] <= 1
+    assert c2["disc"] == "turbine" and c2["impacts"] > 0 and 0 < c2["contact_fraction"] < 1
     assert summary["figures"] == ["orbit.png", "poincare.png", "spectrum.png", "forces.png"]
 
 

@@ -316,25 +316,26 @@ rosbag2_bagfile_information:
       0.0, "lead": 0.0, "duration": 1.0}'
     rotor_rub_sim.settle_samples: '9700'
     rotor_rub_sim.params: '{"contact": {"coating": {"poisson_ratio": 0.3, "youngs_modulus":
-      57900000000.0}, "convex_points": [{"clearance": 2e-05, "curvature_radius": 0.000127,
+      75821500000.0}, "convex_points": [{"clearance": 2e-05, "curvature_radius": 0.000127,
       "disc": "compressor", "enabled": true}, {"clearance": 2e-05, "curvature_radius":
-      0.000127, "disc": "turbine", "enabled": true}], "friction": 0.16, "friction_regularisation":
-      1e-06, "impact_velocity_floor": 0.0001, "law": "lankarani_nikravesh", "linear_stiffness":
-      2000000.0, "restitution": 0.367}, "discs": {"compressor": {"diametral_inertia":
-      0.03856, "eccentricity": 2.81e-05, "mass": 9.64, "polar_inertia": 0.07712, "radius":
-      0.125}, "turbine": {"diametral_inertia": 0.0268, "eccentricity": 2.81e-05, "mass":
-      10.72, "polar_inertia": 0.0536, "radius": 0.1}}, "faults": {"crack": {"depth_ratio":
-      0.2, "element": 1, "enabled": false, "model": "mayes", "onset_time": 0.0, "poisson_ratio":
-      0.3}, "cross_coupling": {"enabled": false, "onset_time": 0.0, "speed_coefficient":
-      0.0, "station": "support2", "stiffness": 0.0}, "misalignment": {"angle": 0.0872664626,
-      "bending_stiffness": 38000.0, "element": 1, "enabled": false, "offset_x": 0.0002,
-      "offset_y": 0.0002, "onset_time": 0.0, "radial_stiffness": 40000.0, "type":
-      "combined"}, "unbalance_step": {"disc": "turbine", "eccentricity": 0.0, "enabled":
-      false, "onset_time": 1.0, "phase": 0.0}}, "shaft": {"density": 7850.0, "inner_radius":
-      0.01584, "outer_radius": 0.0264, "segment_lengths": [0.123, 0.4, 0.12], "youngs_modulus":
-      206000000000.0}, "speed_range": [200.0, 800.0], "supports": [{"damping": 692.0,
-      "stiffness": 639000.0}, {"damping": 688.0, "stiffness": 5320000.0}], "transducers":
-      {"probes": {"x_compressor": {"drift": 0.0, "drift_time_constant": 600.0, "dropout_duration":
+      0.000127, "disc": "turbine", "enabled": true}], "friction": 0.161886, "friction_regularisation":
+      1.52021e-06, "impact_velocity_floor": 0.0001, "law": "lankarani_nikravesh",
+      "linear_stiffness": 2000000.0, "restitution": 0.357062}, "discs": {"compressor":
+      {"diametral_inertia": 0.0401718, "eccentricity": 3.18655e-05, "mass": 10.0429,
+      "polar_inertia": 0.0803435, "radius": 0.125}, "turbine": {"diametral_inertia":
+      0.0290238, "eccentricity": 3.18655e-05, "mass": 11.6095, "polar_inertia": 0.0580475,
+      "radius": 0.1}}, "faults": {"crack": {"depth_ratio": 0.2, "element": 1, "enabled":
+      false, "model": "mayes", "onset_time": 0.0, "poisson_ratio": 0.3}, "cross_coupling":
+      {"enabled": false, "onset_time": 0.0, "speed_coefficient": 0.0, "station": "support2",
+      "stiffness": 0.0}, "misalignment": {"angle": 0.0872664626, "bending_stiffness":
+      38000.0, "element": 1, "enabled": false, "offset_x": 0.0002, "offset_y": 0.0002,
+      "onset_time": 0.0, "radial_stiffness": 40000.0, "type": "combined"}, "unbalance_step":
+      {"disc": "turbine", "eccentricity": 0.0, "enabled": false, "onset_time": 1.0,
+      "phase": 0.0}}, "shaft": {"density": 7850.0, "inner_radius": 0.0176587, "outer_radius":
+      0.0286111, "segment_lengths": [0.123953, 0.4, 0.117659], "youngs_modulus": 206000000000.0},
+      "speed_range": [200.0, 800.0], "supports": [{"damping": 923.13, "stiffness":
+      575831.0}, {"damping": 703.399, "stiffness": 6502690.0}], "transducers": {"probes":
+      {"x_compressor": {"drift": 0.0, "drift_time_constant": 600.0, "dropout_duration":
       0.01, "dropout_mode": "missing", "dropout_rate": 0.0, "failed": false, "failure_mode":
       "missing", "failure_time": 0.0, "gap_offset": 0.0, "glitch_amplitude": 5e-05,
       "glitch_rate": 0.0, "sensitivity_error": 0.0}, "x_support1": {"drift": 0.0,
