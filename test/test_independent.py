@@ -15,7 +15,8 @@ from rotor_rub_sim.core.contact.dispatch import normal_force as dispatched_force
 from rotor_rub_sim.core.fe import RotorModel, shaft_element
 from rotor_rub_sim.core.frequency import unbalance_response
 from rotor_rub_sim.core.kernel import _point_force
-from rotor_rub_sim.core.params import apply_overrides, default_params, table1_params
+from rotor_rub_sim.core.params import (apply_overrides, default_params, first_pass_params,
+                                       table1_params)
 from rotor_rub_sim.core.propagator import augmented_system
 from rotor_rub_sim.core.runs import simulate
 
@@ -135,13 +136,16 @@ def test_kernel_point_force_is_hertz_normal_plus_coulomb_friction(slip):
 
 @pytest.fixture(scope="module")
 def law_runs():
-    """Each law at 470 rad/s on the default rotor (both discs rub), 4 revolutions from the
-    linear steady state: the fast path and Radau on the independent model."""
+    """Each law at 470 rad/s on the first calibration pass's rotor (both discs rub), 4
+    revolutions from the linear steady state: the fast path and Radau on the independent
+    model. A fixed rotor, not the default: the observed agreement in the docstring below was
+    measured on it (and on the second pass's default the Radau reference once stopped with
+    'step size less than spacing' in a full run, passing alone)."""
     out = {}
     speed = 470.0
     assert set(NAMES) == set(laws.LAWS)
     for law in NAMES:
-        p = apply_overrides(default_params(), {"contact.law": law})
+        p = apply_overrides(first_pass_params(), {"contact.law": law})
         fast = simulate(p, speed, settle_revolutions=0, revolutions=4, record="all")
         ref = run(p, SpeedProfile(speed), 4 * 2 * np.pi / speed, rtol=1e-9)
         out[law] = fast, ref

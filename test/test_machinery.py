@@ -17,7 +17,7 @@ from rotor_rub_sim.bag.segments import ramp_track, run_segments
 from rotor_rub_sim.core.fe import RotorModel
 from rotor_rub_sim.core.frequency import unbalance_response
 from rotor_rub_sim.core.modal import critical_speeds
-from rotor_rub_sim.core.params import apply_overrides, default_params
+from rotor_rub_sim.core.params import apply_overrides, default_params, first_pass_params
 from rotor_rub_sim.signals.segments import speed_segments
 from rotor_rub_sim.signals.tracking import keyphasor_angle, phase_lag_deg, track_1x
 
@@ -26,9 +26,11 @@ NO_CONTACT = {"contact.convex_points.0.enabled": False, "contact.convex_points.1
 
 @pytest.fixture(scope="module")
 def linear_runup(tmp_path_factory):
-    """The no-contact rotor run up slowly (25 rad/s²) through its second critical."""
+    """The no-contact rotor run up slowly (25 rad/s²) through its second critical (a fixed
+    rotor, the first calibration pass's, so the figures measured in docs/diagnostics.md
+    stay valid when the default is recalibrated)."""
     bag = tmp_path_factory.mktemp("lin") / "runup"
-    params = apply_overrides(default_params(), NO_CONTACT)
+    params = apply_overrides(first_pass_params(), NO_CONTACT)
     record_run(params, bag, SpeedProfile(330.0, 700.0, 25.0), settle_revolutions=50,
                compression="none")
     return load_bag(bag), RotorModel.from_params(params)

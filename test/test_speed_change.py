@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from independent.integrate import SpeedProfile, run
 
-from rotor_rub_sim.core.params import apply_overrides, default_params
+from rotor_rub_sim.core.params import apply_overrides, first_pass_params
 from rotor_rub_sim.core.simulator import Simulator
 
 NO_CONTACT = {"contact.convex_points.0.enabled": False, "contact.convex_points.1.enabled": False}
@@ -30,7 +30,9 @@ _cache = {}
 def _pair(w0, w1, accel, contact):
     key = (w0, w1, accel, contact)
     if key not in _cache:
-        p = default_params() if contact else apply_overrides(default_params(), NO_CONTACT)
+        # a fixed rotor (the first calibration pass's, critical 174 rad/s), not the default:
+        # the measured agreement in the docs stays valid when the default is recalibrated
+        p = first_pass_params() if contact else apply_overrides(first_pass_params(), NO_CONTACT)
         T = abs(w1 - w0) / accel + DWELL
         ref = run(p, SpeedProfile(w0, w1, np.copysign(accel, w1 - w0)), T, rtol=RTOL,
                   atol=ATOL)
