@@ -128,8 +128,15 @@ def test_met_front_hand_made():
     assert out["runaway"] == 1 and out["usable"] == 7
     assert out["evidence"]["met"] == {"1": 3, "2": 3, "3": 2, "4": 2, "5": 1, "6": 1, "7": 2}
     assert out["evidence"]["joint"]["1&4"] == 0 and "1&4" in out["evidence"]["never_together"]
-    assert out["beats_default"] == []
-    assert [b["id"] for b in pareto.report(recs + [_rec("i", "1237")])["beats_default"]] == ["i"]
+    assert out["beats_default"] == [] and out["beats_first_pass"] == []
+    # keeping 1-3 and one claim more than the first pass's 1, 2, 3; not more than the
+    # default's four; 2347 has four claims but not claim 1
+    more = pareto.report(recs + [_rec("i", "1237"), _rec("j", "2347")])
+    assert [b["id"] for b in more["beats_first_pass"]] == ["i"] and more["beats_default"] == []
+    five = pareto.report(recs + [_rec("k", "12357")])
+    assert [b["id"] for b in five["beats_default"]] == ["k"]
+    assert [b["id"] for b in pareto.report(recs, default_met=("1", "2", "3"))
+            ["beats_default"]] == []
 
 
 def test_scoring_unchanged_on_the_first_pass_candidates():

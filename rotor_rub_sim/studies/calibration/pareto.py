@@ -72,14 +72,27 @@ def evidence(recs: list) -> dict:
             "most_claims_at_once": max((len(m) for m in met), default=0)}
 
 
-def report(recs: list, first_pass: list | None = None, default_met=("1", "2", "3")) -> dict:
+#: the claims the package default meets on the search grid (r0g19i9 since issue 19), and
+#: those of the first pass's set it replaced
+DEFAULT_MET = ("1", "2", "3", "5")
+FIRST_PASS_MET = ("1", "2", "3")
+KEPT = frozenset({"1", "2", "3"})   # issue 19's rule: a new default must keep claims 1-3
+
+
+def _beating(valid: list, base) -> list:
+    """Candidates that keep claims 1-3 and meet more claims than ``base``, best first."""
+    return sorted((r for r in valid if KEPT <= met_of(r) and len(met_of(r)) > len(base)),
+                  key=lambda r: r["score"])
+
+
+def report(recs: list, first_pass: list | None = None, default_met=DEFAULT_MET) -> dict:
     """Fronts and evidence of this search (and of the first pass with it, if given); the
-    candidates that beat the default (more claims met, claims 1-3 kept)."""
+    candidates that beat the default, and the first pass's set (more claims met, claims
+    1-3 kept)."""
     valid = [r for r in recs if usable(r)]
     scores = [[claim_scores(r["penalties"])[c] for c in CLAIMS] for r in valid]
     front = [valid[i] for i in nondominated(scores)] if valid else []
     base = frozenset(default_met)
-    beats = [r for r in valid if base <= met_of(r) and len(met_of(r)) > len(base)]
     walls = [r["wall_s"] for r in recs if r.get("wall_s")]
     out = {"evaluated": len(recs), "usable": len(valid),
            "failed": sum(bool(r.get("error")) for r in recs),
@@ -92,7 +105,9 @@ def report(recs: list, first_pass: list | None = None, default_met=("1", "2", "3
            "score_front_size": len(front),
            "score_front": [_summary(r) for r in sorted(front, key=lambda r: r["score"])[:50]],
            "default_claims": sorted(base),
-           "beats_default": [_summary(r) for r in sorted(beats, key=lambda r: r["score"])]}
+           "beats_default": [_summary(r) for r in _beating(valid, base)],
+           "first_pass_claims": list(FIRST_PASS_MET),
+           "beats_first_pass": [_summary(r) for r in _beating(valid, FIRST_PASS_MET)]}
     if first_pass is not None:
         both = valid + [r for r in first_pass if usable(r)]
         out["with_first_pass"] = {"evidence": evidence(both), "met_front": met_front(both)}
