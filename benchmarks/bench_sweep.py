@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from rotor_rub_sim.studies.sweep import SweepDefinition, parse_speeds, plan_sweep, run_sweep
-from rotor_rub_sim.core.params import default_params
+from rotor_rub_sim.core.params import default_params, load_params
 from rotor_rub_sim.plots import figures as plots
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -84,6 +84,9 @@ def main() -> int:
     ap.add_argument("--figure", help="bifurcation PNG (default docs/figures/bifurcation_default"
                                      ".png; benchmarks/results/..._chunks.png for chunks)")
     ap.add_argument("--results", default=str(ROOT / "benchmarks" / "results" / "sweep.json"))
+    ap.add_argument("--params", help="parameter YAML (default: the package default; the "
+                    "figures in the README were measured on data/calibrated_first_pass.yaml, "
+                    "the default until issue 19)")
     args = ap.parse_args()
     if args.figure is None:
         args.figure = str(ROOT / "docs/figures/bifurcation_default.png" if args.design == "updown"
@@ -94,7 +97,8 @@ def main() -> int:
                         revolutions=args.revolutions)
     load0 = os.getloadavg()[0]
     t0 = time.perf_counter()
-    res = run_sweep(d, default_params(), args.keep, workers=args.workers,
+    params = load_params(args.params) if args.params else default_params()
+    res = run_sweep(d, params, args.keep, workers=args.workers,
                     scheduler=args.scheduler, restart=True)
     wall = time.perf_counter() - t0
     t = res.meta["timing"]
