@@ -228,3 +228,17 @@ def test_cli_help_has_no_side_effects(tmp_path):
                             "--help"], capture_output=True, text=True, cwd=tmp_path)
         assert r.returncode == 0 and "usage" in r.stdout, r.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_five_claim_sets_name_the_pair_never_met_together():
+    """Each of the 21 sets of five claims: the most of it one candidate meets, and a pair
+    of it that no candidate meets together."""
+    recs = [_rec("a", "1235"), _rec("b", "2467"), _rec("c", "347")]
+    out = {tuple(x["claims"]): x for x in pareto.five_claim_sets(recs)}
+    assert len(out) == 21
+    x = out[("1", "2", "3", "4", "5")]
+    assert x["most_met"] == 4 and x["best"] == "a" and x["never_together"] == "1&4"
+    y = out[("2", "3", "4", "6", "7")]
+    assert y["most_met"] == 4 and y["never_together"] == "3&6"   # 3 and 6: in no record
+    full = pareto.five_claim_sets(recs + [_rec("z", "1234567")])
+    assert all(x["most_met"] == 5 and x["never_together"] is None for x in full)

@@ -62,6 +62,28 @@ def _summary(r: dict) -> dict:
             "forces": r.get("forces"), "x": r["x"]}
 
 
+def five_claim_sets(recs: list, k: int = 5) -> list:
+    """For every set of ``k`` of claims 1-7 (issue 19's target: 5 met by one set): the most
+    of its claims one candidate meets, the best such candidate, and a pair of its claims
+    that no candidate meets together (None if every pair was met together somewhere). A set
+    with a never-met pair cannot be met by any candidate of the search, whatever the rest."""
+    from itertools import combinations
+    met = [met_of(r) for r in recs]
+    out = []
+    for claims in combinations(CLAIMS, k):
+        want = frozenset(claims)
+        counts = [len(m & want) for m in met]
+        most = max(counts, default=0)
+        best = min((r for r, c in zip(recs, counts) if c == most and most),
+                   key=lambda r: r["score"], default=None)
+        pair = next((f"{a}&{b}" for i, a in enumerate(claims) for b in claims[i + 1:]
+                     if not any(a in m and b in m for m in met)), None)
+        out.append({"claims": list(claims), "most_met": most,
+                    "best": best.get("id", best.get("stage")) if best else None,
+                    "never_together": pair})
+    return out
+
+
 def evidence(recs: list) -> dict:
     """How often each claim is met, which pairs are met together, the largest set."""
     met = [met_of(r) for r in recs]
@@ -69,7 +91,8 @@ def evidence(recs: list) -> dict:
              for i, a in enumerate(CLAIMS) for b in CLAIMS[i + 1:]}
     return {"candidates": len(met), "met": {c: int(sum(c in m for m in met)) for c in CLAIMS},
             "joint": joint, "never_together": [k for k, v in joint.items() if v == 0],
-            "most_claims_at_once": max((len(m) for m in met), default=0)}
+            "most_claims_at_once": max((len(m) for m in met), default=0),
+            "five_claim_sets": five_claim_sets(recs)}
 
 
 #: the claims the package default meets on the search grid (r0g19i9 since issue 19), and
