@@ -104,6 +104,31 @@ GROUPS = {
     "bag": ([f"rotor_rub_sim/bag/{m}.py" for m in ("writer", "reader", "metadata", "info",
                                                    "recover", "scan")],
             f"{PYTEST} test/test_bag_units.py test/test_bag_metadata.py test/test_bag.py", {}),
+    # the bag modules above the file format: direct recording, the bag analysis and its
+    # hold / ramp segments; the quick label and truth round trips run first, then the
+    # bag analysis tests (~80 s for a survivor: a sample)
+    "bag_rest": ([f"rotor_rub_sim/bag/{m}.py" for m in ("direct", "analysis", "segments")],
+                 f"{PYTEST} test/test_transducers.py test/test_analyze.py test/test_machinery.py "
+                 "-k '(not test_transducers or direct_recording or analyze_reads or "
+                 "simulate_out) and not foxglove and not sweep_1x'", {}),
+    # the Radau reference (core/reference.py) against the fast integrator: the tests
+    # that compare the two (contact forces, Poincare points, onsets; every fault)
+    "reference": (["rotor_rub_sim/core/reference.py"],
+                  f"{PYTEST} test/test_integrator.py test/test_faults.py -k radau", {}),
+    # the sample blocks and the named array slots, by the simulator's tests (a slots
+    # mutant changes the jitted sources' stamp: the kernel recompiles once for it)
+    "blocks": (["rotor_rub_sim/core/blocks.py", "rotor_rub_sim/core/slots.py"],
+               f"{PYTEST} test/test_integrator.py test/test_faults.py "
+               "-k 'not radau and not matches_ross'", {}),
+    "schema": (["rotor_rub_sim/core/schema.py"],
+               f"{PYTEST} test/test_params.py test/test_param_docs.py test/test_doctests.py "
+               "test/test_cli_input.py -k '(not docstring_examples or params or schema) and "
+               "(not test_cli_input or unknown_keys)'", {}),
+    "labels": (["rotor_rub_sim/core/labels.py"],
+               f"{PYTEST} test/test_transducers.py -k 'labels or timeline'", {}),
+    # the numba cache keyed on all the jitted sources: its tests copy the package and
+    # compile in fresh processes (~35 s a survivor)
+    "jit_cache": (["rotor_rub_sim/core/jit_cache.py"], f"{PYTEST} test/test_kernel_cache.py", {}),
 }
 
 # Operators not applied, and why:
