@@ -300,6 +300,21 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
        "scaling it (/1, /3) or squaring it leaves the radius unchanged"
        for op in ("core/NumberReplacer", "core/ReplaceBinaryOperator_Div_Pow",
                   "core/ReplaceBinaryOperator_Div_Mul")},
+    **{("rotor_rub_sim/core/labels.py", line, "*"):
+       "labels._present_faults is the fallback for a tree without core.faults; this tree "
+       "has it (active_faults calls core.faults.active_faults), so the function never runs"
+       for line in range(38, 55)},
+    ("rotor_rub_sim/core/labels.py", 31, "core/ExceptionReplacer"):
+        "the 'except ImportError' of 'from .faults import active_faults': the import "
+        "succeeds on this tree, so the handler never runs whatever it catches",
+    ("rotor_rub_sim/core/labels.py", 132, "core/ReplaceTrueWithFalse"):
+        "_same_faults' json.dumps(parameters, sort_keys=False): both lists it compares are "
+        "active_faults of the same params (at t and at infinity), whose parameter dicts "
+        "are built in the same key order, so the unsorted texts are equal iff the sorted are",
+    ("rotor_rub_sim/core/labels.py", 144, "core/ReplaceBreakWithContinue"):
+        "labels_at's break -> continue: a timeline's changes are in time order "
+        "(FaultTimeline appends them as it is asked, block after block), so every entry "
+        "after the first t_change > t is later too and the loop assigns nothing more",
     ("rotor_rub_sim/core/frequency.py", 37, "core/ReplaceBinaryOperator_Add_Sub"):
         "fwd - bwd: bwd is 0 to round-off on every (isotropic) rotor of this package",
 }

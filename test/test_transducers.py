@@ -287,6 +287,66 @@ def test_timeline_onsets_and_changes():
     assert ("probe_failure", "y_turbine") not in _kinds(labels_at(line.changes, 0.03))
 
 
+def test_timeline_keeps_the_onsets_of_standing_faults_when_others_start():
+    """Faults that start mid-run (a misalignment at 0.03 s, the turbine's unbalance growing
+    from 28.1 to 50 um at 0.05 s) are reported when they start, with those onsets, and
+    leave the labels present from t = 0 (unbalance, rubs, a station's runout) starting at
+    0: each label is followed by its kind and location, not by its place in the list."""
+    p = apply_overrides(BASE, {"faults.misalignment.enabled": True,
+                               "faults.misalignment.onset_time": 0.03,
+                               "faults.unbalance_step.enabled": True,
+                               "faults.unbalance_step.onset_time": 0.05,
+                               "faults.unbalance_step.disc": "turbine",
+                               "faults.unbalance_step.eccentricity": 5e-5,
+                               "transducers.stations.support2.runout.mechanical": [1e-6]})
+    line = FaultTimeline(p)
+    standing = {("unbalance", "compressor"), ("unbalance", "turbine"), ("rub", "compressor"),
+                ("rub", "turbine"), ("probe_runout", "support2")}
+    assert set(_kinds(line.at(0.01))) == standing
+    expected = {0.04: {"misalignment": 0.03}, 0.06: {"misalignment": 0.03,
+                                                     "unbalance_change": 0.05}}
+    for t, started in expected.items():
+        labels = line.at(t)
+        assert labels is not None, t               # the list changed: reported
+        onsets = {(f["kind"], f["location"]): f["onset_time"] for f in labels}
+        assert {k for k, _ in onsets} == {k for k, _ in standing} | set(started)
+        for (kind, location), onset in onsets.items():
+            assert onset == started.get(kind, 0.0), (t, kind, location)
+    turbine = [f for f in line.current if f["kind"] == "unbalance"
+               and f["location"] == "turbine"][0]
+    assert turbine["parameters"]["eccentricity"] == 5e-5
+    assert line.at(0.5) is None                      # nothing else starts
+
+
+def test_timeline_follows_two_convex_points_facing_one_disc():
+    """Two rub labels on one disc are two labels: the second point switched on at run
+    time starts then, the first keeps its onset."""
+    both = apply_overrides(BASE, {"contact.convex_points.1.disc": "compressor"})
+    one = apply_overrides(both, {"contact.convex_points.1.enabled": False})
+    line = FaultTimeline(one)
+    first = [f for f in line.at(0.01) if f["kind"] == "rub"]
+    assert [(f["location"], f["onset_time"]) for f in first] == [("compressor", 0.0)]
+    line.set_params(both)
+    rubs = [f for f in line.at(0.1) if f["kind"] == "rub"]
+    assert sorted((f["parameters"]["convex_point"], f["onset_time"]) for f in rubs) == \
+        [(0, 0.0), (1, 0.1)]
+
+
+def test_labels_at_gives_the_list_in_force_from_each_change_on():
+    p = apply_overrides(BASE, {"transducers.probes.y_turbine.failed": True,
+                               "transducers.probes.y_turbine.failure_time": 0.05})
+    line = FaultTimeline(p)
+    got = {t: line.at(t) for t in (0.01, 0.02, 0.06, 0.07)}
+    assert got[0.02] is None and got[0.07] is None
+    for changes in (line.changes, line.to_json()):
+        assert labels_at(changes, 0.005) == []                 # before the first
+        assert labels_at(changes, 0.01) == got[0.01]           # at a change: the new list
+        assert labels_at(changes, 0.03) == got[0.01]
+        assert labels_at(changes, 0.06) == got[0.06]
+        assert labels_at(changes, 9.0) == got[0.06]
+    assert ("probe_failure", "y_turbine") in _kinds(got[0.06])
+
+
 # ------------------------------------------------------------------------------- outputs
 
 
