@@ -311,6 +311,10 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
         "_same_faults' json.dumps(parameters, sort_keys=False): both lists it compares are "
         "active_faults of the same params (at t and at infinity), whose parameter dicts "
         "are built in the same key order, so the unsorted texts are equal iff the sorted are",
+    ("rotor_rub_sim/core/labels.py", 72, "core/NumberReplacer"):
+        ("_plain's label.get('onset_time', 0.0) default: _plain is applied to the labels of "
+         "core.faults.active_faults only, and each of them sets onset_time",
+         ('label.get("onset_time", 1.0)', 'label.get("onset_time", -1.0)')),
     ("rotor_rub_sim/core/labels.py", 144, "core/ReplaceBreakWithContinue"):
         "labels_at's break -> continue: a timeline's changes are in time order "
         "(FaultTimeline appends them as it is asked, block after block), so every entry "

@@ -332,6 +332,17 @@ def test_timeline_follows_two_convex_points_facing_one_disc():
         [(0, 0.0), (1, 0.1)]
 
 
+def test_timeline_point_switched_on_after_a_first_call_at_zero_starts_at_the_switch():
+    """A run's labels are first asked at t = 0; a convex point enabled afterwards (its
+    label's own onset_time is 0, like every rub) starts when the change is seen."""
+    off = apply_overrides(BASE, {"contact.convex_points.0.enabled": False})
+    line = FaultTimeline(off)
+    assert ("rub", "compressor") not in _kinds(line.at(0.0))
+    line.set_params(BASE)
+    rub = [f for f in line.at(0.1) if f["kind"] == "rub" and f["location"] == "compressor"]
+    assert [f["onset_time"] for f in rub] == [0.1]
+
+
 def test_labels_at_gives_the_list_in_force_from_each_change_on():
     p = apply_overrides(BASE, {"transducers.probes.y_turbine.failed": True,
                                "transducers.probes.y_turbine.failure_time": 0.05})
