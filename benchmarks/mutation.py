@@ -121,7 +121,7 @@ GROUPS = {
                f"{PYTEST} test/test_integrator.py test/test_faults.py "
                "-k 'not radau and not matches_ross'", {}),
     "schema": (["rotor_rub_sim/core/schema.py"],
-               f"{PYTEST} test/test_params.py test/test_param_docs.py test/test_doctests.py "
+               f"{PYTEST} test/test_schema.py test/test_params.py test/test_param_docs.py test/test_doctests.py "
                "test/test_cli_input.py -k '(not docstring_examples or params or schema) and "
                "(not test_cli_input or unknown_keys)'", {}),
     "labels": (["rotor_rub_sim/core/labels.py"],
@@ -311,6 +311,9 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
         "_same_faults' json.dumps(parameters, sort_keys=False): both lists it compares are "
         "active_faults of the same params (at t and at infinity), whose parameter dicts "
         "are built in the same key order, so the unsorted texts are equal iff the sorted are",
+    ("rotor_rub_sim/core/schema.py", 66, "core/NumberReplacer"):
+        ("_bound's sign '-' if k < 1 for k < 0: k is a non-zero integer there (v != 0, "
+         "k == round(k)), so k < 1 is k < 0", '"-" if k < 1 else'),
     ("rotor_rub_sim/core/labels.py", 72, "core/NumberReplacer"):
         ("_plain's label.get('onset_time', 0.0) default: _plain is applied to the labels of "
          "core.faults.active_faults only, and each of them sets onset_time",
