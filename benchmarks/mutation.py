@@ -314,6 +314,9 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/schema.py", 66, "core/NumberReplacer"):
         ("_bound's sign '-' if k < 1 for k < 0: k is a non-zero integer there (v != 0, "
          "k == round(k)), so k < 1 is k < 0", '"-" if k < 1 else'),
+    ("rotor_rub_sim/core/schema.py", 176, "core/ReplaceComparisonOperator_Is_Eq"):
+        "validate_value's spec.default == REQUIRED: _Missing defines no __eq__ (identity) "
+        "and no default is an array, so == is is",
     ("rotor_rub_sim/core/labels.py", 72, "core/NumberReplacer"):
         ("_plain's label.get('onset_time', 0.0) default: _plain is applied to the labels of "
          "core.faults.active_faults only, and each of them sets onset_time",

@@ -7,7 +7,7 @@ import dataclasses
 
 import pytest
 
-from rotor_rub_sim.core.schema import REQUIRED, ParamError, Spec, validate_value
+from rotor_rub_sim.core.schema import REQUIRED, ParamError, Spec, describe, validate_value
 
 
 @pytest.mark.parametrize("value", [2.5, 3.0, "3", None, [3]])
@@ -52,3 +52,27 @@ def test_rows_are_immutable_values():
         spec.low = -1.0
     assert spec == Spec("disc.mass", "float", 2.0, "kg", 0.0, low_open=True)
     assert len({spec, Spec("disc.mass", "float", 2.0, "kg", 0.0, low_open=True)}) == 1
+
+
+def test_a_bad_value_is_quoted_to_80_characters():
+    """docs/security.md and docs/toolkit.md: an error quotes at most 80 characters of a
+    bad value (a whole file is not echoed back), and says how long it was."""
+    value = "/etc/" + "x" * 995
+    with pytest.raises(ParamError) as err:
+        validate_value(Spec("rotor_params_file", "float", 1.0), value)
+    text = str(err.value)
+    assert text == f"rotor_params_file = {repr(value)[:80]}... (1002 characters): must be a number"
+    short = "y" * 78                   # its repr (quotes included) is exactly 80 characters
+    with pytest.raises(ParamError) as err:
+        validate_value(Spec("name", "int", 1), short)
+    assert str(err.value) == f"name = {short!r}: must be an integer"
+
+
+def test_describe_says_doc_unit_range_and_default():
+    spec = Spec("contact.restitution", "float", 0.8, "1", 0.0, 1.0, low_open=True,
+                doc="coefficient of restitution")
+    assert describe(spec) == "coefficient of restitution, in (0, 1], default 0.8"
+    mass = Spec("disc.mass", "float", REQUIRED, "kg", 0.0, low_open=True, doc="disc mass")
+    assert describe(mass) == "disc mass [kg], in (0, inf)"
+    law = Spec("contact.law", "str", "flores", choices=("flores", "hertz"), doc="law")
+    assert describe(law) == "law, one of flores, hertz, default flores"
