@@ -306,3 +306,41 @@ def test_standstill_gives_no_poincare_points_and_no_error():
     assert len(block.poincare_t) == 0 and len(block.keyphasor) == 0
     assert block.probes.shape == (500, 8) and np.all(np.isfinite(block.probes))
     assert sim.theta == 0.0
+
+
+def test_piecewise_linear_contact_force_is_k_lin_times_the_penetration():
+    """The piecewise-linear law in the kernel (its own k_lin, not the Hertz stiffness or
+    another contact constant): at every recorded sample in contact the normal force is
+    k_lin (y - clearance) of the recorded state, the friction mu times it."""
+    k_lin = 3.0e6
+    p = apply_overrides(table1_params(), {"contact.law": "piecewise_linear",
+                                          "contact.linear_stiffness": k_lin})
+    sim = Simulator(p, 550.0, record="all")
+    blk = concat_blocks([sim.advance(1000) for _ in range(3)])
+    for j, cp in enumerate(p["contact"]["convex_points"]):
+        iy = sim.model.disc_dofs(cp["disc"])[1]
+        on = blk.contact[:, j]
+        assert on.sum() > 20, j                  # both points rub at 550 rad/s
+        delta = blk.u[on, iy] - cp["clearance"]
+        np.testing.assert_allclose(blk.normal[on, j], k_lin * delta, rtol=1e-9, atol=1e-9)
+        np.testing.assert_array_less(np.abs(blk.friction[on, j]),
+                                     p["contact"]["friction"] * blk.normal[on, j] * (1 + 1e-9))
+        assert np.all(blk.normal[~on, j] == 0.0)
+
+
+def test_a_block_built_without_probes_or_accel_holds_none_and_still_joins():
+    """SampleBlock's optional fields: a block made by hand (no probes, no acceleration)
+    has zero rows of the 8 probe channels and no acceleration, and joins with another."""
+    from rotor_rub_sim.core.blocks import SampleBlock
+    from rotor_rub_sim.core.slots import PROBE_CHANNELS
+    n, P = 3, 2
+    blk = SampleBlock(t=np.arange(1, n + 1) / 1e4, theta=np.zeros(n), speed=np.full(n, 100.0),
+                      u=np.zeros((n, 4)), v=np.zeros((n, 4)), normal=np.zeros((n, P)),
+                      friction=np.zeros((n, P)), contact=np.zeros((n, P), bool),
+                      poincare_t=np.zeros(0), poincare_z=np.zeros((0, 8)),
+                      keyphasor=np.zeros(0), events=np.zeros((0, 5)))
+    assert len(blk) == n
+    for b in (blk, concat_blocks([blk, blk])):
+        assert b.probes.shape == b.probe_velocities.shape == (0, len(PROBE_CHANNELS))
+        assert b.accel.shape == (0,)
+    assert len(concat_blocks([blk, blk])) == 2 * n
