@@ -344,3 +344,19 @@ def test_a_block_built_without_probes_or_accel_holds_none_and_still_joins():
         assert b.probes.shape == b.probe_velocities.shape == (0, len(PROBE_CHANNELS))
         assert b.accel.shape == (0,)
     assert len(concat_blocks([blk, blk])) == 2 * n
+
+
+def test_integrator_counters_count_what_they_name():
+    """The run's counters (stats_dict: the nodes' status keys): contact events are the
+    event rows the blocks returned, no fixed-point solve failed on table 1, the most
+    iterations of one solve is at least 1 (the contact sub-steps iterate) and at most the
+    total, and sub-steps were taken."""
+    from rotor_rub_sim.core.slots import stats_dict
+    sim = Simulator(table1_params(), 550.0)
+    blocks = [sim.advance(1000) for _ in range(3)]
+    got = stats_dict(sim.stats)
+    assert got["contact_events"] == sum(len(b.events) for b in blocks) > 0
+    assert got["fixed_point_failures"] == 0
+    assert 1 <= got["max_fixed_point_iterations"] < got["total_fixed_point_iterations"]
+    assert got["substeps"] > 0
+    assert all(isinstance(v, int) for v in got.values())
