@@ -317,6 +317,11 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/schema.py", 176, "core/ReplaceComparisonOperator_Is_Eq"):
         "validate_value's spec.default == REQUIRED: _Missing defines no __eq__ (identity) "
         "and no default is an array, so == is is",
+    **{("rotor_rub_sim/core/slots.py", line, "core/NumberReplacer"):
+       (f"{name} 6 for 5: the array gets one slot more that nothing writes or reads (the "
+        "kernel and the simulator index it by the named slots 0-4, stats_dict reads "
+        "STAT_NAMES' five)", f"{name} = 6")
+       for line, name in ((16, "GLOB_SIZE"), (24, "STATS_SIZE"))},
     ("rotor_rub_sim/core/labels.py", 72, "core/NumberReplacer"):
         ("_plain's label.get('onset_time', 0.0) default: _plain is applied to the labels of "
          "core.faults.active_faults only, and each of them sets onset_time",
