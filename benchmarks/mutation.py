@@ -322,6 +322,9 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
         "kernel and the simulator index it by the named slots 0-4, stats_dict reads "
         "STAT_NAMES' five)", f"{name} = 6")
        for line, name in ((16, "GLOB_SIZE"), (24, "STATS_SIZE"))},
+    ("rotor_rub_sim/core/blocks.py", 76, "core/NumberReplacer"):
+        ("cat's parts[-1] for parts[0] under 'if len(parts) == 1': the same element",
+         "return parts[ -1]"),
     ("rotor_rub_sim/core/labels.py", 72, "core/NumberReplacer"):
         ("_plain's label.get('onset_time', 0.0) default: _plain is applied to the labels of "
          "core.faults.active_faults only, and each of them sets onset_time",

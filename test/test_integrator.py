@@ -360,3 +360,19 @@ def test_integrator_counters_count_what_they_name():
     assert 1 <= got["max_fixed_point_iterations"] < got["total_fixed_point_iterations"]
     assert got["substeps"] > 0
     assert all(isinstance(v, int) for v in got.values())
+
+
+def test_an_unrecorded_advance_returns_empty_arrays_that_join_cleanly():
+    """advance(n, record=False) and advance(0) return no samples in any per-sample field
+    (advance's docstring: empty arrays), so joining them with recorded blocks keeps every
+    field one row per sample."""
+    sim = Simulator(table1_params(), 550.0)
+    parts = [sim.advance(0), sim.advance(50), sim.advance(30, record=False), sim.advance(50)]
+    for blk in (parts[0], parts[2]):
+        assert len(blk) == 0
+        for name in ("theta", "speed", "accel", "u", "v", "probes", "normal", "contact"):
+            assert len(getattr(blk, name)) == 0, name
+    joined = concat_blocks(parts)
+    for name in ("t", "theta", "speed", "accel", "u", "probes", "normal", "contact"):
+        assert len(getattr(joined, name)) == 100, name
+    np.testing.assert_allclose(joined.theta, 550.0 * joined.t, rtol=1e-12)
