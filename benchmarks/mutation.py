@@ -325,6 +325,9 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/blocks.py", 76, "core/NumberReplacer"):
         ("cat's parts[-1] for parts[0] under 'if len(parts) == 1': the same element",
          "return parts[ -1]"),
+    ("rotor_rub_sim/core/jit_cache.py", 43, "core/NumberReplacer"):
+        "_stamp's lru_cache maxsize 7 / 9 for 8: a memo of a function of (path, mtime, "
+        "size) only; its size changes how often a stamp is hashed again, not the stamp",
     ("rotor_rub_sim/core/labels.py", 72, "core/NumberReplacer"):
         ("_plain's label.get('onset_time', 0.0) default: _plain is applied to the labels of "
          "core.faults.active_faults only, and each of them sets onset_time",
