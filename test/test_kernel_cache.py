@@ -79,6 +79,18 @@ def test_stamp_follows_content_only(tmp_path):
     assert jit_cache.sources_stamp(files) != s0
 
 
+def test_installing_again_adds_no_second_locator():
+    """A second install (a reload of the module, another import path) keeps numba's
+    locator list as it is: one source-set locator, first."""
+    from numba.core import caching
+    impl = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl")
+    before = list(impl._locator_classes)
+    assert jit_cache._install() is True
+    assert impl._locator_classes == before
+    ours = [c for c in before if c.__name__ == "SourceSetLocator"]
+    assert len(ours) == 1 and before[0] is ours[0]
+
+
 @pytest.mark.timeout(1200)
 def test_edited_law_reaches_the_cached_kernel(tmp_path):
     root = tmp_path / "copy"
@@ -96,3 +108,4 @@ def test_edited_law_reaches_the_cached_kernel(tmp_path):
     assert after["law"] == pytest.approx(2 * 1.28125, rel=1e-12)
     assert after["misses"] > 0                        # the kernel was compiled again
     assert after["peak"] > 1.1 * before["peak"]       # ... with the new law in it
+
