@@ -342,11 +342,17 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
 
 
 def _scratch_copy() -> Path:
-    """The tracked files of the checkout (with uncommitted edits) in a temp dir."""
+    """The tracked files of the checkout (with uncommitted edits) in a temp dir, with the
+    checkout's numba cache: it is keyed on the jitted sources' text (core/jit_cache.py),
+    so the copy loads the kernel instead of compiling it (1-3 min on the loaded machine;
+    the reference group's baseline timed out on it), and a mutant of a jitted source
+    still recompiles."""
     dst = Path(tempfile.mkdtemp(prefix="rrs_mutation_"))
     files = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True,
                            check=True).stdout.decode().split("\0")
-    for f in filter(None, files):
+    cache = [str(p.relative_to(ROOT)) for pattern in ("*.nbi", "*.nbc")
+             for p in (ROOT / "rotor_rub_sim").rglob(pattern)]
+    for f in filter(None, files + cache):
         src = ROOT / f
         if src.is_file():
             (dst / f).parent.mkdir(parents=True, exist_ok=True)
