@@ -104,6 +104,31 @@ GROUPS = {
     "bag": ([f"rotor_rub_sim/bag/{m}.py" for m in ("writer", "reader", "metadata", "info",
                                                    "recover", "scan")],
             f"{PYTEST} test/test_bag_units.py test/test_bag_metadata.py test/test_bag.py", {}),
+    # the bag modules above the file format: direct recording, the bag analysis and its
+    # hold / ramp segments; the quick label and truth round trips run first, then the
+    # bag analysis tests (~80 s for a survivor: a sample)
+    "bag_rest": ([f"rotor_rub_sim/bag/{m}.py" for m in ("direct", "analysis", "segments")],
+                 f"{PYTEST} test/test_transducers.py test/test_analyze.py test/test_machinery.py "
+                 "-k '(not test_transducers or direct_recording or analyze_reads or "
+                 "simulate_out) and not foxglove and not sweep_1x'", {}),
+    # the Radau reference (core/reference.py) against the fast integrator: the tests
+    # that compare the two (contact forces, Poincare points, onsets; every fault)
+    "reference": (["rotor_rub_sim/core/reference.py"],
+                  f"{PYTEST} test/test_integrator.py test/test_faults.py -k radau", {}),
+    # the sample blocks and the named array slots, by the simulator's tests (a slots
+    # mutant changes the jitted sources' stamp: the kernel recompiles once for it)
+    "blocks": (["rotor_rub_sim/core/blocks.py", "rotor_rub_sim/core/slots.py"],
+               f"{PYTEST} test/test_integrator.py test/test_faults.py "
+               "-k 'not radau and not matches_ross'", {}),
+    "schema": (["rotor_rub_sim/core/schema.py"],
+               f"{PYTEST} test/test_schema.py test/test_params.py test/test_param_docs.py test/test_doctests.py "
+               "test/test_cli_input.py -k '(not docstring_examples or params or schema) and "
+               "(not test_cli_input or unknown_keys)'", {}),
+    "labels": (["rotor_rub_sim/core/labels.py"],
+               f"{PYTEST} test/test_transducers.py -k 'labels or timeline'", {}),
+    # the numba cache keyed on all the jitted sources: its tests copy the package and
+    # compile in fresh processes (~35 s a survivor)
+    "jit_cache": (["rotor_rub_sim/core/jit_cache.py"], f"{PYTEST} test/test_kernel_cache.py", {}),
 }
 
 # Operators not applied, and why:
@@ -275,17 +300,59 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
        "scaling it (/1, /3) or squaring it leaves the radius unchanged"
        for op in ("core/NumberReplacer", "core/ReplaceBinaryOperator_Div_Pow",
                   "core/ReplaceBinaryOperator_Div_Mul")},
+    **{("rotor_rub_sim/core/labels.py", line, "*"):
+       "labels._present_faults is the fallback for a tree without core.faults; this tree "
+       "has it (active_faults calls core.faults.active_faults), so the function never runs"
+       for line in range(38, 55)},
+    ("rotor_rub_sim/core/labels.py", 31, "core/ExceptionReplacer"):
+        "the 'except ImportError' of 'from .faults import active_faults': the import "
+        "succeeds on this tree, so the handler never runs whatever it catches",
+    ("rotor_rub_sim/core/labels.py", 132, "core/ReplaceTrueWithFalse"):
+        "_same_faults' json.dumps(parameters, sort_keys=False): both lists it compares are "
+        "active_faults of the same params (at t and at infinity), whose parameter dicts "
+        "are built in the same key order, so the unsorted texts are equal iff the sorted are",
+    ("rotor_rub_sim/core/schema.py", 66, "core/NumberReplacer"):
+        ("_bound's sign '-' if k < 1 for k < 0: k is a non-zero integer there (v != 0, "
+         "k == round(k)), so k < 1 is k < 0", '"-" if k < 1 else'),
+    ("rotor_rub_sim/core/schema.py", 176, "core/ReplaceComparisonOperator_Is_Eq"):
+        "validate_value's spec.default == REQUIRED: _Missing defines no __eq__ (identity) "
+        "and no default is an array, so == is is",
+    **{("rotor_rub_sim/core/slots.py", line, "core/NumberReplacer"):
+       (f"{name} 6 for 5: the array gets one slot more that nothing writes or reads (the "
+        "kernel and the simulator index it by the named slots 0-4, stats_dict reads "
+        "STAT_NAMES' five)", f"{name} = 6")
+       for line, name in ((16, "GLOB_SIZE"), (24, "STATS_SIZE"))},
+    ("rotor_rub_sim/core/blocks.py", 76, "core/NumberReplacer"):
+        ("cat's parts[-1] for parts[0] under 'if len(parts) == 1': the same element",
+         "return parts[ -1]"),
+    ("rotor_rub_sim/core/jit_cache.py", 43, "core/NumberReplacer"):
+        "_stamp's lru_cache maxsize 7 / 9 for 8: a memo of a function of (path, mtime, "
+        "size) only; its size changes how often a stamp is hashed again, not the stamp",
+    ("rotor_rub_sim/core/labels.py", 72, "core/NumberReplacer"):
+        ("_plain's label.get('onset_time', 0.0) default: _plain is applied to the labels of "
+         "core.faults.active_faults only, and each of them sets onset_time",
+         ('label.get("onset_time", 1.0)', 'label.get("onset_time", -1.0)')),
+    ("rotor_rub_sim/core/labels.py", 144, "core/ReplaceBreakWithContinue"):
+        "labels_at's break -> continue: a timeline's changes are in time order "
+        "(FaultTimeline appends them as it is asked, block after block), so every entry "
+        "after the first t_change > t is later too and the loop assigns nothing more",
     ("rotor_rub_sim/core/frequency.py", 37, "core/ReplaceBinaryOperator_Add_Sub"):
         "fwd - bwd: bwd is 0 to round-off on every (isotropic) rotor of this package",
 }
 
 
 def _scratch_copy() -> Path:
-    """The tracked files of the checkout (with uncommitted edits) in a temp dir."""
+    """The tracked files of the checkout (with uncommitted edits) in a temp dir, with the
+    checkout's numba cache: it is keyed on the jitted sources' text (core/jit_cache.py),
+    so the copy loads the kernel instead of compiling it (1-3 min on the loaded machine;
+    the reference group's baseline timed out on it), and a mutant of a jitted source
+    still recompiles."""
     dst = Path(tempfile.mkdtemp(prefix="rrs_mutation_"))
     files = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True,
                            check=True).stdout.decode().split("\0")
-    for f in filter(None, files):
+    cache = [str(p.relative_to(ROOT)) for pattern in ("*.nbi", "*.nbc")
+             for p in (ROOT / "rotor_rub_sim").rglob(pattern)]
+    for f in filter(None, files + cache):
         src = ROOT / f
         if src.is_file():
             (dst / f).parent.mkdir(parents=True, exist_ok=True)
