@@ -53,3 +53,15 @@ def forward_2x(cfg, d) -> bool:
     rotating stiffness asymmetry or a coupling, not of one-sided impacts."""
     return (finite(d.ratio_2x, d.reverse_fraction) and d.ratio_2x > cfg.forward_2x_threshold
             and d.reverse_fraction < cfg.reverse_fraction)
+
+
+def line_2x(cfg, d) -> bool:
+    """The 2X/3X whirl is a line, not a rotation: its backward share between
+    ``reverse_fraction`` and 1 - ``reverse_fraction`` (a line is half forward, half
+    backward). A coupling's reaction turns with the shaft: the rig's coupling force
+    (docs/faults.md, after Xia et al.) has a purely backward 2X (its 2X force vector
+    turns at -2X), a textbook coupling's 2X is forward; either way the 2X whirl rotates.
+    A force of fixed direction twice a turn (a crack breathing under the shaft's
+    weight, a contact pushing along the convex point's line) whirls as a line."""
+    rf = d.reverse_fraction
+    return finite(rf) and cfg.reverse_fraction <= rf <= 1.0 - cfg.reverse_fraction

@@ -15,21 +15,31 @@ unknown the 2X alone says less (confidence capped at 0.7). Two routes:
 - the 1X and the 2X vectors both outside their baseline acceptance regions (the 2X above
   ``harmonic_threshold``) with no rub found on the rotor: the stiffness asymmetry of a
   crack changes the unbalance response as well as adding the 2X (a coupling leaves the
-  1X, an unbalance change the 2X); confidence capped at ``VECTOR_CONFIDENCE``.
+  1X, an unbalance change the 2X); confidence capped at ``VECTOR_CONFIDENCE``;
+- a changed 2X (above ``harmonic_threshold``) whirling as a line (common.line_2x) with
+  the centre moved significantly in a direction no contact pushes it (sideways by more
+  than ``rub.LATERAL_LIMIT`` of the vertical move, or towards the convex point), no rub
+  on the rotor and the other disc's probes sound: a force of fixed direction twice a
+  turn (the weight breathing the crack) that is no contact's; the mean of the breathing
+  stiffness times the 1X response moves the centre in a direction set by the 1X phase
+  lag, not only down (evaluation on the rig, tuning rotors: a crack above the critical
+  lifted its centre sideways-up and was read as a misalignment's preload, whose 2X
+  rotates); confidence capped at ``LINE_CONFIDENCE``.
 """
 from __future__ import annotations
 
 import math
 
-from .common import Finding, finite, forward_2x, position_change, preloaded, strength
+from .common import Finding, finite, forward_2x, line_2x, position_change, preloaded, strength
 
 SAG_CONFIDENCE = 0.7
 VECTOR_CONFIDENCE = 0.6
+LINE_CONFIDENCE = 0.6
 
 
 def assess(cfg, d, res) -> Finding | None:
     if not forward_2x(cfg, d):
-        return sag(cfg, d, res) or vector_change(cfg, d, res)
+        return sag(cfg, d, res) or vector_change(cfg, d, res) or moved_line(cfg, d, res)
     if preloaded(cfg, d)[0]:
         return None                                   # preloaded: misalignment.py
     ev = [f"forward 2X {d.ratio_2x:.3g} of 1X without a preload"]
@@ -79,4 +89,25 @@ def vector_change(cfg, d, res) -> Finding | None:
           f"{b['change_2x']}",
           f"2X {d.ratio_2x:.3g} of 1X (backward share {d.reverse_fraction:.2f})"]
     return Finding("crack", min(VECTOR_CONFIDENCE, strength(d.ratio_2x, cfg.harmonic_threshold)),
+                   ev)
+
+
+def moved_line(cfg, d, res) -> Finding | None:
+    """The fourth route of the module docstring: a line 2X with a move no contact makes."""
+    from .rub import LATERAL_LIMIT
+    b = d.baseline
+    unseen = any(not c.ok for o in res.discs.values() if o is not d for c in o.probes.values())
+    if res.rub.suspected or unseen or not (b and b.get("outside_2x") and finite(d.ratio_2x)
+                                           and d.ratio_2x > cfg.harmonic_threshold
+                                           and line_2x(cfg, d)):
+        return None
+    dx, dy = position_change(d)
+    if not (finite(dx, dy) and math.hypot(dx, dy) > d.centre_noise_um
+            and (abs(dx) > LATERAL_LIMIT * abs(dy) or dy > 0)):
+        return None
+    ev = [f"2X {d.ratio_2x:.3g} of 1X changed from the baseline ({b['change_2x']}), whirling "
+          f"as a line (backward share {d.reverse_fraction:.2f}): a force of fixed direction",
+          f"orbit centre moved {math.hypot(dx, dy):.3g} um towards "
+          f"{math.degrees(math.atan2(dy, dx)):.0f} deg (no contact pushes it that way)"]
+    return Finding("crack", min(LINE_CONFIDENCE, strength(d.ratio_2x, cfg.harmonic_threshold)),
                    ev)

@@ -12,15 +12,17 @@ towards the point), the 1X inside its baseline acceptance region (a coupling's f
 static and 2X; a crack changes the 1X too, crack.py), no rub is found on the rotor and
 every probe of the other disc is sound (a rub there, unseen behind a faulty probe, would
 lift this disc and add a 2X: found on the report rotors of the rig evaluation, where it
-gave healthy discs beside a faulty probe a misalignment verdict) (a rub lifts the other disc and adds
-a 2X): the coupling's preload and its 2X, whatever the 2X's whirl direction (the rig's
-misalignment, as ROSS's, whirls its 2X mostly backward); confidence capped at
-``SMALL_PRELOAD_CONFIDENCE``."""
+gave healthy discs beside a faulty probe a misalignment verdict), and the 2X whirl
+rotates (:func:`line_2x` false: a coupling's reaction turns with the shaft; a 2X whirling
+as a line is a force of fixed direction, a crack's under the weight, crack.py): the
+coupling's preload and its 2X (the rig's misalignment, as ROSS's, whirls its 2X
+backward); confidence capped at ``SMALL_PRELOAD_CONFIDENCE``."""
 from __future__ import annotations
 
 import math
 
-from .common import Finding, finite, forward_2x, position_change, preloaded, strength
+from .common import Finding, finite, forward_2x, line_2x, position_change, preloaded, \
+    strength
 
 
 PRELOAD_ONLY_CONFIDENCE = 0.8
@@ -64,9 +66,12 @@ def small_preload(cfg, d, res) -> Finding | None:
         return None
     if not (abs(dx) > LATERAL_LIMIT * abs(dy) or dy > 0):
         return None                      # along a contact's push: a rub's or a crack's sag
+    if line_2x(cfg, d):
+        return None                      # a fixed-direction 2X force: a crack's (crack.py)
     ev = [f"2X {d.ratio_2x:.3g} of 1X changed from the baseline ({b['change_2x']}; backward "
-          f"share {d.reverse_fraction:.2f})",
+          f"share {d.reverse_fraction:.2f}: a rotating 2X)",
           f"orbit centre moved {dist:.3g} um towards {math.degrees(math.atan2(dy, dx)):.0f} deg "
           "(no contact pushes it that way): a preload"]
     return Finding("misalignment", min(SMALL_PRELOAD_CONFIDENCE,
                                        strength(d.ratio_2x, cfg.harmonic_threshold)), ev)
+
