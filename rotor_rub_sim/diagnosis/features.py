@@ -56,6 +56,8 @@ def disc_features(cfg: DiagnosisConfig, disc: str, cols: tuple[int, int], n: int
     b2, b3 = (b if b > bin_noise else 0.0 for b in (b2, b3))
     d.backward_harmonic_ratio = _ratio(math.hypot(b2, b3), d.forward_1x)
     d.subsync = subsynchronous_whirl(fwd, bwd, k1, bin_noise)
+    if d.subsync:
+        d.subsync["growth"] = whirl_growth(xd, yd, fs_d, d.subsync["order"] * speed)
 
     order_axis = spec.frequency_hz / (speed / TWO_PI)
     top = order_axis <= cfg.spectrum_max_order
@@ -149,6 +151,22 @@ def subsynchronous_whirl(fwd: np.ndarray, bwd: np.ndarray, k1: float,
     if abs(peak - 0.5 * k1) < 0.6:                 # the exact 1/2X: synchronous, not a whirl
         return None
     return {"order": float(peak / k1), "forward": float(fwd[k]), "backward": float(bwd[k])}
+
+
+def whirl_growth(x: np.ndarray, y: np.ndarray, fs: float, omega: float) -> float:
+    """The forward whirl amplitude at ``omega`` (rad/s) over the second half of the window
+    divided by that over the first half (Hann-weighted single-frequency transforms of
+    x + iy): 1 for a steady whirl, above 1 for a growing one."""
+    h = x.size // 2
+    if h < 8:
+        return math.nan
+    w = np.hanning(h)
+    t = np.arange(h) / fs
+    kern = w * np.exp(-1j * omega * t)
+    z = x + 1j * y
+    a1 = abs(np.dot(kern, z[:h]))
+    a2 = abs(np.dot(kern, z[h:2 * h]))
+    return float(a2 / a1) if a1 > 0 else math.nan
 
 
 def non_synchronous_lines(cfg: DiagnosisConfig, freq, ax, ay, k1: float, speed: float,

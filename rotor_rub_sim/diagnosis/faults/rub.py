@@ -20,7 +20,8 @@ A rub needs ``rub_symptoms`` (2) families or more, one of them ``position`` or
 ``period-n`` (the two that a probe runout, a coupling or a breathing crack do not make;
 ``rub_symptoms`` 1: any single family, the old rule); it is located at the
 discs whose centre (or force) says so; if none does, at the disc with the lowest centre,
-"location uncertain". The model-based forces need the y probes only: with an x probe
+"location uncertain". No symptom is taken from a window whose whirl line grows
+(instability.growing: a transient). The model-based forces need the y probes only: with an x probe
 faulty the other disc keeps them; with a y probe faulty the discs left fall back to the
 model-free centre shifts.
 """
@@ -177,6 +178,15 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
     ``rub_possible``, ``rub_confidence`` and ``rub_evidence``. Discs with a faulty probe
     (``valid`` False) give no symptom and take no part in the model-based location."""
     discs = {n: d for n, d in res.discs.items() if valid.get(n, True)}
+    transient = {n: instability.growing(cfg, d) for n, d in discs.items()}
+    transient = {n: g for n, g in transient.items() if g is not None}
+    if transient:          # a growing whirl: no steady motion to take symptoms from
+        name, g = max(transient.items(), key=lambda e: e[1])
+        for d in res.discs.values():
+            d.rub_evidence = []
+        return RubDiagnosis(evidence=[f"not a rub: the sub-synchronous whirl at {name} grew "
+                                      f"{g:.2f} times over the window (a transient, not a "
+                                      "steady motion)"])
     fam = {n: symptoms(cfg, d, res) for n, d in discs.items()}
     # the forces need only the y probes (the contact's normal direction): a faulty x probe
     # does not take the model-based estimate away from the other disc; its own disc is
