@@ -132,14 +132,14 @@ def test_engine_remembers_a_spike_the_window_has_left_and_forgets_it_later():
 
 
 # ---- friction, forces, crack sag --------------------------------------------------------
-def _disc(name, dx, dy, a1=50.0, noise=0.1, ratio_2x=0.02, baseline=None):
+def _disc(name, dx, dy, a1=50.0, noise=0.1, ratio_2x=0.02, baseline=None, rf=0.5):
     d = DiscDiagnosis(name, analysed=True)
     d.orders["1X"] = OrderFigures(1.0, a1, a1, 0.0, 0.0)
     d.orbit = {"mean_x_um": dx, "mean_y_um": dy, "top_dwell": 0.2, "bottom_dwell": 0.2}
     d.centre_noise_um = noise
     d.dc_significant = abs(dy) > noise
     d.whirl = {"1X": (a1, 0.0), "2X": (0.0, 0.0), "3X": (0.0, 0.0)}
-    d.ratio_2x, d.reverse_fraction = ratio_2x, 0.5
+    d.ratio_2x, d.reverse_fraction = ratio_2x, rf
     d.baseline = baseline or {}
     d.probes = {p: ProbeCheck(p) for p in CHANNELS if p.endswith(name)}
     return d
@@ -242,7 +242,7 @@ def test_small_preload_misalignment_lateral_boundary(factor, expect):
     """A changed 2X, the 1X steady, the centre moved 2 um down and sideways by just
     less / just more than LATERAL_LIMIT of that: a coupling's preload only beyond it
     (along the convex point's direction it is a contact's push, or a crack's sag)."""
-    d = _disc("compressor", factor * 0.5 * 2.0, -2.0, baseline=dict(BASE_2X))
+    d = _disc("compressor", factor * 0.5 * 2.0, -2.0, baseline=dict(BASE_2X), rf=0.9)
     found = misalignment.small_preload(DiagnosisConfig(), d, _res())
     assert (found is not None) is expect
     if expect:
@@ -252,14 +252,14 @@ def test_small_preload_misalignment_lateral_boundary(factor, expect):
 
 def test_small_preload_needs_no_rub_a_steady_1x_and_a_significant_move():
     cfg = DiagnosisConfig()
-    d = _disc("compressor", 1.0, 1.0, baseline=dict(BASE_2X))
+    d = _disc("compressor", 1.0, 1.0, baseline=dict(BASE_2X), rf=0.9)
     assert misalignment.small_preload(cfg, d, _res()) is not None      # lifted: towards the point
     assert misalignment.small_preload(cfg, d, _res(rub=True)) is None  # the rub lifts it
     d.baseline["outside_1x"] = True
     assert misalignment.small_preload(cfg, d, _res()) is None          # 1X changed: crack.py
-    d = _disc("compressor", 0.098, 0.0, noise=0.1, baseline=dict(BASE_2X))
+    d = _disc("compressor", 0.098, 0.0, noise=0.1, baseline=dict(BASE_2X), rf=0.9)
     assert misalignment.small_preload(cfg, d, _res()) is None          # within its noise
-    d = _disc("compressor", 0.102, 0.0, noise=0.1, baseline=dict(BASE_2X))
+    d = _disc("compressor", 0.102, 0.0, noise=0.1, baseline=dict(BASE_2X), rf=0.9)
     assert misalignment.small_preload(cfg, d, _res()) is not None
 
 
@@ -347,7 +347,7 @@ def test_small_preload_not_with_a_faulty_probe_on_the_other_disc():
     """The other disc's x probe faulty: a rub there would lift this disc and add a 2X,
     unseen; no misalignment is claimed from the small preload."""
     cfg = DiagnosisConfig()
-    d = _disc("compressor", 1.0, 1.0, baseline=dict(BASE_2X))
+    d = _disc("compressor", 1.0, 1.0, baseline=dict(BASE_2X), rf=0.9)
     other = _disc("turbine", 0.0, 0.0)
     res = _result([d, other])
     res.rub = RubDiagnosis(False)
@@ -362,3 +362,152 @@ def test_crack_sag_not_beside_a_rub():
     d = _disc("turbine", -1.0, -5.0, baseline=base)
     assert crack.sag(DiagnosisConfig(), d, _res()) is not None
     assert crack.sag(DiagnosisConfig(), d, _res(rub=True)) is None
+
+
+# ---- one unstable mode at both discs ---------------------------------------------------
+def _mode_pair(own_order, own_fwd=0.3, own_bwd=0.0, revs=120):
+    """The turbine's whirl qualifies (forward 2 um at 0.45X on 20 um 1X, circular); the
+    compressor's own line (0.3 um on 20 um: far below the onset fraction) at ``own_order``."""
+    comp, turb = _disc("compressor", 0.0, 0.0, a1=20.0), _disc("turbine", 0.0, 0.0, a1=20.0)
+    turb.subsync = {"order": 0.45, "forward": 2.0, "backward": 0.0}
+    comp.subsync = {"order": own_order, "forward": own_fwd, "backward": own_bwd}
+    res = _result([comp, turb])
+    res.revolutions = revs
+    return comp, turb, res
+
+
+@pytest.mark.parametrize("bins, expect", [(0.98, True), (1.02, False)])
+def test_mode_line_order_tolerance(bins, expect):
+    """The other disc's line at the same order within MODE_ORDER_BINS bins (1/revolutions
+    in orders): one mode; just beyond it another line."""
+    cfg = DiagnosisConfig()
+    off = bins * instability.MODE_ORDER_BINS / 120
+    comp, turb, res = _mode_pair(0.45 + off)
+    assert instability.whirl_line(cfg, comp) is None          # too small on its own
+    found = instability.assess(cfg, comp, res)
+    assert (found is not None) is expect
+    if expect:
+        assert found.cls == "fluid-induced instability"
+        assert found.confidence <= instability.MODE_CONFIDENCE
+        assert "turbine" in found.evidence[0]
+
+
+@pytest.mark.parametrize("bwd_factor, expect", [(0.98, True), (1.02, False)])
+def test_mode_line_own_line_forward(bwd_factor, expect):
+    """The disc's own line must whirl forward (forward at least twice its backward)."""
+    comp, turb, res = _mode_pair(0.45, own_fwd=0.3, own_bwd=bwd_factor * 0.15)
+    assert (instability.mode_line(DiagnosisConfig(), comp, res) is not None) is expect
+
+
+def test_mode_line_needs_a_qualifying_whirl_on_a_sound_disc():
+    cfg = DiagnosisConfig()
+    comp, turb, res = _mode_pair(0.45)
+    assert instability.mode_line(cfg, comp, res) is not None
+    turb.probes["y_turbine"].faults.append(("stuck", "probe y_turbine stuck"))
+    assert instability.mode_line(cfg, comp, res) is None      # its line is not evidence
+    comp, turb, res = _mode_pair(0.45)
+    turb.subsync = {"order": 0.45, "forward": 0.3, "backward": 0.0}
+    assert instability.mode_line(cfg, comp, res) is None      # no disc's whirl qualifies
+    comp.subsync = None
+    assert instability.mode_line(cfg, comp, res) is None
+
+
+# ---- a 2X whirling as a line (a fixed-direction force) against a rotating one -------------
+def test_the_rig_coupling_force_has_a_backward_2x():
+    """The claim line_2x rests on, from the rig's coupling force itself (both grid levels):
+    its 2X force vector turns backward (at -2X)."""
+    from rotor_rub_sim.core.faults.misalignment import misalignment_force
+    from rotor_rub_sim.core.params import default_params
+    g0 = dict(default_params()["faults"]["misalignment"])
+    th = np.linspace(0.0, 2 * np.pi, 1024, endpoint=False)
+    for g in (dict(g0, offset_x=5e-5, offset_y=5e-5, angle=0.02), g0):
+        fx, fy = misalignment_force(g, 0.01, th)
+        X, Y = (2 * np.fft.rfft(f)[2] / th.size for f in (fx, fy))   # f = Re(X e^{2i theta})
+        forward, backward = abs(X + 1j * Y) / 2, abs(np.conj(X) + 1j * np.conj(Y)) / 2
+        assert backward > 1e3 * forward
+
+
+@pytest.mark.parametrize("rf, expect", [(0.98 * 0.25, False), (1.02 * 0.25, True), (0.5, True),
+                                        (1 - 1.02 * 0.25, True), (1 - 0.98 * 0.25, False)])
+def test_line_2x_boundaries(rf, expect):
+    """A line: the backward share of the 2X/3X whirl from reverse_fraction (0.25) to
+    1 - reverse_fraction."""
+    from rotor_rub_sim.diagnosis.faults.common import line_2x
+    d = _disc("compressor", 0.0, 0.0, rf=rf)
+    assert line_2x(DiagnosisConfig(), d) is expect
+
+
+@pytest.mark.parametrize("rf, cls", [(0.5, "crack"), (0.9, "misalignment"),
+                                     (1 - 0.98 * 0.25, "misalignment"),
+                                     (1 - 1.02 * 0.25, "crack")])
+def test_a_lifted_centre_with_a_new_2x_crack_or_misalignment_by_its_whirl(rf, cls):
+    """The centre moved up and sideways (no contact's push), a new 2X, the 1X steady, no
+    rub: a line 2X is a crack's, a rotating one a coupling's; never both."""
+    cfg = DiagnosisConfig()
+    d = _disc("compressor", 1.3, 0.8, baseline=dict(BASE_2X), rf=rf)
+    res = _result([d, _disc("turbine", 0.0, 0.0)])
+    res.rub = RubDiagnosis(False)
+    found = [f for f in (misalignment.assess(cfg, d, res), crack.assess(cfg, d, res)) if f]
+    assert [f.cls for f in found] == [cls]
+    if cls == "crack":
+        assert found[0].confidence <= crack.LINE_CONFIDENCE
+
+
+def test_crack_moved_line_not_along_a_push_nor_beside_a_rub_or_a_faulty_probe():
+    cfg = DiagnosisConfig()
+    base = dict(BASE_2X)
+
+    def find(dx, dy, rub=False, faulty=False, noise=0.1):
+        d, other = _disc("turbine", dx, dy, baseline=base, noise=noise), _disc("compressor", 0, 0)
+        if faulty:
+            other.probes["x_compressor"].faults.append(("stuck", "probe stuck"))
+        res = _result([other, d])
+        res.rub = RubDiagnosis(rub)
+        return crack.moved_line(cfg, d, res)
+    assert find(2.0, 1.0) is not None
+    assert find(0.98 * 0.5 * 2.0, -2.0) is None       # along the push: sag / rub, not here
+    assert find(1.02 * 0.5 * 2.0, -2.0) is not None
+    assert find(2.0, 1.0, rub=True) is None
+    assert find(2.0, 1.0, faulty=True) is None
+    assert find(0.098, 0.0) is None                   # within the centre's noise
+    assert find(0.102, 0.0) is not None
+
+
+# ---- a growing whirl is a transient: no rub symptom from it ------------------------------
+def test_whirl_growth_of_a_steady_and_a_growing_forward_whirl():
+    from rotor_rub_sim.diagnosis.features import whirl_growth
+    fs, w, T = 2000.0, 2 * np.pi * 45.0, 1.0
+    t = np.arange(int(T * fs)) / fs
+    one_x = 20.0 * np.exp(1j * 2 * np.pi * 100.0 * t)             # a 1X beside it
+    for rate in (0.0, 0.5, 2.0):                                     # 1/s
+        z = np.exp(rate * t) * np.exp(1j * w * t) + one_x
+        g = whirl_growth(z.real, z.imag, fs, w)
+        assert g == pytest.approx(math.exp(rate * T / 2), rel=2e-3)
+    z = np.exp(-1j * w * t) * np.exp(2.0 * t) + np.exp(1j * w * t)  # a growing backward one
+    assert whirl_growth(z.real, z.imag, fs, w) == pytest.approx(1.0, abs=2e-3)
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_growing_whirl_limit(factor, expect):
+    d = _disc("turbine", 0.0, 0.0, a1=20.0)
+    d.subsync = {"order": 0.45, "forward": 2.0, "backward": 0.0,
+                 "growth": factor * instability.GROWTH_LIMIT}
+    assert (instability.growing(DiagnosisConfig(), d) is not None) is expect
+
+
+def test_no_rub_from_a_window_with_a_growing_whirl():
+    """Position (5 um down on 50 um 1X) and backward-share 2X at the compressor: a rub,
+    unless a disc's whirl line grows by more than GROWTH_LIMIT over the window."""
+    cfg = DiagnosisConfig()
+
+    def assess(growth):
+        comp = _disc("compressor", 0.5, -5.0, baseline=dict(BASE_2X))
+        comp.harmonic_ratio, comp.backward_harmonic_ratio = 0.02, 0.01
+        turb = _disc("turbine", 0.0, 0.0, a1=20.0)
+        turb.subsync = {"order": 0.45, "forward": 2.0, "backward": 0.0, "growth": growth}
+        res = _result([comp, turb])
+        res.revolutions = 120
+        return rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert assess(0.98 * instability.GROWTH_LIMIT).suspected
+    rub = assess(1.02 * instability.GROWTH_LIMIT)
+    assert not rub.suspected and "grew" in rub.evidence[0]
