@@ -20,11 +20,13 @@ A case is a dict; the grid of :func:`grid` is the default list and ``--cases FIL
   speed band and its truth from the core's fault labels (``truth`` must be ``contact``).
 
 For every case the core Simulator settles, then produces 2 x window_revolutions of
-samples in 100-sample blocks (the sim node's 100 Hz blocks at 10 kHz), optionally with
-probe noise; the engine is fed probes, keyphasor marks and speed as the node receives
-them and evaluated every 0.5 s of data (the node's 2 Hz: the persistence filter sees
-the same sequence), and its result at the end (the last window_revolutions) is compared
-with the ground truth over that window and the offline motion label:
+samples (a rig case at least the window plus ``persistence_windows`` evaluation periods:
+:func:`record_samples`) in 100-sample blocks (the sim node's 100 Hz blocks at
+10 kHz), optionally with probe noise; the engine is fed probes, keyphasor marks and
+speed as the node receives them and evaluated every 0.5 s of data (the node's 2 Hz:
+the persistence filter sees the same sequence), and its result at the end (the last
+window_revolutions) is compared with the ground truth over that window and the offline
+motion label:
 
 - rub ground truth: the core's contact flags over that analysed window (any
   sample in contact at the convex point facing a disc = rub at that disc);
@@ -68,6 +70,19 @@ NO_RUB_CLEARANCE = 1.0e-3
 STEADY_RMS_CHANGE = 0.10   # a disc whose y RMS changes more between the windows is not steady
 CLEAN_NOISE_FLOOR = 1.0e-9  # noise_floor given to the engine for noise-free probes (1 nm)
 EVAL_PERIOD_S = 0.5         # the engine evaluates every 0.5 s of data, as the node at 2 Hz
+
+
+def record_samples(window_samples: float, persistence: int, rig: bool) -> int:
+    """Samples recorded after settling: two windows; for a rig case at least one window
+    plus ``persistence`` evaluation periods, so that a fault seen from the first full
+    window can be confirmed by the persistence filter (at the whirl speeds of the
+    cross-coupling cases, 1036-1272 rad/s, two windows are 1.2-1.5 s: fewer evaluations
+    than the filter's 3 at 2 Hz after the window has filled, and no verdict could change;
+    the rub grid's steady cases keep their two windows)."""
+    n = 2 * window_samples
+    if rig:
+        n = max(n, window_samples + persistence * EVAL_PERIOD_S * SAMPLE_RATE)
+    return int(math.ceil(n / BLOCK)) * BLOCK
 
 #: name -> (base set, overrides). "default" is the package default (data/calibrated.yaml,
 #: docs/calibration.md), "table1" the reconstruction data/table1.yaml. The paper's parameter
@@ -183,7 +198,8 @@ def run_case(case: dict) -> dict:
     probes = measured_probes(params, noise) if rig else None
     blocks = []
     next_eval = EVAL_PERIOD_S
-    for _ in range(int(math.ceil(2 * window * rev / BLOCK)) + 2):
+    n_record = record_samples(window * rev, cfg.persistence_windows, rig)
+    for _ in range(n_record // BLOCK + 2):
         block = sim.advance(BLOCK)
         feed_block(engine, block, probes.for_block(block) if rig else noise)
         blocks.append(block)
