@@ -511,3 +511,22 @@ def test_no_rub_from_a_window_with_a_growing_whirl():
     assert assess(0.98 * instability.GROWTH_LIMIT).suspected
     rub = assess(1.02 * instability.GROWTH_LIMIT)
     assert not rub.suspected and "grew" in rub.evidence[0]
+
+
+def test_small_preload_takes_a_rotating_2x_below_the_harmonic_threshold():
+    """A coupling's new 2X need not reach a rub's impact level (harmonic_threshold): a
+    rotating 2X of 0.3 of it, outside its baseline region, with a diagonal move of the
+    centre, is a misalignment; the same 2X inside its region, or whirling as a line, is
+    not (and a line that small is no crack either)."""
+    cfg = DiagnosisConfig()
+    small = 0.3 * cfg.harmonic_threshold
+    res = _result([_disc("compressor", 0.3, 0.3, ratio_2x=small, baseline=dict(BASE_2X),
+                         rf=0.95), _disc("turbine", 0.0, 0.0)])
+    res.rub = RubDiagnosis(False)
+    d = res.discs["compressor"]
+    found = misalignment.assess(cfg, d, res)
+    assert found is not None and found.cls == "misalignment" and found.confidence == 0.5
+    d.baseline["outside_2x"] = False
+    assert misalignment.assess(cfg, d, res) is None
+    d.baseline["outside_2x"], d.reverse_fraction = True, 0.5
+    assert misalignment.assess(cfg, d, res) is None and crack.assess(cfg, d, res) is None

@@ -5,7 +5,10 @@ moved from the baseline, significant) with the 1X inside its baseline acceptance
 is a misalignment too: a coupling's static load moves the journal without changing the
 unbalance response (evaluation on the rig: its misalignment gives a preload and a small,
 mostly backward 2X, so the forward-2X route alone never saw it); confidence capped at
-``PRELOAD_ONLY_CONFIDENCE``. A changed 2X with a centre moved by less than that (but
+``PRELOAD_ONLY_CONFIDENCE``. A changed 2X (outside its baseline acceptance region, at
+any level: that region already ignores amplitudes below 5 sigma of the noise, and
+``harmonic_threshold`` is the level of a rub's impacts, not of a coupling's 2X) with a
+centre moved by less than that (but
 significantly, against its noise) is a misalignment too when the move is one no contact
 makes (sideways of the convex point's direction by more than ``rub.LATERAL_LIMIT``, or
 towards the point), the 1X inside its baseline acceptance region (a coupling's forces are
@@ -58,7 +61,7 @@ def small_preload(cfg, d, res) -> Finding | None:
     b = d.baseline
     unseen = any(not c.ok for o in res.discs.values() if o is not d for c in o.probes.values())
     if res.rub.suspected or unseen or not (b and b.get("outside_2x") and not b.get("outside_1x")
-                                 and finite(d.ratio_2x) and d.ratio_2x > cfg.harmonic_threshold):
+                                 and finite(d.ratio_2x) and d.ratio_2x > 0):
         return None
     dx, dy = position_change(d)
     dist = math.hypot(dx, dy) if finite(dx, dy) else math.nan
