@@ -185,7 +185,9 @@ RIG_HEADER = (
     "random instants: such an effect is a fault of the probe once it has produced an "
     "event within the engine's probe memory (5 s) before the end of the window; "
     "{unseen} case(s) had one that produced none and are scored without it. Window "
-    "{window} revolutions after 150 settling revolutions, 10 kHz, 100-sample blocks.")
+    "{window} revolutions after 150 settling revolutions, 10 kHz, 100-sample blocks; each "
+    "case records two windows, or one window and three evaluation periods (the "
+    "persistence filter's 1.5 s) if that is longer.")
 
 
 def rig_section(rows: list[dict]) -> list[str]:
