@@ -23,7 +23,8 @@ relation K mean(u) = mean(f) and the 2X/1X ratios presume one), so the rub rule 
 symptom from such a window (evaluation on the rig, tuning rotors: with the record long
 enough for the persistence filter, a whirl growing 2.75 times per half window with open
 clearances gave a centre shift, 2X and a one-sided dwell at once, and a rub verdict).
-A rub limits the whirl (its line was gone in every whirl-driven rub there)."""
+A rub limits the whirl (in the whirl-driven rubs there the line was gone, or too small to
+qualify as a whirl, and every one still read rub on the tuning rotors)."""
 from __future__ import annotations
 
 from .common import Finding, strength
