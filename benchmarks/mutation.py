@@ -325,6 +325,18 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/blocks.py", 76, "core/NumberReplacer"):
         ("cat's parts[-1] for parts[0] under 'if len(parts) == 1': the same element",
          "return parts[ -1]"),
+    ("rotor_rub_sim/core/reference.py", 249, "core/ReplaceBinaryOperator_BitAnd_Add"):
+        ("reference sample()'s first piece (a = 0) selecting every time ((t >= a) + (t <= b) "
+         "is all True): the pieces cover [0, T] in order, so every later time is written "
+         "again by its own piece (states and forces, with that piece's contact modes)",
+         "(times >= a) + (times <= b)"),
+    ("rotor_rub_sim/core/reference.py", 226, "core/ReplaceComparisonOperator_Lt_LtE"):
+        ("the piece loop's t < T - 1e-15 as <=: a piece that is not stopped by an event ends "
+         "at T exactly, and T <= T - 1e-15 is false for any run longer than ~1e-2 s",
+         "while t <= T - 1e-15:"),
+    ("rotor_rub_sim/core/reference.py", 103, "core/NumberReplacer"):
+        ("misalignment_force(...)[:, -1] for [:, 0]: called with one angle, its result has "
+         "one column", "th)[:, -1]"),
     ("rotor_rub_sim/core/jit_cache.py", 43, "core/NumberReplacer"):
         "_stamp's lru_cache maxsize 7 / 9 for 8: a memo of a function of (path, mtime, "
         "size) only; its size changes how often a stamp is hashed again, not the stamp",

@@ -59,6 +59,44 @@ def test_contact_on_matches_radau_peak_force(radau_cases, speed):
 
 
 @pytest.mark.parametrize("speed", [250.0, 550.0])
+def test_radau_reference_samples_the_whole_run(radau_cases, speed):
+    """The reference samples at k / fs for k = 1 .. floor(T fs), T = 8 revolutions, the last
+    one less than a sample before T (a reference that dropped its last sample went unseen
+    by the comparisons, which stop at the shorter record); the fast path records the same
+    instants and one more past T when T fs is not whole."""
+    ref, fast = radau_cases[speed]
+    T = 8 * 2 * np.pi / speed
+    n = int(np.floor(T * 10_000.0 + 1e-9))
+    assert len(ref.t) == n and len(fast.block.t) in (n, n + 1)
+    assert np.allclose(ref.t, np.arange(1, n + 1) / 10_000.0, rtol=0, atol=1e-15)
+    assert 0 <= T - ref.t[-1] < 1e-4
+
+
+@pytest.mark.parametrize("slip_in_vreg", [-0.5, 0.25, 0.9, 3.0, -40.0])
+def test_radau_reference_friction_regularised_below_vreg(slip_in_vreg):
+    """The reference's friction on a point in contact: -mu Fn sign(v_s), linear in the
+    sliding speed v_s = x' - Omega R below contact.friction_regularisation (the same
+    regularisation as the kernel's; no comparison with the kernel slides that slowly)."""
+    from rotor_rub_sim.core.reference import _Rhs
+    speed, vreg, mu = 300.0, 2e-6, 0.2
+    p = apply_overrides(table1_params(), {"contact.friction_regularisation": vreg,
+                                          "contact.friction": mu})
+    rhs = _Rhs(p, speed, 1)
+    n = rhs.n
+    pt = rhs.points[0]
+    y = np.zeros(2 * n)
+    y[pt["iy"]] = pt["clear"] + 2e-6                  # 2 um into the convex point
+    y[n + pt["ix"]] = speed * pt["R"] + slip_in_vreg * vreg
+    rhs.mode[0] = True
+    fn, ft, load = rhs.forces(y)
+    assert fn[0] > 0 and fn[1] == 0 and ft[1] == 0
+    want = -mu * fn[0] * (slip_in_vreg if abs(slip_in_vreg) < 1 else np.sign(slip_in_vreg))
+    # rel 1e-6: v_s = x' - Omega R cancels 37.5 m/s down to ~1e-6 m/s (round-off ~1e-8)
+    assert ft[0] == pytest.approx(want, rel=1e-6)
+    assert load[pt["ix"]] == ft[0] and load[pt["iy"]] == -fn[0]
+
+
+@pytest.mark.parametrize("speed", [250.0, 550.0])
 def test_contact_on_matches_radau_poincare(radau_cases, speed):
     """Poincare y of both discs within 1 % of the orbit amplitude of Radau's."""
     ref, fast = radau_cases[speed]
