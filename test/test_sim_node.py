@@ -329,19 +329,27 @@ def test_data_equals_offline_simulator(realtime):
     node's probes and contact forces agree to rtol 1e-8, contact flags exactly."""
     probes = concat(realtime["data"]["probes"], "probes")
     forces = concat(realtime["data"]["contact_forces"], "contact_forces")
-    k = np.rint(probes["t"] * FS).astype(np.int64)
-    np.testing.assert_array_equal(np.rint(forces["t"] * FS).astype(np.int64), k)
+    kp = np.rint(probes["t"] * FS).astype(np.int64)
+    kf = np.rint(forces["t"] * FS).astype(np.int64)
+    # each topic's samples are one unbroken run; the two subscriptions may match the
+    # publisher a block or two apart at start-up (seen under load), so compare where both
+    # have data, which must be nearly all of it
+    for k in (kp, kf):
+        np.testing.assert_array_equal(np.diff(k), 1)
+    k = np.intersect1d(kp, kf)
+    assert len(k) >= 0.9 * max(len(kp), len(kf)), (len(k), len(kp), len(kf))
+    ip, jf = np.searchsorted(kp, k), np.searchsorted(kf, k)
     ref = offline_block(int(k[-1]))
     rows = k - 1
     for i, name in enumerate(CONTRACT["probes"].field_names[1:]):
         want = ref.probes[rows, i]
-        np.testing.assert_allclose(probes[name], want, rtol=1e-8,
+        np.testing.assert_allclose(probes[name][ip], want, rtol=1e-8,
                                    atol=1e-8 * np.abs(ref.probes).max(), err_msg=name)
     for j in range(2):
         scale = max(ref.normal[:, j].max(), 1e-300)
-        np.testing.assert_allclose(forces[f"normal_{j + 1}"], ref.normal[rows, j], rtol=1e-8,
-                                   atol=1e-8 * scale)
-        np.testing.assert_array_equal(forces[f"contact_{j + 1}"], ref.contact[rows, j])
+        np.testing.assert_allclose(forces[f"normal_{j + 1}"][jf], ref.normal[rows, j],
+                                   rtol=1e-8, atol=1e-8 * scale)
+        np.testing.assert_array_equal(forces[f"contact_{j + 1}"][jf], ref.contact[rows, j])
     assert ref.contact[rows, 0].any(), "the reference run must rub at 250 rad/s"
 
 
