@@ -231,8 +231,8 @@ def test_cli_help_has_no_side_effects(tmp_path):
 
 
 def test_five_claim_sets_name_the_pair_never_met_together():
-    """Each of the 21 sets of five claims: the most of it one candidate meets, and a pair
-    of it that no candidate meets together."""
+    """Each of the 21 sets of five claims: the most of it one candidate meets, and the
+    smallest subset of it that no candidate meets together."""
     recs = [_rec("a", "1235"), _rec("b", "2467"), _rec("c", "347")]
     out = {tuple(x["claims"]): x for x in pareto.five_claim_sets(recs)}
     assert len(out) == 21
@@ -240,5 +240,9 @@ def test_five_claim_sets_name_the_pair_never_met_together():
     assert x["most_met"] == 4 and x["best"] == "a" and x["never_together"] == "1&4"
     y = out[("2", "3", "4", "6", "7")]
     assert y["most_met"] == 4 and y["never_together"] == "3&6"   # 3 and 6: in no record
+    # every pair of 1, 2, 3, 5, 7 met together somewhere, but never 1, 2 and 7
+    tri = {tuple(x["claims"]): x for x in pareto.five_claim_sets(
+        [_rec("a", "1235"), _rec("b", "17"), _rec("c", "27"), _rec("d", "357")])}
+    assert tri[("1", "2", "3", "5", "7")]["never_together"] == "1&2&7"
     full = pareto.five_claim_sets(recs + [_rec("z", "1234567")])
     assert all(x["most_met"] == 5 and x["never_together"] is None for x in full)

@@ -64,9 +64,10 @@ def _summary(r: dict) -> dict:
 
 def five_claim_sets(recs: list, k: int = 5) -> list:
     """For every set of ``k`` of claims 1-7 (issue 19's target: 5 met by one set): the most
-    of its claims one candidate meets, the best such candidate, and a pair of its claims
-    that no candidate meets together (None if every pair was met together somewhere). A set
-    with a never-met pair cannot be met by any candidate of the search, whatever the rest."""
+    of its claims one candidate meets, the best such candidate, and the smallest subset of
+    it that no candidate meets together ("a&b", else "a&b&c", ...; None if every subset
+    smaller than the set was met together somewhere). A set with a never-met subset is
+    met by no candidate of the search, whatever the rest."""
     from itertools import combinations
     met = [met_of(r) for r in recs]
     out = []
@@ -76,8 +77,8 @@ def five_claim_sets(recs: list, k: int = 5) -> list:
         most = max(counts, default=0)
         best = min((r for r, c in zip(recs, counts) if c == most and most),
                    key=lambda r: r["score"], default=None)
-        pair = next((f"{a}&{b}" for i, a in enumerate(claims) for b in claims[i + 1:]
-                     if not any(a in m and b in m for m in met)), None)
+        pair = next(("&".join(sub) for size in range(2, k) for sub in combinations(claims, size)
+                     if not any(frozenset(sub) <= m for m in met)), None)
         out.append({"claims": list(claims), "most_met": most,
                     "best": best.get("id", best.get("stage")) if best else None,
                     "never_together": pair})
