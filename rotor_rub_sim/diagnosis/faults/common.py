@@ -65,3 +65,16 @@ def line_2x(cfg, d) -> bool:
     weight, a contact pushing along the convex point's line) whirls as a line."""
     rf = d.reverse_fraction
     return finite(rf) and cfg.reverse_fraction <= rf <= 1.0 - cfg.reverse_fraction
+
+
+def other_disc_unseen(d, res) -> bool:
+    """A probe of another disc than ``d`` is faulty: a rub there, unseen, could lift this
+    disc and add a 2X (the small-preload and moved-line routes stand back then)."""
+    return any(not c.ok for o in res.discs.values() if o is not d for c in o.probes.values())
+
+
+def no_contact_push(dx: float, dy: float) -> bool:
+    """A centre move no contact makes: sideways of the convex point's direction by more
+    than ``rub.LATERAL_LIMIT`` of the vertical move, or towards the point (+y)."""
+    from .rub import LATERAL_LIMIT
+    return abs(dx) > LATERAL_LIMIT * abs(dy) or dy > 0

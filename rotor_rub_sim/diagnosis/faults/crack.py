@@ -30,7 +30,8 @@ from __future__ import annotations
 
 import math
 
-from .common import Finding, finite, forward_2x, line_2x, position_change, preloaded, strength
+from .common import Finding, finite, forward_2x, line_2x, no_contact_push, other_disc_unseen, \
+    position_change, preloaded, strength
 
 SAG_CONFIDENCE = 0.7
 VECTOR_CONFIDENCE = 0.6
@@ -94,16 +95,14 @@ def vector_change(cfg, d, res) -> Finding | None:
 
 def moved_line(cfg, d, res) -> Finding | None:
     """The fourth route of the module docstring: a line 2X with a move no contact makes."""
-    from .rub import LATERAL_LIMIT
     b = d.baseline
-    unseen = any(not c.ok for o in res.discs.values() if o is not d for c in o.probes.values())
-    if res.rub.suspected or unseen or not (b and b.get("outside_2x") and finite(d.ratio_2x)
-                                           and d.ratio_2x > cfg.harmonic_threshold
-                                           and line_2x(cfg, d)):
+    if res.rub.suspected or other_disc_unseen(d, res) or not (
+            b and b.get("outside_2x") and finite(d.ratio_2x)
+            and d.ratio_2x > cfg.harmonic_threshold and line_2x(cfg, d)):
         return None
     dx, dy = position_change(d)
     if not (finite(dx, dy) and math.hypot(dx, dy) > d.centre_noise_um
-            and (abs(dx) > LATERAL_LIMIT * abs(dy) or dy > 0)):
+            and no_contact_push(dx, dy)):
         return None
     ev = [f"2X {d.ratio_2x:.3g} of 1X changed from the baseline ({b['change_2x']}), whirling "
           f"as a line (backward share {d.reverse_fraction:.2f}): a force of fixed direction",

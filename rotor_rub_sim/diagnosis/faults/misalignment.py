@@ -24,8 +24,8 @@ from __future__ import annotations
 
 import math
 
-from .common import Finding, finite, forward_2x, line_2x, position_change, preloaded, \
-    strength
+from .common import Finding, finite, forward_2x, line_2x, no_contact_push, other_disc_unseen, \
+    position_change, preloaded, strength
 
 
 PRELOAD_ONLY_CONFIDENCE = 0.8
@@ -57,17 +57,16 @@ def assess(cfg, d, res) -> Finding | None:
 
 def small_preload(cfg, d, res) -> Finding | None:
     """The last route of the module docstring: a changed 2X with a small preload."""
-    from .rub import LATERAL_LIMIT
     b = d.baseline
-    unseen = any(not c.ok for o in res.discs.values() if o is not d for c in o.probes.values())
-    if res.rub.suspected or unseen or not (b and b.get("outside_2x") and not b.get("outside_1x")
-                                 and finite(d.ratio_2x) and d.ratio_2x > 0):
+    if res.rub.suspected or other_disc_unseen(d, res) or not (
+            b and b.get("outside_2x") and not b.get("outside_1x")
+            and finite(d.ratio_2x) and d.ratio_2x > 0):
         return None
     dx, dy = position_change(d)
     dist = math.hypot(dx, dy) if finite(dx, dy) else math.nan
     if not (finite(dist) and dist > d.centre_noise_um):
         return None
-    if not (abs(dx) > LATERAL_LIMIT * abs(dy) or dy > 0):
+    if not no_contact_push(dx, dy):
         return None                      # along a contact's push: a rub's or a crack's sag
     if line_2x(cfg, d):
         return None                      # a fixed-direction 2X force: a crack's (crack.py)
@@ -77,4 +76,3 @@ def small_preload(cfg, d, res) -> Finding | None:
           "(no contact pushes it that way): a preload"]
     return Finding("misalignment", min(SMALL_PRELOAD_CONFIDENCE,
                                        strength(d.ratio_2x, cfg.harmonic_threshold)), ev)
-
