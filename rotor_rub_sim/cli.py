@@ -19,6 +19,7 @@ import numpy as np
 from . import cli_bag, cli_input, cli_studies
 from .cli_common import EXIT_BAD_INPUT, _add_params_args, _floats, _load
 from .core.params import ParamError
+from .core.simulator import INTERPRET_MAX_STEPS
 
 
 # ---- modes ---------------------------------------------------------------------------
@@ -129,7 +130,7 @@ def cmd_simulate(args) -> int:
         cli_input.new_directory("--bag", Path(args.bag))
     res = simulate(p, args.speed, args.settle, args.revolutions, args.sample_rate,
                    elements_per_segment=args.elements_per_segment, max_step=args.max_step,
-                   progress=cli_input.progress("simulate"))
+                   progress=cli_input.progress("simulate"), engine=args.engine)
     if out:
         out.parent.mkdir(parents=True, exist_ok=True)
         _write_history(out, res, *_measured(res, args.noise_std, args.seed))
@@ -375,6 +376,10 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--bag", metavar="DIR",
                     help="also write the recorded part as a rosbag2/MCAP "
                     "bag of the contract topics (as the node + recorder would; zstd)")
+    sp.add_argument("--engine", choices=("auto", "jit", "python"), default="auto",
+                    help="how the kernel runs: numba (jit), interpreted (python: no numba "
+                    "import, for short runs), or auto: interpreted up to "
+                    "%d kernel steps, else jit (default)" % INTERPRET_MAX_STEPS)
     sp.add_argument("--json", action="store_true")
     sp.set_defaults(func=cmd_simulate, exit_at_once=True)
 

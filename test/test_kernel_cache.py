@@ -24,6 +24,7 @@ PKG = Path(__file__).resolve().parents[1] / "rotor_rub_sim"
 PROBE = r"""
 import json
 from rotor_rub_sim.core.contact.dispatch import normal_force
+from rotor_rub_sim.core.jit import compiled
 from rotor_rub_sim.core.kernel import run_segment
 from rotor_rub_sim.core.params import table1_params
 from rotor_rub_sim.core.simulator import Simulator
@@ -32,8 +33,8 @@ blk = sim.advance(400)
 print(json.dumps({
     "peak": float(blk.normal[:, 0].max()),
     "law": normal_force(0, 1e-6, 0.02, 4e-6, 0.04, 1e9, 0.5, 2e6),
-    "misses": sum(run_segment.stats.cache_misses.values()),
-    "hits": sum(run_segment.stats.cache_hits.values())}))
+    "misses": sum(compiled(run_segment).stats.cache_misses.values()),
+    "hits": sum(compiled(run_segment).stats.cache_hits.values())}))
 """
 
 
@@ -61,7 +62,7 @@ def test_every_jitted_module_is_in_the_keyed_set():
             target = base.joinpath(*name.split(".")) if name else base
             module = target.with_suffix(".py") if target.with_suffix(".py").exists() \
                 else target / "__init__.py"
-            if module.name != "jit_cache.py":    # the CACHE flag only, nothing compiled in
+            if module.name not in ("jit_cache.py", "jit.py"):   # njit and the cache flag only
                 assert module.resolve() in keyed, f"{path.name} imports {module}"
     assert jit_cache.CACHE   # the keyed locator is installed on this numba
 

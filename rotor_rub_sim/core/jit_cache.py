@@ -105,5 +105,14 @@ def _install() -> bool:
     return True
 
 
-#: pass as ``@njit(cache=CACHE)`` in every module of :func:`jit_sources`
-CACHE = _install()
+@lru_cache(maxsize=1)
+def cache_enabled() -> bool:
+    """Install the locator (once); True if numba's disk cache is keyed on the sources."""
+    return _install()
+
+
+def __getattr__(name: str):
+    # CACHE: whether the keyed cache is on (imports numba, so only when asked for)
+    if name == "CACHE":
+        return cache_enabled()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -33,10 +33,9 @@ Arrays (N = 2 ndof + 2, P contact points, m = 2P inputs):
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from .jit import njit
 
 from .contact.dispatch import normal_force
-from .jit_cache import CACHE
 from .slots import (GLOB_FRICTION, GLOB_FRICTION_REG, GLOB_LINEAR_STIFFNESS, GLOB_RESTITUTION,
                     GLOB_VELOCITY_FLOOR, STAT_EVENTS, STAT_FP_FAILURES, STAT_FP_MAX,
                     STAT_FP_TOTAL, STAT_SUBSTEPS)
@@ -46,7 +45,7 @@ FP_RTOL = 1e-7   # relative tolerance of the implicit end force: far below the O
 TINY = 1e-200    # |modal coordinate| flushed to zero (the states are ~1e-9..1e2 in SI units)
 
 
-@njit(cache=CACHE)
+@njit(cache=True)
 def _point_force(law, y, ydot, xdot, clearance, k_h, radius, v_impact, c_e, mu, k_lin, v_reg,
                  speed_now):
     """(friction along x, -normal along y) on the disc of one convex point in contact.
@@ -63,7 +62,7 @@ def _point_force(law, y, ydot, xdot, clearance, k_h, radius, v_impact, c_e, mu, 
     return -mu * fn * sgn, -fn
 
 
-@njit(cache=CACHE)
+@njit(cache=True)
 def _forces(law, o, pt_int, pt_real, glob, cstate, speed_now, f_out):
     """Contact inputs f (2 per point: friction x, -normal y) from outputs o (3 per point)."""
     for j in range(pt_int.shape[0]):
@@ -77,7 +76,7 @@ def _forces(law, o, pt_int, pt_real, glob, cstate, speed_now, f_out):
             glob[GLOB_LINEAR_STIFFNESS], glob[GLOB_FRICTION_REG], speed_now)
 
 
-@njit(cache=CACHE)
+@njit(cache=True)
 def _misalignment(c, s, p):
     """(F_x, F_y) of the flexible-coupling misalignment from cos/sin of the shaft angle
     (faults/misalignment.py; p its kernel_parameters; no trigonometric call)."""
@@ -98,7 +97,7 @@ def _misalignment(c, s, p):
     return fx, fy
 
 
-@njit(cache=CACHE)
+@njit(cache=True)
 def _crack_drops(c, s, gasch, drop_e, drop_n):
     """(delta_x, delta_y) stiffness loss of the cracked element's two planes (N/m) from
     cos/sin of the shaft angle (faults/crack.py: Mayes cosine or Gasch 18-term switch)."""
@@ -129,7 +128,7 @@ def _crack_drops(c, s, gasch, drop_e, drop_n):
     return g * (cc * drop_e + ss * drop_n), g * (ss * drop_e + cc * drop_n)
 
 
-@njit(cache=CACHE)
+@njit(cache=True)
 def _hermite_extreme(y0, y1, d0, d1, want_max):
     """Extreme over [0, 1] of the cubic Hermite through (0,y0,d0),(1,y1,d1) (slopes per unit s)."""
     # p(s) = a s^3 + b s^2 + d0 s + y0; interior extremes where p'(s) = 3a s^2 + 2b s + d0 = 0
@@ -157,7 +156,7 @@ def _hermite_extreme(y0, y1, d0, d1, want_max):
     return best
 
 
-@njit(cache=CACHE)
+@njit(cache=True)
 def _hermite_first_root(y0, y1, d0, d1, rising):
     """First s in (0, 1] where the Hermite cubic reaches 0 (rising: from below).
 
@@ -193,7 +192,7 @@ def _hermite_first_root(y0, y1, d0, d1, rising):
     return hi
 
 
-@njit(cache=CACHE)
+@njit(cache=True)
 def _event_hint(z, z1, tau, pt_int, pt_real, cstate, flags):
     """Earliest event position (fraction of the sub-step) from the Hermite interpolant."""
     best = 1.0
@@ -210,7 +209,7 @@ def _event_hint(z, z1, tau, pt_int, pt_real, cstate, flags):
     return best
 
 
-@njit(cache=CACHE)
+@njit(cache=True)
 def _crosses(y0, y1, d0, d1, in_contact):
     """True if a contact opens (free -> contact) or closes inside a sub-step.
 
@@ -227,7 +226,7 @@ def _crosses(y0, y1, d0, d1, in_contact):
     return d0 < 0.0 and d1 > 0.0 and _hermite_extreme(y0, y1, d0, d1, False) < 0.0
 
 
-@njit(cache=CACHE)
+@njit(cache=True)
 def _poincare_time(theta0, speed, accel, target, h):
     """Smallest tau in (0, h] with theta0 + speed tau + accel tau^2/2 = target, else -1."""
     dth = target - theta0
@@ -243,7 +242,7 @@ def _poincare_time(theta0, speed, accel, target, h):
     return tau
 
 
-@njit(cache=CACHE)
+@njit(cache=True)
 def _largest_size(limit, levels):
     """(size, table index) of the largest tabled sub-step <= limit units (limit >= 1).
 
@@ -263,7 +262,7 @@ def _largest_size(limit, levels):
     return np.int64(1), 1 + (digits - 1) * 15
 
 
-@njit(cache=CACHE)
+@njit(cache=True)
 def _switch_modes(z, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf, n_ev, stats):
     """Open / close the contacts flagged; log (time, point, kind, y-velocity) events."""
     for j in range(pt_int.shape[0]):
@@ -288,7 +287,7 @@ def _switch_modes(z, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf, n_ev, s
     return n_ev
 
 
-@njit(cache=CACHE, fastmath={"reassoc", "contract"})
+@njit(cache=True, fastmath={"reassoc", "contract"})
 def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, cstate, t0, theta0,
                 speed, accel, next_target, modal, Phi, Gd, G1, Cout, Dout, CG1, pt_int,
                 pt_real, glob, Crec, Drec, rec_inv, Tz, Rz, rec, rec_force, rec_flag, n_rec0,

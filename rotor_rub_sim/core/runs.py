@@ -13,9 +13,8 @@ import numpy as np
 
 from .blocks import SampleBlock
 from .fe import RotorModel
-from .kernel import run_segment
 from .params import DISC_NAMES, apply_overrides, validate
-from .simulator import DEFAULT_MAX_STEP, Simulator
+from .simulator import DEFAULT_MAX_STEP, Simulator, choose_engine, steps_per_sample
 from .slots import STAT_EVENTS, STAT_FP_FAILURES
 
 
@@ -34,6 +33,7 @@ class SimulationResult:
     stats: np.ndarray
     step: float
     kernel_load_s: float = 0.0   # one-off per process, not in wall_time_s
+    engine: str = "jit"          # how the kernel ran (Simulator.engine)
 
     @property
     def simulated_time_s(self) -> float:
@@ -76,7 +76,7 @@ class SimulationResult:
                 "discs": discs, "contacts": self.contact_summary(),
                 "wall_time_s": self.wall_time_s, "realtime_factor": self.realtime_factor,
                 "kernel_load_s": self.kernel_load_s,
-                "integrator": {"step_s": self.step, "events": int(self.stats[STAT_EVENTS]),
+                "integrator": {"engine": self.engine, "step_s": self.step, "events": int(self.stats[STAT_EVENTS]),
                                "fixed_point_failures": int(self.stats[STAT_FP_FAILURES])}}
 
 
@@ -102,13 +102,15 @@ def simulate(params: dict, speed: float, settle_revolutions: float = 100,
              max_step: float = DEFAULT_MAX_STEP, record: str = "probes",
              initial: str = "linear", poincare_phase: float = 0.0,
              simulator: Simulator | None = None, progress=None,
-             keep_band: float | None = None) -> SimulationResult:
+             keep_band: float | None = None, engine: str = "auto") -> SimulationResult:
     """Settle for ``settle_revolutions`` then record ``revolutions`` at constant ``speed``.
 
     ``simulator``: continue from an existing state (run-up / coast-down sweeps), its
     speed is set to ``speed`` at once. ``progress(stage, done, total)`` (stage
     ``"settle"`` / ``"record"``, samples) is called between kernel calls. ``keep_band``
-    (rad/s): modes kept (None: 2 pi / step).
+    (rad/s): modes kept (None: 2 pi / step). ``engine``: "jit", "python" or "auto"
+    (a short run is interpreted while numba is not loaded yet: the same kernel, no
+    import and cache load; :func:`simulator.choose_engine`); not used with ``simulator``.
     """
     if speed <= 0:
         raise ValueError(f"speed = {speed!r}: must be > 0 rad/s for a steady-state run")
@@ -118,26 +120,29 @@ def simulate(params: dict, speed: float, settle_revolutions: float = 100,
         p = simulator.params   # validated when the simulator was made (sweeps: every point)
     else:
         p = apply_overrides(params, overrides) if overrides else validate(params)
+    choose_engine(engine, 0)    # a bad name is refused with or without ``simulator``
+    rate = float(sample_rate) if simulator is None else simulator.sample_rate
+    rev_samples = 2 * np.pi / speed * rate
+    settle = int(round(settle_revolutions * rev_samples))
+    recorded = int(math.ceil(revolutions * rev_samples))
     wall0 = time.perf_counter()
     if simulator is None:
+        steps = (settle + recorded) * steps_per_sample(sample_rate, max_step)
         sim = Simulator(p, speed, sample_rate, elements_per_segment, max_step,
                         record=record, initial=initial, poincare_phase=poincare_phase,
-                        keep_band=keep_band)
+                        keep_band=keep_band, engine=choose_engine(engine, steps))
     else:
         sim = simulator
         sim.set_speed(speed)
     wall = time.perf_counter() - wall0   # model, modes, tables: part of the run
     # the first kernel call in a process loads it (~0.2 s): not part of the run's timing;
     # once loaded (sweeps call simulate per speed) there is nothing to do
-    # (NUMBA_DISABLE_JIT: a plain function, nothing to load)
-    load = sim.load_kernel() if not getattr(run_segment, "signatures", True) else 0.0
+    load = sim.load_kernel()
     wall0 = time.perf_counter()
-    rev_samples = 2 * np.pi / speed * sim.sample_rate
-    settle = int(round(settle_revolutions * rev_samples))
     report = (lambda stage: (lambda d, n: progress(stage, d, n))) if progress else (lambda _: None)
     advance_in_pieces(sim, settle, record=False, progress=report("settle"))
-    block = advance_in_pieces(sim, int(math.ceil(revolutions * rev_samples)),
+    block = advance_in_pieces(sim, recorded,
                               progress=report("record"))
     wall += time.perf_counter() - wall0
     return SimulationResult(block, p, speed, revolutions, settle_revolutions, sim.sample_rate,
-                            wall, sim.model, sim.stats.copy(), sim.h, load)
+                            wall, sim.model, sim.stats.copy(), sim.h, load, sim.engine)

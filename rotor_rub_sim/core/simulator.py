@@ -22,6 +22,7 @@ from .contact import hertz_stiffness, law_id
 from .faults import onset_samples, with_active
 from .faults.inputs import fault_inputs
 from .fe import RotorModel, check_mesh
+from . import jit
 from .kernel import _forces, run_segment
 from .modal_tables import build_modal_tables, dense_as_kernel_tables
 from .params import apply_overrides, validate
@@ -42,6 +43,27 @@ TABLE_CACHE_SIZE = 8           # propagation table sets kept (LRU)
 # input quasi-statically (docs/performance.md). The 3-element mesh (highest mode
 # 44 000 rad/s at h = 1e-4 s) keeps every mode.
 KEEP_BAND_PER_STEP = 2 * math.pi
+#: how the kernel runs: "jit" (numba's dispatchers, loaded from the disk cache or compiled
+#: on the first call) or "python" (the same functions interpreted: no numba import)
+ENGINES = ("jit", "python")
+#: "auto" interprets a run of at most this many kernel steps while numba is not loaded:
+#: ~0.4 s interpreted (~0.7 ms a step at 3 elements) against ~0.9 s CPU to import numba
+#: and load the cached kernel (measured, docs/performance.md)
+INTERPRET_MAX_STEPS = 600
+
+
+def steps_per_sample(sample_rate: float, max_step: float) -> int:
+    """Kernel steps per output sample: the fewest that keep the step <= ``max_step``."""
+    return max(1, math.ceil(1.0 / (sample_rate * max_step) - 1e-9))
+
+
+def choose_engine(engine: str, steps: int) -> str:
+    """``engine`` with "auto" resolved for a run of ``steps`` kernel steps."""
+    if engine not in ENGINES + ("auto",):
+        raise ValueError(f"engine = {engine!r}: must be one of {', '.join(ENGINES + ('auto',))}")
+    if engine != "auto":
+        return engine
+    return "python" if steps <= INTERPRET_MAX_STEPS and not jit.loaded() else "jit"
 
 
 class Simulator:
@@ -58,7 +80,10 @@ class Simulator:
                  elements_per_segment: int = 1, max_step: float = DEFAULT_MAX_STEP,
                  levels: int = DEFAULT_LEVELS, record: str = "probes",
                  initial: str = "linear", poincare_phase: float = 0.0,
-                 modal: bool = True, keep_band: float | None = None):
+                 modal: bool = True, keep_band: float | None = None, engine: str = "jit"):
+        if engine not in ENGINES:
+            raise ValueError(f"engine = {engine!r}: must be one of {', '.join(ENGINES)}")
+        self.engine = engine
         if not (sample_rate > 0 and math.isfinite(sample_rate)):
             raise ValueError(f"sample_rate = {sample_rate!r}: must be > 0 (Hz)")
         if not (max_step > 0):
@@ -68,7 +93,7 @@ class Simulator:
         if initial not in ("linear", "rest"):
             raise ValueError(f"initial = {initial!r}: must be 'linear' or 'rest'")
         self.sample_rate = float(sample_rate)
-        self.steps_per_sample = max(1, math.ceil(1.0 / (sample_rate * max_step) - 1e-9))
+        self.steps_per_sample = steps_per_sample(sample_rate, max_step)
         self.h = 1.0 / (self.sample_rate * self.steps_per_sample)
         self.levels = int(levels)
         # propagation in real modal coordinates (exact; the dense tables where the
@@ -219,7 +244,7 @@ class Simulator:
         for j in range(len(self.points)):
             _outputs_forces[3 * j:3 * j + 3] = (self.z[self.pt_int[j, 1]], self.z[self.pt_int[j, 2]],
                                                 self.z[self.pt_int[j, 3]])
-        _forces(self.law, _outputs_forces, self.pt_int, self.pt_real, self.glob, self.cstate,
+        self._jitted(_forces)(self.law, _outputs_forces, self.pt_int, self.pt_real, self.glob, self.cstate,
                 self.speed, self.f)
         self.f[2 * len(self.points):] = self.faults.forces(self.z)
 
@@ -258,13 +283,20 @@ class Simulator:
         self._basis = None if q is None or basis is None else tuple(basis)
         self._q = None if self._basis is None else np.array(q, float)
 
+    def _jitted(self, fn):
+        """``fn`` as this simulator runs it: numba's dispatcher, or the Python function."""
+        return jit.compiled(fn) if self.engine == "jit" else fn
+
     def load_kernel(self) -> float:
         """Load the compiled kernel now; return the seconds it took (state unchanged).
 
-        The first kernel call in a process loads numba's on-disk cache (~0.1-0.3 s, or
-        compiles it once after an install, ~10 s); this keeps that one-off out of the
-        timing of the first block (``simulate`` reports it as ``kernel_load_s``).
+        The first kernel call in a process imports numba and loads its on-disk cache
+        (~0.9 s CPU, or compiles it once after an install or an edit, ~30 s); this keeps
+        that one-off out of the timing of the first block (``simulate`` reports it as
+        ``kernel_load_s``). Nothing to do once loaded, or for the ``python`` engine.
         """
+        if self.engine == "python" or getattr(self._jitted(run_segment), "signatures", True):
+            return 0.0      # interpreted, loaded already, or NUMBA_DISABLE_JIT (plain function)
         t0 = time.perf_counter()
         saved = self.capture_state()
         self.advance(1)
@@ -443,7 +475,7 @@ class Simulator:
             # are in R f: quasi-static)
             self._q = self.z.copy() if not tab.modal else tab.Tinv @ (self.z - tab.R @ self.f)
             self._basis = key
-        buf.n_rec, buf.n_pc, buf.n_ev = run_segment(
+        buf.n_rec, buf.n_pc, buf.n_ev = self._jitted(run_segment)(
             self.law, (self.sample_index - k0) * self.steps_per_sample,
             k * self.steps_per_sample, self.steps_per_sample, self.levels, self.h,
             self._q, self.f, self.cstate, k0 / self.sample_rate, th0, w0, accel,

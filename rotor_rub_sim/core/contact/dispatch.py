@@ -17,7 +17,7 @@ kernel that inlines them is keyed on their sources (``core/jit_cache.py``).
 """
 import importlib
 
-from numba import njit
+from ..jit import njit
 
 from .registry import LAWS
 

@@ -5,12 +5,11 @@ F_N = k_h delta^1.5 [1 + 3 (1 - c_e^2) delta_dot / (4 v_impact)], clamped at >= 
 """
 import math
 
-from numba import njit
-
-from ..jit_cache import CACHE
+from ..jit import njit
 
 
-@njit(cache=CACHE, fastmath=False)
+
+@njit(cache=True, fastmath=False)
 def normal_force(delta, delta_dot, y, v_impact, k_h, c_e, k_lin):
     if delta <= 0.0:
         return 0.0

@@ -6,12 +6,11 @@ two forms can be compared.
 """
 import math
 
-from numba import njit
-
-from ..jit_cache import CACHE
+from ..jit import njit
 
 
-@njit(cache=CACHE, fastmath=False)
+
+@njit(cache=True, fastmath=False)
 def normal_force(delta, delta_dot, y, v_impact, k_h, c_e, k_lin):
     if delta <= 0.0:
         return 0.0

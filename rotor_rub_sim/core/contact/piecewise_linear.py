@@ -2,12 +2,11 @@
 
 Elastic (no dissipation): c_e and the Hertz stiffness are not used.
 """
-from numba import njit
-
-from ..jit_cache import CACHE
+from ..jit import njit
 
 
-@njit(cache=CACHE, fastmath=False)
+
+@njit(cache=True, fastmath=False)
 def normal_force(delta, delta_dot, y, v_impact, k_h, c_e, k_lin):
     if delta <= 0.0:
         return 0.0

@@ -1,0 +1,117 @@
+"""The two ways the kernel runs (core/jit.py): numba's dispatchers and the same functions
+interpreted. They must agree to round-off (the compiled kernel may reassociate and fuse
+multiply-adds: not bit for bit), "auto" must interpret only short runs, and a short
+``simulate`` must not import numba at all (that is what makes it start at once)."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rotor_rub_sim.core import jit
+from rotor_rub_sim.core.kernel import run_segment
+from rotor_rub_sim.core.params import default_params, table1_params
+from rotor_rub_sim.core.runs import simulate
+from rotor_rub_sim.core.simulator import (INTERPRET_MAX_STEPS, Simulator, choose_engine,
+                                          steps_per_sample)
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("params, speed", [(table1_params(), 250.0),    # compressor rubs
+                                           (default_params(), 550.0)])  # both points
+def test_interpreted_kernel_agrees_with_the_compiled_one(params, speed):
+    runs = {}
+    for engine in ("python", "jit"):
+        sim = Simulator(params, speed, engine=engine)
+        runs[engine] = (sim.advance(300), sim.z.copy(), sim.stats.copy())
+    (bp, zp, sp), (bj, zj, sj) = runs["python"], runs["jit"]
+    assert bp.normal.max() > 10.0                       # a run with contact in it
+    scale = np.abs(bj.probes).max()
+    assert np.abs(bp.probes - bj.probes).max() <= 1e-9 * scale
+    assert np.abs(bp.normal - bj.normal).max() <= 1e-9 * bj.normal.max()
+    assert np.array_equal(bp.contact, bj.contact)
+    assert len(bp.events) == len(bj.events) and np.array_equal(sp[:2], sj[:2])
+    assert np.abs(zp - zj).max() <= 1e-9 * np.abs(zj).max()
+
+
+def test_interpreted_and_compiled_continue_each_other():
+    """A state captured under one engine continues under the other (same state layout)."""
+    a = Simulator(default_params(), 550.0, engine="python")
+    a.advance(150)
+    b = Simulator(default_params(), 550.0, engine="jit")
+    b.restore_state(a.capture_state())
+    ref = Simulator(default_params(), 550.0, engine="jit")
+    ref.advance(150)
+    np.testing.assert_allclose(b.advance(150).probes, ref.advance(150).probes,
+                               rtol=0, atol=1e-9 * 1e-3)
+
+
+def test_auto_interprets_short_runs_only(monkeypatch):
+    monkeypatch.setattr(jit, "_DISPATCHERS", {})         # as in a fresh process
+    assert choose_engine("auto", INTERPRET_MAX_STEPS) == "python"
+    assert choose_engine("auto", INTERPRET_MAX_STEPS + 1) == "jit"
+    assert choose_engine("python", 10 ** 9) == "python"
+    assert choose_engine("jit", 1) == "jit"
+    monkeypatch.setattr(jit, "_DISPATCHERS", {run_segment: run_segment})
+    assert choose_engine("auto", 1) == "jit"              # numba loaded: nothing to save
+    with pytest.raises(ValueError, match="engine = 'numba'.*auto"):
+        choose_engine("numba", 1)
+    with pytest.raises(ValueError, match="engine = 'auto'.*jit, python"):
+        Simulator(default_params(), 250.0, engine="auto")
+
+
+def test_simulate_reports_the_engine_it_used():
+    one_rev = 2 * np.pi / 550.0 * 10_000 * steps_per_sample(10_000.0, 1e-4)
+    assert one_rev < INTERPRET_MAX_STEPS < 100 * one_rev
+    res = simulate(default_params(), 550.0, 0, 1, engine="python")
+    assert res.summary()["integrator"]["engine"] == "python" and res.kernel_load_s == 0.0
+    res = simulate(default_params(), 550.0, 0, 1, engine="jit")
+    assert res.summary()["integrator"]["engine"] == "jit"
+    with pytest.raises(ValueError, match="engine"):
+        simulate(default_params(), 550.0, 0, 1, engine="fast")
+
+
+def test_compiled_refuses_a_function_it_does_not_know():
+    with pytest.raises(ValueError, match="not an @njit function"):
+        jit.compiled(simulate)
+
+
+PROBE = r"""
+import json, sys
+from rotor_rub_sim.cli import main
+sys.argv = ["rotor-rub-sim", "simulate", "--speed", "550", "--revolutions", "1",
+            "--settle", "0", "--json"] + sys.argv[1:]
+try:
+    main()
+except SystemExit:
+    pass
+print(json.dumps(sorted(m for m in ("numba", "llvmlite", "matplotlib", "dask", "rclpy", "scipy")
+                        if m in sys.modules)))
+"""
+
+
+def _probe(*args: str) -> tuple[dict, list]:
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
+    env["PYTHONPATH"] = str(ROOT)
+    out = subprocess.run([sys.executable, "-c", PROBE, *args], cwd=ROOT, env=env, check=True,
+                         capture_output=True, text=True, timeout=300).stdout.strip().splitlines()
+    return json.loads("\n".join(out[:-1])), json.loads(out[-1])
+
+
+def test_a_one_revolution_simulate_imports_no_numba():
+    summary, heavy = _probe()
+    assert summary["integrator"]["engine"] == "python"
+    assert heavy == []        # no numba, llvmlite, matplotlib, Dask, rclpy or SciPy
+    compiled_summary, heavy = _probe("--engine", "jit")
+    assert "numba" in heavy and compiled_summary["integrator"]["engine"] == "jit"
+    for disc in ("compressor", "turbine"):
+        np.testing.assert_allclose(summary["discs"][disc]["poincare_y"],
+                                   compiled_summary["discs"][disc]["poincare_y"], rtol=1e-9)
+    assert summary["contacts"][1]["peak_force"] == pytest.approx(
+        compiled_summary["contacts"][1]["peak_force"], rel=1e-9)
