@@ -7,7 +7,9 @@ with ``--engine jit`` (numba imported, the cached kernel loaded), interleaved, n
 ``python -c pass`` and ``python -c "import numpy"`` as the floors a Python process
 with NumPy cannot go below. Reports the medians of wall time and of CPU time
 (user + system of the child) and writes benchmarks/results/startup.json. The first
-round is untimed (it may compile the numba cache after an edit).
+round is untimed (it may compile the numba cache after an edit, and it writes the
+bytecode caches: the children run without PYTHONDONTWRITEBYTECODE, as an installed
+package has its .pyc files).
 
     .venv/bin/python benchmarks/bench_startup.py [--repeats 9]
 """
@@ -34,12 +36,15 @@ CASES = {
 }
 
 
+ENV = {**{k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"},
+       "PYTHONPATH": str(ROOT)}
+
+
 def timed(cmd: list[str]) -> tuple[float, float]:
     """(wall s, CPU s of the child) of one run of ``cmd``."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    subprocess.run(cmd, cwd=ROOT, check=True, stdout=subprocess.DEVNULL,
-                   env={**os.environ, "PYTHONPATH": str(ROOT)})
+    subprocess.run(cmd, cwd=ROOT, check=True, stdout=subprocess.DEVNULL, env=ENV)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
