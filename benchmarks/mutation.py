@@ -129,6 +129,11 @@ GROUPS = {
     # the numba cache keyed on all the jitted sources: its tests copy the package and
     # compile in fresh processes (~35 s a survivor)
     "jit_cache": (["rotor_rub_sim/core/jit_cache.py"], f"{PYTEST} test/test_kernel_cache.py", {}),
+    # @njit compiled on demand: the two engines against each other, auto's choice, a
+    # short simulate without numba, and the cache flag (not the package-copy test: ~90 s)
+    "jit": (["rotor_rub_sim/core/jit.py"],
+            f"{PYTEST} test/test_engine.py test/test_kernel_cache.py "
+            "-k 'not edited_law'", {}),
 }
 
 # Operators not applied, and why:
@@ -337,6 +342,13 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/reference.py", 103, "core/NumberReplacer"):
         ("misalignment_force(...)[:, -1] for [:, 0]: called with one angle, its result has "
          "one column", "th)[:, -1]"),
+    ("rotor_rub_sim/core/jit.py", 49, "core/ReplaceComparisonOperator_Lt_NotEq"):
+        ("compiled's 'len(_DISPATCHERS) != len(_OPTIONS)' for '<': a dispatcher is made "
+         "only for a recorded function, so there are never more dispatchers than records",
+         "if len(_DISPATCHERS) != len(_OPTIONS):"),
+    ("rotor_rub_sim/core/jit.py", 45, "core/ReplaceComparisonOperator_Is_Eq"):
+        ("compiled's 'd == fn' for 'd is fn': numba's dispatchers define no __eq__, so == is "
+         "identity", "if any(d == fn for d in _DISPATCHERS.values()):"),
     ("rotor_rub_sim/core/jit_cache.py", 43, "core/NumberReplacer"):
         "_stamp's lru_cache maxsize 7 / 9 for 8: a memo of a function of (path, mtime, "
         "size) only; its size changes how often a stamp is hashed again, not the stamp",

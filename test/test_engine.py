@@ -115,3 +115,78 @@ def test_a_one_revolution_simulate_imports_no_numba():
                                    compiled_summary["discs"][disc]["poincare_y"], rtol=1e-9)
     assert summary["contacts"][1]["peak_force"] == pytest.approx(
         compiled_summary["contacts"][1]["peak_force"], rel=1e-9)
+
+
+PROBE_MODULE = '''
+from rotor_rub_sim.core.jit import njit
+
+
+@njit
+def callee(x):
+    return 2.0 * x
+
+
+def make(g):
+    @njit
+    def inner(x):
+        return g(x) + 1.0          # g: a closure cell holding a recorded function
+    return inner
+
+
+inner = make(callee)
+
+
+@njit
+def caller(x):
+    return inner(x) * 3.0 + callee(x)   # module names of recorded functions
+
+
+def with_an_empty_cell():
+    @njit
+    def f(x):
+        return a_gone(x) + b_callee(x)
+    a_gone = None
+    b_callee = callee
+    del a_gone                     # f's first cell (by name) is empty
+    return f
+
+
+f_empty = with_an_empty_cell()
+'''
+
+
+def test_a_fresh_compilation_finds_compiled_callees(tmp_path, monkeypatch):
+    """numba resolves callees from the module's names and the closure cells when it
+    compiles (the package's kernel usually loads from the disk cache, so this needs
+    functions that are compiled here: no cache)."""
+    (tmp_path / "jit_probe_module.py").write_text(PROBE_MODULE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import jit_probe_module as mod
+    assert mod.caller(2.0) == 19.0                      # interpreted: (4 + 1) * 3 + 4
+    fast = jit.compiled(mod.caller)
+    assert fast(2.0) == 19.0 and len(fast.signatures) == 1      # compiled in nopython mode
+    assert mod.callee is jit.compiled(mod.callee)       # the module's name now the dispatcher
+    assert mod.inner.py_func.__closure__[0].cell_contents is mod.callee   # and the closure cell
+    cells = mod.f_empty.py_func.__closure__
+    assert cells[1].cell_contents is mod.callee         # swapped past the empty cell
+    with pytest.raises(ValueError):
+        cells[0].cell_contents
+    assert jit.compiled(fast) is fast                    # a dispatcher it made: as it is
+
+
+def test_compiled_is_a_lookup_once_built(monkeypatch):
+    """The simulator asks for the dispatcher at every kernel call: no rebuild there."""
+    jit.compiled(run_segment)
+    monkeypatch.setattr(jit, "_build", lambda: pytest.fail("rebuilt"))
+    assert jit.compiled(run_segment) is jit.compiled(run_segment)
+
+
+def test_only_the_top_level_kernel_functions_use_the_disk_cache():
+    """cache=True functions get numba's (source-keyed) disk cache; the dispatch chain's
+    closures must not be disk-cached (a closure's entry is keyed on its cells, and a law
+    could load another law's entry: contact/dispatch.py)."""
+    from rotor_rub_sim.core.contact import dispatch
+    from rotor_rub_sim.core.contact.lankarani_nikravesh import normal_force as law
+    assert type(jit.compiled(run_segment)._cache).__name__ == "FunctionCache"
+    assert type(jit.compiled(law)._cache).__name__ == "FunctionCache"
+    assert type(jit.compiled(dispatch.normal_force)._cache).__name__ == "NullCache"

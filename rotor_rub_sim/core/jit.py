@@ -39,8 +39,11 @@ def loaded() -> bool:
 
 
 def compiled(fn: Callable) -> Callable:
-    """numba's dispatcher of the recorded function ``fn`` (the first call makes them all)."""
+    """numba's dispatcher of the recorded function ``fn`` (the first call makes them all;
+    a dispatcher made here is returned as it is: module names refer to them once built)."""
     if fn not in _OPTIONS:
+        if any(d is fn for d in _DISPATCHERS.values()):
+            return fn
         raise ValueError(f"{getattr(fn, '__qualname__', fn)!r} is not an @njit function "
                          "of rotor_rub_sim.core.jit")
     if len(_DISPATCHERS) < len(_OPTIONS):
