@@ -342,11 +342,11 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/reference.py", 103, "core/NumberReplacer"):
         ("misalignment_force(...)[:, -1] for [:, 0]: called with one angle, its result has "
          "one column", "th)[:, -1]"),
-    ("rotor_rub_sim/core/jit.py", 49, "core/ReplaceComparisonOperator_Lt_NotEq"):
-        ("compiled's 'len(_DISPATCHERS) != len(_OPTIONS)' for '<': a dispatcher is made "
-         "only for a recorded function, so there are never more dispatchers than records",
-         "if len(_DISPATCHERS) != len(_OPTIONS):"),
-    ("rotor_rub_sim/core/jit.py", 45, "core/ReplaceComparisonOperator_Is_Eq"):
+    **{("rotor_rub_sim/core/jit.py", line, "core/ReplaceComparisonOperator_Lt_NotEq"):
+       ("compiled's 'len(_DISPATCHERS) != len(_OPTIONS)' for '<': a dispatcher is made "
+        "only for a recorded function, so there are never more dispatchers than records",
+        "if len(_DISPATCHERS) != len(_OPTIONS):") for line in (51, 53)},
+    ("rotor_rub_sim/core/jit.py", 47, "core/ReplaceComparisonOperator_Is_Eq"):
         ("compiled's 'd == fn' for 'd is fn': numba's dispatchers define no __eq__, so == is "
          "identity", "if any(d == fn for d in _DISPATCHERS.values()):"),
     ("rotor_rub_sim/core/jit_cache.py", 43, "core/NumberReplacer"):

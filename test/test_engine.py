@@ -190,3 +190,29 @@ def test_only_the_top_level_kernel_functions_use_the_disk_cache():
     assert type(jit.compiled(run_segment)._cache).__name__ == "FunctionCache"
     assert type(jit.compiled(law)._cache).__name__ == "FunctionCache"
     assert type(jit.compiled(dispatch.normal_force)._cache).__name__ == "NullCache"
+
+
+def test_threads_asking_at_once_get_one_dispatcher(monkeypatch):
+    """Sweep threads may ask for the kernel at the same moment: one build, one dispatcher
+    per function (a second build would leave names bound to another dispatcher)."""
+    import threading
+    built = dict(jit._DISPATCHERS)
+    monkeypatch.setattr(jit, "_DISPATCHERS", {})
+    calls = []
+    real = jit._build
+
+    def slow_build():
+        calls.append(1)
+        threading.Event().wait(0.2)      # both threads are inside compiled() by now
+        jit._DISPATCHERS.update(built)   # what the real build made in this process
+        if len(jit._DISPATCHERS) < len(jit._OPTIONS):
+            real()
+    monkeypatch.setattr(jit, "_build", slow_build)
+    got = []
+    threads = [threading.Thread(target=lambda: got.append(jit.compiled(run_segment)))
+               for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(calls) == 1 and got[0] is got[1]

@@ -19,10 +19,12 @@ Under ``NUMBA_DISABLE_JIT=1`` numba returns the functions themselves: nothing ch
 from __future__ import annotations
 
 import sys
+import threading
 from typing import Callable
 
 _OPTIONS: dict[Callable, dict] = {}          # recorded function -> its njit options
 _DISPATCHERS: dict[Callable, Callable] = {}  # recorded function -> numba's dispatcher
+_BUILDING = threading.Lock()                 # sweeps' threads may ask at the same time
 
 
 def njit(fn: Callable | None = None, **options):
@@ -47,7 +49,9 @@ def compiled(fn: Callable) -> Callable:
         raise ValueError(f"{getattr(fn, '__qualname__', fn)!r} is not an @njit function "
                          "of rotor_rub_sim.core.jit")
     if len(_DISPATCHERS) < len(_OPTIONS):
-        _build()
+        with _BUILDING:
+            if len(_DISPATCHERS) < len(_OPTIONS):   # not built by the thread before us
+                _build()
     return _DISPATCHERS[fn]
 
 
