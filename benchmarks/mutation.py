@@ -349,6 +349,10 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/jit.py", 47, "core/ReplaceComparisonOperator_Is_Eq"):
         ("compiled's 'd == fn' for 'd is fn': numba's dispatchers define no __eq__, so == is "
          "identity", "if any(d == fn for d in _DISPATCHERS.values()):"),
+    ("rotor_rub_sim/core/simulator.py", 447, "core/ReplaceBinaryOperator_Div_Mul"):
+        ("_buffers' Poincare capacity 'dur * (2 pi)' for 'dur / (2 pi)': 4 pi^2 times more "
+         "room for the same sections (an estimate of the most there can be); the points "
+         "recorded are the same, only the buffer is larger", "* dur * (2 * np.pi)) + 4"),
     ("rotor_rub_sim/core/jit_cache.py", 43, "core/NumberReplacer"):
         "_stamp's lru_cache maxsize 7 / 9 for 8: a memo of a function of (path, mtime, "
         "size) only; its size changes how often a stamp is hashed again, not the stamp",

@@ -28,6 +28,23 @@ def test_contact_off_equals_frequency_domain(speed):
     disc = [res.model.disc_dofs(d)[1] for d in ("compressor", "turbine")]
     err = np.abs(res.block.u[:, disc] - u_ref[:, disc]).max(axis=0) / amp[disc]
     assert np.all(err < 1e-3), err
+    # the Poincare points: (y, y') of each disc at the sections, against the same solution
+    u_pc, v_pc = steady_state(res.model, speed, res.block.poincare_t)
+    for name, iy in zip(("compressor", "turbine"), disc):
+        y, ydot = res.poincare(name)
+        assert np.abs(y - u_pc[:, iy]).max() < 1e-3 * amp[iy]
+        assert np.abs(ydot - v_pc[:, iy]).max() < 1e-3 * np.abs(v_pc[:, iy]).max()
+
+
+def test_linear_start_is_on_the_steady_state_from_the_first_sample():
+    """initial='linear' starts on the frequency-domain steady state at t = 0, so a run
+    without contact has no transient (to 1e-6 of the orbit)."""
+    p = apply_overrides(table1_params(), NO_CONTACT)
+    sim = Simulator(p, 431.1, record="all", initial="linear")
+    blk = sim.advance(300)
+    u_ref, _ = steady_state(sim.model, 431.1, blk.t)
+    amp = np.abs(u_ref).max()
+    assert np.abs(blk.u - u_ref).max() < 1e-6 * amp
 
 
 @pytest.fixture(scope="module")
@@ -236,13 +253,15 @@ def test_sample_grid_exact():
     assert np.array_equal(t, np.arange(1, 1037) / 7000.0)
 
 
-def test_poincare_at_exact_shaft_phase():
-    """Sections at theta = phase + 2 pi k: times equal (phase + 2 pi k) / Omega."""
-    sim = Simulator(table1_params(), 470.0, poincare_phase=1.0)
+@pytest.mark.parametrize("phase", [1.0, 0.0, 7.0])
+def test_poincare_at_exact_shaft_phase(phase):
+    """Sections at every theta = phase + 2 pi k > 0 (phase taken modulo 2 pi, the start
+    theta = 0 itself not one): times equal (phase + 2 pi k) / Omega."""
+    sim = Simulator(table1_params(), 470.0, poincare_phase=phase)
     blk = sim.advance(5000)
-    k = np.arange(1, len(blk.poincare_t) + 1) - (0 if 1.0 > 0 else 1)
-    expect = (1.0 + 2 * np.pi * (k - 1)) / 470.0
-    expect = expect[expect > 0][:len(blk.poincare_t)]
+    theta = phase + 2 * np.pi * np.arange(-5, 400)
+    expect = theta[(theta > 0) & (theta <= 470.0 * blk.t[-1])] / 470.0
+    assert len(blk.poincare_t) == len(expect)
     assert np.allclose(blk.poincare_t, expect, rtol=0, atol=1e-12)
 
 
