@@ -346,6 +346,10 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
        ("compiled's 'len(_DISPATCHERS) != len(_OPTIONS)' for '<': a dispatcher is made "
         "only for a recorded function, so there are never more dispatchers than records",
         "if len(_DISPATCHERS) != len(_OPTIONS):") for line in (51, 53)},
+    ("rotor_rub_sim/core/jit.py", 51, "core/ReplaceComparisonOperator_Lt_LtE"):
+        ("compiled's outer check '<=' for '<': every call then takes the lock and the inner "
+         "check finds the dispatchers built (no second build): the same dispatcher, a lock "
+         "more per kernel call", "    if len(_DISPATCHERS) <= len(_OPTIONS):"),
     ("rotor_rub_sim/core/jit.py", 47, "core/ReplaceComparisonOperator_Is_Eq"):
         ("compiled's 'd == fn' for 'd is fn': numba's dispatchers define no __eq__, so == is "
          "identity", "if any(d == fn for d in _DISPATCHERS.values()):"),
