@@ -530,3 +530,76 @@ def test_small_preload_takes_a_rotating_2x_below_the_harmonic_threshold():
     assert misalignment.assess(cfg, d, res) is None
     d.baseline["outside_2x"], d.reverse_fraction = True, 0.5
     assert misalignment.assess(cfg, d, res) is None and crack.assess(cfg, d, res) is None
+
+
+# ---- round 6: the model's friction test, a shared unbalance change ------------------------
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_a_force_against_the_friction_takes_the_centre_shift_position_away(factor, expect):
+    """Compliance 1e-6 m/N on each disc (1 N per um), 10,000 samples, 0.5 um noise: the
+    lateral-force noise is 5 x 0.005 N. The compressor pushed 20 um down (20 N normal) and
+    moved to -x by just less / just more than that noise (in N): its force locates it; beyond
+    it the model says no contact moved the centre, and the model-free centre shift (whose
+    own noise, 0.1 um, the move is well inside) gives no position symptom either (a crack's
+    sag on the tuning rotors was read as the push of a rub this way)."""
+    cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)), noise_floor=0.5e-6)
+    noise_n = 5 * 1e6 * 0.5e-6 / math.sqrt(10_000)
+    comp = _disc("compressor", -factor * noise_n, -20.0)
+    assert rub_rule.friction_side(comp)                   # the centre test alone passes
+    res = _result([comp, _disc("turbine", 0.0, 0.0)])
+    rejected = set()
+    forces = rub_rule.contact_forces(cfg, res, rejected)
+    assert ("compressor" in forces) is expect and ("compressor" in rejected) is (not expect)
+    rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert any("mean contact force at compressor" in e for e in comp.rub_evidence) is expect
+    assert not any("centre of compressor" in e for e in comp.rub_evidence)
+
+
+def test_without_the_model_the_centre_shift_still_gives_the_position():
+    """No compliance (location_model centre_shift): the same move is a position symptom."""
+    comp = _disc("compressor", -0.1 * 0.5, -20.0)
+    res = _result([comp, _disc("turbine", 0.0, 0.0)])
+    rub_rule.assess(DiagnosisConfig(noise_floor=0.5e-6), res, {"compressor": True,
+                                                                "turbine": True})
+    assert any("centre of compressor" in e for e in comp.rub_evidence)
+
+
+from rotor_rub_sim.diagnosis.faults import unbalance  # noqa: E402
+
+
+def _unbalance_pair(excess_here, excess_there=3.0):
+    def base(excess):
+        return {"outside_1x": excess > 1.0, "excess_1x": excess, "change_1x": "y 20 -> 24 um",
+                "outside_2x": False, "moved": False}
+    here = _disc("compressor", 0.0, 0.0, baseline=base(excess_here))
+    there = _disc("turbine", 0.0, 0.0, baseline=base(excess_there))
+    res = _result([here, there])
+    res.rub = RubDiagnosis(False)
+    return here, there, res
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_shared_unbalance_change_boundary(factor, expect):
+    """The other disc's 1X outside its region (an unbalance change there); this disc's 1X
+    moved just less / just more than SHARED_EXCESS of its own region: the same change."""
+    here, _, res = _unbalance_pair(factor * unbalance.SHARED_EXCESS)
+    found = unbalance.assess(DiagnosisConfig(), here, res)
+    assert (found is not None) is expect
+    if expect:
+        assert found.cls == "unbalance" and found.confidence == unbalance.SHARED_CONFIDENCE
+        assert "turbine" in found.evidence[0]
+
+
+def test_shared_unbalance_needs_the_other_disc_change_sound_probes_and_no_rub():
+    cfg = DiagnosisConfig()
+    here, there, res = _unbalance_pair(0.8, excess_there=0.9)     # nobody outside: healthy
+    assert unbalance.assess(cfg, here, res) is None
+    here, there, res = _unbalance_pair(0.8)
+    assert unbalance.assess(cfg, here, res) is not None
+    there.probes["y_turbine"].faults.append(("stuck", "probe y_turbine stuck"))
+    assert unbalance.assess(cfg, here, res) is None
+    here, there, res = _unbalance_pair(0.8)
+    res.rub = RubDiagnosis(True, ("turbine",))
+    assert unbalance.assess(cfg, here, res) is None
+    here, there, res = _unbalance_pair(0.8)
+    here.baseline["moved"] = True                                # a preload: not unbalance
+    assert unbalance.assess(cfg, here, res) is None

@@ -20,7 +20,12 @@ A rub needs ``rub_symptoms`` (2) families or more, one of them ``position`` or
 ``period-n`` (the two that a probe runout, a coupling or a breathing crack do not make;
 ``rub_symptoms`` 1: any single family, the old rule); it is located at the
 discs whose centre (or force) says so; if none does, at the disc with the lowest centre,
-"location uncertain". No symptom is taken from a window whose whirl line grows
+"location uncertain". With the rotor model, a disc whose mean normal force is above its
+limit but whose lateral force is no friction's (:func:`contact_forces`, the friction test
+in forces) gets no position symptom from its centre shift either: the model says no
+contact moved that centre (a crack's sag on the tuning rotors of the rig evaluation, read
+as the push of a light rub through the model-free centre test, whose noise tolerance is
+wider). No symptom is taken from a window whose whirl line grows
 (instability.growing: a transient). The model-based forces need the y probes only: with an x probe
 faulty the other disc keeps them; with a y probe faulty the discs left fall back to the
 model-free centre shifts.
@@ -120,7 +125,7 @@ def friction_side(d) -> bool:
     return finite(dx) and dx > -d.centre_noise_um
 
 
-def contact_forces(cfg, res) -> dict[str, tuple[float, float]]:
+def contact_forces(cfg, res, rejected: set | None = None) -> dict[str, tuple[float, float]]:
     """Mean normal force per convex point from the discs' mean y (from their reference)
     and the static compliance (``cfg.compliance``): f = -C^-1 mean(y), positive pushing
     the disc away from its point. Each estimate goes into the disc's orbit figures.
@@ -129,7 +134,9 @@ def contact_forces(cfg, res) -> dict[str, tuple[float, float]]:
     lateral force (the same compliance applied to the mean x: the supports taken
     isotropic) is a friction's (:func:`friction_force_ok`; not checked with an x probe
     faulty). The lateral test is in forces, not centres: a disc lifted by the other's
-    rub moves sideways through the cross compliance too."""
+    rub moves sideways through the cross compliance too. ``rejected`` (if given) gets the
+    discs whose normal force is above its limit but whose lateral force is no friction's:
+    the model says their centres were moved by something that is not a contact."""
     if cfg.compliance is None:
         return {}
     names = tuple(res.discs)
@@ -151,9 +158,12 @@ def contact_forces(cfg, res) -> dict[str, tuple[float, float]]:
         limit = max(cfg.force_threshold, SIGNIFICANCE * sigma[j], spread[j])
         if friction is not None:
             res.discs[name].orbit["mean_lateral_force_N"] = float(friction[j])
-        if force[j] > limit and (friction is None or friction_force_ok(
-                force[j], friction[j], SIGNIFICANCE * sigma[j])):
-            out[name] = (float(force[j]), float(limit))
+        if force[j] > limit:
+            if friction is None or friction_force_ok(force[j], friction[j],
+                                                     SIGNIFICANCE * sigma[j]):
+                out[name] = (float(force[j]), float(limit))
+            elif rejected is not None:
+                rejected.add(name)
     return out
 
 
@@ -191,8 +201,17 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
     # the forces need only the y probes (the contact's normal direction): a faulty x probe
     # does not take the model-based estimate away from the other disc; its own disc is
     # neither located nor given a symptom (its verdict is the transducer fault)
-    forces = contact_forces(cfg, res) if all(y_valid(d) for d in res.discs.values()) else {}
+    rejected: set = set()
+    forces = (contact_forces(cfg, res, rejected) if all(y_valid(d) for d in res.discs.values())
+              else {})
     forces = {n: f for n, f in forces.items() if n in discs}
+    vetoed = []
+    for name in sorted(rejected & set(fam)):   # the model's friction test (in forces) says
+        if fam[name].pop("position", None) is not None:   # no contact moved this centre
+            d = res.discs[name]
+            vetoed.append(f"centre of {name} moved by {d.orbit['mean_contact_force_N']:.3g} N "
+                          f"normal, {d.orbit['mean_lateral_force_N']:+.3g} N lateral: "
+                          "against a rub's friction, no contact push")
     for name, (f, limit) in forces.items():
         fam[name]["position"] = (f"mean contact force at {name} {f:.3g} N (static compliance "
                                  f"x mean centre positions; > {limit:.2g} N)",
@@ -212,7 +231,7 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
     if len(pooled) < need or not anchored:
         if pooled:
             rub.evidence = [f"not a rub: only {', '.join(pooled)} (a rub needs {need} symptom "
-                            "families, one of them position or period-n)"]
+                            "families, one of them position or period-n)"] + vetoed
         return rub
     ranked = sorted(pooled.values(), key=lambda e: -e[1])
     rub.suspected = True
