@@ -89,3 +89,16 @@ def test_rig_fault_fields_are_checked():
     with pytest.raises(ValueError, match="truth"):
         check_case({**base, "rig_faults": {}, "truth": {"compressor": "rub",
                                                         "turbine": "rub"}})
+
+
+def test_the_package_default_is_a_report_only_rig_rotor_after_the_others():
+    """data/calibrated.yaml (the package default, never tuned on) is the last rig rotor,
+    report-only, and adding it left every other rotor's cases (and seeds) as they were."""
+    from rotor_rub_sim.core.params import default_params
+    from rotor_rub_sim.studies.diagnosis_eval import BASES, RIG_ROTORS, ROLES
+    from rotor_rub_sim.studies.rig_cases import rig_grid
+    assert RIG_ROTORS[-1] == "calibrated" and ROLES["calibrated"] == "report"
+    assert BASES["calibrated"] is default_params
+    assert [r for r in RIG_ROTORS if ROLES[r] == "tune"] == ["default", "table1"]
+    before = rig_grid(RIG_ROTORS[:-1], False, 120, ROLES)
+    assert rig_grid(RIG_ROTORS, False, 120, ROLES)[:len(before)] == before

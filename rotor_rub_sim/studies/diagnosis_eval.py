@@ -50,7 +50,8 @@ import time
 import numpy as np
 
 from rotor_rub_sim.core.fe import RotorModel
-from rotor_rub_sim.core.params import apply_overrides, first_pass_params, table1_params
+from rotor_rub_sim.core.params import apply_overrides, default_params, first_pass_params, \
+    table1_params
 from rotor_rub_sim.core.simulator import PROBE_CHANNELS as PROBES
 from rotor_rub_sim.core.simulator import Simulator, concat_blocks
 from rotor_rub_sim.diagnosis.config import ENGINE_SETTINGS, SETTING, check
@@ -108,13 +109,17 @@ PARAMETER_SETS = {
     "table1 stiff,wide": ("table1", {"supports.0.stiffness": 8.0e6, "supports.1.stiffness": 8.0e6,
                                      "contact.convex_points.0.clearance": 3.0e-5,
                                      "contact.convex_points.1.clearance": 1.5e-5}),
+    # the package default since the second calibration pass (data/calibrated.yaml): it
+    # came after every threshold was chosen and was never looked at while tuning
+    "calibrated": ("calibrated", {}),
 }
 #: the report-only rotors; every other set was looked at while the thresholds were chosen
-REPORT_ROTORS = ("soft supports", "heavy discs", "table1 stiff,wide")
+REPORT_ROTORS = ("soft supports", "heavy discs", "table1 stiff,wide", "calibrated")
 ROLES = {name: "report" if name in REPORT_ROTORS else "tune" for name in PARAMETER_SETS}
-#: the rotors of the rig-fault grid: the two tuning bases and the three report-only ones
+#: the rotors of the rig-fault grid: the two tuning bases and the four report-only ones
+#: (the package default "calibrated" last: the other rotors' cases keep their seeds)
 RIG_ROTORS = ("default", "table1") + REPORT_ROTORS
-BASES = {"default": first_pass_params, "table1": table1_params}
+BASES = {"default": first_pass_params, "table1": table1_params, "calibrated": default_params}
 CONFIGS = {
     "no rub": {"contact.convex_points.0.clearance": NO_RUB_CLEARANCE,
                "contact.convex_points.1.clearance": NO_RUB_CLEARANCE},
@@ -253,6 +258,8 @@ def run_case(case: dict) -> dict:
                       "ellipticity_1x": d.ellipticity_1x, "subsync": d.subsync,
                       "top_dwell": d.orbit.get("top_dwell"),
                       "bottom_dwell": d.orbit.get("bottom_dwell"),
+                      "baseline_excess": {k: d.baseline.get(k) for k in (
+                          "excess_1x", "excess_2x", "moved")},
                       "rub_evidence": d.rub_evidence,
                       "centre_change_um": list(position_change(d)),
                       "transducer": [c.text() for c in d.probes.values() if not c.ok]}
