@@ -603,3 +603,48 @@ def test_shared_unbalance_needs_the_other_disc_change_sound_probes_and_no_rub():
     here, there, res = _unbalance_pair(0.8)
     here.baseline["moved"] = True                                # a preload: not unbalance
     assert unbalance.assess(cfg, here, res) is None
+
+
+def test_a_transducer_fault_is_the_verdict_at_once_and_leaves_after_k_windows():
+    """One window with a faulty probe: its disc's verdict is the transducer fault at once
+    (the data cannot be trusted; a confirmed rub there does not stand); back to rub only
+    after k windows of rub, as any other change."""
+    from rotor_rub_sim.diagnosis.persistence import IMMEDIATE
+    assert IMMEDIATE == ("transducer fault",)
+    vf = VerdictFilter()
+    d = DiscDiagnosis("compressor")
+    for _ in range(3):
+        vf.update(_window(d, "rub"), 3)
+    assert d.verdict == "rub"
+    vf.update(_window(d, "transducer fault"), 3)
+    assert d.verdict == "transducer fault" and not d.pending
+    for i in range(3):
+        assert d.verdict == "transducer fault"
+        vf.update(_window(d, "rub"), 3)
+        assert d.pending == ("" if i == 2 else f"rub? {i + 1}/3")
+    assert d.verdict == "rub"
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_shared_crack_boundary(factor, expect):
+    """The turbine a crack by its sag (2X changed, centre sagged against the friction);
+    the compressor's 2X changed too, just below / above harmonic_threshold, its centre
+    unmoved: the shaft's crack there only above it; never with a rub on the rotor or a
+    faulty probe at the cracked disc."""
+    cfg = DiagnosisConfig()
+    base = {"outside_2x": True, "change_2x": "y 0 -> 1 um", "outside_1x": False}
+    turb = _disc("turbine", -0.5, -5.0, baseline=dict(base))
+    comp = _disc("compressor", 0.0, 0.0, baseline=dict(base),
+                 ratio_2x=factor * cfg.harmonic_threshold)
+    res = _result([comp, turb])
+    res.rub = RubDiagnosis(False)
+    assert crack.own(cfg, turb, res) is not None and crack.own(cfg, comp, res) is None
+    found = crack.assess(cfg, comp, res)
+    assert (found is not None) is expect
+    if expect:
+        assert found.confidence == crack.SHARED_CONFIDENCE and "turbine" in found.evidence[0]
+        res.rub = RubDiagnosis(True, ("turbine",))
+        assert crack.assess(cfg, comp, res) is None
+        res.rub = RubDiagnosis(False)
+        turb.probes["x_turbine"].faults.append(("stuck", "probe x_turbine stuck"))
+        assert crack.assess(cfg, comp, res) is None

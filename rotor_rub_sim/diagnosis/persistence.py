@@ -5,10 +5,21 @@ is "healthy" at once if the first window is; any fault needs the k windows. Wind
 that all disagree with the verdict but not with one another (a growing whirl: healthy,
 then instability, then its rub) change it too after k of them: to the class most of the
 last k had (ties: the latest), so a changing fault does not leave an alarm unraised.
+
+A window whose class is one of :data:`IMMEDIATE` (a transducer fault: the disc's data
+cannot be trusted) becomes the verdict at once, as a monitoring system's channel "not
+OK" state does (it suppresses the machine alarms of that channel from the sample that
+failed the check); leaving it needs the k windows as any other change (evaluation on
+the rig, tuning rotors: spikes and dropouts that first came in the last evaluations of
+a record were found in the window but left the disc's earlier verdict, healthy or rub,
+standing).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+
+#: window classes that become the verdict without waiting for k windows
+IMMEDIATE = ("transducer fault",)
 
 
 @dataclass
@@ -51,7 +62,7 @@ class VerdictFilter:
                 st.recent = (st.recent + [d.fault])[-k:]
                 first_healthy = st.verdict == "unknown" and d.fault == "healthy"
                 mixed = len(st.recent) >= k and d.fault == _majority(st.recent)
-                if st.count >= k or first_healthy or mixed:
+                if st.count >= k or first_healthy or mixed or d.fault in IMMEDIATE:
                     st.verdict, st.candidate, st.count, st.recent = d.fault, "", 0, []
                     st.confidence = finding.confidence if finding else 1.0
                     st.evidence = tuple(finding.evidence) if finding else ()

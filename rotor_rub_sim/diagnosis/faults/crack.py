@@ -24,7 +24,13 @@ unknown the 2X alone says less (confidence capped at 0.7). Two routes:
   stiffness times the 1X response moves the centre in a direction set by the 1X phase
   lag, not only down (evaluation on the rig, tuning rotors: a crack above the critical
   lifted its centre sideways-up and was read as a misalignment's preload, whose 2X
-  rotates); confidence capped at ``LINE_CONFIDENCE``.
+  rotates); confidence capped at ``LINE_CONFIDENCE``;
+- the crack is the shaft's, not one station's: its breathing force reaches every station,
+  so a disc whose 2X changed from its baseline (outside the region, above
+  ``harmonic_threshold``) while another disc with sound probes is a crack by one of the
+  routes above, no rub on the rotor, is in the same crack (evaluation on the rig, tuning
+  rotors: with 0.5 um noise the disc whose sag was too small to tell from the friction
+  side was read healthy beside the other disc's crack); confidence ``SHARED_CONFIDENCE``.
 """
 from __future__ import annotations
 
@@ -36,9 +42,30 @@ from .common import Finding, finite, forward_2x, line_2x, no_contact_push, other
 SAG_CONFIDENCE = 0.7
 VECTOR_CONFIDENCE = 0.6
 LINE_CONFIDENCE = 0.6
+SHARED_CONFIDENCE = 0.5
 
 
 def assess(cfg, d, res) -> Finding | None:
+    return own(cfg, d, res) or shared(cfg, d, res)
+
+
+def shared(cfg, d, res) -> Finding | None:
+    """The last route of the module docstring: another disc's crack, a changed 2X here."""
+    b = d.baseline
+    if res.rub.suspected or not (b and b.get("outside_2x") and finite(d.ratio_2x)
+                                 and d.ratio_2x > cfg.harmonic_threshold):
+        return None
+    others = [o.disc for o in res.discs.values() if o is not d
+              and all(c.ok for c in o.probes.values()) and own(cfg, o, res) is not None]
+    if not others:
+        return None
+    ev = [f"the shaft's crack (found at {', '.join(others)}): here the 2X {d.ratio_2x:.3g} of "
+          f"1X changed from the baseline ({b['change_2x']})"]
+    return Finding("crack", SHARED_CONFIDENCE, ev)
+
+
+def own(cfg, d, res) -> Finding | None:
+    """The disc's own crack signature (every route of the module docstring but the last)."""
     if not forward_2x(cfg, d):
         return sag(cfg, d, res) or vector_change(cfg, d, res) or moved_line(cfg, d, res)
     if preloaded(cfg, d)[0]:
