@@ -530,3 +530,121 @@ def test_small_preload_takes_a_rotating_2x_below_the_harmonic_threshold():
     assert misalignment.assess(cfg, d, res) is None
     d.baseline["outside_2x"], d.reverse_fraction = True, 0.5
     assert misalignment.assess(cfg, d, res) is None and crack.assess(cfg, d, res) is None
+
+
+# ---- round 6: the model's friction test, a shared unbalance change ------------------------
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_a_force_against_the_friction_takes_the_centre_shift_position_away(factor, expect):
+    """Compliance 1e-6 m/N on each disc (1 N per um), 10,000 samples, 0.5 um noise: the
+    lateral-force noise is 5 x 0.005 N. The compressor pushed 20 um down (20 N normal) and
+    moved to -x by just less / just more than that noise (in N): its force locates it; beyond
+    it the model says no contact moved the centre, and the model-free centre shift (whose
+    own noise, 0.1 um, the move is well inside) gives no position symptom either (a crack's
+    sag on the tuning rotors was read as the push of a rub this way)."""
+    cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)), noise_floor=0.5e-6)
+    noise_n = 5 * 1e6 * 0.5e-6 / math.sqrt(10_000)
+    comp = _disc("compressor", -factor * noise_n, -20.0)
+    assert rub_rule.friction_side(comp)                   # the centre test alone passes
+    res = _result([comp, _disc("turbine", 0.0, 0.0)])
+    rejected = set()
+    forces = rub_rule.contact_forces(cfg, res, rejected)
+    assert ("compressor" in forces) is expect and ("compressor" in rejected) is (not expect)
+    rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert any("mean contact force at compressor" in e for e in comp.rub_evidence) is expect
+    assert not any("centre of compressor" in e for e in comp.rub_evidence)
+
+
+def test_without_the_model_the_centre_shift_still_gives_the_position():
+    """No compliance (location_model centre_shift): the same move is a position symptom."""
+    comp = _disc("compressor", -0.1 * 0.5, -20.0)
+    res = _result([comp, _disc("turbine", 0.0, 0.0)])
+    rub_rule.assess(DiagnosisConfig(noise_floor=0.5e-6), res, {"compressor": True,
+                                                                "turbine": True})
+    assert any("centre of compressor" in e for e in comp.rub_evidence)
+
+
+from rotor_rub_sim.diagnosis.faults import unbalance  # noqa: E402
+
+
+def _unbalance_pair(excess_here, excess_there=3.0):
+    def base(excess):
+        return {"outside_1x": excess > 1.0, "excess_1x": excess, "change_1x": "y 20 -> 24 um",
+                "outside_2x": False, "moved": False}
+    here = _disc("compressor", 0.0, 0.0, baseline=base(excess_here))
+    there = _disc("turbine", 0.0, 0.0, baseline=base(excess_there))
+    res = _result([here, there])
+    res.rub = RubDiagnosis(False)
+    return here, there, res
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_shared_unbalance_change_boundary(factor, expect):
+    """The other disc's 1X outside its region (an unbalance change there); this disc's 1X
+    moved just less / just more than SHARED_EXCESS of its own region: the same change."""
+    here, _, res = _unbalance_pair(factor * unbalance.SHARED_EXCESS)
+    found = unbalance.assess(DiagnosisConfig(), here, res)
+    assert (found is not None) is expect
+    if expect:
+        assert found.cls == "unbalance" and found.confidence == unbalance.SHARED_CONFIDENCE
+        assert "turbine" in found.evidence[0]
+
+
+def test_shared_unbalance_needs_the_other_disc_change_sound_probes_and_no_rub():
+    cfg = DiagnosisConfig()
+    here, there, res = _unbalance_pair(0.8, excess_there=0.9)     # nobody outside: healthy
+    assert unbalance.assess(cfg, here, res) is None
+    here, there, res = _unbalance_pair(0.8)
+    assert unbalance.assess(cfg, here, res) is not None
+    there.probes["y_turbine"].faults.append(("stuck", "probe y_turbine stuck"))
+    assert unbalance.assess(cfg, here, res) is None
+    here, there, res = _unbalance_pair(0.8)
+    res.rub = RubDiagnosis(True, ("turbine",))
+    assert unbalance.assess(cfg, here, res) is None
+    here, there, res = _unbalance_pair(0.8)
+    here.baseline["moved"] = True                                # a preload: not unbalance
+    assert unbalance.assess(cfg, here, res) is None
+
+
+def test_a_transducer_fault_is_the_verdict_at_once_and_leaves_after_k_windows():
+    """One window with a faulty probe: its disc's verdict is the transducer fault at once
+    (the data cannot be trusted; a confirmed rub there does not stand); back to rub only
+    after k windows of rub, as any other change."""
+    from rotor_rub_sim.diagnosis.persistence import IMMEDIATE
+    assert IMMEDIATE == ("transducer fault",)
+    vf = VerdictFilter()
+    d = DiscDiagnosis("compressor")
+    for _ in range(3):
+        vf.update(_window(d, "rub"), 3)
+    assert d.verdict == "rub"
+    vf.update(_window(d, "transducer fault"), 3)
+    assert d.verdict == "transducer fault" and not d.pending
+    for i in range(3):
+        assert d.verdict == "transducer fault"
+        vf.update(_window(d, "rub"), 3)
+        assert d.pending == ("" if i == 2 else f"rub? {i + 1}/3")
+    assert d.verdict == "rub"
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_shared_crack_boundary(factor, expect):
+    """The turbine a crack by its sag (2X changed, centre sagged against the friction);
+    the compressor's 2X changed too, just below / above harmonic_threshold, its centre
+    unmoved: the shaft's crack there only above it; never with a rub on the rotor or a
+    faulty probe at the cracked disc."""
+    cfg = DiagnosisConfig()
+    base = {"outside_2x": True, "change_2x": "y 0 -> 1 um", "outside_1x": False}
+    turb = _disc("turbine", -0.5, -5.0, baseline=dict(base))
+    comp = _disc("compressor", 0.0, 0.0, baseline=dict(base),
+                 ratio_2x=factor * cfg.harmonic_threshold)
+    res = _result([comp, turb])
+    res.rub = RubDiagnosis(False)
+    assert crack.own(cfg, turb, res) is not None and crack.own(cfg, comp, res) is None
+    found = crack.assess(cfg, comp, res)
+    assert (found is not None) is expect
+    if expect:
+        assert found.confidence == crack.SHARED_CONFIDENCE and "turbine" in found.evidence[0]
+        res.rub = RubDiagnosis(True, ("turbine",))
+        assert crack.assess(cfg, comp, res) is None
+        res.rub = RubDiagnosis(False)
+        turb.probes["x_turbine"].faults.append(("stuck", "probe x_turbine stuck"))
+        assert crack.assess(cfg, comp, res) is None
