@@ -78,9 +78,12 @@ GROUPS = {
                     f"{PYTEST} test/test_transducers.py -k 'not analyze_reads'", {}),
     "faults": (["rotor_rub_sim/core/faults"],
                f"{PYTEST} test/test_faults.py -k 'not radau'", {}),
+    # + the engines (test_engine), the run-ups against their stored independent
+    # references (test_speed_change) and the truncated model against the full one
     "simulator": (["rotor_rub_sim/core/simulator.py", "rotor_rub_sim/core/runs.py"],
-                  f"{PYTEST} test/test_integrator.py test/test_faults.py "
-                  "-k 'not radau and not matches_ross'", {}),
+                  f"{PYTEST} test/test_integrator.py test/test_faults.py test/test_engine.py "
+                  "test/test_speed_change.py test/test_modal.py "
+                  "-k '(not radau and not matches_ross) and (not test_modal or truncat)'", {}),
     # the kernel interpreted (NUMBA_DISABLE_JIT: the same arithmetic in Python, no 15-30 s
     # recompilation per mutant); test_faults checks its fault inputs (crack, misalignment,
     # cross coupling; against Radau too), test_modal's dense-vs-modal runs the dense path,
@@ -353,10 +356,41 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/jit.py", 47, "core/ReplaceComparisonOperator_Is_Eq"):
         ("compiled's 'd == fn' for 'd is fn': numba's dispatchers define no __eq__, so == is "
          "identity", "if any(d == fn for d in _DISPATCHERS.values()):"),
+    ("rotor_rub_sim/core/simulator.py", 447, "core/ReplaceBinaryOperator_Div_Add"):
+        ("_buffers' Poincare capacity (an upper estimate of the sections a call can meet) made larger: the same points, a bigger buffer", "* dur + (2 * np.pi)) + 4"),
+    ("rotor_rub_sim/core/simulator.py", 447, "core/NumberReplacer"):
+        ("_buffers' Poincare capacity (an upper estimate of the sections a call can meet) made larger: the same points, a bigger buffer (+ 5 for + 4)", "/ (2 * np.pi)) + 5"),
+    ("rotor_rub_sim/core/simulator.py", 316, "core/ReplaceComparisonOperator_Gt_GtE"):
+        ("energy()'s Hertz term for d >= 0 instead of d > 0: 0.4 k d^2.5 is 0 at d = 0",
+         "d >= 0:"),
+    ("rotor_rub_sim/core/simulator.py", 243, "core/NumberReplacer"):
+        ("set_state's output buffer for _forces sized 4 P for 3 P: _forces reads o[3 j .. "
+         "3 j + 2] only", "np.zeros( 4 * len(self.points))"),
+    ("rotor_rub_sim/core/simulator.py", 358, "core/NumberReplacer"):
+        ("the table cache keyed on speed to 1e-10 instead of 1e-9: more misses, each "
+         "rebuilding the same tables at that speed", "key = (round(speed, 10)"),
+    ("rotor_rub_sim/core/simulator.py", 377, "core/NumberReplacer"):
+        ("the basis key to 1e-8 rad/s for 1e-9: two segments within 5e-9 rad/s would share "
+         "a basis; ramp segments differ by >= RAMP_SEGMENT_DSPEED / a sample's speed step "
+         "and steady runs by the speeds given (a basis that close is the same to round-off)",
+         "return (round(speed, 8)"),
+    ("rotor_rub_sim/core/simulator.py", 511, "core/NumberReplacer"):
+        ("_block's times for n + 1 samples: the block takes t[:n_rec], the recorded ones",
+         "np.arange(1, n_samples + 2)"),
+    ("rotor_rub_sim/core/runs.py", 35, "core/NumberReplacer"):
+        ("SimulationResult.kernel_load_s's default: the one constructor (simulate) always "
+         "passes the measured load", "kernel_load_s: float = -1.0"),
     ("rotor_rub_sim/core/simulator.py", 447, "core/ReplaceBinaryOperator_Div_Mul"):
         ("_buffers' Poincare capacity 'dur * (2 pi)' for 'dur / (2 pi)': 4 pi^2 times more "
          "room for the same sections (an estimate of the most there can be); the points "
          "recorded are the same, only the buffer is larger", "* dur * (2 * np.pi)) + 4"),
+    ("rotor_rub_sim/core/faults/crack.py", 97, "core/NumberReplacer"):
+        ("gravity_load's np.zeros(M.shape[1]) for M.shape[0]: M is the square mass matrix",
+         "a = np.zeros(M.shape[ 1])"),
+    ("rotor_rub_sim/core/faults/misalignment.py", 29, "core/ReplaceBinaryOperator_Add_Mul"):
+        ("PARAM_LEN 7 * 5 * 3 for 7 + 5 * 3: it sizes only the zero placeholder of mis_par "
+         "when misalignment is off (faults/inputs.py), which the kernel never reads then; "
+         "when on, kernel_parameters' own 22 values are passed", "PARAM_LEN = 7 * 5 * len(ARMS)"),
     ("rotor_rub_sim/core/jit_cache.py", 43, "core/NumberReplacer"):
         "_stamp's lru_cache maxsize 7 / 9 for 8: a memo of a function of (path, mtime, "
         "size) only; its size changes how often a stamp is hashed again, not the stamp",

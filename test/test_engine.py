@@ -216,3 +216,14 @@ def test_threads_asking_at_once_get_one_dispatcher(monkeypatch):
     for t in threads:
         t.join()
     assert len(calls) == 1 and got[0] is got[1]
+
+
+def test_auto_counts_kernel_steps_not_samples(monkeypatch):
+    """auto's limit is on kernel steps: samples x steps per sample (max_step 2.5e-5 s at
+    10 kHz: 4 steps a sample)."""
+    monkeypatch.setattr(jit, "loaded", lambda: False)     # as in a fresh process
+    one = simulate(default_params(), 550.0, 0, 1, max_step=2.5e-5)    # 115 x 4 = 460 steps
+    assert one.summary()["integrator"]["engine"] == "python"
+    two = simulate(default_params(), 550.0, 0, 2, max_step=2.5e-5)    # 229 x 4 = 916 steps
+    assert two.summary()["integrator"]["engine"] == "jit"
+    assert steps_per_sample(10_000.0, 2.5e-5) == 4 and steps_per_sample(10_000.0, 1e-4) == 1

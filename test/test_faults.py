@@ -68,6 +68,9 @@ def test_faults_off_by_default_and_labels():
     assert change["parameters"]["eccentricity_before"] == 1e-4
     turbine = [f for f in late if f["kind"] == "unbalance" and f["location"] == "turbine"][0]
     assert turbine["parameters"]["eccentricity"] == 3e-4 and turbine["onset_time"] == 1.0
+    # the unbalance's mass-eccentricity product m e (kg m), from the disc's own mass
+    m_t = q["discs"]["turbine"]["mass"]
+    assert turbine["parameters"]["mass_eccentricity"] == pytest.approx(m_t * 3e-4, rel=1e-15)
 
 
 @pytest.mark.parametrize("key,value,text", [

@@ -433,3 +433,95 @@ def test_an_unrecorded_advance_returns_empty_arrays_that_join_cleanly():
     for name in ("t", "theta", "speed", "accel", "u", "probes", "normal", "contact"):
         assert len(getattr(joined, name)) == 100, name
     np.testing.assert_allclose(joined.theta, 550.0 * joined.t, rtol=1e-12)
+
+
+# ---- the simulator's own bookkeeping, against hand-computed values --------------------
+@pytest.mark.parametrize("rate", [10.0, 1.0])
+def test_ramp_speed_is_the_closed_form_profile(rate):
+    """set_speed(target, ramp_rate): speed = w0 + rate t on every sample until the target
+    (reached on the sample grid), then constant with zero acceleration recorded."""
+    p = apply_overrides(table1_params(), NO_CONTACT)
+    sim = Simulator(p, 300.0)
+    sim.set_speed(300.0 + 1.5 * rate, ramp_rate=rate)        # a 1.5 s ramp
+    blk = sim.advance(20_000)                                 # 2 s
+    expect = np.minimum(300.0 + rate * blk.t, 300.0 + 1.5 * rate)
+    assert np.abs(blk.speed - expect).max() < 1e-9
+    ramping = blk.t <= 1.5 + 1e-9              # a sample carries the accel of the step to it
+    assert np.allclose(blk.accel[ramping], rate, rtol=1e-9)
+    assert np.all(blk.accel[~ramping] == 0.0) and (~ramping).sum() == 5_000
+
+
+def test_speed_step_and_ramp_rate_bounds():
+    """No ramp rate (or 0): the speed jumps at once; a negative or non-finite rate is
+    refused naming the field; a ramp segment is at least one sample long."""
+    p = apply_overrides(table1_params(), NO_CONTACT)
+    sim = Simulator(p, 300.0)
+    for rate in (None, 0.0):
+        sim.set_speed(310.0 if rate is None else 320.0, ramp_rate=rate)
+        blk = sim.advance(10)
+        assert np.all(blk.speed == (310.0 if rate is None else 320.0))
+        assert np.all(blk.accel == 0.0)
+    for bad in (-1.0, float("inf")):
+        with pytest.raises(ValueError, match="ramp_rate = .*must be >= 0"):
+            sim.set_speed(330.0, ramp_rate=bad)
+    sim.set_speed(400.0, ramp_rate=1e5)       # 10 rad/s a sample: one-sample segments
+    sim._new_segment()
+    k0, _, _, accel, k_end = sim._seg
+    assert k_end - k0 == 1 and accel == 1e5
+
+
+def test_initial_rest_starts_at_rest_and_contact_modes_follow_the_state():
+    p = table1_params()
+    sim = Simulator(p, 250.0, record="all", initial="rest")
+    assert not sim.z[:-2].any() and sim.z[-2] == 1.0 and sim.z[-1] == 0.0  # cos, sin of 0
+    assert not sim.cstate.any()
+    blk = sim.advance(1)                       # one sample of unbalance force from rest
+    assert np.abs(blk.u).max() < 1e-6 and np.abs(blk.v).max() < 1e-2   # ~F t^2 / 2m, F t / m
+    # a linear start: each enabled point in contact exactly where its disc's y is past
+    # the clearance
+    lin = Simulator(p, 250.0, initial="linear")
+    y = lin.z[lin.pt_int[:, 1]]
+    expect = (lin.pt_int[:, 0] != 0) & (y > lin.pt_real[:, 0])
+    assert np.array_equal(lin.cstate[:, 0] == 1.0, expect) and not expect.all()
+
+
+def test_set_state_refuses_a_wrong_shape_naming_it():
+    sim = Simulator(table1_params(), 250.0)
+    n = sim.model.ndof
+    for u, v in ((np.zeros(n - 1), np.zeros(n)), (np.zeros(n + 1), np.zeros(n)),
+                 (np.zeros(n), np.zeros(n - 1))):
+        with pytest.raises(ValueError, match=rf"state: u and v must have shape \({n},\)"):
+            sim.set_state(u, v)
+
+
+def test_disabling_a_point_in_contact_clears_its_contact_state():
+    sim = Simulator(table1_params(), 250.0)    # the compressor point rubs from the start
+    blk = sim.advance(500)
+    assert blk.contact[:, 0].any()
+    sim.update_params({"contact.convex_points.0.enabled": False})
+    assert np.all(sim.cstate[0] == 0.0)
+    blk = sim.advance(500)
+    assert not blk.contact[:, 0].any() and np.all(blk.normal[:, 0] == 0.0)
+
+
+def test_probe_velocities_are_the_probe_dofs_velocities():
+    sim = Simulator(table1_params(), 550.0, record="all")
+    blk = sim.advance(300)
+    pd = sim.model.probe_dofs
+    assert np.array_equal(blk.probes, blk.u[:, pd])
+    assert np.array_equal(blk.probe_velocities, blk.v[:, pd])
+
+
+def test_simulate_records_whole_revolutions_and_times_the_run():
+    """simulate(): ceil(revolutions x samples per revolution) recorded samples at the
+    default 10 kHz, settle samples rounded; simulated time (settle + record) 2 pi / speed
+    per revolution; revolutions must be > 0."""
+    res = simulate(table1_params(), 550.0, settle_revolutions=2, revolutions=3)
+    per_rev = 2 * np.pi / 550.0 * 10_000.0
+    assert res.sample_rate == 10_000.0
+    assert len(res.block) == int(np.ceil(3 * per_rev))
+    assert res.block.t[0] == pytest.approx((round(2 * per_rev) + 1) / 10_000.0, abs=1e-12)
+    assert res.simulated_time_s == pytest.approx(5 * 2 * np.pi / 550.0, rel=1e-15)
+    assert res.kernel_load_s >= 0.0
+    with pytest.raises(ValueError, match="revolutions > 0"):
+        simulate(table1_params(), 550.0, settle_revolutions=0, revolutions=0)
