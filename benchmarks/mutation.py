@@ -377,6 +377,11 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/simulator.py", 511, "core/NumberReplacer"):
         ("_block's times for n + 1 samples: the block takes t[:n_rec], the recorded ones",
          "np.arange(1, n_samples + 2)"),
+    ("rotor_rub_sim/core/simulator.py", 476, "core/ReplaceBinaryOperator_Sub_Add"):
+        ("the projection Tinv (z + R f) for Tinv (z - R f): Tinv R = 0 (the kept modes' left "
+         "eigenvectors are orthogonal to the dropped modes' right eigenvectors R is made "
+         "of; measured |Tinv R| 2e-23 against |Tinv| |R| 1e-6 at 24 elements), so both give "
+         "the same q; the minus is the form that reads right", "tab.Tinv @ (self.z + tab.R @ self.f)"),
     ("rotor_rub_sim/core/runs.py", 35, "core/NumberReplacer"):
         ("SimulationResult.kernel_load_s's default: the one constructor (simulate) always "
          "passes the measured load", "kernel_load_s: float = -1.0"),
