@@ -105,10 +105,12 @@ GROUPS = {
                                                    "recover", "scan")],
             f"{PYTEST} test/test_bag_units.py test/test_bag_metadata.py test/test_bag.py", {}),
     # the bag modules above the file format: direct recording, the bag analysis and its
-    # hold / ramp segments; the quick label and truth round trips run first, then the
-    # bag analysis tests (~80 s for a survivor: a sample)
+    # hold / ramp segments; their unit tests on hand-made inputs (~5 s) and the quick
+    # label and truth round trips run first, then the bag analysis tests (~85 s for a
+    # survivor: a sample)
     "bag_rest": ([f"rotor_rub_sim/bag/{m}.py" for m in ("direct", "analysis", "segments")],
-                 f"{PYTEST} test/test_transducers.py test/test_analyze.py test/test_machinery.py "
+                 f"{PYTEST} test/test_bag_analysis_units.py test/test_transducers.py "
+                 "test/test_analyze.py test/test_machinery.py "
                  "-k '(not test_transducers or direct_recording or analyze_reads or "
                  "simulate_out) and not foxglove and not sweep_1x'", {}),
     # the Radau reference (core/reference.py) against the fast integrator: the tests
@@ -350,6 +352,22 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
         "after the first t_change > t is later too and the loop assigns nothing more",
     ("rotor_rub_sim/core/frequency.py", 37, "core/ReplaceBinaryOperator_Add_Sub"):
         "fwd - bwd: bwd is 0 to round-off on every (isotropic) rotor of this package",
+    ("rotor_rub_sim/bag/direct.py", 105, "core/ReplaceComparisonOperator_Eq_GtE"):
+        ("slice_block's per-sample test 'shape[0] == n' as '>= n': no array field of a "
+         "SampleBlock has more rows than samples (the simulator's recorded blocks have n "
+         "rows in every untimed field, theta, speed and accel included; probes / accel of "
+         "a hand-made block may be empty; concat_blocks keeps that), and publish_blocks, "
+         "its caller, returns before slicing a block with no samples",
+         "value.shape[0] >= n"),
+    ("rotor_rub_sim/bag/analysis.py", 120, "core/ReplaceBinaryOperator_BitAnd_Mul"):
+        ("BagRun.window's keyphasor mask (a) * (b) for (a) & (b): both are numpy bool "
+         "arrays, and numpy's * of two bool arrays is their elementwise and, of dtype bool",
+         "(self.keyphasor >= t0) * (self.keyphasor <= t1)"),
+    ("rotor_rub_sim/bag/segments.py", 136, "core/ReplaceComparisonOperator_Eq_LtE"):
+        ("segments_markdown's s['kind'] <= 'hold' for == 'hold': a segment's kind is "
+         "'hold' or 'ramp' (signals.segments.SpeedSegment, the only maker of them), and "
+         "'ramp' <= 'hold' is False ('r' > 'h'), so <= is ==",
+         's["kind"] <= "hold" else'),
 }
 
 
@@ -487,6 +505,8 @@ def recheck_group(name: str, timeout: float) -> dict:
     d.setdefault("rechecked_killed", []).extend(
         dict(module=r["module"], line=r["line"], operator=r["operator"]) for r in now_killed)
     d["recheck_s"] = round(d.get("recheck_s", 0.0) + time.time() - t0, 1)
+    if command != d.get("tests"):
+        d["recheck_tests"] = command      # the group's tests grew since the run
     d = _rescore(d)
     f.write_text(json.dumps(d, indent=1) + "\n")
     return d
