@@ -100,6 +100,12 @@ GROUPS = {
                 "-k 'not analyze_segments and not coast_down and not sweep_1x'", {}),
     "cdr": (["rotor_rub_sim/wire/cdr.py"],
             f"{PYTEST} test/test_cdr_layout.py test/test_messages.py", {}),
+    # the contract messages <-> CDR bytes, against rclpy's and rosbags' serializers
+    # (~3 s); not the timing test (a loaded machine fails it: a false kill) nor the DDS
+    # round trip (up to 15 s, and the bytes it sends are the ones checked against rclpy)
+    "messages": (["rotor_rub_sim/wire/messages.py"],
+                 f"{PYTEST} test/test_messages.py "
+                 "-k 'not encoding_is_fast and not raw_publish'", {}),
     # the bag layer after its split (the stored bag result is of the former rosbag2.py)
     "bag": ([f"rotor_rub_sim/bag/{m}.py" for m in ("writer", "reader", "metadata", "info",
                                                    "recover", "scan")],
