@@ -369,6 +369,25 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
         ("BagRun.window's keyphasor mask (a) * (b) for (a) & (b): both are numpy bool "
          "arrays, and numpy's * of two bool arrays is their elementwise and, of dtype bool",
          "(self.keyphasor >= t0) * (self.keyphasor <= t1)"),
+    **{("rotor_rub_sim/wire/messages.py", line, "core/NumberReplacer"):
+       ("a template cache's lru_cache maxsize (64 or 8) one more or less: it decides how "
+        "many (frame id, names) keep their compiled template, not the bytes a template "
+        "makes", "@lru_cache(maxsize=")
+       for line in (180, 248, 279, 299)},
+    ("rotor_rub_sim/wire/messages.py", 261, "core/ReplaceComparisonOperator_GtE_Eq"):
+        ("wrap_angle's 'wrapped >= TAU' as '== TAU': float(angle) % TAU is never above TAU "
+         "(it reaches TAU itself only by rounding a tiny negative angle up), and NaN "
+         "compares false either way", "if wrapped == TAU"),
+    ("rotor_rub_sim/wire/messages.py", 338, "core/NumberReplacer"):
+        ("_level's level[-1] for level[0] of a bytes level: DiagnosticStatus.level is one "
+         "byte (rclpy's DiagnosticStatus.WARN is b'\\x01'), whose last byte is its first",
+         "level = level[ -1]"),
+    ("rotor_rub_sim/wire/messages.py", 142, "core/NumberReplacer"):
+        ("pack_columns' row count from names[1] instead of names[0]: every column must have "
+         "that one length, so the same column sets are refused and accepted, the packed "
+         "array is the same; only which column an error blames differs when names[0] is "
+         "the odd one (then the mutant names it, the original the next one); every block "
+         "topic has >= 2 fields", "columns[names[ 1]]"),
     ("rotor_rub_sim/bag/segments.py", 136, "core/ReplaceComparisonOperator_Eq_LtE"):
         ("segments_markdown's s['kind'] <= 'hold' for == 'hold': a segment's kind is "
          "'hold' or 'ramp' (signals.segments.SpeedSegment, the only maker of them), and "

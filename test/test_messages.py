@@ -8,6 +8,7 @@ subscriptions) must deliver them unchanged.
 
 import json
 import os
+import re
 import subprocess
 import sys
 import time
@@ -494,3 +495,157 @@ def test_fault_labels_round_trip():
     assert [s.name for s in msg.status] == ["unbalance", "probe_runout", "probe_failure"]
     assert msg.status[2].hardware_id == "y_turbine"
     assert CONTRACT["faults"].qos["durability"] == "transient_local"
+
+
+# --------------------------------------------------------------------------- by hand
+
+
+def _rclpy_bytes_cloud(fields, point_format, points, bigendian=False):
+    """PointCloud2 CDR made by rclpy from points packed by struct (no encoder of ours)."""
+    import struct
+
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import PointCloud2, PointField
+
+    fmt = (">" if bigendian else "<") + point_format
+    data = b"".join(struct.pack(fmt, *p) for p in points)
+    return serialize_message(PointCloud2(
+        header=_header(5), height=1, width=len(points),
+        fields=[PointField(name=n, offset=o, datatype=d, count=c) for n, o, d, c in fields],
+        is_bigendian=bigendian, point_step=struct.calcsize(fmt), row_step=len(data),
+        data=data, is_dense=True))
+
+
+@pytest.mark.parametrize("bigendian", [False, True])
+def test_decode_block_reads_every_pointfield_datatype(bigendian):
+    """decode_block of any PointCloud2 layout: one field of each PointField datatype
+    (rclpy's constants INT8 .. FLOAT64), packed without padding by struct, either byte
+    order, a field of count 3 and one of count 0 (no element: an empty column, as
+    sensor_msgs_py's read_points makes it); values and dtypes as packed."""
+    from sensor_msgs.msg import PointField as PF
+
+    fields = [("a", 0, PF.INT8, 1), ("b", 1, PF.UINT8, 1), ("c", 2, PF.INT16, 1),
+              ("d", 4, PF.UINT16, 1), ("e", 6, PF.INT32, 1), ("f", 10, PF.UINT32, 1),
+              ("g", 14, PF.FLOAT32, 1), ("h", 18, PF.FLOAT64, 1), ("v", 26, PF.FLOAT64, 3),
+              ("z", 50, PF.FLOAT64, 0)]
+    points = [(-5, 250, -3000, 60000, -70000, 4_000_000_000, 0.5, 0.1, 1.0, 2.0, 3.0),
+              (7, 1, 3000, 1, 70000, 3, -0.25, -1e300, -1.0, 0.0, 9.5)]
+    data = _rclpy_bytes_cloud(fields, "bBhHiIfdddd", points, bigendian)
+    stamp, cols = m.decode_block(m.POINTCLOUD2, data)
+    assert stamp == 5 and list(cols) == list("abcdefghvz")
+    kinds = dict(zip("abcdefgh", ("i1", "u1", "i2", "u2", "i4", "u4", "f4", "f8")))
+    for i, name in enumerate("abcdefgh"):
+        assert cols[name].dtype == np.dtype(kinds[name]), name
+        np.testing.assert_array_equal(cols[name], [p[i] for p in points])
+    np.testing.assert_array_equal(cols["v"], [p[8:] for p in points])
+    assert cols["z"].shape == (2, 0)
+
+
+def test_diagnostic_levels_are_rclpys():
+    """DIAGNOSTIC_LEVELS and a level given by name (any case), number or byte equal
+    diagnostic_msgs' constants; other levels are refused, naming the level."""
+    from diagnostic_msgs.msg import DiagnosticStatus as DS
+    from rclpy.serialization import deserialize_message
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    want = {"OK": DS.OK, "WARN": DS.WARN, "ERROR": DS.ERROR, "STALE": DS.STALE}
+    assert {k: bytes([v]) for k, v in m.DIAGNOSTIC_LEVELS.items()} == want
+    given = ["ok", "Warn", 2, b"\x03"]
+    msg = deserialize_message(m.encode_diagnostics(0, [{"name": str(i), "level": v}
+                                                        for i, v in enumerate(given)]),
+                              DiagnosticArray)
+    assert [s.level for s in msg.status] == [DS.OK, DS.WARN, DS.ERROR, DS.STALE]
+    for bad in (4, -1, b"\x07"):
+        with pytest.raises(ValueError, match=r"diagnostic level .* not in 0\.\.3"):
+            m.encode_diagnostics(0, [{"name": "x", "level": bad}])
+
+
+def test_a_status_given_only_its_name_is_rclpys_default():
+    """A status dict with a name only: level OK, empty message and hardware id, no values,
+    as rclpy's DiagnosticStatus(name=...) defaults."""
+    from rclpy.serialization import serialize_message
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+
+    ours = m.encode_diagnostics(0, [{"name": "rotor_sim"}])
+    theirs = serialize_message(DiagnosticArray(header=_header(0),
+                                               status=[DiagnosticStatus(name="rotor_sim")]))
+    assert_same_cdr(ours, theirs, m.DIAGNOSTIC_ARRAY)
+
+
+def test_fault_labels_are_level_ok_with_a_readable_message():
+    """docs/sim_node.md: each label a DiagnosticStatus of level OK; its message says kind,
+    location, onset (4 decimals) and the parameters."""
+    from diagnostic_msgs.msg import DiagnosticStatus as DS
+    labels = [{"kind": "rub", "location": "turbine", "onset_time": 0.5,
+               "parameters": {"clearance": 2e-05, "mode": "stuck"}}]
+    (st,) = m.decode("faults", m.encode_faults(0, labels)).status
+    assert bytes([st.level]) == DS.OK
+    assert st.message == "rub at turbine since 0.5000 s: clearance 2e-05, mode stuck"
+
+
+def test_pack_columns_refuses_wrong_shapes_naming_them():
+    names = CONTRACT["probes"].field_names
+    for shape in ((10, 8), (10, 10), (9,), (10, 9, 1)):
+        with pytest.raises(ValueError, match=re.escape(
+                f"array shape {shape} does not fit 9 fields")):
+            m.pack_columns(names, np.zeros(shape))
+    columns = _columns("probes", 10)     # the first column (t) sets the row count
+    for bad in (np.zeros(11), np.zeros(9), np.zeros((10, 1))):
+        with pytest.raises(ValueError, match=re.escape(
+                f"column 'y_turbine' has shape {bad.shape}, expected (10,)") + "$"):
+            m.pack_columns(names, dict(columns, y_turbine=bad))
+    with pytest.raises(ValueError, match=re.escape(
+            "column 't' has shape (10, 1), expected (10,)") + "$"):
+        m.pack_columns(names, dict(columns, t=np.zeros((10, 1))))
+    with pytest.raises(ValueError, match=r"missing \[\], unexpected \['z'\]"):
+        m.pack_columns(names, dict(columns, z=np.zeros(10)))
+
+
+def test_tf_static_puts_the_rotor_frame_in_the_world_frame():
+    """/tf_static: world -> rotor, no offset, at the stamp given; the rotation (from the
+    quaternion by the textbook formula) takes rotor z (the shaft) to world +x, rotor y to
+    world +z and rotor x to world +y: a proper rotation."""
+    data = m.encode_tf_static(2_000_000_003)
+    (tf,) = m.deserialize(data, "tf2_msgs/msg/TFMessage").transforms
+    assert (tf.header.stamp.sec, tf.header.stamp.nanosec) == (2, 3)
+    assert (tf.header.frame_id, tf.child_frame_id) == ("world", "rotor")
+    tr, q = tf.transform.translation, tf.transform.rotation
+    assert (tr.x, tr.y, tr.z) == (0.0, 0.0, 0.0)
+    x, y, z, w = q.x, q.y, q.z, q.w
+    R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    np.testing.assert_allclose(R @ [0, 0, 1], [1, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(R @ [0, 1, 0], [0, 0, 1], atol=1e-15)
+    np.testing.assert_allclose(R @ [1, 0, 0], [0, 1, 0], atol=1e-15)
+    assert x * x + y * y + z * z + w * w == pytest.approx(1.0, abs=1e-15)
+    (tf,) = m.deserialize(m.encode_tf_static(frame_id="r2"), "tf2_msgs/msg/TFMessage").transforms
+    assert tf.child_frame_id == "r2" and (tf.header.stamp.sec, tf.header.stamp.nanosec) == (0, 0)
+
+
+def test_wrap_angle_is_the_angle_mod_two_pi_in_range():
+    """wrap_angle(a) is in [0, 2 pi) and differs from a by whole turns (to round-off):
+    also for a tiny negative angle, whose float remainder rounds up to 2 pi itself."""
+    for a in (-1e-20, -1e-17, 0.0, 1.0, -1.0, 2 * np.pi, -2 * np.pi, 7.5, -7.5, 1e6):
+        w = m.wrap_angle(a)
+        assert 0.0 <= w < 2 * np.pi, a
+        turns = (w - a) / (2 * np.pi)
+        assert abs(turns - round(turns)) < 1e-9, a
+
+
+def test_orbit_without_z_is_at_z_zero():
+    msg = m.decode("orbit_compressor", m.encode_orbit(0, 1e-5, -2e-5))
+    assert (msg.point.x, msg.point.y, msg.point.z) == (1e-5, -2e-5, 0.0)
+
+
+def test_decode_block_checks_the_contract_of_every_key():
+    """With a key the fields must be that topic's, whichever way they differ, and the key
+    must be a block topic's (``speed`` is not)."""
+    probes = m.encode_block("probes", 0, _columns("probes", 4))
+    forces = m.encode_block("contact_forces", 0, _columns("contact_forces", 4))
+    with pytest.raises(ValueError, match="do not match the contract"):
+        m.decode_block("probes", forces)
+    with pytest.raises(ValueError, match="do not match the contract"):
+        m.decode_block("contact_forces", probes)
+    with pytest.raises(ValueError, match="speed is sensor_msgs/msg/JointState, not a PointCloud2"):
+        m.decode_block("speed", probes)
