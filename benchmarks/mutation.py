@@ -442,7 +442,12 @@ def _outcomes(db: Path) -> list[dict]:
                  test=r[5], diff=r[6]) for r in rows]
 
 
-def run_group(name: str, timeout: float, sample: int | None) -> dict:
+def _key(name: str, tag: str | None) -> str:
+    """A result's name: the group, or ``group@tag`` for a further run of it (its own file)."""
+    return f"{name}@{tag}" if tag else name
+
+
+def run_group(name: str, timeout: float, sample: int | None, tag: str | None = None) -> dict:
     modules, command, extra = GROUPS[name]
     work = _scratch_copy()
     env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
@@ -463,22 +468,22 @@ def run_group(name: str, timeout: float, sample: int | None) -> dict:
         _run([str(bindir / "cosmic-ray"), "exec", "cr.toml", "cr.sqlite"], work, env, log)
     wall = time.time() - t0
     rows = _outcomes(work / "cr.sqlite")
-    result = summarise(name, rows, wall, command)
+    result = summarise(_key(name, tag), rows, wall, command)
     result["population"] = population or result["mutants"]
     result["sampled"] = bool(population and population > result["mutants"])
     if result["sampled"]:
         result["score_95ci"] = _wilson(result["killed"], result["mutants"] - result["equivalent"])
-    (RESULTS / f"mutation_{name}.json").write_text(json.dumps(result, indent=1) + "\n")
+    (RESULTS / f"mutation_{_key(name, tag)}.json").write_text(json.dumps(result, indent=1) + "\n")
     shutil.rmtree(work, ignore_errors=True)
     return result
 
 
-def recheck_group(name: str, timeout: float) -> dict:
+def recheck_group(name: str, timeout: float, tag: str | None = None) -> dict:
     """Run each stored survivor of ``name`` (not judged equivalent) again, against the
     tests as they are now: its diff applied to a scratch copy, the group's tests run.
     Tests are only ever added, so the mutants already killed stay killed and the
     sample stays the same; the result counts who is killed now."""
-    f = RESULTS / f"mutation_{name}.json"
+    f = RESULTS / f"mutation_{_key(name, tag)}.json"
     d = _rescore(json.loads(f.read_text()))
     modules, command, extra = GROUPS[name]
     work = _scratch_copy()
@@ -539,7 +544,9 @@ def recheck_group(name: str, timeout: float) -> dict:
 
 def _sample(db: Path, n: int, seed: int = 14) -> None:
     """Keep a uniform random sample of ``n`` of the pending (not filtered) mutants: on a
-    big module the score is then an estimate (the summary gives its 95 % interval)."""
+    big module the score is then an estimate (the summary gives its 95 % interval). The
+    seed is fixed but cosmic-ray names the mutants by random uuids (``init``), so each run
+    draws a new sample: a further run (``--tag``) is an independent one."""
     import random
     con = sqlite3.connect(db)
     pending = [r[0] for r in con.execute(
@@ -690,18 +697,21 @@ def markdown_table(groups: dict) -> str:
              "| score | 95 % CI | wall time | command |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for g, d in groups.items():
-        mods = ", ".join(f"`{m.replace('rotor_rub_sim/', '')}`" for m in GROUPS[g][0]) \
-            if g in GROUPS else "(removed group)"
+        base, _, tag = g.partition("@")
+        mods = ", ".join(f"`{m.replace('rotor_rub_sim/', '')}`" for m in GROUPS[base][0]) \
+            if base in GROUPS else "(removed group)"
+        opt = f"--tag {tag} " if tag else ""
         sampled = bool(d.get("score_95ci"))
         run = f"{d['mutants']} (random)" if sampled else f"{d['mutants']} (all)"
         score = "n/a" if d["score"] is None else f"{100 * d['score']:.1f} %"
         ci = (f"{100 * d['score_95ci'][0]:.0f}–{100 * d['score_95ci'][1]:.0f} %" if sampled
               else "exact (every mutant)")
-        cmd = f"`mutation.py --sample {d['mutants']} {g}`" if sampled else f"`mutation.py {g}`"
+        cmd = (f"`mutation.py --sample {d['mutants']} {opt}{base}`" if sampled
+               else f"`mutation.py {opt}{base}`")
         recheck = ""
         if d.get("recheck_s"):
             recheck = f" + {d['recheck_s'] / 60:.1f} min recheck"
-            cmd += f", then `--recheck {g}`"
+            cmd += f", then `--recheck {opt}{base}`"
         lines.append(f"| {g} | {mods} | {d['population']} | {run} | {d['killed']} | "
                      f"{d['survived']} ({d['equivalent']}) | {score} | {ci} | "
                      f"{d['wall_s'] / 60:.1f} min{recheck} | {cmd} |")
@@ -739,7 +749,9 @@ def main(argv=None) -> int:
                     help="run the stored survivors of the groups again against today's tests")
     ap.add_argument("--timeout", type=float, default=120.0, help="s per mutant (default 120)")
     ap.add_argument("--sample", type=int, default=None,
-                    help="run a random sample of N mutants per group (fixed seed)")
+                    help="run a random sample of N mutants per group (a new one each run)")
+    ap.add_argument("--tag", default=None,
+                    help="store the run as group@TAG (a further sample beside the first)")
     a = ap.parse_args(argv)
     if a.list:
         for g, (mods, cmd, extra) in GROUPS.items():
@@ -757,13 +769,13 @@ def main(argv=None) -> int:
         return 0
     if a.recheck:
         for g in a.groups:
-            r = recheck_group(g, a.timeout)
+            r = recheck_group(g, a.timeout, a.tag)
             print(f"{g}: recheck: {len(r['rechecked_killed'])} of the survivors now killed, "
                   f"{r['survived']} survive", flush=True)
         report()
         return 0
     for g in a.groups:
-        r = run_group(g, a.timeout, a.sample)
+        r = run_group(g, a.timeout, a.sample, a.tag)
         print(f"{g}: {r['killed']}/{r['mutants']} killed, {r['survived']} survived, "
               f"{r['wall_s'] / 60:.1f} min", flush=True)
     report()
