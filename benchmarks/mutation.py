@@ -365,6 +365,12 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "a hand-made block may be empty; concat_blocks keeps that), and publish_blocks, "
          "its caller, returns before slicing a block with no samples",
          "value.shape[0] >= n"),
+    ("rotor_rub_sim/bag/direct.py", 347, "core/ReplaceFalseWithTrue"):
+        ("record_run's settle advanced with record=True: the settle's block is returned and "
+         "dropped, the state it leaves is the same (measured: the next 300 samples of the "
+         "default at 550 rad/s equal in every field a bag carries; only the Poincare "
+         "section, which no topic publishes, differs by 1 ulp)",
+         "advance_in_pieces(sim, settle, record=True)"),
     ("rotor_rub_sim/bag/analysis.py", 120, "core/ReplaceBinaryOperator_BitAnd_Mul"):
         ("BagRun.window's keyphasor mask (a) * (b) for (a) & (b): both are numpy bool "
          "arrays, and numpy's * of two bool arrays is their elementwise and, of dtype bool",

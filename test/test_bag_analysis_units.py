@@ -163,3 +163,126 @@ def test_a_simulation_result_is_recorded_with_its_own_parameters(tmp_path):
     (first, *_) = fault_labels(tmp_path / "b")
     rubs = {(f["kind"], f["location"]) for f in first["faults"] if f["kind"] == "rub"}
     assert rubs == {("rub", "compressor"), ("rub", "turbine")}
+
+
+def test_cascade_windows_by_hand():
+    """cascade of 1 s at 10 kHz, 0.1 s windows sharing half: 1000-sample Hann spectra
+    (10 Hz bins) starting every 500 samples (19 of them), each centred at its middle
+    sample's time and speed; a 5 um tone on the 50 Hz bin reads 5 um in every window."""
+    from rotor_rub_sim.bag.analysis import cascade
+    t = np.arange(10_000) / FS
+    probes = np.zeros((len(t), 8))
+    probes[:, PROBE_FIELDS.index("y_turbine")] = 5e-6 * np.sin(2 * np.pi * 50.0 * t)
+    run = _synthetic_run(t, probes, [], 300.0)
+    run.speed[:] = 300.0 + 100.0 * run.speed_t          # a 100 rad/s^2 ramp on the topic
+    c = cascade(run, "turbine", window_s=0.1, overlap=0.5, max_hz=200.0)
+    assert c.amplitude_um.shape == (19, 21)
+    np.testing.assert_allclose(c.frequency_hz, np.arange(21) * 10.0)
+    np.testing.assert_allclose(c.t, (np.arange(19) * 500 + 500) / FS)
+    np.testing.assert_allclose(c.speed, 300.0 + 100.0 * c.t, rtol=1e-12)
+    np.testing.assert_allclose(c.amplitude_um[:, 5], 5.0, rtol=1e-9)
+
+
+def test_a_record_without_speed_topic_is_one_hold_over_the_whole_record():
+    from rotor_rub_sim.bag.segments import run_segments
+    t = 0.5 + np.arange(2000) / FS
+    run = _synthetic_run(t, np.zeros((len(t), 8)), [], 300.0)
+    run.speed_t, run.speed = np.zeros(0), np.zeros(0)
+    (seg,) = run_segments(run)
+    assert (seg.kind, seg.t0, seg.t1) == ("hold", 0.5, float(t[-1]))
+    assert math.isnan(seg.speed0)
+
+
+def test_a_record_whose_speed_changes_has_no_whole_record_motion_class():
+    """docs/diagnostics.md: over a speed change the whole-record motion is "segmented",
+    with no period and no confidence (0, the bottom of the classifier's [0, 1]), and no
+    whole-record 1X."""
+    t = np.arange(3000) / FS
+    probes = np.zeros((len(t), 8))
+    probes[:, PROBE_FIELDS.index("y_compressor")] = 5e-6 * np.cos(300.0 * t)
+    keys = np.arange(1, 14) * 2 * np.pi / 300.0
+    d = disc_summary(_synthetic_run(t, probes, keys, 300.0), "compressor", steady=False)
+    assert d["motion"] == {"kind": "segmented", "label": "segmented", "period": None,
+                           "confidence": 0.0}
+    assert "one_x" not in d
+
+
+def test_classifier_settings_scale_by_clearance_and_speed():
+    """The sweeps' settings: points (y, y') scaled by (delta, W delta), a noise floor of
+    3 sigma in y and 3 sigma fs in y' (a sample-to-sample step of the noise)."""
+    from rotor_rub_sim.bag.analysis import classifier_config
+    cfg = classifier_config(2e-5, 500.0, noise_std=1e-7, sample_rate=FS)
+    assert cfg.scale == pytest.approx((2e-5, 1e-2), rel=1e-12)
+    assert cfg.abs_tol == pytest.approx((3e-7, 3e-3), rel=1e-12)
+    plain = classifier_config(None, 500.0)
+    assert plain.scale is None and plain.abs_tol == 0.0
+
+
+def _forces_run():
+    """1 s at 10 kHz (t = 0.5 .. 1.5, both ends sampled), keyphasor every 0.02 s, point 1
+    pressing 3 N for t in [0.55, 0.65), point 2 7 N for t in [0.75, 0.80)."""
+    t = 0.5 + np.arange(10_001) / FS
+    probes = np.zeros((len(t), 8))
+    run = _synthetic_run(t, probes, 0.5 + 0.02 * np.arange(51), 2 * np.pi / 0.02)
+    run.normal[(t >= 0.55) & (t < 0.65), 0] = 3.0
+    run.normal[(t >= 0.75) & (t < 0.80), 1] = 7.0
+    return run
+
+
+def test_window_duration_and_marks_by_hand():
+    """BagRun.duration = t[-1] - t[0]; window(t0, t1) keeps the samples and the marks with
+    t0 <= t <= t1, a mark on either end included."""
+    run = _forces_run()
+    assert run.duration == pytest.approx(1.0, abs=1e-12)
+    w = run.window(0.6, 0.7)
+    assert (w.t[0], w.t[-1], len(w)) == (0.6, 0.7, 1001)
+    np.testing.assert_allclose(w.keyphasor, [0.6, 0.62, 0.64, 0.66, 0.68, 0.7])
+    assert w.duration == pytest.approx(0.1, abs=1e-12)
+
+
+def test_windows_summary_covers_the_record_in_whole_windows():
+    """0.2 s windows over a 1 s record: 5 (the last ends on the last sample), each with
+    its mean speed from the marks (2 pi / 0.02 s) and its peak normal force per point."""
+    from rotor_rub_sim.bag.analysis import windows_summary
+    rows = windows_summary(_forces_run(), window_s=0.2)
+    np.testing.assert_allclose([r["t0"] for r in rows], [0.5, 0.7, 0.9, 1.1, 1.3])
+    np.testing.assert_allclose([r["speed"] for r in rows], 2 * np.pi / 0.02, rtol=1e-9)
+    assert [r["peak_normal_N"] for r in rows] == [[3.0, 0.0], [0.0, 7.0], [0.0, 0.0],
+                                                  [0.0, 0.0], [0.0, 0.0]]
+
+
+def test_analysis_markdown_lists_the_figures_only_when_there_are_some():
+    from rotor_rub_sim.bag.segments import analysis_markdown
+    summary = {"bag": "b", "duration_s": 1.0, "sample_rate": FS, "keyphasor_marks": 50,
+               "gaps": [], "speed": {"min": 300.0, "max": 300.0, "steady": True},
+               "segments": [], "contacts": [{"point": 1, "disc": "compressor",
+                                             "peak_normal_N": 3.0, "contact_fraction": 0.1,
+                                             "impacts": 5}]}
+    md = analysis_markdown(summary)
+    assert "Figures" not in md
+    assert "| 1 | compressor | 3.00 | 10.0 % | 5 |" in md.splitlines()
+    md = analysis_markdown(dict(summary, figures=["orbit.png", "forces.png"]))
+    assert md.splitlines()[-1] == "Figures: `orbit.png`, `forces.png`"
+
+
+def test_contact_summary_by_hand_and_of_an_empty_span():
+    """Per convex point over the 1 s record: peak and mean normal force, contact fraction
+    and impacts (each pressing spell one impact; a spell on the first sample counts);
+    a span without samples gives zeros, not NaN."""
+    from rotor_rub_sim.bag.analysis import contact_summary
+    run = _forces_run()
+    run.contact[:] = run.normal > 0
+    run.contact[0, 1] = True
+    c1, c2 = contact_summary(run)
+    assert (c1["point"], c1["disc"], c2["point"], c2["disc"]) == (1, "compressor", 2, "turbine")
+    assert c1["peak_normal_N"] == 3.0 and c2["peak_normal_N"] == 7.0
+    assert c1["mean_normal_N"] == pytest.approx(3.0 * 1000 / 10_001, rel=1e-12)
+    assert c1["contact_fraction"] == pytest.approx(1000 / 10_001, rel=1e-12)
+    assert (c1["impacts"], c2["impacts"]) == (1, 2)
+    assert c2["impacts_per_revolution"] == pytest.approx(2 / 50, rel=1e-9)   # 50 turns
+    empty = contact_summary(run.window(5.0, 6.0))
+    for c in empty:
+        assert {k: c[k] for k in ("peak_normal_N", "mean_normal_N", "peak_friction_N",
+                                  "contact_fraction", "impacts", "impacts_per_revolution")} \
+            == dict.fromkeys(("peak_normal_N", "mean_normal_N", "peak_friction_N",
+                              "contact_fraction", "impacts", "impacts_per_revolution"), 0)
