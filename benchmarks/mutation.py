@@ -103,15 +103,23 @@ GROUPS = {
                 "-k 'not analyze_segments and not coast_down and not sweep_1x'", {}),
     "cdr": (["rotor_rub_sim/wire/cdr.py"],
             f"{PYTEST} test/test_cdr_layout.py test/test_messages.py", {}),
+    # the contract messages <-> CDR bytes, against rclpy's and rosbags' serializers
+    # (~3 s); not the timing test (a loaded machine fails it: a false kill) nor the DDS
+    # round trip (up to 15 s, and the bytes it sends are the ones checked against rclpy)
+    "messages": (["rotor_rub_sim/wire/messages.py"],
+                 f"{PYTEST} test/test_messages.py "
+                 "-k 'not encoding_is_fast and not raw_publish'", {}),
     # the bag layer after its split (the stored bag result is of the former rosbag2.py)
     "bag": ([f"rotor_rub_sim/bag/{m}.py" for m in ("writer", "reader", "metadata", "info",
                                                    "recover", "scan")],
             f"{PYTEST} test/test_bag_units.py test/test_bag_metadata.py test/test_bag.py", {}),
     # the bag modules above the file format: direct recording, the bag analysis and its
-    # hold / ramp segments; the quick label and truth round trips run first, then the
-    # bag analysis tests (~80 s for a survivor: a sample)
+    # hold / ramp segments; their unit tests on hand-made inputs (~5 s) and the quick
+    # label and truth round trips run first, then the bag analysis tests (~85 s for a
+    # survivor: a sample)
     "bag_rest": ([f"rotor_rub_sim/bag/{m}.py" for m in ("direct", "analysis", "segments")],
-                 f"{PYTEST} test/test_transducers.py test/test_analyze.py test/test_machinery.py "
+                 f"{PYTEST} test/test_bag_analysis_units.py test/test_transducers.py "
+                 "test/test_analyze.py test/test_machinery.py "
                  "-k '(not test_transducers or direct_recording or analyze_reads or "
                  "simulate_out) and not foxglove and not sweep_1x'", {}),
     # the Radau reference (core/reference.py) against the fast integrator: the tests
@@ -409,6 +417,47 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
         "after the first t_change > t is later too and the loop assigns nothing more",
     ("rotor_rub_sim/core/frequency.py", 37, "core/ReplaceBinaryOperator_Add_Sub"):
         "fwd - bwd: bwd is 0 to round-off on every (isotropic) rotor of this package",
+    ("rotor_rub_sim/bag/direct.py", 105, "core/ReplaceComparisonOperator_Eq_GtE"):
+        ("slice_block's per-sample test 'shape[0] == n' as '>= n': no array field of a "
+         "SampleBlock has more rows than samples (the simulator's recorded blocks have n "
+         "rows in every untimed field, theta, speed and accel included; probes / accel of "
+         "a hand-made block may be empty; concat_blocks keeps that), and publish_blocks, "
+         "its caller, returns before slicing a block with no samples",
+         "value.shape[0] >= n"),
+    ("rotor_rub_sim/bag/direct.py", 347, "core/ReplaceFalseWithTrue"):
+        ("record_run's settle advanced with record=True: the settle's block is returned and "
+         "dropped, the state it leaves is the same (measured: the next 300 samples of the "
+         "default at 550 rad/s equal in every field a bag carries; only the Poincare "
+         "section, which no topic publishes, differs by 1 ulp)",
+         "advance_in_pieces(sim, settle, record=True)"),
+    ("rotor_rub_sim/bag/analysis.py", 120, "core/ReplaceBinaryOperator_BitAnd_Mul"):
+        ("BagRun.window's keyphasor mask (a) * (b) for (a) & (b): both are numpy bool "
+         "arrays, and numpy's * of two bool arrays is their elementwise and, of dtype bool",
+         "(self.keyphasor >= t0) * (self.keyphasor <= t1)"),
+    **{("rotor_rub_sim/wire/messages.py", line, "core/NumberReplacer"):
+       ("a template cache's lru_cache maxsize (64 or 8) one more or less: it decides how "
+        "many (frame id, names) keep their compiled template, not the bytes a template "
+        "makes", "@lru_cache(maxsize=")
+       for line in (180, 248, 279, 299)},
+    ("rotor_rub_sim/wire/messages.py", 261, "core/ReplaceComparisonOperator_GtE_Eq"):
+        ("wrap_angle's 'wrapped >= TAU' as '== TAU': float(angle) % TAU is never above TAU "
+         "(it reaches TAU itself only by rounding a tiny negative angle up), and NaN "
+         "compares false either way", "if wrapped == TAU"),
+    ("rotor_rub_sim/wire/messages.py", 338, "core/NumberReplacer"):
+        ("_level's level[-1] for level[0] of a bytes level: DiagnosticStatus.level is one "
+         "byte (rclpy's DiagnosticStatus.WARN is b'\\x01'), whose last byte is its first",
+         "level = level[ -1]"),
+    ("rotor_rub_sim/wire/messages.py", 142, "core/NumberReplacer"):
+        ("pack_columns' row count from names[1] instead of names[0]: every column must have "
+         "that one length, so the same column sets are refused and accepted, the packed "
+         "array is the same; only which column an error blames differs when names[0] is "
+         "the odd one (then the mutant names it, the original the next one); every block "
+         "topic has >= 2 fields", "columns[names[ 1]]"),
+    ("rotor_rub_sim/bag/segments.py", 136, "core/ReplaceComparisonOperator_Eq_LtE"):
+        ("segments_markdown's s['kind'] <= 'hold' for == 'hold': a segment's kind is "
+         "'hold' or 'ramp' (signals.segments.SpeedSegment, the only maker of them), and "
+         "'ramp' <= 'hold' is False ('r' > 'h'), so <= is ==",
+         's["kind"] <= "hold" else'),
 }
 
 
@@ -458,7 +507,12 @@ def _outcomes(db: Path) -> list[dict]:
                  test=r[5], diff=r[6]) for r in rows]
 
 
-def run_group(name: str, timeout: float, sample: int | None) -> dict:
+def _key(name: str, tag: str | None) -> str:
+    """A result's name: the group, or ``group@tag`` for a further run of it (its own file)."""
+    return f"{name}@{tag}" if tag else name
+
+
+def run_group(name: str, timeout: float, sample: int | None, tag: str | None = None) -> dict:
     modules, command, extra = GROUPS[name]
     work = _scratch_copy()
     env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
@@ -479,22 +533,22 @@ def run_group(name: str, timeout: float, sample: int | None) -> dict:
         _run([str(bindir / "cosmic-ray"), "exec", "cr.toml", "cr.sqlite"], work, env, log)
     wall = time.time() - t0
     rows = _outcomes(work / "cr.sqlite")
-    result = summarise(name, rows, wall, command)
+    result = summarise(_key(name, tag), rows, wall, command)
     result["population"] = population or result["mutants"]
     result["sampled"] = bool(population and population > result["mutants"])
     if result["sampled"]:
         result["score_95ci"] = _wilson(result["killed"], result["mutants"] - result["equivalent"])
-    (RESULTS / f"mutation_{name}.json").write_text(json.dumps(result, indent=1) + "\n")
+    (RESULTS / f"mutation_{_key(name, tag)}.json").write_text(json.dumps(result, indent=1) + "\n")
     shutil.rmtree(work, ignore_errors=True)
     return result
 
 
-def recheck_group(name: str, timeout: float) -> dict:
+def recheck_group(name: str, timeout: float, tag: str | None = None) -> dict:
     """Run each stored survivor of ``name`` (not judged equivalent) again, against the
     tests as they are now: its diff applied to a scratch copy, the group's tests run.
     Tests are only ever added, so the mutants already killed stay killed and the
     sample stays the same; the result counts who is killed now."""
-    f = RESULTS / f"mutation_{name}.json"
+    f = RESULTS / f"mutation_{_key(name, tag)}.json"
     d = _rescore(json.loads(f.read_text()))
     modules, command, extra = GROUPS[name]
     work = _scratch_copy()
@@ -546,6 +600,8 @@ def recheck_group(name: str, timeout: float) -> dict:
     d.setdefault("rechecked_killed", []).extend(
         dict(module=r["module"], line=r["line"], operator=r["operator"]) for r in now_killed)
     d["recheck_s"] = round(d.get("recheck_s", 0.0) + time.time() - t0, 1)
+    if command != d.get("tests"):
+        d["recheck_tests"] = command      # the group's tests grew since the run
     d = _rescore(d)
     f.write_text(json.dumps(d, indent=1) + "\n")
     return d
@@ -553,7 +609,9 @@ def recheck_group(name: str, timeout: float) -> dict:
 
 def _sample(db: Path, n: int, seed: int = 14) -> None:
     """Keep a uniform random sample of ``n`` of the pending (not filtered) mutants: on a
-    big module the score is then an estimate (the summary gives its 95 % interval)."""
+    big module the score is then an estimate (the summary gives its 95 % interval). The
+    seed is fixed but cosmic-ray names the mutants by random uuids (``init``), so each run
+    draws a new sample: a further run (``--tag``) is an independent one."""
     import random
     con = sqlite3.connect(db)
     pending = [r[0] for r in con.execute(
@@ -704,18 +762,21 @@ def markdown_table(groups: dict) -> str:
              "| score | 95 % CI | wall time | command |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for g, d in groups.items():
-        mods = ", ".join(f"`{m.replace('rotor_rub_sim/', '')}`" for m in GROUPS[g][0]) \
-            if g in GROUPS else "(removed group)"
+        base, _, tag = g.partition("@")
+        mods = ", ".join(f"`{m.replace('rotor_rub_sim/', '')}`" for m in GROUPS[base][0]) \
+            if base in GROUPS else "(removed group)"
+        opt = f"--tag {tag} " if tag else ""
         sampled = bool(d.get("score_95ci"))
         run = f"{d['mutants']} (random)" if sampled else f"{d['mutants']} (all)"
         score = "n/a" if d["score"] is None else f"{100 * d['score']:.1f} %"
         ci = (f"{100 * d['score_95ci'][0]:.0f}–{100 * d['score_95ci'][1]:.0f} %" if sampled
               else "exact (every mutant)")
-        cmd = f"`mutation.py --sample {d['mutants']} {g}`" if sampled else f"`mutation.py {g}`"
+        cmd = (f"`mutation.py --sample {d['mutants']} {opt}{base}`" if sampled
+               else f"`mutation.py {opt}{base}`")
         recheck = ""
         if d.get("recheck_s"):
             recheck = f" + {d['recheck_s'] / 60:.1f} min recheck"
-            cmd += f", then `--recheck {g}`"
+            cmd += f", then `--recheck {opt}{base}`"
         lines.append(f"| {g} | {mods} | {d['population']} | {run} | {d['killed']} | "
                      f"{d['survived']} ({d['equivalent']}) | {score} | {ci} | "
                      f"{d['wall_s'] / 60:.1f} min{recheck} | {cmd} |")
@@ -753,7 +814,9 @@ def main(argv=None) -> int:
                     help="run the stored survivors of the groups again against today's tests")
     ap.add_argument("--timeout", type=float, default=120.0, help="s per mutant (default 120)")
     ap.add_argument("--sample", type=int, default=None,
-                    help="run a random sample of N mutants per group (fixed seed)")
+                    help="run a random sample of N mutants per group (a new one each run)")
+    ap.add_argument("--tag", default=None,
+                    help="store the run as group@TAG (a further sample beside the first)")
     a = ap.parse_args(argv)
     if a.list:
         for g, (mods, cmd, extra) in GROUPS.items():
@@ -771,13 +834,13 @@ def main(argv=None) -> int:
         return 0
     if a.recheck:
         for g in a.groups:
-            r = recheck_group(g, a.timeout)
+            r = recheck_group(g, a.timeout, a.tag)
             print(f"{g}: recheck: {len(r['rechecked_killed'])} of the survivors now killed, "
                   f"{r['survived']} survive", flush=True)
         report()
         return 0
     for g in a.groups:
-        r = run_group(g, a.timeout, a.sample)
+        r = run_group(g, a.timeout, a.sample, a.tag)
         print(f"{g}: {r['killed']}/{r['mutants']} killed, {r['survived']} survived, "
               f"{r['wall_s'] / 60:.1f} min", flush=True)
     report()

@@ -1,0 +1,288 @@
+"""The bag layer above the file format, piece by piece (bag/direct.py, bag/analysis.py,
+bag/segments.py) against hand-made inputs and hand-computed values: what the speed
+profile refuses, what a direct recording's statistics count, the 1X of a record with a
+single keyphasor mark, and the segments table. The whole chain (record, load, analyse)
+is tested on simulated runs in test_analyze.py and test_machinery.py."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from recording_support import simulated_blocks
+
+from rotor_rub_sim.bag.analysis import PROBE_FIELDS, BagRun, disc_summary  # noqa: E402
+from rotor_rub_sim.bag.direct import SpeedProfile, write_run_bag  # noqa: E402
+from rotor_rub_sim.bag.reader import read_bag  # noqa: E402
+from rotor_rub_sim.wire.contract import load_contract  # noqa: E402
+
+FS = 10_000.0
+
+
+@pytest.mark.parametrize("bad", [-100.0, 0.0, math.inf, -math.inf, math.nan])
+def test_speed_profile_refuses_a_speed_that_is_not_positive_and_finite(bad):
+    """Each of start and end must be > 0 and finite (the field is named in the error; a
+    NaN constant speed is called a ramp's start, as NaN != NaN)."""
+    with pytest.raises(ValueError, match=r"speed = .*must be > 0 rad/s"):
+        SpeedProfile.constant(bad, 1.0)
+    with pytest.raises(ValueError, match=r"^ramp start speed = .*must be > 0 rad/s"):
+        SpeedProfile(bad, 500.0, 100.0)
+    with pytest.raises(ValueError, match=r"^ramp end speed = .*must be > 0 rad/s"):
+        SpeedProfile(300.0, bad, 100.0)
+
+
+def test_speed_profile_durations_by_hand():
+    """A ramp records lead + |end - start| / rate + hold s; a constant run its duration."""
+    assert SpeedProfile(200.0, 800.0, 100.0, hold=0.5, lead=0.25).duration == 6.75
+    assert SpeedProfile(500.0, 300.0, 200.0, hold=0.5).duration == 1.5
+    assert SpeedProfile.constant(550.0, 2.0).duration == 2.0
+    assert not SpeedProfile.constant(550.0, 2.0).is_ramp
+    assert SpeedProfile.parse_ramp("200:800:100", hold=1.0) == SpeedProfile(200.0, 800.0,
+                                                                            100.0, 1.0)
+
+
+def test_direct_recording_statistics_count_what_the_bag_holds(tmp_path):
+    """RecordingStats of three 100-sample blocks: 3 blocks, 300 samples, 0.03 s, and per
+    topic the messages a reader finds in the bag (the writer's /tf_static apart)."""
+    blocks, disc_z = simulated_blocks(550.0, n_blocks=3, settle_blocks=1)
+    stats = write_run_bag(blocks, tmp_path / "b", sample_rate=FS, disc_z=disc_z)
+    contract = load_contract()
+    read: dict[str, int] = {}
+    for m in read_bag(tmp_path / "b"):
+        key = contract.by_name(m.topic).key
+        if key != "tf_static":
+            read[key] = read.get(key, 0) + 1
+    assert (stats.blocks, stats.samples) == (3, 300)
+    assert stats.simulated_s == pytest.approx(0.03, rel=1e-12)
+    assert read["probes"] == 3
+    assert stats.topic_counts == read
+    assert stats.messages == sum(read.values())
+    assert stats.as_dict()["messages"] == stats.messages
+
+
+def test_write_run_bag_of_blocks_needs_sample_rate_and_disc_positions(tmp_path):
+    blocks, disc_z = simulated_blocks(550.0, n_blocks=1)
+    with pytest.raises(ValueError, match="sample_rate and disc_z are required"):
+        write_run_bag(blocks, tmp_path / "a", sample_rate=FS)
+    with pytest.raises(ValueError, match="sample_rate and disc_z are required"):
+        write_run_bag(blocks, tmp_path / "b", disc_z=disc_z)
+
+
+def _synthetic_run(t, probes, keyphasor, speed):
+    n = len(t)
+    zeros = np.zeros((n, 2))
+    st = t[::100]
+    return BagRun(Path("synthetic"), t, probes, zeros, zeros.copy(), zeros.astype(bool),
+                  np.asarray(keyphasor, float), st, np.full(len(st), speed),
+                  np.zeros(len(st)), np.zeros(len(st)), FS)
+
+
+def test_one_x_of_a_record_with_a_single_keyphasor_mark():
+    """1.5 revolutions at 50 Hz holding one keyphasor mark at t_k: the 1X of
+    y = A cos(W (t - t_k) + phi) + c is A and phi (least squares of a pure tone, any
+    window), x a quarter turn behind at half the amplitude; the speed comes from the speed
+    topic (one mark gives no period)."""
+    w = 2 * np.pi * 50.0
+    t = 0.2 + np.arange(300) / FS
+    tk = 0.2123
+    a, phi = 7e-6, 0.6
+    probes = np.zeros((len(t), 8))
+    probes[:, PROBE_FIELDS.index("y_compressor")] = a * np.cos(w * (t - tk) + phi) + 1e-6
+    probes[:, PROBE_FIELDS.index("x_compressor")] = 0.5 * a * np.cos(w * (t - tk) + phi - np.pi / 2)
+    d = disc_summary(_synthetic_run(t, probes, [tk], w), "compressor")
+    one_x = d["one_x"]
+    assert one_x["amplitude_y_um"] == pytest.approx(7.0, rel=1e-9)
+    assert one_x["amplitude_x_um"] == pytest.approx(3.5, rel=1e-9)
+    assert one_x["phase_y_deg"] == pytest.approx(math.degrees(0.6), abs=1e-7)
+    assert one_x["phase_x_deg"] == pytest.approx(math.degrees(0.6) - 90.0, abs=1e-7)
+    assert d["poincare_points"] == 1
+
+
+def _hold_run(t0, t1, speed):
+    """A record at a constant ``speed`` from t0 to t1 (whole samples), keyphasor every turn."""
+    t = np.arange(round(t0 * FS), round(t1 * FS) + 1) / FS
+    probes = np.zeros((len(t), 8))
+    probes[:, PROBE_FIELDS.index("y_compressor")] = 5e-6 * np.cos(speed * t)
+    probes[:, PROBE_FIELDS.index("y_turbine")] = 5e-6 * np.cos(speed * t)
+    keys = np.arange(math.ceil(t0 * speed / (2 * np.pi)), t1 * speed / (2 * np.pi)) \
+        * 2 * np.pi / speed
+    return _synthetic_run(t, probes, keys, speed)
+
+
+def test_a_hold_after_a_ramp_skips_its_first_20_revolutions_at_most_half():
+    """docs/diagnostics.md: a hold after a ramp is analysed from 20 revolutions in (at
+    250 rad/s: 20 * 2 pi / 250 = 0.50265 s), a short one from its middle, the hold that
+    opens the record from its start."""
+    from rotor_rub_sim.bag.segments import hold_window, segment_summary
+    from rotor_rub_sim.signals.segments import SpeedSegment
+    run = _hold_run(1.0, 3.0, 250.0)
+    long_hold = SpeedSegment("hold", 1.0, 3.0, 250.0, 250.0, 250.0, 250.0)
+    settle = 20 * 2 * np.pi / 250.0
+    assert hold_window(run, long_hold).t[0] == pytest.approx(1.0 + settle, abs=1 / FS)
+    after_ramp = segment_summary(run, long_hold, index=1)
+    assert after_ramp["analysed_from_s"] == pytest.approx(1.0 + settle, abs=1 / FS)
+    assert segment_summary(run, long_hold, index=0)["analysed_from_s"] == 1.0
+    short_hold = SpeedSegment("hold", 1.0, 1.6, 250.0, 250.0, 250.0, 250.0)
+    assert hold_window(run, short_hold).t[0] == pytest.approx(1.3, abs=1 / FS)
+
+
+def test_segments_table_gives_contact_in_percent():
+    """The contact column of summary.md's table: each convex point's contact fraction in
+    per cent, one decimal; the hold's motion class and 1X, the ramp's 1X peak."""
+    from rotor_rub_sim.bag.segments import segments_markdown
+    hold = {"index": 0, "kind": "hold", "direction": "steady", "t0": 0.0, "t1": 1.0,
+            "speed0": 250.0, "speed1": 250.0, "rate": 0.0,
+            "contacts": [{"contact_fraction": 0.25}, {"contact_fraction": 0.0125}],
+            "discs": {"compressor": {"motion": {"label": "1T", "confidence": 0.9},
+                                     "one_x": {"amplitude_y_um": 12.345}}}}
+    ramp = {"index": 1, "kind": "ramp", "direction": "up", "t0": 1.0, "t1": 3.0,
+            "speed0": 250.0, "speed1": 450.0, "rate": 100.0, "contacts": [],
+            "discs": {"turbine": {"peak_1x_y_um": 40.04, "peak_1x_y_speed": 401.4}}}
+    rows = segments_markdown([hold, ramp]).splitlines()
+    assert rows[2] == ("| 0 | 0.00–1.00 | 250.0 | hold | 1T (0.90) | 12.35 | – | – "
+                       "| 25.0, 1.2 |")
+    assert rows[3] == ("| 1 | 1.00–3.00 | 250.0 → 450.0 | ramp up (+100 rad/s²) | – (ramp) "
+                       "| – | – (ramp) | peak 40.0 at 401 rad/s | – |")
+
+
+def test_a_simulation_result_is_recorded_with_its_own_parameters(tmp_path):
+    """write_run_bag of a SimulationResult (``simulate --bag``) without ``params`` stores
+    the result's parameters: the bag's clearances are the run's (the defaults', 20 um),
+    its labels are the run's faults (rub at both discs), its speed 550 rad/s."""
+    from rotor_rub_sim.bag.analysis import fault_labels, load_bag
+    from rotor_rub_sim.core.params import default_params
+    from rotor_rub_sim.core.runs import simulate
+    p = default_params()
+    res = simulate(p, 550.0, settle_revolutions=2, revolutions=2)
+    write_run_bag(res, tmp_path / "b")
+    run = load_bag(tmp_path / "b")
+    for cp in p["contact"]["convex_points"]:
+        assert run.clearance(cp["disc"]) == cp["clearance"]
+    assert run.custom_data["rotor_rub_sim.speed"] == repr(550.0)
+    (first, *_) = fault_labels(tmp_path / "b")
+    rubs = {(f["kind"], f["location"]) for f in first["faults"] if f["kind"] == "rub"}
+    assert rubs == {("rub", "compressor"), ("rub", "turbine")}
+
+
+def test_cascade_windows_by_hand():
+    """cascade of 1 s at 10 kHz, 0.1 s windows sharing half: 1000-sample Hann spectra
+    (10 Hz bins) starting every 500 samples (19 of them), each centred at its middle
+    sample's time and speed; a 5 um tone on the 50 Hz bin reads 5 um in every window."""
+    from rotor_rub_sim.bag.analysis import cascade
+    t = np.arange(10_000) / FS
+    probes = np.zeros((len(t), 8))
+    probes[:, PROBE_FIELDS.index("y_turbine")] = 5e-6 * np.sin(2 * np.pi * 50.0 * t)
+    run = _synthetic_run(t, probes, [], 300.0)
+    run.speed[:] = 300.0 + 100.0 * run.speed_t          # a 100 rad/s^2 ramp on the topic
+    c = cascade(run, "turbine", window_s=0.1, overlap=0.5, max_hz=200.0)
+    assert c.amplitude_um.shape == (19, 21)
+    np.testing.assert_allclose(c.frequency_hz, np.arange(21) * 10.0)
+    np.testing.assert_allclose(c.t, (np.arange(19) * 500 + 500) / FS)
+    np.testing.assert_allclose(c.speed, 300.0 + 100.0 * c.t, rtol=1e-12)
+    np.testing.assert_allclose(c.amplitude_um[:, 5], 5.0, rtol=1e-9)
+
+
+def test_a_record_without_speed_topic_is_one_hold_over_the_whole_record():
+    from rotor_rub_sim.bag.segments import run_segments
+    t = 0.5 + np.arange(2000) / FS
+    run = _synthetic_run(t, np.zeros((len(t), 8)), [], 300.0)
+    run.speed_t, run.speed = np.zeros(0), np.zeros(0)
+    (seg,) = run_segments(run)
+    assert (seg.kind, seg.t0, seg.t1) == ("hold", 0.5, float(t[-1]))
+    assert math.isnan(seg.speed0)
+
+
+def test_a_record_whose_speed_changes_has_no_whole_record_motion_class():
+    """docs/diagnostics.md: over a speed change the whole-record motion is "segmented",
+    with no period and no confidence (0, the bottom of the classifier's [0, 1]), and no
+    whole-record 1X."""
+    t = np.arange(3000) / FS
+    probes = np.zeros((len(t), 8))
+    probes[:, PROBE_FIELDS.index("y_compressor")] = 5e-6 * np.cos(300.0 * t)
+    keys = np.arange(1, 14) * 2 * np.pi / 300.0
+    d = disc_summary(_synthetic_run(t, probes, keys, 300.0), "compressor", steady=False)
+    assert d["motion"] == {"kind": "segmented", "label": "segmented", "period": None,
+                           "confidence": 0.0}
+    assert "one_x" not in d
+
+
+def test_classifier_settings_scale_by_clearance_and_speed():
+    """The sweeps' settings: points (y, y') scaled by (delta, W delta), a noise floor of
+    3 sigma in y and 3 sigma fs in y' (a sample-to-sample step of the noise)."""
+    from rotor_rub_sim.bag.analysis import classifier_config
+    cfg = classifier_config(2e-5, 500.0, noise_std=1e-7, sample_rate=FS)
+    assert cfg.scale == pytest.approx((2e-5, 1e-2), rel=1e-12)
+    assert cfg.abs_tol == pytest.approx((3e-7, 3e-3), rel=1e-12)
+    plain = classifier_config(None, 500.0)
+    assert plain.scale is None and plain.abs_tol == 0.0
+
+
+def _forces_run():
+    """1 s at 10 kHz (t = 0.5 .. 1.5, both ends sampled), keyphasor every 0.02 s, point 1
+    pressing 3 N for t in [0.55, 0.65), point 2 7 N for t in [0.75, 0.80)."""
+    t = 0.5 + np.arange(10_001) / FS
+    probes = np.zeros((len(t), 8))
+    run = _synthetic_run(t, probes, 0.5 + 0.02 * np.arange(51), 2 * np.pi / 0.02)
+    run.normal[(t >= 0.55) & (t < 0.65), 0] = 3.0
+    run.normal[(t >= 0.75) & (t < 0.80), 1] = 7.0
+    return run
+
+
+def test_window_duration_and_marks_by_hand():
+    """BagRun.duration = t[-1] - t[0]; window(t0, t1) keeps the samples and the marks with
+    t0 <= t <= t1, a mark on either end included."""
+    run = _forces_run()
+    assert run.duration == pytest.approx(1.0, abs=1e-12)
+    w = run.window(0.6, 0.7)
+    assert (w.t[0], w.t[-1], len(w)) == (0.6, 0.7, 1001)
+    np.testing.assert_allclose(w.keyphasor, [0.6, 0.62, 0.64, 0.66, 0.68, 0.7])
+    assert w.duration == pytest.approx(0.1, abs=1e-12)
+
+
+def test_windows_summary_covers_the_record_in_whole_windows():
+    """0.2 s windows over a 1 s record: 5 (the last ends on the last sample), each with
+    its mean speed from the marks (2 pi / 0.02 s) and its peak normal force per point."""
+    from rotor_rub_sim.bag.analysis import windows_summary
+    rows = windows_summary(_forces_run(), window_s=0.2)
+    np.testing.assert_allclose([r["t0"] for r in rows], [0.5, 0.7, 0.9, 1.1, 1.3])
+    np.testing.assert_allclose([r["speed"] for r in rows], 2 * np.pi / 0.02, rtol=1e-9)
+    assert [r["peak_normal_N"] for r in rows] == [[3.0, 0.0], [0.0, 7.0], [0.0, 0.0],
+                                                  [0.0, 0.0], [0.0, 0.0]]
+
+
+def test_analysis_markdown_lists_the_figures_only_when_there_are_some():
+    from rotor_rub_sim.bag.segments import analysis_markdown
+    summary = {"bag": "b", "duration_s": 1.0, "sample_rate": FS, "keyphasor_marks": 50,
+               "gaps": [], "speed": {"min": 300.0, "max": 300.0, "steady": True},
+               "segments": [], "contacts": [{"point": 1, "disc": "compressor",
+                                             "peak_normal_N": 3.0, "contact_fraction": 0.1,
+                                             "impacts": 5}]}
+    md = analysis_markdown(summary)
+    assert "Figures" not in md
+    assert "| 1 | compressor | 3.00 | 10.0 % | 5 |" in md.splitlines()
+    md = analysis_markdown(dict(summary, figures=["orbit.png", "forces.png"]))
+    assert md.splitlines()[-1] == "Figures: `orbit.png`, `forces.png`"
+
+
+def test_contact_summary_by_hand_and_of_an_empty_span():
+    """Per convex point over the 1 s record: peak and mean normal force, contact fraction
+    and impacts (each pressing spell one impact; a spell on the first sample counts);
+    a span without samples gives zeros, not NaN."""
+    from rotor_rub_sim.bag.analysis import contact_summary
+    run = _forces_run()
+    run.contact[:] = run.normal > 0
+    run.contact[0, 1] = True
+    c1, c2 = contact_summary(run)
+    assert (c1["point"], c1["disc"], c2["point"], c2["disc"]) == (1, "compressor", 2, "turbine")
+    assert c1["peak_normal_N"] == 3.0 and c2["peak_normal_N"] == 7.0
+    assert c1["mean_normal_N"] == pytest.approx(3.0 * 1000 / 10_001, rel=1e-12)
+    assert c1["contact_fraction"] == pytest.approx(1000 / 10_001, rel=1e-12)
+    assert (c1["impacts"], c2["impacts"]) == (1, 2)
+    assert c2["impacts_per_revolution"] == pytest.approx(2 / 50, rel=1e-9)   # 50 turns
+    empty = contact_summary(run.window(5.0, 6.0))
+    for c in empty:
+        assert {k: c[k] for k in ("peak_normal_N", "mean_normal_N", "peak_friction_N",
+                                  "contact_fraction", "impacts", "impacts_per_revolution")} \
+            == dict.fromkeys(("peak_normal_N", "mean_normal_N", "peak_friction_N",
+                              "contact_fraction", "impacts", "impacts_per_revolution"), 0)
