@@ -371,6 +371,31 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "default at 550 rad/s equal in every field a bag carries; only the Poincare "
          "section, which no topic publishes, differs by 1 ulp)",
          "advance_in_pieces(sim, settle, record=True)"),
+    ("rotor_rub_sim/bag/direct.py", 98, "core/ReplaceComparisonOperator_Eq_GtE"):
+        ("slice_block's times[:, 0] if ndim >= 2 for == 2: the timed fields are poincare_t "
+         "and keyphasor (1-D) and events (2-D); none has more dimensions",
+         "times.ndim >= 2"),
+    ("rotor_rub_sim/bag/analysis.py", 206, "core/NumberReplacer"):
+        ("load_bag's empty speed table np.zeros((0, 5)) for (0, 4): without speed messages "
+         "its columns 0-3 are read, each empty either way", "np.zeros((0, 5))"),
+    ("rotor_rub_sim/bag/analysis.py", 209, "core/ReplaceComparisonOperator_Gt_GtE"):
+        ("load_bag's gap test dt >= 1.5 periods for >: the samples of every bag this "
+         "package writes (node + recorder, direct recording) are on the 1/fs grid (t = "
+         "k / fs), so a step is a whole number of periods to round-off, never 1.5 of them",
+         "dt >= GAP_FACTOR * period"),
+    ("rotor_rub_sim/bag/segments.py", 133, "core/ReplaceBinaryOperator_Mul_Add"):
+        ("the table's separator '|---' * (5 + 2 + len(DISCS)) for (5 + 2 * len(DISCS)): "
+         "with the two discs 2 + 2 = 2 * 2", "(5 + 2 + len(DISCS))"),
+    ("rotor_rub_sim/bag/analysis.py", 344, "core/ReplaceTrueWithFalse"):
+        ("Cascade(frozen=False): nothing assigns to a Cascade (cascade() builds it, the "
+         "figures read it), so the records behave the same", "@dataclass(frozen=False)"),
+    ("rotor_rub_sim/bag/analysis.py", 244, "core/NumberReplacer"):
+        ("classifier_config's noise_std default -1.0 for 0.0: any noise_std <= 0 means no "
+         "noise floor (abs_tol 0.0) there", "noise_std: float = -1.0"),
+    ("rotor_rub_sim/bag/direct.py", 349, "core/ReplaceComparisonOperator_Eq_LtE"):
+        ("record_run's lead_blocks <= 0 for == 0: lead_blocks = round(lead fs / B) with "
+         "lead >= 0 (SpeedProfile refuses a negative lead), never negative",
+         "lead_blocks <= 0"),
     ("rotor_rub_sim/bag/analysis.py", 120, "core/ReplaceBinaryOperator_BitAnd_Mul"):
         ("BagRun.window's keyphasor mask (a) * (b) for (a) & (b): both are numpy bool "
          "arrays, and numpy's * of two bool arrays is their elementwise and, of dtype bool",

@@ -61,6 +61,16 @@ def test_direct_recording_statistics_count_what_the_bag_holds(tmp_path):
     assert stats.as_dict()["messages"] == stats.messages
 
 
+def test_a_recording_that_wrote_nothing_counts_nothing(tmp_path):
+    from rotor_rub_sim.bag.direct import DirectRecorder
+    _, disc_z = simulated_blocks(550.0, n_blocks=1)
+    rec = DirectRecorder(tmp_path / "e", FS, disc_z)
+    assert rec.stats.as_dict() == {"path": str(tmp_path / "e"), "blocks": 0, "samples": 0,
+                                   "messages": 0, "topic_counts": {}, "simulated_s": 0.0,
+                                   "wall_s": 0.0}
+    assert rec.close().simulated_s == 0.0
+
+
 def test_write_run_bag_of_blocks_needs_sample_rate_and_disc_positions(tmp_path):
     blocks, disc_z = simulated_blocks(550.0, n_blocks=1)
     with pytest.raises(ValueError, match="sample_rate and disc_z are required"):
@@ -249,6 +259,9 @@ def test_windows_summary_covers_the_record_in_whole_windows():
     np.testing.assert_allclose([r["speed"] for r in rows], 2 * np.pi / 0.02, rtol=1e-9)
     assert [r["peak_normal_N"] for r in rows] == [[3.0, 0.0], [0.0, 7.0], [0.0, 0.0],
                                                   [0.0, 0.0], [0.0, 0.0]]
+    short = _forces_run().window(0.5, 1.4999)          # one sample short of 1 s: 4 windows
+    np.testing.assert_allclose([r["t0"] for r in windows_summary(short, 0.2)],
+                               [0.5, 0.7, 0.9, 1.1])
 
 
 def test_analysis_markdown_lists_the_figures_only_when_there_are_some():
@@ -281,8 +294,34 @@ def test_contact_summary_by_hand_and_of_an_empty_span():
     assert (c1["impacts"], c2["impacts"]) == (1, 2)
     assert c2["impacts_per_revolution"] == pytest.approx(2 / 50, rel=1e-9)   # 50 turns
     empty = contact_summary(run.window(5.0, 6.0))
+    assert [(c["point"], c["disc"]) for c in empty] == [(1, "compressor"), (2, "turbine")]
     for c in empty:
         assert {k: c[k] for k in ("peak_normal_N", "mean_normal_N", "peak_friction_N",
                                   "contact_fraction", "impacts", "impacts_per_revolution")} \
             == dict.fromkeys(("peak_normal_N", "mean_normal_N", "peak_friction_N",
                               "contact_fraction", "impacts", "impacts_per_revolution"), 0)
+
+
+def test_cascade_of_a_record_shorter_than_one_window_has_no_window():
+    from rotor_rub_sim.bag.analysis import cascade
+    t = np.arange(500) / FS
+    run = _synthetic_run(t, np.zeros((len(t), 8)), [], 300.0)
+    c = cascade(run, "compressor", window_s=0.1)
+    assert c.amplitude_um.shape == (0, 501) and len(c.t) == len(c.speed) == 0
+    assert len(c.frequency_hz) == 501
+
+
+def test_summary_skips_the_start_of_the_record(tmp_path):
+    """summary_dict(skip_s=0.02) of 5 blocks recorded from t0: analysed from t0 + 0.02 s
+    (200 samples fewer); a skip past the end is refused."""
+    from rotor_rub_sim.bag.analysis import summary_dict
+    blocks, disc_z = simulated_blocks(550.0, n_blocks=5, settle_blocks=2)
+    write_run_bag(blocks, tmp_path / "b", sample_rate=FS, disc_z=disc_z)
+    whole, run = summary_dict(tmp_path / "b")
+    t0 = float(run.t[0])
+    assert whole["samples"] == 500 and whole["skip_s"] == 0.0
+    cut, _ = summary_dict(tmp_path / "b", run=run, skip_s=0.02)
+    assert cut["start_s"] == pytest.approx(t0 + 0.02, abs=0.5 / FS)
+    assert cut["samples"] == 300 and cut["skip_s"] == 0.02
+    with pytest.raises(ValueError, match="--skip 1.0 s leaves no samples"):
+        summary_dict(tmp_path / "b", run=run, skip_s=1.0)
