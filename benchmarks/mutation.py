@@ -396,6 +396,14 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
         ("record_run's lead_blocks <= 0 for == 0: lead_blocks = round(lead fs / B) with "
          "lead >= 0 (SpeedProfile refuses a negative lead), never negative",
          "lead_blocks <= 0"),
+    ("rotor_rub_sim/bag/analysis.py", 386, "core/NumberReplacer"):
+        ("windows_summary's disc_summary(n_lines=0) for 1: a window's row takes the motion "
+         "label, the 1X and y peak to peak only, never the dominant lines",
+         "n_lines= 0)"),
+    ("rotor_rub_sim/bag/analysis.py", 194, "core/ReplaceComparisonOperator_Lt_LtE"):
+        ("load_bag's force-to-probe alignment |t - tf| <= 1e-9 for < 1e-9: both topics carry "
+         "the block's own sample times (the same floats), so a difference is 0 or at least "
+         "a sample period, never 1e-9 exactly", "- tf) <= 1e-9)"),
     ("rotor_rub_sim/bag/analysis.py", 120, "core/ReplaceBinaryOperator_BitAnd_Mul"):
         ("BagRun.window's keyphasor mask (a) * (b) for (a) & (b): both are numpy bool "
          "arrays, and numpy's * of two bool arrays is their elementwise and, of dtype bool",

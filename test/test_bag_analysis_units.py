@@ -325,3 +325,66 @@ def test_summary_skips_the_start_of_the_record(tmp_path):
     assert cut["samples"] == 300 and cut["skip_s"] == 0.02
     with pytest.raises(ValueError, match="--skip 1.0 s leaves no samples"):
         summary_dict(tmp_path / "b", run=run, skip_s=1.0)
+
+
+def test_parse_ramp_without_hold_or_lead_is_the_ramp_alone():
+    p = SpeedProfile.parse_ramp("200:800:100")
+    assert (p.start, p.end, p.rate, p.hold, p.lead) == (200.0, 800.0, 100.0, 0.0, 0.0)
+    assert p.duration == 6.0 and p.is_ramp
+    with pytest.raises(ValueError, match="expected FROM:TO:RATE"):
+        SpeedProfile.parse_ramp("200:800")
+
+
+def test_orbit_extents_by_hand():
+    """disc_summary's orbit: x and y peak to peak, the largest y and the largest radius of
+    x = 3 um sin, y = 5 um cos + 1 um (um), and the clearance (none without params)."""
+    t = np.arange(2000) / FS
+    w = 2 * np.pi * 50.0
+    probes = np.zeros((len(t), 8))
+    probes[:, PROBE_FIELDS.index("x_turbine")] = 3e-6 * np.sin(w * t)
+    probes[:, PROBE_FIELDS.index("y_turbine")] = 5e-6 * np.cos(w * t) + 1e-6
+    run = _synthetic_run(t, probes, np.arange(1, 10) * 0.02, w)
+    orbit = disc_summary(run, "turbine")["orbit"]
+    assert orbit["x_pp_um"] == pytest.approx(6.0, rel=1e-9)
+    assert orbit["y_pp_um"] == pytest.approx(10.0, rel=1e-9)
+    assert orbit["y_max_um"] == pytest.approx(6.0, rel=1e-9)
+    assert orbit["radius_max_um"] == pytest.approx(6.0, rel=1e-9)   # at y = 6, x = 0
+    assert orbit["clearance_um"] is None
+
+
+def test_record_run_reports_progress_in_simulated_seconds(tmp_path):
+    """progress(done, total) after each block: 0.01 s steps of 100 samples up to the
+    0.05 s recorded, the total 0.05 s every time."""
+    from rotor_rub_sim.bag.direct import record_run
+    from rotor_rub_sim.core.params import default_params
+    calls = []
+    record_run(default_params(), tmp_path / "b", SpeedProfile.constant(400.0, 0.05),
+               settle_revolutions=2, progress=lambda done, total: calls.append((done, total)))
+    np.testing.assert_allclose(calls, [(0.01 * (j + 1), 0.05) for j in range(5)], rtol=1e-12)
+
+
+def test_slice_block_keeps_the_events_of_its_span():
+    """A hand-made 10-sample block cut at sample 5: each piece holds the keyphasor marks,
+    Poincare points and contact events of its span (t[i0] - 1/fs, t[i1 - 1]], events
+    selected by their time (column 0), not by their point."""
+    from rotor_rub_sim.bag.direct import slice_block
+    from rotor_rub_sim.core.blocks import SampleBlock
+    n = 10
+    t = np.arange(1, n + 1) / FS
+    rows = {name: np.zeros((n, 8)) for name in ("u", "v", "probes", "probe_velocities")}
+    events = np.array([[2.5e-4, 1, 1, 0.0, 0.0], [4.9e-4, 2, 0, 0.0, 0.0],
+                       [7.0e-4, 1, 0, 0.0, 0.0]])
+    block = SampleBlock(t=t, theta=t * 300.0, speed=np.full(n, 300.0), normal=np.zeros((n, 2)),
+                        friction=np.zeros((n, 2)), contact=np.zeros((n, 2), bool),
+                        poincare_t=np.array([3.3e-4, 8.8e-4]),
+                        poincare_z=np.arange(4.0).reshape(2, 2),
+                        keyphasor=np.array([0.5e-4, 6.1e-4]), events=events,
+                        accel=np.zeros(n), **rows)
+    first, second = slice_block(block, 0, 5, FS), slice_block(block, 5, 10, FS)
+    np.testing.assert_array_equal(first.t, t[:5])
+    np.testing.assert_array_equal(first.keyphasor, [0.5e-4])
+    np.testing.assert_array_equal(second.keyphasor, [6.1e-4])
+    np.testing.assert_array_equal(first.poincare_z, [[0.0, 1.0]])
+    np.testing.assert_array_equal(second.poincare_t, [8.8e-4])
+    np.testing.assert_array_equal(first.events, events[:2])
+    np.testing.assert_array_equal(second.events, events[2:])
