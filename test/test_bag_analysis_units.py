@@ -61,6 +61,16 @@ def test_direct_recording_statistics_count_what_the_bag_holds(tmp_path):
     assert stats.as_dict()["messages"] == stats.messages
 
 
+def test_a_recording_that_wrote_nothing_counts_nothing(tmp_path):
+    from rotor_rub_sim.bag.direct import DirectRecorder
+    _, disc_z = simulated_blocks(550.0, n_blocks=1)
+    rec = DirectRecorder(tmp_path / "e", FS, disc_z)
+    assert rec.stats.as_dict() == {"path": str(tmp_path / "e"), "blocks": 0, "samples": 0,
+                                   "messages": 0, "topic_counts": {}, "simulated_s": 0.0,
+                                   "wall_s": 0.0}
+    assert rec.close().simulated_s == 0.0
+
+
 def test_write_run_bag_of_blocks_needs_sample_rate_and_disc_positions(tmp_path):
     blocks, disc_z = simulated_blocks(550.0, n_blocks=1)
     with pytest.raises(ValueError, match="sample_rate and disc_z are required"):
@@ -249,6 +259,9 @@ def test_windows_summary_covers_the_record_in_whole_windows():
     np.testing.assert_allclose([r["speed"] for r in rows], 2 * np.pi / 0.02, rtol=1e-9)
     assert [r["peak_normal_N"] for r in rows] == [[3.0, 0.0], [0.0, 7.0], [0.0, 0.0],
                                                   [0.0, 0.0], [0.0, 0.0]]
+    short = _forces_run().window(0.5, 1.4999)          # one sample short of 1 s: 4 windows
+    np.testing.assert_allclose([r["t0"] for r in windows_summary(short, 0.2)],
+                               [0.5, 0.7, 0.9, 1.1])
 
 
 def test_analysis_markdown_lists_the_figures_only_when_there_are_some():
@@ -281,8 +294,97 @@ def test_contact_summary_by_hand_and_of_an_empty_span():
     assert (c1["impacts"], c2["impacts"]) == (1, 2)
     assert c2["impacts_per_revolution"] == pytest.approx(2 / 50, rel=1e-9)   # 50 turns
     empty = contact_summary(run.window(5.0, 6.0))
+    assert [(c["point"], c["disc"]) for c in empty] == [(1, "compressor"), (2, "turbine")]
     for c in empty:
         assert {k: c[k] for k in ("peak_normal_N", "mean_normal_N", "peak_friction_N",
                                   "contact_fraction", "impacts", "impacts_per_revolution")} \
             == dict.fromkeys(("peak_normal_N", "mean_normal_N", "peak_friction_N",
                               "contact_fraction", "impacts", "impacts_per_revolution"), 0)
+
+
+def test_cascade_of_a_record_shorter_than_one_window_has_no_window():
+    from rotor_rub_sim.bag.analysis import cascade
+    t = np.arange(500) / FS
+    run = _synthetic_run(t, np.zeros((len(t), 8)), [], 300.0)
+    c = cascade(run, "compressor", window_s=0.1)
+    assert c.amplitude_um.shape == (0, 501) and len(c.t) == len(c.speed) == 0
+    assert len(c.frequency_hz) == 501
+
+
+def test_summary_skips_the_start_of_the_record(tmp_path):
+    """summary_dict(skip_s=0.02) of 5 blocks recorded from t0: analysed from t0 + 0.02 s
+    (200 samples fewer); a skip past the end is refused."""
+    from rotor_rub_sim.bag.analysis import summary_dict
+    blocks, disc_z = simulated_blocks(550.0, n_blocks=5, settle_blocks=2)
+    write_run_bag(blocks, tmp_path / "b", sample_rate=FS, disc_z=disc_z)
+    whole, run = summary_dict(tmp_path / "b")
+    t0 = float(run.t[0])
+    assert whole["samples"] == 500 and whole["skip_s"] == 0.0
+    cut, _ = summary_dict(tmp_path / "b", run=run, skip_s=0.02)
+    assert cut["start_s"] == pytest.approx(t0 + 0.02, abs=0.5 / FS)
+    assert cut["samples"] == 300 and cut["skip_s"] == 0.02
+    with pytest.raises(ValueError, match="--skip 1.0 s leaves no samples"):
+        summary_dict(tmp_path / "b", run=run, skip_s=1.0)
+
+
+def test_parse_ramp_without_hold_or_lead_is_the_ramp_alone():
+    p = SpeedProfile.parse_ramp("200:800:100")
+    assert (p.start, p.end, p.rate, p.hold, p.lead) == (200.0, 800.0, 100.0, 0.0, 0.0)
+    assert p.duration == 6.0 and p.is_ramp
+    with pytest.raises(ValueError, match="expected FROM:TO:RATE"):
+        SpeedProfile.parse_ramp("200:800")
+
+
+def test_orbit_extents_by_hand():
+    """disc_summary's orbit: x and y peak to peak, the largest y and the largest radius of
+    x = 3 um sin, y = 5 um cos + 1 um (um), and the clearance (none without params)."""
+    t = np.arange(2000) / FS
+    w = 2 * np.pi * 50.0
+    probes = np.zeros((len(t), 8))
+    probes[:, PROBE_FIELDS.index("x_turbine")] = 3e-6 * np.sin(w * t)
+    probes[:, PROBE_FIELDS.index("y_turbine")] = 5e-6 * np.cos(w * t) + 1e-6
+    run = _synthetic_run(t, probes, np.arange(1, 10) * 0.02, w)
+    orbit = disc_summary(run, "turbine")["orbit"]
+    assert orbit["x_pp_um"] == pytest.approx(6.0, rel=1e-9)
+    assert orbit["y_pp_um"] == pytest.approx(10.0, rel=1e-9)
+    assert orbit["y_max_um"] == pytest.approx(6.0, rel=1e-9)
+    assert orbit["radius_max_um"] == pytest.approx(6.0, rel=1e-9)   # at y = 6, x = 0
+    assert orbit["clearance_um"] is None
+
+
+def test_record_run_reports_progress_in_simulated_seconds(tmp_path):
+    """progress(done, total) after each block: 0.01 s steps of 100 samples up to the
+    0.05 s recorded, the total 0.05 s every time."""
+    from rotor_rub_sim.bag.direct import record_run
+    from rotor_rub_sim.core.params import default_params
+    calls = []
+    record_run(default_params(), tmp_path / "b", SpeedProfile.constant(400.0, 0.05),
+               settle_revolutions=2, progress=lambda done, total: calls.append((done, total)))
+    np.testing.assert_allclose(calls, [(0.01 * (j + 1), 0.05) for j in range(5)], rtol=1e-12)
+
+
+def test_slice_block_keeps_the_events_of_its_span():
+    """A hand-made 10-sample block cut at sample 5: each piece holds the keyphasor marks,
+    Poincare points and contact events of its span (t[i0] - 1/fs, t[i1 - 1]], events
+    selected by their time (column 0), not by their point."""
+    from rotor_rub_sim.bag.direct import slice_block
+    from rotor_rub_sim.core.blocks import SampleBlock
+    n = 10
+    t = np.arange(1, n + 1) / FS
+    rows = {name: np.zeros((n, 8)) for name in ("u", "v", "probes", "probe_velocities")}
+    events = np.array([[2.5e-4, 1, 1, 0.0, 0.0], [4.9e-4, 2, 0, 0.0, 0.0],
+                       [7.0e-4, 1, 0, 0.0, 0.0]])
+    block = SampleBlock(t=t, theta=t * 300.0, speed=np.full(n, 300.0), normal=np.zeros((n, 2)),
+                        friction=np.zeros((n, 2)), contact=np.zeros((n, 2), bool),
+                        poincare_t=np.array([3.3e-4, 8.8e-4]),
+                        poincare_z=np.arange(4.0).reshape(2, 2),
+                        keyphasor=np.array([0.5e-4, 6.1e-4]), events=events,
+                        accel=np.zeros(n), **rows)
+    first, second = slice_block(block, 0, 5, FS), slice_block(block, 5, 10, FS)
+    np.testing.assert_array_equal(first.t, t[:5])
+    np.testing.assert_array_equal(first.keyphasor, [0.5e-4])
+    np.testing.assert_array_equal(second.keyphasor, [6.1e-4])
+    np.testing.assert_array_equal(first.poincare_z, [[0.0, 1.0]])
+    np.testing.assert_array_equal(second.poincare_t, [8.8e-4])
+    np.testing.assert_array_equal(first.events, events[:2])
+    np.testing.assert_array_equal(second.events, events[2:])
