@@ -375,8 +375,12 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
         ("set_state's output buffer for _forces sized 4 P for 3 P: _forces reads o[3 j .. "
          "3 j + 2] only", "np.zeros( 4 * len(self.points))"),
     ("rotor_rub_sim/core/simulator.py", 358, "core/NumberReplacer"):
-        ("the table cache keyed on speed to 1e-10 instead of 1e-9: more misses, each "
-         "rebuilding the same tables at that speed", "key = (round(speed, 10)"),
+        ("the table cache keyed on speed or accel to 1e-10 instead of 1e-9: more misses, "
+         "each rebuilding the same tables at that speed and accel",
+         ("key = (round(speed, 10)", "round(accel, 10))")),
+    ("rotor_rub_sim/core/simulator.py", 38, "core/NumberReplacer"):
+        ("TABLE_CACHE_SIZE 7 or 9 for 8: how many table sets the LRU keeps; a miss rebuilds "
+         "the same tables", ("TABLE_CACHE_SIZE = 7", "TABLE_CACHE_SIZE = 9")),
     ("rotor_rub_sim/core/simulator.py", 377, "core/NumberReplacer"):
         ("the basis key to 1e-8 rad/s for 1e-9: two segments within 5e-9 rad/s would share "
          "a basis; ramp segments differ by >= RAMP_SEGMENT_DSPEED / a sample's speed step "

@@ -13,6 +13,7 @@ from rotor_rub_sim.core.params import apply_overrides, table1_params
 from rotor_rub_sim.core.reference import reference_simulate
 from rotor_rub_sim.core.simulator import Simulator, concat_blocks
 from rotor_rub_sim.core.runs import simulate
+from rotor_rub_sim.core.slots import GLOB_VELOCITY_FLOOR
 
 NO_CONTACT = {"contact.convex_points.0.enabled": False, "contact.convex_points.1.enabled": False}
 
@@ -436,19 +437,28 @@ def test_an_unrecorded_advance_returns_empty_arrays_that_join_cleanly():
 
 
 # ---- the simulator's own bookkeeping, against hand-computed values --------------------
-@pytest.mark.parametrize("rate", [10.0, 1.0])
-def test_ramp_speed_is_the_closed_form_profile(rate):
+@pytest.mark.parametrize("rate, duration", [(10.0, 1.5), (1.0, 1.5), (10.0, 1.23456),
+                                            (-10.0, 1.23456)])
+def test_ramp_speed_is_the_closed_form_profile(rate, duration):
     """set_speed(target, ramp_rate): speed = w0 + rate t on every sample until the target
-    (reached on the sample grid), then constant with zero acceleration recorded."""
+    (reached on the sample grid: a ramp that is not a whole number of segments ends on
+    the sample after it), then constant with zero acceleration recorded; up and down."""
     p = apply_overrides(table1_params(), NO_CONTACT)
     sim = Simulator(p, 300.0)
-    sim.set_speed(300.0 + 1.5 * rate, ramp_rate=rate)        # a 1.5 s ramp
+    target = 300.0 + duration * rate
+    sim.set_speed(target, ramp_rate=abs(rate))
     blk = sim.advance(20_000)                                 # 2 s
-    expect = np.minimum(300.0 + rate * blk.t, 300.0 + 1.5 * rate)
-    assert np.abs(blk.speed - expect).max() < 1e-9
-    ramping = blk.t <= 1.5 + 1e-9              # a sample carries the accel of the step to it
-    assert np.allclose(blk.accel[ramping], rate, rtol=1e-9)
-    assert np.all(blk.accel[~ramping] == 0.0) and (~ramping).sum() == 5_000
+    k_reach = int(np.ceil(duration * 10_000 - 1e-9))          # the sample that reaches it
+    reached = np.arange(1, 20_001) >= k_reach
+    expect = np.where(reached, target, 300.0 + rate * blk.t)
+    assert np.abs(blk.speed - expect)[:k_reach - 200].max() < 1e-9   # before the last piece
+    assert np.abs(blk.speed[reached] - target).max() < 1e-9
+    assert np.abs(blk.speed - target).max() <= abs(rate) * duration + 1e-9  # no overshoot
+    assert np.all(np.sign(rate) * np.diff(blk.speed) >= -1e-12)            # monotonic
+    ramping = ~reached | (np.arange(1, 20_001) == k_reach)  # a sample carries its step's accel
+    assert np.allclose(blk.accel[:k_reach - 200], rate, rtol=1e-9)
+    assert np.all(blk.accel[~ramping] == 0.0) and (~ramping).sum() == 20_000 - k_reach
+    assert sim.time == 2.0 and sim.time == sim.sample_index / sim.sample_rate
 
 
 def test_speed_step_and_ramp_rate_bounds():
@@ -483,6 +493,32 @@ def test_initial_rest_starts_at_rest_and_contact_modes_follow_the_state():
     y = lin.z[lin.pt_int[:, 1]]
     expect = (lin.pt_int[:, 0] != 0) & (y > lin.pt_real[:, 0])
     assert np.array_equal(lin.cstate[:, 0] == 1.0, expect) and not expect.all()
+
+
+def test_initial_contact_only_at_enabled_points_past_their_clearance():
+    """set_state: an enabled point starts in contact iff its disc's y is past its
+    clearance (impact velocity floored); a disabled point never, wherever its disc is."""
+    p = apply_overrides(table1_params(), {"contact.convex_points.1.enabled": False})
+    sim = Simulator(p, 250.0)
+    n = sim.model.ndof
+    u, v = np.zeros(n), np.zeros(n)
+    for j in range(2):
+        u[sim.pt_int[j, 1]] = 1.5 * sim.pt_real[j, 0]        # both discs 1.5 clearances in
+    sim.set_state(u, v)
+    assert sim.cstate[0, 0] == 1.0 and sim.cstate[1, 0] == 0.0
+    assert sim.cstate[0, 1] == sim.glob[GLOB_VELOCITY_FLOOR]
+    u[sim.pt_int[0, 1]] = 0.5 * sim.pt_real[0, 0]            # inside the clearance
+    sim.set_state(u, v)
+    assert not sim.cstate.any()
+
+
+def test_recording_dof_zero_and_the_bounds():
+    sim = Simulator(table1_params(), 250.0, record=[0, 3])
+    assert sim.advance(5).u.shape == (5, 2)
+    n = sim.model.ndof
+    for bad in ([-1], [n], []):
+        with pytest.raises(ValueError, match=rf"record = .*DOF indices in \[0, {n - 1}\]"):
+            Simulator(table1_params(), 250.0, record=bad)
 
 
 def test_set_state_refuses_a_wrong_shape_naming_it():
@@ -523,5 +559,14 @@ def test_simulate_records_whole_revolutions_and_times_the_run():
     assert res.block.t[0] == pytest.approx((round(2 * per_rev) + 1) / 10_000.0, abs=1e-12)
     assert res.simulated_time_s == pytest.approx(5 * 2 * np.pi / 550.0, rel=1e-15)
     assert res.kernel_load_s >= 0.0
-    with pytest.raises(ValueError, match="revolutions > 0"):
-        simulate(table1_params(), 550.0, settle_revolutions=0, revolutions=0)
+    for bad in (0, -1):
+        with pytest.raises(ValueError, match="revolutions > 0"):
+            simulate(table1_params(), 550.0, settle_revolutions=0, revolutions=bad)
+    # the contact summary's means, by hand from the block
+    b = res.block
+    for row, j in zip(res.contact_summary(), range(2)):
+        assert row["mean_force"] == pytest.approx(float(b.normal[:, j].mean()), rel=1e-12)
+        onsets = b.events[(b.events[:, 1] == j) & (b.events[:, 2] == 1)]
+        assert row["impacts"] == len(onsets) > 0
+        assert row["mean_impact_velocity"] == pytest.approx(float(onsets[:, 3].mean()),
+                                                            rel=1e-12)
