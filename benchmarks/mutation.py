@@ -378,6 +378,11 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
         ("the table cache keyed on speed or accel to 1e-10 instead of 1e-9: more misses, "
          "each rebuilding the same tables at that speed and accel",
          ("key = (round(speed, 10)", "round(accel, 10))")),
+    ("rotor_rub_sim/core/simulator.py", 502, "core/ReplaceComparisonOperator_NotEq_Gt"):
+        ("the ramp-end snap (speed = target within 1e-9) for accel > 0 only: a coast-down "
+         "lands exactly on the grid's last sample or, within 1e-9, the next segment is a "
+         "one-sample ramp of the remaining < 1e-9 rad/s to the target: the same speeds",
+         "and accel > 0.0 \\"),
     ("rotor_rub_sim/core/simulator.py", 38, "core/NumberReplacer"):
         ("TABLE_CACHE_SIZE 7 or 9 for 8: how many table sets the LRU keeps; a miss rebuilds "
          "the same tables", ("TABLE_CACHE_SIZE = 7", "TABLE_CACHE_SIZE = 9")),
