@@ -249,18 +249,22 @@ def test_node_matches_offline_classification_from_test_publisher(listener, stead
                            "yet")
 def test_node_matches_offline_classification_from_rotor_sim(listener):
     """The real rotor_sim node (table1, 250 rad/s, 4x real time) -> the same verdict as
-    simulate() over the same revolutions: motion types and rub at the compressor."""
+    simulate() over the revolutions after the settling time (a steady state: the node's
+    first keyphasor-sampled window after it): motion types and rub at the compressor."""
     settle_s = 1.5
     labels, rub = _offline(settle_s * SPEED / (2 * math.pi))
     diag = _start("rotor_rub_sim.nodes.diagnosis_node", f"window_revolutions:={WINDOW}",
                   "publish_rate:=5.0", "persistence_windows:=1")
     sim = _start("rotor_rub_sim.nodes.sim_node", f"speed:={SPEED}", "rate_factor:=4.0")
     try:
-        ok = listener.wait_for(lambda: len(listener.latest(
-            lambda v: _full_window(v, settle_s))) == 2, 40.0)
-        assert ok, ("no full-window diagnosis after the settling time", listener.diagnostics[-2:],
-                    _stop(sim)[-2000:], _stop(diag)[-2000:])
-        _check(listener.latest(lambda v: _full_window(v, settle_s)), labels, rub)
+        # a window sampled on the keyphasor: the topics match one by one in DDS discovery,
+        # and windows analysed before the keyphasor's has matched fall back (documented)
+        # to the speed topic's shaft angle; a keyphasor that never arrives fails here
+        keyed = (lambda v: _full_window(v, settle_s) and v.get("sampling") == "keyphasor")
+        ok = listener.wait_for(lambda: len(listener.latest(keyed)) == 2, 40.0)
+        assert ok, ("no full keyphasor-sampled window after the settling time",
+                    listener.diagnostics[-2:], _stop(sim)[-2000:], _stop(diag)[-2000:])
+        _check(listener.latest(keyed), labels, rub)
     finally:
         sim_log, diag_log = _stop(sim), _stop(diag)
     assert "Traceback" not in diag_log, diag_log
