@@ -75,7 +75,8 @@ GROUPS = {
     # the kernel itself is not mutated here, so its numba cache (keyed on the jitted
     # sources) stays valid: one compilation in the baseline, then ~1 s loads
     "transducers": (["rotor_rub_sim/core/transducers.py"],
-                    f"{PYTEST} test/test_transducers.py -k 'not analyze_reads'", {}),
+                    f"{PYTEST} test/test_transducers.py test/test_param_docs.py "
+                    "-k 'not analyze_reads'", {}),   # the schema rows' documented ranges
     "faults": (["rotor_rub_sim/core/faults"],
                f"{PYTEST} test/test_faults.py -k 'not radau'", {}),
     # + the engines (test_engine), the run-ups against their stored independent

@@ -492,3 +492,27 @@ def test_overlapping_dropouts_by_hand(mode):
         want[s0:s1] = np.nan if mode == "missing" else raw[before, i]
     np.testing.assert_array_equal(out[:, i], want)
     assert np.array_equal(np.delete(out, i, axis=1), np.delete(raw, i, axis=1))
+
+
+def test_dropouts_and_failures_do_not_depend_on_the_block_size():
+    """A dropout running over a block boundary continues for the rest of its length, and
+    a probe whose failure time comes fails even while an earlier probe's is still ahead:
+    the readings are the same whatever the block size."""
+    t, theta, true = _signals(n=6000)
+    cfg = _config(**{"probes.x_compressor.dropout_rate": 200.0,
+                     "probes.x_compressor.dropout_duration": 0.004,
+                     "probes.x_compressor.dropout_mode": "zero",
+                     "probes.x_support1.failed": True, "probes.x_support1.failure_time": 100.0,
+                     "probes.y_turbine.failed": True, "probes.y_turbine.failure_time": 0.25,
+                     "probes.y_turbine.failure_mode": "zero"})
+    whole = _read(cfg, t, theta, true, noise=ProbeNoise(0.0, seed=3))
+    xc = PROBES.index("x_compressor")
+    assert 0.2 < np.mean(whole[:, xc] == 0.0) < 0.9           # dropouts, many per 100 samples
+    for block in (100, 37, 1):          # down to one-sample blocks
+        got = _read(cfg, t, theta, true, noise=ProbeNoise(0.0, seed=3), block=block)
+        assert np.array_equal(got, whole, equal_nan=True), block
+    yt, xs = PROBES.index("y_turbine"), PROBES.index("x_support1")
+    assert PROBES.index("x_support1") < yt                     # the later probe in the loop
+    k = int(round(0.25 * FS))
+    assert np.all(whole[k:, yt] == 0.0) and np.all(whole[:k, yt] == true[:k, yt])
+    assert np.array_equal(whole[:, xs], true[:, xs])           # its failure time not reached
