@@ -76,7 +76,8 @@ class SimulationResult:
                 "discs": discs, "contacts": self.contact_summary(),
                 "wall_time_s": self.wall_time_s, "realtime_factor": self.realtime_factor,
                 "kernel_load_s": self.kernel_load_s,
-                "integrator": {"engine": self.engine, "step_s": self.step, "events": int(self.stats[STAT_EVENTS]),
+                "integrator": {"engine": self.engine, "step_s": self.step,
+                               "events": int(self.stats[STAT_EVENTS]),
                                "fixed_point_failures": int(self.stats[STAT_FP_FAILURES])}}
 
 
@@ -120,23 +121,23 @@ def simulate(params: dict, speed: float, settle_revolutions: float = 100,
         p = simulator.params   # validated when the simulator was made (sweeps: every point)
     else:
         p = apply_overrides(params, overrides) if overrides else validate(params)
-    choose_engine(engine, 0)    # a bad name is refused with or without ``simulator``
     rate = float(sample_rate) if simulator is None else simulator.sample_rate
     rev_samples = 2 * np.pi / speed * rate
     settle = int(round(settle_revolutions * rev_samples))
     recorded = int(math.ceil(revolutions * rev_samples))
+    # resolved (and a bad name refused) with or without ``simulator``
+    chosen = choose_engine(engine, (settle + recorded) * steps_per_sample(rate, max_step))
     wall0 = time.perf_counter()
     if simulator is None:
-        steps = (settle + recorded) * steps_per_sample(sample_rate, max_step)
         sim = Simulator(p, speed, sample_rate, elements_per_segment, max_step,
                         record=record, initial=initial, poincare_phase=poincare_phase,
-                        keep_band=keep_band, engine=choose_engine(engine, steps))
+                        keep_band=keep_band, engine=chosen)
     else:
         sim = simulator
         sim.set_speed(speed)
     wall = time.perf_counter() - wall0   # model, modes, tables: part of the run
-    # the first kernel call in a process loads it (~0.2 s): not part of the run's timing;
-    # once loaded (sweeps call simulate per speed) there is nothing to do
+    # the first compiled kernel call in a process loads it (~0.9 s CPU): not part of the
+    # run's timing; once loaded (sweeps call simulate per speed) there is nothing to do
     load = sim.load_kernel()
     wall0 = time.perf_counter()
     report = (lambda stage: (lambda d, n: progress(stage, d, n))) if progress else (lambda _: None)

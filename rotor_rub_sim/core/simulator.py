@@ -244,8 +244,8 @@ class Simulator:
         for j in range(len(self.points)):
             _outputs_forces[3 * j:3 * j + 3] = (self.z[self.pt_int[j, 1]], self.z[self.pt_int[j, 2]],
                                                 self.z[self.pt_int[j, 3]])
-        self._jitted(_forces)(self.law, _outputs_forces, self.pt_int, self.pt_real, self.glob, self.cstate,
-                self.speed, self.f)
+        self._jitted(_forces)(self.law, _outputs_forces, self.pt_int, self.pt_real, self.glob,
+                              self.cstate, self.speed, self.f)
         self.f[2 * len(self.points):] = self.faults.forces(self.z)
 
     # Everything advance() mutates; capture/restore continue a run bit for bit (sweeps
