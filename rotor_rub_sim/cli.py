@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from . import cli_bag, cli_input, cli_studies
-from .cli_common import EXIT_BAD_INPUT, _add_params_args, _floats, _load
+from .cli_common import EXIT_BAD_INPUT, EXIT_DIVERGED, _add_params_args, _floats, _load
 from .core.params import ParamError
-from .core.simulator import INTERPRET_MAX_STEPS
+from .core.simulator import INTERPRET_MAX_STEPS, DivergenceError
 
 
 # ---- modes ---------------------------------------------------------------------------
@@ -415,6 +415,9 @@ def main(argv: list[str] | None = None) -> int:
     except ParamError as exc:
         print(f"rotor-rub-sim: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except DivergenceError as exc:
+        print(f"rotor-rub-sim: error: {exc}", file=sys.stderr)
+        return EXIT_DIVERGED
     except KeyboardInterrupt:
         print("rotor-rub-sim: interrupted", file=sys.stderr)
         if getattr(args, "exit_at_once", False):

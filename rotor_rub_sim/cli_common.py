@@ -8,6 +8,7 @@ from . import cli_input
 from .core.params import apply_overrides, default_params_path, load_params
 
 EXIT_BAD_INPUT = 2
+EXIT_DIVERGED = 3      # the simulation left the finite numbers (core.simulator.DivergenceError)
 
 
 def _floats(text: str) -> list[float]:

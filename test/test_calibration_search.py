@@ -246,3 +246,20 @@ def test_five_claim_sets_name_the_pair_never_met_together():
     assert tri[("1", "2", "3", "5", "7")]["never_together"] == "1&2&7"
     full = pareto.five_claim_sets(recs + [_rec("z", "1234567")])
     assert all(x["most_met"] == 5 and x["never_together"] is None for x in full)
+
+
+def test_a_nan_peak_force_is_a_runaway_wherever_it_stands():
+    """A diverged speed's NaN peak is scored as the runaway it is (max() would keep or drop
+    a NaN by its position; the guard must not depend on that)."""
+    base = {float(s): {"c": "1T", "t": "1T", "Fc": 1.0, "Ft": 2.0} for s in range(200, 820, 10)}
+    assert score(base)[1]["runaway"] == 0.0
+    for s in (200.0, 500.0, 810.0):
+        for disc in ("Fc", "Ft"):
+            tab = {k: dict(v) for k, v in base.items()}
+            tab[s][disc] = float("nan")
+            assert score(tab)[1]["runaway"] == 3.0, (s, disc)
+    tab = {k: dict(v) for k, v in base.items()}
+    tab[500.0]["Fc"] = 5000.0          # the bound itself is not a runaway, just above is
+    assert score(tab)[1]["runaway"] == 0.0
+    tab[500.0]["Fc"] = 5000.001
+    assert score(tab)[1]["runaway"] == 3.0

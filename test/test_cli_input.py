@@ -136,3 +136,19 @@ def test_ctrl_c_stops_within_a_second(tmp_path, cmd):
         assert all(s.ok for s in verify_bag(bag)) and bag_info(bag).message_count > 0
         info = _cli("bag", "info", bag)  # statistics agree with the chunks: nothing "lost"
         assert info.returncode == 0 and "Integrity:         OK" in info.stdout, info.stdout
+
+
+def test_a_diverging_simulation_is_one_line_exit_3_and_nothing_written(tmp_path):
+    """The default rotor with a 0.4 D crack (Mayes) at 700 rad/s grows without bound
+    (parametric instability) until the state is not finite at ~2.6 s: `simulate` says so
+    in one line naming the time and the speed and exits 3; no history, bag or JSON is
+    written (was: NaN samples written silently)."""
+    out, bag = tmp_path / "h.npz", tmp_path / "bag"
+    r = _cli("simulate", "--speed", "700", "--set", "faults.crack.enabled=true",
+             "--set", "faults.crack.depth_ratio=0.4", "--settle", "100",
+             "--revolutions", "300", "--out", out, "--bag", bag, "--json", timeout=300)
+    assert r.returncode == 3, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("rotor-rub-sim: error: simulation diverged")
+    assert "speed 700 rad/s" in lines[0] and "not finite at t = 2." in lines[0]
+    assert r.stdout == "" and not out.exists() and not bag.exists()

@@ -570,3 +570,50 @@ def test_simulate_records_whole_revolutions_and_times_the_run():
         assert row["impacts"] == len(onsets) > 0
         assert row["mean_impact_velocity"] == pytest.approx(float(onsets[:, 3].mean()),
                                                             rel=1e-12)
+
+
+def _overflowing(sim):
+    """A state whose first step overflows: a velocity of 1e300 m/s at one dof."""
+    n = sim.model.ndof
+    v = np.zeros(n)
+    v[0] = 1e300
+    sim.set_state(np.zeros(n), v)
+
+
+@pytest.mark.parametrize("record", [True, False])
+def test_a_non_finite_state_is_a_divergence_error_not_nan_samples(record):
+    """A run leaving the finite numbers raises DivergenceError at that kernel call, with the
+    time of the first non-finite sample (recorded) or the call's end; every later advance
+    raises until a finite state is set, and then the run goes on finite."""
+    from rotor_rub_sim.core.simulator import DivergenceError
+    sim = Simulator(table1_params(), 400.0)
+    sim.advance(50)
+    _overflowing(sim)
+    with pytest.raises(DivergenceError, match="not finite at t = ") as exc:
+        sim.advance(200, record=record)
+    err = exc.value
+    assert err.speed == 400.0 and 50 / sim.sample_rate < err.t <= 250 / sim.sample_rate
+    if record:
+        bad = ~np.isfinite(err.block.probes).all(axis=1)
+        assert bad.any() and err.t == err.block.t[np.argmax(bad)]
+        assert np.isfinite(err.block.probes[:np.argmax(bad)]).all()
+    with pytest.raises(DivergenceError, match="diverged earlier"):
+        sim.advance(1)
+    n = sim.model.ndof
+    sim.set_state(np.zeros(n), np.zeros(n))
+    blk = sim.advance(100)
+    assert np.isfinite(blk.probes).all() and np.isfinite(sim.z).all()
+
+
+def test_restoring_a_state_captured_before_a_divergence_continues_bit_for_bit():
+    from rotor_rub_sim.core.simulator import DivergenceError
+    sim = Simulator(table1_params(), 550.0)
+    sim.advance(300)
+    saved = sim.capture_state()
+    ref = sim.advance(200)
+    sim.restore_state(saved)
+    _overflowing(sim)
+    with pytest.raises(DivergenceError):
+        sim.advance(10)
+    sim.restore_state(saved)
+    assert np.array_equal(sim.advance(200).probes, ref.probes)

@@ -624,3 +624,46 @@ def test_fault_parameters_at_runtime(context):
         assert node._sim.faults.columns == 2 and node._sim.model.cross_coupling is not None
     finally:
         node.destroy_node()
+
+
+def test_a_diverged_run_holds_reports_error_and_restarts_on_an_update(context):
+    """A crack of 0.4 D (Mayes) makes the default rotor parametrically unstable at
+    700 rad/s: the response grows until the state is no longer finite (~2.6 s simulated).
+    The node publishes no non-finite sample, holds simulated time, says ERROR with the
+    core's DivergenceError text, keeps serving parameters, and a model update restarts
+    the rotor from rest."""
+    published = []
+    node = sim_node.SimNode(context=context, parameter_overrides=[
+        Parameter("speed", value=700.0), Parameter("rate_factor", value=0.0),
+        Parameter("faults.crack.enabled", value=True),
+        Parameter("faults.crack.depth_ratio", value=0.4)])
+    try:
+        publish = node._publish
+
+        def checked(blocks):
+            published.extend(bool(np.isfinite(b.probes).all()) for b in blocks)
+            publish(blocks)
+        node._publish = checked
+        deadline = time.monotonic() + 60.0
+        while node.diverged is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert node.diverged is not None and "diverged" in node.diverged
+        assert node.failure is None and node._pacing.is_alive()
+        held = node._sim.sample_index
+        assert 2.0 < held / FS < 3.5
+        time.sleep(0.3)
+        assert node._sim.sample_index == held            # simulated time held
+        assert published and all(published)             # nothing non-finite went out
+        with node._lock:
+            node._report()                               # the status says why (no crash)
+        ok = node.set_parameters([Parameter("faults.crack.depth_ratio", value=0.1)])[0]
+        assert ok.successful and node.diverged is None
+        deadline = time.monotonic() + 30.0
+        while node._sim.sample_index < held + 2000 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert node._sim.sample_index >= held + 2000
+        with node._lock:
+            assert np.isfinite(node._sim.z).all()
+        assert all(published)
+    finally:
+        node.destroy_node()

@@ -52,6 +52,20 @@ ENGINES = ("jit", "python")
 INTERPRET_MAX_STEPS = 600
 
 
+class DivergenceError(FloatingPointError):
+    """The integration left the finite numbers (a state entry inf or NaN): the model was
+    driven outside what it describes (e.g. a crack deep enough to make the rotor
+    parametrically unstable, a contact far stiffer than the step resolves). Raised by
+    :meth:`Simulator.advance` at the kernel call where it happened, and by every
+    ``advance`` after it until a finite state is set (``set_state``, ``restore_state``).
+    ``t`` is the first sample time with a non-finite output when it was recorded, else the
+    end of that call; ``block`` holds the samples of the failed ``advance`` up to there."""
+
+    def __init__(self, message: str, t: float, speed: float, block=None):
+        super().__init__(message)
+        self.t, self.speed, self.block = t, speed, block
+
+
 def steps_per_sample(sample_rate: float, max_step: float) -> int:
     """Kernel steps per output sample: the fewest that keep the step <= ``max_step``."""
     return max(1, math.ceil(1.0 / (sample_rate * max_step) - 1e-9))
@@ -235,6 +249,10 @@ class Simulator:
             raise ValueError(f"state: u and v must have shape ({n},)")
         self.z[:n] = u
         self.z[n:2 * n] = v
+        if not np.isfinite(self.z[2 * n:]).all():
+            # the shaft-angle states of a diverged run: from the angle (otherwise left as
+            # propagated, which equals this to round-off)
+            self.z[2 * n:] = (math.cos(self.theta), math.sin(self.theta))
         self._basis = None
         self.f[:] = 0.0
         self._fdot[:] = 0.0
@@ -417,6 +435,11 @@ class Simulator:
             raise ValueError(f"n_samples = {n_samples}: must be >= 0")
         if piece is not None and piece < 1:
             raise ValueError(f"piece = {piece!r}: must be >= 1 sample")
+        if not np.isfinite(self.z).all():
+            raise DivergenceError(
+                f"simulation diverged earlier (state not finite at t = {self.time:.6g} s); "
+                "set a finite state (set_state, restore_state) to continue",
+                self.time, self.speed)
         buf = self._buffers(n_samples, record, max_poincare)
         left = n_samples
         while left > 0:
@@ -428,7 +451,10 @@ class Simulator:
                     self._new_segment()
                 if self._onsets and self._active_at(self.sample_index) != self._active:
                     self._configure(self.params)   # a fault's onset: exact at this sample
+                start = self.sample_index
                 chunk -= self._run_segment(buf, chunk)
+                if not np.isfinite(self.z).all():   # ~1 us a call: cheap next to the kernel
+                    raise self._divergence(buf, n_samples - left - chunk, start)
                 if buf.n_pc >= len(buf.pc_t) and record:
                     self._resync_target()
             if not record:
@@ -436,6 +462,27 @@ class Simulator:
             if progress is not None:
                 progress(n_samples - left, n_samples)
         return self._block(buf, n_samples)
+
+    def _divergence(self, buf: Buffers, done: int, start: int) -> DivergenceError:
+        """The error of a kernel call (from sample ``start``) that left a non-finite state;
+        ``done`` samples of the advance are in ``buf``."""
+        block = self._block(buf, done)
+        t_end = self.sample_index / self.sample_rate
+        t = t_end
+        if buf.record and len(block.t):
+            bad = ~np.isfinite(block.probes).all(axis=1) | ~np.isfinite(block.u).all(axis=1)
+            if bad.any():
+                t = float(block.t[np.argmax(bad)])
+        finite = np.abs(block.probes[np.isfinite(block.probes).all(axis=1)]) if buf.record \
+            else np.zeros((0, 1))
+        peak = f"; largest finite probe reading {finite.max() * 1e3:.4g} mm" if finite.size else ""
+        return DivergenceError(
+            f"simulation diverged: the state is not finite at t = {t:.6g} s (speed "
+            f"{self.speed:.6g} rad/s; the kernel call from t = {start / self.sample_rate:.6g} s)"
+            f"{peak}. The model was driven outside what it describes (a growing response: "
+            "e.g. a crack or a cross coupling past its stability limit, or a contact too "
+            "stiff for max_step); its samples from there on are not usable", t, self.speed,
+            block)
 
     def _buffers(self, n_samples: int, record: bool, max_poincare: int | None) -> Buffers:
         """Output buffers of one advance: sized for every sample and for the Poincare

@@ -48,7 +48,7 @@ from ..core.params import MAX_SPEED, ParamError, apply_overrides, default_params
     model_spec, ros_name
 from ..core.schema import Spec
 from ..core.fe import disc_positions
-from ..core.simulator import Simulator, concat_blocks
+from ..core.simulator import DivergenceError, Simulator, concat_blocks
 from ..core.slots import stats_dict
 from rotor_rub_sim.wire import messages as msgs
 from rotor_rub_sim.wire.frames import FrameBuilder, ProbeNoise, sample_stamp_ns
@@ -229,6 +229,7 @@ class SimNode(Node):
         self._diag_timer = self.create_timer(DIAGNOSTICS_PERIOD_S, self._locked(self._report),
                                              clock=steady)
         self.failure: str | None = None   # why the pacing thread died (the status says so)
+        self.diverged: str | None = None  # why simulated time is held (a diverged run)
         self._pacing = threading.Thread(target=self._pace, name="rotor_sim_pacing", daemon=True)
         self._pacing.start()
         self.get_logger().info(
@@ -329,6 +330,14 @@ class SimNode(Node):
             self._sim.update_params(overrides)
             self._frames.disc_z = disc_positions(self._sim.model)
             self._frames.set_params(self._sim.params)
+            if self.diverged:    # the model changed: start it again from rest
+                n = self._sim.model.ndof
+                self._sim.set_state([0.0] * n, [0.0] * n)
+                self.diverged = None
+                self._pacer.reset(self._pacer.rate_factor, time.monotonic(),
+                                  self._sim.sample_index)
+                self.get_logger().info("model parameters changed: simulation restarted "
+                                       f"from rest at t = {self._sim.time:.6g} s")
         values = {p.name: p.value for p in parameters}
         if "speed_ramp_rate" in values:
             self._ramp_rate = float(values["speed_ramp_rate"])
@@ -346,6 +355,8 @@ class SimNode(Node):
         """Simulate and publish the blocks that are due (rate_factor 0: one block of
         what one period allows). Out of time, a block is published in parts."""
         start = time.monotonic()
+        if self.diverged:
+            return                  # held until a model parameter update (see _diverge)
         if self._wait_for:
             if (self._pubs["probes"].get_subscription_count() < self._wait_for
                     and start < self._wait_until):
@@ -359,7 +370,7 @@ class SimNode(Node):
         else:
             while (end := self._pacer.next_block_end(time.monotonic())) is not None:
                 self._publish(self._simulate(end, start + BUDGET_FRACTION * self._period))
-                if self._sim.sample_index < end:
+                if self.diverged or self._sim.sample_index < end:
                     break                      # the rest of this block next tick
                 self._pacer.block_done()
         now = time.monotonic()
@@ -375,10 +386,22 @@ class SimNode(Node):
         blocks = []
         while end is None or self._sim.sample_index < end:
             n = self._chunk if end is None else min(self._chunk, end - self._sim.sample_index)
-            blocks.append(self._sim.advance(n))
+            try:
+                blocks.append(self._sim.advance(n))
+            except DivergenceError as exc:
+                self._diverge(exc)
+                break
             if time.monotonic() >= deadline:
                 break
         return blocks
+
+    def _diverge(self, exc: DivergenceError) -> None:
+        """A diverged run (non-finite state): nothing non-finite is published, simulated
+        time is held, the status says ERROR, and the node keeps serving its parameters:
+        an update of a model parameter restarts the rotor from rest."""
+        self.diverged = (f"{exc} -- simulated time held; set a model parameter (e.g. "
+                         "ros2 param set) to restart from rest")
+        self.get_logger().error(self.diverged)
 
     def _publish(self, blocks: list) -> None:
         if not blocks:
@@ -407,6 +430,8 @@ class SimNode(Node):
         behind = self._pacer.slowdowns > slow0
         if self.failure:
             level, message = "ERROR", self.failure
+        elif self.diverged:
+            level, message = "ERROR", self.diverged
         elif behind:
             level, message = "WARN", (f"cannot keep up with rate_factor {requested:g}: "
                                       f"achieved {achieved:.2f}, simulated time slowed")

@@ -96,8 +96,11 @@ def score(tab: dict) -> tuple[float, dict]:
         r = _near(tab, s)
         c7 += 0.0 if (r["Fc"] > r["Ft"] > 0) else 0.5
     pen["c7"] = c7
-    fmax = max(max(r["Fc"], r["Ft"]) for r in tab.values())
-    pen["runaway"] = 3.0 if fmax > 5000.0 else 0.0   # friction-driven runaway, unphysical
+    peaks = [f for r in tab.values() for f in (r["Fc"], r["Ft"])]
+    # friction-driven runaway, unphysical; a NaN peak (a diverged run) is one too, and
+    # max() would drop it depending on where it stands
+    runaway = any(not math.isfinite(f) for f in peaks) or max(peaks) > 5000.0
+    pen["runaway"] = 3.0 if runaway else 0.0
     return float(sum(pen.values())), pen
 
 
