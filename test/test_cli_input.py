@@ -152,3 +152,22 @@ def test_a_diverging_simulation_is_one_line_exit_3_and_nothing_written(tmp_path)
     assert len(lines) == 1 and lines[0].startswith("rotor-rub-sim: error: simulation diverged")
     assert "speed 700 rad/s" in lines[0] and "not finite at t = 2." in lines[0]
     assert r.stdout == "" and not out.exists() and not bag.exists()
+
+
+def test_a_diverging_record_run_keeps_a_complete_bag_up_to_the_divergence(tmp_path):
+    """record-run of the same unstable case: one error line, exit 3, and the bag of the
+    blocks before the divergence, closed properly (statistics agree with the chunks),
+    every recorded probe sample finite, ending at the last whole block before ~2.6 s."""
+    from rotor_rub_sim.bag.analysis import load_bag
+    bag = tmp_path / "bag"
+    r = _cli("record-run", "--speed", "700", "--set", "faults.crack.enabled=true",
+             "--set", "faults.crack.depth_ratio=0.4", "--settle", "10", "--duration", "5",
+             "--bag", bag, timeout=300)
+    assert r.returncode == 3, r.stderr
+    assert "rotor-rub-sim: error: simulation diverged" in r.stderr.splitlines()[-1]
+    assert all(s.ok for s in verify_bag(bag))
+    info = _cli("bag", "info", bag)
+    assert info.returncode == 0 and "Integrity:         OK" in info.stdout, info.stdout
+    run = load_bag(bag)
+    assert len(run.t) > 0 and np.isfinite(run.probes).all()
+    assert 2.0 < run.t[-1] < 2.61

@@ -102,3 +102,16 @@ def test_the_package_default_is_a_report_only_rig_rotor_after_the_others():
     assert [r for r in RIG_ROTORS if ROLES[r] == "tune"] == ["default", "table1"]
     before = rig_grid(RIG_ROTORS[:-1], False, 120, ROLES)
     assert rig_grid(RIG_ROTORS, False, 120, ROLES)[:len(before)] == before
+
+
+def test_a_diverging_case_is_an_unscored_row_not_a_crash():
+    """The calibrated rotor with the rig's deep crack (0.4 D) at 700 rad/s is unstable: the
+    run leaves the finite numbers (core DivergenceError); the evaluation keeps going with
+    a row beyond the probe range that says where, and the summary leaves it out."""
+    from rotor_rub_sim.studies.diagnosis_report import summarise
+    case = {**_case("crack", "no rub", 700, level=1), "pset": "calibrated"}
+    row = run_case(case)
+    assert not row["in_probe_range"] and row["peak_displacement_m"] == float("inf")
+    assert row["status"].startswith("simulation diverged at t = ")
+    ok = run_case(CASES[0][0])
+    assert summarise([row, ok])["all"]["cases"] == 1

@@ -53,7 +53,7 @@ from rotor_rub_sim.core.fe import RotorModel
 from rotor_rub_sim.core.params import apply_overrides, default_params, first_pass_params, \
     table1_params
 from rotor_rub_sim.core.simulator import PROBE_CHANNELS as PROBES
-from rotor_rub_sim.core.simulator import Simulator, concat_blocks
+from rotor_rub_sim.core.simulator import DivergenceError, Simulator, concat_blocks
 from rotor_rub_sim.diagnosis.config import ENGINE_SETTINGS, SETTING, check
 from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine, feed_block
 from rotor_rub_sim.diagnosis.faults import CLASS_NAMES as CLASSES
@@ -175,9 +175,23 @@ def check_case(case: dict) -> dict:
 
 
 def run_case(case: dict) -> dict:
-    """Simulate one case, feed the engine, compare with the ground truth."""
+    """Simulate one case, feed the engine, compare with the ground truth. A case whose run
+    diverges (the model past a stability limit: no signal a probe could give) is a row
+    beyond the probe range, not scored, its status saying where."""
     wall0 = time.perf_counter()
     case = check_case(case)
+    try:
+        return _run_case(case, wall0)
+    except DivergenceError as exc:
+        return {**case, "truth_spec": case["truth"], "truth": [False, False],
+                "truth_class": {disc: None for disc in DISCS},
+                "verdict_class": {disc: None for disc in DISCS},
+                "peak_displacement_m": math.inf, "in_probe_range": False,
+                "status": f"simulation diverged at t = {exc.t:.4g} s (not scored)",
+                "flags": [], "wall_s": time.perf_counter() - wall0}
+
+
+def _run_case(case: dict, wall0: float) -> dict:
     base, pset = PARAMETER_SETS[case["pset"]]
     params = apply_overrides(BASES[base](), {**pset, **case["overrides"],
                                              **CONFIGS[case["config"]]})
