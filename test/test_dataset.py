@@ -328,3 +328,19 @@ def test_bad_grid_values_give_one_line_errors(tmp_path, capsys, args, field):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and field in err, err
     assert not (tmp_path / "x").exists()
+
+
+def test_a_diverging_run_stops_the_build_naming_the_run(tmp_path):
+    """A base rotor the model cannot run (a 0.4 D crack at 700 rad/s: its response grows
+    until the state is not finite): the build stops with a DatasetError naming the run
+    and the time, the manifest says incomplete and no part is written for it."""
+    base = apply_overrides(default_params(), {"faults.crack.enabled": True,
+                                              "faults.crack.depth_ratio": 0.4})
+    d = DatasetDefinition(speeds=(700.0,), faults=("none",), rubs=("both",),
+                          transducers=("ideal",), noise_std=(0.0,), seeds=(1,),
+                          window_samples=W, windows_per_run=1, settle=400)
+    with pytest.raises(DatasetError, match=r"run 0 \(fault 'none'.*simulation diverged"):
+        build_dataset(d, base, tmp_path / "ds", workers=1, progress=False)
+    manifest = json.loads((tmp_path / "ds" / "manifest.json").read_text())
+    assert not manifest["complete"]
+    assert not list((tmp_path / "ds").glob("*/part-*.parquet"))

@@ -234,3 +234,43 @@ def test_resume_after_killing_the_cli(tmp_path):
                         settle=30, settle_carry=15, revolutions=24)
     assert_same(run_sweep(d, workers=1, progress=False), SweepResult.load(out))
     assert SweepResult.load(out).meta["sessions"][-1]["resumed_points"] >= 2
+
+
+def test_a_diverging_point_is_labelled_and_the_chain_goes_on_from_a_fresh_start(tmp_path):
+    """A 0.4 D crack (Mayes) makes the default rotor unstable at 700 rad/s (its run leaves
+    the finite numbers, core DivergenceError) and not at 0.1 D: the sweep labels that point
+    'diverged' with NaN numbers and the time it happened, carries no NaN state on (the
+    next speed starts as an independent point would, bit for bit), and
+    the summary, the saved file and the plots take it."""
+    from rotor_rub_sim.cli import main
+    from rotor_rub_sim.core.params import apply_overrides
+    params = apply_overrides(default_params(), {"faults.crack.enabled": True})
+    d = SweepDefinition(speeds=(700.0, 720.0), mode="runup", settle=150, settle_carry=150,
+                        revolutions=300, n_lines=3,
+                        axes=(Axis.parameter("faults.crack.depth_ratio", [0.1, 0.4]),))
+    res = run_sweep(d, params, workers=1, progress=False)
+    lab, at = res.data["label"][0, :, 0], res.data["diverged_at_s"][0, :, 0]
+    assert (lab[0] != "diverged").all() and np.isnan(at[0]).all()
+    assert (lab[1, 0] == "diverged").all() and 2.0 < at[1, 0] < 4.0
+    assert np.isnan(res.data["peak_force"][0, 1, 0, 0]).all()
+    assert res.data["n_poincare"][0, 1, 0, 0].tolist() == [0, 0]
+    # the next point: what an independent start at 720 rad/s with that crack gives
+    indep = run_sweep(SweepDefinition(speeds=(720.0,), mode="independent", settle=150,
+                                      settle_carry=150, revolutions=300, n_lines=3,
+                                      axes=(Axis.parameter("faults.crack.depth_ratio", [0.4]),)),
+                      params, workers=1, progress=False)
+    assert res.data["label"][0, 1, 0, 1].tolist() == indep.data["label"][0, 0, 0, 0].tolist()
+    assert np.array_equal(res.data["poincare_y"][0, 1, 0, 1], indep.data["poincare_y"][0, 0, 0, 0],
+                          equal_nan=True)
+    assert np.isfinite(res.data["peak_force"][0, 1, 0, 1]).all()
+    case = res.summary()["cases"][1]
+    assert case["diverged_at_speeds"] == [700.0]
+    assert res.summary()["cases"][0]["diverged_at_speeds"] == []
+    back = SweepResult.load(res.save(tmp_path / "r.npz"))
+    assert (back.data["label"][0, 1, 0, 0] == "diverged").all()
+    # the CLI's figures (bifurcation, Bode, polar, centreline, full cascade) with NaN rows
+    assert main(["sweep", "--speeds", "700,720", "--mode", "runup", "--settle", "150",
+                 "--revolutions", "300", "--set", "faults.crack.enabled=true", "--set",
+                 "faults.crack.depth_ratio=0.4", "--out", str(tmp_path / "c.npz"), "--plot",
+                 str(tmp_path / "png"), "--workers", "1", "--no-progress"]) == 0
+    assert len(list((tmp_path / "png").glob("*.png"))) == 5

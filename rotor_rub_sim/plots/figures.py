@@ -27,12 +27,13 @@ UM = 1e6          # m -> µm
 MM_S = 1e3        # m/s -> mm/s
 
 LABEL_COLORS = {"1T": "#1f77b4", "2T": "#ff7f0e", "3T": "#2ca02c", "4T": "#d62728",
-                "QP": "#9467bd", "chaos": "#000000", "unknown": "#aaaaaa"}
+                "QP": "#9467bd", "chaos": "#000000", "unknown": "#aaaaaa",
+                "diverged": "#e377c2"}    # a sweep point whose run left the finite numbers
 _HIGHER_PERIOD_COLOR = "#8c564b"   # 5T .. 12T
 
 
 def label_color(label: str) -> str:
-    """Colour of a motion label (1T..4T, higher nT, QP, chaos, unknown)."""
+    """Colour of a motion label (1T..4T, higher nT, QP, chaos, unknown, diverged)."""
     if label in LABEL_COLORS:
         return LABEL_COLORS[label]
     return _HIGHER_PERIOD_COLOR if label.endswith("T") else LABEL_COLORS["unknown"]
@@ -41,8 +42,8 @@ def label_color(label: str) -> str:
 def _label_key(label: str):
     if label.endswith("T") and label[:-1].isdigit():
         return (0, int(label[:-1]))
-    return (1, ["QP", "chaos", "unknown"].index(label) if label in ("QP", "chaos", "unknown")
-            else 9)
+    others = ["QP", "chaos", "unknown", "diverged"]
+    return (1, others.index(label) if label in others else 9)
 
 
 def new_figure(width: float = 8.0, height: float = 5.0, layout: str | None = "constrained"
@@ -74,6 +75,8 @@ def plot_bifurcation(ax, speeds, y, labels, *, marker_size: float = 1.0, legend:
         ok = np.isfinite(ys)
         ax.scatter(xs[ok], ys[ok], s=marker_size, c=label_color(lab), marker=".",
                    linewidths=0, rasterized=True, label=lab)
+    for s in speeds[labels == "diverged"]:   # no Poincare points: mark the speed itself
+        ax.axvline(s, color=label_color("diverged"), lw=0.8, alpha=0.6)
     if clearance is not None:
         ax.axhline(clearance * UM, color="0.5", lw=0.6, ls="--")
     ax.set_xlabel("Ω (rad/s)")

@@ -82,7 +82,8 @@ def plot_centreline(ax, mean_x, mean_y, speed, *, clearance: float | None = None
     ax.plot(mx, my, lw=0.4, color="0.6")
     sc = ax.scatter(mx, my, c=speed, s=5, cmap=cmap, zorder=3)
     # at least ±1 µm: do not magnify nanometre round-off of a centred shaft into a path
-    lim = max(1.1 * float(np.max(np.abs(np.r_[mx, my, 0.0]))), 1.0)
+    # (nanmax: a sweep point that diverged has no mean position)
+    lim = max(1.1 * float(np.nanmax(np.abs(np.r_[mx, my, 0.0]))), 1.0)
     if clearance is not None:
         d = clearance * UM
         ax.add_patch(Circle((0, 0), d, fill=False, ls="--", lw=0.7, color="0.4"))
@@ -101,9 +102,10 @@ def plot_centreline(ax, mean_x, mean_y, speed, *, clearance: float | None = None
 def plot_full_cascade(ax, cascade, *, orders=(1.0, 2.0), unit_scale: float = UM):
     """A :class:`rotor_rub_sim.signals.tracking.FullCascade` (amplitude in m, drawn in µm,
     log colour): forward at f > 0, backward at f < 0, ±kX lines."""
-    amp = np.maximum(cascade.amplitude * unit_scale, 1e-4)
+    amp = np.maximum(cascade.amplitude * unit_scale, 1e-4)   # NaN rows (diverged) stay blank
+    top = float(np.nanmax(np.r_[amp.ravel(), 1e-4]))
     mesh = ax.pcolormesh(cascade.frequency_hz, cascade.speed, amp, shading="nearest",
-                         norm=LogNorm(vmin=max(amp.max() * 1e-4, 1e-4), vmax=amp.max()),
+                         norm=LogNorm(vmin=max(top * 1e-4, 1e-4), vmax=top),
                          cmap="viridis", rasterized=True)
     for k in orders:
         for sign in (1, -1):

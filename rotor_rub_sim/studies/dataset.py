@@ -58,7 +58,7 @@ from rotor_rub_sim import __version__
 from rotor_rub_sim.core.params import (DISC_NAMES, MAX_SPEED, ParamError, apply_overrides,
                                         validate)
 from rotor_rub_sim.core.labels import active_faults
-from rotor_rub_sim.core.simulator import DEFAULT_MAX_STEP
+from rotor_rub_sim.core.simulator import DEFAULT_MAX_STEP, DivergenceError
 from rotor_rub_sim.core.runs import simulate
 from rotor_rub_sim.core.slots import PROBE_CHANNELS
 from rotor_rub_sim.core.transducers import ProbeNoise, Transducers
@@ -236,7 +236,11 @@ def compute_run(task: Mapping) -> dict:
     speed = run["speed"]
     first, n, rate, _ = span = d.span(speed)
     revs = n / d.sample_rate * speed / (2 * math.pi)
-    res = simulate(params, speed, d.settle, revs + 1.0, d.sample_rate, max_step=d.max_step)
+    try:
+        res = simulate(params, speed, d.settle, revs + 1.0, d.sample_rate, max_step=d.max_step)
+    except DivergenceError as exc:   # the run named: the grid holds a case the model cannot
+        raise DatasetError(f"run {run['run_id']} (fault {run['fault']!r}, rub {run['rub']!r}, "
+                           f"unbalance scale {run['unbalance_scale']:g}): {exc}") from None
     b = res.block
     if len(b.t) < n or round(b.t[0] * rate) != first:
         raise DatasetError(f"run {run['run_id']}: recorded {len(b.t)} samples from "

@@ -11,9 +11,9 @@ from typing import Mapping
 import numpy as np
 
 from rotor_rub_sim.core.params import DISC_NAMES
-from rotor_rub_sim.core.simulator import Simulator
+from rotor_rub_sim.core.simulator import DivergenceError, Simulator
 from rotor_rub_sim.core.runs import simulate
-from rotor_rub_sim.core.slots import DISC_PROBE_COLUMNS, STAT_FP_FAILURES
+from rotor_rub_sim.core.slots import DISC_PROBE_COLUMNS, PROBE_CHANNELS, STAT_FP_FAILURES
 from rotor_rub_sim.signals.classify import ClassifierConfig, classify
 from rotor_rub_sim.signals.spectrum import (amplitude_spectrum, dominant_lines, full_spectrum,
                                             order_amplitude)
@@ -90,6 +90,40 @@ def _new_simulator(task: Mapping) -> Simulator:
     return sim
 
 
+#: the motion label (and kind) of a sweep point whose run diverged
+DIVERGED = "diverged"
+
+
+def diverged_point(task: Mapping, exc: DivergenceError, t0: float, c0: float) -> dict:
+    """The record of a point whose run left the finite numbers (the model past a
+    stability limit at this speed): label ``diverged``, no Poincare points, every number
+    NaN (counts 0), ``diverged_at_s`` the simulated time it happened. Its state is a fresh
+    simulator's at this speed (JSON-able, finite); the sweep does not carry it on: the
+    chain's next point starts as an independent point would (``settle`` revolutions)."""
+    L = int(task["n_lines"])
+    nan_lines = [float("nan")] * L
+    disc = {"poincare_y": [], "poincare_ydot": [], "label": DIVERGED, "kind": DIVERGED,
+            "period": 0, "confidence": 0.0, "y_min": float("nan"), "y_max": float("nan"),
+            "radius_max": float("nan"), "line_order": nan_lines,
+            "line_frequency_hz": nan_lines, "line_amplitude_um": nan_lines}
+    P = len(task["params"]["contact"]["convex_points"])
+    n_probes = len(PROBE_CHANNELS)
+    nan = float("nan")
+    record = {"discs": {d: dict(disc) for d in DISC_NAMES},
+              "full_spectrum": [[nan] * FULL_SPECTRUM_BINS for _ in DISC_NAMES],
+              "probe_1x_re": [nan] * n_probes, "probe_1x_im": [nan] * n_probes,
+              "probe_mean": [nan] * n_probes,
+              "peak_force": [nan] * P, "mean_force": [nan] * P,
+              "contact_fraction": [nan] * P, "impacts": [0] * P, "impact_velocity": [nan] * P,
+              "fixed_point_failures": 0, "diverged_at_s": float(exc.t),
+              "simulated_s": float(exc.t), "sim_wall_s": time.perf_counter() - t0,
+              "wall_s": time.perf_counter() - t0, "cpu_s": time.thread_time() - c0}
+    fresh = Simulator(task["params"], task["speed"], task["sample_rate"],
+                      max_step=task["max_step"],
+                      elements_per_segment=task["elements_per_segment"])
+    return {"record": record, "state": capture_state(fresh)}
+
+
 @lru_cache(maxsize=8)
 def _decimation_filter(q: int) -> np.ndarray:
     """scipy.signal.decimate's FIR (ftype="fir"): 20 q + 1 Hamming taps, cutoff 1/q,
@@ -160,9 +194,12 @@ def compute_point(task: Mapping) -> dict:
     """
     t0, c0 = time.perf_counter(), time.thread_time()
     sim = _new_simulator(task)
-    res = simulate(task["params"], task["speed"], task["settle"], task["revolutions"],
-                   task["sample_rate"], max_step=task["max_step"],
-                   elements_per_segment=task["elements_per_segment"], simulator=sim)
+    try:
+        res = simulate(task["params"], task["speed"], task["settle"], task["revolutions"],
+                       task["sample_rate"], max_step=task["max_step"],
+                       elements_per_segment=task["elements_per_segment"], simulator=sim)
+    except DivergenceError as exc:
+        return diverged_point(task, exc, t0, c0)
     sim_wall = time.perf_counter() - t0
     scales = _disc_scales(task["params"])
     discs = {d: _analyse_disc(res, d, task, scales[d]) for d in DISC_NAMES}

@@ -379,13 +379,9 @@ def _summary(result, runs, critical, figures, timing, quick, mode) -> dict:
         entry = {"key": key, "figure": fig_no, "title": title, "overrides": ov,
                  "paper": paper, "image": figures[key], "branches": {}}
         for b, branch in enumerate(result.branches):
-            pk = result.data["peak_force"][b, i, 0]
             entry["branches"][branch] = {
                 "bands": {d: [str(x) for x in result.bands(d, b, i, 0)] for d in result.discs},
-                "peak_force_N": [{"point": j + 1, "disc": result.meta["points"][j],
-                                  "max": float(pk[:, j].max()),
-                                  "at_speed": float(sp[int(np.argmax(pk[:, j]))])}
-                                 for j in range(pk.shape[1])],
+                "peak_force_N": result.peak_forces(b, i, 0),
                 "paper_bands": band_rows(result, key, b),
                 "largest_y_um": {d: v * 1e6 for d, v in largest_y(result, key, b).items()},
                 "first_off_1T": first_off_1t(result, key, b)}

@@ -117,6 +117,8 @@ class SweepResult:
         data["full_spectrum"] = np.array([r["full_spectrum"] for r in recs], float)
         data["fixed_point_failures"] = np.array([r["fixed_point_failures"] for r in recs],
                                                 np.int64)
+        # simulated s at which a point's run diverged (label "diverged"), NaN elsewhere
+        data["diverged_at_s"] = np.array([r.get("diverged_at_s", np.nan) for r in recs], float)
         for key in states[0]:
             if key in Simulator.NULLABLE_STATE_KEYS:    # may hold None: JSON text per point
                 data["statejson_" + key] = np.array([json.dumps(s[key]) for s in states])
@@ -258,6 +260,20 @@ class SweepResult:
                         max_step=d.max_step, elements_per_segment=d.elements_per_segment,
                         simulator=sim)
 
+    def peak_forces(self, b: int, i1: int, i2: int) -> list[dict]:
+        """Largest peak contact force of each convex point over the speeds of one branch
+        and case, and the speed it is at (None for a point with no finite value: every
+        speed diverged)."""
+        pk = self.data["peak_force"][b, i1, i2]
+        out = []
+        for j in range(pk.shape[1]):
+            col = pk[:, j]
+            k = int(np.nanargmax(col)) if np.isfinite(col).any() else None
+            out.append({"point": j + 1, "disc": self.meta["points"][j],
+                        "max": None if k is None else float(col[k]),
+                        "at_speed": None if k is None else float(self.speeds[k])})
+        return out
+
     def summary(self) -> dict:
         """JSON-able digest: definition, timing, bands and peak forces per case."""
         d = self.definition
@@ -273,12 +289,10 @@ class SweepResult:
                                      for disc in self.discs}
                     if "faults" in self.meta:
                         case["faults"] = self.meta["faults"][f"{i1},{i2}"]
-                    pk = self.data["peak_force"][b, i1, i2]
-                    case["peak_force_N"] = [
-                        {"point": j + 1, "disc": self.meta["points"][j],
-                         "max": float(pk[:, j].max()),
-                         "at_speed": float(self.speeds[int(np.argmax(pk[:, j]))])}
-                        for j in range(pk.shape[1])]
+                    case["peak_force_N"] = self.peak_forces(b, i1, i2)
+                    diverged = np.isfinite(self.data["diverged_at_s"][b, i1, i2]) \
+                        if "diverged_at_s" in self.data else np.zeros(S, bool)
+                    case["diverged_at_speeds"] = [float(v) for v in self.speeds[diverged]]
                     cases.append(case)
         return {"definition": self.meta["definition"], "code": self.meta["code"],
                 "timing": self.meta["timing"], "shape": list(self.shape), "cases": cases}

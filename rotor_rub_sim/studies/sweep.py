@@ -192,7 +192,9 @@ def _run_chains(plan: SweepPlan, ex, done: dict, ckpt, bar, on_point) -> None:
             pos += 1
         if pos == len(chain):
             return
-        state = done[chain[pos - 1]]["state"] if pos > 0 else None
+        prev = done[chain[pos - 1]] if pos > 0 else None
+        # after a diverged point the chain starts again as an independent point would
+        state = None if prev is None or "diverged_at_s" in prev["record"] else prev["state"]
         running[ex.submit(compute_point, plan.task(chain[pos], state))] = (chain, pos)
 
     for chain in plan.chains:
