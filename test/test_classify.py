@@ -352,3 +352,42 @@ def test_outliers_beyond_the_cluster_radius_are_counted_and_halve_confidence():
     scatter = np.sqrt(np.mean(np.sum((pts - mean) ** 2, axis=1)))
     assert ev["residual"][1] == pytest.approx(scatter / 0.01, rel=1e-12)
     assert result.confidence == pytest.approx(0.5 * (1 - scatter / 0.01), rel=1e-12)
+
+
+def _lazy(signal, sample_rate):
+    calls = []
+
+    def get():
+        calls.append(1)
+        return signal, sample_rate
+    return get, calls
+
+
+def test_a_lazy_signal_gives_the_array_answer_and_is_read_only_when_aperiodic(lorenz):
+    """A callable signal: the same Classification (kind, label, confidence, evidence with
+    the spectrum in the same place) as the array for quasi-periodic and chaotic points;
+    for periodic points it is never called and the answer is that without a signal."""
+    t = np.arange(0.0, 2 * np.pi * 500, 0.05)
+    cases = [(_two_tone(), np.cos(t) + np.cos(np.sqrt(2) * t), 20.0, 1.0),
+             (lorenz[0], lorenz[1], 20.0, None)]
+    for pts, sig, fs, speed in cases:
+        eager = classify(pts, signal=sig, sample_rate=fs, speed=speed)
+        get, calls = _lazy(sig, fs)
+        lazy = classify(pts, signal=get, speed=speed)
+        assert calls == [1] and lazy.kind == eager.kind != "periodic"
+        assert lazy.label == eager.label and lazy.confidence == eager.confidence
+        assert list(lazy.evidence) == list(eager.evidence)
+        assert lazy.evidence["spectrum"] == eager.evidence["spectrum"]
+        assert lazy.evidence["votes"] == eager.evidence["votes"]
+    periodic = _distinct_points(3)
+    get, calls = _lazy(np.cos(t), 20.0)
+    lazy = classify(periodic, signal=get, speed=1.0)
+    assert calls == [] and lazy == classify(periodic)
+    # too few points to tell QP from chaos: unknown, the signal not read either
+    get, calls = _lazy(np.cos(t), 20.0)
+    short = classify(_two_tone()[:20], signal=get, speed=1.0)
+    assert calls == [] and short.kind == "unknown"
+    # a lazy signal that turns out unusable is ignored, as an unusable array is
+    get, calls = _lazy(np.zeros(10), 20.0)
+    assert classify(_two_tone(), signal=get).evidence.get("spectrum") is None
+    assert classify(_two_tone(), signal=get).label == classify(_two_tone()).label

@@ -252,10 +252,8 @@ def classify_points(points: np.ndarray, signal: np.ndarray | None, sample_rate: 
                     speed: float, config: ClassifierConfig) -> Classification:
     """Classify as the sweeps do: periodicity from the points; the spectral vote only
     for an aperiodic answer (same result, cheaper)."""
-    c = classify(points, config=config)
-    if signal is not None and c.kind != "periodic" and len(points) >= config.min_aperiodic_points:
-        c = classify(points, signal=signal, sample_rate=sample_rate, speed=speed, config=config)
-    return c
+    return classify(points, signal=None if signal is None else (lambda: (signal, sample_rate)),
+                    speed=speed, config=config)
 
 
 def _mean_speed(run: BagRun) -> float:

@@ -79,9 +79,8 @@ def disc_features(cfg: DiagnosisConfig, disc: str, cols: tuple[int, int], n: int
             max(float(np.ptp(yl)) / 2, cfg.noise_floor, 1e-12))
     ccfg = ClassifierConfig(scale=size, abs_tol=(NOISE_TOL_FACTOR * cfg.noise_floor,) * 2)
     points = np.stack([px, py], axis=1)
-    d.motion = classify(points, config=ccfg)
-    if d.motion.kind != "periodic":     # QP vs chaos: add the spectral vote (costly)
-        d.motion = classify(points, signal=yd, sample_rate=fs_d, speed=speed, config=ccfg)
+    # the spectral vote (costly) only enters QP vs chaos: computed only if not periodic
+    d.motion = classify(points, signal=lambda: (yd, fs_d), speed=speed, config=ccfg)
     d.steady = _steady(px, py, size)
     return d
 

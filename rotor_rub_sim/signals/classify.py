@@ -380,7 +380,7 @@ def _unknown(reason: str, evidence: dict) -> Classification:
     return Classification("unknown", None, 0.0, {**evidence, "reason": reason})
 
 
-def classify(points, signal: np.ndarray | None = None, sample_rate: float | None = None,
+def classify(points, signal=None, sample_rate: float | None = None,
              speed: float | None = None,
              config: ClassifierConfig = DEFAULT_CONFIG) -> Classification:
     """Classify a response from its Poincaré points (and optionally a signal).
@@ -391,7 +391,12 @@ def classify(points, signal: np.ndarray | None = None, sample_rate: float | None
             by side) or ``(n_points,)``. NaN / inf rows are skipped and counted.
         signal: optional time history (1-D, e.g. one probe, any unit) at
             ``sample_rate`` Hz for spectral evidence; ``speed`` (rad/s) lets it
-            set the integer orders aside and test commensurability.
+            set the integer orders aside and test commensurability. Or a
+            zero-argument callable returning ``(signal, sample_rate)``: called only
+            when the points are not periodic, the one place the spectral vote counts
+            (the same answer as passing the array, its cost -- e.g. a decimation, the
+            spectrum -- paid only then; a periodic answer's evidence then has no
+            ``"spectrum"``).
         config: thresholds (:class:`ClassifierConfig`).
 
     Returns:
@@ -405,10 +410,8 @@ def classify(points, signal: np.ndarray | None = None, sample_rate: float | None
     if p.shape[0] < config.min_points:
         return _unknown(f"fewer than {config.min_points} valid points", evidence)
     spectral = None
-    usable = None if signal is None else _usable_signal(signal, sample_rate, speed)
-    if usable is not None:
-        spectral = spectral_evidence(*usable, max_den=config.max_period)
-        evidence["spectrum"] = spectral
+    if signal is not None and not callable(signal):
+        spectral = _spectral(evidence, signal, sample_rate, speed, config)
     z, tol = _normalise(p, config)
     evidence["tolerance"] = tol
     with np.errstate(all="ignore"):
@@ -418,5 +421,21 @@ def classify(points, signal: np.ndarray | None = None, sample_rate: float | None
         if p.shape[0] < config.min_aperiodic_points:
             return _unknown("not periodic, too few points to tell quasi-periodic from chaotic",
                             evidence)
+        if callable(signal):
+            spectral = _spectral(evidence, *signal(), speed, config)
         return _aperiodic(z, idx, config, spectral, evidence)
+
+
+def _spectral(evidence: dict, signal, sample_rate, speed, config) -> dict | None:
+    """The spectral evidence of a usable signal (None otherwise), put into ``evidence``
+    after its point counts (where an array signal has always put it)."""
+    usable = _usable_signal(signal, sample_rate, speed)
+    if usable is None:
+        return None
+    spectral = spectral_evidence(*usable, max_den=config.max_period)
+    head = {k: evidence.pop(k) for k in ("n_points", "n_nan", "n_coords")}
+    rest = dict(evidence)
+    evidence.clear()
+    evidence.update(head, spectrum=spectral, **rest)
+    return spectral
 

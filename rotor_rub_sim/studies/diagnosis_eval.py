@@ -314,10 +314,7 @@ def clearance(params: dict, disc: str) -> float:
 def sweep_label(points: np.ndarray, y: np.ndarray, speed: float, delta: float) -> str:
     """The offline label as rotor_rub_sim.studies.sweep computes it."""
     cfg = ClassifierConfig(scale=(delta, speed * delta))
-    c = classify(points, config=cfg)
-    if c.kind != "periodic" and len(points) >= cfg.min_aperiodic_points:
-        c = classify(points, signal=y, sample_rate=SAMPLE_RATE, speed=speed, config=cfg)
-    return c.label
+    return classify(points, signal=lambda: (y, SAMPLE_RATE), speed=speed, config=cfg).label
 
 
 def grid(quick: bool, window: int, location: str = "rotor", engine: dict | None = None

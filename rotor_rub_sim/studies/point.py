@@ -159,11 +159,8 @@ def _analyse_disc(res, disc: str, task: Mapping, scale: float | None) -> dict:
     q = int(task["decimation"])
     cfg = ClassifierConfig(scale=None if scale is None else (scale, speed * scale))
     pts = np.column_stack([y_pc, yd_pc])
-    c = classify(pts, config=cfg)
-    if c.kind != "periodic" and len(pts) >= cfg.min_aperiodic_points:
-        # the spectral vote only enters the aperiodic branch: same answer, paid only here
-        sig, fs_sig = _decimate(y, fs, q)
-        c = classify(pts, signal=sig, sample_rate=fs_sig, speed=speed, config=cfg)
+    # the spectral vote only enters the aperiodic branch: the decimation paid only there
+    c = classify(pts, signal=lambda: _decimate(y, fs, q), speed=speed, config=cfg)
     L = int(task["n_lines"])
     order = np.full(L, np.nan)
     freq = np.full(L, np.nan)
