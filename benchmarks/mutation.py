@@ -365,6 +365,10 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/jit.py", 47, "core/ReplaceComparisonOperator_Is_Eq"):
         ("compiled's 'd == fn' for 'd is fn': numba's dispatchers define no __eq__, so == is "
          "identity", "if any(d == fn for d in _DISPATCHERS.values()):"),
+    ("rotor_rub_sim/core/simulator.py", 146, "core/ReplaceBinaryOperator_Mul_Pow"):
+        ("the fault columns of the initial input vector from 2 ** P for 2 * P: the schema "
+         "fixes P = 2 convex points (params.CONTAINERS), and 2 ** 2 == 2 * 2",
+         "self.f[2 ** len(self.points):]"),
     ("rotor_rub_sim/core/simulator.py", 447, "core/ReplaceBinaryOperator_Div_Add"):
         ("_buffers' Poincare capacity (an upper estimate of the sections a call can meet) made larger: the same points, a bigger buffer", "* dur + (2 * np.pi)) + 4"),
     ("rotor_rub_sim/core/simulator.py", 447, "core/NumberReplacer"):

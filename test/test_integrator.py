@@ -341,9 +341,15 @@ def test_recording_chosen_dofs():
     some = Simulator(p, 550.0, record=[1, 3]).advance(200)
     assert np.array_equal(some.u, full.u[:, [1, 3]]) and np.array_equal(some.v, full.v[:, [1, 3]])
     ndof = full.u.shape[1]
-    for bad in ([-1, 2], [0, ndof], []):
-        with pytest.raises(ValueError, match="DOF"):
+    for bad in ([-1, 2], [0, ndof], [], "bogus", "Probes", "", "zzz", "al"):
+        with pytest.raises(ValueError, match="'probes', 'all' or DOF indices"):
             Simulator(p, 550.0, record=bad)
+
+
+@pytest.mark.parametrize("rate", [-10_000.0, -1e-3, 0.0, float("inf"), float("nan")])
+def test_a_sample_rate_not_positive_and_finite_is_refused(rate):
+    with pytest.raises(ValueError, match="sample_rate = .*: must be > 0"):
+        Simulator(table1_params(), 550.0, rate)
 
 
 def test_run_summary_numbers_points_from_one_and_times_itself():

@@ -180,15 +180,17 @@ class Simulator:
         self.glob[GLOB_LINEAR_STIFFNESS] = c["linear_stiffness"]
         self.glob[GLOB_VELOCITY_FLOOR] = c["impact_velocity_floor"]
         self.glob[GLOB_FRICTION_REG] = c["friction_regularisation"]
+        allowed = f"'probes', 'all' or DOF indices in [0, {n - 1}]"
         if isinstance(self._record_mode, str) and self._record_mode == "all":
             dofs = np.arange(n)
         elif isinstance(self._record_mode, str) and self._record_mode == "probes":
             dofs = self.model.probe_dofs
+        elif isinstance(self._record_mode, str):
+            raise ValueError(f"record = {self._record_mode!r}: {allowed}")
         else:
             dofs = np.asarray(self._record_mode, dtype=np.int64).ravel()
             if dofs.size == 0 or dofs.min() < 0 or dofs.max() >= n:
-                raise ValueError(f"record = {self._record_mode!r}: 'probes', 'all' or DOF "
-                                 f"indices in [0, {n - 1}]")
+                raise ValueError(f"record = {self._record_mode!r}: {allowed}")
         pd = self.model.probe_dofs
         self._n_rec_dofs = len(dofs)
         rows = np.concatenate([dofs, n + dofs, pd, n + pd])
