@@ -341,9 +341,22 @@ def test_recording_chosen_dofs():
     some = Simulator(p, 550.0, record=[1, 3]).advance(200)
     assert np.array_equal(some.u, full.u[:, [1, 3]]) and np.array_equal(some.v, full.v[:, [1, 3]])
     ndof = full.u.shape[1]
-    for bad in ([-1, 2], [0, ndof], [], "bogus", "Probes", "", "zzz", "al"):
-        with pytest.raises(ValueError, match="'probes', 'all' or DOF indices"):
+    for bad in ([-1, 2], [0, ndof], [], "bogus", "Probes", "", "zzz", "al", "reading"):
+        with pytest.raises(ValueError, match="'probes', 'readings', 'all' or DOF indices"):
             Simulator(p, 550.0, record=bad)
+
+
+def test_recording_readings_only_gives_the_same_readings_and_sections():
+    """record = "readings" (what the sweeps use): the probe readings, contact forces,
+    Poincare states and events of "probes" bit for bit, and no u, v or probe velocities."""
+    p = table1_params()
+    full = Simulator(p, 550.0, record="probes").advance(3000)
+    lean = Simulator(p, 550.0, record="readings").advance(3000)
+    assert full.contact.any()
+    for f in ("t", "probes", "normal", "friction", "contact", "poincare_z", "events",
+              "keyphasor", "theta"):
+        assert np.array_equal(getattr(lean, f), getattr(full, f)), f
+    assert lean.u.shape == lean.v.shape == lean.probe_velocities.shape == (3000, 0)
 
 
 @pytest.mark.parametrize("rate", [-10_000.0, -1e-3, 0.0, float("inf"), float("nan")])

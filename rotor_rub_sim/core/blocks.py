@@ -16,7 +16,8 @@ class SampleBlock:
 
     t (n,) s; theta (n,) rad (unwrapped); speed (n,) rad/s; u, v (n, n_rec) the recorded
     DOF displacements (m, rad) and velocities (``record``: "probes" (default), "all" or a
-    list of DOF indices); probes, probe_velocities (n, 8) always, in PROBE_CHANNELS order;
+    list of DOF indices; "readings": none); probes, probe_velocities (n, 8) in
+    PROBE_CHANNELS order (``record`` "readings": probes only, probe_velocities (n, 0));
     normal, friction (n, 2) N; contact (n, 2) bool; poincare_t (k,), poincare_z (k, N) the
     full state at the shaft phase; keyphasor (j,) times of theta = 0 mod 2 pi;
     events (e, 5): time, point, kind (1 onset, 0 separation), y-velocity (m/s),

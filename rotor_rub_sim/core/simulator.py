@@ -180,11 +180,17 @@ class Simulator:
         self.glob[GLOB_LINEAR_STIFFNESS] = c["linear_stiffness"]
         self.glob[GLOB_VELOCITY_FLOOR] = c["impact_velocity_floor"]
         self.glob[GLOB_FRICTION_REG] = c["friction_regularisation"]
-        allowed = f"'probes', 'all' or DOF indices in [0, {n - 1}]"
+        allowed = f"'probes', 'readings', 'all' or DOF indices in [0, {n - 1}]"
+        readings_only = False
         if isinstance(self._record_mode, str) and self._record_mode == "all":
             dofs = np.arange(n)
         elif isinstance(self._record_mode, str) and self._record_mode == "probes":
             dofs = self.model.probe_dofs
+        elif isinstance(self._record_mode, str) and self._record_mode == "readings":
+            # what the probes read and nothing else (no u, v, probe velocities): half the
+            # recorded rows of "probes", for callers that analyse the readings (sweeps)
+            dofs = np.zeros(0, np.int64)
+            readings_only = True
         elif isinstance(self._record_mode, str):
             raise ValueError(f"record = {self._record_mode!r}: {allowed}")
         else:
@@ -193,7 +199,7 @@ class Simulator:
                 raise ValueError(f"record = {self._record_mode!r}: {allowed}")
         pd = self.model.probe_dofs
         self._n_rec_dofs = len(dofs)
-        rows = np.concatenate([dofs, n + dofs, pd, n + pd])
+        rows = np.concatenate([dofs, n + dofs, pd] + ([] if readings_only else [n + pd]))
         self.rec_rows = rows.astype(np.int64)
         # the kernel records each distinct row once (the probe rows repeat)
         self._rec_unique, inv = np.unique(self.rec_rows, return_inverse=True)

@@ -66,7 +66,10 @@ REUSE_SLOTS = 8
 
 
 def _new_simulator(task: Mapping) -> Simulator:
-    kw = {"max_step": task["max_step"], "elements_per_segment": task["elements_per_segment"]}
+    # a point is analysed from the probe readings and the exact Poincare states only:
+    # record nothing else (half the recorded rows of the default; the same readings)
+    kw = {"max_step": task["max_step"], "elements_per_segment": task["elements_per_segment"],
+          "record": "readings"}
     # what the simulator is built with, the factory included (a test may swap it for a
     # dense-propagator one: its simulators must not serve later sweeps)
     key = (Simulator, task["sample_rate"], kw["max_step"], kw["elements_per_segment"])
