@@ -365,6 +365,12 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/jit.py", 47, "core/ReplaceComparisonOperator_Is_Eq"):
         ("compiled's 'd == fn' for 'd is fn': numba's dispatchers define no __eq__, so == is "
          "identity", "if any(d == fn for d in _DISPATCHERS.values()):"),
+    ("rotor_rub_sim/signals/poincare.py", 126, "core/NumberReplacer"):
+        ("_phase_crossings' first guess at the bracket's start instead of the secant point: "
+         "8 clipped Newton steps on the spline of an increasing angle within one sample "
+         "converge to the same root either way (measured on a ramp with a wobble: "
+         "2e-16 s apart, 2e-12 of a sample); the guess only saves iterations",
+         "* (t[i + 0] - t[i])"),
     ("rotor_rub_sim/core/simulator.py", 146, "core/ReplaceBinaryOperator_Mul_Pow"):
         ("the fault columns of the initial input vector from 2 ** P for 2 * P: the schema "
          "fixes P = 2 convex points (params.CONTAINERS), and 2 ** 2 == 2 * 2",

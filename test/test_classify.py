@@ -391,3 +391,23 @@ def test_a_lazy_signal_gives_the_array_answer_and_is_read_only_when_aperiodic(lo
     get, calls = _lazy(np.zeros(10), 20.0)
     assert classify(_two_tone(), signal=get).evidence.get("spectrum") is None
     assert classify(_two_tone(), signal=get).label == classify(_two_tone()).label
+
+
+@pytest.mark.parametrize("order", [0.5, 1 / 3, 1.5, 2 / 5])
+def test_commensurate_subharmonic_lines_vote_neither_way(order):
+    """A 1X line plus a line at a simple fraction of it (the non-synchronous power all
+    in that line): the line is commensurate (not listed as incommensurate) and the
+    spectral vote is 0 -- neither quasi-periodic (an incommensurate line) nor chaotic
+    (broadband). Written from the docstring's rule: the line's frequency divided by the
+    running frequency within a quarter bin of a fraction with denominator <= 8."""
+    from rotor_rub_sim.signals.classify import spectral_evidence
+    speed, fs = 2 * np.pi * 10.0, 400.0          # 10 Hz running frequency
+    t = np.arange(0.0, 40.0, 1.0 / fs)
+    sig = np.cos(speed * t) + 0.5 * np.cos(order * speed * t + 0.3)
+    ev = spectral_evidence(sig, fs, speed)
+    assert ev["line_fraction"] > 0.95
+    assert ev["incommensurate_hz"] == [] and ev["vote"] == 0.0
+    odd = spectral_evidence(np.cos(speed * t) + 0.5 * np.cos(np.sqrt(2) / 3 * speed * t),
+                            fs, speed)
+    assert odd["incommensurate_hz"] == pytest.approx([10 * np.sqrt(2) / 3], rel=1e-3)
+    assert odd["vote"] == -1.0
