@@ -648,3 +648,100 @@ def test_an_empty_bag_is_intact(tmp_path):
     scans = I.verify_bag(tmp_path / "e")
     assert I.damage_lines(scans) == [] and scans[0].ok and scans[0].chunks == []
     assert I.bag_info(tmp_path / "e").message_count == 0
+
+
+# ----------------------------------------------------- held-out sample's survivors (bag)
+
+def _chunk_record(compression: bytes) -> bytes:
+    """A chunk record by hand (MCAP spec): start, end, uncompressed size, CRC 0 (not
+    checked), the compression name, no records."""
+    body = (0).to_bytes(8, "little") * 3 + (0).to_bytes(4, "little") \
+        + len(compression).to_bytes(4, "little") + compression + (0).to_bytes(8, "little")
+    return b"\x06" + len(body).to_bytes(8, "little") + body
+
+
+@pytest.mark.parametrize("name,ok", [(b"", True), (b"zstd", False), (b"lz4", False),
+                                     (b"abcd", False), (b"zst", False), (b"none", False)])
+def test_a_chunk_is_read_only_with_a_known_compression_name(name, ok):
+    """chunk_at takes a chunk whose compression is one MCAP names ('', zstd, lz4) and
+    which decompresses; a name outside them is refused, although mcap's reader would
+    read such a chunk's bytes as uncompressed. (zstd / lz4 with no data do not
+    decompress: refused too.)"""
+    from rotor_rub_sim.bag.scan import chunk_at
+    rec = _chunk_record(name)
+    got = chunk_at(rec, 0, len(rec))
+    assert (got is not None) == ok, name
+    if ok:
+        assert got[1] == len(rec) and got[2] == []
+
+
+def test_damage_lines_name_a_file_that_is_not_mcap(tmp_path):
+    """A text file: no magic, no summary, no chunk: one line 'not an MCAP file' and nothing
+    else; a file with chunks but a damaged magic and no summary is damage, not 'not MCAP'."""
+    text = tmp_path / "x.mcap"
+    text.write_bytes(b"hello, this is not a bag at all\n" * 4)
+    assert I.damage_lines([scan_file(text)]) == ["x.mcap: not an MCAP file"]
+    chunked = tmp_path / "c.mcap"
+    chunked.write_bytes(b"XXXXXXXX" + _chunk_record(b""))
+    s = scan_file(chunked)
+    assert s.chunks and not s.magic_ok
+    lines = I.damage_lines([s])
+    assert "c.mcap: not an MCAP file" not in lines
+    assert "c.mcap: no valid summary (writer killed, or damaged)" in lines
+
+
+def test_info_text_of_a_bag_without_summaries_gives_the_integrity_part(small_bag, tmp_path):
+    """info_text with the scans of verify_bag: where bag_info cannot read the bag (a file
+    torn before its summary, no metadata.yaml) the report is the integrity lines alone;
+    without scans the BagError is raised."""
+    from rotor_rub_sim.bag import bag_info, verify_bag
+    src, _, _ = small_bag
+    bag = tmp_path / "torn"
+    bag.mkdir()
+    data = (src / "s_0.mcap").read_bytes()
+    (bag / "s_0.mcap").write_bytes(data[:len(data) // 2])
+    with pytest.raises(BagError):
+        bag_info(bag)
+    with pytest.raises(BagError):
+        I.info_text(bag)
+    text = I.info_text(bag, verify_bag(bag))
+    assert "no valid summary" in text and "Files:" not in text
+
+
+def test_recovery_copies_the_other_metadata_records_and_writes_one_rosbag2_record(tmp_path):
+    """A salvaged file keeps the metadata records other than the rosbag2 one (here the
+    writer's open-time custom_data record) and carries exactly one, fresh, rosbag2 record;
+    the recovered custom_data is the one the file's rosbag2 record holds (set after open),
+    not the open-time record's."""
+    from rotor_rub_sim.bag.metadata import OPEN_METADATA
+    from rotor_rub_sim.bag.recover import ROSBAG2_METADATA
+    path = tmp_path / "b"
+    with BagWriter(path, topics=TOPICS, compression="none", chunk_size=600,
+                   custom_data={"at_open": "1"}) as w:
+        for k in range(30):
+            w.write("/extra", 1000 + 10 * k, _string(f"m {k}"))
+        w.custom_data["at_close"] = "2"
+    (path / "metadata.yaml").unlink()                  # so recover acts
+    result = recover(path, tmp_path / "out")
+    names = [md.name for md in scan_file(result.out / "out_0.mcap").metadata]
+    assert sorted(names) == sorted([OPEN_METADATA, ROSBAG2_METADATA])
+    meta = yaml.safe_load((result.out / "metadata.yaml").read_text())
+    custom = meta["rosbag2_bagfile_information"]["custom_data"]
+    assert custom["at_open"] == "1" and custom["at_close"] == "2"
+
+
+@pytest.mark.parametrize("content,is_mcap", [
+    (b"", True), (b"\x89", True), (b"\x89MCAP0", True),    # a writer killed in its first write
+    (b"ab", False), (b"\x89MX", False), (b"hello world, not a bag", False)])
+def test_recover_takes_a_magic_prefix_as_mcap_and_refuses_other_short_files(tmp_path,
+                                                                             content, is_mcap):
+    bag = tmp_path / "b"
+    bag.mkdir()
+    (bag / "b_0.mcap").write_bytes(content)
+    if is_mcap:
+        result = recover(bag, tmp_path / "out")
+        assert result.out is not None and result.message_count == 0
+    else:
+        with pytest.raises(BagError, match="is not an MCAP file"):
+            recover(bag, tmp_path / "out")
+        assert not (tmp_path / "out").exists()

@@ -12,6 +12,7 @@ that survived). A file that is not MCAP at all is refused, untouched.
 """
 from __future__ import annotations
 
+import contextlib
 import mmap
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -91,7 +92,10 @@ def _write_salvage(src: Path, scan: FileScan, dst: Path) -> tuple[FileStats, lis
                                                  schema_ids.get(c.schema_id, 0), dict(c.metadata))
         specs.append(spec_from_channel(c, scan.schemas.get(c.schema_id)))
     stats = FileStats(dst.name)
-    with open(src, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as buf:
+    # (an empty file -- a writer killed before its first write -- has no chunk, and
+    # mmap refuses a length of 0)
+    with open(src, "rb") as fh, (mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
+                                 if scan.chunks else contextlib.nullcontext(b"")) as buf:
         for chunk in scan.chunks:  # re-read one chunk at a time: memory stays bounded
             found = chunk_at(buf, chunk.offset, chunk.end)
             for m in (r for r in found[2] if isinstance(r, Message)):
