@@ -636,3 +636,37 @@ def test_restoring_a_state_captured_before_a_divergence_continues_bit_for_bit():
         sim.advance(10)
     sim.restore_state(saved)
     assert np.array_equal(sim.advance(200).probes, ref.probes)
+
+
+def test_each_slot_array_names_every_index_once():
+    """slots.py's contract: the GLOB_* and STAT_* names of each array are its indices
+    0..SIZE-1, each once (two names on one slot would make the kernel read one constant
+    for another), and STAT_NAMES follows the STAT_* slots."""
+    from rotor_rub_sim.core import slots
+    for prefix, size in (("GLOB_", slots.GLOB_SIZE), ("STAT_", slots.STATS_SIZE)):
+        idx = sorted(v for k, v in vars(slots).items()
+                     if k.startswith(prefix) and k not in ("GLOB_SIZE", "STAT_NAMES"))
+        assert idx == list(range(size)), prefix
+    order = {slots.STAT_EVENTS: "contact_events", slots.STAT_FP_FAILURES: "fixed_point_failures",
+             slots.STAT_FP_MAX: "max_fixed_point_iterations",
+             slots.STAT_FP_TOTAL: "total_fixed_point_iterations",
+             slots.STAT_SUBSTEPS: "substeps"}
+    assert tuple(order[i] for i in range(slots.STATS_SIZE)) == slots.STAT_NAMES
+
+
+def test_contact_constants_and_counters_land_in_their_own_slots():
+    """Behaviour behind the slot names: the velocity floor and the friction
+    regularisation set to distinct values are read back from their slots, and a contact
+    run counts events, iterations and sub-steps with no failed solve: failures 0 while
+    the largest solve took > 1 iteration (one slot for both would show them equal)."""
+    from rotor_rub_sim.core import slots
+    p = apply_overrides(table1_params(), {"contact.impact_velocity_floor": 3e-4,
+                                          "contact.friction_regularisation": 7e-3})
+    sim = Simulator(p, 550.0)
+    assert sim.glob[slots.GLOB_VELOCITY_FLOOR] == 3e-4
+    assert sim.glob[slots.GLOB_FRICTION_REG] == 7e-3
+    sim.advance(3000)
+    st = slots.stats_dict(sim.stats)
+    assert st["contact_events"] > 0 and st["fixed_point_failures"] == 0
+    assert 1 < st["max_fixed_point_iterations"] < st["total_fixed_point_iterations"]
+    assert st["substeps"] >= 3000
