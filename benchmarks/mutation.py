@@ -230,6 +230,21 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
         ("k / 1 >= N for k + 1 >= N: LAPACK returns a complex pair of a real matrix with "
          "the positive imaginary part first and its conjugate next, so an eigenvalue with "
          "Im > 0 is never the last one and the guard never decides", "if k / 1 >= N"),
+    ("rotor_rub_sim/core/modal_tables.py", 141, "core/ReplaceComparisonOperator_NotEq_Lt"):
+        ("lam[k + 1] < conj(lam[k]) for !=: LAPACK (dgeev) stores a complex pair of a real "
+         "matrix as wr +- i wi in consecutive slots, so the next one IS the exact conjugate "
+         "(k + 1 kept too: keep depends on |lambda| and on the angle flag, equal for both), "
+         "and both comparisons are False", "lam[k + 1] < np.conj(lam[k])"),
+    ("rotor_rub_sim/core/modal_tables.py", 132, "core/ReplaceComparisonOperator_NotEq_Lt"):
+        ("ang.sum() < 2 for != 2: more than two flags needs a rotor mode with a shaft-angle "
+         "component; A is block upper triangular (the angle rows are zero in the rotor "
+         "columns), so the rotor eigenvectors' angle part is zero, and LAPACK keeps it an "
+         "exact 0 (measured: at the undamped critical speed to the last bit, with and without "
+         "unbalance, where a rotor eigenvalue IS +-i Omega), so only < 2 ever decides",
+         "if ang.sum() < 2:"),
+    ("rotor_rub_sim/core/modal.py", 105, "core/ReplaceComparisonOperator_Eq_GtE"):
+        ("critical_speeds' stop 'len(found) >= n' for '== n': found's keys are branches "
+         "0..n-1, so it never holds more than n", "if len(found) >= n:"),
     ("rotor_rub_sim/core/modal.py", 38, "core/ReplaceBinaryOperator_FloorDiv_Pow"):
         "_whirl's node count ndof ** 4 for ndof // 4: it only caps vec[0::4] (ndof / 4 "
         "entries), and any cap >= ndof / 4 takes all of them",

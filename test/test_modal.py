@@ -160,3 +160,75 @@ def test_modal_tables_of_an_overdamped_rotor_reproduce_the_dense_tables():
                           (modal.T @ modal.G1[lv], dense.Gam1[lv])):
             err = np.abs(mine - ref).max(axis=0) / np.abs(ref).max(axis=0)
             assert np.all(err < 1e-8), err
+
+
+def _undamped(eccentricity=None):
+    """Table 1 with undamped supports (and, if given, both discs' eccentricity): at a
+    forward critical speed a rotor eigenvalue is the shaft angle's +-i Omega."""
+    over = {"supports.0.damping": 0.0, "supports.1.damping": 0.0}
+    if eccentricity is not None:
+        over.update({"discs.compressor.eccentricity": eccentricity,
+                     "discs.turbine.eccentricity": eccentricity})
+    return apply_overrides(table1_params(), over)
+
+
+def _phi_error(modal, dense):
+    """Largest relative error of T Phi_blocks T^-1 against the dense Phi, all sub-steps."""
+    nq = modal.T.shape[1]
+    err = 0.0
+    for lv in range(len(dense.Phi)):
+        blocks = np.zeros((nq, nq))
+        for b in range(nq // 2):
+            blocks[2 * b:2 * b + 2, 2 * b:2 * b + 2] = modal.Pb[lv, b].reshape(2, 2)
+        phi = modal.T @ blocks @ modal.Tinv
+        err = max(err, np.abs(phi - dense.Phi[lv]).max() / np.abs(dense.Phi[lv]).max())
+    return err
+
+
+@pytest.mark.parametrize("eccentricity", [1e-7, 1e-6, None])
+def test_a_defective_basis_at_an_undamped_critical_speed_takes_the_dense_path(eccentricity):
+    """Undamped supports at a forward critical speed: a rotor mode's eigenvalue equals the
+    shaft angle's i Omega and the unbalance drives it (resonance: a Jordan block, the
+    response grows as t e^{i Omega t}), so A has no eigenbasis. The simulator's tables
+    there are the dense ones (the documented fallback), equal to build_tables'."""
+    from rotor_rub_sim.core.modal import critical_speeds
+    from rotor_rub_sim.core.fe import RotorModel
+    p = _undamped(eccentricity)
+    sim = Simulator(p, 300.0)
+    for c in critical_speeds(RotorModel.from_params(p), 2):
+        assert build_modal_tables(sim.model, c, 0.0, sim.h, sim.levels, sim.input_dofs,
+                                  sim.faults.loads, sim.out_rows) is None
+        tab = sim.tables(c, 0.0)
+        assert tab.modal == 0
+        dense = build_tables(sim.model, c, 0.0, sim.h, sim.levels, sim.input_dofs,
+                             sim.faults.loads)
+        assert np.array_equal(tab.Pb, dense.Phi) and np.array_equal(tab.CG1,
+                                                                     dense.Gam1[:, sim.out_rows])
+
+
+def test_modal_tables_next_to_a_defective_basis_are_good_or_refused():
+    """Approaching an undamped critical speed (within 1e-8..1e-6 rad/s, either side,
+    unbalance 1e-7 m to Table 1's) the eigenbasis grows ill-conditioned and the angle
+    modes' forced response grows without bound: build_modal_tables either refuses (the
+    dense path) or gives tables whose Phi is the dense one to 1e-7 at every sub-step size,
+    and whenever it gives tables it has told the angle modes from the rotor modes (every
+    rotor mode kept, as no band is set)."""
+    from rotor_rub_sim.core.modal import critical_speeds
+    from rotor_rub_sim.core.fe import RotorModel
+    refused = 0
+    for ecc in (1e-7, 1e-6, None):
+        p = _undamped(ecc)
+        sim = Simulator(p, 300.0, modal=False)
+        for c in critical_speeds(RotorModel.from_params(p), 2):
+            for d in (1e-8, 3e-8, 1e-7, 1e-6):
+                for s in (c - d, c + d):
+                    modal = build_modal_tables(sim.model, s, 0.0, sim.h, sim.levels,
+                                               sim.input_dofs, sim.faults.loads, sim.out_rows)
+                    if modal is None:
+                        refused += 1
+                        continue
+                    assert modal.modes_kept == 2 * sim.model.ndof
+                    dense = build_tables(sim.model, s, 0.0, sim.h, sim.levels,
+                                         sim.input_dofs, sim.faults.loads)
+                    assert _phi_error(modal, dense) < 1e-7, (ecc, c, s)
+    assert refused > 0     # the family does reach bases the modal form cannot take

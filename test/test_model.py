@@ -173,3 +173,87 @@ def test_growth_rate_counts_whirl_roots_only():
     rate, mode = growth_rate(soft, 300.0)
     assert rate == pytest.approx(slow.real.max(), rel=1e-9)
     assert rate == pytest.approx(-0.01, rel=1e-5) and 1e-6 < mode.frequency < 1e-3
+
+
+def _mass_scaled(f, first_critical=None):
+    """Table 1 with every mass and inertia times f and the support damping times sqrt(f):
+    M -> f M, G -> f G, C -> sqrt(f) C, so lambda -> lambda / sqrt(f) solves the scaled
+    eigenproblem (lambda^2 f M + lambda (sqrt(f) C + Omega f G) + K with Omega -> Omega /
+    sqrt(f) is f times the original at lambda sqrt(f), Omega sqrt(f)): every frequency,
+    and so every critical speed, / sqrt(f), damping ratios and whirl unchanged."""
+    p = table1_params()
+    over = {"shaft.density": p["shaft"]["density"] * f}
+    for d in ("compressor", "turbine"):
+        for k in ("mass", "diametral_inertia", "polar_inertia"):
+            over[f"discs.{d}.{k}"] = p["discs"][d][k] * f
+    for i in (0, 1):
+        over[f"supports.{i}.damping"] = p["supports"][i]["damping"] * np.sqrt(f)
+    return RotorModel.from_params(apply_overrides(p, over))
+
+
+def test_mass_scaling_scales_modes_and_critical_speeds(model):
+    """Masses and inertias x 1/4 (damping x 1/2): frequencies and critical speeds x 2 at
+    twice the speed, the same damping ratios and whirl directions (dimensional analysis)."""
+    light = _mass_scaled(0.25)
+    for speed in (0.0, 250.0, 600.0):
+        for a, b in zip(modes(model, speed, 8), modes(light, 2 * speed, 8)):
+            assert b.frequency == pytest.approx(2 * a.frequency, rel=1e-9)
+            assert b.damping_ratio == pytest.approx(a.damping_ratio, rel=1e-7)
+            assert b.whirl == a.whirl
+    assert critical_speeds(light, 3, 6000.0) == pytest.approx(
+        [2 * c for c in critical_speeds(model, 3, 3000.0)], rel=1e-9)
+
+
+@pytest.mark.parametrize("first", [4999.5, 5000.5])
+def test_critical_speeds_default_scan_ends_at_5000(model, first):
+    """The default scan covers 0..5000 rad/s: a rotor scaled (masses, by the law above) to
+    a first critical speed of 4999.5 rad/s reports it, one scaled to 5000.5 reports none
+    (its second, ~6500 rad/s, is beyond the scan too)."""
+    c1 = critical_speeds(model, 1)[0]
+    scaled = _mass_scaled((c1 / first) ** 2)
+    assert critical_speeds(scaled, 2, 8000.0)[0] == pytest.approx(first, abs=1e-6)
+    want = [pytest.approx(first, abs=1e-6)] if first <= 5000.0 else []
+    assert critical_speeds(scaled) == want
+
+
+def test_whirl_direction_of_each_node():
+    """A shape that moves one node only whirls as that node does (x = cos w t, y = sin w t
+    is forward: y = -i x for e^{i w t}), at every node of a 4- and a 13-node mesh; with
+    two nodes moving opposite ways, the larger orbit decides."""
+    from rotor_rub_sim.core.fe import X, Y
+    from rotor_rub_sim.core.modal import _whirl
+    for eps in (1, 4):
+        m = RotorModel.from_params(table1_params(), eps)
+        nodes = m.ndof // 4
+        assert nodes == 3 * eps + 1
+        for j in range(nodes):
+            for sign, word in ((-1j, "forward"), (1j, "backward")):
+                v = np.zeros(m.ndof, complex)
+                v[m.dof(j, X)], v[m.dof(j, Y)] = 1.0, sign
+                assert _whirl(m, v) == word, (eps, j, word)
+        first, last = 0, nodes - 1
+        for big, small, word in ((last, first, "forward"), (first, last, "backward")):
+            v = np.zeros(m.ndof, complex)
+            v[m.dof(big, X)], v[m.dof(big, Y)] = 2.0, -2j if word == "forward" else 2j
+            v[m.dof(small, X)], v[m.dof(small, Y)] = 1.0, 1j if word == "forward" else -1j
+            assert _whirl(m, v) == word
+
+
+def test_growth_rate_ignores_round_off_whirl_of_stiff_models():
+    """A light shaft (7.85 kg/m^3), 24 elements, soft heavily damped supports (1e4 N/m,
+    1e6 N s/m): |lambda| reaches > 1e9 /s, and the overdamped rigid-body roots near
+    -k/c = -0.01 /s come out of the eigen-solution as near-double real roots, some with a
+    round-off imaginary part (~1e-16 |lambda|max); at standstill there is no gyroscopic
+    precession, so growth_rate (Im lambda above 1e-15 |lambda|max) sees whirl modes only,
+    which all decay faster than 0.1 /s."""
+    from rotor_rub_sim.core.modal import growth_rate
+    p = apply_overrides(table1_params(), {"supports.0.damping": 1e6, "supports.1.damping": 1e6,
+                                          "supports.0.stiffness": 1e4,
+                                          "supports.1.stiffness": 1e4, "shaft.density": 7.85})
+    stiff = RotorModel.from_params(p, 8)
+    lam = np.linalg.eigvals(stiff.state_matrix(0.0))
+    assert np.abs(lam).max() > 1e9
+    creep = lam[np.abs(lam + 0.01) < 1e-4]
+    assert len(creep) >= 2 and np.all(np.abs(creep.imag) < 1e-15 * np.abs(lam).max())
+    rate, mode = growth_rate(stiff, 0.0)
+    assert rate < -0.1 and mode.frequency > 1.0
