@@ -232,3 +232,111 @@ def test_modal_tables_next_to_a_defective_basis_are_good_or_refused():
                                          sim.input_dofs, sim.faults.loads)
                     assert _phi_error(modal, dense) < 1e-7, (ecc, c, s)
     assert refused > 0     # the family does reach bases the modal form cannot take
+
+
+def test_sub_step_lengths_are_the_documented_sizes():
+    """h, then j h / 16^d for d = 1..levels/4, j = 1..15 (index 1 + 15 (d - 1) + j - 1)."""
+    from rotor_rub_sim.core.modal_tables import sub_step_lengths
+    h = 1e-4
+    lens = sub_step_lengths(h, 8)
+    assert len(lens) == 1 + 2 * 15 and lens[0] == h
+    for d in (1, 2):
+        for j in range(1, 16):
+            assert lens[1 + 15 * (d - 1) + j - 1] == pytest.approx(j * h / 16.0**d, rel=1e-15)
+    assert np.array_equal(sub_step_lengths(h, 4), lens[:16])
+
+
+def _blocks(modal, lv):
+    nq = modal.T.shape[1]
+    blocks = np.zeros((nq, nq))
+    for b in range(nq // 2):
+        blocks[2 * b:2 * b + 2, 2 * b:2 * b + 2] = modal.Pb[lv, b].reshape(2, 2)
+    return blocks
+
+
+@pytest.mark.parametrize("speed, accel", [(0.0, 0.0), (0.0, 40.0), (550.0, -25.0)])
+def test_modal_tables_are_the_dense_ones_at_standstill_and_under_acceleration(speed, accel):
+    """At standstill the shaft-angle states have the double eigenvalue 0 (real modes, a
+    2x2 block of their own) and an acceleration adds W' G to the stiffness and the W'
+    terms to the unbalance load: the modal tables (faults on) are still the dense tables,
+    with their own outputs C = T[out_rows], D = R[out_rows] = 0, CG1 = C G1 + D and the
+    fault columns' FGd, FG1."""
+    p = apply_overrides(table1_params(), ALL_FAULTS)
+    sim = Simulator(p, 300.0, modal=False)
+    dense = build_tables(sim.model, speed, accel, sim.h, sim.levels, sim.input_dofs,
+                         sim.faults.loads)
+    modal = build_modal_tables(sim.model, speed, accel, sim.h, sim.levels, sim.input_dofs,
+                               sim.faults.loads, sim.out_rows)
+    assert modal is not None and modal.modal == 1 and not modal.truncated
+    assert modal.modes_kept == 2 * sim.model.ndof
+    assert (modal.speed, modal.accel, modal.h) == (speed, accel, sim.h)
+    N = 2 * sim.model.ndof + 2
+    nq = modal.T.shape[1]
+    assert modal.T.shape == (N, nq) and nq >= N and nq % 2 == 0
+    used = np.abs(modal.T).sum(axis=0) > 0      # all but a real mode's padding coordinate
+    assert used.sum() == N
+    assert np.allclose(modal.Tinv @ modal.T, np.diag(used.astype(float)), atol=1e-9)
+    q = sim.faults.loads.shape[1]
+    m = dense.Gd.shape[2]
+    for lv in (0, 5, len(dense.Phi) - 1):
+        phi = modal.T @ _blocks(modal, lv) @ modal.Tinv
+        assert np.abs(phi - dense.Phi[lv]).max() < 1e-9 * np.abs(dense.Phi[lv]).max()
+        for mine, ref in ((modal.T @ modal.Gd[lv], dense.Gd[lv]),
+                          (modal.T @ modal.G1[lv], dense.Gam1[lv])):
+            assert np.all(np.abs(mine - ref).max(axis=0) < 1e-8 * np.abs(ref).max(axis=0))
+        assert np.array_equal(modal.FGd[lv], modal.Gd[lv][:, m - q:].T)
+        assert np.array_equal(modal.FG1[lv], modal.G1[lv][:, m - q:].T)
+    assert np.array_equal(modal.C, modal.T[sim.out_rows])
+    assert np.array_equal(modal.D, np.zeros((len(sim.out_rows), m)))
+    assert np.allclose(modal.CG1, np.einsum("oq,lqm->lom", modal.C, modal.G1), rtol=0,
+                       atol=1e-15 * np.abs(modal.CG1).max())
+
+
+@pytest.mark.parametrize("band", [600.0, 2000.0, 1e5])
+def test_truncation_keeps_exactly_the_rotor_modes_in_the_band(band):
+    """keep_band: the rotor eigenvalues with |lambda| <= band are kept (counted from the
+    rotor's own state matrix), the angle modes always; the dropped modes' static response
+    R is the full static response minus the kept modes' (-A^-1 B - sum_kept v w B /
+    (-lambda)), seen by the kernel as D = R[out_rows] and in CG1 = C G1 + D."""
+    p = table1_params()
+    sim = Simulator(p, 300.0, elements_per_segment=2, modal=False)
+    lam = np.linalg.eigvals(sim.model.state_matrix(300.0))
+    inside = int(np.sum(np.abs(lam) <= band))
+    tab = build_modal_tables(sim.model, 300.0, 0.0, sim.h, sim.levels, sim.input_dofs,
+                             sim.faults.loads, sim.out_rows, keep_band=band)
+    assert tab is not None and tab.modes_kept == inside
+    assert tab.truncated == (inside < lam.size)
+    assert tab.T.shape[1] >= inside + 2
+    if tab.truncated:
+        assert np.abs(tab.R).max() > 0
+    else:
+        assert not tab.R.any()
+    assert np.array_equal(tab.D, tab.R[sim.out_rows])
+    assert np.allclose(tab.CG1, np.einsum("oq,lqm->lom", tab.C, tab.G1) + tab.D[None],
+                       rtol=0, atol=1e-15 * np.abs(tab.CG1).max())
+    # static response to constant inputs: the kept modes' steady state plus R is -A^-1 B
+    from rotor_rub_sim.core.propagator import augmented_system
+    A, B = augmented_system(sim.model, 300.0, 0.0, sim.input_dofs, sim.faults.loads)
+    n = sim.model.ndof
+    nq = tab.T.shape[1]
+    q_inf = np.linalg.solve(np.eye(nq) - _blocks(tab, 0), tab.Gd[0] + tab.G1[0])
+    z_static = tab.T @ q_inf + tab.R
+    ref = np.linalg.solve(A[:2 * n, :2 * n], -B[:2 * n])
+    assert np.abs(z_static[:n] - ref[:n]).max() < 1e-6 * np.abs(ref[:n]).max()
+
+
+def test_dense_tables_in_the_kernel_interface():
+    """modal=False: T = Tinv = I, C the output rows of I, D = R = 0, CG1 the output rows
+    of Gam1, Pb = Phi, every rotor mode counted as kept."""
+    sim = Simulator(table1_params(), 300.0, modal=False)
+    tab = sim.tables(300.0, 0.0)
+    dense = build_tables(sim.model, 300.0, 0.0, sim.h, sim.levels, sim.input_dofs,
+                         sim.faults.loads)
+    N = dense.Phi.shape[1]
+    assert tab.modal == 0 and tab.modes_kept == N - 2 and not tab.truncated
+    assert np.array_equal(tab.T, np.eye(N)) and np.array_equal(tab.Tinv, np.eye(N))
+    assert np.array_equal(tab.C, np.eye(N)[sim.out_rows]) and not tab.D.any() and not tab.R.any()
+    assert np.array_equal(tab.Pb, dense.Phi) and np.array_equal(tab.G1, dense.Gam1)
+    assert np.array_equal(tab.Gd, dense.Gd)
+    assert np.array_equal(tab.CG1, dense.Gam1[:, sim.out_rows])
+    assert (tab.h, tab.speed, tab.accel) == (sim.h, 300.0, 0.0)

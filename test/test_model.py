@@ -257,3 +257,41 @@ def test_growth_rate_ignores_round_off_whirl_of_stiff_models():
     assert len(creep) >= 2 and np.all(np.abs(creep.imag) < 1e-15 * np.abs(lam).max())
     rate, mode = growth_rate(stiff, 0.0)
     assert rate < -0.1 and mode.frequency > 1.0
+
+
+def test_campbell_rows_are_the_modes_at_each_speed(model):
+    """campbell's frequency, damping-ratio and whirl rows are modes() at each speed, the
+    first n_modes ascending; Mode.as_dict carries the same three."""
+    speeds = [0.0, 350.0, 900.0]
+    cd = campbell(model, speeds, 5)
+    assert np.array_equal(cd["speeds"], speeds)
+    assert cd["frequency"].shape == cd["damping_ratio"].shape == cd["whirl"].shape == (3, 5)
+    for i, s in enumerate(speeds):
+        ms = modes(model, s)
+        assert [m.frequency for m in ms] == sorted(m.frequency for m in ms)
+        assert len(ms) == 2 * model.ndof // 2          # underdamped: every pair a mode
+        for k, m in enumerate(ms[:5]):
+            assert cd["frequency"][i, k] == m.frequency
+            assert cd["damping_ratio"][i, k] == m.damping_ratio
+            assert cd["whirl"][i, k] == m.whirl
+            assert m.as_dict() == {"frequency": m.frequency, "whirl": m.whirl,
+                                   "damping_ratio": m.damping_ratio}
+            assert m.shape.shape == (model.ndof,)
+        assert [m.frequency for m in modes(model, s, 3)] == [m.frequency for m in ms[:3]]
+
+
+def test_stability_onset_none_without_a_sign_change(model):
+    """Table 1 (no cross coupling) is stable at every speed: no onset in [0, 3000] rad/s;
+    with one, the returned speed has zero growth rate, stable below, unstable above."""
+    from rotor_rub_sim.core.modal import growth_rate, stability_onset
+    assert stability_onset(model, 0.0, 3000.0) is None
+    p = apply_overrides(table1_params(), {"faults.cross_coupling.enabled": True,
+                                          "faults.cross_coupling.station": "compressor",
+                                          "faults.cross_coupling.speed_coefficient": 500.0})
+    cc = RotorModel.from_params(p)
+    onset = stability_onset(cc, 100.0, 2000.0)
+    assert onset is not None and 100.0 < onset < 2000.0
+    assert abs(growth_rate(cc, onset)[0]) < 1e-6
+    assert growth_rate(cc, 0.99 * onset)[0] < 0 < growth_rate(cc, 1.01 * onset)[0]
+    assert stability_onset(cc, 100.0, 0.99 * onset) is None
+    assert stability_onset(cc, 1.01 * onset, 2000.0) is None
