@@ -242,6 +242,13 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "exact 0 (measured: at the undamped critical speed to the last bit, with and without "
          "unbalance, where a rotor eigenvalue IS +-i Omega), so only < 2 ever decides",
          "if ang.sum() < 2:"),
+    ("rotor_rub_sim/core/modal_tables.py", 114, "core/ReplaceBinaryOperator_Mul_Pow"):
+        ("the velocity scale's max over A[n:2 ** n, :n] for A[n:2 * n, :n]: N = 2 n + 2 <= "
+         "2 ** n, so the slice runs to the end and adds the two shaft-angle rows, which are "
+         "zero in the rotor columns: the same max", "A[n:2 ** n, :n]"),
+    ("rotor_rub_sim/core/modal_tables.py", 205, "core/NumberReplacer"):
+        ("dense_as_kernel_tables' N = Phi.shape[2] for shape[1]: Phi is (L, N, N), square",
+         "tab.Phi.shape[ 2]"),
     ("rotor_rub_sim/core/modal.py", 105, "core/ReplaceComparisonOperator_Eq_GtE"):
         ("critical_speeds' stop 'len(found) >= n' for '== n': found's keys are branches "
          "0..n-1, so it never holds more than n", "if len(found) >= n:"),

@@ -245,7 +245,8 @@ def test_growth_rate_ignores_round_off_whirl_of_stiff_models():
     -k/c = -0.01 /s come out of the eigen-solution as near-double real roots, some with a
     round-off imaginary part (~1e-16 |lambda|max); at standstill there is no gyroscopic
     precession, so growth_rate (Im lambda above 1e-15 |lambda|max) sees whirl modes only,
-    which all decay faster than 0.1 /s."""
+    which all decay faster than 0.1 /s, and modes() lists no mode for those roots (only
+    oscillatory modes, each with its conjugate: one per x-y pair of whirl roots)."""
     from rotor_rub_sim.core.modal import growth_rate
     p = apply_overrides(table1_params(), {"supports.0.damping": 1e6, "supports.1.damping": 1e6,
                                           "supports.0.stiffness": 1e4,
@@ -257,6 +258,9 @@ def test_growth_rate_ignores_round_off_whirl_of_stiff_models():
     assert len(creep) >= 2 and np.all(np.abs(creep.imag) < 1e-15 * np.abs(lam).max())
     rate, mode = growth_rate(stiff, 0.0)
     assert rate < -0.1 and mode.frequency > 1.0
+    ms = modes(stiff, 0.0)
+    assert min(m.frequency for m in ms) > 1.0
+    assert len(ms) == np.sum(lam.imag > 1.0)
 
 
 def test_campbell_rows_are_the_modes_at_each_speed(model):
