@@ -61,9 +61,11 @@ GROUPS = {
     "frequency": (["rotor_rub_sim/core/frequency.py"],
                   f"{PYTEST} test/test_independent.py test/test_model.py "
                   "-k 'unbalance or frequency_response or excites'", {}),
+    # + test_propagator: every tabled length against scipy's expm of that length
     "propagator": (["rotor_rub_sim/core/propagator.py"],
-                   f"{PYTEST} test/test_independent.py test/test_modal.py "
-                   "-k 'augmented or modal_run_equals_dense or modal_tables'", {}),
+                   f"{PYTEST} test/test_propagator.py test/test_independent.py test/test_modal.py "
+                   "-k 'augmented or modal_run_equals_dense or modal_tables or test_propagator'",
+                   {}),
     "params": (["rotor_rub_sim/core/params.py"],
                f"{PYTEST} test/test_params.py test/test_param_docs.py test/test_doctests.py "
                "test/test_cli_input.py -k '(not docstring_examples or params) and "
