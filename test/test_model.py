@@ -299,3 +299,61 @@ def test_stability_onset_none_without_a_sign_change(model):
     assert growth_rate(cc, 0.99 * onset)[0] < 0 < growth_rate(cc, 1.01 * onset)[0]
     assert stability_onset(cc, 100.0, 0.99 * onset) is None
     assert stability_onset(cc, 1.01 * onset, 2000.0) is None
+
+
+@pytest.mark.parametrize("eps", [1, 2])
+def test_element_dofs_reassemble_the_shaft(eps):
+    """Each element's Galerkin matrices placed at element_dofs (x plane, y plane) and the
+    discs' and supports' own terms rebuild the model's M, K, C and G: element_dofs is the
+    assembly's DOF map (w_A, w'_A, w_B, w'_B at nodes e and e + 1)."""
+    from rotor_rub_sim.core.fe import THETA_X, THETA_Y, X, Y
+    p = table1_params()
+    m = RotorModel.from_params(p, eps)
+    sh = p["shaft"]
+    M, K, G = (np.zeros_like(m.M) for _ in range(3))
+    C = np.zeros_like(m.M)
+    for e, length in enumerate(m.element_lengths):
+        xs, ys = m.element_dofs(e)
+        assert xs == [m.dof(e, X), m.dof(e, THETA_Y), m.dof(e + 1, X), m.dof(e + 1, THETA_Y)]
+        assert ys == [m.dof(e, Y), m.dof(e, THETA_X), m.dof(e + 1, Y), m.dof(e + 1, THETA_X)]
+        me, ge, ke = shaft_element(length, sh["youngs_modulus"], sh["density"],
+                                   sh["outer_radius"], sh["inner_radius"])
+        for idx in (xs, ys):
+            M[np.ix_(idx, idx)] += me
+            K[np.ix_(idx, idx)] += ke
+        G[np.ix_(xs, ys)] += ge
+        G[np.ix_(ys, xs)] -= ge
+    for name, d in p["discs"].items():
+        node = m.disc_node[name]
+        for w in (X, Y):
+            M[m.dof(node, w), m.dof(node, w)] += d["mass"]
+        for w in (THETA_X, THETA_Y):
+            M[m.dof(node, w), m.dof(node, w)] += d["diametral_inertia"]
+        G[m.dof(node, THETA_Y), m.dof(node, THETA_X)] += d["polar_inertia"]
+        G[m.dof(node, THETA_X), m.dof(node, THETA_Y)] -= d["polar_inertia"]
+    for node, s in zip(m.support_node, p["supports"]):
+        for w in (X, Y):
+            K[m.dof(node, w), m.dof(node, w)] += s["stiffness"]
+            C[m.dof(node, w), m.dof(node, w)] += s["damping"]
+    for mine, theirs in ((M, m.M), (K, m.K), (C, m.C), (G, m.G)):
+        assert np.allclose(mine, theirs, rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("eps", [1, 3])
+@pytest.mark.parametrize("station", ["compressor", "support1", "support2", "turbine"])
+def test_cross_coupling_acts_at_its_station(eps, station):
+    """K(speed) = K + (k_xy + c_xy speed) P, P the skew pair (x, y) = +1, (y, x) = -1 at the
+    station's node only (discs at the shaft ends, supports at the span's ends)."""
+    from rotor_rub_sim.core.fe import X, Y
+    p = apply_overrides(table1_params(), {"faults.cross_coupling.enabled": True,
+                                          "faults.cross_coupling.station": station,
+                                          "faults.cross_coupling.stiffness": 2e4,
+                                          "faults.cross_coupling.speed_coefficient": 30.0})
+    m = RotorModel.from_params(p, eps)
+    node = {"compressor": 0, "support1": eps, "support2": 2 * eps, "turbine": 3 * eps}[station]
+    pattern = np.zeros_like(m.K)
+    pattern[m.dof(node, X), m.dof(node, Y)] = 1.0
+    pattern[m.dof(node, Y), m.dof(node, X)] = -1.0
+    for speed in (0.0, 400.0):
+        assert np.array_equal(m.stiffness_at(speed) - m.K, (2e4 + 30.0 * speed) * pattern)
+    assert np.array_equal(m.K, RotorModel.from_params(table1_params(), eps).K)
