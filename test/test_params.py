@@ -112,3 +112,18 @@ def test_validate_section_gives_that_sections_defaults_only():
     assert validate_section("transducers", {})["scale_factor"] == 7870.0
     with pytest.raises(ParamError, match="faults.crack.depth_ratio"):
         validate_section("faults", {"crack": {"depth_ratio": 0.9}})
+
+
+def test_unreadable_params_file_is_a_param_error(tmp_path):
+    """A missing file, a directory and a file that is not UTF-8 text: a ParamError naming
+    --params, the path and why (the OS's reason, or the decoding error), not a traceback."""
+    missing = tmp_path / "nope.yaml"
+    with pytest.raises(ParamError, match=r"cannot be read as a YAML file \(No such file") as e:
+        load_params(missing)
+    assert e.value.key == "--params" and e.value.value == str(missing)
+    with pytest.raises(ParamError, match=r"cannot be read as a YAML file \(Is a directory\)"):
+        load_params(tmp_path)
+    binary = tmp_path / "b.yaml"
+    binary.write_bytes(b"shaft: \xff\xfe\x00")
+    with pytest.raises(ParamError, match=r"cannot be read as a YAML file \(UnicodeDecodeError\)"):
+        load_params(binary)
