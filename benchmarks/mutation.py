@@ -355,6 +355,11 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/schema.py", 66, "core/NumberReplacer"):
         ("_bound's sign '-' if k < 1 for k < 0: k is a non-zero integer there (v != 0, "
          "k == round(k)), so k < 1 is k < 0", '"-" if k < 1 else'),
+    ("rotor_rub_sim/core/schema.py", 152, "core/ReplaceComparisonOperator_Eq_GtE"):
+        ("_check_scalar's kind >= 'str' for == 'str': the kind is one of KINDS (Spec "
+         "checks it; 'floats' arrives as 'float'), and 'str' is the largest of them as "
+         "text ('bool' < 'float' < 'floats' < 'int' < 'str'), so >= is ==",
+         'elif kind >= "str":'),
     ("rotor_rub_sim/core/schema.py", 176, "core/ReplaceComparisonOperator_Is_Eq"):
         "validate_value's spec.default == REQUIRED: _Missing defines no __eq__ (identity) "
         "and no default is an array, so == is is",
