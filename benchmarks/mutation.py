@@ -270,6 +270,14 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/faults/inputs.py", 84, "core/NumberReplacer"):
         ("crk_par = np.zeros(13): one trailing zero more; the kernel and forces() read "
          "indices 0-11 only", "np.zeros( 13)"),
+    ("rotor_rub_sim/core/faults/inputs.py", 61, "core/ReplaceBinaryOperator_Mul_Div"):
+        ("_mis_from_par's p[5] / sg for p[5] * sg: sg is an arm's sign, +1.0 or -1.0 "
+         "(misalignment.kernel_parameters), and x / +-1 is x * +-1 exactly in IEEE arithmetic",
+         "fx += p[5] / sg * r * sn"),
+    ("rotor_rub_sim/core/faults/crack.py", 81, "core/ReplaceComparisonOperator_Eq_GtE"):
+        ("breathing's model >= 'mayes' for == 'mayes': the model is one of CRACK_MODELS "
+         "(the schema's choices; the kernel path passes 'gasch' or 'mayes'), and 'gasch' < "
+         "'mayes' as text, so >= is ==", 'if model >= "mayes":'),
     ("rotor_rub_sim/core/faults/__init__.py", 55, "core/ReplaceComparisonOperator_Gt_NotEq"):
         "ecc != 0 for ecc > 0: eccentricities are validated >= 0 (schema row "
         "[0, 0.01]), before and after an unbalance step",

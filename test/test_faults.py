@@ -73,6 +73,33 @@ def test_faults_off_by_default_and_labels():
     assert turbine["parameters"]["mass_eccentricity"] == pytest.approx(m_t * 3e-4, rel=1e-15)
 
 
+@pytest.mark.parametrize("disc", ["compressor", "turbine"])
+def test_unbalance_labels_carry_the_step_onset_on_the_stepped_disc_only(disc):
+    """An unbalance step on one disc: before its onset both discs' unbalance entries are
+    the original ones from t = 0; after it the stepped disc's entry has the step's values
+    and onset, the other disc's is unchanged (onset 0)."""
+    other = "turbine" if disc == "compressor" else "compressor"
+    p = apply_overrides(table1_params(), {"faults.unbalance_step.enabled": True,
+                                          "faults.unbalance_step.onset_time": 1.5,
+                                          "faults.unbalance_step.disc": disc,
+                                          "faults.unbalance_step.eccentricity": 5e-4,
+                                          "faults.unbalance_step.phase": 0.3})
+
+    def unbalance(t):
+        return {f["location"]: f for f in active_faults(p, t) if f["kind"] == "unbalance"}
+
+    before = unbalance(1.0)
+    assert set(before) == {disc, other}
+    for name, f in before.items():
+        assert f["onset_time"] == 0.0
+        assert f["parameters"]["eccentricity"] == p["discs"][name]["eccentricity"]
+    after = unbalance(2.0)
+    assert after[disc]["onset_time"] == 1.5
+    assert after[disc]["parameters"]["eccentricity"] == 5e-4
+    assert after[disc]["parameters"]["phase"] == 0.3
+    assert after[other] == before[other]
+
+
 @pytest.mark.parametrize("key,value,text", [
     ("faults.crack.depth_ratio", 0.7, "faults.crack.depth_ratio = 0.7: must be in (0, 0.5]"),
     ("faults.crack.element", 1.5, "faults.crack.element = 1.5: must be an integer"),
@@ -390,3 +417,21 @@ def test_python_fault_inputs_equal_the_kernels(model):
     kernel = sim.f[mc:].copy()
     assert kernel.shape == (4,) and np.all(np.abs(kernel) > 0)
     np.testing.assert_allclose(sim.faults.forces(sim.z), kernel, rtol=1e-9, atol=0)
+
+
+@pytest.mark.parametrize("kind", ["parallel", "angular", "combined"])
+def test_misalignment_kernel_parameters_have_the_documented_layout(kind):
+    """FaultInputs.mis_par is (misalignment.PARAM_LEN,) with the fault on or off (one
+    array shape for the kernel): [parallel on, angular on, R^2 + d^2, 2 R d, R, k_r, A]
+    then five entries per arm."""
+    from rotor_rub_sim.core.faults import misalignment
+    from rotor_rub_sim.core.faults.inputs import fault_inputs
+    off = fault_inputs(RotorModel.from_params(table1_params()), 4)
+    p = apply_overrides(table1_params(), {"faults.misalignment.enabled": True,
+                                          "faults.misalignment.type": kind})
+    on = fault_inputs(RotorModel.from_params(p), 4)
+    assert off.mis_par.shape == on.mis_par.shape == (misalignment.PARAM_LEN,)
+    assert len(misalignment.kernel_parameters(p["faults"]["misalignment"], 0.02)) == \
+        7 + 5 * len(misalignment.ARMS)
+    assert list(on.mis_par[:2]) == [float(kind != "angular"), float(kind != "parallel")]
+    assert on.mis_par[4] == p["shaft"]["outer_radius"]
