@@ -274,6 +274,10 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
         ("_mis_from_par's p[5] / sg for p[5] * sg: sg is an arm's sign, +1.0 or -1.0 "
          "(misalignment.kernel_parameters), and x / +-1 is x * +-1 exactly in IEEE arithmetic",
          "fx += p[5] / sg * r * sn"),
+    **{("rotor_rub_sim/core/faults/misalignment.py", line, "core/ReplaceBinaryOperator_Add_Sub"):
+       ("misalignment_force's angular term at theta - pi + 4 a for theta + pi + 4 a: cos and "
+        "sin have period 2 pi, so the two angles give the same value (to round-off)",
+        "(th - math.pi + 4 * a)") for line in (78, 79)},
     ("rotor_rub_sim/core/faults/crack.py", 81, "core/ReplaceComparisonOperator_Eq_GtE"):
         ("breathing's model >= 'mayes' for == 'mayes': the model is one of CRACK_MODELS "
          "(the schema's choices; the kernel path passes 'gasch' or 'mayes'), and 'gasch' < "
