@@ -172,6 +172,9 @@ _ANNOTATION_RULE = ("'|' in an annotation Python never evaluates (a string under
                     "'X | None' -> 'X - None' changes nothing")
 # a value may be (reason, text): then only the mutant whose changed line holds that text
 EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
+    ("rotor_rub_sim/core/fe.py", 163, "core/NumberReplacer"):
+        ("ndof as M.shape[-1] for M.shape[0]: M is square (ndof x ndof)",
+         "return self.M.shape[ -1]"),
     ("rotor_rub_sim/core/fe.py", 98, "core/ReplaceBinaryOperator_Add_Sub"):
         "base - X with X = 0 (the x DOF's offset in the node) is base + X",
     ("rotor_rub_sim/wire/cdr.py", 32, "core/ReplaceBinaryOperator_BitOr_*"): _ANNOTATION,
