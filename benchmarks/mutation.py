@@ -254,6 +254,11 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/modal_tables.py", 205, "core/NumberReplacer"):
         ("dense_as_kernel_tables' N = Phi.shape[2] for shape[1]: Phi is (L, N, N), square",
          "tab.Phi.shape[ 2]"),
+    **{("rotor_rub_sim/core/modal.py", line, "core/ReplaceComparisonOperator_Gt_GtE"):
+       ("the whirl-root filter Im lambda >= tol for > tol (tol = 1e-6 max(1, 1e-9 "
+        "|lambda|max) > 0): they differ only for an eigenvalue whose imaginary part is "
+        "bit for bit tol; real roots have Im exactly 0, below it",
+        "keep = lam.imag >= 1e-6 * max(") for line in (52, 123)},
     ("rotor_rub_sim/core/modal.py", 105, "core/ReplaceComparisonOperator_Eq_GtE"):
         ("critical_speeds' stop 'len(found) >= n' for '== n': found's keys are branches "
          "0..n-1, so it never holds more than n", "if len(found) >= n:"),

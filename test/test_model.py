@@ -239,21 +239,23 @@ def test_whirl_direction_of_each_node():
             assert _whirl(m, v) == word
 
 
-def test_growth_rate_ignores_round_off_whirl_of_stiff_models():
-    """A light shaft (7.85 kg/m^3), 24 elements, soft heavily damped supports (1e4 N/m,
-    1e6 N s/m): |lambda| reaches > 1e9 /s, and the overdamped rigid-body roots near
-    -k/c = -0.01 /s come out of the eigen-solution as near-double real roots, some with a
-    round-off imaginary part (~1e-16 |lambda|max); at standstill there is no gyroscopic
-    precession, so growth_rate (Im lambda above 1e-15 |lambda|max) sees whirl modes only,
-    which all decay faster than 0.1 /s, and modes() lists no mode for those roots (only
-    oscillatory modes, each with its conjugate: one per x-y pair of whirl roots)."""
+@pytest.mark.parametrize("density, eps", [(7.85, 8), (0.785, 4)])
+def test_growth_rate_ignores_round_off_whirl_of_stiff_models(density, eps):
+    """A light shaft (7.85 or 0.785 kg/m^3), 24 or 12 elements, soft heavily damped
+    supports (1e4 N/m, 1e6 N s/m): |lambda| reaches 5e9-5e10 /s, and the overdamped
+    rigid-body roots near -k/c = -0.01 /s come out of the eigen-solution as near-double
+    real roots, some with a round-off imaginary part (~1e-17 |lambda|max); at standstill
+    there is no gyroscopic precession, so growth_rate (Im lambda above 1e-15 |lambda|max)
+    sees whirl modes only, which all decay faster than 0.1 /s, and modes() lists no mode
+    for those roots (only oscillatory modes, each with its conjugate: one per x-y pair of
+    whirl roots)."""
     from rotor_rub_sim.core.modal import growth_rate
     p = apply_overrides(table1_params(), {"supports.0.damping": 1e6, "supports.1.damping": 1e6,
                                           "supports.0.stiffness": 1e4,
-                                          "supports.1.stiffness": 1e4, "shaft.density": 7.85})
-    stiff = RotorModel.from_params(p, 8)
+                                          "supports.1.stiffness": 1e4, "shaft.density": density})
+    stiff = RotorModel.from_params(p, eps)
     lam = np.linalg.eigvals(stiff.state_matrix(0.0))
-    assert np.abs(lam).max() > 1e9
+    assert np.abs(lam).max() > 5e9
     creep = lam[np.abs(lam + 0.01) < 1e-4]
     assert len(creep) >= 2 and np.all(np.abs(creep.imag) < 1e-15 * np.abs(lam).max())
     rate, mode = growth_rate(stiff, 0.0)
