@@ -340,3 +340,86 @@ def test_dense_tables_in_the_kernel_interface():
     assert np.array_equal(tab.Gd, dense.Gd)
     assert np.array_equal(tab.CG1, dense.Gam1[:, sim.out_rows])
     assert (tab.h, tab.speed, tab.accel) == (sim.h, 300.0, 0.0)
+
+
+_LAPACK_EIG = np.linalg.eig
+
+
+def _doctored_eig(monkeypatch, doctor):
+    """np.linalg.eig as build_modal_tables sees it: LAPACK's answer passed through
+    ``doctor(lam, V)``; returns a dict that gets the matrix and the doctored answer."""
+    seen = {}
+
+    def eig(a):
+        lam, v = doctor(*_LAPACK_EIG(a))
+        seen.update(a=a, lam=lam, v=v)
+        return lam, v
+
+    monkeypatch.setattr(np.linalg, "eig", eig)
+    return seen
+
+
+def _first_pair(lam):
+    return int(np.argmax(lam.imag > 0))
+
+
+def test_an_ill_conditioned_eigenbasis_takes_the_dense_path(monkeypatch):
+    """The eigen-solver's basis with one mode pair's eigenvectors scaled by s (still an
+    exact eigenbasis: V D Lambda D^-1 V^-1 = A) has the 1-norm condition ||V||_1 ||V^-1||_1
+    ~ s: above COND_LIMIT build_modal_tables refuses it (the dense path), below it the
+    tables are the dense ones (the modal form does not depend on the eigenvectors'
+    scale)."""
+    from rotor_rub_sim.core.modal_tables import COND_LIMIT
+    sim = Simulator(table1_params(), 550.0, modal=False)
+    dense = build_tables(sim.model, 550.0, 0.0, sim.h, sim.levels, sim.input_dofs,
+                         sim.faults.loads)
+
+    def build(s):
+        def doctor(lam, v):
+            k = _first_pair(lam)
+            v = v.copy()
+            v[:, k:k + 2] *= s
+            return lam, v
+        seen = _doctored_eig(monkeypatch, doctor)
+        tab = build_modal_tables(sim.model, 550.0, 0.0, sim.h, sim.levels, sim.input_dofs,
+                                 sim.faults.loads, sim.out_rows)
+        v = seen["v"]
+        return tab, np.linalg.norm(v, 1) * np.linalg.norm(np.linalg.inv(v), 1)
+
+    _, cond = build(1e4)
+    outcomes = set()
+    for target in (0.3 * COND_LIMIT, 0.7 * COND_LIMIT, 1.5 * COND_LIMIT, 10 * COND_LIMIT):
+        tab, cond_s = build(1e4 * target / cond)
+        assert cond_s == pytest.approx(target, rel=0.1)
+        outcomes.add(tab is None)
+        assert (tab is None) == (cond_s > COND_LIMIT), cond_s
+        if tab is not None:
+            assert _phi_error(tab, dense) < 1e-9
+    assert outcomes == {True, False}
+
+
+def test_an_inexact_eigen_decomposition_takes_the_dense_path(monkeypatch):
+    """The eigen-solver's highest pair of eigenvalues off by a relative d: the modal form
+    would propagate that mode at a wrong frequency, so where V Lambda V^-1 misses A by more
+    than RECON_RTOL max|A| build_modal_tables refuses it (the dense path); round-off-sized
+    errors are accepted."""
+    from rotor_rub_sim.core.modal_tables import RECON_RTOL
+    sim = Simulator(table1_params(), 550.0, modal=False)
+    outcomes = set()
+    for d in (1e-13, 1e-11, 1e-10, 5e-9, 1e-8, 1e-6):
+        def doctor(lam, v, d=d):
+            k = int(np.argmax(np.where(lam.imag > 0, np.abs(lam), 0.0)))
+            lam = lam.copy()
+            lam[k] *= 1 + d
+            lam[k + 1] = np.conj(lam[k])
+            return lam, v
+        seen = _doctored_eig(monkeypatch, doctor)
+        tab = build_modal_tables(sim.model, 550.0, 0.0, sim.h, sim.levels, sim.input_dofs,
+                                 sim.faults.loads, sim.out_rows)
+        a, lam, v = seen["a"], seen["lam"], seen["v"]
+        miss = np.abs((v * lam) @ np.linalg.inv(v) - a).max() / np.abs(a).max()
+        if 0.5 * RECON_RTOL < miss < 2 * RECON_RTOL:
+            continue        # at the limit: round-off decides
+        outcomes.add(tab is None)
+        assert (tab is None) == (miss > RECON_RTOL), (d, miss)
+    assert outcomes == {True, False}
