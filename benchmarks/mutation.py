@@ -240,6 +240,10 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "matrix as wr +- i wi in consecutive slots, so the next one IS the exact conjugate "
          "(k + 1 kept too: keep depends on |lambda| and on the angle flag, equal for both), "
          "and both comparisons are False", "lam[k + 1] < np.conj(lam[k])"),
+    ("rotor_rub_sim/core/modal_tables.py", 141, "core/ReplaceOrWithAnd"):
+        ("'k + 1 >= N and ...' for 'or': both halves are always False (LAPACK puts a "
+         "positive-imaginary eigenvalue's exact conjugate right after it, see the entries "
+         "above), so the guard is False either way", "if k + 1 >= N and lam[k + 1]"),
     ("rotor_rub_sim/core/modal_tables.py", 132, "core/ReplaceComparisonOperator_NotEq_Lt"):
         ("ang.sum() < 2 for != 2: more than two flags needs a rotor mode with a shaft-angle "
          "component; A is block upper triangular (the angle rows are zero in the rotor "

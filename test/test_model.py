@@ -138,7 +138,13 @@ def test_damping_ratio_sign_and_growth_rate_agree(model):
         rate, mode = growth_rate(model, speed)
         re = [-m.damping_ratio * m.frequency / np.sqrt(1 - m.damping_ratio**2) for m in ms]
         assert rate == pytest.approx(max(re), rel=1e-9) and rate < 0
-        assert mode.frequency == pytest.approx(ms[int(np.argmax(re))].frequency, rel=1e-9)
+        least = ms[int(np.argmax(re))]
+        assert mode.frequency == pytest.approx(least.frequency, rel=1e-9)
+        # its mode is that one: the same damping ratio -Re / |lambda| and whirl
+        assert mode.damping_ratio == pytest.approx(-rate / np.hypot(rate, mode.frequency),
+                                                   rel=1e-9)
+        assert mode.damping_ratio == pytest.approx(least.damping_ratio, rel=1e-7)
+        assert mode.whirl == least.whirl
     p = apply_overrides(table1_params(), {"supports.0.damping": 0.0, "supports.1.damping": 0.0})
     free = RotorModel.from_params(p)
     assert all(abs(m.damping_ratio) < 1e-9 for m in modes(free, 300.0))
