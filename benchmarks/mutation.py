@@ -61,9 +61,11 @@ GROUPS = {
     "frequency": (["rotor_rub_sim/core/frequency.py"],
                   f"{PYTEST} test/test_independent.py test/test_model.py "
                   "-k 'unbalance or frequency_response or excites'", {}),
+    # + test_propagator: every tabled length against scipy's expm of that length
     "propagator": (["rotor_rub_sim/core/propagator.py"],
-                   f"{PYTEST} test/test_independent.py test/test_modal.py "
-                   "-k 'augmented or modal_run_equals_dense or modal_tables'", {}),
+                   f"{PYTEST} test/test_propagator.py test/test_independent.py test/test_modal.py "
+                   "-k 'augmented or modal_run_equals_dense or modal_tables or test_propagator'",
+                   {}),
     "params": (["rotor_rub_sim/core/params.py"],
                f"{PYTEST} test/test_params.py test/test_param_docs.py test/test_doctests.py "
                "test/test_cli_input.py -k '(not docstring_examples or params) and "
@@ -170,6 +172,9 @@ _ANNOTATION_RULE = ("'|' in an annotation Python never evaluates (a string under
                     "'X | None' -> 'X - None' changes nothing")
 # a value may be (reason, text): then only the mutant whose changed line holds that text
 EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
+    ("rotor_rub_sim/core/fe.py", 163, "core/NumberReplacer"):
+        ("ndof as M.shape[-1] for M.shape[0]: M is square (ndof x ndof)",
+         "return self.M.shape[ -1]"),
     ("rotor_rub_sim/core/fe.py", 98, "core/ReplaceBinaryOperator_Add_Sub"):
         "base - X with X = 0 (the x DOF's offset in the node) is base + X",
     ("rotor_rub_sim/wire/cdr.py", 32, "core/ReplaceBinaryOperator_BitOr_*"): _ANNOTATION,
@@ -230,6 +235,37 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
         ("k / 1 >= N for k + 1 >= N: LAPACK returns a complex pair of a real matrix with "
          "the positive imaginary part first and its conjugate next, so an eigenvalue with "
          "Im > 0 is never the last one and the guard never decides", "if k / 1 >= N"),
+    ("rotor_rub_sim/core/modal_tables.py", 141, "core/ReplaceComparisonOperator_NotEq_Lt"):
+        ("lam[k + 1] < conj(lam[k]) for !=: LAPACK (dgeev) stores a complex pair of a real "
+         "matrix as wr +- i wi in consecutive slots, so the next one IS the exact conjugate "
+         "(k + 1 kept too: keep depends on |lambda| and on the angle flag, equal for both), "
+         "and both comparisons are False", "lam[k + 1] < np.conj(lam[k])"),
+    ("rotor_rub_sim/core/modal_tables.py", 141, "core/ReplaceOrWithAnd"):
+        ("'k + 1 >= N and ...' for 'or': both halves are always False (LAPACK puts a "
+         "positive-imaginary eigenvalue's exact conjugate right after it, see the entries "
+         "above), so the guard is False either way", "if k + 1 >= N and lam[k + 1]"),
+    ("rotor_rub_sim/core/modal_tables.py", 132, "core/ReplaceComparisonOperator_NotEq_Lt"):
+        ("ang.sum() < 2 for != 2: more than two flags needs a rotor mode with a shaft-angle "
+         "component; A is block upper triangular (the angle rows are zero in the rotor "
+         "columns), so the rotor eigenvectors' angle part is zero, and LAPACK keeps it an "
+         "exact 0 (measured: at the undamped critical speed to the last bit, with and without "
+         "unbalance, where a rotor eigenvalue IS +-i Omega), so only < 2 ever decides",
+         "if ang.sum() < 2:"),
+    ("rotor_rub_sim/core/modal_tables.py", 114, "core/ReplaceBinaryOperator_Mul_Pow"):
+        ("the velocity scale's max over A[n:2 ** n, :n] for A[n:2 * n, :n]: N = 2 n + 2 <= "
+         "2 ** n, so the slice runs to the end and adds the two shaft-angle rows, which are "
+         "zero in the rotor columns: the same max", "A[n:2 ** n, :n]"),
+    ("rotor_rub_sim/core/modal_tables.py", 205, "core/NumberReplacer"):
+        ("dense_as_kernel_tables' N = Phi.shape[2] for shape[1]: Phi is (L, N, N), square",
+         "tab.Phi.shape[ 2]"),
+    **{("rotor_rub_sim/core/modal.py", line, "core/ReplaceComparisonOperator_Gt_GtE"):
+       ("the whirl-root filter Im lambda >= tol for > tol (tol = 1e-6 max(1, 1e-9 "
+        "|lambda|max) > 0): they differ only for an eigenvalue whose imaginary part is "
+        "bit for bit tol; real roots have Im exactly 0, below it",
+        "keep = lam.imag >= 1e-6 * max(") for line in (52, 123)},
+    ("rotor_rub_sim/core/modal.py", 105, "core/ReplaceComparisonOperator_Eq_GtE"):
+        ("critical_speeds' stop 'len(found) >= n' for '== n': found's keys are branches "
+         "0..n-1, so it never holds more than n", "if len(found) >= n:"),
     ("rotor_rub_sim/core/modal.py", 38, "core/ReplaceBinaryOperator_FloorDiv_Pow"):
         "_whirl's node count ndof ** 4 for ndof // 4: it only caps vec[0::4] (ndof / 4 "
         "entries), and any cap >= ndof / 4 takes all of them",
@@ -246,6 +282,18 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/faults/inputs.py", 84, "core/NumberReplacer"):
         ("crk_par = np.zeros(13): one trailing zero more; the kernel and forces() read "
          "indices 0-11 only", "np.zeros( 13)"),
+    ("rotor_rub_sim/core/faults/inputs.py", 61, "core/ReplaceBinaryOperator_Mul_Div"):
+        ("_mis_from_par's p[5] / sg for p[5] * sg: sg is an arm's sign, +1.0 or -1.0 "
+         "(misalignment.kernel_parameters), and x / +-1 is x * +-1 exactly in IEEE arithmetic",
+         "fx += p[5] / sg * r * sn"),
+    **{("rotor_rub_sim/core/faults/misalignment.py", line, "core/ReplaceBinaryOperator_Add_Sub"):
+       ("misalignment_force's angular term at theta - pi + 4 a for theta + pi + 4 a: cos and "
+        "sin have period 2 pi, so the two angles give the same value (to round-off)",
+        "(th - math.pi + 4 * a)") for line in (78, 79)},
+    ("rotor_rub_sim/core/faults/crack.py", 81, "core/ReplaceComparisonOperator_Eq_GtE"):
+        ("breathing's model >= 'mayes' for == 'mayes': the model is one of CRACK_MODELS "
+         "(the schema's choices; the kernel path passes 'gasch' or 'mayes'), and 'gasch' < "
+         "'mayes' as text, so >= is ==", 'if model >= "mayes":'),
     ("rotor_rub_sim/core/faults/__init__.py", 55, "core/ReplaceComparisonOperator_Gt_NotEq"):
         "ecc != 0 for ecc > 0: eccentricities are validated >= 0 (schema row "
         "[0, 0.01]), before and after an unbalance step",
@@ -331,6 +379,11 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/schema.py", 66, "core/NumberReplacer"):
         ("_bound's sign '-' if k < 1 for k < 0: k is a non-zero integer there (v != 0, "
          "k == round(k)), so k < 1 is k < 0", '"-" if k < 1 else'),
+    ("rotor_rub_sim/core/schema.py", 152, "core/ReplaceComparisonOperator_Eq_GtE"):
+        ("_check_scalar's kind >= 'str' for == 'str': the kind is one of KINDS (Spec "
+         "checks it; 'floats' arrives as 'float'), and 'str' is the largest of them as "
+         "text ('bool' < 'float' < 'floats' < 'int' < 'str'), so >= is ==",
+         'elif kind >= "str":'),
     ("rotor_rub_sim/core/schema.py", 176, "core/ReplaceComparisonOperator_Is_Eq"):
         "validate_value's spec.default == REQUIRED: _Missing defines no __eq__ (identity) "
         "and no default is an array, so == is is",

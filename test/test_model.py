@@ -138,7 +138,13 @@ def test_damping_ratio_sign_and_growth_rate_agree(model):
         rate, mode = growth_rate(model, speed)
         re = [-m.damping_ratio * m.frequency / np.sqrt(1 - m.damping_ratio**2) for m in ms]
         assert rate == pytest.approx(max(re), rel=1e-9) and rate < 0
-        assert mode.frequency == pytest.approx(ms[int(np.argmax(re))].frequency, rel=1e-9)
+        least = ms[int(np.argmax(re))]
+        assert mode.frequency == pytest.approx(least.frequency, rel=1e-9)
+        # its mode is that one: the same damping ratio -Re / |lambda| and whirl
+        assert mode.damping_ratio == pytest.approx(-rate / np.hypot(rate, mode.frequency),
+                                                   rel=1e-9)
+        assert mode.damping_ratio == pytest.approx(least.damping_ratio, rel=1e-7)
+        assert mode.whirl == least.whirl
     p = apply_overrides(table1_params(), {"supports.0.damping": 0.0, "supports.1.damping": 0.0})
     free = RotorModel.from_params(p)
     assert all(abs(m.damping_ratio) < 1e-9 for m in modes(free, 300.0))
@@ -173,3 +179,189 @@ def test_growth_rate_counts_whirl_roots_only():
     rate, mode = growth_rate(soft, 300.0)
     assert rate == pytest.approx(slow.real.max(), rel=1e-9)
     assert rate == pytest.approx(-0.01, rel=1e-5) and 1e-6 < mode.frequency < 1e-3
+
+
+def _mass_scaled(f, first_critical=None):
+    """Table 1 with every mass and inertia times f and the support damping times sqrt(f):
+    M -> f M, G -> f G, C -> sqrt(f) C, so lambda -> lambda / sqrt(f) solves the scaled
+    eigenproblem (lambda^2 f M + lambda (sqrt(f) C + Omega f G) + K with Omega -> Omega /
+    sqrt(f) is f times the original at lambda sqrt(f), Omega sqrt(f)): every frequency,
+    and so every critical speed, / sqrt(f), damping ratios and whirl unchanged."""
+    p = table1_params()
+    over = {"shaft.density": p["shaft"]["density"] * f}
+    for d in ("compressor", "turbine"):
+        for k in ("mass", "diametral_inertia", "polar_inertia"):
+            over[f"discs.{d}.{k}"] = p["discs"][d][k] * f
+    for i in (0, 1):
+        over[f"supports.{i}.damping"] = p["supports"][i]["damping"] * np.sqrt(f)
+    return RotorModel.from_params(apply_overrides(p, over))
+
+
+def test_mass_scaling_scales_modes_and_critical_speeds(model):
+    """Masses and inertias x 1/4 (damping x 1/2): frequencies and critical speeds x 2 at
+    twice the speed, the same damping ratios and whirl directions (dimensional analysis)."""
+    light = _mass_scaled(0.25)
+    for speed in (0.0, 250.0, 600.0):
+        for a, b in zip(modes(model, speed, 8), modes(light, 2 * speed, 8)):
+            assert b.frequency == pytest.approx(2 * a.frequency, rel=1e-9)
+            assert b.damping_ratio == pytest.approx(a.damping_ratio, rel=1e-7)
+            assert b.whirl == a.whirl
+    assert critical_speeds(light, 3, 6000.0) == pytest.approx(
+        [2 * c for c in critical_speeds(model, 3, 3000.0)], rel=1e-9)
+
+
+@pytest.mark.parametrize("first", [4999.5, 5000.5])
+def test_critical_speeds_default_scan_ends_at_5000(model, first):
+    """The default scan covers 0..5000 rad/s: a rotor scaled (masses, by the law above) to
+    a first critical speed of 4999.5 rad/s reports it, one scaled to 5000.5 reports none
+    (its second, ~6500 rad/s, is beyond the scan too)."""
+    c1 = critical_speeds(model, 1)[0]
+    scaled = _mass_scaled((c1 / first) ** 2)
+    assert critical_speeds(scaled, 2, 8000.0)[0] == pytest.approx(first, abs=1e-6)
+    want = [pytest.approx(first, abs=1e-6)] if first <= 5000.0 else []
+    assert critical_speeds(scaled) == want
+
+
+def test_whirl_direction_of_each_node():
+    """A shape that moves one node only whirls as that node does (x = cos w t, y = sin w t
+    is forward: y = -i x for e^{i w t}), at every node of a 4- and a 13-node mesh; with
+    two nodes moving opposite ways, the larger orbit decides."""
+    from rotor_rub_sim.core.fe import X, Y
+    from rotor_rub_sim.core.modal import _whirl
+    for eps in (1, 4):
+        m = RotorModel.from_params(table1_params(), eps)
+        nodes = m.ndof // 4
+        assert nodes == 3 * eps + 1
+        for j in range(nodes):
+            for sign, word in ((-1j, "forward"), (1j, "backward")):
+                v = np.zeros(m.ndof, complex)
+                v[m.dof(j, X)], v[m.dof(j, Y)] = 1.0, sign
+                assert _whirl(m, v) == word, (eps, j, word)
+        first, last = 0, nodes - 1
+        for big, small, word in ((last, first, "forward"), (first, last, "backward")):
+            v = np.zeros(m.ndof, complex)
+            v[m.dof(big, X)], v[m.dof(big, Y)] = 2.0, -2j if word == "forward" else 2j
+            v[m.dof(small, X)], v[m.dof(small, Y)] = 1.0, 1j if word == "forward" else -1j
+            assert _whirl(m, v) == word
+
+
+@pytest.mark.parametrize("density, eps", [(7.85, 8), (0.785, 4)])
+def test_growth_rate_ignores_round_off_whirl_of_stiff_models(density, eps):
+    """A light shaft (7.85 or 0.785 kg/m^3), 24 or 12 elements, soft heavily damped
+    supports (1e4 N/m, 1e6 N s/m): |lambda| reaches 5e9-5e10 /s, and the overdamped
+    rigid-body roots near -k/c = -0.01 /s come out of the eigen-solution as near-double
+    real roots, some with a round-off imaginary part (~1e-17 |lambda|max); at standstill
+    there is no gyroscopic precession, so growth_rate (Im lambda above 1e-15 |lambda|max)
+    sees whirl modes only, which all decay faster than 0.1 /s, and modes() lists no mode
+    for those roots (only oscillatory modes, each with its conjugate: one per x-y pair of
+    whirl roots)."""
+    from rotor_rub_sim.core.modal import growth_rate
+    p = apply_overrides(table1_params(), {"supports.0.damping": 1e6, "supports.1.damping": 1e6,
+                                          "supports.0.stiffness": 1e4,
+                                          "supports.1.stiffness": 1e4, "shaft.density": density})
+    stiff = RotorModel.from_params(p, eps)
+    lam = np.linalg.eigvals(stiff.state_matrix(0.0))
+    assert np.abs(lam).max() > 5e9
+    creep = lam[np.abs(lam + 0.01) < 1e-4]
+    assert len(creep) >= 2 and np.all(np.abs(creep.imag) < 1e-15 * np.abs(lam).max())
+    rate, mode = growth_rate(stiff, 0.0)
+    assert rate < -0.1 and mode.frequency > 1.0
+    ms = modes(stiff, 0.0)
+    assert min(m.frequency for m in ms) > 1.0
+    assert len(ms) == np.sum(lam.imag > 1.0)
+
+
+def test_campbell_rows_are_the_modes_at_each_speed(model):
+    """campbell's frequency, damping-ratio and whirl rows are modes() at each speed, the
+    first n_modes ascending; Mode.as_dict carries the same three."""
+    speeds = [0.0, 350.0, 900.0]
+    cd = campbell(model, speeds, 5)
+    assert np.array_equal(cd["speeds"], speeds)
+    assert cd["frequency"].shape == cd["damping_ratio"].shape == cd["whirl"].shape == (3, 5)
+    for i, s in enumerate(speeds):
+        ms = modes(model, s)
+        assert [m.frequency for m in ms] == sorted(m.frequency for m in ms)
+        assert len(ms) == 2 * model.ndof // 2          # underdamped: every pair a mode
+        for k, m in enumerate(ms[:5]):
+            assert cd["frequency"][i, k] == m.frequency
+            assert cd["damping_ratio"][i, k] == m.damping_ratio
+            assert cd["whirl"][i, k] == m.whirl
+            assert m.as_dict() == {"frequency": m.frequency, "whirl": m.whirl,
+                                   "damping_ratio": m.damping_ratio}
+            assert m.shape.shape == (model.ndof,)
+        assert [m.frequency for m in modes(model, s, 3)] == [m.frequency for m in ms[:3]]
+
+
+def test_stability_onset_none_without_a_sign_change(model):
+    """Table 1 (no cross coupling) is stable at every speed: no onset in [0, 3000] rad/s;
+    with one, the returned speed has zero growth rate, stable below, unstable above."""
+    from rotor_rub_sim.core.modal import growth_rate, stability_onset
+    assert stability_onset(model, 0.0, 3000.0) is None
+    p = apply_overrides(table1_params(), {"faults.cross_coupling.enabled": True,
+                                          "faults.cross_coupling.station": "compressor",
+                                          "faults.cross_coupling.speed_coefficient": 500.0})
+    cc = RotorModel.from_params(p)
+    onset = stability_onset(cc, 100.0, 2000.0)
+    assert onset is not None and 100.0 < onset < 2000.0
+    assert abs(growth_rate(cc, onset)[0]) < 1e-6
+    assert growth_rate(cc, 0.99 * onset)[0] < 0 < growth_rate(cc, 1.01 * onset)[0]
+    assert stability_onset(cc, 100.0, 0.99 * onset) is None
+    assert stability_onset(cc, 1.01 * onset, 2000.0) is None
+
+
+@pytest.mark.parametrize("eps", [1, 2])
+def test_element_dofs_reassemble_the_shaft(eps):
+    """Each element's Galerkin matrices placed at element_dofs (x plane, y plane) and the
+    discs' and supports' own terms rebuild the model's M, K, C and G: element_dofs is the
+    assembly's DOF map (w_A, w'_A, w_B, w'_B at nodes e and e + 1)."""
+    from rotor_rub_sim.core.fe import THETA_X, THETA_Y, X, Y
+    p = table1_params()
+    m = RotorModel.from_params(p, eps)
+    sh = p["shaft"]
+    M, K, G = (np.zeros_like(m.M) for _ in range(3))
+    C = np.zeros_like(m.M)
+    for e, length in enumerate(m.element_lengths):
+        xs, ys = m.element_dofs(e)
+        assert xs == [m.dof(e, X), m.dof(e, THETA_Y), m.dof(e + 1, X), m.dof(e + 1, THETA_Y)]
+        assert ys == [m.dof(e, Y), m.dof(e, THETA_X), m.dof(e + 1, Y), m.dof(e + 1, THETA_X)]
+        me, ge, ke = shaft_element(length, sh["youngs_modulus"], sh["density"],
+                                   sh["outer_radius"], sh["inner_radius"])
+        for idx in (xs, ys):
+            M[np.ix_(idx, idx)] += me
+            K[np.ix_(idx, idx)] += ke
+        G[np.ix_(xs, ys)] += ge
+        G[np.ix_(ys, xs)] -= ge
+    for name, d in p["discs"].items():
+        node = m.disc_node[name]
+        for w in (X, Y):
+            M[m.dof(node, w), m.dof(node, w)] += d["mass"]
+        for w in (THETA_X, THETA_Y):
+            M[m.dof(node, w), m.dof(node, w)] += d["diametral_inertia"]
+        G[m.dof(node, THETA_Y), m.dof(node, THETA_X)] += d["polar_inertia"]
+        G[m.dof(node, THETA_X), m.dof(node, THETA_Y)] -= d["polar_inertia"]
+    for node, s in zip(m.support_node, p["supports"]):
+        for w in (X, Y):
+            K[m.dof(node, w), m.dof(node, w)] += s["stiffness"]
+            C[m.dof(node, w), m.dof(node, w)] += s["damping"]
+    for mine, theirs in ((M, m.M), (K, m.K), (C, m.C), (G, m.G)):
+        assert np.allclose(mine, theirs, rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("eps", [1, 3])
+@pytest.mark.parametrize("station", ["compressor", "support1", "support2", "turbine"])
+def test_cross_coupling_acts_at_its_station(eps, station):
+    """K(speed) = K + (k_xy + c_xy speed) P, P the skew pair (x, y) = +1, (y, x) = -1 at the
+    station's node only (discs at the shaft ends, supports at the span's ends)."""
+    from rotor_rub_sim.core.fe import X, Y
+    p = apply_overrides(table1_params(), {"faults.cross_coupling.enabled": True,
+                                          "faults.cross_coupling.station": station,
+                                          "faults.cross_coupling.stiffness": 2e4,
+                                          "faults.cross_coupling.speed_coefficient": 30.0})
+    m = RotorModel.from_params(p, eps)
+    node = {"compressor": 0, "support1": eps, "support2": 2 * eps, "turbine": 3 * eps}[station]
+    pattern = np.zeros_like(m.K)
+    pattern[m.dof(node, X), m.dof(node, Y)] = 1.0
+    pattern[m.dof(node, Y), m.dof(node, X)] = -1.0
+    for speed in (0.0, 400.0):
+        assert np.array_equal(m.stiffness_at(speed) - m.K, (2e4 + 30.0 * speed) * pattern)
+    assert np.array_equal(m.K, RotorModel.from_params(table1_params(), eps).K)
