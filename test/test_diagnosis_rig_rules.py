@@ -23,8 +23,8 @@ from rotor_rub_sim.diagnosis.engine import DiagnosisEngine
 from rotor_rub_sim.diagnosis.faults import crack
 from rotor_rub_sim.diagnosis.faults import rub as rub_rule
 from rotor_rub_sim.diagnosis.results import DiagnosisResult, DiscDiagnosis, OrderFigures
-from rotor_rub_sim.diagnosis.transducer import SPIKE_SHAPE_TOL, ProbeCheck, check_probes, \
-    lone_sample, shaft_locked, spike_memory_fault
+from rotor_rub_sim.diagnosis.transducer import NOTCH_MIN_TURNS, NOTCH_REPEAT, SPIKE_SHAPE_TOL, \
+    ProbeCheck, check_probes, lone_sample, repeats_every_turn, shaft_locked, spike_memory_fault
 
 CHANNELS = ("x_compressor", "y_compressor", "x_turbine", "y_turbine")
 PAIRS = ((0, 1), (2, 3))
@@ -129,6 +129,72 @@ def test_engine_remembers_a_spike_the_window_has_left_and_forgets_it_later():
     assert not seen[1.0] and not seen[3.2]          # the window (0.64 s) left it at ~1 s
     assert seen[3.5] and seen[5.9]                  # forgotten 3 s after it
     assert res.discs["compressor"].probes["y_compressor"].ok
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_a_spike_the_other_turns_repeat_is_a_notch(factor, expect):
+    """A lone sample of height 1 in one turn; the same shaft phase in every other turn
+    holds a lone sample of ``factor`` x NOTCH_REPEAT of it (100 samples a turn): a notch
+    only at or above the boundary."""
+    n_turn, turns = 100, 12
+    col = np.zeros(n_turn * turns)
+    theta = 2 * np.pi * np.arange(col.size) / n_turn
+    phase = 37
+    col[phase + n_turn * np.arange(turns)] = factor * NOTCH_REPEAT
+    col[phase + 5 * n_turn] = 1.0
+    assert repeats_every_turn(col, np.array([phase + 5 * n_turn]), theta).tolist() == [expect]
+    # a negative notch the same; the others of the opposite sign are no repeat
+    assert repeats_every_turn(-col, np.array([phase + 5 * n_turn]), theta).tolist() == [expect]
+    col2 = -col
+    col2[phase + 5 * n_turn] = 1.0
+    assert not repeats_every_turn(col2, np.array([phase + 5 * n_turn]), theta).any()
+
+
+def test_a_notch_needs_enough_other_turns():
+    n_turn = 100
+    for turns, expect in ((NOTCH_MIN_TURNS + 1, True), (NOTCH_MIN_TURNS, False)):
+        col = np.zeros(n_turn * turns)
+        theta = 2 * np.pi * np.arange(col.size) / n_turn
+        col[10 + n_turn * np.arange(turns)] = 0.5
+        col[10] = 1.0
+        assert repeats_every_turn(col, np.array([10]), theta).tolist() == [expect]
+
+
+def _notched_engine(glitch: bool, seed: int):
+    """The engine fed an orbit whose y_turbine carries a Gaussian notch (10 um deep, 0.02
+    rad wide, below one sample's angle at 300 rad/s and 10 kHz, as the rig's electrical
+    runout level 1) every turn with 0.5 um noise, plus (``glitch``) one 30 um lone-sample
+    glitch on y_compressor."""
+    fs, omega = 10_000.0, 300.0
+    cfg = DiagnosisConfig(window_revolutions=60, noise_floor=0.5e-6)
+    eng = DiagnosisEngine(cfg, sample_rate=fs)
+    t = np.arange(int(1.5 * fs)) / fs
+    th = omega * t
+    v = np.stack([20e-6 * np.cos(th), 20e-6 * np.sin(th)] * 2, axis=1)
+    v += 0.5e-6 * np.random.default_rng(seed).standard_normal(v.shape)
+    dth = np.angle(np.exp(1j * (th - 1.0)))
+    v[:, 3] -= 10e-6 * np.exp(-0.5 * (dth / 0.02) ** 2)
+    if glitch:
+        v[int(1.2 * fs), 1] += 30e-6
+    marks = np.arange(0.0, t[-1], 2 * np.pi / omega)
+    eng.add_probes(t, v)
+    eng.add_keyphasor(marks)
+    return eng.result()
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_a_notch_sampled_now_and_then_as_a_spike_is_no_transducer_fault(seed):
+    """The notch passes the lone-sample test only in the turns where a sample falls near
+    its centre and the noise helps; the turns around it repeat it, so it is the shaft's
+    (the healthy false alarm of the immediate transducer verdict, report full grid,
+    docs/diagnosis_eval.md; without the test seeds 4, 6 and 11 read a spike); a glitch in
+    the same window still is a fault."""
+    res = _notched_engine(False, seed)
+    assert res.discs["turbine"].probes["y_turbine"].ok, \
+        res.discs["turbine"].probes["y_turbine"].text()
+    res = _notched_engine(True, seed)
+    assert res.discs["turbine"].probes["y_turbine"].ok
+    assert [k for k, _ in res.discs["compressor"].probes["y_compressor"].faults] == ["spike"]
 
 
 # ---- friction, forces, crack sag --------------------------------------------------------

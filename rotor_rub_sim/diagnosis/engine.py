@@ -67,7 +67,7 @@ from .results import LEVEL_WARN, DiagnosisResult, DiscDiagnosis, OrderFigures, R
 from .rules import confirmed_rub, decide, levels
 from .status import status_values
 from .transducer import SPIKE_LOCK_SAMPLES, ProbeCheck, check_drift, check_probes, \
-    dropout_fault, dropout_summary, shaft_locked, spike_memory_fault
+    dropout_fault, dropout_summary, repeats_every_turn, shaft_locked, spike_memory_fault
 from .window import ProbeWindow, interpolate_nan
 
 
@@ -147,7 +147,7 @@ class DiagnosisEngine(ProbeWindow):
             res.flags.append(f"window filling: {revs}/{cfg.window_revolutions} revolutions")
             self._flag_restart(res.flags)
         checks = self._check_probes(v_wide[i0 - w0:i1 - w0], revs, fs)
-        self._shaft_locked_spikes(checks, tw, marks, speed, fs)
+        self._shaft_locked_spikes(checks, tw, marks, speed, fs, v_wide[i0 - w0:i1 - w0])
         for c in checks.values():                  # spikes are not the shaft: drop them
             if c.spikes.size:
                 v_wide[c.spikes + (i0 - w0), CHANNELS.index(c.probe)] = np.nan
@@ -211,19 +211,31 @@ class DiagnosisEngine(ProbeWindow):
         pairs = tuple((2 * j, 2 * j + 1) for j in range(len(DISCS)))
         return check_probes(cfg, CHANNELS, v, revs, memory, cfg.probe_memory_s * fs, pairs)
 
-    def _shaft_locked_spikes(self, checks: dict, tw, marks, speed: float, fs: float) -> None:
-        """Remember each probe's spikes (time -> keyphasor phase) and drop those another
-        one repeats at the same shaft phase (a notch: the shaft's, not the probe's)."""
+    def _shaft_locked_spikes(self, checks: dict, tw, marks, speed: float, fs: float,
+                             raw: np.ndarray) -> None:
+        """Drop the spikes that the window's other revolutions repeat at their shaft phase
+        (transducer.repeats_every_turn), remember the others (time -> keyphasor phase) and
+        drop those another remembered one repeats at the same shaft phase (a notch: the
+        shaft's, not the probe's). ``raw``: the window's probe columns (m) at ``tw``."""
         now, memory = self._last_t or 0.0, self.config.probe_memory_s
         tol = max(math.radians(3.0), SPIKE_LOCK_SAMPLES * speed / fs)
+        theta = None
         for p, c in checks.items():
             mem = self.spike_times[p]
             for x in [x for x in mem if x < now - memory]:
                 del mem[x]
             if not c.spikes.size:
                 continue
+            if theta is None:
+                theta = np.interp(tw, marks, TWO_PI * np.arange(marks.size))
+            notch = repeats_every_turn(raw[:, CHANNELS.index(p)], c.spikes, theta)
+            if notch.any():
+                c.spikes = c.spikes[~notch]
+                if not c.spikes.size:
+                    c.faults = [f for f in c.faults if f[0] != "spike"]
+                    continue
             times = tw[c.spikes]
-            phases = np.interp(times, marks, TWO_PI * np.arange(marks.size)) % TWO_PI
+            phases = theta[c.spikes] % TWO_PI
             mem.update(zip(times.tolist(), phases.tolist()))
             keys = np.fromiter(mem, dtype=float)
             locked = dict(zip(keys.tolist(), shaft_locked(

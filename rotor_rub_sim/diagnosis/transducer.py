@@ -18,7 +18,10 @@ one probe (invalid samples NaN) and look for what no shaft motion can produce:
   same instant on the disc's other probe; a spike is remembered for ``probe_memory_s``
   (sporadic spikes need not fall in the current window: :func:`spike_memory_fault`);
   spikes at the same shaft phase in different revolutions are the shaft's (a notch:
-  runout), not the probe's (:func:`shaft_locked`);
+  runout), not the probe's (:func:`shaft_locked`), and so is a spike whose shaft phase
+  the window's other revolutions repeat (:func:`repeats_every_turn`: a notch passes the
+  probe every turn, sampled at a different offset each time, so it is found as a spike
+  only now and then);
 - **dropouts**: non-finite samples (NaN) of this probe in runs of ``DROPOUT_RUN`` or more,
   or more than ``DROPOUT_FRACTION`` of the window, counting those of the last
   ``probe_memory_s`` seconds (a long dropout restarts the window, the memory keeps it);
@@ -28,11 +31,12 @@ one probe (invalid samples NaN) and look for what no shaft motion can produce:
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .config import UM, DiagnosisConfig
+from .config import TWO_PI, UM, DiagnosisConfig
 
 ZERO_FRACTION = 0.01        # more exact zeros than this: the probe reads zero
 SPIKE_SIGMAS = 12.0         # spike: second difference above 12 robust sigmas ...
@@ -41,6 +45,8 @@ SPIKE_MAX_PER_REV = 0.25    # more spike events than 1 per 4 revolutions: period
 SPIKE_PARTNER_SIGMAS = 4.0  # the other probe of the disc quiet (below this) at the spike
 SPIKE_SHAPE_TOL = 0.2       # lone-sample shape: each neighbour's residual -(0.5 +- 0.2) of it
 SPIKE_LOCK_SAMPLES = 2.0    # spikes this many samples' shaft angle apart (>= 3 deg): one phase
+NOTCH_REPEAT = 0.25         # the other revolutions repeat a spike by this (median): a notch
+NOTCH_MIN_TURNS = 4         # ... judged on at least this many other revolutions
 DROPOUT_RUN = 3             # a run of this many non-finite samples is a dropout ...
 DROPOUT_FRACTION = 0.01     # ... and so is more than 1 % of the window non-finite
 DRIFT_SHAPE_TOL = 0.03      # per-revolution peak-to-peak constant within 3 % for a drift
@@ -207,6 +213,43 @@ def shaft_locked(times: np.ndarray, phases: np.ndarray, tol: float,
     return ((dph <= tol) & apart).any(axis=1)
 
 
+def repeats_every_turn(col: np.ndarray, hits: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """True for each spike (sample index in ``hits``) of one probe's raw window ``col``
+    (m, invalid samples NaN; ``theta`` the unwrapped keyphasor shaft angle of each sample)
+    that the window's other revolutions repeat at its shaft phase: there the signed
+    residual of the spike's sign (the largest of the two samples either side of that
+    phase) has a median over the revolutions of at least ``NOTCH_REPEAT`` of the
+    spike's own. A notch on the shaft passes the probe every turn: sampled at a different
+    offset each time, its lone-sample shape passes the spike test only now and then, but
+    it leaves about half its depth in every turn (a Gaussian notch of width below one
+    sample's angle: 0.34-0.68 of it). A glitch comes once: the other turns hold only the
+    noise (a median near one sigma, the spike is above ``SPIKE_SIGMAS`` of them) and the
+    motion's own curvature, the same every turn and below 1/12 of a spike too (the robust
+    sigma includes it)."""
+    hits = np.asarray(hits, dtype=int)
+    out = np.zeros(hits.size, dtype=bool)
+    if hits.size == 0 or col.size < 8:
+        return out
+    r = _spike_residual(col[:, None], signed=True)[:, 0]
+    n = col.size
+    for i, s in enumerate(hits):
+        own = r[s]
+        if not (np.isfinite(own) and own != 0.0):
+            continue
+        turns = np.arange(math.ceil((theta[0] - theta[s]) / TWO_PI),
+                          math.floor((theta[-1] - theta[s]) / TWO_PI) + 1)
+        turns = turns[turns != 0]
+        pos = np.searchsorted(theta, theta[s] + TWO_PI * turns)
+        pos = pos[(pos >= 2) & (pos < n - 2)]
+        if pos.size < NOTCH_MIN_TURNS:
+            continue
+        near = np.sign(own) * r[pos[:, None] + np.arange(-2, 2)[None, :]]
+        best = np.nanmax(np.where(np.isfinite(near), near, -np.inf), axis=1)
+        best = best[np.isfinite(best)]
+        out[i] = best.size >= NOTCH_MIN_TURNS and np.median(best) >= NOTCH_REPEAT * abs(own)
+    return out
+
+
 def spike_memory_fault(name: str, times, now: float, memory_s: float) -> tuple | None:
     """The spike fault of a probe from the times of the spikes found on it (``times``)
     in the last ``memory_s`` before ``now``, or None: sporadic spikes need not fall in
@@ -268,4 +311,4 @@ def dropout_summary(history, now: float, memory_s: float, names: tuple) -> dict:
 
 
 __all__ = ["ProbeCheck", "check_drift", "check_probes", "dropout_summary", "dropout_fault",
-           "lone_sample", "shaft_locked", "spike_memory_fault"]
+           "lone_sample", "repeats_every_turn", "shaft_locked", "spike_memory_fault"]
