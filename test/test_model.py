@@ -173,3 +173,36 @@ def test_growth_rate_counts_whirl_roots_only():
     rate, mode = growth_rate(soft, 300.0)
     assert rate == pytest.approx(slow.real.max(), rel=1e-9)
     assert rate == pytest.approx(-0.01, rel=1e-5) and 1e-6 < mode.frequency < 1e-3
+
+
+def test_disc_receptance_static_limit_and_the_simulated_contact_forces():
+    """The discs' receptance: at omega 0 its y-y block is the static compliance; through
+    it the 2X of the disc probes of a simulated rub (both convex points, first-pass and
+    table1 rotors) gives back the 2X of the simulator's own contact forces (normal along
+    -y, friction along +x; zero at a point not touching) to 1 % of the largest normal 2X: the contact is a force external to
+    the linear rotor, so U_2 = H(2 Omega) F_2 exactly for a periodic motion."""
+    import math
+    from rotor_rub_sim.core.frequency import disc_receptance, receptance_of
+    from rotor_rub_sim.core.params import first_pass_params
+    from rotor_rub_sim.core.simulator import Simulator
+    m = RotorModel.from_params(table1_params())
+    h0 = disc_receptance(m, 0.0, 0.0)
+    np.testing.assert_allclose(h0[np.ix_([1, 3], [1, 3])].real, m.disc_y_compliance(),
+                               rtol=1e-9)
+    np.testing.assert_allclose(receptance_of(m)(250.0, 500.0), disc_receptance(m, 250.0, 500.0))
+    for params, speed in ((first_pass_params(), 400.0), (table1_params(), 300.0)):
+        sim = Simulator(params, speed, 10_000.0)
+        rev = 2 * math.pi / speed * 10_000.0
+        sim.advance(int(150 * rev), record=False)
+        b = sim.advance(int(round(40 * rev)))
+        ph = np.exp(-2j * b.theta)
+        u2 = 2 * np.mean(b.probes[:, [0, 1, 6, 7]] * ph[:, None], axis=0)
+        f2 = np.linalg.solve(disc_receptance(sim.model, speed, 2 * speed), u2)
+        n2 = 2 * np.mean(b.normal * ph[:, None], axis=0)
+        t2 = 2 * np.mean(b.friction * ph[:, None], axis=0)
+        scale = np.abs(n2).max()
+        assert scale > 5.0                                  # a rub, 2X of several N
+        for j, cp in enumerate(params["contact"]["convex_points"]):
+            d = ("compressor", "turbine").index(cp["disc"])
+            assert abs(-f2[2 * d + 1] - n2[j]) < 0.01 * scale
+            assert abs(f2[2 * d] - t2[j]) < 0.01 * scale

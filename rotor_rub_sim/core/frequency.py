@@ -7,6 +7,8 @@ time-domain integrator is checked against when contact is off.
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .fe import RotorModel
@@ -36,3 +38,24 @@ def disc_orbit_radius(model: RotorModel, speed: float) -> dict[str, float]:
         bwd = abs(np.conj(U[ix]) + 1j * np.conj(U[iy])) / 2
         out[name] = fwd + bwd
     return out
+
+
+def disc_receptance(model: RotorModel, speed: float, omega: float) -> np.ndarray:
+    """(4, 4) complex receptance between the disc centres' lateral DOFs, in the order
+    (compressor x, compressor y, turbine x, turbine y): the displacement amplitudes U (m)
+    per unit force amplitude F (N) at those DOFs, u = Re(U e^{i omega t}), while the rotor
+    turns at ``speed`` (rad/s; its gyroscopic and speed-dependent stiffness terms):
+    (K(speed) - omega^2 M + i omega (C + speed G)) U = F. At ``omega`` 0 its y-y block is
+    ``RotorModel.disc_y_compliance``. A periodic force at the discs (a contact's, once a
+    turn) gives its k-th harmonic of displacement through the receptance at k x speed:
+    the diagnosis inverts the 2X of a rub this way (docs/diagnosis.md, "Rub")."""
+    w = float(omega)
+    D = model.stiffness_at(speed) - w**2 * model.M + 1j * w * (model.C + speed * model.G)
+    dofs = [i for name in ("compressor", "turbine") for i in model.disc_dofs(name)]
+    return np.linalg.solve(D, np.eye(model.ndof)[:, dofs])[dofs, :]
+
+
+def receptance_of(model: RotorModel):
+    """:func:`disc_receptance` of ``model`` as a function of (speed, omega): the form the
+    diagnosis takes it in (``DiagnosisConfig.receptance``)."""
+    return functools.partial(disc_receptance, model)
