@@ -714,3 +714,127 @@ def test_shared_crack_boundary(factor, expect):
         res.rub = RubDiagnosis(False)
         turb.probes["x_turbine"].faults.append(("stuck", "probe x_turbine stuck"))
         assert crack.assess(cfg, comp, res) is None
+
+
+# ---- the 2X of a contact (receptance of the rotor) ---------------------------------------
+H_UNIT = 1e-6            # receptance 1 um/N on each DOF, uncoupled: 2X force (N) = 2X um
+
+
+def _contact_pair(n2, x2=None, mu=0.16, a1=50.0):
+    """The compressor pushed by a 10 N mean contact force (1.6 N friction: mu 0.16) with
+    a 1X of ``a1`` um along y (phase 0: the top of its orbit at the keyphasor) and a 2X
+    normal force ``n2`` (complex, N, at the top) whose lateral 2X is ``x2`` (default the
+    friction mu n2); the turbine quiet. Receptance H_UNIT on every DOF, compliance 1 um/N."""
+    comp = _disc("compressor", 10.0 * mu, -10.0, a1=a1)
+    turb = _disc("turbine", 0.0, 0.0)
+    x2 = mu * n2 if x2 is None else x2
+    comp.vectors = {"1X": (complex(a1), complex(a1)), "2X": (x2 * H_UNIT / 1e-6,
+                                                             -n2 * H_UNIT / 1e-6)}
+    turb.vectors = {"1X": (complex(a1), complex(a1)), "2X": (0j, 0j)}
+    for d in (comp, turb):
+        d.harmonic_ratio = 0.02
+    res = _result([comp, turb])
+    cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)), noise_floor=1e-9,
+                          receptance=lambda speed, omega: H_UNIT * np.eye(4))
+    forces = rub_rule.contact_forces(cfg, res)
+    assert set(forces) == {"compressor"}
+    return cfg, res, forces
+
+
+def _noise(cfg, res):
+    return 5 * cfg.noise_floor * math.sqrt(2.0 / res.n_samples) / H_UNIT
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_contact_2x_pulse_bound(factor, expect):
+    """|N_2| <= 2 (mean + its limit) + noise: a force that never pulls."""
+    cfg, res, forces = _contact_pair(1.0)
+    mean, limit = forces["compressor"]
+    n2 = factor * (rub_rule.PULSE_BOUND * (mean + limit) + _noise(cfg, res))
+    cfg, res, forces = _contact_pair(complex(n2))
+    ok, why = rub_rule.contact_2x(cfg, res, forces)
+    assert (ok == ["compressor"]) is expect
+    assert ("never pulls" in why.get("compressor", "")) is (not expect)
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_contact_2x_pulse_floor(factor, expect):
+    """A negative N_2 at the top (a contact longer than half a turn) down to
+    PULSE_FLOOR (mean + limit) - noise; the floor is 2 min(sin x / x) = -0.4345."""
+    assert rub_rule.PULSE_FLOOR == pytest.approx(-0.4345, abs=1e-4)
+    cfg, res, forces = _contact_pair(1.0)
+    mean, limit = forces["compressor"]
+    n2 = -factor * (abs(rub_rule.PULSE_FLOOR) * (mean + limit) + _noise(cfg, res))
+    cfg, res, forces = _contact_pair(complex(n2))
+    ok, why = rub_rule.contact_2x(cfg, res, forces)
+    assert (ok == ["compressor"]) is expect
+    assert ("at the orbit's top" in why.get("compressor", "")) is (not expect)
+
+
+@pytest.mark.parametrize("edge", [0.0, 90.0, -90.0, -180.0])
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_contact_2x_lead(edge, factor, expect):
+    """N_2 at the top leads: 0..90 deg (or -180..-90), LEAD_TOL_DEG beyond either end
+    allowed (the noise's phase, tiny here, on top)."""
+    outward = -1.0 if edge in (0.0, -180.0) else 1.0
+    deg = edge + outward * factor * rub_rule.LEAD_TOL_DEG
+    n2 = 3.0 * np.exp(1j * math.radians(deg))          # within the bound and the floor
+    cfg, res, forces = _contact_pair(n2)
+    ok, why = rub_rule.contact_2x(cfg, res, forces)
+    assert (ok == ["compressor"]) is expect, why
+    assert ("leads" in why.get("compressor", "")) is (not expect)
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_contact_2x_friction_law(factor, expect):
+    """The lateral 2X is the friction (mu of the mean forces) of the normal 2X, within
+    FRICTION_LAW_TOL of the normal 2X plus the noise."""
+    cfg, res, forces = _contact_pair(10.0)
+    n2 = 10.0
+    miss = factor * (rub_rule.FRICTION_LAW_TOL * n2 + _noise(cfg, res) * math.hypot(1, 0.16))
+    cfg, res, forces = _contact_pair(complex(n2), x2=0.16 * n2 + 1j * miss)
+    ok, why = rub_rule.contact_2x(cfg, res, forces)
+    assert (ok == ["compressor"]) is expect
+    assert ("not the friction" in why.get("compressor", "")) is (not expect)
+
+
+def test_impact_harmonics_no_contacts_are_no_rub_symptom():
+    """Position (a 10 N mean force) and a line 2X (impact harmonics): a rub when the 2X
+    force is a contact's (or without the receptance: the rule needs the model); no rub when
+    it is not (here 40 N of 2X, above twice the mean: a crack's 2X beside its sag)."""
+    for n2, receptance, expect in ((10.0, True, True), (40.0, True, False),
+                                   (40.0, False, True)):
+        cfg, res, _ = _contact_pair(complex(n2))
+        if not receptance:
+            cfg = DiagnosisConfig(compliance=cfg.compliance, noise_floor=cfg.noise_floor)
+        rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+        assert rub.suspected is expect, rub.evidence
+        if not expect:
+            assert any("no contact's" in e for e in rub.evidence)
+            assert "contact_2x_N" in res.discs["compressor"].orbit
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_crack_no_contact_2x_boundary(factor, expect):
+    """A changed line 2X beside a sag of just less / just more than its noise, whose 2X
+    the receptance test judged no contact's: a crack only beyond the noise; never when the
+    test passed it, was not run, or with a rub on the rotor."""
+    base = {"outside_2x": True, "change_2x": "y 0 -> 1 um", "outside_1x": False}
+    d = _disc("turbine", 0.05, -factor * 0.1, baseline=dict(base))    # +x: friction side
+    d.orbit["contact_2x_ok"] = 0.0
+    res = _result([d, _disc("compressor", 0.0, 0.0)])
+    res.rub = RubDiagnosis(False)
+    found = crack.no_contact_2x(DiagnosisConfig(), d, res)
+    assert (found is not None) is expect
+    if expect:
+        assert found.cls == "crack" and found.confidence <= crack.NO_CONTACT_CONFIDENCE
+        assert crack.own(DiagnosisConfig(), d, res) is not None
+        for ok in (1.0, None):
+            if ok is None:
+                del d.orbit["contact_2x_ok"]
+            else:
+                d.orbit["contact_2x_ok"] = ok
+            assert crack.no_contact_2x(DiagnosisConfig(), d, res) is None
+        d.orbit["contact_2x_ok"] = 0.0
+        res.rub = RubDiagnosis(True, ("turbine",))
+        assert crack.no_contact_2x(DiagnosisConfig(), d, res) is None

@@ -200,6 +200,13 @@ class DiagnosisConfig:
     K mean(u) = mean(f), the unbalance has no mean), and a point whose force exceeds
     ``force_threshold`` is rub evidence and locates the rub there; without it, or when no
     force is significant, the centre-shift rule locates it.
+
+    ``receptance`` is not a table row either: a callable (running speed, angular frequency,
+    both rad/s) -> the rotor's (4, 4) complex receptance between the discs' x, y DOFs
+    (compressor x, y, turbine x, y; ``core.frequency.disc_receptance``), or None. Given it
+    with the compliance, the discs' 2X is inverted to 2X forces and the impact harmonics
+    count for a rub only if one disc with a mean contact force has a contact pulse's 2X
+    (``faults.rub.contact_2x``).
     """
 
     window_revolutions: int = _default("window_revolutions")
@@ -210,6 +217,7 @@ class DiagnosisConfig:
     subharmonic_threshold: float = _default("subharmonic_threshold")
     dc_shift_threshold: float = _default("dc_shift_threshold")
     compliance: tuple | None = None
+    receptance: object = None
     force_threshold: float = _default("force_threshold")
     speed_tolerance: float = _default("speed_tolerance")
     max_displacement: float = _default("max_displacement")
@@ -239,13 +247,18 @@ class DiagnosisConfig:
         values = {}
         for f in fields(self):
             value = getattr(self, f.name)
-            values[f.name] = (_valid_compliance(value) if f.name == "compliance"
-                              else sanitise(SETTING[f.name], value))
+            if f.name == "compliance":
+                values[f.name] = _valid_compliance(value)
+            elif f.name == "receptance":
+                values[f.name] = value if callable(value) else None
+            else:
+                values[f.name] = sanitise(SETTING[f.name], value)
         values["min_revolutions"] = min(values["min_revolutions"], values["window_revolutions"])
         return DiagnosisConfig(**values)
 
 
-#: DiagnosisConfig's fields (the engine rows of SETTINGS plus ``compliance``)
+#: DiagnosisConfig's fields (the engine rows of SETTINGS plus ``compliance`` and
+#: ``receptance``)
 ENGINE_FIELDS = tuple(f.name for f in fields(DiagnosisConfig))
 
 

@@ -50,6 +50,7 @@ import time
 import numpy as np
 
 from rotor_rub_sim.core.fe import RotorModel
+from rotor_rub_sim.core.frequency import receptance_of
 from rotor_rub_sim.core.params import apply_overrides, default_params, first_pass_params, \
     table1_params
 from rotor_rub_sim.core.simulator import PROBE_CHANNELS as PROBES
@@ -194,11 +195,14 @@ def run_case(case: dict) -> dict:
         whirl_kick(sim)
     # location_model 'rotor' (the node's default): the engine knows the rotor's structure
     # (its static compliance), not the contact parameters
-    compliance = (tuple(map(tuple, RotorModel.from_params(params).disc_y_compliance()))
-                  if case.get("location", "rotor") == "rotor" else None)
+    rotor = RotorModel.from_params(healthy_params if rig else params)
+    by_model = case.get("location", "rotor") == "rotor"
+    compliance = tuple(map(tuple, rotor.disc_y_compliance())) if by_model else None
     cfg = DiagnosisConfig(**{"window_revolutions": window,
                              "noise_floor": noise_std if noise_std > 0 else CLEAN_NOISE_FLOOR,
-                             "compliance": compliance, **case["engine"]})
+                             "compliance": compliance,
+                             "receptance": receptance_of(rotor) if by_model else None,
+                             **case["engine"]})
     store = (baseline_store(healthy_params | {"transducers": params["transducers"]}, speed,
                             noise_std, case["seed"], window) if rig else None)
     engine = DiagnosisEngine(cfg, baselines=store)

@@ -25,6 +25,13 @@ unknown the 2X alone says less (confidence capped at 0.7). Two routes:
   lag, not only down (evaluation on the rig, tuning rotors: a crack above the critical
   lifted its centre sideways-up and was read as a misalignment's preload, whose 2X
   rotates); confidence capped at ``LINE_CONFIDENCE``;
+- a changed 2X (outside its region, above ``harmonic_threshold``) whirling as a line with
+  the centre pushed away from the convex point (significant), no rub on the rotor, and a
+  2X force that the rotor's receptance says no contact pulse at the top of the orbit makes
+  (rub.contact_2x: this disc judged and failed): the breathing crack's 2X, a force at the
+  cracked element timed by the shaft angle, beside its sag; confidence capped at
+  ``NO_CONTACT_CONFIDENCE`` (evaluation on the rig, tuning rotors at other speeds: such
+  cracks read as a light rub before the 2X test, healthy after it);
 - the crack is the shaft's, not one station's: its breathing force reaches every station,
   so a disc whose 2X changed from its baseline (outside the region, above
   ``harmonic_threshold``) while another disc with sound probes is a crack by one of the
@@ -43,6 +50,7 @@ SAG_CONFIDENCE = 0.7
 VECTOR_CONFIDENCE = 0.6
 LINE_CONFIDENCE = 0.6
 SHARED_CONFIDENCE = 0.5
+NO_CONTACT_CONFIDENCE = 0.6
 
 
 def assess(cfg, d, res) -> Finding | None:
@@ -67,7 +75,8 @@ def shared(cfg, d, res) -> Finding | None:
 def own(cfg, d, res) -> Finding | None:
     """The disc's own crack signature (every route of the module docstring but the last)."""
     if not forward_2x(cfg, d):
-        return sag(cfg, d, res) or vector_change(cfg, d, res) or moved_line(cfg, d, res)
+        return (sag(cfg, d, res) or vector_change(cfg, d, res) or moved_line(cfg, d, res)
+                or no_contact_2x(cfg, d, res))
     if preloaded(cfg, d)[0]:
         return None                                   # preloaded: misalignment.py
     ev = [f"forward 2X {d.ratio_2x:.3g} of 1X without a preload"]
@@ -137,3 +146,23 @@ def moved_line(cfg, d, res) -> Finding | None:
           f"{math.degrees(math.atan2(dy, dx)):.0f} deg (no contact pushes it that way)"]
     return Finding("crack", min(LINE_CONFIDENCE, strength(d.ratio_2x, cfg.harmonic_threshold)),
                    ev)
+
+
+def no_contact_2x(cfg, d, res) -> Finding | None:
+    """The route of the module docstring before the last: a line 2X beside a sag that the
+    receptance says is no contact's."""
+    b = d.baseline
+    if res.rub.suspected or d.orbit.get("contact_2x_ok") != 0.0 or not (
+            b and b.get("outside_2x") and finite(d.ratio_2x)
+            and d.ratio_2x > cfg.harmonic_threshold and line_2x(cfg, d)):
+        return None
+    dx, dy = position_change(d)
+    if not (finite(dx, dy) and dy < -d.centre_noise_um):
+        return None
+    ev = [f"2X {d.ratio_2x:.3g} of 1X changed from the baseline ({b['change_2x']}), whirling "
+          f"as a line (backward share {d.reverse_fraction:.2f}), and no contact's: its 2X "
+          f"force {d.orbit.get('contact_2x_N', math.nan):.3g} N at "
+          f"{d.orbit.get('contact_2x_deg', math.nan):+.0f} deg from the orbit's top",
+          f"centre sagged {dy:.3g} um, sideways {dx:+.3g} um"]
+    return Finding("crack", min(NO_CONTACT_CONFIDENCE,
+                                strength(d.ratio_2x, cfg.harmonic_threshold)), ev)

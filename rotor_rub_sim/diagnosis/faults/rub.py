@@ -25,7 +25,12 @@ limit but whose lateral force is no friction's (:func:`contact_forces`, the fric
 in forces) gets no position symptom from its centre shift either: the model says no
 contact moved that centre (a crack's sag on the tuning rotors of the rig evaluation, read
 as the push of a light rub through the model-free centre test, whose noise tolerance is
-wider). No symptom is taken from a window whose whirl line grows
+wider). With the rotor's receptance as well (``cfg.receptance``), the impact harmonics
+must be a contact's: the discs' 2X through the inverse of the receptance at 2X is the
+2X force at each disc, and at one disc with a mean contact force at least that force must
+be what a contact pulse at the top of the disc's orbit makes (:func:`contact_2x`); else the
+2X is another force's (a breathing crack's under the weight) and gives no symptom.
+No symptom is taken from a window whose whirl line grows
 (instability.growing: a transient). The model-based forces need the y probes only: with an x probe
 faulty the other disc keeps them; with a y probe faulty the discs left fall back to the
 model-free centre shifts.
@@ -47,6 +52,22 @@ TRUNCATION_DWELL = 1.3    # top dwell / bottom dwell above this: flattened towar
 #: something else (a misalignment preload: evaluation on the rig, docs/diagnosis_eval.md)
 LATERAL_LIMIT = 0.5
 ANCHORS = ("position", "period-n")
+#: a contact pulse's 2X (:func:`contact_2x`): a force that never pulls (N(t) >= 0) has
+#: |N_k| <= 2 mean(N) for every harmonic k (single-sided amplitudes) ...
+PULSE_BOUND = 2.0
+#: ... and one centred on the top of the orbit and unimodal (a mixture of flat pulses
+#: |phi| <= w about the top, each with N_2 / mean = 2 sin(2w) / 2w) has Re(N_2) >= this
+#: x mean(N) at the top, whatever its duration: 2 min(sin x / x) = -0.4345
+PULSE_FLOOR = 2.0 * float(np.min(np.sinc(np.linspace(0.0, 2.0, 20001))))
+#: a dissipative contact (restitution below 1) pushes harder while closing than while
+#: opening: its 2X at the top leads, Re(Z) Im(Z) >= 0 with Z = N_2 at the top (the
+#: evaluation's rubs, tuning rotors: 5..91 deg, and -157..-180 for contacts longer than
+#: half a turn, whose N_2 is negative); this many degrees allowed beyond that
+LEAD_TOL_DEG = 10.0
+#: Coulomb friction: the tangential force is mu x the normal force at every instant, so
+#: the 2X's is mu x the normal 2X with the mu of the mean forces; allowed mismatch of the
+#: coefficient (the evaluation's rubs: < 0.03; a rub beside a crack: up to 0.5)
+FRICTION_LAW_TOL = 0.2
 
 
 def symptoms(cfg, d, res) -> dict[str, tuple[str, float]]:
@@ -167,6 +188,93 @@ def contact_forces(cfg, res, rejected: set | None = None) -> dict[str, tuple[flo
     return out
 
 
+def contact_2x(cfg, res, forces: dict) -> tuple[list, dict]:
+    """Which discs with a mean contact force (``forces``: {disc: (N, limit)}) have a 2X
+    force that a contact pulse at the top of their orbit makes: (those discs, {disc: why
+    not} of the others); ([], {}) without the receptance, a speed or the 2X vectors.
+
+    The rotor is linear and a contact force external to it, so for a periodic motion the
+    discs' 2X displacements U_2 (x, y at both discs, after the slow-roll compensation)
+    are the receptance at 2X times the 2X contact forces: F_2 = H(2 Omega)^-1 U_2 (test:
+    equal to the simulator's contact forces to 1 %). At a +y convex point the normal force
+    is N(t) = -F_y(t) >= 0 and the friction +mu N(t) along x; with Z = N_2 turned to the
+    top of the disc's 1X orbit (N_2 exp(-2i arg Y_1)) a contact's 2X has
+    |N_2| <= PULSE_BOUND mean(N), Re(Z) >= PULSE_FLOOR mean(N), Z leading (Re Z Im Z >= 0,
+    LEAD_TOL_DEG beyond it) and F_x2 = -mu F_y2 with mu = the mean lateral / normal force
+    (within FRICTION_LAW_TOL; not checked without the lateral force). Each allowance adds
+    5 sigma of the probe noise through H^-1 (and the mean force's limit). A breathing
+    crack's 2X is a force at the cracked element, timed by the shaft angle, not by the
+    orbit: inverted to the discs it breaks these (evaluation on the rig, tuning rotors
+    at other speeds: most cracks read as a light rub broke one)."""
+    rec = getattr(cfg, "receptance", None)
+    speed = res.speed
+    names = tuple(res.discs)
+    if rec is None or not (math.isfinite(speed) and speed > 0) or len(names) != 2:
+        return [], {}
+    u = []
+    for n in names:
+        v = res.discs[n].vectors
+        if "2X" not in v or "1X" not in v:
+            return [], {}
+        u += [v["2X"][0] / UM, v["2X"][1] / UM]
+    try:
+        H = np.asarray(rec(speed, 2.0 * speed), dtype=complex)
+        hinv = np.linalg.inv(H)
+    except (ValueError, TypeError, np.linalg.LinAlgError):
+        return [], {}
+    f2 = hinv @ np.asarray(u, dtype=complex)
+    sigma_u = cfg.noise_floor * math.sqrt(2.0 / max(res.n_samples, 1))
+    ok, why = [], {}
+    for j, name in enumerate(names):
+        if name not in forces:
+            continue
+        d = res.discs[name]
+        mean, limit = forces[name]
+        fx, fy = f2[2 * j], f2[2 * j + 1]
+        n2 = -fy
+        noise = SIGNIFICANCE * sigma_u * float(np.linalg.norm(hinv[2 * j + 1]))
+        y1 = d.vectors["1X"][1]
+        z = n2 * np.exp(-2j * np.angle(y1)) if abs(y1) > 0 else n2
+        reasons = []
+        if abs(n2) > PULSE_BOUND * (mean + limit) + noise:
+            reasons.append(f"2X normal force {abs(n2):.3g} N above {PULSE_BOUND:g} x the mean "
+                           f"{mean:.3g} N (a force that never pulls)")
+        if z.real < PULSE_FLOOR * (mean + limit) - noise:
+            reasons.append(f"2X normal force {z.real:+.3g} N at the orbit's top (a pulse "
+                           f"there: >= {PULSE_FLOOR:.2f} x the mean)")
+        if abs(z) > noise:
+            deg = math.degrees(math.atan2(z.imag, z.real))
+            off = min(_distance(deg, 0.0, 90.0), _distance(deg, -180.0, -90.0))
+            if off > LEAD_TOL_DEG + math.degrees(noise / abs(z)):
+                reasons.append(f"2X normal force at {deg:+.0f} deg from the orbit's top (a "
+                               "dissipative contact leads: 0..90 deg, or -180..-90 when "
+                               "longer than half a turn)")
+        lateral = d.orbit.get("mean_lateral_force_N")
+        if lateral is not None and mean > 0 and x_valid(res):
+            mu = lateral / mean
+            resid = abs(fx + mu * fy)
+            noise_x = SIGNIFICANCE * sigma_u * float(np.linalg.norm(hinv[2 * j] +
+                                                                    mu * hinv[2 * j + 1]))
+            if resid > FRICTION_LAW_TOL * abs(fy) + noise_x:
+                reasons.append(f"2X lateral force {abs(fx):.3g} N not the friction "
+                               f"({mu:+.2f}) of the normal {abs(fy):.3g} N")
+        d.orbit["contact_2x_N"] = float(abs(n2))
+        d.orbit["contact_2x_deg"] = float(math.degrees(np.angle(z)))
+        d.orbit["contact_2x_ok"] = 0.0 if reasons else 1.0
+        if reasons:
+            why[name] = "; ".join(reasons)
+        else:
+            ok.append(name)
+    return ok, why
+
+
+def _distance(deg: float, lo: float, hi: float) -> float:
+    """Degrees from ``deg`` to the arc [lo, hi] (0 inside)."""
+    if lo <= deg <= hi:
+        return 0.0
+    return min(abs((deg - lo + 180.0) % 360.0 - 180.0), abs((deg - hi + 180.0) % 360.0 - 180.0))
+
+
 def friction_force_ok(normal: float, lateral: float, noise: float) -> bool:
     """The mean lateral (x) force that goes with a normal force at a convex point is a
     rub's friction: on the friction side (+x, :func:`friction_side`, within ``noise``)
@@ -216,6 +324,13 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
         fam[name]["position"] = (f"mean contact force at {name} {f:.3g} N (static compliance "
                                  f"x mean centre positions; > {limit:.2g} N)",
                                  strength(f, limit))
+    if forces and any("impact harmonics" in per for per in fam.values()):
+        ok, why = contact_2x(cfg, res, forces)
+        if why and not ok:       # the 2X is no contact's at any disc with a contact force
+            for per in fam.values():
+                per.pop("impact harmonics", None)
+            vetoed.append("2X/3X no contact's: " + "; ".join(
+                f"at {n}: {w}" for n, w in sorted(why.items())))
     for name, d in res.discs.items():      # what locates it first, then by strength
         per = fam.get(name, {})
         d.rub_evidence = [t for f, (t, _) in sorted(per.items(), key=lambda e: (
