@@ -750,7 +750,8 @@ def test_contact_2x_pulse_bound(factor, expect):
     """|N_2| <= 2 (mean + its limit) + noise: a force that never pulls."""
     cfg, res, forces = _contact_pair(1.0)
     mean, limit = forces["compressor"]
-    n2 = factor * (rub_rule.PULSE_BOUND * (mean + limit) + _noise(cfg, res))
+    n2 = factor * (rub_rule.PULSE_BOUND * (mean + limit) + _noise(cfg, res)) / (
+        1.0 - rub_rule.MODEL_TOL)                     # the model's allowance: of this 2X
     cfg, res, forces = _contact_pair(complex(n2))
     ok, why = rub_rule.contact_2x(cfg, res, forces)
     assert (ok == ["compressor"]) is expect
@@ -764,7 +765,8 @@ def test_contact_2x_pulse_floor(factor, expect):
     assert rub_rule.PULSE_FLOOR == pytest.approx(-0.4345, abs=1e-4)
     cfg, res, forces = _contact_pair(1.0)
     mean, limit = forces["compressor"]
-    n2 = -factor * (abs(rub_rule.PULSE_FLOOR) * (mean + limit) + _noise(cfg, res))
+    n2 = -factor * (abs(rub_rule.PULSE_FLOOR) * (mean + limit) + _noise(cfg, res)) / (
+        1.0 - rub_rule.MODEL_TOL)
     cfg, res, forces = _contact_pair(complex(n2))
     ok, why = rub_rule.contact_2x(cfg, res, forces)
     assert (ok == ["compressor"]) is expect
@@ -775,9 +777,10 @@ def test_contact_2x_pulse_floor(factor, expect):
 @pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
 def test_contact_2x_lead(edge, factor, expect):
     """N_2 at the top leads: 0..90 deg (or -180..-90), LEAD_TOL_DEG beyond either end
-    allowed (the noise's phase, tiny here, on top)."""
+    allowed (the phase of the noise, tiny here, and of the model's allowance on top)."""
     outward = -1.0 if edge in (0.0, -180.0) else 1.0
-    deg = edge + outward * factor * rub_rule.LEAD_TOL_DEG
+    tol = rub_rule.LEAD_TOL_DEG + math.degrees(rub_rule.MODEL_TOL)
+    deg = edge + outward * factor * tol
     n2 = 3.0 * np.exp(1j * math.radians(deg))          # within the bound and the floor
     cfg, res, forces = _contact_pair(n2)
     ok, why = rub_rule.contact_2x(cfg, res, forces)
@@ -791,7 +794,8 @@ def test_contact_2x_friction_law(factor, expect):
     FRICTION_LAW_TOL of the normal 2X plus the noise."""
     cfg, res, forces = _contact_pair(10.0)
     n2 = 10.0
-    miss = factor * (rub_rule.FRICTION_LAW_TOL * n2 + _noise(cfg, res) * math.hypot(1, 0.16))
+    miss = factor * (rub_rule.FRICTION_LAW_TOL * n2 + _noise(cfg, res) * math.hypot(1, 0.16)
+                     + rub_rule.MODEL_TOL * n2)           # the largest 2X force: n2
     cfg, res, forces = _contact_pair(complex(n2), x2=0.16 * n2 + 1j * miss)
     ok, why = rub_rule.contact_2x(cfg, res, forces)
     assert (ok == ["compressor"]) is expect
@@ -838,3 +842,22 @@ def test_crack_no_contact_2x_boundary(factor, expect):
         d.orbit["contact_2x_ok"] = 0.0
         res.rub = RubDiagnosis(True, ("turbine",))
         assert crack.no_contact_2x(DiagnosisConfig(), d, res) is None
+
+
+def test_every_disc_with_a_contact_force_needs_a_contact_2x():
+    """Both discs pushed by a mean contact force (10 N each): a rub at both only if both
+    2X forces are contact pulses; one 2X above twice its mean (the turbine's here) and
+    the impact harmonics are no contact's (a breathing crack's 2X reaches both discs
+    through its element, a coincidence at one of them is no rub)."""
+    for turb_n2, expect in ((12.0, True), (30.0, False)):
+        cfg, res, _ = _contact_pair(complex(12.0))
+        comp, turb = res.discs["compressor"], res.discs["turbine"]
+        turb.orbit["mean_x_um"], turb.orbit["mean_y_um"] = 1.6, -10.0
+        turb.dc_significant = True
+        turb.vectors["2X"] = (0.16 * turb_n2 + 0j, -turb_n2 + 0j)
+        forces = rub_rule.contact_forces(cfg, res)
+        assert set(forces) == {"compressor", "turbine"}
+        ok, why = rub_rule.contact_2x(cfg, res, forces)
+        assert ("compressor" in ok) and (("turbine" in ok) is expect)
+        rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+        assert rub.suspected is expect, rub.evidence

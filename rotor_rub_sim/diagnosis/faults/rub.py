@@ -27,9 +27,9 @@ contact moved that centre (a crack's sag on the tuning rotors of the rig evaluat
 as the push of a light rub through the model-free centre test, whose noise tolerance is
 wider). With the rotor's receptance as well (``cfg.receptance``), the impact harmonics
 must be a contact's: the discs' 2X through the inverse of the receptance at 2X is the
-2X force at each disc, and at one disc with a mean contact force at least that force must
-be what a contact pulse at the top of the disc's orbit makes (:func:`contact_2x`); else the
-2X is another force's (a breathing crack's under the weight) and gives no symptom.
+2X force at each disc, and at every disc with a mean contact force that force must be
+what a contact pulse at the top of the disc's orbit makes (:func:`contact_2x`); else the
+2X is (also) another force's (a breathing crack's under the weight) and gives no symptom.
 No symptom is taken from a window whose whirl line grows
 (instability.growing: a transient). The model-based forces need the y probes only: with an x probe
 faulty the other disc keeps them; with a y probe faulty the discs left fall back to the
@@ -68,6 +68,9 @@ LEAD_TOL_DEG = 10.0
 #: the 2X's is mu x the normal 2X with the mu of the mean forces; allowed mismatch of the
 #: coefficient (the evaluation's rubs: < 0.03; a rub beside a crack: up to 0.5)
 FRICTION_LAW_TOL = 0.2
+#: the receptance's error: it gives the simulator's 2X contact forces back to 1 % of the
+#: largest (test); each disc's allowances add this fraction of the largest 2X force
+MODEL_TOL = 0.02
 
 
 def symptoms(cfg, d, res) -> dict[str, tuple[str, float]]:
@@ -202,7 +205,12 @@ def contact_2x(cfg, res, forces: dict) -> tuple[list, dict]:
     |N_2| <= PULSE_BOUND mean(N), Re(Z) >= PULSE_FLOOR mean(N), Z leading (Re Z Im Z >= 0,
     LEAD_TOL_DEG beyond it) and F_x2 = -mu F_y2 with mu = the mean lateral / normal force
     (within FRICTION_LAW_TOL; not checked without the lateral force). Each allowance adds
-    5 sigma of the probe noise through H^-1 (and the mean force's limit). A breathing
+    5 sigma of the probe noise through H^-1, MODEL_TOL of the largest 2X force (the
+    receptance's own error) and the mean force's limit. The impact harmonics are a
+    contact's only if every disc with a mean contact force passes: a breathing crack's 2X
+    reaches both discs from its element, and a coincidence at one of them is no contact
+    (evaluation on the rig, tuning rotors at other speeds: both-disc rubs passed at both
+    discs, cracks read as a rub at both failed at one or both). A breathing
     crack's 2X is a force at the cracked element, timed by the shaft angle, not by the
     orbit: inverted to the discs it breaks these (evaluation on the rig, tuning rotors
     at other speeds: most cracks read as a light rub broke one)."""
@@ -224,6 +232,7 @@ def contact_2x(cfg, res, forces: dict) -> tuple[list, dict]:
         return [], {}
     f2 = hinv @ np.asarray(u, dtype=complex)
     sigma_u = cfg.noise_floor * math.sqrt(2.0 / max(res.n_samples, 1))
+    model = MODEL_TOL * float(np.abs(f2).max())
     ok, why = [], {}
     for j, name in enumerate(names):
         if name not in forces:
@@ -232,7 +241,7 @@ def contact_2x(cfg, res, forces: dict) -> tuple[list, dict]:
         mean, limit = forces[name]
         fx, fy = f2[2 * j], f2[2 * j + 1]
         n2 = -fy
-        noise = SIGNIFICANCE * sigma_u * float(np.linalg.norm(hinv[2 * j + 1]))
+        noise = SIGNIFICANCE * sigma_u * float(np.linalg.norm(hinv[2 * j + 1])) + model
         y1 = d.vectors["1X"][1]
         z = n2 * np.exp(-2j * np.angle(y1)) if abs(y1) > 0 else n2
         reasons = []
@@ -254,7 +263,7 @@ def contact_2x(cfg, res, forces: dict) -> tuple[list, dict]:
             mu = lateral / mean
             resid = abs(fx + mu * fy)
             noise_x = SIGNIFICANCE * sigma_u * float(np.linalg.norm(hinv[2 * j] +
-                                                                    mu * hinv[2 * j + 1]))
+                                                                    mu * hinv[2 * j + 1])) + model
             if resid > FRICTION_LAW_TOL * abs(fy) + noise_x:
                 reasons.append(f"2X lateral force {abs(fx):.3g} N not the friction "
                                f"({mu:+.2f}) of the normal {abs(fy):.3g} N")
@@ -326,7 +335,7 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
                                  strength(f, limit))
     if forces and any("impact harmonics" in per for per in fam.values()):
         ok, why = contact_2x(cfg, res, forces)
-        if why and not ok:       # the 2X is no contact's at any disc with a contact force
+        if why:              # a disc with a contact force whose 2X is no contact's
             for per in fam.values():
                 per.pop("impact harmonics", None)
             vetoed.append("2X/3X no contact's: " + "; ".join(
