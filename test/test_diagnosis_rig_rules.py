@@ -758,6 +758,16 @@ def test_contact_2x_pulse_bound(factor, expect):
     assert ("never pulls" in why.get("compressor", "")) is (not expect)
 
 
+def test_contact_2x_any_timing_within_the_floor():
+    """The 2X at any angle from the orbit's top is a contact pulse's as long as its real
+    part at the top is above the floor (the timing of a contact through a rotor is not
+    fixed: a rub on the tuning rotors lagged the top by 41 deg, others led it by 5-91)."""
+    for deg in (-150.0, -90.0, -41.0, 0.0, 45.0, 90.0, 135.0, 180.0):
+        n2 = 3.0 * np.exp(1j * math.radians(deg))
+        cfg, res, forces = _contact_pair(n2)
+        assert rub_rule.contact_2x(cfg, res, forces)[0] == ["compressor"], deg
+
+
 @pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
 def test_contact_2x_pulse_floor(factor, expect):
     """A negative N_2 at the top (a contact longer than half a turn) down to
@@ -771,21 +781,6 @@ def test_contact_2x_pulse_floor(factor, expect):
     ok, why = rub_rule.contact_2x(cfg, res, forces)
     assert (ok == ["compressor"]) is expect
     assert ("at the orbit's top" in why.get("compressor", "")) is (not expect)
-
-
-@pytest.mark.parametrize("edge", [0.0, 90.0, -90.0, -180.0])
-@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
-def test_contact_2x_lead(edge, factor, expect):
-    """N_2 at the top leads: 0..90 deg (or -180..-90), LEAD_TOL_DEG beyond either end
-    allowed (the phase of the noise, tiny here, and of the model's allowance on top)."""
-    outward = -1.0 if edge in (0.0, -180.0) else 1.0
-    tol = rub_rule.LEAD_TOL_DEG + math.degrees(rub_rule.MODEL_TOL)
-    deg = edge + outward * factor * tol
-    n2 = 3.0 * np.exp(1j * math.radians(deg))          # within the bound and the floor
-    cfg, res, forces = _contact_pair(n2)
-    ok, why = rub_rule.contact_2x(cfg, res, forces)
-    assert (ok == ["compressor"]) is expect, why
-    assert ("leads" in why.get("compressor", "")) is (not expect)
 
 
 @pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])

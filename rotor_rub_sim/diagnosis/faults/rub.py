@@ -59,11 +59,6 @@ PULSE_BOUND = 2.0
 #: |phi| <= w about the top, each with N_2 / mean = 2 sin(2w) / 2w) has Re(N_2) >= this
 #: x mean(N) at the top, whatever its duration: 2 min(sin x / x) = -0.4345
 PULSE_FLOOR = 2.0 * float(np.min(np.sinc(np.linspace(0.0, 2.0, 20001))))
-#: a dissipative contact (restitution below 1) pushes harder while closing than while
-#: opening: its 2X at the top leads, Re(Z) Im(Z) >= 0 with Z = N_2 at the top (the
-#: evaluation's rubs, tuning rotors: 5..91 deg, and -157..-180 for contacts longer than
-#: half a turn, whose N_2 is negative); this many degrees allowed beyond that
-LEAD_TOL_DEG = 10.0
 #: Coulomb friction: the tangential force is mu x the normal force at every instant, so
 #: the 2X's is mu x the normal 2X with the mu of the mean forces; allowed mismatch of the
 #: coefficient (the evaluation's rubs: < 0.03; a rub beside a crack: up to 0.5)
@@ -202,8 +197,8 @@ def contact_2x(cfg, res, forces: dict) -> tuple[list, dict]:
     equal to the simulator's contact forces to 1 %). At a +y convex point the normal force
     is N(t) = -F_y(t) >= 0 and the friction +mu N(t) along x; with Z = N_2 turned to the
     top of the disc's 1X orbit (N_2 exp(-2i arg Y_1)) a contact's 2X has
-    |N_2| <= PULSE_BOUND mean(N), Re(Z) >= PULSE_FLOOR mean(N), Z leading (Re Z Im Z >= 0,
-    LEAD_TOL_DEG beyond it) and F_x2 = -mu F_y2 with mu = the mean lateral / normal force
+    |N_2| <= PULSE_BOUND mean(N), Re(Z) >= PULSE_FLOOR mean(N) and F_x2 = -mu F_y2 with
+    mu = the mean lateral / normal force
     (within FRICTION_LAW_TOL; not checked without the lateral force). Each allowance adds
     5 sigma of the probe noise through H^-1, MODEL_TOL of the largest 2X force (the
     receptance's own error) and the mean force's limit. The impact harmonics are a
@@ -251,13 +246,6 @@ def contact_2x(cfg, res, forces: dict) -> tuple[list, dict]:
         if z.real < PULSE_FLOOR * (mean + limit) - noise:
             reasons.append(f"2X normal force {z.real:+.3g} N at the orbit's top (a pulse "
                            f"there: >= {PULSE_FLOOR:.2f} x the mean)")
-        if abs(z) > noise:
-            deg = math.degrees(math.atan2(z.imag, z.real))
-            off = min(_distance(deg, 0.0, 90.0), _distance(deg, -180.0, -90.0))
-            if off > LEAD_TOL_DEG + math.degrees(noise / abs(z)):
-                reasons.append(f"2X normal force at {deg:+.0f} deg from the orbit's top (a "
-                               "dissipative contact leads: 0..90 deg, or -180..-90 when "
-                               "longer than half a turn)")
         lateral = d.orbit.get("mean_lateral_force_N")
         if lateral is not None and mean > 0 and x_valid(res):
             mu = lateral / mean
@@ -275,13 +263,6 @@ def contact_2x(cfg, res, forces: dict) -> tuple[list, dict]:
         else:
             ok.append(name)
     return ok, why
-
-
-def _distance(deg: float, lo: float, hi: float) -> float:
-    """Degrees from ``deg`` to the arc [lo, hi] (0 inside)."""
-    if lo <= deg <= hi:
-        return 0.0
-    return min(abs((deg - lo + 180.0) % 360.0 - 180.0), abs((deg - hi + 180.0) % 360.0 - 180.0))
 
 
 def friction_force_ok(normal: float, lateral: float, noise: float) -> bool:
