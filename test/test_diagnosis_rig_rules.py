@@ -856,3 +856,18 @@ def test_every_disc_with_a_contact_force_needs_a_contact_2x():
         assert ("compressor" in ok) and (("turbine" in ok) is expect)
         rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
         assert rub.suspected is expect, rub.evidence
+
+
+def test_contact_2x_takes_the_change_from_the_baseline_2x():
+    """A probe runout's 2X (in the baseline band too: the shaft's, not motion) under a
+    contact's 2X: the contact's 2X is the change from the band, which passes; judged on
+    the whole 2X (no baseline) the runout's 30 N-equivalent breaks the pulse bound."""
+    runout = (20.0 + 5.0j, -30.0 + 10.0j)                   # um, 2X of x and y
+    for with_band, expect in ((True, True), (False, False)):
+        cfg, res, forces = _contact_pair(complex(10.0))
+        comp = res.discs["compressor"]
+        comp.vectors["2X"] = tuple(v + r for v, r in zip(comp.vectors["2X"], runout))
+        if with_band:
+            comp.baseline = {"ref_2x": runout, "mean_um": (0.0, 0.0)}
+        ok, why = rub_rule.contact_2x(cfg, res, forces)
+        assert (ok == ["compressor"]) is expect, why

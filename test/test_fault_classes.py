@@ -8,7 +8,9 @@ confirmed verdict of each disc. The healthy disc beside a faulty one must stay h
 """
 from __future__ import annotations
 
+import cmath
 import json
+import math
 
 import numpy as np
 import pytest
@@ -189,6 +191,10 @@ def test_baseline_capture_file_and_unbalance_change(tmp_path):
         c = res.discs["compressor"]
         assert c.verdict == verdict, c.message
         assert c.baseline["speed_rad_s"] == pytest.approx(300, 1e-3)
+        band = store.band_for(res.speed, CFG.baseline_band)["discs"]["compressor"]
+        assert c.baseline["ref_2x"] == tuple(                # the band's 2X, complex um
+            cmath.rect(band["vectors"]["2X"][a][0], -math.radians(band["vectors"]["2X"][a][1]))
+            for a in "xy")
     e3 = DiagnosisEngine(CFG, baselines=store)
     res = S.run(e3, S.healthy(), S.healthy(), 400.0, 3.0)
     assert res.discs["compressor"].baseline == {}

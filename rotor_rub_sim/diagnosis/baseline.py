@@ -142,11 +142,13 @@ def _fit_for_capture(res) -> None:
 
 def compare(d, band: dict | None, cfg, noise_um: float) -> dict:
     """Figures of disc ``d`` against its baseline band (empty if none): per order the
-    change in words, whether outside the acceptance region, and how far (1 = on it)."""
+    change in words, whether outside the acceptance region, and how far (1 = on it); the
+    band's 2X vectors (x, y, complex um: ``ref_2x``)."""
     if band is None or d.disc not in band["discs"]:
         return {}
     b = band["discs"][d.disc]
     out = {"speed_rad_s": band["speed_rad_s"], "mean_um": tuple(b["mean_um"])}
+    out["ref_2x"] = tuple(_vector(b["vectors"]["2X"][axis]) for axis in "xy")   # um
     for k in VECTOR_ORDERS:
         words, excess = [], 0.0
         for axis, now in zip("xy", d.vectors[k]):

@@ -192,8 +192,10 @@ def contact_2x(cfg, res, forces: dict) -> tuple[list, dict]:
     not} of the others); ([], {}) without the receptance, a speed or the 2X vectors.
 
     The rotor is linear and a contact force external to it, so for a periodic motion the
-    discs' 2X displacements U_2 (x, y at both discs, after the slow-roll compensation)
-    are the receptance at 2X times the 2X contact forces: F_2 = H(2 Omega)^-1 U_2 (test:
+    discs' 2X displacements U_2 (x, y at both discs, after the slow-roll compensation, less
+    the 2X of the baseline band when there is one: a healthy linear rotor has no 2X motion,
+    the band's 2X is the probes' runout or notch) are the receptance at 2X times the 2X
+    contact forces: F_2 = H(2 Omega)^-1 U_2 (test:
     equal to the simulator's contact forces to 1 %). At a +y convex point the normal force
     is N(t) = -F_y(t) >= 0 and the friction +mu N(t) along x; with Z = N_2 turned to the
     top of the disc's 1X orbit (N_2 exp(-2i arg Y_1)) a contact's 2X has
@@ -216,10 +218,12 @@ def contact_2x(cfg, res, forces: dict) -> tuple[list, dict]:
         return [], {}
     u = []
     for n in names:
-        v = res.discs[n].vectors
+        d = res.discs[n]
+        v = d.vectors
         if "2X" not in v or "1X" not in v:
             return [], {}
-        u += [v["2X"][0] / UM, v["2X"][1] / UM]
+        ref = d.baseline.get("ref_2x", (0j, 0j)) if d.baseline else (0j, 0j)
+        u += [(v["2X"][0] - ref[0]) / UM, (v["2X"][1] - ref[1]) / UM]
     try:
         H = np.asarray(rec(speed, 2.0 * speed), dtype=complex)
         hinv = np.linalg.inv(H)
