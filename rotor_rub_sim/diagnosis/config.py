@@ -204,9 +204,9 @@ class DiagnosisConfig:
     ``receptance`` is not a table row either: a callable (running speed, angular frequency,
     both rad/s) -> the rotor's (4, 4) complex receptance between the discs' x, y DOFs
     (compressor x, y, turbine x, y; ``core.frequency.disc_receptance``), or None. Given it
-    with the compliance, the discs' 2X is inverted to 2X forces and the impact harmonics
-    count for a rub only if one disc with a mean contact force has a contact pulse's 2X
-    (``faults.rub.contact_2x``).
+    with the compliance, the discs' 2X (less the baseline band's) is inverted to 2X forces
+    and the impact harmonics count for a rub only if every disc with a mean contact force
+    has a contact pulse's 2X (``faults.rub.contact_2x``).
     """
 
     window_revolutions: int = _default("window_revolutions")
