@@ -23,8 +23,8 @@ from rotor_rub_sim.diagnosis.engine import DiagnosisEngine
 from rotor_rub_sim.diagnosis.faults import crack
 from rotor_rub_sim.diagnosis.faults import rub as rub_rule
 from rotor_rub_sim.diagnosis.results import DiagnosisResult, DiscDiagnosis, OrderFigures
-from rotor_rub_sim.diagnosis.transducer import SPIKE_SHAPE_TOL, ProbeCheck, check_probes, \
-    lone_sample, shaft_locked, spike_memory_fault
+from rotor_rub_sim.diagnosis.transducer import NOTCH_MIN_TURNS, NOTCH_REPEAT, SPIKE_SHAPE_TOL, \
+    ProbeCheck, check_probes, lone_sample, repeats_every_turn, shaft_locked, spike_memory_fault
 
 CHANNELS = ("x_compressor", "y_compressor", "x_turbine", "y_turbine")
 PAIRS = ((0, 1), (2, 3))
@@ -129,6 +129,72 @@ def test_engine_remembers_a_spike_the_window_has_left_and_forgets_it_later():
     assert not seen[1.0] and not seen[3.2]          # the window (0.64 s) left it at ~1 s
     assert seen[3.5] and seen[5.9]                  # forgotten 3 s after it
     assert res.discs["compressor"].probes["y_compressor"].ok
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_a_spike_the_other_turns_repeat_is_a_notch(factor, expect):
+    """A lone sample of height 1 in one turn; the same shaft phase in every other turn
+    holds a lone sample of ``factor`` x NOTCH_REPEAT of it (100 samples a turn): a notch
+    only at or above the boundary."""
+    n_turn, turns = 100, 12
+    col = np.zeros(n_turn * turns)
+    theta = 2 * np.pi * np.arange(col.size) / n_turn
+    phase = 37
+    col[phase + n_turn * np.arange(turns)] = factor * NOTCH_REPEAT
+    col[phase + 5 * n_turn] = 1.0
+    assert repeats_every_turn(col, np.array([phase + 5 * n_turn]), theta).tolist() == [expect]
+    # a negative notch the same; the others of the opposite sign are no repeat
+    assert repeats_every_turn(-col, np.array([phase + 5 * n_turn]), theta).tolist() == [expect]
+    col2 = -col
+    col2[phase + 5 * n_turn] = 1.0
+    assert not repeats_every_turn(col2, np.array([phase + 5 * n_turn]), theta).any()
+
+
+def test_a_notch_needs_enough_other_turns():
+    n_turn = 100
+    for turns, expect in ((NOTCH_MIN_TURNS + 1, True), (NOTCH_MIN_TURNS, False)):
+        col = np.zeros(n_turn * turns)
+        theta = 2 * np.pi * np.arange(col.size) / n_turn
+        col[10 + n_turn * np.arange(turns)] = 0.5
+        col[10] = 1.0
+        assert repeats_every_turn(col, np.array([10]), theta).tolist() == [expect]
+
+
+def _notched_engine(glitch: bool, seed: int):
+    """The engine fed an orbit whose y_turbine carries a Gaussian notch (10 um deep, 0.02
+    rad wide, below one sample's angle at 300 rad/s and 10 kHz, as the rig's electrical
+    runout level 1) every turn with 0.5 um noise, plus (``glitch``) one 30 um lone-sample
+    glitch on y_compressor."""
+    fs, omega = 10_000.0, 300.0
+    cfg = DiagnosisConfig(window_revolutions=60, noise_floor=0.5e-6)
+    eng = DiagnosisEngine(cfg, sample_rate=fs)
+    t = np.arange(int(1.5 * fs)) / fs
+    th = omega * t
+    v = np.stack([20e-6 * np.cos(th), 20e-6 * np.sin(th)] * 2, axis=1)
+    v += 0.5e-6 * np.random.default_rng(seed).standard_normal(v.shape)
+    dth = np.angle(np.exp(1j * (th - 1.0)))
+    v[:, 3] -= 10e-6 * np.exp(-0.5 * (dth / 0.02) ** 2)
+    if glitch:
+        v[int(1.2 * fs), 1] += 30e-6
+    marks = np.arange(0.0, t[-1], 2 * np.pi / omega)
+    eng.add_probes(t, v)
+    eng.add_keyphasor(marks)
+    return eng.result()
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_a_notch_sampled_now_and_then_as_a_spike_is_no_transducer_fault(seed):
+    """The notch passes the lone-sample test only in the turns where a sample falls near
+    its centre and the noise helps; the turns around it repeat it, so it is the shaft's
+    (the healthy false alarm of the immediate transducer verdict, report full grid,
+    docs/diagnosis_eval.md; without the test seeds 4, 6 and 11 read a spike); a glitch in
+    the same window still is a fault."""
+    res = _notched_engine(False, seed)
+    assert res.discs["turbine"].probes["y_turbine"].ok, \
+        res.discs["turbine"].probes["y_turbine"].text()
+    res = _notched_engine(True, seed)
+    assert res.discs["turbine"].probes["y_turbine"].ok
+    assert [k for k, _ in res.discs["compressor"].probes["y_compressor"].faults] == ["spike"]
 
 
 # ---- friction, forces, crack sag --------------------------------------------------------
@@ -648,3 +714,160 @@ def test_shared_crack_boundary(factor, expect):
         res.rub = RubDiagnosis(False)
         turb.probes["x_turbine"].faults.append(("stuck", "probe x_turbine stuck"))
         assert crack.assess(cfg, comp, res) is None
+
+
+# ---- the 2X of a contact (receptance of the rotor) ---------------------------------------
+H_UNIT = 1e-6            # receptance 1 um/N on each DOF, uncoupled: 2X force (N) = 2X um
+
+
+def _contact_pair(n2, x2=None, mu=0.16, a1=50.0):
+    """The compressor pushed by a 10 N mean contact force (1.6 N friction: mu 0.16) with
+    a 1X of ``a1`` um along y (phase 0: the top of its orbit at the keyphasor) and a 2X
+    normal force ``n2`` (complex, N, at the top) whose lateral 2X is ``x2`` (default the
+    friction mu n2); the turbine quiet. Receptance H_UNIT on every DOF, compliance 1 um/N."""
+    comp = _disc("compressor", 10.0 * mu, -10.0, a1=a1)
+    turb = _disc("turbine", 0.0, 0.0)
+    x2 = mu * n2 if x2 is None else x2
+    comp.vectors = {"1X": (complex(a1), complex(a1)), "2X": (x2 * H_UNIT / 1e-6,
+                                                             -n2 * H_UNIT / 1e-6)}
+    turb.vectors = {"1X": (complex(a1), complex(a1)), "2X": (0j, 0j)}
+    for d in (comp, turb):
+        d.harmonic_ratio = 0.02
+    res = _result([comp, turb])
+    cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)), noise_floor=1e-9,
+                          receptance=lambda speed, omega: H_UNIT * np.eye(4))
+    forces = rub_rule.contact_forces(cfg, res)
+    assert set(forces) == {"compressor"}
+    return cfg, res, forces
+
+
+def _noise(cfg, res):
+    return 5 * cfg.noise_floor * math.sqrt(2.0 / res.n_samples) / H_UNIT
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_contact_2x_pulse_bound(factor, expect):
+    """|N_2| <= 2 (mean + its limit) + noise: a force that never pulls."""
+    cfg, res, forces = _contact_pair(1.0)
+    mean, limit = forces["compressor"]
+    n2 = factor * (rub_rule.PULSE_BOUND * (mean + limit) + _noise(cfg, res)) / (
+        1.0 - rub_rule.MODEL_TOL)                     # the model's allowance: of this 2X
+    cfg, res, forces = _contact_pair(complex(n2))
+    ok, why = rub_rule.contact_2x(cfg, res, forces)
+    assert (ok == ["compressor"]) is expect
+    assert ("never pulls" in why.get("compressor", "")) is (not expect)
+
+
+def test_contact_2x_any_timing_within_the_floor():
+    """The 2X at any angle from the orbit's top is a contact pulse's as long as its real
+    part at the top is above the floor (the timing of a contact through a rotor is not
+    fixed: a rub on the tuning rotors lagged the top by 41 deg, others led it by 5-91)."""
+    for deg in (-150.0, -90.0, -41.0, 0.0, 45.0, 90.0, 135.0, 180.0):
+        n2 = 3.0 * np.exp(1j * math.radians(deg))
+        cfg, res, forces = _contact_pair(n2)
+        assert rub_rule.contact_2x(cfg, res, forces)[0] == ["compressor"], deg
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_contact_2x_pulse_floor(factor, expect):
+    """A negative N_2 at the top (a contact longer than half a turn) down to
+    PULSE_FLOOR (mean + limit) - noise; the floor is 2 min(sin x / x) = -0.4345."""
+    assert rub_rule.PULSE_FLOOR == pytest.approx(-0.4345, abs=1e-4)
+    cfg, res, forces = _contact_pair(1.0)
+    mean, limit = forces["compressor"]
+    n2 = -factor * (abs(rub_rule.PULSE_FLOOR) * (mean + limit) + _noise(cfg, res)) / (
+        1.0 - rub_rule.MODEL_TOL)
+    cfg, res, forces = _contact_pair(complex(n2))
+    ok, why = rub_rule.contact_2x(cfg, res, forces)
+    assert (ok == ["compressor"]) is expect
+    assert ("at the orbit's top" in why.get("compressor", "")) is (not expect)
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_contact_2x_friction_law(factor, expect):
+    """The lateral 2X is the friction (mu of the mean forces) of the normal 2X, within
+    FRICTION_LAW_TOL of the normal 2X plus the noise."""
+    cfg, res, forces = _contact_pair(10.0)
+    n2 = 10.0
+    miss = factor * (rub_rule.FRICTION_LAW_TOL * n2 + _noise(cfg, res) * math.hypot(1, 0.16)
+                     + rub_rule.MODEL_TOL * n2)           # the largest 2X force: n2
+    cfg, res, forces = _contact_pair(complex(n2), x2=0.16 * n2 + 1j * miss)
+    ok, why = rub_rule.contact_2x(cfg, res, forces)
+    assert (ok == ["compressor"]) is expect
+    assert ("not the friction" in why.get("compressor", "")) is (not expect)
+
+
+def test_impact_harmonics_no_contacts_are_no_rub_symptom():
+    """Position (a 10 N mean force) and a line 2X (impact harmonics): a rub when the 2X
+    force is a contact's (or without the receptance: the rule needs the model); no rub when
+    it is not (here 40 N of 2X, above twice the mean: a crack's 2X beside its sag)."""
+    for n2, receptance, expect in ((10.0, True, True), (40.0, True, False),
+                                   (40.0, False, True)):
+        cfg, res, _ = _contact_pair(complex(n2))
+        if not receptance:
+            cfg = DiagnosisConfig(compliance=cfg.compliance, noise_floor=cfg.noise_floor)
+        rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+        assert rub.suspected is expect, rub.evidence
+        if not expect:
+            assert any("no contact's" in e for e in rub.evidence)
+            assert "contact_2x_N" in res.discs["compressor"].orbit
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_crack_no_contact_2x_boundary(factor, expect):
+    """A changed line 2X beside a sag of just less / just more than its noise, whose 2X
+    the receptance test judged no contact's: a crack only beyond the noise; never when the
+    test passed it, was not run, or with a rub on the rotor."""
+    base = {"outside_2x": True, "change_2x": "y 0 -> 1 um", "outside_1x": False}
+    d = _disc("turbine", 0.05, -factor * 0.1, baseline=dict(base))    # +x: friction side
+    d.orbit["contact_2x_ok"] = 0.0
+    res = _result([d, _disc("compressor", 0.0, 0.0)])
+    res.rub = RubDiagnosis(False)
+    found = crack.no_contact_2x(DiagnosisConfig(), d, res)
+    assert (found is not None) is expect
+    if expect:
+        assert found.cls == "crack" and found.confidence <= crack.NO_CONTACT_CONFIDENCE
+        assert crack.own(DiagnosisConfig(), d, res) is not None
+        for ok in (1.0, None):
+            if ok is None:
+                del d.orbit["contact_2x_ok"]
+            else:
+                d.orbit["contact_2x_ok"] = ok
+            assert crack.no_contact_2x(DiagnosisConfig(), d, res) is None
+        d.orbit["contact_2x_ok"] = 0.0
+        res.rub = RubDiagnosis(True, ("turbine",))
+        assert crack.no_contact_2x(DiagnosisConfig(), d, res) is None
+
+
+def test_every_disc_with_a_contact_force_needs_a_contact_2x():
+    """Both discs pushed by a mean contact force (10 N each): a rub at both only if both
+    2X forces are contact pulses; one 2X above twice its mean (the turbine's here) and
+    the impact harmonics are no contact's (a breathing crack's 2X reaches both discs
+    through its element, a coincidence at one of them is no rub)."""
+    for turb_n2, expect in ((12.0, True), (30.0, False)):
+        cfg, res, _ = _contact_pair(complex(12.0))
+        comp, turb = res.discs["compressor"], res.discs["turbine"]
+        turb.orbit["mean_x_um"], turb.orbit["mean_y_um"] = 1.6, -10.0
+        turb.dc_significant = True
+        turb.vectors["2X"] = (0.16 * turb_n2 + 0j, -turb_n2 + 0j)
+        forces = rub_rule.contact_forces(cfg, res)
+        assert set(forces) == {"compressor", "turbine"}
+        ok, why = rub_rule.contact_2x(cfg, res, forces)
+        assert ("compressor" in ok) and (("turbine" in ok) is expect)
+        rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+        assert rub.suspected is expect, rub.evidence
+
+
+def test_contact_2x_takes_the_change_from_the_baseline_2x():
+    """A probe runout's 2X (in the baseline band too: the shaft's, not motion) under a
+    contact's 2X: the contact's 2X is the change from the band, which passes; judged on
+    the whole 2X (no baseline) the runout's 30 N-equivalent breaks the pulse bound."""
+    runout = (20.0 + 5.0j, -30.0 + 10.0j)                   # um, 2X of x and y
+    for with_band, expect in ((True, True), (False, False)):
+        cfg, res, forces = _contact_pair(complex(10.0))
+        comp = res.discs["compressor"]
+        comp.vectors["2X"] = tuple(v + r for v, r in zip(comp.vectors["2X"], runout))
+        if with_band:
+            comp.baseline = {"ref_2x": runout, "mean_um": (0.0, 0.0)}
+        ok, why = rub_rule.contact_2x(cfg, res, forces)
+        assert (ok == ["compressor"]) is expect, why
