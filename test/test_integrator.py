@@ -670,3 +670,102 @@ def test_contact_constants_and_counters_land_in_their_own_slots():
     assert st["contact_events"] > 0 and st["fixed_point_failures"] == 0
     assert 1 < st["max_fixed_point_iterations"] < st["total_fixed_point_iterations"]
     assert st["substeps"] >= 3000
+
+
+@pytest.mark.parametrize("point", [0, 1])
+def test_a_state_set_in_contact_starts_with_that_point_s_forces_in_its_slots(point):
+    """set_state into a 1 um penetration of one convex point (piecewise-linear law,
+    k_lin 2e6 N/m, disc at rest under a turning shaft): the input vector holds, at that
+    point's pair only, the friction mu k_lin delta along x (the surface slides at
+    -Omega R, so friction pushes +x) and -k_lin delta along y; the other pair is 0."""
+    p = apply_overrides(table1_params(), {"contact.law": "piecewise_linear",
+                                          "contact.linear_stiffness": 2e6})
+    sim = Simulator(p, 400.0, initial="rest")
+    n = sim.model.ndof
+    u = np.zeros(n)
+    u[sim.pt_int[point, 1]] = sim.pt_real[point, 0] + 1e-6
+    sim.set_state(u, np.zeros(n))
+    mu = p["contact"]["friction"]
+    want = np.zeros(4)
+    want[2 * point], want[2 * point + 1] = mu * 2e6 * 1e-6, -2e6 * 1e-6
+    assert sim.cstate[point, 0] == 1.0 and sim.cstate[1 - point, 0] == 0.0
+    assert sim.f[:4] == pytest.approx(want, rel=1e-12, abs=1e-15)
+
+
+def _hermite_value(y0, y1, d0, d1, s):
+    """The cubic Hermite through (0, y0, d0) and (1, y1, d1), from its basis functions."""
+    return ((2 * s**3 - 3 * s**2 + 1) * y0 + (s**3 - 2 * s**2 + s) * d0
+            + (-2 * s**3 + 3 * s**2) * y1 + (s**3 - s**2) * d1)
+
+
+def _hermite_cases(seed=11, n=1500):
+    rng = np.random.default_rng(seed)
+    cases = [tuple(c) for c in rng.normal(size=(n, 4))]
+    # exactly a = 0 (a quadratic): p = s - s^2, interior max 1/4 at s = 1/2; and its mirror
+    cases += [(0.0, 0.0, 1.0, -1.0), (0.0, 0.0, -1.0, 1.0), (1.0, 2.0, 1.0, 1.0)]
+    return cases
+
+
+def test_hermite_extreme_is_the_cubic_s_extreme_on_the_unit_interval():
+    """kernel._hermite_extreme (the graze test's peak) against a 20001-point evaluation
+    of the same cubic from its Hermite basis: never below the sampled max (above the
+    sampled min), and within the grid's second-order error of it, for random cubics and
+    the exact quadratic (a = 0) branch."""
+    from rotor_rub_sim.core.kernel import _hermite_extreme
+    s = np.linspace(0.0, 1.0, 20001)
+    for y0, y1, d0, d1 in _hermite_cases():
+        p = _hermite_value(y0, y1, d0, d1, s)
+        scale = 1.0 + abs(y0) + abs(y1) + abs(d0) + abs(d1)
+        hi = _hermite_extreme(y0, y1, d0, d1, True)
+        lo = _hermite_extreme(y0, y1, d0, d1, False)
+        assert p.max() - 1e-12 * scale <= hi <= p.max() + 1e-7 * scale
+        assert p.min() - 1e-7 * scale <= lo <= p.min() + 1e-12 * scale
+    assert _hermite_extreme(0.0, 0.0, 1.0, -1.0, True) == pytest.approx(0.25, rel=1e-15)
+    assert _hermite_extreme(0.0, 0.0, -1.0, 1.0, False) == pytest.approx(-0.25, rel=1e-15)
+
+
+def test_crosses_says_whether_the_gap_cubic_changes_side_within_the_step():
+    """kernel._crosses against the sampled cubic, on the sub-steps it is written for
+    (at most one interior extreme: a sub-step is far shorter than a whirl period): free,
+    True iff the gap reaches >= 0 somewhere in (0, 1] (a graze entering and leaving
+    within the step included); in contact, True iff it goes below 0."""
+    from rotor_rub_sim.core.kernel import _crosses
+    s = np.linspace(0.0, 1.0, 20001)
+    seen = {"graze": 0, "dip": 0}
+    for y0, y1, d0, d1 in _hermite_cases(seed=5, n=4000):
+        p = _hermite_value(y0, y1, d0, d1, s)
+        dp = np.diff(p)
+        if np.count_nonzero(np.diff(np.sign(dp[np.abs(dp) > 1e-12]))) > 1:
+            continue                                  # two interior extremes: not a sub-step
+        if y0 < 0.0:
+            want = bool((p[1:] >= 0.0).any())
+            margin = abs(p[1:].max())
+            if margin > 1e-6:                          # not decided by the grid's resolution
+                assert _crosses(y0, y1, d0, d1, False) == want, (y0, y1, d0, d1)
+                seen["graze"] += want and y1 < 0.0
+        if y0 >= 0.0:
+            want = bool((p[1:] < 0.0).any())
+            margin = abs(p[1:].min())
+            if margin > 1e-6:
+                assert _crosses(y0, y1, d0, d1, True) == want, (y0, y1, d0, d1)
+                seen["dip"] += want and y1 >= 0.0
+    assert seen["graze"] > 20 and seen["dip"] > 20    # both within-step branches exercised
+
+
+@pytest.mark.parametrize("target", [480.0, 640.0])
+def test_friction_opposes_the_slip_through_a_speed_ramp(target):
+    """Coulomb's law in a coast-down and a run-up (2000 rad/s^2) with both points rubbing:
+    the disc surface slides at x' - Omega R < 0 (Omega R ~ 50 m/s against x' of mm/s),
+    so at every contact sample the friction along x is +mu times the normal force. The
+    kernel takes Omega at each sub-step's end from the ramp (a wrong speed there, e.g.
+    one that turns negative in a coast-down, flips the friction)."""
+    p = table1_params()
+    sim = Simulator(p, 560.0)
+    sim.advance(2000)
+    sim.set_speed(target, 2000.0)
+    blk = sim.advance(400)
+    assert blk.speed[0] != blk.speed[-1]
+    mu = p["contact"]["friction"]
+    on = blk.normal > 1e-3
+    assert on[:, 0].any() and on[:, 1].any()
+    assert blk.friction[on] == pytest.approx(mu * blk.normal[on], rel=1e-9)
