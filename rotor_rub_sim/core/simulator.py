@@ -66,6 +66,10 @@ class DivergenceError(FloatingPointError):
         self.t, self.speed, self.block = t, speed, block
 
 
+#: the motion label the studies give a run that raised DivergenceError (sweep points)
+DIVERGED_LABEL = "diverged"
+
+
 def steps_per_sample(sample_rate: float, max_step: float) -> int:
     """Kernel steps per output sample: the fewest that keep the step <= ``max_step``."""
     return max(1, math.ceil(1.0 / (sample_rate * max_step) - 1e-9))
@@ -475,15 +479,14 @@ class Simulator:
         """The error of a kernel call (from sample ``start``) that left a non-finite state;
         ``done`` samples of the advance are in ``buf``."""
         block = self._block(buf, done)
-        t_end = self.sample_index / self.sample_rate
-        t = t_end
-        if buf.record and len(block.t):
-            bad = ~np.isfinite(block.probes).all(axis=1) | ~np.isfinite(block.u).all(axis=1)
-            if bad.any():
-                t = float(block.t[np.argmax(bad)])
-        finite = np.abs(block.probes[np.isfinite(block.probes).all(axis=1)]) if buf.record \
-            else np.zeros((0, 1))
-        peak = f"; largest finite probe reading {finite.max() * 1e3:.4g} mm" if finite.size else ""
+        t, peak = self.sample_index / self.sample_rate, ""   # unrecorded: the call's end
+        finite = np.isfinite(block.probes).all(axis=1)
+        bad = ~finite | ~np.isfinite(block.u).all(axis=1)
+        if bad.any():
+            t = float(block.t[np.argmax(bad)])
+        if finite.any():
+            largest = float(np.abs(block.probes[finite]).max())
+            peak = f"; largest finite probe reading {largest * 1e3:.4g} mm"
         return DivergenceError(
             f"simulation diverged: the state is not finite at t = {t:.6g} s (speed "
             f"{self.speed:.6g} rad/s; the kernel call from t = {start / self.sample_rate:.6g} s)"

@@ -21,6 +21,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from rotor_rub_sim.core.simulator import DIVERGED_LABEL
 from rotor_rub_sim.signals.spectrum import Spectrum, amplitude_spectrum
 
 UM = 1e6          # m -> µm
@@ -28,7 +29,7 @@ MM_S = 1e3        # m/s -> mm/s
 
 LABEL_COLORS = {"1T": "#1f77b4", "2T": "#ff7f0e", "3T": "#2ca02c", "4T": "#d62728",
                 "QP": "#9467bd", "chaos": "#000000", "unknown": "#aaaaaa",
-                "diverged": "#e377c2"}    # a sweep point whose run left the finite numbers
+                DIVERGED_LABEL: "#e377c2"}    # a sweep point whose run left the finite numbers
 _HIGHER_PERIOD_COLOR = "#8c564b"   # 5T .. 12T
 
 
@@ -42,7 +43,7 @@ def label_color(label: str) -> str:
 def _label_key(label: str):
     if label.endswith("T") and label[:-1].isdigit():
         return (0, int(label[:-1]))
-    others = ["QP", "chaos", "unknown", "diverged"]
+    others = ["QP", "chaos", "unknown", DIVERGED_LABEL]
     return (1, others.index(label) if label in others else 9)
 
 
@@ -75,8 +76,8 @@ def plot_bifurcation(ax, speeds, y, labels, *, marker_size: float = 1.0, legend:
         ok = np.isfinite(ys)
         ax.scatter(xs[ok], ys[ok], s=marker_size, c=label_color(lab), marker=".",
                    linewidths=0, rasterized=True, label=lab)
-    for s in speeds[labels == "diverged"]:   # no Poincare points: mark the speed itself
-        ax.axvline(s, color=label_color("diverged"), lw=0.8, alpha=0.6)
+    for s in speeds[labels == DIVERGED_LABEL]:   # no Poincare points: mark the speed itself
+        ax.axvline(s, color=label_color(DIVERGED_LABEL), lw=0.8, alpha=0.6)
     if clearance is not None:
         ax.axhline(clearance * UM, color="0.5", lw=0.6, ls="--")
     ax.set_xlabel("Ω (rad/s)")

@@ -11,7 +11,7 @@ from typing import Mapping
 import numpy as np
 
 from rotor_rub_sim.core.params import DISC_NAMES
-from rotor_rub_sim.core.simulator import DivergenceError, Simulator
+from rotor_rub_sim.core.simulator import DIVERGED_LABEL, DivergenceError, Simulator
 from rotor_rub_sim.core.runs import simulate
 from rotor_rub_sim.core.slots import DISC_PROBE_COLUMNS, PROBE_CHANNELS, STAT_FP_FAILURES
 from rotor_rub_sim.signals.classify import ClassifierConfig, classify
@@ -93,19 +93,16 @@ def _new_simulator(task: Mapping) -> Simulator:
     return sim
 
 
-#: the motion label (and kind) of a sweep point whose run diverged
-DIVERGED = "diverged"
-
-
 def diverged_point(task: Mapping, exc: DivergenceError, t0: float, c0: float) -> dict:
     """The record of a point whose run left the finite numbers (the model past a
-    stability limit at this speed): label ``diverged``, no Poincare points, every number
+    stability limit at this speed): label ``DIVERGED_LABEL``, no Poincare points, every number
     NaN (counts 0), ``diverged_at_s`` the simulated time it happened. Its state is a fresh
     simulator's at this speed (JSON-able, finite); the sweep does not carry it on: the
     chain's next point starts as an independent point would (``settle`` revolutions)."""
     L = int(task["n_lines"])
     nan_lines = [float("nan")] * L
-    disc = {"poincare_y": [], "poincare_ydot": [], "label": DIVERGED, "kind": DIVERGED,
+    disc = {"poincare_y": [], "poincare_ydot": [], "label": DIVERGED_LABEL,
+            "kind": DIVERGED_LABEL,
             "period": 0, "confidence": 0.0, "y_min": float("nan"), "y_max": float("nan"),
             "radius_max": float("nan"), "line_order": nan_lines,
             "line_frequency_hz": nan_lines, "line_amplitude_um": nan_lines}
