@@ -223,9 +223,17 @@ def main(argv=None) -> int:
     ap.add_argument("--node-param", action="append", default=[], metavar="NAME:=VALUE",
                     help="extra node parameter (e.g. publish_rate:=0.01 for the receive-only "
                          "CPU baseline)")
+    ap.add_argument("--scenario", action="append", default=[], metavar="TEXT",
+                    help="run only the scenarios whose name contains TEXT (repeatable; "
+                         "e.g. QP)")
     ap.add_argument("--out", default=str(ROOT / "benchmarks/results/diagnosis.json"))
     args = ap.parse_args(argv)
     scenarios = dict(list(SCENARIOS.items())[:1]) if args.quick else SCENARIOS
+    if args.scenario:
+        scenarios = {n: v for n, v in SCENARIOS.items() if any(t in n for t in args.scenario)}
+        if not scenarios:
+            ap.error(f"--scenario: no scenario name contains {args.scenario}; names: "
+                     + "; ".join(SCENARIOS))
     seconds = 15.0 if args.quick else args.seconds
     load_before = os.getloadavg()
     domain = int(os.environ["ROS_DOMAIN_ID"])
@@ -259,7 +267,8 @@ def main(argv=None) -> int:
               f"diagnosis {r['diagnosis']}", flush=True)
     out = {"command": "benchmarks/bench_diagnosis.py" + (" --quick" if args.quick
                                                           else f" --seconds {seconds:g}")
-           + "".join(f" --node-param {p}" for p in args.node_param),
+           + "".join(f" --node-param {p}" for p in args.node_param)
+           + "".join(f" --scenario {t!r}" for t in args.scenario),
            "targets": {"latency_p99_ms": 100.0, "cpu_fraction_of_one_core": 0.20},
            "machine": {"cpus": os.cpu_count(), "load_average_1_5_15_before": load_before,
                        "load_average_1_5_15_after": os.getloadavg(),

@@ -334,3 +334,65 @@ def test_capture_baseline_service_writes_the_file_the_node_loads(listener, stead
     finally:
         log = _stop(node)
     assert "Traceback" not in log, log
+
+
+def test_polled_receive_publishes_at_the_due_time_with_few_wakes(domain, steady_frames):
+    """The node in this process beside a real-time publisher (100-sample blocks at
+    100 Hz with the keyphasor and the speed, ~210 messages/s): its subscriptions are
+    never called back by the executor (the callback raises), it still sees every block
+    (the window fills), results come at publish_rate with trigger 'data' within one block
+    plus the computation of their due time, and the poll timer wakes ~6 times per result
+    at 2 Hz, not once per message. The schedule itself: idle period far from the due
+    time, exactly the due time when it is nearer, the block period after it."""
+    from rotor_rub_sim.nodes import diagnosis_node as dn
+    blocks, _, _, _ = steady_frames
+    lis = _Listener(domain)
+    node = dn.DiagnosisNode(context=lis.context, parameter_overrides=[
+        rclpy.parameter.Parameter("window_revolutions", value=WINDOW),
+        rclpy.parameter.Parameter("publish_rate", value=2.0)])
+    lis.executor.add_node(node)
+    assert all(isinstance(s.callback_group, dn.PolledGroup) for s in node.subscriptions)
+    wakes = []
+    poll = node._timer.callback
+    node._timer.callback = lambda: (wakes.append(time.monotonic()), poll())
+    try:
+        assert lis.wait_for(lambda: all(lis.pubs[k].get_subscription_count() > 0
+                                        for k in ("probes", "keyphasor")), 20.0)
+        lis.diagnostics.clear()
+        start = time.monotonic()
+        for i, block in enumerate(blocks):             # real time: one block per 10 ms
+            for key, _, data in block:
+                if key in lis.pubs:
+                    lis.pubs[key].publish(data)
+            due = start + (i + 1) * 0.01
+            while time.monotonic() < due:
+                lis.executor.spin_once(timeout_sec=max(0.0, due - time.monotonic()))
+        elapsed = time.monotonic() - start
+        lis.spin(0.2)
+        results = [v for disc, _, _, v in lis.diagnostics if disc == "compressor"]
+        assert results and results[-1]["status"] == "ok", results[-1:]
+        assert int(results[-1]["window_revolutions"]) == WINDOW     # every block was taken
+        data_results = [v for v in results if v["trigger"] == "data"]
+        assert len(data_results) >= elapsed * 2.0 - 2, (len(results), elapsed)
+        # one block (10 ms) plus the evaluation, with room for a loaded machine
+        latencies = sorted(float(v["latency_ms"]) for v in data_results[1:])
+        assert latencies[len(latencies) // 2] < 10.0 + 100.0, latencies
+        rate = len([w for w in wakes if w >= start]) / elapsed
+        print(f"poll wakes {rate:.1f}/s, latency p50 {latencies[len(latencies) // 2]:.1f} ms")
+        assert 4.0 <= rate <= 25.0, rate              # ~12 per second at 2 Hz
+        # the schedule, on a fixed clock
+        now = 1000.0
+        node._next_due = now + 0.35
+        node._schedule_poll(now)
+        assert node._poll_period == dn.POLL_IDLE_S
+        node._next_due = now + 0.04
+        node._schedule_poll(now)
+        assert node._poll_period == pytest.approx(0.04)
+        assert node._timer.timer_period_ns == pytest.approx(0.04e9, abs=1e3)
+        node._next_due = now - 0.001
+        node._schedule_poll(now)
+        assert node._poll_period == dn.POLL_WAIT_S
+    finally:
+        lis.executor.remove_node(node)
+        node.destroy_node()
+        lis.close()

@@ -11,16 +11,19 @@ only -- never to the simulator's contact forces or wrenches -- and publishes at
   ``docs/diagnosis.md``);
 - the contract's ``spectrum_<disc>`` and ``poincare_<disc>`` PointCloud2 topics.
 
-Callbacks only queue the raw bytes; the queue is decoded and fed to the engine
-in batches (10 Hz timer, and before every publish). Pacing: results are due
-every ``1 / publish_rate`` s of steady (wall) time. The first probe block or
-keyphasor mark to arrive after the due time has the node drain the queue, the
-engine evaluate the window and the node publish at once, so a result is never
-older than one block plus the computation; the timer publishes anyway if
-nothing arrived for half a period. Every status carries ``trigger`` (``data``
-or ``timer``), ``new_data`` (the window changed since the last publish) and
-``latency_ms``: publish time minus the arrival of the newest probe block in the
-analysed data.
+The subscriptions are polled, not woken: they sit in a callback group the
+executor never runs (so no executor wait per message, which cost ~0.45 ms of
+CPU each at ~210 messages/s): a steady timer takes every queued message (raw
+CDR), orders them by their middleware receive time, decodes them and feeds the
+engine in one batch. Pacing: results are due every ``1 / publish_rate`` s of
+steady (wall) time. The poll runs every 0.1 s between results and exactly at
+a result's due time; that poll, or the next one 10 ms later if nothing had come,
+has the engine evaluate the window and the node publish at once, so a result is
+never older than one block plus the computation; a poll publishes anyway if
+nothing arrived for half a period. Every status carries ``trigger`` (``data`` or
+``timer``), ``new_data`` (the window changed since the last publish) and
+``latency_ms``: publish time minus the middleware's receive time of the newest
+probe block in the analysed data (the poll's wait included).
 """
 from __future__ import annotations
 
@@ -28,10 +31,10 @@ import math
 import os
 import sys
 import time
-from collections import deque
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.callback_groups import CallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
@@ -52,7 +55,24 @@ from .qos import qos_profile
 
 NODE_NAME = "rotor_diagnosis"
 SPEED_HOLD_S = 2.0     # keep the speed subscription this long after (re)subscribing
-TIMER_S = 0.1          # housekeeping timer: drain the inbox, publish if nothing arrived
+POLL_IDLE_S = 0.1      # the receive poll between results: take and feed what is queued
+POLL_WAIT_S = 0.01     # from a result's due time until data arrives (one probe block)
+
+
+class PolledGroup(CallbackGroup):
+    """A callback group the executor never runs. Its subscriptions stay out of every
+    wait set; the node takes their messages itself on its poll timer (``_poll``). The
+    contract's queue depths (probes 200, keyphasor 100, speed 50) hold seconds of
+    messages, far more than one poll period."""
+
+    def can_execute(self, entity) -> bool:
+        return False
+
+    def beginning_execution(self, entity) -> bool:
+        return False
+
+    def ending_execution(self, entity) -> None:
+        pass
 
 
 def _no_events() -> PublisherEventCallbacks:
@@ -113,15 +133,18 @@ class DiagnosisNode(Node):
         self._pub_spec = {d: self._publisher(contract[f"spectrum_{d}"]) for d in DISCS}
         self._pub_pc = {d: self._publisher(contract[f"poincare_{d}"]) for d in DISCS}
         self._contract = contract
-        self._inbox: deque = deque()          # (feed, raw bytes, arrival time), arrival order
-        self._subscribe("probes", PointCloud2, self._on_probes)
-        self._subscribe("keyphasor", TimeReference, self._on_keyphasor)
-        self._speed_sub = self._subscribe("speed", JointState, self._on_speed)
+        self._polled = PolledGroup()
+        self._subs = {"probes": self._subscribe("probes", PointCloud2),
+                      "keyphasor": self._subscribe("keyphasor", TimeReference)}
+        self._feeds = {"probes": self._feed_probes, "keyphasor": self._feed_keyphasor,
+                       "speed": self._feed_speed}
+        self._speed_sub = self._subscribe("speed", JointState)
         self._speed_since = time.monotonic()
         self._period = 1.0 / self.get_parameter("publish_rate").value
         self._next_due = time.monotonic() + self._period
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._timer = self.create_timer(TIMER_S, self._on_timer, clock=self._steady)
+        self._timer = self.create_timer(POLL_IDLE_S, self._poll, clock=self._steady)
+        self._poll_period = POLL_IDLE_S
         self.add_on_set_parameters_callback(self._on_parameters)
         # baselines on request: the window now becomes the baseline of its speed band, or
         # its vectors the slow-roll (runout) vectors; both written to baseline_file
@@ -134,10 +157,12 @@ class DiagnosisNode(Node):
         self.get_logger().info(f"diagnosing {', '.join(DISCS)} at {1 / self._period:g} Hz, "
                                f"window {self._engine.config.window_revolutions} rev")
 
-    def _subscribe(self, key: str, msg_type, callback):
+    def _subscribe(self, key: str, msg_type):
+        """A polled raw subscription (never called back: see PolledGroup)."""
         topic = self._contract[key]
-        return self.create_subscription(msg_type, topic.name, callback, qos_profile(topic),
-                                        raw=True, event_callbacks=SubscriptionEventCallbacks(
+        return self.create_subscription(msg_type, topic.name, _never_called, qos_profile(topic),
+                                        callback_group=self._polled, raw=True,
+                                        event_callbacks=SubscriptionEventCallbacks(
                                             use_default_callbacks=False))   # see _no_events
 
     def _publisher(self, topic):
@@ -154,28 +179,38 @@ class DiagnosisNode(Node):
         return DiagnosisConfig(**{k: v for k, v in values.items()
                                   if k in DiagnosisConfig.__dataclass_fields__})
 
-    # ---- inputs: the callbacks only queue the raw bytes -----------------------------------
-    def _on_probes(self, data: bytes) -> None:
-        self._inbox.append((self._feed_probes, data, time.monotonic()))
-        self._maybe_publish()
+    # ---- inputs: polled, decoded in a batch ----------------------------------------------
+    def _take(self) -> list[tuple[int, str, bytes]]:
+        """Every queued message of the subscriptions: (receive time ns, key, raw bytes)."""
+        taken = []
+        subs = dict(self._subs)
+        if self._speed_sub is not None:
+            subs["speed"] = self._speed_sub
+        for key, sub in subs.items():
+            with sub.handle:
+                while (info := sub.handle.take_message(sub.msg_type, True)) is not None:
+                    data, meta = info
+                    taken.append((meta["received_timestamp"], key, data))
+        taken.sort(key=lambda item: item[0])   # arrival order across the topics
+        return taken
 
-    def _on_keyphasor(self, data: bytes) -> None:
-        self._inbox.append((self._feed_keyphasor, data, 0.0))
-        self._maybe_publish()
-
-    def _on_speed(self, data: bytes) -> None:
-        self._inbox.append((self._feed_speed, data, 0.0))
-
-    def _drain(self) -> None:
-        """Decode the queued messages in arrival order and feed the engine. Done in a
-        batch (timer, before each publish) because a decode in every callback costs ~6x
-        more CPU than the same work in a loop on this kind of machine."""
-        while self._inbox:
-            feed, data, wall = self._inbox.popleft()
+    def _drain(self) -> bool:
+        """Take, decode and feed what arrived, in arrival order; True if any probe block
+        or keyphasor mark came. A decode in a batch costs ~6x less CPU than one per
+        callback on this kind of machine."""
+        taken = self._take()
+        if not taken:
+            return False
+        # receive times are the system clock's; the engine and the pacing use the steady one
+        offset = time.monotonic() - time.time_ns() * 1e-9
+        data_came = False
+        for received_ns, key, data in taken:
+            data_came |= key != "speed"
             try:
-                feed(data, wall)
+                self._feeds[key](data, received_ns * 1e-9 + offset)
             except Exception as exc:   # noqa: BLE001 -- counted by the engine, reported
                 self._engine.reject(f"undecodable message ({exc.__class__.__name__})")
+        return data_came
 
     def _feed_probes(self, data: bytes, wall: float) -> None:
         _, columns = msgs.decode_block("probes", data)
@@ -191,12 +226,31 @@ class DiagnosisNode(Node):
         self._engine.add_speed(msgs.time_to_ns(msg.header.stamp) * 1e-9, first(msg.velocity),
                                first(msg.position), first(msg.effort))
 
-    def _on_timer(self) -> None:
-        self._drain()
+    def _poll(self) -> None:
+        data_came = self._drain()
         now = time.monotonic()
-        if now >= self._next_due + self._period / 2:   # nothing arrived: publish
+        if data_came and now >= self._next_due:
+            self._publish("data")
+        elif now >= self._next_due + self._period / 2:   # nothing arrived: publish
             self._publish("timer")
         self._manage_speed_subscription(now)
+        self._schedule_poll(time.monotonic())
+
+    def _schedule_poll(self, now: float) -> None:
+        """The next poll: at the idle period while a result is not due before it, exactly
+        at the due time when it is, then every block period until data has come. About
+        six wakes per result at 2 Hz instead of one per message (~210 per second)."""
+        to_due = self._next_due - now
+        if to_due >= POLL_IDLE_S:
+            period = POLL_IDLE_S
+        elif to_due > 0.0:
+            period = max(to_due, 1e-3)
+        else:
+            period = POLL_WAIT_S
+        if period != self._poll_period or period < POLL_IDLE_S:
+            self._timer.timer_period_ns = round(period * 1e9)
+            self._timer.reset()                 # the next call `period` from now
+            self._poll_period = period
 
     def _manage_speed_subscription(self, now: float) -> None:
         """The speed topic is redundant while the keyphasor is present (the engine takes
@@ -211,7 +265,7 @@ class DiagnosisNode(Node):
             self.destroy_subscription(self._speed_sub)
             self._speed_sub = None
         elif not active and self._speed_sub is None:
-            self._speed_sub = self._subscribe("speed", JointState, self._on_speed)
+            self._speed_sub = self._subscribe("speed", JointState)
             self._speed_since = now
 
     def _on_parameters(self, parameters) -> SetParametersResult:
@@ -257,10 +311,6 @@ class DiagnosisNode(Node):
         return response
 
     # ---- output -----------------------------------------------------------------------
-    def _maybe_publish(self) -> None:
-        if time.monotonic() >= self._next_due:
-            self._publish("data")
-
     def _publish(self, trigger: str) -> None:
         self._drain()
         fresh = self._engine.has_new_input()
@@ -299,6 +349,10 @@ class DiagnosisNode(Node):
                 raise
             return
         self.published += 1
+
+
+def _never_called(_data) -> None:
+    raise AssertionError("a polled subscription is never called back (PolledGroup)")
 
 
 def help_rows() -> list[ParamRow]:
