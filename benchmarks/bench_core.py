@@ -56,20 +56,22 @@ def realtime_factor(params, speed, seconds, repeats, eps=1, record=True, **kw):
     return statistics.median(out), out, both, sim.stats.copy()
 
 
-def alternating(params, speed, seconds, repeats, eps, variants):
-    """Median real-time factor of each variant (Simulator keywords), measured in turn
-    (A, B, A, B, ...) so a changing machine load hits all alike."""
+def alternating(params, speed, seconds, repeats, variants):
+    """Median real-time factor of each variant, ``name -> (elements_per_segment,
+    Simulator keywords)``, measured in turn (A, B, A, B, ...) so a changing machine load
+    hits all alike; ``seconds`` may be a number or ``name -> seconds``."""
     sims = {name: Simulator(params, speed, 10_000.0, elements_per_segment=eps, **kw)
-            for name, kw in variants.items()}
-    n = int(seconds * 10_000)
-    for sim in sims.values():
-        sim.advance(n)          # untimed: cache load, transient
+            for name, (eps, kw) in variants.items()}
+    span = seconds if isinstance(seconds, dict) else {name: seconds for name in sims}
+    for name, sim in sims.items():
+        sim.advance(int(span[name] * 10_000))          # untimed: cache load, transient
     runs = {name: [] for name in sims}
     for _ in range(repeats):
         for name, sim in sims.items():
+            n = int(span[name] * 10_000)
             t0 = time.perf_counter()
             sim.advance(n)
-            runs[name].append(seconds / (time.perf_counter() - t0))
+            runs[name].append(span[name] / (time.perf_counter() - t0))
     return {name: statistics.median(r) for name, r in runs.items()}
 
 
@@ -149,17 +151,25 @@ def main():
                                             args.seconds, args.repeats)
     print(f"  all faults on: median {fmed:.1f}x (runs {', '.join(f'{r:.0f}' for r in fruns)}), "
           f"both contacts={fboth}; {fmed / med:.2f} of the faults-off median in this run")
+    # the truncated modal kernels of every mesh in one alternation (3 s runs), then each
+    # mesh's dense kernel beside its modal one for the speed-up (short runs: the dense
+    # 48-element kernel runs ~2x real time)
+    meshes = (1, 4, 8, 16)
+    modal = alternating(p, args.speed, args.seconds, args.repeats,
+                        {3 * eps: (eps, {}) for eps in meshes})
     mesh = {}
-    for eps in (1, 4, 8, 16):
-        r = alternating(p, args.speed, 1.0 if eps < 16 else 0.5, 3, eps,
-                        {"modal": {}, "dense": {"modal": False}})
-        mesh[3 * eps] = r
+    for eps in meshes:
+        r = alternating(p, args.speed, {"modal": 1.0, "dense": 1.0 if eps < 8 else 0.25}, 3,
+                        {"modal": (eps, {}), "dense": (eps, {"modal": False})})
+        mesh[3 * eps] = {"modal": modal[3 * eps], "dense": r["dense"],
+                         "modal_beside_dense": r["modal"]}
         sim = Simulator(p, args.speed, 10_000.0, elements_per_segment=eps)
         sim.advance(1)
         kept = next(iter(sim._tables.values())).modes_kept
         print(f"  {3 * eps:2d} elements: modal ({kept}/{2 * sim.model.ndof} modes) "
-              f"{r['modal']:8.1f}x real time, dense {r['dense']:8.1f}x: "
-              f"ratio {r['modal'] / r['dense']:.2f}")
+              f"{modal[3 * eps]:8.1f}x real time ({modal[3 * eps] / modal[3]:.2f} of 3 "
+              f"elements in the same alternation), dense {r['dense']:8.1f}x: modal / dense "
+              f"{r['modal'] / r['dense']:.2f} in their own alternation")
     fl = floor(p, args.speed, args.seconds, args.repeats)
     print(f"floor (3 elements, {fl['modal_coordinates']} modal coordinates): bare modal step "
           f"{fl['bare_modal_step']:.0f}x; kernel, contacts off, no output "
