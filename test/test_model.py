@@ -398,3 +398,44 @@ def test_disc_receptance_static_limit_and_the_simulated_contact_forces():
             d = ("compressor", "turbine").index(cp["disc"])
             assert abs(-f2[2 * d + 1] - n2[j]) < 0.01 * scale
             assert abs(f2[2 * d] - t2[j]) < 0.01 * scale
+
+
+def test_coupling_receptance_gives_the_simulated_misalignment_response():
+    """The coupling's receptance: the rig's misaligned coupling (no contact) moves the
+    discs' mean by its static response to the mean of the coupling force pair and gives
+    their 2X through its response at 2X to the pair's 2X (the force from the formulas of
+    docs/faults.md, ``misalignment_force``), to 1 % of the largest: the coupling force is
+    external to the linear rotor and depends on the shaft angle only. At omega 0 its
+    disc-equivalent forces C^-1 g are of opposite sign at the two discs (the pair tilts
+    the overhung rotor), the pattern the diagnosis takes out (docs/diagnosis.md)."""
+    import math
+    from rotor_rub_sim.core.faults.misalignment import misalignment_force
+    from rotor_rub_sim.core.frequency import coupling_receptance, coupling_receptance_of
+    from rotor_rub_sim.core.params import apply_overrides, first_pass_params
+    from rotor_rub_sim.core.simulator import Simulator
+    m = RotorModel.from_params(table1_params())
+    np.testing.assert_allclose(coupling_receptance_of(m)(250.0, 500.0),
+                               coupling_receptance(m, 250.0, 500.0))
+    for base, speed in ((first_pass_params(), 400.0), (table1_params(), 300.0)):
+        params = apply_overrides(base, {"faults.misalignment.enabled": True,
+                                        "contact.convex_points.0.clearance": 1e-3,
+                                        "contact.convex_points.1.clearance": 1e-3})
+        model = RotorModel.from_params(params)
+        g0 = model.disc_y_compliance()
+        b = np.linalg.solve(g0, coupling_receptance(model, speed, 0.0).real[[1, 3], 1])
+        assert b[0] * b[1] < 0
+        sim = Simulator(params, speed, 10_000.0)
+        rev = 2 * math.pi / speed * 10_000.0
+        sim.advance(int(150 * rev), record=False)
+        blk = sim.advance(int(round(40 * rev)))
+        u = blk.probes[:, [0, 1, 6, 7]]
+        f = misalignment_force(params["faults"]["misalignment"],
+                               params["shaft"]["outer_radius"], blk.theta)
+        ph = np.exp(-2j * blk.theta)
+        mean_u, u2 = u.mean(axis=0), 2 * np.mean(u * ph[:, None], axis=0)
+        mean_f, f2 = f.mean(axis=1), 2 * np.mean(f * ph[None, :], axis=1)
+        pred0 = coupling_receptance(model, speed, 0.0).real @ mean_f
+        pred2 = coupling_receptance(model, speed, 2 * speed) @ f2
+        assert np.abs(mean_u).max() > 1e-6 and np.abs(u2).max() > 1e-7
+        assert np.abs(mean_u - pred0).max() < 0.01 * np.abs(mean_u).max()
+        assert np.abs(u2 - pred2).max() < 0.01 * np.abs(u2).max()

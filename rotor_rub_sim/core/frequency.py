@@ -55,6 +55,32 @@ def disc_receptance(model: RotorModel, speed: float, omega: float) -> np.ndarray
     return np.linalg.solve(D, np.eye(model.ndof)[:, dofs])[dofs, :]
 
 
+def coupling_receptance(model: RotorModel, speed: float, omega: float,
+                        element: int | None = None) -> np.ndarray:
+    """(4, 2) complex: the disc centres' lateral displacement amplitudes (compressor x, y,
+    turbine x, y; m) per unit amplitude (N) of a coupling's force pair along x and along y
+    across shaft element ``element`` (+F on its left node, -F on its right node: the form
+    of the rig's misalignment reaction, ``core.faults.inputs.coupling_pair_loads``), at
+    angular frequency ``omega`` while the rotor turns at ``speed``; at ``omega`` 0 the
+    static response to the coupling's preload. ``element`` None: the coupling of the
+    rotor's parameters (``faults.misalignment.element``, where the coupling is, whether
+    or not it is misaligned). The diagnosis separates a coupling's static and 2X forces
+    from a contact's with it (docs/diagnosis.md, "Rub")."""
+    from .faults.inputs import coupling_pair_loads
+    if element is None:
+        element = int(model.params.get("faults", {}).get("misalignment", {}).get("element", 1))
+    w = float(omega)
+    D = model.stiffness_at(speed) - w**2 * model.M + 1j * w * (model.C + speed * model.G)
+    dofs = [i for name in ("compressor", "turbine") for i in model.disc_dofs(name)]
+    return np.linalg.solve(D, coupling_pair_loads(model, element))[dofs, :]
+
+
+def coupling_receptance_of(model: RotorModel):
+    """:func:`coupling_receptance` of ``model``'s coupling as a function of (speed, omega):
+    the form the diagnosis takes it in (``DiagnosisConfig.coupling``)."""
+    return functools.partial(coupling_receptance, model)
+
+
 def receptance_of(model: RotorModel):
     """:func:`disc_receptance` of ``model`` as a function of (speed, omega): the form the
     diagnosis takes it in (``DiagnosisConfig.receptance``)."""

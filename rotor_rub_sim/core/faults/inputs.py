@@ -72,6 +72,18 @@ def static_sag(model) -> np.ndarray:
     return np.linalg.solve(model.K, crack.gravity_load(model.M))
 
 
+def coupling_pair_loads(model, element: int) -> np.ndarray:
+    """(ndof, 2) load columns of a coupling's force pair across shaft element ``element``
+    (x, then y): +F on the element's left node, -F on its right node, the form of the
+    misalignment's reaction (docs/faults.md); the diagnosis takes the rotor's response to
+    it (``core.frequency.coupling_receptance``)."""
+    xs, ys = model.element_dofs(element)
+    cols = np.zeros((model.ndof, 2))
+    for j, (a, b) in enumerate(((xs[0], xs[2]), (ys[0], ys[2]))):
+        cols[a, j], cols[b, j] = 1.0, -1.0
+    return cols
+
+
 def fault_inputs(model, first_column: int) -> FaultInputs:
     """Input columns of the enabled misalignment and crack of ``model.params``."""
     faults = model.params.get("faults", {})
@@ -84,11 +96,7 @@ def fault_inputs(model, first_column: int) -> FaultInputs:
     crk_par = np.zeros(12)
     mis = faults.get("misalignment")
     if mis and mis["enabled"]:
-        xs, ys = model.element_dofs(mis["element"])
-        for a, b in ((xs[0], xs[2]), (ys[0], ys[2])):   # +F on the left node, -F on the right
-            col = np.zeros(ndof)
-            col[a], col[b] = 1.0, -1.0
-            cols.append(col)
+        cols.extend(coupling_pair_loads(model, mis["element"]).T)
         flt_int[0] = 2
         mis_par = misalignment.kernel_parameters(mis, shaft["outer_radius"])
     ck = faults.get("crack")
