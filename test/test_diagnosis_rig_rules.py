@@ -871,3 +871,213 @@ def test_contact_2x_takes_the_change_from_the_baseline_2x():
             comp.baseline = {"ref_2x": runout, "mean_um": (0.0, 0.0)}
         ok, why = rub_rule.contact_2x(cfg, res, forces)
         assert (ok == ["compressor"]) is expect, why
+
+
+# ---- a contact beside a coupling's preload (round 8: rub.coupled_reading) ---------------
+#: the coupling of the synthetic rotor: a unit pair force moves the compressor by +1 um and
+#: the turbine by -1 um along the force, at every frequency (b = C^-1 g = (1, -1))
+COUPLING = np.array([[1, 0], [0, 1], [-1, 0], [0, -1]], dtype=complex) * H_UNIT
+
+
+def _coupled_pair(p=(2.0, 2.0), n=(0.0, 0.0), mu=0.16, f2=1.0, n2=(0.0, 0.0), lateral=None,
+                  a1=50.0, sense=1.0):
+    """A coupling's preload P (N, x and y) and contacts of mean normal force ``n`` (N) at
+    the compressor and turbine (friction mu n along +x, or ``lateral`` N at the compressor
+    instead), with the coupling's 2X pair force ``f2`` rotating backward (sense +1: its y
+    is +i its x; -1 forward) and 2X contact forces ``n2`` (N, at the orbit's top, friction
+    mu n2). Compliance and receptance 1 um/N on every DOF, coupling COUPLING."""
+    tc = mu * n[0] if lateral is None else lateral
+    comp = _disc("compressor", p[0] + tc, p[1] - n[0], a1=a1)
+    turb = _disc("turbine", -p[0] + mu * n[1], -p[1] - n[1], a1=a1)
+    fy = sense * 1j * f2
+    comp.vectors = {"1X": (complex(a1), complex(a1)), "2X": (f2 + mu * n2[0], fy - n2[0])}
+    turb.vectors = {"1X": (complex(a1), complex(a1)), "2X": (-f2 + mu * n2[1], -fy - n2[1])}
+    for d in (comp, turb):
+        d.harmonic_ratio = 0.02
+        d.dc_significant = True
+    res = _result([comp, turb])
+    cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)), noise_floor=1e-9,
+                          receptance=lambda speed, omega: H_UNIT * np.eye(4),
+                          coupling=lambda speed, omega: COUPLING)
+    return cfg, res
+
+
+#: the force limits of _coupled_pair: dc_shift_threshold x 1X (0.002 x 50 um) through the
+#: 1 um/N compliance is 0.1 N at each disc, and through w = (1, 1)/sqrt(2) 0.1 N net
+LIMIT = 0.1
+
+
+def test_the_synthetic_coupling_limits():
+    cfg, res = _coupled_pair()
+    out = rub_rule.coupled_reading(cfg, res)
+    assert out["net_limit"] == pytest.approx(LIMIT)
+    assert out["limit"] == pytest.approx({"compressor": LIMIT, "turbine": LIMIT})
+    assert out["net"] == pytest.approx(0.0, abs=1e-9)
+    assert out["n2"]["compressor"] == pytest.approx(0.0, abs=1e-9)
+    assert out["located"] == [] and out["sense"] == "backward"
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_coupled_reading_needs_the_coupling_pattern(factor, expect):
+    """The discs' equivalent forces in the coupling's pattern (one pulled towards its
+    point, the other pushed away; or one dragged against the friction, the other with
+    it) by just less / just more than their limit: the coupling is seen only beyond it."""
+    size = factor * LIMIT / (1.0 - rub_rule.MODEL_TOL)   # + MODEL_TOL of the largest
+    for p in ((0.0, size), (size, 0.0)):
+        cfg, res = _coupled_pair(p=p, f2=0.0)
+        assert (rub_rule.coupled_reading(cfg, res) is not None) is expect, p
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_a_pull_within_the_models_error_of_a_heavy_push_is_no_coupling(factor, expect):
+    """A 1 kN push at the turbine and a pull at the compressor of just less / just more
+    than its limit plus MODEL_TOL of the push (the model's own error; a heavy whirl-driven
+    rub on a tuning rotor left -1.3 N there): the coupling's pattern only beyond it."""
+    pull = factor * (LIMIT + rub_rule.MODEL_TOL * 1000.0)
+    cfg, res = _coupled_pair(p=(0.0, 0.0), n=(-pull, 1000.0), mu=0.0, f2=0.0)
+    assert (rub_rule.coupled_reading(cfg, res) is not None) is expect
+
+
+def test_no_coupling_reading_without_its_model_or_a_probe():
+    cfg, res = _coupled_pair()
+    assert rub_rule.coupled_reading(DiagnosisConfig(compliance=cfg.compliance,
+                                                    receptance=cfg.receptance), res) is None
+    res.discs["turbine"].probes["x_turbine"].faults.append(("stuck", "probe x_turbine stuck"))
+    assert rub_rule.coupled_reading(cfg, res) is None
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_coupled_net_push_boundary(factor, expect):
+    """A coupling's preload (2 N) and a contact at the compressor whose net push
+    w . a = N / sqrt(2) is just below / above its limit, with a contact's 2X there: the
+    position symptom (and so the rub, with the impact harmonics) only above it; the plain
+    reading alone (no coupling model) takes the coupling's push at the turbine for a
+    contact's and rejects it for its lateral force against the friction."""
+    nc = factor * LIMIT * math.sqrt(2.0)
+    cfg, res = _coupled_pair(n=(nc, 0.0), n2=(0.2, 0.0))
+    out = rub_rule.coupled_reading(cfg, res)
+    assert out["net"] == pytest.approx(nc / math.sqrt(2.0))
+    assert out["located"] == ["compressor"] and out["pulse_ok"]
+    rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert rub.suspected is expect, rub.evidence
+    if expect:
+        assert rub.discs == ("compressor",) and rub.location_certain
+        assert any("net contact force" in e for e in res.discs["compressor"].rub_evidence)
+        plain = DiagnosisConfig(compliance=cfg.compliance, noise_floor=cfg.noise_floor,
+                                receptance=cfg.receptance)
+        cfg, res = _coupled_pair(n=(nc, 0.0), n2=(0.2, 0.0))
+        assert not rub_rule.assess(plain, res, {"compressor": True, "turbine": True}).suspected
+
+
+def test_a_coupling_alone_is_no_rub_whatever_its_size():
+    """A coupling's preload of 20 N and 2X pair force of 10 N (backward or forward: both
+    senses are tried): no net push, no contact 2X, no rub."""
+    for sense in (1.0, -1.0):
+        cfg, res = _coupled_pair(p=(20.0, 20.0), f2=10.0, sense=sense)
+        out = rub_rule.coupled_reading(cfg, res)
+        assert out["net"] == pytest.approx(0.0, abs=1e-9) and out["located"] == []
+        assert out["sense"] == ("backward" if sense > 0 else "forward")
+        assert not rub_rule.assess(cfg, res, {"compressor": True, "turbine": True}).suspected
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_coupled_reading_friction_boundary(factor, expect):
+    """The net lateral force of the contacts (w . l) up to LATERAL_LIMIT of the net push
+    plus its limit, and down to minus the limit: beyond either, no coupling with contacts
+    moves the centres so and the plain reading stands (None)."""
+    nc = 5.0
+    net = nc / math.sqrt(2.0)
+    for bound in (rub_rule.LATERAL_LIMIT * net + LIMIT, -LIMIT):
+        tc = factor * bound * math.sqrt(2.0)
+        cfg, res = _coupled_pair(n=(nc, 0.0), lateral=tc)
+        assert (rub_rule.coupled_reading(cfg, res) is not None) is expect, bound
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_coupled_2x_locates_beyond_its_allowance(factor, expect):
+    """Beside the coupling's rotating 2X, a disc's 2X contact force locates the rub there
+    only above MODEL_TOL of the largest (1 N at the compressor here) plus force_threshold
+    (and 5 sigma of the probe noise through the fit, negligible at 1 nm)."""
+    cfg, res = _coupled_pair(n=(5.0, 5.0))
+    allow = rub_rule.MODEL_TOL * 1.0 + cfg.force_threshold
+    cfg, res = _coupled_pair(n=(5.0, 5.0), n2=(1.0, factor * allow))
+    out = rub_rule.coupled_reading(cfg, res)
+    assert ("turbine" in out["located"]) is expect and "compressor" in out["located"]
+    rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert rub.suspected and (("turbine" in rub.discs) is expect)
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_coupled_2x_pulse_bound(factor, expect):
+    """The located disc's 2X contact force at most PULSE_BOUND x (the most mean force the
+    statics allow it, N_max, + its limit) + its allowance: else the 2X is no contact's and
+    the impact harmonics are no symptom (the net push stays one)."""
+    nc = 1.0                                  # N_max at the compressor = its push, 1 N
+    n2 = factor * rub_rule.PULSE_BOUND * (nc + LIMIT) / (1.0 - rub_rule.MODEL_TOL)
+    cfg, res = _coupled_pair(n=(nc, 0.0), n2=(n2, 0.0))
+    out = rub_rule.coupled_reading(cfg, res)
+    assert out["nmax"]["compressor"] == pytest.approx(nc)
+    assert out["pulse_ok"] is expect
+    rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert rub.suspected is expect
+    assert any("net contact force" in e for e in res.discs["compressor"].rub_evidence)
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_coupling_seen_by_a_drag_no_friction_makes(factor, expect):
+    """No coupling preload in the pattern's size, a contact of 5 N at the compressor
+    dragged sideways by just less / just more than LATERAL_LIMIT of it (+ 5 sigma): only
+    the drag no friction makes shows a coupling's P_x (the friction of the contact hides
+    the pattern's sign at that disc)."""
+    cfg, res = _coupled_pair(p=(0.0, 0.0), n=(5.0, 0.0), lateral=0.0)
+    noise = 5 * cfg.noise_floor / 1e-6 / math.sqrt(res.n_samples)
+    tc = factor * (rub_rule.LATERAL_LIMIT * 5.0 + noise)
+    cfg, res = _coupled_pair(p=(0.0, 0.0), n=(5.0, 0.0), lateral=tc)
+    assert (rub_rule.coupled_reading(cfg, res) is not None) is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_coupling_seen_in_x_needs_a_drag_no_friction_nor_sag_makes(factor, expect):
+    """The lateral forces in the coupling's sign pattern (compressor dragged to -x, the
+    turbine to +x, both beyond their limits): a coupling only when the disc dragged
+    against the friction is dragged by more than LATERAL_LIMIT of its push (1 N here)
+    plus its limit (a crack's sag drags it to -x by a fraction of the sag; beside a rub's
+    friction at the other disc that has the pattern's signs); dragged the same way as the
+    compressor, the turbine shows no pattern at all."""
+    drag = factor * (rub_rule.LATERAL_LIMIT * 1.0 + LIMIT)
+    for turbine_x, seen in ((0.5, expect), (-0.5, False)):
+        cfg, res = _coupled_pair(p=(0.0, 0.0), n=(1.0, 0.0), lateral=-drag, f2=0.0)
+        res.discs["turbine"].orbit["mean_x_um"] = turbine_x
+        assert (rub_rule.coupled_reading(cfg, res) is not None) is seen, turbine_x
+
+
+def test_coupled_2x_locates_one_contact_whichever_way_the_coupling_turns():
+    """A 40 N contact at the compressor beside a 10 N coupling 2X turning backward or
+    forward: located at the compressor only (the wrong sense would put 2 x 10 N at both
+    discs)."""
+    for sense in (1.0, -1.0):
+        cfg, res = _coupled_pair(p=(2.0, 2.0), n=(30.0, 0.0), f2=10.0, n2=(40.0, 0.0),
+                                 sense=sense)
+        out = rub_rule.coupled_reading(cfg, res)
+        assert out["located"] == ["compressor"], sense
+        assert abs(out["n2"]["compressor"]) == pytest.approx(40.0, rel=1e-6)
+
+
+def test_the_coupling_pattern_is_a_misalignment_at_the_discs_not_rubbing():
+    """The coupled reading's pattern is a misalignment (confidence COUPLED_CONFIDENCE) at
+    both discs of a coupling alone, at the turbine beside a rub located at the compressor,
+    nowhere when the pattern is not seen (a preload of less than the limit)."""
+    cfg, res = _coupled_pair(p=(2.0, 2.0))
+    res.rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    for d in res.discs.values():
+        found = misalignment.assess(cfg, d, res)
+        assert found.cls == "misalignment"
+        assert found.confidence == misalignment.COUPLED_CONFIDENCE
+    cfg, res = _coupled_pair(p=(2.0, 2.0), n=(5.0, 0.0), n2=(2.0, 0.0))
+    res.rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert res.rub.discs == ("compressor",)
+    assert misalignment.coupled(res.discs["compressor"]) is None
+    assert misalignment.coupled(res.discs["turbine"]).cls == "misalignment"
+    cfg, res = _coupled_pair(p=(0.98 * LIMIT, 0.98 * LIMIT), f2=0.0)
+    res.rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert all(misalignment.coupled(d) is None for d in res.discs.values())

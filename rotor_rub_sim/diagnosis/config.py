@@ -207,6 +207,15 @@ class DiagnosisConfig:
     with the compliance, the discs' 2X (less the baseline band's) is inverted to 2X forces
     and the impact harmonics count for a rub only if every disc with a mean contact force
     has a contact pulse's 2X (``faults.rub.contact_2x``).
+
+    ``coupling`` is not a table row either: a callable (running speed, angular frequency)
+    -> the (4, 2) complex response of the discs' x, y DOFs to a unit force pair (x, y)
+    across the rotor's coupling (``core.frequency.coupling_receptance``), or None. Given
+    it with the compliance and the receptance, a coupling's preload seen in the discs'
+    mean positions (the two discs moved apart in its pattern) is taken out before the
+    contact forces are read: the net push that no coupling makes decides the position
+    symptom and the 2X contact forces left beside a rotating coupling 2X locate the rub
+    (``faults.rub.coupled_reading``).
     """
 
     window_revolutions: int = _default("window_revolutions")
@@ -218,6 +227,7 @@ class DiagnosisConfig:
     dc_shift_threshold: float = _default("dc_shift_threshold")
     compliance: tuple | None = None
     receptance: object = None
+    coupling: object = None
     force_threshold: float = _default("force_threshold")
     speed_tolerance: float = _default("speed_tolerance")
     max_displacement: float = _default("max_displacement")
@@ -249,7 +259,7 @@ class DiagnosisConfig:
             value = getattr(self, f.name)
             if f.name == "compliance":
                 values[f.name] = _valid_compliance(value)
-            elif f.name == "receptance":
+            elif f.name in ("receptance", "coupling"):
                 values[f.name] = value if callable(value) else None
             else:
                 values[f.name] = sanitise(SETTING[f.name], value)
@@ -257,8 +267,8 @@ class DiagnosisConfig:
         return DiagnosisConfig(**values)
 
 
-#: DiagnosisConfig's fields (the engine rows of SETTINGS plus ``compliance`` and
-#: ``receptance``)
+#: DiagnosisConfig's fields (the engine rows of SETTINGS plus ``compliance``,
+#: ``receptance`` and ``coupling``)
 ENGINE_FIELDS = tuple(f.name for f in fields(DiagnosisConfig))
 
 

@@ -73,16 +73,18 @@ PARAMETERS["hardware_id"] = Spec(
 
 def _rotor_model(path: str):
     """The rotor in ``path`` ('' = default): (static compliance between the discs' y DOFs,
-    its disc receptance as a function of speed and frequency)."""
+    its disc receptance and its coupling's receptance as functions of speed and
+    frequency)."""
     from ..core.fe import RotorModel
-    from ..core.frequency import receptance_of
+    from ..core.frequency import coupling_receptance_of, receptance_of
     from ..core.params import ParamError, default_params, load_params
     try:
         params = load_params(path) if path else default_params()
     except (OSError, ParamError) as exc:
         raise ValueError(f"rotor_params_file = {path!r}: {exc}") from None
     model = RotorModel.from_params(params)
-    return tuple(map(tuple, model.disc_y_compliance())), receptance_of(model)
+    return (tuple(map(tuple, model.disc_y_compliance())), receptance_of(model),
+            coupling_receptance_of(model))
 
 
 def _rotor_compliance(path: str) -> tuple:
@@ -150,7 +152,8 @@ class DiagnosisNode(Node):
         values = {n: self.get_parameter(n).value for n in PARAMETERS}
         values.update(overrides or {})
         if values["location_model"] == "rotor":
-            values["compliance"], values["receptance"] = _rotor_model(values["rotor_params_file"])
+            (values["compliance"], values["receptance"],
+             values["coupling"]) = _rotor_model(values["rotor_params_file"])
         return DiagnosisConfig(**{k: v for k, v in values.items()
                                   if k in DiagnosisConfig.__dataclass_fields__})
 

@@ -50,7 +50,7 @@ import time
 import numpy as np
 
 from rotor_rub_sim.core.fe import RotorModel
-from rotor_rub_sim.core.frequency import receptance_of
+from rotor_rub_sim.core.frequency import coupling_receptance_of, receptance_of
 from rotor_rub_sim.core.params import apply_overrides, default_params, first_pass_params, \
     table1_params
 from rotor_rub_sim.core.simulator import PROBE_CHANNELS as PROBES
@@ -216,6 +216,7 @@ def _run_case(case: dict, wall0: float) -> dict:
                              "noise_floor": noise_std if noise_std > 0 else CLEAN_NOISE_FLOOR,
                              "compliance": compliance,
                              "receptance": receptance_of(rotor) if by_model else None,
+                             "coupling": coupling_receptance_of(rotor) if by_model else None,
                              **case["engine"]})
     store = (baseline_store(healthy_params | {"transducers": params["transducers"]}, speed,
                             noise_std, case["seed"], window) if rig else None)
@@ -280,6 +281,12 @@ def _run_case(case: dict, wall0: float) -> dict:
                           "excess_1x", "excess_2x", "moved")},
                       "rub_evidence": d.rub_evidence,
                       "centre_change_um": list(position_change(d)),
+                      "model_forces": {k: v for k, v in d.orbit.items() if k.endswith(
+                          ("_force_N", "_2x_N", "_2x_deg", "_2x_ok"))},
+                      "vectors_um": {k: [[v.real, v.imag] for v in d.vectors[k]]
+                                     for k in ("1X", "2X") if k in d.vectors},
+                      "ref_2x_um": ([[v.real, v.imag] for v in d.baseline["ref_2x"]]
+                                    if d.baseline and "ref_2x" in d.baseline else None),
                       "transducer": [c.text() for c in d.probes.values() if not c.ok]}
     if rig:
         truth_class = truth_classes(params, float(run.t[inwin][-1]), truth, speed,

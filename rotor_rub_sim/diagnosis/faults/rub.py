@@ -269,6 +269,160 @@ def contact_2x(cfg, res, forces: dict) -> tuple[list, dict]:
     return ok, why
 
 
+def coupled_reading(cfg, res) -> dict | None:
+    """The contact forces read beside a coupling's preload (``cfg.coupling``: the rotor's
+    response to a force pair across its coupling), or None when no coupling is seen (or
+    the model, a speed, an x or y probe or the 2X vectors are missing).
+
+    Statics: the discs' mean x and y (from their reference) through the inverse static
+    compliance are the forces at the discs that would move them so, a = -C^-1 mean(y)
+    (normal, positive away from the convex points) and l = C^-1 mean(x) (lateral). A
+    coupling's static preload P = (P_x, P_y) is a force pair across its element, whose
+    disc-equivalent forces are b P_y in y and b P_x in x, b = C^-1 g with g the discs'
+    static y per unit pair force: the same pattern in both planes, and on an overhung
+    rotor a pair of forces of *opposite* sign at the two discs (b_c b_t < 0: the pair
+    tilts the shaft in its bearings). A contact pushes only away from its point (N >= 0
+    at each disc) and drags the shaft by its friction (0 <= T <= LATERAL_LIMIT N). The
+    coupling is *seen* when a (or l) has b's pattern: opposite signs at the two discs,
+    each beyond the disc's force limit (as :func:`contact_forces`) plus ``MODEL_TOL`` of
+    the plane's largest (a heavy rub's 1 kN push left -1.3 N at the other disc on a tuning
+    rotor, a whirl-driven 2T rub: the model's error, no pull): no contact and no
+    crack's sag (a weight-direction load across the bearing span, same sign at both
+    discs) pulls one disc towards its point while pushing the other away (in x the disc
+    dragged against the friction by more than LATERAL_LIMIT of its push as well: a crack's
+    sag drags both discs the same way, but beside a rub's friction at the other disc a
+    small drag to -x has the pattern's signs); or when a disc pushed away is dragged
+    sideways more than a friction can (l > LATERAL_LIMIT a + 5 sigma): a contact's friction
+    beside the coupling's P_x hides the pattern's sign at that disc.
+    Then a = N - b P_y and l = T + b P_x with P unknown: the split of the push between
+    the discs is not determined by the means (two equations, three unknowns per plane),
+    but the *net push* s = w . a with w perpendicular to b (w . b = 0, w > 0) is: no
+    coupling makes it, and s > 0 needs a contact (s = w . N). Its limit s_lim:
+    ``force_threshold``, 5 sigma of the probe noise and the non-whole-period spread, both
+    through w . C^-1. A coupling with contacts needs s >= -s_lim (no disc pulled) and a net
+    lateral w . l (= w . T) that is a friction's, -s_lim <= w . l <= LATERAL_LIMIT max(s, 0)
+    + s_lim; otherwise no coupling explains the move (a crack's sag beside a rub can give
+    the opposite signs: its lateral is against the friction) and None is returned: the
+    plain reading stands. mu = w . l / s is the contacts' friction coefficient. The most
+    each disc can carry (the other at zero), N_max, bounds its 2X below.
+
+    2X: the discs' 2X (less the baseline band's) is the receptance at 2X times the contact
+    forces plus the coupling's response to its own 2X force pair, which turns with the
+    shaft: a rotating vector F (1, +-i) (the rig's coupling's is backward, +i; a textbook
+    one's forward), while a contact's is a line force, N_2 (mu, -1) at its disc. The three
+    complex unknowns (F, N_2 at both discs) are fitted by least squares to the four 2X
+    vectors for both senses of rotation; the sense that needs the fewest contacts, then
+    the least contact force, is taken (a coupling alone needs none; the other sense puts
+    twice the coupling's y part at both discs). A disc whose N_2 is above 5 sigma of the
+    probe noise through the fit, ``MODEL_TOL`` of the largest and ``force_threshold`` has
+    a contact there (only a contact puts a 2X force *at* a disc: the coupling's and a
+    crack's act across their element); its N_2 must be a contact pulse's beside N_max
+    (:func:`contact_2x`'s bound and floor), else the 2X is no contact's (``pulse_ok``)."""
+    cpl, rec = getattr(cfg, "coupling", None), getattr(cfg, "receptance", None)
+    speed, names = res.speed, tuple(res.discs)
+    if (cpl is None or rec is None or cfg.compliance is None or len(names) != 2
+            or not (math.isfinite(speed) and speed > 0) or not x_valid(res)
+            or not all(y_valid(d) for d in res.discs.values())):
+        return None
+    moved = np.array([position_change(res.discs[n]) for n in names]) / UM   # (disc, x/y)
+    if not np.all(np.isfinite(moved)):
+        return None
+    try:
+        cinv = np.linalg.inv(np.asarray(cfg.compliance, dtype=float))
+        g = np.real(np.asarray(cpl(speed, 0.0), dtype=complex))[[1, 3], 1]
+    except (ValueError, TypeError, IndexError, np.linalg.LinAlgError):
+        return None
+    b = cinv @ g
+    if not (np.all(np.isfinite(b)) and b[0] * b[1] < 0):
+        return None                       # no opposite-sign pattern: nothing to separate
+    a, lat = -cinv @ moved[:, 1], cinv @ moved[:, 0]
+    n = max(res.n_samples, 1)
+    a1 = np.array([(res.discs[k].orders["1X"].amplitude_y if "1X" in res.discs[k].orders
+                    else 0.0) for k in names]) / UM
+    sigma = np.sqrt((cinv ** 2).sum(axis=1)) * cfg.noise_floor / math.sqrt(n)
+    spread = np.sqrt(((cinv * (cfg.dc_shift_threshold * a1)) ** 2).sum(axis=1))
+    limit = np.maximum(np.maximum(cfg.force_threshold, SIGNIFICANCE * sigma), spread)
+    sb, noise = np.sign(b), SIGNIFICANCE * sigma
+
+    def pattern(v, tol):        # + the model's error: MODEL_TOL of the plane's largest
+        tol = tol + MODEL_TOL * float(np.abs(v).max())
+        return bool(np.all(v * sb < -tol) or np.all(v * sb > tol))
+    # in x, the disc dragged against the friction must be dragged more than a contact's
+    # friction or a crack's sag-drag there can (LATERAL_LIMIT of its push): a crack's drag
+    # to -x beside a rub's friction at the other disc has the pattern's signs too
+    weak = lat > -(LATERAL_LIMIT * np.maximum(a, 0.0) + limit)
+    excess = (a > limit) & (lat > LATERAL_LIMIT * a + noise)    # more drag than a friction's
+    if not (pattern(a, limit) or (pattern(lat, limit) and not weak.all())
+            or excess.any()):
+        return None                       # the coupling's pattern is not seen
+    w = np.array([-b[1], b[0]]) / float(np.linalg.norm(b))
+    w = w if w.sum() > 0 else -w
+    wc = w @ cinv
+    s_sigma = float(np.linalg.norm(wc)) * cfg.noise_floor / math.sqrt(n)
+    s_limit = max(cfg.force_threshold, SIGNIFICANCE * s_sigma,
+                  float(np.sqrt(((wc * cfg.dc_shift_threshold * a1) ** 2).sum())))
+    net, net_lat = float(w @ a), float(w @ lat)
+    if not (net >= -s_limit and -s_limit <= net_lat <= LATERAL_LIMIT * max(net, 0.0) + s_limit):
+        return None         # no coupling with contacts moves the centres so: not a coupling
+    mu = min(max(net_lat / net, 0.0), LATERAL_LIMIT) if net > 0 else 0.0
+    nmax = {names[0]: float(a[0] - b[0] * a[1] / b[1]),
+            names[1]: float(a[1] - b[1] * a[0] / b[0])}
+    out = {"net": net, "net_limit": s_limit, "net_lateral": net_lat, "mu": mu, "nmax": nmax,
+           "limit": dict(zip(names, limit.tolist())),
+           "n2": {}, "located": [], "pulse_ok": True, "why": {}}
+    for j, name in enumerate(names):
+        res.discs[name].orbit["coupled_net_force_N"] = net
+        res.discs[name].orbit["coupled_max_force_N"] = nmax[name]
+    u = []
+    for name in names:
+        d = res.discs[name]
+        if "2X" not in d.vectors or "1X" not in d.vectors:
+            return out
+        ref = d.baseline.get("ref_2x", (0j, 0j)) if d.baseline else (0j, 0j)
+        u += [(d.vectors["2X"][0] - ref[0]) / UM, (d.vectors["2X"][1] - ref[1]) / UM]
+    u = np.asarray(u, dtype=complex)
+    try:
+        H = np.asarray(rec(speed, 2.0 * speed), dtype=complex)
+        Hp = np.asarray(cpl(speed, 2.0 * speed), dtype=complex)
+        line = [H @ np.array([mu, -1.0, 0.0, 0.0]), H @ np.array([0.0, 0.0, mu, -1.0])]
+        fits = []
+        sigma_u = cfg.noise_floor * math.sqrt(2.0 / n)
+        for sense in (1.0, -1.0):
+            A = np.stack([Hp @ np.array([1.0, sense * 1j])] + line, axis=1)
+            sol = np.linalg.lstsq(A, u, rcond=None)[0]
+            pinv = np.linalg.pinv(A)
+            model = MODEL_TOL * float(np.abs(sol[1:]).max())
+            allow = [SIGNIFICANCE * sigma_u * float(np.linalg.norm(pinv[1 + j])) + model
+                     for j in range(2)]
+            located = [nm for j, nm in enumerate(names)
+                       if abs(sol[1 + j]) > allow[j] + cfg.force_threshold]
+            fits.append((len(located), float(abs(sol[1]) + abs(sol[2])), sense, sol, allow,
+                         located))
+        # the sense that needs the fewest contacts, then the least contact force: a
+        # coupling alone needs none; the other sense puts twice its y part at both discs
+        _, _, sense, sol, allow, located = min(fits, key=lambda f: f[:2])
+    except (ValueError, TypeError, np.linalg.LinAlgError):
+        return out
+    for j, name in enumerate(names):
+        d = res.discs[name]
+        n2 = complex(sol[1 + j])
+        out["n2"][name] = n2
+        d.orbit["coupled_contact_2x_N"] = abs(n2)
+        if name not in located:
+            continue
+        out["located"].append(name)
+        y1 = d.vectors["1X"][1]
+        z = n2 * np.exp(-2j * np.angle(y1)) if abs(y1) > 0 else n2
+        top = max(nmax[name], 0.0) + out["limit"][name]
+        if abs(n2) > PULSE_BOUND * top + allow[j] or z.real < PULSE_FLOOR * top - allow[j]:
+            out["pulse_ok"] = False
+            out["why"][name] = (f"2X contact force {abs(n2):.3g} N beside the coupling's "
+                                f"rotating 2X: no pulse of at most {max(nmax[name], 0.0):.3g} N "
+                                "mean")
+    out["sense"] = "backward" if sense > 0 else "forward"
+    return out
+
+
 def friction_force_ok(normal: float, lateral: float, noise: float) -> bool:
     """The mean lateral (x) force that goes with a normal force at a convex point is a
     rub's friction: on the friction side (+x, :func:`friction_side`, within ``noise``)
@@ -308,17 +462,40 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
               else {})
     forces = {n: f for n, f in forces.items() if n in discs}
     vetoed = []
+    coupled = coupled_reading(cfg, res) if len(discs) == len(res.discs) else None
+    uncertain = False
+    if coupled is not None:     # a coupling's preload moved the centres: read past it
+        for per in fam.values():
+            per.pop("position", None)
+        forces, rejected = {}, set()
+        text = (f"net contact force {coupled['net']:.3g} N (static compliance x mean centre "
+                f"positions less a coupling's preload pattern; > {coupled['net_limit']:.2g} N), "
+                f"lateral {coupled['net_lateral']:+.3g} N")
+        if coupled["net"] > coupled["net_limit"]:
+            where = coupled["located"]
+            if not where:                    # no disc's 2X says which: the likelier one
+                where, uncertain = [max(coupled["nmax"], key=coupled["nmax"].get)], True
+            for name in where:
+                fam[name]["position"] = (text, strength(coupled["net"], coupled["net_limit"]))
+            if not uncertain:
+                forces = {name: (coupled["nmax"][name], coupled["limit"][name])
+                          for name in where}
+        if not coupled["pulse_ok"] and any("impact harmonics" in per for per in fam.values()):
+            for per in fam.values():
+                per.pop("impact harmonics", None)
+            vetoed.append("2X/3X no contact's: " + "; ".join(
+                f"at {n}: {w}" for n, w in sorted(coupled["why"].items())))
     for name in sorted(rejected & set(fam)):   # the model's friction test (in forces) says
         if fam[name].pop("position", None) is not None:   # no contact moved this centre
             d = res.discs[name]
             vetoed.append(f"centre of {name} moved by {d.orbit['mean_contact_force_N']:.3g} N "
                           f"normal, {d.orbit['mean_lateral_force_N']:+.3g} N lateral: "
                           "against a rub's friction, no contact push")
-    for name, (f, limit) in forces.items():
+    for name, (f, limit) in (forces.items() if coupled is None else ()):
         fam[name]["position"] = (f"mean contact force at {name} {f:.3g} N (static compliance "
                                  f"x mean centre positions; > {limit:.2g} N)",
                                  strength(f, limit))
-    if forces and any("impact harmonics" in per for per in fam.values()):
+    if coupled is None and forces and any("impact harmonics" in per for per in fam.values()):
         ok, why = contact_2x(cfg, res, forces)
         if why:              # a disc with a contact force whose 2X is no contact's
             for per in fam.values():
@@ -349,7 +526,10 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
     rub.confidence = float(np.mean([st for _, st in ranked[:max(need, 1)]]))
     # with the model, the forces locate (a disc lifted or pushed by the other's rub is not
     # rubbing unless its own force says so); without it, the centre shifts do
-    located = list(forces) or [n for n in discs if "position" in fam[n]]
+    located = (list(forces) or [n for n in discs if "position" in fam[n]]
+               or (list(coupled["located"]) if coupled is not None else []))
+    if uncertain:
+        rub.location_certain = False
     if not located:
         shift = {n: position_change(d)[1] for n, d in discs.items()}
         finite_shift = {n: v for n, v in shift.items() if math.isfinite(v)}
@@ -368,6 +548,6 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
     for name in located:
         d = res.discs[name]
         d.rub = True
-        d.rub_confidence = (rub.confidence * fam[name]["position"][1]
+        d.rub_confidence = (rub.confidence * fam[name].get("position", ("", 0.5))[1]
                             if rub.location_certain else 0.5 * rub.confidence)
     return rub
