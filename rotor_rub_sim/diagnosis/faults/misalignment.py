@@ -19,7 +19,12 @@ gave healthy discs beside a faulty probe a misalignment verdict), and the 2X whi
 rotates (:func:`line_2x` false: a coupling's reaction turns with the shaft; a 2X whirling
 as a line is a force of fixed direction, a crack's under the weight, crack.py): the
 coupling's preload and its 2X (the rig's misalignment, as ROSS's, whirls its 2X
-backward); confidence capped at ``SMALL_PRELOAD_CONFIDENCE``."""
+backward); confidence capped at ``SMALL_PRELOAD_CONFIDENCE``. With the rotor's coupling
+model, the discs' mean positions in the coupling's own pattern (``rub.coupled_reading``:
+one disc's equivalent force pulling towards its convex point or dragging against the
+friction while the other's pushes or drags the other way, beyond their limits, which no
+contact and no crack's sag makes) are a misalignment at a disc not located as rubbing,
+with a rub on the rotor or without; confidence capped at ``COUPLED_CONFIDENCE``."""
 from __future__ import annotations
 
 import math
@@ -30,6 +35,7 @@ from .common import Finding, finite, forward_2x, line_2x, no_contact_push, other
 
 PRELOAD_ONLY_CONFIDENCE = 0.8
 SMALL_PRELOAD_CONFIDENCE = 0.7
+COUPLED_CONFIDENCE = 0.7
 
 
 def assess(cfg, d, res) -> Finding | None:
@@ -39,7 +45,7 @@ def assess(cfg, d, res) -> Finding | None:
     two_x = forward_2x(cfg, d)
     steady_1x = bool(d.baseline) and not d.baseline.get("outside_1x")
     if not ((two_x and (preload or flat)) or (preload and steady_1x)):
-        return small_preload(cfg, d, res)
+        return coupled(d) or small_preload(cfg, d, res)
     if two_x:
         ev = [f"forward 2X {d.ratio_2x:.3g} of 1X (backward share {d.reverse_fraction:.2f})"]
         conf = strength(d.ratio_2x, cfg.forward_2x_threshold)
@@ -76,3 +82,15 @@ def small_preload(cfg, d, res) -> Finding | None:
           "(no contact pushes it that way): a preload"]
     return Finding("misalignment", min(SMALL_PRELOAD_CONFIDENCE,
                                        strength(d.ratio_2x, cfg.harmonic_threshold)), ev)
+
+
+def coupled(d) -> Finding | None:
+    """The coupling route of the module docstring: the rub rule's coupled reading found the
+    coupling's pattern in the discs' mean positions (it leaves its figures in the orbit)."""
+    net = d.orbit.get("coupled_net_force_N")
+    if net is None or d.rub:
+        return None
+    return Finding("misalignment", COUPLED_CONFIDENCE, [
+        "orbit centres of both discs moved in the coupling's pattern (one pulled towards its "
+        "convex point or dragged against the friction, the other pushed the other way): a "
+        f"coupling's preload (net contact force beside it {net:.3g} N)"])
