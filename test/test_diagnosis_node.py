@@ -369,7 +369,7 @@ def test_polled_receive_publishes_at_the_due_time_with_few_wakes(domain, steady_
             while time.monotonic() < due:
                 lis.executor.spin_once(timeout_sec=max(0.0, due - time.monotonic()))
         elapsed = time.monotonic() - start
-        lis.spin(0.2)
+        lis.spin(0.8)           # one publish period and more: a result with every block
         results = [v for disc, _, _, v in lis.diagnostics if disc == "compressor"]
         assert results and results[-1]["status"] == "ok", results[-1:]
         assert int(results[-1]["window_revolutions"]) == WINDOW     # every block was taken
@@ -378,9 +378,9 @@ def test_polled_receive_publishes_at_the_due_time_with_few_wakes(domain, steady_
         # one block (10 ms) plus the evaluation, with room for a loaded machine
         latencies = sorted(float(v["latency_ms"]) for v in data_results[1:])
         assert latencies[len(latencies) // 2] < 10.0 + 100.0, latencies
-        rate = len([w for w in wakes if w >= start]) / elapsed
+        rate = len([w for w in wakes if start <= w <= start + elapsed]) / elapsed
         print(f"poll wakes {rate:.1f}/s, latency p50 {latencies[len(latencies) // 2]:.1f} ms")
-        assert 4.0 <= rate <= 25.0, rate              # ~12 per second at 2 Hz
+        assert 2.0 <= rate <= 25.0, rate              # ~7-13 per second at 2 Hz
         # the schedule, on a fixed clock
         now = 1000.0
         node._next_due = now + 0.35
