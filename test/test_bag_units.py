@@ -745,3 +745,23 @@ def test_recover_takes_a_magic_prefix_as_mcap_and_refuses_other_short_files(tmp_
         with pytest.raises(BagError, match="is not an MCAP file"):
             recover(bag, tmp_path / "out")
         assert not (tmp_path / "out").exists()
+
+
+def test_recover_hint_names_the_bag_directory_or_the_lone_file(tmp_path):
+    from rotor_rub_sim.bag.reader import recover_hint
+    # a split file of a bag directory <name>/<name>_<i>.mcap: recover the bag
+    assert recover_hint(tmp_path / "run" / "run_3.mcap").endswith(f"bag recover {tmp_path / 'run'}`")
+    # a file whose name is not <dir>_...: the file itself
+    assert recover_hint(tmp_path / "run" / "other.mcap").endswith(
+        f"bag recover {tmp_path / 'run' / 'other.mcap'}`")
+    assert recover_hint(tmp_path / "run" / "runx.mcap").endswith("runx.mcap`")
+
+
+def test_topic_filter_takes_one_key_or_name_and_keeps_only_those(small_bag):
+    path, sent, _ = small_bag
+    only = [(m.topic, m.stamp_ns, m.data) for m in read_bag(path, topics="/other")]
+    assert only == [m for m in sent if m[0] == "/other"]
+    assert [m.topic for m in read_bag(path, topics=[])] == []
+    from rotor_rub_sim.bag.reader import _topic_filter
+    assert _topic_filter("clock") == ["/clock"]
+    assert _topic_filter(None) is None
