@@ -752,6 +752,88 @@ def test_crosses_says_whether_the_gap_cubic_changes_side_within_the_step():
     assert seen["graze"] > 20 and seen["dip"] > 20    # both within-step branches exercised
 
 
+def test_hermite_first_root_is_the_first_zero_of_the_gap_cubic():
+    """kernel._hermite_first_root (where a contact opens or closes within a sub-step)
+    against the first grid point of the sampled cubic on the other side: rising from
+    y0 < 0, the first s with p >= 0, falling from y0 >= 0 the first with p <= 0, on
+    single-extreme sub-steps that do cross (a graze that turns back before s = 1
+    included), and the quadratic (a = 0) graze in closed form."""
+    from rotor_rub_sim.core.kernel import _hermite_first_root
+    s = np.linspace(0.0, 1.0, 20001)
+    seen = {"graze": 0, "through": 0}
+    for y0, y1, d0, d1 in _hermite_cases(seed=7, n=3000):
+        p = _hermite_value(y0, y1, d0, d1, s)
+        dp = np.diff(p)
+        if np.count_nonzero(np.diff(np.sign(dp[np.abs(dp) > 1e-12]))) > 1:
+            continue
+        rising = y0 < 0.0
+        side = p if rising else -p
+        if side[1:].max() < 1e-6:                     # no crossing, or a grid-scale touch
+            continue
+        k = int(np.argmax(side >= 0.0))
+        if k == 0 or abs(dp[k - 1]) < 1e-9:
+            continue
+        root = _hermite_first_root(y0, y1, d0, d1, rising)
+        assert s[k - 1] - 1e-9 <= root <= s[k] + 1e-9, (y0, y1, d0, d1, rising)
+        seen["graze" if (y1 < 0.0) == rising else "through"] += 1
+    assert seen["graze"] > 20 and seen["through"] > 200
+    # p = -s^2 + s - 0.1 (a = 0): enters at (1 - sqrt(0.6)) / 2, leaves before s = 1
+    assert _hermite_first_root(-0.1, -0.1, 1.0, -1.0, True) == pytest.approx(
+        (1.0 - np.sqrt(0.6)) / 2.0, rel=1e-12)
+    assert _hermite_first_root(0.1, 0.1, -1.0, 1.0, False) == pytest.approx(
+        (1.0 - np.sqrt(0.6)) / 2.0, rel=1e-12)
+
+
+def test_poincare_time_is_the_first_time_the_ramped_angle_reaches_the_target():
+    """kernel._poincare_time against the roots of theta0 + w tau + a tau^2 / 2 = target
+    (numpy's): the smallest root in (0, h], else -1, for run-ups, coast-downs that stop
+    short of the target, and constant speed (the speed stays >= 0 over the step: the
+    angle never turns back, so a target behind theta0 is never reached)."""
+    from rotor_rub_sim.core.kernel import _poincare_time
+    rng = np.random.default_rng(3)
+    found = 0
+    for _ in range(3000):
+        w = rng.uniform(0.0, 800.0)
+        a = rng.choice([0.0, rng.uniform(-4e5, 4e5)])
+        h = rng.uniform(1e-5, 2e-3)
+        if w + a * h < 0.0:
+            continue                                  # the shaft does not turn back in a step
+        theta0 = rng.uniform(0.0, 6.0)
+        dth = rng.uniform(-0.2, 1.2) * max(w * h, 1e-3)
+        roots = np.roots([0.5 * a, w, -dth]) if a != 0.0 else (
+            np.array([dth / w]) if w > 0.0 else np.array([]))
+        real = [r.real for r in np.atleast_1d(roots) if abs(r.imag) <= 1e-12 * max(1.0, abs(r))]
+        inside = [r for r in real if 0.0 < r <= h]
+        if any(abs(r - h) < 1e-9 * h or abs(r) < 1e-9 * h for r in real):
+            continue                                  # on the interval's edge: round-off decides
+        got = _poincare_time(theta0, w, a, theta0 + dth, h)
+        if inside:
+            found += 1
+            assert got == pytest.approx(min(inside), rel=1e-7), (w, a, h, dth)
+        else:
+            assert got == -1.0, (w, a, h, dth)
+    assert found > 500
+    assert _poincare_time(1.0, 100.0, 0.0, 1.0, 1e-3) == -1.0       # already there: not again
+    assert _poincare_time(0.0, 0.0, 2.0, 1.0, 2.0) == pytest.approx(1.0, rel=1e-15)  # from rest
+
+
+@pytest.mark.parametrize("levels", [4, 8, 12])
+def test_largest_size_is_the_largest_tabled_sub_step_not_above_the_limit(levels):
+    """kernel._largest_size against the table's sizes enumerated as propagator.build_tables
+    lays them out (index 0 the main step of 2^levels units, 1 + (d-1) 15 + (j-1) j units of
+    16^(D-d), D = levels / 4): the largest size <= limit and its index, every limit."""
+    from rotor_rub_sim.core.kernel import _largest_size
+    D = levels // 4
+    table = {0: 2 ** levels}
+    for d in range(1, D + 1):
+        for j in range(1, 16):
+            table[1 + (d - 1) * 15 + (j - 1)] = j * 16 ** (D - d)
+    for limit in range(1, 2 ** levels + 40):
+        size, index = _largest_size(limit, levels)
+        want = max(v for v in table.values() if v <= limit)
+        assert (size, table[index]) == (want, want), (limit, size, index)
+
+
 @pytest.mark.parametrize("target", [480.0, 640.0])
 def test_friction_opposes_the_slip_through_a_speed_ramp(target):
     """Coulomb's law in a coast-down and a run-up (2000 rad/s^2) with both points rubbing:
