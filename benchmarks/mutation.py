@@ -559,6 +559,11 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "array is the same; only which column an error blames differs when names[0] is "
          "the odd one (then the mutant names it, the original the next one); every block "
          "topic has >= 2 fields", "columns[names[ 1]]"),
+    ("rotor_rub_sim/bag/info.py", 120, "core/NumberReplacer"):
+        ("_channel_specs's FileScan(path, 0): the size of that scan is never read "
+         "(take_summary reads the buffer; a file without a good summary gets scan_file's "
+         "own scan, which measures the file), so any number there is the same",
+         "scan = FileScan(Path(file), "),
     ("rotor_rub_sim/bag/segments.py", 136, "core/ReplaceComparisonOperator_Eq_LtE"):
         ("segments_markdown's s['kind'] <= 'hold' for == 'hold': a segment's kind is "
          "'hold' or 'ramp' (signals.segments.SpeedSegment, the only maker of them), and "

@@ -765,3 +765,91 @@ def test_topic_filter_takes_one_key_or_name_and_keeps_only_those(small_bag):
     from rotor_rub_sim.bag.reader import _topic_filter
     assert _topic_filter("clock") == ["/clock"]
     assert _topic_filter(None) is None
+
+
+def test_a_stray_byte_before_a_chunk_loses_that_byte_only(small_bag, tmp_path):
+    """One byte that is no MCAP opcode inserted just before the second chunk (the
+    offsets after it move, so the summary no longer checks out): the record walk
+    resynchronises on the chunk one byte later, so the damage is exactly that byte and
+    every message is still read."""
+    src, sent, scan = small_bag
+    at = scan.chunks[1].offset
+    data = (src / "s_0.mcap").read_bytes()
+    bad = tmp_path / "stray.mcap"
+    bad.write_bytes(data[:at] + b"\xee" + data[at:])
+    got = scan_file(bad)
+    assert not got.summary_ok
+    assert [(d.offset, d.end) for d in got.damage] == [(at, at + 1)]
+    assert len(got.chunks) == len(scan.chunks)
+    seen = []
+    msgs = [(m.topic, m.stamp_ns, m.data)
+            for m in read_bag(bad, on_damage=lambda f, d, s: seen.append(d))]
+    assert msgs == sent and len(seen) == 1
+
+
+def test_a_resync_does_not_take_a_crc_less_chunk_look_alike_inside_damaged_data(tmp_path):
+    """A message whose payload holds the bytes of a valid chunk record written without a
+    CRC (MCAP's "do not check", with a Message of channel 1 inside it): when the chunk
+    carrying it has a damaged opcode, the search for the next chunk passes through that
+    payload, and the look-alike must not be taken for a chunk: no message that was never
+    written comes out; the chunks after the damaged one are read whole."""
+    from mcap.data_stream import RecordBuilder
+    from mcap.records import Chunk, Message
+    b = RecordBuilder()
+    Message(channel_id=1, log_time=5, publish_time=5, sequence=0, data=_string("ghost")).write(b)
+    inner = b.end()
+    b = RecordBuilder()
+    Chunk(compression="", data=inner, message_start_time=5, message_end_time=5,
+          uncompressed_crc=0, uncompressed_size=len(inner)).write(b)
+    look_alike = b.end()
+    path = tmp_path / "la"
+    sent = []
+    with BagWriter(path, topics=[STRING], compression="none", chunk_size=400) as w:
+        for k in range(12):
+            payload = _string(f"m{k:02d}") if k != 1 else b"\x00\x01\x00\x00" + look_alike
+            w.write("/extra", 1000 + 10 * k, payload)
+            sent.append(("/extra", 1000 + 10 * k, payload))
+    file = path / "la_0.mcap"
+    scan = scan_file(file)
+    where = file.read_bytes().find(look_alike)
+    (i,) = [i for i, c in enumerate(scan.chunks) if c.offset < where < c.end]
+    first = scan.chunks[i]
+    data = bytearray(file.read_bytes())
+    data[first.offset] = 0xEE                   # not an opcode: the walk must resync
+    file.write_bytes(bytes(data))
+    got = scan_file(file)
+    assert [(d.offset, d.end) for d in got.damage] == [(first.offset, scan.chunks[i + 1].offset)]
+    msgs = [(m.topic, m.stamp_ns, m.data) for m in read_bag(path, on_damage=lambda *_: None)]
+    lost = [m for m in sent if first.start_ns <= m[1] <= first.end_ns]
+    assert ("/extra", 5, _string("ghost")) not in msgs
+    assert msgs == [m for m in sent if m not in lost] and lost
+
+
+ROSBAG2_DEFAULT_QOS_TEXT = """\
+- history: keep_last
+  depth: 10
+  reliability: reliable
+  durability: volatile
+  deadline:
+    sec: 9223372036
+    nsec: 854775807
+  lifespan:
+    sec: 9223372036
+    nsec: 854775807
+  liveliness: automatic
+  liveliness_lease_duration:
+    sec: 9223372036
+    nsec: 854775807
+  avoid_ros_namespace_conventions: false"""
+
+
+def test_channel_qos_metadata_is_block_yaml_as_rosbag2_writes_it(tmp_path):
+    """The channels' ``offered_qos_profiles`` string, read back with mcap's own reader, is
+    the block-style YAML rosbag2_storage_mcap (Jazzy, yaml-cpp) stores: one key a line,
+    the durations nested, the keys in rosbag2's order (written out by hand here)."""
+    from mcap.reader import make_reader
+    with BagWriter(tmp_path / "q", topics=[STRING]) as w:
+        w.write("/extra", 1, _string("x"))
+    with open(tmp_path / "q" / "q_0.mcap", "rb") as fh:
+        (channel,) = make_reader(fh).get_summary().channels.values()
+    assert channel.metadata["offered_qos_profiles"] == ROSBAG2_DEFAULT_QOS_TEXT
