@@ -559,6 +559,17 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "array is the same; only which column an error blames differs when names[0] is "
          "the odd one (then the mutant names it, the original the next one); every block "
          "topic has >= 2 fields", "columns[names[ 1]]"),
+    ("rotor_rub_sim/signals/spectrum.py", 210, "core/NumberReplacer"):
+        ("_window_lines' cut 'len(keep) > 15' for '> 16': it only picks the route of "
+         "_window_gain. Summing the Dirichlet kernels of ALL the non-zero DFT lines is an "
+         "identity for any window (W(d) = 1/N sum_k W_k D_N(d - k)), and the DTFT sum is "
+         "the same W(d): a 16-line window (gaussian / kaiser at N = 16) gives both to 2e-16 "
+         "(measured at d = 0, 0.3, 1.7, 4.2); the cut only saves time",
+         "if len(keep) > 15:"),
+    ("rotor_rub_sim/signals/classify.py", 330, "core/NumberReplacer"):
+        ("dominant_lines(spec, n=1)[-1] for [0]: with n = 1 the list holds one line at most "
+         "(peaks[...][:n]), so its first is its last",
+         "dominant_lines(spec, n=1)[ -1]"),
     ("rotor_rub_sim/bag/info.py", 120, "core/NumberReplacer"):
         ("_channel_specs's FileScan(path, 0): the size of that scan is never read "
          "(take_summary reads the buffer; a file without a good summary gets scan_file's "

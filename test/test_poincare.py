@@ -133,3 +133,17 @@ def test_crossing_in_the_last_sample_interval_is_found():
     speed = 2 * np.pi / (t[-1] - 0.5 / FS)
     sec = poincare_from_samples(t, speed * t, np.sin(speed * t))
     np.testing.assert_allclose(sec.t, [2 * np.pi / speed], rtol=0, atol=1e-12)
+
+
+def test_crossing_in_the_first_sample_interval_of_a_record_from_t0_is_found():
+    """A record starting at t = 0 whose angle passes 2π between its first two samples
+    (θ = θ0 + Ω t, θ0 a third of a sample's turn short of 2π): that crossing is at
+    (2π - θ0) / Ω, the later ones 2π / Ω apart."""
+    t = np.arange(0, 201) / FS                     # 0 .. 10 ms
+    speed = 900.0
+    theta0 = 2 * np.pi - speed / FS / 3.0
+    sec = poincare_from_samples(t, theta0 + speed * t, np.sin(speed * t))
+    want = (2 * np.pi - theta0) / speed + 2 * np.pi / speed * np.arange(2)
+    assert t[0] < want[0] < t[1]
+    np.testing.assert_allclose(sec.t, want, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(sec.y, np.sin(speed * want), atol=1e-7)   # spline at the end
