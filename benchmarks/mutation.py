@@ -559,6 +559,9 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "array is the same; only which column an error blames differs when names[0] is "
          "the odd one (then the mutant names it, the original the next one); every block "
          "topic has >= 2 fields", "columns[names[ 1]]"),
+    ("rotor_rub_sim/core/blocks.py", 77, "core/NumberReplacer"):
+        ("cat's parts[-1] for parts[0] under 'if len(parts) == 1': the one part is both",
+         "return parts[ -1]"),
     ("rotor_rub_sim/signals/spectrum.py", 210, "core/NumberReplacer"):
         ("_window_lines' cut 'len(keep) > 15' for '> 16': it only picks the route of "
          "_window_gain. Summing the Dirichlet kernels of ALL the non-zero DFT lines is an "
