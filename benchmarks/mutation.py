@@ -559,6 +559,14 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "array is the same; only which column an error blames differs when names[0] is "
          "the odd one (then the mutant names it, the original the next one); every block "
          "topic has >= 2 fields", "columns[names[ 1]]"),
+    ("rotor_rub_sim/core/simulator.py", 484, "core/ReplaceBinaryOperator_BitOr_Add"):
+        ("the divergence guard's '~finite + ~isfinite(u)' for '|': both are numpy bool "
+         "arrays, and + of two bool arrays is the element-wise logical or",
+         "bad = ~finite + ~np.isfinite(block.u).all(axis=1)"),
+    ("rotor_rub_sim/core/runs.py", 95, "core/ReplaceComparisonOperator_Eq_LtE"):
+        ("advance_in_pieces' 'n_samples <= 0' for '== 0': a negative n_samples never gets "
+         "there (sim.advance refuses it first with a ValueError), so <= 0 is == 0",
+         "if n_samples <= 0 and progress is not None:"),
     ("rotor_rub_sim/core/blocks.py", 77, "core/NumberReplacer"):
         ("cat's parts[-1] for parts[0] under 'if len(parts) == 1': the one part is both",
          "return parts[ -1]"),

@@ -4,6 +4,8 @@ References: the closed-form frequency-domain steady state (contact off), SciPy's
 Radau at rtol 1e-10 with contact events (contact on), energy conservation
 (conservative contact), and explicit RK4 (which the stiff FE modes destabilise).
 """
+import os
+
 import numpy as np
 import pytest
 
@@ -690,6 +692,63 @@ def test_a_state_set_in_contact_starts_with_that_point_s_forces_in_its_slots(poi
     want[2 * point], want[2 * point + 1] = mu * 2e6 * 1e-6, -2e6 * 1e-6
     assert sim.cstate[point, 0] == 1.0 and sim.cstate[1 - point, 0] == 0.0
     assert sim.f[:4] == pytest.approx(want, rel=1e-12, abs=1e-15)
+
+
+@pytest.mark.parametrize("point", [0, 1])
+def test_a_state_set_in_contact_moving_inwards_starts_with_the_damped_force(point):
+    """set_state into a 1 um penetration of one point moving into the stator at 0.02 m/s
+    (Hunt-Crossley, restitution 0.5): the impact velocity taken is that y-velocity, so
+    the normal force is k_h delta^1.5 (1 + 1.5 (1 - c_e)) by the law's formula, and the
+    friction mu times it along +x (disc at rest under the turning shaft)."""
+    p = apply_overrides(table1_params(), {"contact.law": "hunt_crossley",
+                                          "contact.restitution": 0.5})
+    sim = Simulator(p, 400.0, initial="rest")
+    n = sim.model.ndof
+    u, v = np.zeros(n), np.zeros(n)
+    u[sim.pt_int[point, 1]] = sim.pt_real[point, 0] + 1e-6
+    v[sim.pt_int[point, 1]] = 0.02
+    sim.set_state(u, v)
+    assert sim.cstate[point, 1] == 0.02
+    fn = sim.pt_real[point, 1] * 1e-6 ** 1.5 * (1.0 + 1.5 * (1.0 - 0.5))
+    want = np.zeros(4)
+    want[2 * point], want[2 * point + 1] = p["contact"]["friction"] * fn, -fn
+    assert sim.f[:4] == pytest.approx(want, rel=1e-12, abs=1e-15)
+
+
+def test_record_refuses_dof_indices_outside_the_model():
+    """record = a DOF list: every index must be in [0, ndof - 1]; ndof, ndof + 1 (which
+    would read the velocity / shaft-angle rows of the state), 2 ndof, -1 and an empty
+    list are refused by name with the range."""
+    p = table1_params()
+    n = Simulator(p, 300.0).model.ndof
+    for bad in ([n], [0, n + 1], [2 * n], [-1], []):
+        with pytest.raises(ValueError, match=rf"record = .*DOF indices in \[0, {n - 1}\]"):
+            Simulator(p, 300.0, record=bad)
+    assert list(Simulator(p, 300.0, record=[0, n - 1]).rec_rows[:4]) == [0, n - 1, n, 2 * n - 1]
+
+
+def test_load_kernel_loads_the_compiled_kernel_once_in_a_fresh_process():
+    """In a new process the jit engine's kernel is not loaded until used: load_kernel
+    loads it (taking > 0 s), after which the dispatcher holds a signature and a second
+    call has nothing to do (0.0); the python engine never loads it."""
+    import subprocess
+    import sys
+    if os.environ.get("NUMBA_DISABLE_JIT", "0") != "0":
+        pytest.skip("NUMBA_DISABLE_JIT: the kernel is interpreted, nothing to load")
+    code = (
+        "from rotor_rub_sim.core import jit\n"
+        "from rotor_rub_sim.core.kernel import run_segment\n"
+        "from rotor_rub_sim.core.params import table1_params\n"
+        "from rotor_rub_sim.core.simulator import Simulator\n"
+        "py = Simulator(table1_params(), 400.0, engine='python')\n"
+        "assert py.load_kernel() == 0.0 and not jit.compiled(run_segment).signatures\n"
+        "sim = Simulator(table1_params(), 400.0)\n"
+        "first = sim.load_kernel()\n"
+        "assert first > 0.0 and jit.compiled(run_segment).signatures, first\n"
+        "assert sim.load_kernel() == 0.0 and sim.sample_index == 0\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=240)
+    assert r.returncode == 0, r.stderr[-2000:]
 
 
 def _hermite_value(y0, y1, d0, d1, s):
