@@ -559,6 +559,18 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "array is the same; only which column an error blames differs when names[0] is "
          "the odd one (then the mutant names it, the original the next one); every block "
          "topic has >= 2 fields", "columns[names[ 1]]"),
+    ("rotor_rub_sim/core/transducers.py", 147, "core/ReplaceComparisonOperator_Eq_Lt"):
+        ("ProbeNoise.apply's 'len(probes) < 0' (never) for '== 0': an empty block then gets "
+         "probes + normal(size=(0, 8)), an empty array again, and numpy's Generator draws "
+         "nothing for a zero size (its state is unchanged: measured), so the later noise "
+         "is the same", "len(probes) < 0:"),
+    ("rotor_rub_sim/core/transducers.py", 274, "core/ReplaceComparisonOperator_Lt_LtE"):
+        ("a dropout starts where the uniform draw is <= p_drop instead of < p_drop: the "
+         "draws are doubles in [0, 1), equal to p_drop with probability ~2^-53 each, and "
+         "_dropouts only looks at the probes with p_drop > 0", "<= self._p_drop, k0)"),
+    ("rotor_rub_sim/core/transducers.py", 309, "core/ReplaceComparisonOperator_Gt_NotEq"):
+        ("_dropouts' 'b != 0' for 'b > 0': b is a sample index from np.flatnonzero, >= 0",
+         "if b != 0 else self._prev_raw[i]"),
     ("rotor_rub_sim/core/simulator.py", 484, "core/ReplaceBinaryOperator_BitOr_Add"):
         ("the divergence guard's '~finite + ~isfinite(u)' for '|': both are numpy bool "
          "arrays, and + of two bool arrays is the element-wise logical or",

@@ -209,6 +209,20 @@ def test_failed_probe(mode):
     assert np.array_equal(model.apply(t[2000:], theta[2000:], true[2000:]), true[2000:])
 
 
+@pytest.mark.parametrize("frac, first", [(0.3, 1234), (0.7, 1235), (-0.3, 1234)])
+def test_a_failure_between_samples_starts_at_the_nearest_sample(frac, first):
+    """failure_time a fraction of a sample period off sample 1234: the reading fails from
+    the sample nearest that time on (the onset is off by at most half a sample), not from
+    the next sample after it."""
+    t, theta, true = _signals(n=3000)
+    cfg = _config(**{"probes.y_support1.failed": True,
+                     "probes.y_support1.failure_time": (1234 + frac) / FS,
+                     "probes.y_support1.failure_mode": "zero"})
+    got = _read(cfg, t, theta, true, block=100)
+    assert np.array_equal(got[:first, 3], true[:first, 3])
+    assert np.all(got[first:, 3] == 0.0)
+
+
 @pytest.mark.parametrize("key, value, text", [
     ("transducers.probes.x_compressor.sensitivity_error", 0.7, "must be in [-0.5, 0.5]"),
     ("transducers.probes.y_turbine.glitch_rate", -1.0, "must be in [0, 1000] 1/s"),
