@@ -116,6 +116,68 @@ def test_radau_reference_friction_regularised_below_vreg(slip_in_vreg):
     assert load[pt["ix"]] == ft[0] and load[pt["iy"]] == -fn[0]
 
 
+@pytest.mark.parametrize("law", ["hunt_crossley", "piecewise_linear"])
+def test_radau_reference_jacobian_is_the_derivative_of_its_right_hand_side(law):
+    """_Rhs.jac (Radau's Newton matrix) against central differences of _Rhs itself, at a
+    state with both points 2 and 3 um in contact and moving inwards: the contact columns
+    (y and y' of each point) to 1 % of the contact's part (the jac's own one-sided step),
+    every other column the linear state matrix exactly."""
+    from rotor_rub_sim.core.reference import _Rhs
+    p = apply_overrides(table1_params(), {"contact.law": law, "contact.restitution": 0.6,
+                                          "contact.linear_stiffness": 5e6})
+    rhs = _Rhs(p, 400.0, 1)
+    n = rhs.n
+    y = np.zeros(2 * n)
+    for j, pt in enumerate(rhs.points):
+        y[pt["iy"]] = pt["clear"] + (2e-6 if j == 0 else 3e-6)
+        y[n + pt["iy"]] = 0.01
+        rhs.mode[j] = True
+        rhs.vimp[j] = 0.02
+    J = rhs.jac(0.0, y)
+    contact_cols = [c for pt in rhs.points for c in (pt["iy"], n + pt["iy"])]
+    for col in range(2 * n):
+        if col not in contact_cols:
+            assert np.array_equal(J[:, col], rhs.A[:, col]), col
+            continue
+        h = 1e-10 if col < n else 1e-6
+        yp, ym = y.copy(), y.copy()
+        yp[col] += h
+        ym[col] -= h
+        # the right-hand side's nonlinear (contact) part, the linear one taken out exactly
+        fd = ((rhs(0.0, yp) - rhs.A @ yp) - (rhs(0.0, ym) - rhs.A @ ym)) / (2 * h)
+        if col >= n and law == "piecewise_linear":    # no damping term: no y' column
+            # (round-off only: the y columns' contact part is ~1e5 here)
+            assert np.abs(fd).max() < 1e-6 and np.array_equal(J[:, col], rhs.A[:, col])
+            continue
+        assert np.abs(fd).max() > 0.0, col
+        assert np.abs((J[:, col] - rhs.A[:, col]) - fd).max() <= 1e-2 * np.abs(fd).max(), col
+
+
+def test_radau_reference_absolute_tolerance_is_as_documented(monkeypatch):
+    """reference_simulate hands Radau atol = rtol * atol_scale * (1e-2 m for the
+    displacements, 1e-2 m * speed for the velocities), as its docstring says, and the
+    rtol given."""
+    from rotor_rub_sim.core import reference
+
+    class Seen(Exception):
+        pass
+
+    seen = {}
+
+    def fake_solve_ivp(fun, span, y0, **kw):
+        seen.update(kw)
+        raise Seen
+
+    monkeypatch.setattr(reference, "solve_ivp", fake_solve_ivp)
+    with pytest.raises(Seen):
+        reference.reference_simulate(table1_params(), 300.0, revolutions=1, rtol=1e-7,
+                                     atol_scale=4.0)
+    n = len(seen["atol"]) // 2
+    assert seen["method"] == "Radau" and seen["rtol"] == 1e-7
+    np.testing.assert_allclose(seen["atol"][:n], 1e-7 * 4.0 * 1e-2, rtol=1e-12)
+    np.testing.assert_allclose(seen["atol"][n:], 1e-7 * 4.0 * 1e-2 * 300.0, rtol=1e-12)
+
+
 @pytest.mark.parametrize("speed", [250.0, 550.0])
 def test_contact_on_matches_radau_poincare(radau_cases, speed):
     """Poincare y of both discs within 1 % of the orbit amplitude of Radau's."""

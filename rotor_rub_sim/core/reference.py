@@ -201,7 +201,8 @@ def reference_simulate(params: dict, speed: float, revolutions: float,
     """Integrate ``revolutions`` from the linear steady state at t = 0 (as the fast path).
 
     Samples at k / sample_rate (k >= 1) and Poincare points at theta = 2 pi k.
-    atol is ``rtol * atol_scale`` times the state's natural scale (m, m/s).
+    atol is ``rtol * atol_scale`` times the state's natural scale: 1e-2 m for the
+    displacements, 1e-2 m times ``speed`` (rad/s) for the velocities.
     """
     p = validate(params)
     rhs = _Rhs(p, speed, elements_per_segment)
