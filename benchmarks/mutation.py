@@ -559,6 +559,13 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "array is the same; only which column an error blames differs when names[0] is "
          "the odd one (then the mutant names it, the original the next one); every block "
          "topic has >= 2 fields", "columns[names[ 1]]"),
+    ("rotor_rub_sim/core/kernel.py", 185, "core/NumberReplacer"):
+        ("_hermite_first_root's bisection run 61 times instead of 60: after 60 halvings "
+         "the bracket is < 2^-60 (9e-19) of a sub-step wide, so the 61st moves the root by "
+         "less than that; its one use, ev_stop = pos + floor(s * size) (size <= 2^levels "
+         "units), changes only if s * size lies within 2^-48 of a whole unit, and then "
+         "only where the event search splits the step (the event itself is bisected to "
+         "the finest unit either way)", "for _ in range( 61):"),
     ("rotor_rub_sim/core/transducers.py", 147, "core/ReplaceComparisonOperator_Eq_Lt"):
         ("ProbeNoise.apply's 'len(probes) < 0' (never) for '== 0': an empty block then gets "
          "probes + normal(size=(0, 8)), an empty array again, and numpy's Generator draws "

@@ -435,3 +435,24 @@ def test_misalignment_kernel_parameters_have_the_documented_layout(kind):
         7 + 5 * len(misalignment.ARMS)
     assert list(on.mis_par[:2]) == [float(kind != "angular"), float(kind != "parallel")]
     assert on.mis_par[4] == p["shaft"]["outer_radius"]
+
+
+def test_misalignment_inputs_during_a_rub_are_the_coupling_force_at_the_shaft_angle():
+    """Misalignment with both discs rubbing (550 rad/s): after each sample that ends in
+    contact (the implicit contact fixed point carries the fault columns along), the
+    simulator's fault inputs are faults.misalignment's force (its direct trigonometric
+    form) at the shaft angle reached, x and y each in its own column."""
+    p = apply_overrides(table1_params(), {"faults.misalignment.enabled": True})
+    sim = Simulator(p, 550.0)
+    sim.advance(400)
+    P = len(sim.points)
+    seen = 0
+    for _ in range(200):
+        blk = sim.advance(1)
+        if not blk.contact[-1].any():
+            continue
+        want = misalignment_force(sim.params["faults"]["misalignment"],
+                                  p["shaft"]["outer_radius"], sim.theta)[:, 0]
+        assert sim.f[2 * P:2 * P + 2] == pytest.approx(want, rel=1e-9, abs=1e-9 * abs(want).max())
+        seen += 1
+    assert seen > 20
