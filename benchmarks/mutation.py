@@ -559,6 +559,10 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "array is the same; only which column an error blames differs when names[0] is "
          "the odd one (then the mutant names it, the original the next one); every block "
          "topic has >= 2 fields", "columns[names[ 1]]"),
+    ("rotor_rub_sim/core/kernel.py", 93, "core/ReplaceComparisonOperator_NotEq_Gt"):
+        ("_misalignment's 'p[1] > 0' for 'p[1] != 0': p[1] is the angular-misalignment "
+         "flag, 1.0 or 0.0 (faults.misalignment.kernel_parameters builds it so)",
+         "if p[1] > 0.0:"),
     ("rotor_rub_sim/core/kernel.py", 185, "core/NumberReplacer"):
         ("_hermite_first_root's bisection run 61 times instead of 60: after 60 halvings "
          "the bracket is < 2^-60 (9e-19) of a sub-step wide, so the 61st moves the root by "
