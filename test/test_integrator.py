@@ -311,6 +311,21 @@ def test_load_kernel_leaves_the_run_unchanged():
     assert b.sample_index == a.sample_index == 3000
 
 
+def test_a_truncated_modal_model_records_every_dof_on_the_steady_state():
+    """keep_band 1500 rad/s keeps 12 modal coordinates of the 34 states, fewer than the
+    32 rows record = "all" asks for: every DOF's u and v, contact off and started on the
+    frequency-domain steady state, is on it to 1e-6 of the orbit (the static correction
+    of the dropped modes in)."""
+    p = apply_overrides(table1_params(), NO_CONTACT)
+    sim = Simulator(p, 431.1, record="all", initial="linear", keep_band=1500.0)
+    blk = sim.advance(300)
+    assert len(sim._q) < 2 * sim.model.ndof
+    u_ref, v_ref = steady_state(sim.model, 431.1, blk.t)
+    assert blk.u.shape == u_ref.shape == (300, sim.model.ndof)
+    assert np.abs(blk.u - u_ref).max() < 1e-6 * np.abs(u_ref).max()
+    assert np.abs(blk.v - v_ref).max() < 1e-6 * np.abs(v_ref).max()
+
+
 def test_sample_grid_exact():
     """Sample k is at k / sample_rate; blocks join with no gap or overlap."""
     sim = Simulator(table1_params(), 400.0, sample_rate=7000.0)
@@ -903,6 +918,11 @@ def test_hermite_first_root_is_the_first_zero_of_the_gap_cubic():
         (1.0 - np.sqrt(0.6)) / 2.0, rel=1e-12)
     assert _hermite_first_root(0.1, 0.1, -1.0, 1.0, False) == pytest.approx(
         (1.0 - np.sqrt(0.6)) / 2.0, rel=1e-12)
+    # p = -1/16 + s - 5/2 s^2 (a = 0 exactly, dyadic data): peak at s = 0.2, past which
+    # p stays below 0 (p(1/2) < 0): enters at (1 - sqrt(3/8)) / 5; mirrored for falling
+    root = (1.0 - np.sqrt(0.375)) / 5.0
+    assert _hermite_first_root(-0.0625, -1.5625, 1.0, -4.0, True) == pytest.approx(root, rel=1e-12)
+    assert _hermite_first_root(0.0625, 1.5625, -1.0, 4.0, False) == pytest.approx(root, rel=1e-12)
 
 
 def test_poincare_time_is_the_first_time_the_ramped_angle_reaches_the_target():
