@@ -326,6 +326,26 @@ def test_a_truncated_modal_model_records_every_dof_on_the_steady_state():
     assert np.abs(blk.v - v_ref).max() < 1e-6 * np.abs(v_ref).max()
 
 
+def test_a_fixed_point_that_does_not_converge_is_counted_with_all_its_iterations():
+    """A piecewise-linear contact of 1e10 N/m (the schema's top) is too stiff for the
+    sub-step's fixed point to contract: the non-convergences are counted, and the
+    largest iteration count is then MAX_FP_ITER exactly (the loop ran out), never more;
+    a 1e9 N/m contact converges every time, in fewer."""
+    from rotor_rub_sim.core import slots
+    from rotor_rub_sim.core.kernel import MAX_FP_ITER
+    stats = {}
+    for k in (1e9, 1e10):
+        p = apply_overrides(table1_params(), {"contact.law": "piecewise_linear",
+                                              "contact.linear_stiffness": k})
+        sim = Simulator(p, 550.0)
+        sim.advance(400)
+        stats[k] = slots.stats_dict(sim.stats)
+    assert stats[1e10]["fixed_point_failures"] > 0
+    assert stats[1e10]["max_fixed_point_iterations"] == MAX_FP_ITER
+    assert stats[1e9]["fixed_point_failures"] == 0 and stats[1e9]["contact_events"] > 0
+    assert 1 < stats[1e9]["max_fixed_point_iterations"] < MAX_FP_ITER
+
+
 def test_sample_grid_exact():
     """Sample k is at k / sample_rate; blocks join with no gap or overlap."""
     sim = Simulator(table1_params(), 400.0, sample_rate=7000.0)
