@@ -750,7 +750,8 @@ def test_recover_takes_a_magic_prefix_as_mcap_and_refuses_other_short_files(tmp_
 def test_recover_hint_names_the_bag_directory_or_the_lone_file(tmp_path):
     from rotor_rub_sim.bag.reader import recover_hint
     # a split file of a bag directory <name>/<name>_<i>.mcap: recover the bag
-    assert recover_hint(tmp_path / "run" / "run_3.mcap").endswith(f"bag recover {tmp_path / 'run'}`")
+    assert recover_hint(tmp_path / "run" / "run_3.mcap").endswith(
+        f"bag recover {tmp_path / 'run'}`")
     # a file whose name is not <dir>_...: the file itself
     assert recover_hint(tmp_path / "run" / "other.mcap").endswith(
         f"bag recover {tmp_path / 'run' / 'other.mcap'}`")
