@@ -559,6 +559,56 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "array is the same; only which column an error blames differs when names[0] is "
          "the odd one (then the mutant names it, the original the next one); every block "
          "topic has >= 2 fields", "columns[names[ 1]]"),
+    ("rotor_rub_sim/core/kernel.py", 93, "core/ReplaceComparisonOperator_NotEq_Gt"):
+        ("_misalignment's 'p[1] > 0' for 'p[1] != 0': p[1] is the angular-misalignment "
+         "flag, 1.0 or 0.0 (faults.misalignment.kernel_parameters builds it so)",
+         "if p[1] > 0.0:"),
+    ("rotor_rub_sim/core/kernel.py", 185, "core/NumberReplacer"):
+        ("_hermite_first_root's bisection run 61 times instead of 60: after 60 halvings "
+         "the bracket is < 2^-60 (9e-19) of a sub-step wide, so the 61st moves the root by "
+         "less than that; its one use, ev_stop = pos + floor(s * size) (size <= 2^levels "
+         "units), changes only if s * size lies within 2^-48 of a whole unit, and then "
+         "only where the event search splits the step (the event itself is bisected to "
+         "the finest unit either way)", "for _ in range( 61):"),
+    ("rotor_rub_sim/core/transducers.py", 147, "core/ReplaceComparisonOperator_Eq_Lt"):
+        ("ProbeNoise.apply's 'len(probes) < 0' (never) for '== 0': an empty block then gets "
+         "probes + normal(size=(0, 8)), an empty array again, and numpy's Generator draws "
+         "nothing for a zero size (its state is unchanged: measured), so the later noise "
+         "is the same", "len(probes) < 0:"),
+    ("rotor_rub_sim/core/transducers.py", 274, "core/ReplaceComparisonOperator_Lt_LtE"):
+        ("a dropout starts where the uniform draw is <= p_drop instead of < p_drop: the "
+         "draws are doubles in [0, 1), equal to p_drop with probability ~2^-53 each, and "
+         "_dropouts only looks at the probes with p_drop > 0", "<= self._p_drop, k0)"),
+    ("rotor_rub_sim/core/transducers.py", 309, "core/ReplaceComparisonOperator_Gt_NotEq"):
+        ("_dropouts' 'b != 0' for 'b > 0': b is a sample index from np.flatnonzero, >= 0",
+         "if b != 0 else self._prev_raw[i]"),
+    ("rotor_rub_sim/core/simulator.py", 484, "core/ReplaceBinaryOperator_BitOr_Add"):
+        ("the divergence guard's '~finite + ~isfinite(u)' for '|': both are numpy bool "
+         "arrays, and + of two bool arrays is the element-wise logical or",
+         "bad = ~finite + ~np.isfinite(block.u).all(axis=1)"),
+    ("rotor_rub_sim/core/runs.py", 95, "core/ReplaceComparisonOperator_Eq_LtE"):
+        ("advance_in_pieces' 'n_samples <= 0' for '== 0': a negative n_samples never gets "
+         "there (sim.advance refuses it first with a ValueError), so <= 0 is == 0",
+         "if n_samples <= 0 and progress is not None:"),
+    ("rotor_rub_sim/core/blocks.py", 77, "core/NumberReplacer"):
+        ("cat's parts[-1] for parts[0] under 'if len(parts) == 1': the one part is both",
+         "return parts[ -1]"),
+    ("rotor_rub_sim/signals/spectrum.py", 210, "core/NumberReplacer"):
+        ("_window_lines' cut 'len(keep) > 15' for '> 16': it only picks the route of "
+         "_window_gain. Summing the Dirichlet kernels of ALL the non-zero DFT lines is an "
+         "identity for any window (W(d) = 1/N sum_k W_k D_N(d - k)), and the DTFT sum is "
+         "the same W(d): a 16-line window (gaussian / kaiser at N = 16) gives both to 2e-16 "
+         "(measured at d = 0, 0.3, 1.7, 4.2); the cut only saves time",
+         "if len(keep) > 15:"),
+    ("rotor_rub_sim/signals/classify.py", 330, "core/NumberReplacer"):
+        ("dominant_lines(spec, n=1)[-1] for [0]: with n = 1 the list holds one line at most "
+         "(peaks[...][:n]), so its first is its last",
+         "dominant_lines(spec, n=1)[ -1]"),
+    ("rotor_rub_sim/bag/info.py", 120, "core/NumberReplacer"):
+        ("_channel_specs's FileScan(path, 0): the size of that scan is never read "
+         "(take_summary reads the buffer; a file without a good summary gets scan_file's "
+         "own scan, which measures the file), so any number there is the same",
+         "scan = FileScan(Path(file), "),
     ("rotor_rub_sim/bag/segments.py", 136, "core/ReplaceComparisonOperator_Eq_LtE"):
         ("segments_markdown's s['kind'] <= 'hold' for == 'hold': a segment's kind is "
          "'hold' or 'ramp' (signals.segments.SpeedSegment, the only maker of them), and "
