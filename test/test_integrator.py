@@ -4,6 +4,8 @@ References: the closed-form frequency-domain steady state (contact off), SciPy's
 Radau at rtol 1e-10 with contact events (contact on), energy conservation
 (conservative contact), and explicit RK4 (which the stiff FE modes destabilise).
 """
+import os
+
 import numpy as np
 import pytest
 
@@ -112,6 +114,68 @@ def test_radau_reference_friction_regularised_below_vreg(slip_in_vreg):
     # rel 1e-6: v_s = x' - Omega R cancels 37.5 m/s down to ~1e-6 m/s (round-off ~1e-8)
     assert ft[0] == pytest.approx(want, rel=1e-6)
     assert load[pt["ix"]] == ft[0] and load[pt["iy"]] == -fn[0]
+
+
+@pytest.mark.parametrize("law", ["hunt_crossley", "piecewise_linear"])
+def test_radau_reference_jacobian_is_the_derivative_of_its_right_hand_side(law):
+    """_Rhs.jac (Radau's Newton matrix) against central differences of _Rhs itself, at a
+    state with both points 2 and 3 um in contact and moving inwards: the contact columns
+    (y and y' of each point) to 1 % of the contact's part (the jac's own one-sided step),
+    every other column the linear state matrix exactly."""
+    from rotor_rub_sim.core.reference import _Rhs
+    p = apply_overrides(table1_params(), {"contact.law": law, "contact.restitution": 0.6,
+                                          "contact.linear_stiffness": 5e6})
+    rhs = _Rhs(p, 400.0, 1)
+    n = rhs.n
+    y = np.zeros(2 * n)
+    for j, pt in enumerate(rhs.points):
+        y[pt["iy"]] = pt["clear"] + (2e-6 if j == 0 else 3e-6)
+        y[n + pt["iy"]] = 0.01
+        rhs.mode[j] = True
+        rhs.vimp[j] = 0.02
+    J = rhs.jac(0.0, y)
+    contact_cols = [c for pt in rhs.points for c in (pt["iy"], n + pt["iy"])]
+    for col in range(2 * n):
+        if col not in contact_cols:
+            assert np.array_equal(J[:, col], rhs.A[:, col]), col
+            continue
+        h = 1e-10 if col < n else 1e-6
+        yp, ym = y.copy(), y.copy()
+        yp[col] += h
+        ym[col] -= h
+        # the right-hand side's nonlinear (contact) part, the linear one taken out exactly
+        fd = ((rhs(0.0, yp) - rhs.A @ yp) - (rhs(0.0, ym) - rhs.A @ ym)) / (2 * h)
+        if col >= n and law == "piecewise_linear":    # no damping term: no y' column
+            # (round-off only: the y columns' contact part is ~1e5 here)
+            assert np.abs(fd).max() < 1e-6 and np.array_equal(J[:, col], rhs.A[:, col])
+            continue
+        assert np.abs(fd).max() > 0.0, col
+        assert np.abs((J[:, col] - rhs.A[:, col]) - fd).max() <= 1e-2 * np.abs(fd).max(), col
+
+
+def test_radau_reference_absolute_tolerance_is_as_documented(monkeypatch):
+    """reference_simulate hands Radau atol = rtol * atol_scale * (1e-2 m for the
+    displacements, 1e-2 m * speed for the velocities), as its docstring says, and the
+    rtol given."""
+    from rotor_rub_sim.core import reference
+
+    class Seen(Exception):
+        pass
+
+    seen = {}
+
+    def fake_solve_ivp(fun, span, y0, **kw):
+        seen.update(kw)
+        raise Seen
+
+    monkeypatch.setattr(reference, "solve_ivp", fake_solve_ivp)
+    with pytest.raises(Seen):
+        reference.reference_simulate(table1_params(), 300.0, revolutions=1, rtol=1e-7,
+                                     atol_scale=4.0)
+    n = len(seen["atol"]) // 2
+    assert seen["method"] == "Radau" and seen["rtol"] == 1e-7
+    np.testing.assert_allclose(seen["atol"][:n], 1e-7 * 4.0 * 1e-2, rtol=1e-12)
+    np.testing.assert_allclose(seen["atol"][n:], 1e-7 * 4.0 * 1e-2 * 300.0, rtol=1e-12)
 
 
 @pytest.mark.parametrize("speed", [250.0, 550.0])
@@ -245,6 +309,41 @@ def test_load_kernel_leaves_the_run_unchanged():
     for name in ("t", "u", "v", "normal", "contact", "poincare_z", "events"):
         assert np.array_equal(getattr(rest_a, name), getattr(rest_b, name)), name
     assert b.sample_index == a.sample_index == 3000
+
+
+def test_a_truncated_modal_model_records_every_dof_on_the_steady_state():
+    """keep_band 1500 rad/s keeps 12 modal coordinates of the 34 states, fewer than the
+    32 rows record = "all" asks for: every DOF's u and v, contact off and started on the
+    frequency-domain steady state, is on it to 1e-6 of the orbit (the static correction
+    of the dropped modes in)."""
+    p = apply_overrides(table1_params(), NO_CONTACT)
+    sim = Simulator(p, 431.1, record="all", initial="linear", keep_band=1500.0)
+    blk = sim.advance(300)
+    assert len(sim._q) < 2 * sim.model.ndof
+    u_ref, v_ref = steady_state(sim.model, 431.1, blk.t)
+    assert blk.u.shape == u_ref.shape == (300, sim.model.ndof)
+    assert np.abs(blk.u - u_ref).max() < 1e-6 * np.abs(u_ref).max()
+    assert np.abs(blk.v - v_ref).max() < 1e-6 * np.abs(v_ref).max()
+
+
+def test_a_fixed_point_that_does_not_converge_is_counted_with_all_its_iterations():
+    """A piecewise-linear contact of 1e10 N/m (the schema's top) is too stiff for the
+    sub-step's fixed point to contract: the non-convergences are counted, and the
+    largest iteration count is then MAX_FP_ITER exactly (the loop ran out), never more;
+    a 1e9 N/m contact converges every time, in fewer."""
+    from rotor_rub_sim.core import slots
+    from rotor_rub_sim.core.kernel import MAX_FP_ITER
+    stats = {}
+    for k in (1e9, 1e10):
+        p = apply_overrides(table1_params(), {"contact.law": "piecewise_linear",
+                                              "contact.linear_stiffness": k})
+        sim = Simulator(p, 550.0)
+        sim.advance(400)
+        stats[k] = slots.stats_dict(sim.stats)
+    assert stats[1e10]["fixed_point_failures"] > 0
+    assert stats[1e10]["max_fixed_point_iterations"] == MAX_FP_ITER
+    assert stats[1e9]["fixed_point_failures"] == 0 and stats[1e9]["contact_events"] > 0
+    assert 1 < stats[1e9]["max_fixed_point_iterations"] < MAX_FP_ITER
 
 
 def test_sample_grid_exact():
@@ -692,6 +791,63 @@ def test_a_state_set_in_contact_starts_with_that_point_s_forces_in_its_slots(poi
     assert sim.f[:4] == pytest.approx(want, rel=1e-12, abs=1e-15)
 
 
+@pytest.mark.parametrize("point", [0, 1])
+def test_a_state_set_in_contact_moving_inwards_starts_with_the_damped_force(point):
+    """set_state into a 1 um penetration of one point moving into the stator at 0.02 m/s
+    (Hunt-Crossley, restitution 0.5): the impact velocity taken is that y-velocity, so
+    the normal force is k_h delta^1.5 (1 + 1.5 (1 - c_e)) by the law's formula, and the
+    friction mu times it along +x (disc at rest under the turning shaft)."""
+    p = apply_overrides(table1_params(), {"contact.law": "hunt_crossley",
+                                          "contact.restitution": 0.5})
+    sim = Simulator(p, 400.0, initial="rest")
+    n = sim.model.ndof
+    u, v = np.zeros(n), np.zeros(n)
+    u[sim.pt_int[point, 1]] = sim.pt_real[point, 0] + 1e-6
+    v[sim.pt_int[point, 1]] = 0.02
+    sim.set_state(u, v)
+    assert sim.cstate[point, 1] == 0.02
+    fn = sim.pt_real[point, 1] * 1e-6 ** 1.5 * (1.0 + 1.5 * (1.0 - 0.5))
+    want = np.zeros(4)
+    want[2 * point], want[2 * point + 1] = p["contact"]["friction"] * fn, -fn
+    assert sim.f[:4] == pytest.approx(want, rel=1e-12, abs=1e-15)
+
+
+def test_record_refuses_dof_indices_outside_the_model():
+    """record = a DOF list: every index must be in [0, ndof - 1]; ndof, ndof + 1 (which
+    would read the velocity / shaft-angle rows of the state), 2 ndof, -1 and an empty
+    list are refused by name with the range."""
+    p = table1_params()
+    n = Simulator(p, 300.0).model.ndof
+    for bad in ([n], [0, n + 1], [2 * n], [-1], []):
+        with pytest.raises(ValueError, match=rf"record = .*DOF indices in \[0, {n - 1}\]"):
+            Simulator(p, 300.0, record=bad)
+    assert list(Simulator(p, 300.0, record=[0, n - 1]).rec_rows[:4]) == [0, n - 1, n, 2 * n - 1]
+
+
+def test_load_kernel_loads_the_compiled_kernel_once_in_a_fresh_process():
+    """In a new process the jit engine's kernel is not loaded until used: load_kernel
+    loads it (taking > 0 s), after which the dispatcher holds a signature and a second
+    call has nothing to do (0.0); the python engine never loads it."""
+    import subprocess
+    import sys
+    if os.environ.get("NUMBA_DISABLE_JIT", "0") != "0":
+        pytest.skip("NUMBA_DISABLE_JIT: the kernel is interpreted, nothing to load")
+    code = (
+        "from rotor_rub_sim.core import jit\n"
+        "from rotor_rub_sim.core.kernel import run_segment\n"
+        "from rotor_rub_sim.core.params import table1_params\n"
+        "from rotor_rub_sim.core.simulator import Simulator\n"
+        "py = Simulator(table1_params(), 400.0, engine='python')\n"
+        "assert py.load_kernel() == 0.0 and not jit.compiled(run_segment).signatures\n"
+        "sim = Simulator(table1_params(), 400.0)\n"
+        "first = sim.load_kernel()\n"
+        "assert first > 0.0 and jit.compiled(run_segment).signatures, first\n"
+        "assert sim.load_kernel() == 0.0 and sim.sample_index == 0\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=240)
+    assert r.returncode == 0, r.stderr[-2000:]
+
+
 def _hermite_value(y0, y1, d0, d1, s):
     """The cubic Hermite through (0, y0, d0) and (1, y1, d1), from its basis functions."""
     return ((2 * s**3 - 3 * s**2 + 1) * y0 + (s**3 - 2 * s**2 + s) * d0
@@ -750,6 +906,93 @@ def test_crosses_says_whether_the_gap_cubic_changes_side_within_the_step():
                 assert _crosses(y0, y1, d0, d1, True) == want, (y0, y1, d0, d1)
                 seen["dip"] += want and y1 >= 0.0
     assert seen["graze"] > 20 and seen["dip"] > 20    # both within-step branches exercised
+
+
+def test_hermite_first_root_is_the_first_zero_of_the_gap_cubic():
+    """kernel._hermite_first_root (where a contact opens or closes within a sub-step)
+    against the first grid point of the sampled cubic on the other side: rising from
+    y0 < 0, the first s with p >= 0, falling from y0 >= 0 the first with p <= 0, on
+    single-extreme sub-steps that do cross (a graze that turns back before s = 1
+    included), and the quadratic (a = 0) graze in closed form."""
+    from rotor_rub_sim.core.kernel import _hermite_first_root
+    s = np.linspace(0.0, 1.0, 20001)
+    seen = {"graze": 0, "through": 0}
+    for y0, y1, d0, d1 in _hermite_cases(seed=7, n=3000):
+        p = _hermite_value(y0, y1, d0, d1, s)
+        dp = np.diff(p)
+        if np.count_nonzero(np.diff(np.sign(dp[np.abs(dp) > 1e-12]))) > 1:
+            continue
+        rising = y0 < 0.0
+        side = p if rising else -p
+        if side[1:].max() < 1e-6:                     # no crossing, or a grid-scale touch
+            continue
+        k = int(np.argmax(side >= 0.0))
+        if k == 0 or abs(dp[k - 1]) < 1e-9:
+            continue
+        root = _hermite_first_root(y0, y1, d0, d1, rising)
+        assert s[k - 1] - 1e-9 <= root <= s[k] + 1e-9, (y0, y1, d0, d1, rising)
+        seen["graze" if (y1 < 0.0) == rising else "through"] += 1
+    assert seen["graze"] > 20 and seen["through"] > 200
+    # p = -s^2 + s - 0.1 (a = 0): enters at (1 - sqrt(0.6)) / 2, leaves before s = 1
+    assert _hermite_first_root(-0.1, -0.1, 1.0, -1.0, True) == pytest.approx(
+        (1.0 - np.sqrt(0.6)) / 2.0, rel=1e-12)
+    assert _hermite_first_root(0.1, 0.1, -1.0, 1.0, False) == pytest.approx(
+        (1.0 - np.sqrt(0.6)) / 2.0, rel=1e-12)
+    # p = -1/16 + s - 5/2 s^2 (a = 0 exactly, dyadic data): peak at s = 0.2, past which
+    # p stays below 0 (p(1/2) < 0): enters at (1 - sqrt(3/8)) / 5; mirrored for falling
+    root = (1.0 - np.sqrt(0.375)) / 5.0
+    assert _hermite_first_root(-0.0625, -1.5625, 1.0, -4.0, True) == pytest.approx(root, rel=1e-12)
+    assert _hermite_first_root(0.0625, 1.5625, -1.0, 4.0, False) == pytest.approx(root, rel=1e-12)
+
+
+def test_poincare_time_is_the_first_time_the_ramped_angle_reaches_the_target():
+    """kernel._poincare_time against the roots of theta0 + w tau + a tau^2 / 2 = target
+    (numpy's): the smallest root in (0, h], else -1, for run-ups, coast-downs that stop
+    short of the target, and constant speed (the speed stays >= 0 over the step: the
+    angle never turns back, so a target behind theta0 is never reached)."""
+    from rotor_rub_sim.core.kernel import _poincare_time
+    rng = np.random.default_rng(3)
+    found = 0
+    for _ in range(3000):
+        w = rng.uniform(0.0, 800.0)
+        a = rng.choice([0.0, rng.uniform(-4e5, 4e5)])
+        h = rng.uniform(1e-5, 2e-3)
+        if w + a * h < 0.0:
+            continue                                  # the shaft does not turn back in a step
+        theta0 = rng.uniform(0.0, 6.0)
+        dth = rng.uniform(-0.2, 1.2) * max(w * h, 1e-3)
+        roots = np.roots([0.5 * a, w, -dth]) if a != 0.0 else (
+            np.array([dth / w]) if w > 0.0 else np.array([]))
+        real = [r.real for r in np.atleast_1d(roots) if abs(r.imag) <= 1e-12 * max(1.0, abs(r))]
+        inside = [r for r in real if 0.0 < r <= h]
+        if any(abs(r - h) < 1e-9 * h or abs(r) < 1e-9 * h for r in real):
+            continue                                  # on the interval's edge: round-off decides
+        got = _poincare_time(theta0, w, a, theta0 + dth, h)
+        if inside:
+            found += 1
+            assert got == pytest.approx(min(inside), rel=1e-7), (w, a, h, dth)
+        else:
+            assert got == -1.0, (w, a, h, dth)
+    assert found > 500
+    assert _poincare_time(1.0, 100.0, 0.0, 1.0, 1e-3) == -1.0       # already there: not again
+    assert _poincare_time(0.0, 0.0, 2.0, 1.0, 2.0) == pytest.approx(1.0, rel=1e-15)  # from rest
+
+
+@pytest.mark.parametrize("levels", [4, 8, 12])
+def test_largest_size_is_the_largest_tabled_sub_step_not_above_the_limit(levels):
+    """kernel._largest_size against the table's sizes enumerated as propagator.build_tables
+    lays them out (index 0 the main step of 2^levels units, 1 + (d-1) 15 + (j-1) j units of
+    16^(D-d), D = levels / 4): the largest size <= limit and its index, every limit."""
+    from rotor_rub_sim.core.kernel import _largest_size
+    D = levels // 4
+    table = {0: 2 ** levels}
+    for d in range(1, D + 1):
+        for j in range(1, 16):
+            table[1 + (d - 1) * 15 + (j - 1)] = j * 16 ** (D - d)
+    for limit in range(1, 2 ** levels + 40):
+        size, index = _largest_size(limit, levels)
+        want = max(v for v in table.values() if v <= limit)
+        assert (size, table[index]) == (want, want), (limit, size, index)
 
 
 @pytest.mark.parametrize("target", [480.0, 640.0])
