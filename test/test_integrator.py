@@ -862,6 +862,17 @@ def _hermite_cases(seed=11, n=1500):
     return cases
 
 
+def _single_extreme_substeps(s, seed, n):
+    """(y0, y1, d0, d1, p, dp) of the random cubics with at most one interior extreme on
+    the grid ``s`` (the sub-steps the event helpers are written for: a sub-step is far
+    shorter than a whirl period), p the sampled cubic and dp its differences."""
+    for y0, y1, d0, d1 in _hermite_cases(seed=seed, n=n):
+        p = _hermite_value(y0, y1, d0, d1, s)
+        dp = np.diff(p)
+        if np.count_nonzero(np.diff(np.sign(dp[np.abs(dp) > 1e-12]))) <= 1:
+            yield y0, y1, d0, d1, p, dp
+
+
 def test_hermite_extreme_is_the_cubic_s_extreme_on_the_unit_interval():
     """kernel._hermite_extreme (the graze test's peak) against a 20001-point evaluation
     of the same cubic from its Hermite basis: never below the sampled max (above the
@@ -888,11 +899,7 @@ def test_crosses_says_whether_the_gap_cubic_changes_side_within_the_step():
     from rotor_rub_sim.core.kernel import _crosses
     s = np.linspace(0.0, 1.0, 20001)
     seen = {"graze": 0, "dip": 0}
-    for y0, y1, d0, d1 in _hermite_cases(seed=5, n=4000):
-        p = _hermite_value(y0, y1, d0, d1, s)
-        dp = np.diff(p)
-        if np.count_nonzero(np.diff(np.sign(dp[np.abs(dp) > 1e-12]))) > 1:
-            continue                                  # two interior extremes: not a sub-step
+    for y0, y1, d0, d1, p, _ in _single_extreme_substeps(s, seed=5, n=4000):
         if y0 < 0.0:
             want = bool((p[1:] >= 0.0).any())
             margin = abs(p[1:].max())
@@ -917,11 +924,7 @@ def test_hermite_first_root_is_the_first_zero_of_the_gap_cubic():
     from rotor_rub_sim.core.kernel import _hermite_first_root
     s = np.linspace(0.0, 1.0, 20001)
     seen = {"graze": 0, "through": 0}
-    for y0, y1, d0, d1 in _hermite_cases(seed=7, n=3000):
-        p = _hermite_value(y0, y1, d0, d1, s)
-        dp = np.diff(p)
-        if np.count_nonzero(np.diff(np.sign(dp[np.abs(dp) > 1e-12]))) > 1:
-            continue
+    for y0, y1, d0, d1, p, dp in _single_extreme_substeps(s, seed=7, n=3000):
         rising = y0 < 0.0
         side = p if rising else -p
         if side[1:].max() < 1e-6:                     # no crossing, or a grid-scale touch
