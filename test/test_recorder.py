@@ -341,10 +341,14 @@ def test_recording_rotor_sim_equals_direct_simulation(tmp_path):
     got = np.column_stack([np.concatenate([c[n] for _, c in probes]) for n in PROBE_CHANNELS])
     np.testing.assert_allclose(got, ref.probes, rtol=1e-7, atol=1e-12)
     # marks of the last block are published after its probes: a stop in between drops
-    # them, so compare the marks up to the start of the last recorded block
+    # them, so compare the marks up to the start of the last recorded block. Each topic
+    # starts recording when DDS discovery has matched it (topic by topic, the keyphasor
+    # can come a few blocks after the probes on a loaded machine): from the first
+    # recorded mark on, every mark of the core must be there, none missing or extra
     lo, hi = (k[0] - 1) / FS * 1e9, (probes[-1][0] - 1)
     keys = [x.stamp_ns for x in read_bag(bag, topics=["keyphasor"]) if lo < x.stamp_ns <= hi]
-    want = [int(round(v * 1e9)) for v in ref.keyphasor if v * 1e9 <= hi]
+    assert keys and keys[0] - lo < 2e9, (keys[:1], lo)    # matched within 2 s of the probes
+    want = [int(round(v * 1e9)) for v in ref.keyphasor if keys[0] - 2 <= v * 1e9 <= hi]
     assert len(keys) == len(want) > 0
     np.testing.assert_allclose(keys, want, rtol=0, atol=2)
 
