@@ -314,6 +314,13 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/bag/scan.py", 222, "core/NumberReplacer"):
         "'start == 0 or not 8 <= start <= footer_at': any start below len(MAGIC) = 8 is "
         "refused by the range test anyway, so 'start == -1' / '== 1' change nothing",
+    ("rotor_rub_sim/bag/scan.py", 227, "core/NumberReplacer"):
+        ("'start == 0 or not 8 <= start <= footer_at' (the line 222 entry's, moved): any "
+         "start below len(MAGIC) = 8 is refused by the range test anyway, so 'start == -1' "
+         "/ '== 1' change nothing", ("start == -1", "start == 1")),
+    ("rotor_rub_sim/bag/reader.py", 66, "core/ReplaceComparisonOperator_Eq_LtE"):
+        ("statistics.message_count <= 0 for == 0: MCAP's message_count is a uint64, read "
+         "unsigned, never below 0", "message_count <= 0"),
     ("rotor_rub_sim/bag/scan.py", 341, "core/ReplaceComparisonOperator_Eq_GtE"):
         "head[0] >= DATA_END: DATA_END (0x0F) is the largest MCAP opcode and _head returns "
         "None for unknown opcodes, so >= is ==",

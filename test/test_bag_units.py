@@ -854,3 +854,16 @@ def test_channel_qos_metadata_is_block_yaml_as_rosbag2_writes_it(tmp_path):
     with open(tmp_path / "q" / "q_0.mcap", "rb") as fh:
         (channel,) = make_reader(fh).get_summary().channels.values()
     assert channel.metadata["offered_qos_profiles"] == ROSBAG2_DEFAULT_QOS_TEXT
+
+
+def test_recovered_custom_data_comes_from_the_open_metadata_record_only():
+    """Without a readable rosbag2 record, recover takes the custom_data from the record
+    the writer wrote at open (``OPEN_METADATA``), by its exact name: a user's metadata
+    record named otherwise, whatever it sorts before or after, is not it."""
+    from types import SimpleNamespace as NS
+    from rotor_rub_sim.bag.recover import _custom_data_of_records
+    own = NS(name=M.OPEN_METADATA, metadata={"rotor_rub_sim.run": "7"})
+    for other in ("calibration", "zz.notes", M.OPEN_METADATA + "x"):
+        user = NS(name=other, metadata={"operator": "me"})
+        assert _custom_data_of_records([NS(metadata=[user, own])]) == {"rotor_rub_sim.run": "7"}
+        assert _custom_data_of_records([NS(metadata=[user])]) == {}
