@@ -279,10 +279,13 @@ def test_rotor_params_file_of_the_location_model(tmp_path):
     model = RotorModel.from_params(default_params())
     expected = model.disc_y_compliance()
     np.testing.assert_allclose(_rotor_compliance(""), expected)
-    compliance, receptance, coupling = _rotor_model("")   # the 2X test's, same rotor
-    np.testing.assert_allclose(compliance, expected)
-    np.testing.assert_allclose(receptance(300.0, 600.0), disc_receptance(model, 300.0, 600.0))
-    np.testing.assert_allclose(coupling(300.0, 600.0), coupling_receptance(model, 300.0, 600.0))
+    settings = _rotor_model("")                           # the 2X test's, same rotor
+    assert set(settings) == {"compliance", "receptance", "coupling"}
+    np.testing.assert_allclose(settings["compliance"], expected)
+    np.testing.assert_allclose(settings["receptance"](300.0, 600.0),
+                               disc_receptance(model, 300.0, 600.0))
+    np.testing.assert_allclose(settings["coupling"](300.0, 600.0),
+                               coupling_receptance(model, 300.0, 600.0))
     bad = tmp_path / "bad.yaml"
     bad.write_text("discs: 3\n")
     for path in (str(tmp_path / "missing.yaml"), str(bad)):

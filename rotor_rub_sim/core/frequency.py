@@ -17,8 +17,7 @@ from .fe import RotorModel
 def unbalance_response(model: RotorModel, speed: float) -> np.ndarray:
     """Complex displacement amplitudes U (m, rad) at running speed ``speed`` (rad/s)."""
     w = float(speed)
-    D = model.stiffness_at(w) - w**2 * model.M + 1j * w * (model.C + w * model.G)
-    return np.linalg.solve(D, w**2 * model.unbalance_loads())
+    return np.linalg.solve(_dynamic_stiffness(model, w, w), w**2 * model.unbalance_loads())
 
 
 def steady_state(model: RotorModel, speed: float, t: np.ndarray):
@@ -49,9 +48,7 @@ def disc_receptance(model: RotorModel, speed: float, omega: float) -> np.ndarray
     ``RotorModel.disc_y_compliance``. A periodic force at the discs (a contact's, once a
     turn) gives its k-th harmonic of displacement through the receptance at k x speed:
     the diagnosis inverts the 2X of a rub this way (docs/diagnosis.md, "Rub")."""
-    w = float(omega)
-    D = model.stiffness_at(speed) - w**2 * model.M + 1j * w * (model.C + speed * model.G)
-    dofs = [i for name in ("compressor", "turbine") for i in model.disc_dofs(name)]
+    D, dofs = _dynamic_stiffness(model, speed, omega), _disc_lateral_dofs(model)
     return np.linalg.solve(D, np.eye(model.ndof)[:, dofs])[dofs, :]
 
 
@@ -69,10 +66,20 @@ def coupling_receptance(model: RotorModel, speed: float, omega: float,
     from .faults.inputs import coupling_pair_loads
     if element is None:
         element = int(model.params.get("faults", {}).get("misalignment", {}).get("element", 1))
-    w = float(omega)
-    D = model.stiffness_at(speed) - w**2 * model.M + 1j * w * (model.C + speed * model.G)
-    dofs = [i for name in ("compressor", "turbine") for i in model.disc_dofs(name)]
+    D, dofs = _dynamic_stiffness(model, speed, omega), _disc_lateral_dofs(model)
     return np.linalg.solve(D, coupling_pair_loads(model, element))[dofs, :]
+
+
+def _dynamic_stiffness(model: RotorModel, speed: float, omega: float) -> np.ndarray:
+    """K(speed) - omega^2 M + i omega (C + speed G): forced response at ``omega`` while the
+    rotor turns at ``speed``."""
+    w = float(omega)
+    return model.stiffness_at(speed) - w**2 * model.M + 1j * w * (model.C + speed * model.G)
+
+
+def _disc_lateral_dofs(model: RotorModel) -> list[int]:
+    """The disc centres' x, y DOFs: compressor x, y, turbine x, y."""
+    return [i for name in ("compressor", "turbine") for i in model.disc_dofs(name)]
 
 
 def coupling_receptance_of(model: RotorModel):

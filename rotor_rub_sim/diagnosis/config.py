@@ -272,6 +272,16 @@ class DiagnosisConfig:
 ENGINE_FIELDS = tuple(f.name for f in fields(DiagnosisConfig))
 
 
+def rotor_settings(model) -> dict:
+    """The DiagnosisConfig fields that come from the rotor's model (a
+    ``core.fe.RotorModel``; what ``location_model: rotor`` gives the engine): the static
+    compliance between the discs' y DOFs, the disc receptance and the coupling's
+    receptance (``core.frequency``) as functions of (speed, frequency)."""
+    from rotor_rub_sim.core.frequency import coupling_receptance_of, receptance_of
+    return {"compliance": tuple(map(tuple, model.disc_y_compliance())),
+            "receptance": receptance_of(model), "coupling": coupling_receptance_of(model)}
+
+
 def _valid_compliance(value) -> tuple | None:
     """A finite, invertible 2x2 compliance as nested tuples, else None (never raises)."""
     if value is None:

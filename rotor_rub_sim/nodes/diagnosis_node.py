@@ -43,7 +43,7 @@ from std_srvs.srv import Trigger
 
 from rotor_rub_sim.diagnosis.baseline import BaselineStore
 from rotor_rub_sim.core.schema import Spec
-from rotor_rub_sim.diagnosis.config import SETTINGS, is_parameter
+from rotor_rub_sim.diagnosis.config import SETTINGS, is_parameter, rotor_settings
 from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine
 from rotor_rub_sim.wire import messages as msgs
 from rotor_rub_sim.wire.contract import load_contract
@@ -91,25 +91,21 @@ PARAMETERS["hardware_id"] = Spec(
     "diagnosed (status names are '<node name>: <disc>')")
 
 
-def _rotor_model(path: str):
-    """The rotor in ``path`` ('' = default): (static compliance between the discs' y DOFs,
-    its disc receptance and its coupling's receptance as functions of speed and
-    frequency)."""
+def _rotor_model(path: str) -> dict:
+    """The engine settings of the rotor in ``path`` ('' = default):
+    ``diagnosis.config.rotor_settings`` (static compliance, disc and coupling receptance)."""
     from ..core.fe import RotorModel
-    from ..core.frequency import coupling_receptance_of, receptance_of
     from ..core.params import ParamError, default_params, load_params
     try:
         params = load_params(path) if path else default_params()
     except (OSError, ParamError) as exc:
         raise ValueError(f"rotor_params_file = {path!r}: {exc}") from None
-    model = RotorModel.from_params(params)
-    return (tuple(map(tuple, model.disc_y_compliance())), receptance_of(model),
-            coupling_receptance_of(model))
+    return rotor_settings(RotorModel.from_params(params))
 
 
 def _rotor_compliance(path: str) -> tuple:
     """Static compliance between the discs' y DOFs of the rotor in ``path`` ('' = default)."""
-    return _rotor_model(path)[0]
+    return _rotor_model(path)["compliance"]
 
 
 def _load_baselines(path: str) -> BaselineStore:
@@ -177,8 +173,7 @@ class DiagnosisNode(Node):
         values = {n: self.get_parameter(n).value for n in PARAMETERS}
         values.update(overrides or {})
         if values["location_model"] == "rotor":
-            (values["compliance"], values["receptance"],
-             values["coupling"]) = _rotor_model(values["rotor_params_file"])
+            values.update(_rotor_model(values["rotor_params_file"]))
         return DiagnosisConfig(**{k: v for k, v in values.items()
                                   if k in DiagnosisConfig.__dataclass_fields__})
 
@@ -315,7 +310,7 @@ class DiagnosisNode(Node):
 
     # ---- output -----------------------------------------------------------------------
     def _publish(self, trigger: str) -> None:
-        self._drain()
+        """Evaluate the window (fed by the poll that calls this) and publish the result."""
         fresh = self._engine.has_new_input()
         res = self._engine.result()
         now = time.monotonic()

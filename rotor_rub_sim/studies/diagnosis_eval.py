@@ -50,12 +50,11 @@ import time
 import numpy as np
 
 from rotor_rub_sim.core.fe import RotorModel
-from rotor_rub_sim.core.frequency import coupling_receptance_of, receptance_of
 from rotor_rub_sim.core.params import apply_overrides, default_params, first_pass_params, \
     table1_params
 from rotor_rub_sim.core.simulator import PROBE_CHANNELS as PROBES
 from rotor_rub_sim.core.simulator import DivergenceError, Simulator, concat_blocks
-from rotor_rub_sim.diagnosis.config import ENGINE_SETTINGS, SETTING, check
+from rotor_rub_sim.diagnosis.config import ENGINE_SETTINGS, SETTING, check, rotor_settings
 from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig, DiagnosisEngine, feed_block
 from rotor_rub_sim.diagnosis.faults import CLASS_NAMES as CLASSES
 from rotor_rub_sim.diagnosis.faults.common import position_change
@@ -209,15 +208,12 @@ def _run_case(case: dict, wall0: float) -> dict:
         whirl_kick(sim)
     # location_model 'rotor' (the node's default): the engine knows the rotor's structure
     # (its static compliance), not the contact parameters
-    rotor = RotorModel.from_params(healthy_params if rig else params)
     by_model = case.get("location", "rotor") == "rotor"
-    compliance = tuple(map(tuple, rotor.disc_y_compliance())) if by_model else None
+    model = (rotor_settings(RotorModel.from_params(healthy_params if rig else params))
+             if by_model else {})
     cfg = DiagnosisConfig(**{"window_revolutions": window,
                              "noise_floor": noise_std if noise_std > 0 else CLEAN_NOISE_FLOOR,
-                             "compliance": compliance,
-                             "receptance": receptance_of(rotor) if by_model else None,
-                             "coupling": coupling_receptance_of(rotor) if by_model else None,
-                             **case["engine"]})
+                             **model, **case["engine"]})
     store = (baseline_store(healthy_params | {"transducers": params["transducers"]}, speed,
                             noise_std, case["seed"], window) if rig else None)
     engine = DiagnosisEngine(cfg, baselines=store)

@@ -186,6 +186,36 @@ def contact_forces(cfg, res, rejected: set | None = None) -> dict[str, tuple[flo
     return out
 
 
+def _change_2x(res, names) -> np.ndarray | None:
+    """The discs' 2X vectors (x, y at each disc in ``names`` order, m) less the baseline
+    band's (``ref_2x``: the probes' runout or notch), or None if a disc lacks its 1X or 2X."""
+    u = []
+    for name in names:
+        d = res.discs[name]
+        if "2X" not in d.vectors or "1X" not in d.vectors:
+            return None
+        ref = d.baseline.get("ref_2x", (0j, 0j)) if d.baseline else (0j, 0j)
+        u += [(d.vectors["2X"][0] - ref[0]) / UM, (d.vectors["2X"][1] - ref[1]) / UM]
+    return np.asarray(u, dtype=complex)
+
+
+def _pulse_test(n2: complex, d, mean: float, tol: float) -> tuple[complex, bool, bool]:
+    """A contact pulse's 2X normal force beside its ``mean``: (the force turned to the top
+    of the disc's 1X orbit, above PULSE_BOUND x mean + tol, below PULSE_FLOOR x mean - tol
+    at the top)."""
+    y1 = d.vectors["1X"][1]
+    z = n2 * np.exp(-2j * np.angle(y1)) if abs(y1) > 0 else n2
+    return z, abs(n2) > PULSE_BOUND * mean + tol, z.real < PULSE_FLOOR * mean - tol
+
+
+def _veto_impact_harmonics(fam: dict, vetoed: list, why: dict) -> None:
+    """The impact harmonics are no symptom at any disc: their 2X is no contact's."""
+    for per in fam.values():
+        per.pop("impact harmonics", None)
+    vetoed.append("2X/3X no contact's: " + "; ".join(
+        f"at {n}: {w}" for n, w in sorted(why.items())))
+
+
 def contact_2x(cfg, res, forces: dict) -> tuple[list, dict]:
     """Which discs with a mean contact force (``forces``: {disc: (N, limit)}) have a 2X
     force that a contact pulse at the top of their orbit makes: (those discs, {disc: why
@@ -216,20 +246,15 @@ def contact_2x(cfg, res, forces: dict) -> tuple[list, dict]:
     names = tuple(res.discs)
     if rec is None or not (math.isfinite(speed) and speed > 0) or len(names) != 2:
         return [], {}
-    u = []
-    for n in names:
-        d = res.discs[n]
-        v = d.vectors
-        if "2X" not in v or "1X" not in v:
-            return [], {}
-        ref = d.baseline.get("ref_2x", (0j, 0j)) if d.baseline else (0j, 0j)
-        u += [(v["2X"][0] - ref[0]) / UM, (v["2X"][1] - ref[1]) / UM]
+    u = _change_2x(res, names)
+    if u is None:
+        return [], {}
     try:
         H = np.asarray(rec(speed, 2.0 * speed), dtype=complex)
         hinv = np.linalg.inv(H)
     except (ValueError, TypeError, np.linalg.LinAlgError):
         return [], {}
-    f2 = hinv @ np.asarray(u, dtype=complex)
+    f2 = hinv @ u
     sigma_u = cfg.noise_floor * math.sqrt(2.0 / max(res.n_samples, 1))
     model = MODEL_TOL * float(np.abs(f2).max())
     ok, why = [], {}
@@ -241,13 +266,12 @@ def contact_2x(cfg, res, forces: dict) -> tuple[list, dict]:
         fx, fy = f2[2 * j], f2[2 * j + 1]
         n2 = -fy
         noise = SIGNIFICANCE * sigma_u * float(np.linalg.norm(hinv[2 * j + 1])) + model
-        y1 = d.vectors["1X"][1]
-        z = n2 * np.exp(-2j * np.angle(y1)) if abs(y1) > 0 else n2
+        z, too_large, below_floor = _pulse_test(n2, d, mean + limit, noise)
         reasons = []
-        if abs(n2) > PULSE_BOUND * (mean + limit) + noise:
+        if too_large:
             reasons.append(f"2X normal force {abs(n2):.3g} N above {PULSE_BOUND:g} x the mean "
                            f"{mean:.3g} N (a force that never pulls)")
-        if z.real < PULSE_FLOOR * (mean + limit) - noise:
+        if below_floor:
             reasons.append(f"2X normal force {z.real:+.3g} N at the orbit's top (a pulse "
                            f"there: >= {PULSE_FLOOR:.2f} x the mean)")
         lateral = d.orbit.get("mean_lateral_force_N")
@@ -370,17 +394,12 @@ def coupled_reading(cfg, res) -> dict | None:
     out = {"net": net, "net_limit": s_limit, "net_lateral": net_lat, "mu": mu, "nmax": nmax,
            "limit": dict(zip(names, limit.tolist())),
            "n2": {}, "located": [], "pulse_ok": True, "why": {}}
-    for j, name in enumerate(names):
+    for name in names:
         res.discs[name].orbit["coupled_net_force_N"] = net
         res.discs[name].orbit["coupled_max_force_N"] = nmax[name]
-    u = []
-    for name in names:
-        d = res.discs[name]
-        if "2X" not in d.vectors or "1X" not in d.vectors:
-            return out
-        ref = d.baseline.get("ref_2x", (0j, 0j)) if d.baseline else (0j, 0j)
-        u += [(d.vectors["2X"][0] - ref[0]) / UM, (d.vectors["2X"][1] - ref[1]) / UM]
-    u = np.asarray(u, dtype=complex)
+    u = _change_2x(res, names)
+    if u is None:
+        return out
     try:
         H = np.asarray(rec(speed, 2.0 * speed), dtype=complex)
         Hp = np.asarray(cpl(speed, 2.0 * speed), dtype=complex)
@@ -411,10 +430,9 @@ def coupled_reading(cfg, res) -> dict | None:
         if name not in located:
             continue
         out["located"].append(name)
-        y1 = d.vectors["1X"][1]
-        z = n2 * np.exp(-2j * np.angle(y1)) if abs(y1) > 0 else n2
-        top = max(nmax[name], 0.0) + out["limit"][name]
-        if abs(n2) > PULSE_BOUND * top + allow[j] or z.real < PULSE_FLOOR * top - allow[j]:
+        _, too_large, below_floor = _pulse_test(
+            n2, d, max(nmax[name], 0.0) + out["limit"][name], allow[j])
+        if too_large or below_floor:
             out["pulse_ok"] = False
             out["why"][name] = (f"2X contact force {abs(n2):.3g} N beside the coupling's "
                                 f"rotating 2X: no pulse of at most {max(nmax[name], 0.0):.3g} N "
@@ -481,10 +499,7 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
                 forces = {name: (coupled["nmax"][name], coupled["limit"][name])
                           for name in where}
         if not coupled["pulse_ok"] and any("impact harmonics" in per for per in fam.values()):
-            for per in fam.values():
-                per.pop("impact harmonics", None)
-            vetoed.append("2X/3X no contact's: " + "; ".join(
-                f"at {n}: {w}" for n, w in sorted(coupled["why"].items())))
+            _veto_impact_harmonics(fam, vetoed, coupled["why"])
     for name in sorted(rejected & set(fam)):   # the model's friction test (in forces) says
         if fam[name].pop("position", None) is not None:   # no contact moved this centre
             d = res.discs[name]
@@ -498,10 +513,7 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
     if coupled is None and forces and any("impact harmonics" in per for per in fam.values()):
         ok, why = contact_2x(cfg, res, forces)
         if why:              # a disc with a contact force whose 2X is no contact's
-            for per in fam.values():
-                per.pop("impact harmonics", None)
-            vetoed.append("2X/3X no contact's: " + "; ".join(
-                f"at {n}: {w}" for n, w in sorted(why.items())))
+            _veto_impact_harmonics(fam, vetoed, why)
     for name, d in res.discs.items():      # what locates it first, then by strength
         per = fam.get(name, {})
         d.rub_evidence = [t for f, (t, _) in sorted(per.items(), key=lambda e: (
