@@ -260,7 +260,7 @@ def test_modal_tables_are_the_dense_ones_at_standstill_and_under_acceleration(sp
     2x2 block of their own) and an acceleration adds W' G to the stiffness and the W'
     terms to the unbalance load: the modal tables (faults on) are still the dense tables,
     with their own outputs C = T[out_rows], D = R[out_rows] = 0, CG1 = C G1 + D and the
-    fault columns' FGd, FG1."""
+    column-contiguous GdT, G1T."""
     p = apply_overrides(table1_params(), ALL_FAULTS)
     sim = Simulator(p, 300.0, modal=False)
     dense = build_tables(sim.model, speed, accel, sim.h, sim.levels, sim.input_dofs,
@@ -276,7 +276,7 @@ def test_modal_tables_are_the_dense_ones_at_standstill_and_under_acceleration(sp
     used = np.abs(modal.T).sum(axis=0) > 0      # all but a real mode's padding coordinate
     assert used.sum() == N
     assert np.allclose(modal.Tinv @ modal.T, np.diag(used.astype(float)), atol=1e-9)
-    q = sim.faults.loads.shape[1]
+    assert sim.faults.loads.shape[1] > 0      # the fault columns are in GdT, G1T too
     m = dense.Gd.shape[2]
     for lv in (0, 5, len(dense.Phi) - 1):
         phi = modal.T @ _blocks(modal, lv) @ modal.Tinv
@@ -284,8 +284,8 @@ def test_modal_tables_are_the_dense_ones_at_standstill_and_under_acceleration(sp
         for mine, ref in ((modal.T @ modal.Gd[lv], dense.Gd[lv]),
                           (modal.T @ modal.G1[lv], dense.Gam1[lv])):
             assert np.all(np.abs(mine - ref).max(axis=0) < 1e-8 * np.abs(ref).max(axis=0))
-        assert np.array_equal(modal.FGd[lv], modal.Gd[lv][:, m - q:].T)
-        assert np.array_equal(modal.FG1[lv], modal.G1[lv][:, m - q:].T)
+        assert np.array_equal(modal.GdT[lv], modal.Gd[lv].T)
+        assert np.array_equal(modal.G1T[lv], modal.G1[lv].T)
     assert np.array_equal(modal.C, modal.T[sim.out_rows])
     assert np.array_equal(modal.D, np.zeros((len(sim.out_rows), m)))
     assert np.allclose(modal.CG1, np.einsum("oq,lqm->lom", modal.C, modal.G1), rtol=0,

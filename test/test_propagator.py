@@ -31,7 +31,7 @@ def _reference(A, B, s):
 @pytest.mark.parametrize("speed, accel", [(0.0, 0.0), (300.0, 0.0), (550.0, -40.0)])
 def test_tables_are_the_exact_propagator_of_every_tabled_length(speed, accel):
     """Every entry (main step, then j h / 16^d): Phi, Gam0, Gam1 of that length, Gd =
-    Gam0 - Gam1, the fault columns' FGd / FG1 the last q input columns transposed."""
+    Gam0 - Gam1, GdT / G1T the same with each input column contiguous (faults' too)."""
     p = apply_overrides(table1_params(), FAULTS)
     sim = Simulator(p, 300.0, modal=False)
     loads = sim.faults.loads
@@ -50,16 +50,17 @@ def test_tables_are_the_exact_propagator_of_every_tabled_length(speed, accel):
     assert np.array_equal(tab.Gd, tab.Gam0 - tab.Gam1)
     q = loads.shape[1]
     assert q > 0
-    assert np.array_equal(tab.FGd, tab.Gd[:, :, m - q:].transpose(0, 2, 1))
-    assert np.array_equal(tab.FG1, tab.Gam1[:, :, m - q:].transpose(0, 2, 1))
+    assert np.array_equal(tab.GdT, tab.Gd.transpose(0, 2, 1))
+    assert np.array_equal(tab.G1T, tab.Gam1.transpose(0, 2, 1))
+    assert tab.GdT.flags.c_contiguous and tab.G1T.flags.c_contiguous
 
 
-def test_tables_without_fault_loads_have_no_fault_columns():
+def test_tables_without_fault_loads_have_only_the_contact_columns():
     sim = Simulator(table1_params(), 300.0, modal=False)
     tab = build_tables(sim.model, 300.0, 0.0, sim.h, 4, sim.input_dofs)
     m = len(sim.input_dofs)
     assert tab.Gam0.shape[2] == m and len(tab.Phi) == 16
-    assert tab.FGd.shape == (16, 0, tab.Phi.shape[1]) == tab.FG1.shape
+    assert tab.GdT.shape == (16, m, tab.Phi.shape[1]) == tab.G1T.shape
 
 
 @pytest.mark.parametrize("levels", [0, -4, 6, 3])

@@ -289,10 +289,10 @@ def _switch_modes(z, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf, n_ev, s
 
 @njit(cache=True, fastmath={"reassoc", "contract"})
 def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, cstate, t0, theta0,
-                speed, accel, next_target, modal, Phi, Gd, G1, Cout, Dout, CG1, pt_int,
+                speed, accel, next_target, modal, Phi, GdT, G1T, Cout, Dout, CG1, pt_int,
                 pt_real, glob, Crec, Drec, rec_inv, Tz, Rz, rec, rec_force, rec_flag, n_rec0,
                 pc_buf, pc_t, n_pc0, ev_buf, n_ev0, stats, step_counter, fdot, flt_int,
-                mis_par, crk_rows, crk_par, FGd, FG1):
+                mis_par, crk_rows, crk_par):
     """Advance ``n_steps`` main steps of size ``hstep`` (s) within a speed segment.
 
     The segment starts at time t0 (s) with shaft angle theta0, speed and constant accel;
@@ -319,8 +319,8 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
     total fixed-point iterations, sub-steps]. ``fdot``: force rate of the last sub-step
     (persistent, so results do not depend on how a run is cut into calls).
     Fault inputs (faults/inputs.py: flt_int, mis_par, crk_rows, crk_par) are the columns
-    of f after the contacts' (FGd, FG1: their table columns transposed, for the sub-steps
-    without contact): misalignment explicit in the end shaft angle, the crack
+    of f after the contacts' (GdT, G1T: Gd and G1 with each input column contiguous, so
+    an input's term is one axpy and an unloaded column costs nothing): misalignment explicit in the end shaft angle, the crack
     implicit in the end state (its 2x2 system solved exactly, alternated with the
     contact fixed point when both act).
     Returns (n_rec, n_pc, n_ev).
@@ -419,7 +419,7 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
             tau = size * unit
             speed_end = speed + accel * (t_end - t0)
             n_sub += 1
-            # ---- ETD2 sub-step (z, f) -> (z1, f1): z1 = Phi z + Gd f + G1 f1
+            # ---- ETD2 sub-step (z, f) -> (z1, f1): z1 = Phi z + Gd f + G1 f1 (Gd = GdT^T)
             if modal != 0:
                 for b in range(N // 2):
                     a0 = z[2 * b]
@@ -439,26 +439,13 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                     for k in range(N):
                         acc += Phi[lv, i, k] * z[k]
                     z1[i] = acc
-            loaded = False
-            contact_loaded = False
+            # one contiguous axpy per loaded input column (vectorised; a sum over the m
+            # columns per state was a short horizontal reduction each)
             for k in range(m):
-                if f[k] != 0.0:
-                    loaded = True
-                    if k < mc:
-                        contact_loaded = True
-            if loaded:
-                if contact_loaded or n_flt == 0:
+                fk = f[k]
+                if fk != 0.0:
                     for i in range(N):
-                        acc = 0.0
-                        for k in range(m):
-                            acc += Gd[lv, i, k] * f[k]
-                        z1[i] += acc
-                else:
-                    # only the fault columns carry a force: one row-contiguous axpy each
-                    for q in range(n_flt):
-                        fk = f[fc0 + q]
-                        for i in range(N):
-                            z1[i] += FGd[lv, q, i] * fk
+                        z1[i] += GdT[lv, k, i] * fk
             any_contact = False
             for j in range(P):
                 if pt_int[j, 0] != 0 and cstate[j, 0] != 0.0:
@@ -575,17 +562,11 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                         n_fp_fail += 1
                     if it + 1 > fp_max:
                         fp_max = it + 1
-                if any_contact:
-                    for i in range(N):
-                        acc = 0.0
-                        for k in range(m):
-                            acc += G1[lv, i, k] * f1[k]
-                        z1[i] += acc
-                else:
-                    for q in range(n_flt):
-                        fk = f1[fc0 + q]
+                for k in range(0 if any_contact else fc0, m):
+                    fk = f1[k]
+                    if fk != 0.0:
                         for i in range(N):
-                            z1[i] += FG1[lv, q, i] * fk
+                            z1[i] += G1T[lv, k, i] * fk
                 # the end outputs: linear in f1
                 for r in range(hi_row):
                     acc = o1[r]

@@ -47,8 +47,8 @@ class ModalTables:
     Pb: np.ndarray     # (L, Nq/2, 4) 2x2 block of each pair: [p00, p01, p10, p11]
     Gd: np.ndarray     # (L, Nq, m)
     G1: np.ndarray     # (L, Nq, m)
-    FGd: np.ndarray    # (L, q, Nq) fault columns of Gd, transposed
-    FG1: np.ndarray    # (L, q, Nq)
+    GdT: np.ndarray    # (L, m, Nq) Gd with each input column contiguous (the kernel's)
+    G1T: np.ndarray    # (L, m, Nq) the same of G1
     C: np.ndarray      # (o, Nq) outputs from q
     D: np.ndarray      # (o, m) outputs' direct feed-through (static correction)
     CG1: np.ndarray    # (L, o, m) C G1 + D: the end outputs' response to the end inputs
@@ -193,10 +193,9 @@ def build_modal_tables(model, speed: float, accel: float, h: float, levels: int,
     C = np.ascontiguousarray(T[rows])
     D = np.ascontiguousarray(R[rows])
     CG1 = np.ascontiguousarray(np.einsum("oq,lqm->lom", C, G1) + D[None])
-    q = 0 if input_loads is None else input_loads.shape[1]
-    FGd = np.ascontiguousarray(Gd[:, :, m - q:].transpose(0, 2, 1))
-    FG1 = np.ascontiguousarray(G1[:, :, m - q:].transpose(0, 2, 1))
-    return ModalTables(Pb, Gd, G1, FGd, FG1, C, D, CG1, T, Tinv, R, h, speed, accel,
+    GdT = np.ascontiguousarray(Gd.transpose(0, 2, 1))
+    G1T = np.ascontiguousarray(G1.transpose(0, 2, 1))
+    return ModalTables(Pb, Gd, G1, GdT, G1T, C, D, CG1, T, Tinv, R, h, speed, accel,
                        int(keep[~ang].sum()), truncated=bool(dropped.any()))
 
 
@@ -208,6 +207,6 @@ def dense_as_kernel_tables(tab, out_rows) -> ModalTables:
     C = np.ascontiguousarray(np.eye(N)[rows])
     D = np.zeros((len(rows), m))
     CG1 = np.ascontiguousarray(tab.Gam1[:, rows, :])
-    return ModalTables(tab.Phi, tab.Gd, np.ascontiguousarray(tab.Gam1), tab.FGd, tab.FG1, C, D,
+    return ModalTables(tab.Phi, tab.Gd, np.ascontiguousarray(tab.Gam1), tab.GdT, tab.G1T, C, D,
                        CG1, np.eye(N), np.eye(N), np.zeros((N, m)), tab.h, tab.speed,
                        tab.accel, N - 2, modal=0)

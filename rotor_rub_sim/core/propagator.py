@@ -38,8 +38,8 @@ class Tables:
     h: float
     speed: float
     accel: float
-    FGd: np.ndarray = None   # (L, q, N) the last q input columns of Gd, transposed
-    FG1: np.ndarray = None   # (L, q, N) the same of Gam1 (the faults' columns: axpy rows)
+    GdT: np.ndarray = None   # (L, m, N) Gd with each input column contiguous (the kernel's)
+    G1T: np.ndarray = None   # (L, m, N) the same of Gam1 (an input's term: one axpy)
 
 
 def augmented_system(model: RotorModel, speed: float, accel: float, input_dofs,
@@ -129,6 +129,6 @@ def build_tables(model: RotorModel, speed: float, accel: float, h: float,
     Phi[0], Gam0[0], Gam1[0] = base
     Gd = Gam0 - Gam1
     q = 0 if input_loads is None else input_loads.shape[1]
-    fgd = np.ascontiguousarray(Gd[:, :, m - q:].transpose(0, 2, 1))
-    fg1 = np.ascontiguousarray(Gam1[:, :, m - q:].transpose(0, 2, 1))
+    fgd = np.ascontiguousarray(Gd[:, :, :].transpose(0, 2, 1))
+    fg1 = np.ascontiguousarray(Gam1[:, :, :].transpose(0, 2, 1))
     return Tables(Phi, Gam0, Gam1, Gd, h, speed, accel, fgd, fg1)

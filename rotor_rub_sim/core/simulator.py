@@ -537,12 +537,12 @@ class Simulator:
             self.law, (self.sample_index - k0) * self.steps_per_sample,
             k * self.steps_per_sample, self.steps_per_sample, self.levels, self.h,
             self._q, self.f, self.cstate, k0 / self.sample_rate, th0, w0, accel,
-            self._next_target, tab.modal, tab.Pb, tab.Gd, tab.G1, tab.C, tab.D, tab.CG1,
+            self._next_target, tab.modal, tab.Pb, tab.GdT, tab.G1T, tab.C, tab.D, tab.CG1,
             self.kpt_int, self.pt_real, self.glob, tab.Crec, tab.Drec, self._rec_inverse,
             tab.T, tab.R, buf.rec, buf.rec_force, buf.rec_flag,
             buf.n_rec, buf.pc_buf, buf.pc_t, buf.n_pc, buf.ev_buf, buf.n_ev, self.stats,
             self._step_counter, self._fdot, self.faults.flt_int, self.faults.mis_par,
-            self.kcrk_rows, self.faults.crk_par, tab.FGd, tab.FG1)
+            self.kcrk_rows, self.faults.crk_par)
         if tab.modal:    # the physical state (same shapes every call: the same bits)
             np.dot(tab.T, self._q, out=self.z)
             if tab.truncated:
