@@ -155,8 +155,10 @@ def main():
     # mesh's dense kernel beside its modal one for the speed-up (short runs: the dense
     # 48-element kernel runs ~2x real time)
     meshes = (1, 4, 8, 16)
+    nyquist = np.pi * 10_000.0      # keep_band = pi / h: the modes up to the step's Nyquist
     modal = alternating(p, args.speed, args.seconds, args.repeats,
-                        {3 * eps: (eps, {}) for eps in meshes})
+                        {**{3 * eps: (eps, {}) for eps in meshes},
+                         "24 band pi/h": (8, {"keep_band": nyquist})})
     mesh = {}
     for eps in meshes:
         r = alternating(p, args.speed, {"modal": 1.0, "dense": 1.0 if eps < 8 else 0.25}, 3,
@@ -170,6 +172,12 @@ def main():
               f"{modal[3 * eps]:8.1f}x real time ({modal[3 * eps] / modal[3]:.2f} of 3 "
               f"elements in the same alternation), dense {r['dense']:8.1f}x: modal / dense "
               f"{r['modal'] / r['dense']:.2f} in their own alternation")
+    sim = Simulator(p, args.speed, 10_000.0, elements_per_segment=8, keep_band=nyquist)
+    sim.advance(1)
+    kept = next(iter(sim._tables.values())).modes_kept
+    mesh["24 band pi/h"] = {"modal": modal["24 band pi/h"], "modes_kept": kept}
+    print(f"  24 elements, keep_band = pi/h ({kept} modes): {modal['24 band pi/h']:8.1f}x real "
+          f"time ({modal['24 band pi/h'] / modal[3]:.2f} of 3 elements in the same alternation)")
     fl = floor(p, args.speed, args.seconds, args.repeats)
     print(f"floor (3 elements, {fl['modal_coordinates']} modal coordinates): bare modal step "
           f"{fl['bare_modal_step']:.0f}x; kernel, contacts off, no output "

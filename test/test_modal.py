@@ -110,6 +110,27 @@ def test_truncated_model_within_half_percent_of_the_full_one(truncation_runs, ep
         assert np.abs(y - yf).max() <= 5e-3 * np.abs(yf).max()
 
 
+def test_a_nyquist_band_on_24_elements_costs_the_coordinates_of_3_and_stays_accurate():
+    """keep_band = pi / h (the step's Nyquist; docs/performance.md): 24 elements keep 32
+    rotor modes, 34 coordinates like the 3-element model, and stay within the 0.5 % of the
+    full model in peak force and Poincare y at 550 rad/s (measured ~1e-6 and ~3e-6)."""
+    p = table1_params()
+    sim = Simulator(p, 550.0, elements_per_segment=8, keep_band=np.pi / 1e-4)
+    tab = sim.tables(550.0, 0.0)
+    assert tab.modes_kept == 32 and tab.T.shape[1] == 34 and tab.truncated
+    cut = simulate(p, 550.0, settle_revolutions=60, revolutions=10, elements_per_segment=8,
+                   keep_band=np.pi / 1e-4)
+    full = simulate(p, 550.0, settle_revolutions=60, revolutions=10, elements_per_segment=8,
+                    keep_band=np.inf)
+    assert cut.stats[0] > 0
+    for a, b in zip(cut.contact_summary(), full.contact_summary()):
+        assert abs(a["peak_force"] - b["peak_force"]) <= 5e-3 * b["peak_force"] + 1e-12
+    for disc in ("compressor", "turbine"):
+        y, yf = cut.poincare(disc)[0], full.poincare(disc)[0]
+        assert len(y) == len(yf) > 5
+        assert np.abs(y - yf).max() <= 5e-3 * np.abs(yf).max()
+
+
 def test_truncation_keeps_the_band_and_corrects_statically():
     """24 elements: the modes above 2 pi / h are dropped; the static correction makes the
     static response to a contact force exact (R = K^-1 B minus the kept modes' part)."""
