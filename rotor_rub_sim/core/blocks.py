@@ -69,6 +69,8 @@ class Buffers:
     speed: list = field(default_factory=list)
     accel: list = field(default_factory=list)
     keys: list = field(default_factory=list)
+    probes: np.ndarray = None             # (samples, 8) the block's contiguous copies
+    probe_velocities: np.ndarray = None   # (samples, 8 or 0)
 
 
 def cat(parts: list) -> np.ndarray:

@@ -505,10 +505,22 @@ class Simulator:
             (max(self.speed, self.target_speed) + self.ramp_rate * dur) * dur / (2 * np.pi)) + 4
         if not record:
             n_pc_max = 0
-        return Buffers(record, np.empty((cap, len(self.rec_rows))), np.empty((cap, 2 * P)),
-                       np.empty((cap, P)), np.empty((n_pc_max, N)), np.empty(n_pc_max),
+        # every per-sample array of the advance in one allocation: a fresh 4 KiB page costs
+        # ~2 us to fault in on this VM (0.1 us a sample over the separate arrays), while an
+        # allocation of >= 4 MiB is given huge pages (NumPy madvises them)
+        R, nch = len(self.rec_rows), len(self.rec_rows) - 2 * self._n_rec_dofs
+        widths = (R, 2 * P, P, 8, nch - 8)
+        arena = np.empty(cap * sum(widths))
+        parts, at = [], 0
+        for w in widths:
+            parts.append(arena[at:at + cap * w].reshape(cap, w))
+            at += cap * w
+        rec, rec_force, rec_flag, probes, probe_velocities = parts
+        return Buffers(record, rec, rec_force, rec_flag, np.empty((n_pc_max, N)),
+                       np.empty(n_pc_max),
                        np.empty((8 * (n_pc_max + 4) * P + 64, 5)) if record
-                       else np.empty((0, 5)))
+                       else np.empty((0, 5)), probes=probes,
+                       probe_velocities=probe_velocities)
 
     def _run_segment(self, buf: Buffers, left: int) -> int:
         """Up to ``left`` samples within the current speed segment (one kernel call);
@@ -568,13 +580,15 @@ class Simulator:
         n_rec, nr = buf.n_rec, self._n_rec_dofs
         t = (self.sample_index - n_samples + np.arange(1, n_samples + 1)) / self.sample_rate
         rec = buf.rec
+        # the probe channels contiguous: every consumer reads them column-wise, and a
+        # reduction over a strided view of the wide buffer is ~10x slower than the copy
+        probes, velocities = buf.probes[:n_rec], buf.probe_velocities[:n_rec]
+        np.copyto(probes, rec[:n_rec, 2 * nr:2 * nr + 8])
+        np.copyto(velocities, rec[:n_rec, 2 * nr + 8:])
         return SampleBlock(
             t=t[:n_rec] if buf.record else np.zeros(0), theta=cat(buf.theta),
             speed=cat(buf.speed), u=rec[:n_rec, :nr], v=rec[:n_rec, nr:2 * nr],
-            # the probe channels contiguous: every consumer reads them column-wise, and a
-            # reduction over a strided view of the wide buffer is ~10x slower than the copy
-            probes=np.ascontiguousarray(rec[:n_rec, 2 * nr:2 * nr + 8]),
-            probe_velocities=np.ascontiguousarray(rec[:n_rec, 2 * nr + 8:]),
+            probes=probes, probe_velocities=velocities,
             normal=buf.rec_force[:n_rec, 0::2], friction=buf.rec_force[:n_rec, 1::2],
             contact=buf.rec_flag[:n_rec].astype(bool), poincare_t=buf.pc_t[:buf.n_pc].copy(),
             poincare_z=buf.pc_buf[:buf.n_pc].copy(), keyphasor=cat(buf.keys),
