@@ -110,6 +110,27 @@ def test_truncated_model_within_half_percent_of_the_full_one(truncation_runs, ep
         assert np.abs(y - yf).max() <= 5e-3 * np.abs(yf).max()
 
 
+def test_a_nyquist_band_on_24_elements_costs_the_coordinates_of_3_and_stays_accurate():
+    """keep_band = pi / h (the step's Nyquist; docs/performance.md): 24 elements keep 32
+    rotor modes, 34 coordinates like the 3-element model, and stay within the 0.5 % of the
+    full model in peak force and Poincare y at 550 rad/s (measured ~1e-6 and ~3e-6)."""
+    p = table1_params()
+    sim = Simulator(p, 550.0, elements_per_segment=8, keep_band=np.pi / 1e-4)
+    tab = sim.tables(550.0, 0.0)
+    assert tab.modes_kept == 32 and tab.T.shape[1] == 34 and tab.truncated
+    cut = simulate(p, 550.0, settle_revolutions=60, revolutions=10, elements_per_segment=8,
+                   keep_band=np.pi / 1e-4)
+    full = simulate(p, 550.0, settle_revolutions=60, revolutions=10, elements_per_segment=8,
+                    keep_band=np.inf)
+    assert cut.stats[0] > 0
+    for a, b in zip(cut.contact_summary(), full.contact_summary()):
+        assert abs(a["peak_force"] - b["peak_force"]) <= 5e-3 * b["peak_force"] + 1e-12
+    for disc in ("compressor", "turbine"):
+        y, yf = cut.poincare(disc)[0], full.poincare(disc)[0]
+        assert len(y) == len(yf) > 5
+        assert np.abs(y - yf).max() <= 5e-3 * np.abs(yf).max()
+
+
 def test_truncation_keeps_the_band_and_corrects_statically():
     """24 elements: the modes above 2 pi / h are dropped; the static correction makes the
     static response to a contact force exact (R = K^-1 B minus the kept modes' part)."""
@@ -260,7 +281,7 @@ def test_modal_tables_are_the_dense_ones_at_standstill_and_under_acceleration(sp
     2x2 block of their own) and an acceleration adds W' G to the stiffness and the W'
     terms to the unbalance load: the modal tables (faults on) are still the dense tables,
     with their own outputs C = T[out_rows], D = R[out_rows] = 0, CG1 = C G1 + D and the
-    fault columns' FGd, FG1."""
+    column-contiguous GdT, G1T."""
     p = apply_overrides(table1_params(), ALL_FAULTS)
     sim = Simulator(p, 300.0, modal=False)
     dense = build_tables(sim.model, speed, accel, sim.h, sim.levels, sim.input_dofs,
@@ -276,7 +297,7 @@ def test_modal_tables_are_the_dense_ones_at_standstill_and_under_acceleration(sp
     used = np.abs(modal.T).sum(axis=0) > 0      # all but a real mode's padding coordinate
     assert used.sum() == N
     assert np.allclose(modal.Tinv @ modal.T, np.diag(used.astype(float)), atol=1e-9)
-    q = sim.faults.loads.shape[1]
+    assert sim.faults.loads.shape[1] > 0      # the fault columns are in GdT, G1T too
     m = dense.Gd.shape[2]
     for lv in (0, 5, len(dense.Phi) - 1):
         phi = modal.T @ _blocks(modal, lv) @ modal.Tinv
@@ -284,8 +305,8 @@ def test_modal_tables_are_the_dense_ones_at_standstill_and_under_acceleration(sp
         for mine, ref in ((modal.T @ modal.Gd[lv], dense.Gd[lv]),
                           (modal.T @ modal.G1[lv], dense.Gam1[lv])):
             assert np.all(np.abs(mine - ref).max(axis=0) < 1e-8 * np.abs(ref).max(axis=0))
-        assert np.array_equal(modal.FGd[lv], modal.Gd[lv][:, m - q:].T)
-        assert np.array_equal(modal.FG1[lv], modal.G1[lv][:, m - q:].T)
+        assert np.array_equal(modal.GdT[lv], modal.Gd[lv].T)
+        assert np.array_equal(modal.G1T[lv], modal.G1[lv].T)
     assert np.array_equal(modal.C, modal.T[sim.out_rows])
     assert np.array_equal(modal.D, np.zeros((len(sim.out_rows), m)))
     assert np.allclose(modal.CG1, np.einsum("oq,lqm->lom", modal.C, modal.G1), rtol=0,
