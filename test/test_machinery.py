@@ -208,3 +208,32 @@ def test_coast_down_segments_and_figures(tmp_path):
     assert np.all(np.diff(speeds) < 0) and speeds[0] > 485 and speeds[-1] < 315
     names = {p.name for p in write_figures(run, tmp_path / "out", summary)}
     assert {"ramp0_bode.png", "ramp0_polar.png", "ramp0_centreline.png", "hold1.png"} <= names
+
+
+@pytest.mark.parametrize("n, speed", [(47_124, 400.0), (20_000, 800.0), (4_001, 30.0),
+                                      (64, 2.0), (30_000, 1e4)])
+def test_binned_full_spectrum_equals_binning_every_line(n, speed):
+    """The point's binned full spectrum takes apart only the lines up to the grid's last
+    order: bit for bit what binning every line of signals.spectrum.full_spectrum gives
+    (long and short records, low speeds where the grid reaches the Nyquist, high ones)."""
+    from rotor_rub_sim.signals.spectrum import full_spectrum
+    from rotor_rub_sim.studies.point import binned_full_spectrum, full_spectrum_orders
+    rng = np.random.default_rng(n)
+    t = np.arange(n) / 1e4
+    w = speed
+    x = np.cos(w * t) + 0.3 * np.cos(2 * w * t + 1) + 0.05 * rng.standard_normal(n)
+    y = 0.8 * np.sin(w * t) - 0.2 * np.sin(3.5 * w * t) + 0.05 * rng.standard_normal(n)
+    fs = full_spectrum(x, y, 1e4, speed=speed)
+    f = fs.forward.frequency_hz
+    order = np.r_[-f[:0:-1], f] * (2 * np.pi / speed)
+    amp = np.r_[fs.backward.amplitude[:0:-1], fs.forward.amplitude]
+    centres = full_spectrum_orders()
+    half = (centres[1] - centres[0]) / 2
+    idx = np.round((order - centres[0]) / (2 * half)).astype(np.int64)
+    keep = (idx >= 0) & (idx < len(centres))
+    want = np.zeros(len(centres))
+    np.maximum.at(want, idx[keep], amp[keep])
+    got = binned_full_spectrum(x, y, 1e4, speed)
+    assert np.array_equal(got, want)
+    if n / 1e4 * speed > 4 * np.pi:    # two revolutions or more: the 1X whirl (~0.9) is there
+        assert got.max() > 0.3

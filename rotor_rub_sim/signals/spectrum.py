@@ -188,9 +188,7 @@ def full_spectrum(x: np.ndarray, y: np.ndarray, sample_rate: float, window: Wind
         of radius ``R`` reads ``R`` in ``forward`` only; the ellipse
         ``(a cos ωt, b sin ωt)`` reads ``(a+b)/2`` forward and ``|a-b|/2`` backward.
     """
-    windowed, gain = _prepare(np.asarray(x) + 1j * np.asarray(y), window, remove_mean)
-    n = windowed.shape[0]
-    z = np.fft.fft(windowed) / gain
+    z, n = orbit_dft(x, y, window, remove_mean=remove_mean)
     k = np.arange(n // 2 + 1)
     forward = np.abs(z[k])
     backward = np.abs(z[-k])
@@ -198,6 +196,14 @@ def full_spectrum(x: np.ndarray, y: np.ndarray, sample_rate: float, window: Wind
     freq = k * (sample_rate / n)
     return FullSpectrum(Spectrum(freq, forward, window, n, speed),
                         Spectrum(freq, backward, window, n, speed))
+
+
+def orbit_dft(x: np.ndarray, y: np.ndarray, window: WindowSpec = "hann", *,
+              remove_mean: bool = True) -> tuple[np.ndarray, int]:
+    """(DFT of the windowed orbit x + i y divided by the window's sum, n): line k is the
+    forward whirl at +k bins, line -k the backward (:func:`full_spectrum`)."""
+    windowed, gain = _prepare(np.asarray(x) + 1j * np.asarray(y), window, remove_mean)
+    return np.fft.fft(windowed) / gain, windowed.shape[0]
 
 
 @lru_cache(maxsize=32)

@@ -15,7 +15,7 @@ from rotor_rub_sim.core.simulator import DIVERGED_LABEL, DivergenceError, Simula
 from rotor_rub_sim.core.runs import simulate
 from rotor_rub_sim.core.slots import DISC_PROBE_COLUMNS, PROBE_CHANNELS, STAT_FP_FAILURES
 from rotor_rub_sim.signals.classify import ClassifierConfig, classify
-from rotor_rub_sim.signals.spectrum import (amplitude_spectrum, dominant_lines, full_spectrum,
+from rotor_rub_sim.signals.spectrum import (amplitude_spectrum, dominant_lines, orbit_dft,
                                             order_amplitude)
 
 #: the order grid of a point's full spectrum (signed: backward whirl < 0 < forward):
@@ -33,13 +33,26 @@ def full_spectrum_orders() -> np.ndarray:
 def binned_full_spectrum(x: np.ndarray, y: np.ndarray, sample_rate: float,
                          speed: float) -> np.ndarray:
     """Full spectrum (whirl radius, input unit) of the orbit ``x + i y`` on the order
-    grid: each bin the largest forward (order > 0) or backward (< 0) line in it."""
-    fs = full_spectrum(x, y, sample_rate, speed=speed)
-    f = fs.forward.frequency_hz
-    order = np.r_[-f[:0:-1], f] * (2 * np.pi / speed)
-    amp = np.r_[fs.backward.amplitude[:0:-1], fs.forward.amplitude]
+    grid: each bin the largest forward (order > 0) or backward (< 0) line in it.
+
+    The lines of :func:`signals.spectrum.full_spectrum`, but only those up to the grid's
+    last order are taken apart (magnitudes, orders, bins): ~5 % of a 10 kHz record at
+    400 rad/s, the same values.
+    """
+    z, n = orbit_dft(x, y)
     centres = full_spectrum_orders()
     half = (centres[1] - centres[0]) / 2
+    # last line whose order can round into the grid (one bin of margin: the rule below
+    # decides, so a generous bound changes nothing)
+    k_max = min(n // 2, int(np.ceil((centres[-1] + 4 * half) * speed / (2 * np.pi)
+                                     / (sample_rate / n))) + 1)
+    k = np.arange(k_max + 1)
+    f = k * (sample_rate / n)
+    forward = np.abs(z[k])
+    backward = np.abs(z[-k])
+    backward[0] = 0.0
+    order = np.r_[-f[:0:-1], f] * (2 * np.pi / speed)
+    amp = np.r_[backward[:0:-1], forward]
     idx = np.round((order - centres[0]) / (2 * half)).astype(np.int64)
     keep = (idx >= 0) & (idx < len(centres))
     out = np.zeros(len(centres))
