@@ -100,8 +100,13 @@ def truncation_runs():
 @pytest.mark.parametrize("speed", [250.0, 550.0])
 def test_truncated_model_within_half_percent_of_the_full_one(truncation_runs, eps, speed):
     """Peak normal force of each point and Poincare y of both discs within 0.5 %."""
-    cut, full = truncation_runs[eps, speed]
-    assert cut.stats[0] > 0   # contacts rub
+    _assert_within_half_percent(*truncation_runs[eps, speed])
+
+
+def _assert_within_half_percent(cut, full):
+    """Peak normal force of each point and Poincare y of both discs of the run ``cut``
+    within 0.5 % of ``full``'s (the contacts rub)."""
+    assert cut.stats[0] > 0
     for a, b in zip(cut.contact_summary(), full.contact_summary()):
         assert abs(a["peak_force"] - b["peak_force"]) <= 5e-3 * b["peak_force"] + 1e-12
     for disc in ("compressor", "turbine"):
@@ -122,13 +127,7 @@ def test_a_nyquist_band_on_24_elements_costs_the_coordinates_of_3_and_stays_accu
                    keep_band=np.pi / 1e-4)
     full = simulate(p, 550.0, settle_revolutions=60, revolutions=10, elements_per_segment=8,
                     keep_band=np.inf)
-    assert cut.stats[0] > 0
-    for a, b in zip(cut.contact_summary(), full.contact_summary()):
-        assert abs(a["peak_force"] - b["peak_force"]) <= 5e-3 * b["peak_force"] + 1e-12
-    for disc in ("compressor", "turbine"):
-        y, yf = cut.poincare(disc)[0], full.poincare(disc)[0]
-        assert len(y) == len(yf) > 5
-        assert np.abs(y - yf).max() <= 5e-3 * np.abs(yf).max()
+    _assert_within_half_percent(cut, full)
 
 
 def test_truncation_keeps_the_band_and_corrects_statically():
