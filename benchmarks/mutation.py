@@ -92,9 +92,16 @@ GROUPS = {
     # cross coupling; against Radau too), test_modal's dense-vs-modal runs the dense path,
     # test_integrator the rest against the frequency-domain solution, energy
     # conservation, block partitions, exact sample and Poincare times, a standstill
+    # (round 9) the independent reference's tests (test_independent: matrices, unbalance
+    # with the speed-change terms and the contact laws written again from the paper;
+    # test_speed_change: run-ups and coast-downs against it) are the suite's own check of
+    # the kernel's physics and run too (~60 s CPU interpreted); before, a kernel mutant
+    # met only the integrator, fault and modal tests
     "kernel": (["rotor_rub_sim/core/kernel.py"],
                f"{PYTEST} test/test_faults.py test/test_modal.py test/test_integrator.py "
-               "-k 'not matches_ross and (not radau or faults_match_radau) and "
+               "test/test_independent.py test/test_speed_change.py "
+               "-k 'not matches_ross and (not radau or faults_match_radau or "
+               "independent_radau) and "
                "(not test_modal or modal_run_equals_dense)'",
                {"NUMBA_DISABLE_JIT": "1"}),
     # signals: test_machinery's three bag tests (record a run, analyse it, plot it:
