@@ -584,6 +584,11 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "units), changes only if s * size lies within 2^-48 of a whole unit, and then "
          "only where the event search splits the step (the event itself is bisected to "
          "the finest unit either way)", "for _ in range( 61):"),
+    ("rotor_rub_sim/core/kernel.py", 262, "core/NumberReplacer"):
+        ("_largest_size's last line (the finest unit's table index) is never reached: the "
+         "loop's last digit d = digits has base 16^0 = 1, so j = limit // 1 = limit >= 1 "
+         "(every caller passes limit >= 1) returns inside the loop",
+         "return np.int64(1), 1 + (digits - 1) * 16"),
     ("rotor_rub_sim/core/transducers.py", 147, "core/ReplaceComparisonOperator_Eq_Lt"):
         ("ProbeNoise.apply's 'len(probes) < 0' (never) for '== 0': an empty block then gets "
          "probes + normal(size=(0, 8)), an empty array again, and numpy's Generator draws "

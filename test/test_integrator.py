@@ -690,6 +690,25 @@ def test_simulate_records_whole_revolutions_and_times_the_run():
                                                             rel=1e-12)
 
 
+
+def test_event_log_penetration_is_the_gap_at_the_located_unit():
+    """Each logged event's last column is the penetration y - clearance at the start of
+    the finest unit (h / 2^levels) that contains the crossing, where the mode switches:
+    at an onset the disc has not touched yet (-|y'| unit <= pen <= 0), at a separation it
+    still does (0 <= pen <= |y'| unit), y' the event's logged y-velocity (an allowance of
+    1e-12 m for the acceleration over a unit, ~1e-14 m here)."""
+    sim = Simulator(table1_params(), 550.0)
+    sim.advance(3000)
+    b = sim.advance(3000)
+    unit = sim.h / 2 ** sim.levels
+    ev = b.events
+    assert (ev[:, 2] == 1).sum() > 5 and (ev[:, 2] == 0).sum() > 5
+    slack = np.abs(ev[:, 3]) * unit * (1 + 1e-6) + 1e-12
+    on, off = ev[:, 2] == 1, ev[:, 2] == 0
+    assert np.all(ev[on, 4] <= 0.0) and np.all(ev[on, 4] >= -slack[on])
+    assert np.all(ev[off, 4] >= 0.0) and np.all(ev[off, 4] <= slack[off])
+    assert np.all(ev[on, 3] > 0.0) and np.all(ev[off, 3] < 0.0)   # moving in, moving out
+
 def _overflowing(sim):
     """A state whose first step overflows: a velocity of 1e300 m/s at one dof."""
     n = sim.model.ndof
@@ -914,6 +933,18 @@ def test_crosses_says_whether_the_gap_cubic_changes_side_within_the_step():
                 seen["dip"] += want and y1 >= 0.0
     assert seen["graze"] > 20 and seen["dip"] > 20    # both within-step branches exercised
 
+
+
+@pytest.mark.parametrize("peak, opens", [(0.0, True), (-1e-12, False), (1e-12, True)])
+def test_crosses_counts_a_graze_that_just_touches_as_contact(peak, opens):
+    """The within-step graze test uses the end value's rule (y1 >= 0 opens): a gap cubic
+    whose interior maximum is exactly the clearance opens a contact, one a hair below
+    does not; in contact, a dip exactly to it does not separate (y1 < 0 separates)."""
+    from rotor_rub_sim.core.kernel import _crosses
+    # p(s) = -4 (s - 1/2)^2 + peak: y0 = y1 = peak - 1, slopes +-4, exact in binary
+    assert _crosses(peak - 1.0, peak - 1.0, 4.0, -4.0, False) is opens
+    # mirrored: in contact, p(s) = 4 (s - 1/2)^2 - peak dips to -peak
+    assert _crosses(1.0 - peak, 1.0 - peak, -4.0, 4.0, True) is (peak > 0.0)
 
 def test_hermite_first_root_is_the_first_zero_of_the_gap_cubic():
     """kernel._hermite_first_root (where a contact opens or closes within a sub-step)
