@@ -202,21 +202,26 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "is 0, which chunk_at refuses anyway; the - 1 variants are killed",
          ("= 9 + 8 + 8 + 4 + 4 + 8", "= 8 + 9 + 8 + 4 + 4 + 8", "= 8 + 8 + 9 + 4 + 4 + 8",
           "= 8 + 8 + 8 + 5 + 4 + 8", "= 8 + 8 + 8 + 4 + 5 + 8", "= 8 + 8 + 8 + 4 + 4 + 9")),
-    ("rotor_rub_sim/bag/scan.py", 355, "core/NumberReplacer"):
-        ("_next_chunk from pos instead of pos + 1: it is called only where _head(pos) found "
-         "no plausible record, and chunk_at(pos) needs the same (chunk opcode, end within "
-         "the limit), so the search fails at pos and goes on at pos + 1 anyway",
-         "_next_chunk(buf, pos + 0, limit)"),
-    ("rotor_rub_sim/bag/recover.py", 161, "core/NumberReplacer"):
-        ("scans[-1] for scans[0] where the bag is one file: files = [path], one scan",
-         "scans[ -1]"),
-    ("rotor_rub_sim/bag/metadata.py", 120, "core/NumberReplacer"):
-        "FileStats.size_bytes default: every FileStats whose size is read gets it set first "
+    # 355: the line in the first bag run; 360: where it is now
+    **{("rotor_rub_sim/bag/scan.py", line, "core/NumberReplacer"):
+       ("_next_chunk from pos instead of pos + 1: it is called only where _head(pos) found "
+        "no plausible record, and chunk_at(pos) needs the same (chunk opcode, end within "
+        "the limit), so the search fails at pos and goes on at pos + 1 anyway",
+        "_next_chunk(buf, pos + 0, limit)") for line in (355, 360)},
+    # bag keys as judged (first line) and where the same text is now (second); the text
+    # guards keep a key from judging whatever else moved onto its old line
+    **{("rotor_rub_sim/bag/recover.py", line, "core/NumberReplacer"):
+       ("scans[-1] for scans[0] where the bag is one file: files = [path], one scan",
+        "scans[ -1]") for line in (161, 165, 166)},
+    **{("rotor_rub_sim/bag/metadata.py", line, "core/NumberReplacer"):
+       ("FileStats.size_bytes default: every FileStats whose size is read gets it set first "
         "(writer close, recover's salvage, info.file_summary); recover's _summary_stats "
-        "leaves it unset but only its counts are used",
-    ("rotor_rub_sim/bag/metadata.py", 222, "core/ReplaceUnaryOperator_USub_Invert"):
-        "split_index of a name without _<i>: ~1 = -2 instead of -1; only its order against "
-        "the split numbers >= 0 matters, and both sort first",
+        "leaves it unset but only its counts are used", "size_bytes: int = ")
+       for line in (120, 124)},
+    **{("rotor_rub_sim/bag/metadata.py", line, "core/ReplaceUnaryOperator_USub_Invert"):
+       ("split_index of a name without _<i>: ~1 = -2 instead of -1; only its order against "
+        "the split numbers >= 0 matters, and both sort first", "if match else ~1")
+       for line in (222, 226)},
     ("rotor_rub_sim/signals/tracking.py", 130, "core/NumberReplacer"):
         ("reshape(-2, nc): numpy (2.x here) takes any negative size as the unknown one, "
          "like -1", "reshape(- 2, nc)"),
@@ -321,17 +326,21 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/bag/reader.py", 66, "core/ReplaceComparisonOperator_Eq_LtE"):
         ("statistics.message_count <= 0 for == 0: MCAP's message_count is a uint64, read "
          "unsigned, never below 0", "message_count <= 0"),
-    ("rotor_rub_sim/bag/scan.py", 341, "core/ReplaceComparisonOperator_Eq_GtE"):
-        "head[0] >= DATA_END: DATA_END (0x0F) is the largest MCAP opcode and _head returns "
-        "None for unknown opcodes, so >= is ==",
-    ("rotor_rub_sim/bag/metadata.py", 133, "core/NumberReplacer"):
-        ("end_ns: 'message_count == -1 or stamp > end_ns' on the first message: end_ns "
-         "starts at 0 and MCAP log times are unsigned, so stamp > 0 or stamp == 0 = end_ns "
-         "give the same end", "message_count == -1 or stamp_ns > self.end_ns"),
-    ("rotor_rub_sim/bag/recover.py", 73, "core/ReplaceComparisonOperator_Lt_LtE"):
-        "_is_mcap reads the first len(MAGIC) bytes only when scan.magic_ok is False; "
+    # 341 when judged; the line is 346 now (the key was stale)
+    **{("rotor_rub_sim/bag/scan.py", line, "core/ReplaceComparisonOperator_Eq_GtE"):
+       ("head[0] >= DATA_END: DATA_END (0x0F) is the largest MCAP opcode and _head returns "
+        "None for unknown opcodes, so >= is ==", "head[0] >= Opcode.DATA_END")
+       for line in (341, 346)},
+    **{("rotor_rub_sim/bag/metadata.py", line, "core/NumberReplacer"):
+       ("end_ns: 'message_count == -1 or stamp > end_ns' on the first message: end_ns "
+        "starts at 0 and MCAP log times are unsigned, so stamp > 0 or stamp == 0 = end_ns "
+        "give the same end", "message_count == -1 or stamp_ns > self.end_ns")
+       for line in (133, 137)},
+    **{("rotor_rub_sim/bag/recover.py", line, "core/ReplaceComparisonOperator_Lt_LtE"):
+       ("_is_mcap reads the first len(MAGIC) bytes only when scan.magic_ok is False; "
         "scan_file sets magic_ok from those same bytes, so a full-length start never "
-        "equals MAGIC there and '<=' is '<'",
+        "equals MAGIC there and '<=' is '<'", "len(start) <= len(MAGIC)")
+       for line in (73, 75)},
     ("rotor_rub_sim/core/contact/dispatch.py", 34, "core/ReplaceComparisonOperator_Eq_LtE"):
         "law_id <= first in the dispatch chain: the step of law k is reached only by ids "
         ">= k (the earlier steps returned), so <= is ==",

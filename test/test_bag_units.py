@@ -867,3 +867,104 @@ def test_recovered_custom_data_comes_from_the_open_metadata_record_only():
         user = NS(name=other, metadata={"operator": "me"})
         assert _custom_data_of_records([NS(metadata=[user, own])]) == {"rotor_rub_sim.run": "7"}
         assert _custom_data_of_records([NS(metadata=[user])]) == {}
+
+
+# ------------------------------------------- bag@held-out3's survivors: crafted files
+
+def _record(opcode: int, body: bytes) -> bytes:
+    """An MCAP record by hand (spec): opcode u8, content length u64, content."""
+    return bytes([opcode]) + len(body).to_bytes(8, "little") + body
+
+
+def _chunk_of(text: str, stamp: int, compression: str = "", claim: int | None = None) -> bytes:
+    """A chunk record holding one Message (channel 1) with a good CRC of its records;
+    ``claim``: the uncompressed size its header states (default the true one)."""
+    import zlib
+    from mcap.data_stream import RecordBuilder
+    from mcap.records import Chunk, Message
+    b = RecordBuilder()
+    Message(channel_id=1, log_time=stamp, publish_time=stamp, sequence=0,
+            data=_string(text)).write(b)
+    inner = b.end()
+    data = inner
+    if compression == "zstd":
+        import zstandard
+        data = zstandard.ZstdCompressor().compress(inner)
+    Chunk(compression=compression, data=data, message_start_time=stamp, message_end_time=stamp,
+          uncompressed_crc=zlib.crc32(inner),
+          uncompressed_size=len(inner) if claim is None else claim).write(b)
+    return b.end()
+
+
+def _header_record(library: str) -> bytes:
+    def s(t):
+        raw = t.encode("latin-1")
+        return len(raw).to_bytes(4, "little") + raw
+    return _record(0x01, s("ros2") + s(library))
+
+
+def test_the_resync_search_starts_after_the_damaged_byte_not_inside_the_record_before(tmp_path):
+    """A header record whose last byte happens to be the chunk opcode (0x06), followed by
+    a chunk that lost its own opcode byte: read from the header's last byte on, the
+    bytes ARE a CRC-valid chunk, but that byte belongs to the header, which the walk
+    has read; the search for the next chunk starts after the damaged position, so the
+    damage runs from the header's end to the next intact chunk (no stretch of negative
+    size, no chunk overlapping a record already read) and the chunk without its
+    opcode is lost."""
+    from rotor_rub_sim.bag.scan import MAGIC as magic
+    head = _header_record("rrs\x06")
+    lost, kept = _chunk_of("lost", 10), _chunk_of("kept", 20)
+    data = magic + head + lost[1:] + kept + _record(0x0F, bytes(4))   # + DataEnd (CRC 0)
+    f = tmp_path / "r.mcap"
+    f.write_bytes(data)
+    s = scan_file(f)
+    at = len(magic) + len(head)
+    kept_at = at + len(lost) - 1
+    assert s.header.library == "rrs\x06"
+    assert [(d.offset, d.end, d.reason) for d in s.damage] == [
+        (at, kept_at, "unreadable record (damaged record header)")]
+    assert [(c.offset, c.end, c.start_ns, c.counts) for c in s.chunks] == [
+        (kept_at, kept_at + len(kept), 20, {1: 1})]
+    assert not s.torn_tail and not s.summary_ok
+
+
+def test_an_empty_summary_section_starting_at_the_footer_is_a_complete_file(tmp_path):
+    """A writer that writes no summary record may still point summary_start at the
+    footer (the summary section is then empty) with a good summary CRC: by the spec
+    that CRC covers the bytes from summary_start to the footer's summary_offset_start
+    field, i.e. here the footer's first 25 bytes. The file is complete: read_summary
+    gives (that offset, no record), the scan finds it intact."""
+    import zlib
+    from rotor_rub_sim.bag.scan import read_summary
+    body = MAGIC + _header_record("rrs") + _chunk_of("only", 10) + _record(0x0F, bytes(4))
+    footer_at = len(body)
+    fields = footer_at.to_bytes(8, "little") + (0).to_bytes(8, "little")
+    covered = bytes([0x02]) + (20).to_bytes(8, "little") + fields
+    data = body + covered + zlib.crc32(covered).to_bytes(4, "little") + MAGIC
+    assert read_summary(data) == (footer_at, [])
+    f = tmp_path / "e.mcap"
+    f.write_bytes(data)
+    s = scan_file(f)
+    assert s.summary_ok and s.ok and s.damage == [] and s.torn_tail == 0
+    assert [(c.start_ns, c.counts) for c in s.chunks] == [(10, {1: 1})]
+    # a summary_start one past the footer is outside the file's summary range: no summary
+    fields = (footer_at + 1).to_bytes(8, "little") + (0).to_bytes(8, "little")
+    covered = bytes([0x02]) + (20).to_bytes(8, "little") + fields
+    assert read_summary(body + covered + zlib.crc32(covered).to_bytes(4, "little") + MAGIC) is None
+
+
+@pytest.mark.parametrize("compression", ["", "zstd"])
+@pytest.mark.parametrize("claim,ok", [(3 << 30, True), (1 << 32, True), ((1 << 32) + 1, False),
+                                      (1 << 40, False)])
+def test_a_chunk_header_may_claim_up_to_4_gib_uncompressed(compression, claim, ok):
+    """The uncompressed size in a chunk header only sizes the decompression (the records
+    are checked by their CRC): a CRC-valid chunk whose header claims up to 4 GiB
+    (scan.MAX_UNCOMPRESSED; 3 GiB is past a signed 32-bit size) is read with its one
+    message, one claiming more is taken for a look-alike and refused before anything
+    is decompressed (no buffer of that size is made)."""
+    from rotor_rub_sim.bag.scan import chunk_at
+    rec = _chunk_of("big", 30, compression, claim)
+    got = chunk_at(rec, 0, len(rec))
+    assert (got is not None) == ok
+    if ok:
+        assert got[1] == len(rec) and [(r.log_time, r.data) for r in got[2]] == [(30, _string("big"))]
