@@ -968,3 +968,111 @@ def test_a_chunk_header_may_claim_up_to_4_gib_uncompressed(compression, claim, o
     assert (got is not None) == ok
     if ok:
         assert got[1] == len(rec) and [(r.log_time, r.data) for r in got[2]] == [(30, _string("big"))]
+
+
+# ------------------------------------ the scan's small parts at their exact boundaries
+
+def test_record_heads_at_the_limit():
+    """_head: a record whose header fits and whose end is exactly the limit is a record;
+    one byte short of either, or an opcode MCAP does not define (0x00, 0x10), is not."""
+    from rotor_rub_sim.bag.scan import _head
+    empty = bytes([0x01]) + (0).to_bytes(8, "little")            # a Header, no content
+    assert _head(empty, 0, 9) == (0x01, 9)
+    assert _head(empty, 0, 8) is None                             # the header does not fit
+    three = bytes([0x0F]) + (3).to_bytes(8, "little") + bytes(3)  # DataEnd (largest opcode)
+    assert _head(three, 0, 12) == (0x0F, 12)
+    assert _head(three, 0, 11) is None                            # ends past the limit
+    assert _head(b"xx" + three, 2, 14) == (0x0F, 14)              # offsets from pos
+    for op in (0x00, 0x10, 0xEE):
+        assert _head(bytes([op]) + bytes(8), 0, 9) is None
+
+
+def test_a_chunk_must_end_within_the_limit_and_fill_its_record():
+    """chunk_at takes the chunk record that ends exactly at the limit, not one the limit
+    cuts by a byte; a record whose length holds one byte more than its fields and data
+    is no chunk (the data length must account for the rest of the record); a CRC-valid
+    chunk is taken on a resync too."""
+    from rotor_rub_sim.bag.scan import chunk_at
+    rec = _chunk_of("c", 7)
+    assert chunk_at(rec, 0, len(rec))[1] == len(rec)
+    assert chunk_at(rec, 0, len(rec), resync=True)[1] == len(rec)
+    assert chunk_at(rec, 0, len(rec) - 1) is None
+    padded = bytearray(rec + b"\0")
+    padded[1:9] = (len(rec) - 9 + 1).to_bytes(8, "little")
+    assert chunk_at(bytes(padded), 0, len(padded)) is None
+    assert chunk_at(b"\0" * 3 + rec, 3, 3 + len(rec))[1] == 3 + len(rec)
+
+
+def test_chunk_header_times_need_an_ordered_range_and_a_chunk():
+    """The log times a damaged chunk's header still gives: start <= end (a one-instant
+    chunk gives start = end), none from a header claiming end < start, from a record
+    that is not a chunk, or from a header cut before its two time fields end."""
+    from rotor_rub_sim.bag.scan import _chunk_header_times
+    def head(op, start, end):
+        return bytes([op]) + bytes(8) + start.to_bytes(8, "little") + end.to_bytes(8, "little")
+    assert _chunk_header_times(head(0x06, 5, 9), 0, 25) == (5, 9)
+    assert _chunk_header_times(head(0x06, 7, 7), 0, 25) == (7, 7)
+    assert _chunk_header_times(head(0x06, 9, 5), 0, 25) is None
+    assert _chunk_header_times(head(0x07, 5, 9), 0, 25) is None
+    assert _chunk_header_times(head(0x06, 5, 9), 0, 24) is None
+
+
+def test_damage_stretches_merge_only_where_they_touch():
+    """_add_damage: a stretch starting where the last one ended extends it (and a torn
+    tail's reason wins); one starting a byte later is a stretch of its own."""
+    from rotor_rub_sim.bag.scan import Damage, FileScan, _add_damage
+    s = FileScan(Path("x"), 100)
+    first = _add_damage(s, Damage(10, 20, "unreadable record (damaged record header)"))
+    assert _add_damage(s, Damage(20, 30, "chunk fails its CRC / decompression")) is first
+    assert [(d.offset, d.end, d.reason) for d in s.damage] == [
+        (10, 30, "unreadable record (damaged record header)")]
+    _add_damage(s, Damage(30, 40, "torn tail (the writer stopped mid-record)"))
+    assert [(d.offset, d.end, d.reason) for d in s.damage] == [
+        (10, 40, "torn tail (the writer stopped mid-record)")]
+    _add_damage(s, Damage(41, 50, "r"))
+    assert [(d.offset, d.end) for d in s.damage] == [(10, 40), (41, 50)]
+
+
+def test_lost_counts_from_statistics_from_indexes_or_unknown():
+    """FileScan.lost_counts: with summary statistics, per channel what they count minus
+    what the good chunks hold, channels with nothing lost left out; else the damaged
+    stretches' message-index counts added up over the stretches; else None when there
+    is damage or a torn tail (nothing says), {} for an undamaged file."""
+    from mcap.records import Statistics
+    from rotor_rub_sim.bag.scan import Damage, FileScan, GoodChunk
+    s = FileScan(Path("x"), 100)
+    s.chunks = [GoodChunk(8, 50, 0, 1, "", {1: 3, 2: 4}), GoodChunk(50, 90, 2, 3, "", {1: 2})]
+    assert s.salvaged_counts() == {1: 5, 2: 4}
+    assert s.lost_counts() == {}
+    s.torn_tail = 3
+    assert s.lost_counts() is None
+    s.torn_tail = 0
+    s.damage = [Damage(90, 95, "r", counts={1: 2}), Damage(96, 99, "r", counts={1: 1, 3: 4})]
+    assert s.lost_counts() == {1: 3, 3: 4}
+    s.damage = [Damage(90, 95, "r")]
+    assert s.lost_counts() is None
+    s.statistics = Statistics(message_count=16, schema_count=1, channel_count=3,
+                              attachment_count=0, metadata_count=0, chunk_count=3,
+                              message_start_time=0, message_end_time=4,
+                              channel_message_counts={1: 6, 2: 4, 3: 6})
+    assert s.lost_counts() == {1: 1, 3: 6}
+
+
+def test_times_of_a_damaged_stretch_from_the_chunk_indexes_inside_it():
+    """_times_from_index: the chunk indexes whose chunk starts in [offset, end) of the
+    stretch give its log-time range (min start, max end); a chunk starting at the
+    stretch's end is the next one, not in it."""
+    from mcap.records import ChunkIndex
+    from rotor_rub_sim.bag.scan import Damage, FileScan, _times_from_index
+    def ci(at, t0, t1):
+        return ChunkIndex(message_start_time=t0, message_end_time=t1, chunk_start_offset=at,
+                          chunk_length=10, message_index_offsets={}, message_index_length=0,
+                          compression="", compressed_size=0, uncompressed_size=0)
+    s = FileScan(Path("x"), 100)
+    s.chunk_indexes = [ci(10, 5, 9), ci(30, 3, 12), ci(50, 1, 40), ci(9, 0, 99)]
+    d = Damage(10, 50, "r")
+    _times_from_index(s, d)
+    assert (d.start_ns, d.end_ns) == (3, 12)
+    none = Damage(60, 70, "r")
+    _times_from_index(s, none)
+    assert (none.start_ns, none.end_ns) == (None, None)
