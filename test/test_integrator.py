@@ -1015,3 +1015,93 @@ def test_friction_opposes_the_slip_through_a_speed_ramp(target):
     on = blk.normal > 1e-3
     assert on[:, 0].any() and on[:, 1].any()
     assert blk.friction[on] == pytest.approx(mu * blk.normal[on], rel=1e-9)
+
+
+# ------------------------------------------------ the Simulator's settings and its API
+
+@pytest.mark.parametrize("kwargs,match", [
+    (dict(max_step=0.0), r"max_step = 0.0: must be > 0 \(s\)"),
+    (dict(max_step=float("nan")), r"max_step = nan: must be > 0"),
+    (dict(speed=-1.0), r"speed = -1.0: must be >= 0 \(rad/s\)"),
+    (dict(speed=float("inf")), r"speed = inf: must be >= 0"),
+    (dict(initial="zero"), r"initial = 'zero': must be 'linear' or 'rest'"),
+    (dict(keep_band=0.0), r"keep_band = 0.0: must be > 0 \(rad/s\)"),
+    (dict(keep_band=-3.0), r"keep_band = -3.0: must be > 0"),
+    (dict(record="velocities"), r"record = 'velocities': 'probes', 'readings', 'all'"),
+])
+def test_simulator_settings_out_of_range_are_refused_naming_them(kwargs, match):
+    args = dict(speed=250.0)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        Simulator(table1_params(), **args)
+
+
+def test_simulator_settings_at_their_bounds_are_taken():
+    """speed 0 (standstill) and a tiny positive keep_band / max_step are in range."""
+    assert Simulator(table1_params(), 0.0).speed == 0.0
+    sim = Simulator(table1_params(), 250.0, keep_band=1e-3, max_step=2.5e-5)
+    assert sim.keep_band == 1e-3 and sim.steps_per_sample == 4 and sim.h == 2.5e-5
+
+
+def test_advance_refuses_negative_counts_and_empty_pieces():
+    sim = Simulator(table1_params(), 250.0)
+    with pytest.raises(ValueError, match="n_samples = -1: must be >= 0"):
+        sim.advance(-1)
+    with pytest.raises(ValueError, match="piece = 0: must be >= 1 sample"):
+        sim.advance(5, piece=0)
+    assert len(sim.advance(0)) == 0 and sim.sample_index == 0
+    assert len(sim.advance(3, piece=1)) == 3 and sim.sample_index == 3
+
+
+def test_advance_in_pieces_reports_progress_between_pieces_and_gives_the_same_samples():
+    """piece = 5 over 23 samples: kernel calls of 5, 5, 5, 5, 3, progress after each
+    (done, total); the samples bit for bit those of one call. advance_in_pieces(0)
+    reports (0, 0) once; unrecorded it returns None."""
+    from rotor_rub_sim.core.runs import advance_in_pieces
+    a, b = Simulator(table1_params(), 550.0), Simulator(table1_params(), 550.0)
+    calls = []
+    pieced = a.advance(23, piece=5, progress=lambda d, n: calls.append((d, n)))
+    whole = b.advance(23)
+    assert calls == [(5, 23), (10, 23), (15, 23), (20, 23), (23, 23)]
+    assert np.array_equal(pieced.t, whole.t) and np.array_equal(pieced.probes, whole.probes)
+    assert np.array_equal(a.z, b.z)
+    calls.clear()
+    assert len(advance_in_pieces(a, 0, progress=lambda d, n: calls.append((d, n)))) == 0
+    assert calls == [(0, 0)]
+    assert advance_in_pieces(a, 4, record=False) is None and a.sample_index == 27
+
+
+def test_a_transducer_only_update_keeps_the_rotor_model_and_its_tables():
+    """Overrides that only touch transducers.* change what the probes read, not the
+    rotor: the model and its cached tables are kept (the same objects); one rotor key
+    among them rebuilds the model."""
+    sim = Simulator(table1_params(), 550.0)
+    sim.advance(10)
+    model, tables = sim.model, dict(sim._tables)
+    sim.update_params({"transducers.scale_factor": 7.0})
+    assert sim.params["transducers"]["scale_factor"] == 7.0
+    assert sim.model is model and sim._tables == tables and tables
+    sim.update_params({"transducers.scale_factor": 8.0, "contact.friction": 0.2})
+    assert sim.model is not model and sim.params["contact"]["friction"] == 0.2
+
+
+def test_max_poincare_caps_the_sections_and_the_next_advance_keeps_the_phase():
+    """advance(n, max_poincare=1) keeps the first section only; the next advance's
+    sections are at the shaft phase again (the next target resynchronised past the
+    sections not kept): the same times as one uncapped run's in that stretch."""
+    capped, free = Simulator(table1_params(), 550.0), Simulator(table1_params(), 550.0)
+    first = capped.advance(600, max_poincare=1)
+    ref = free.advance(1200)
+    assert len(first.poincare_t) == 1 and first.poincare_t[0] == ref.poincare_t[0]
+    second = capped.advance(600)
+    later = ref.poincare_t[ref.poincare_t > 600 / 10_000.0]
+    assert len(later) == 5 and np.allclose(second.poincare_t, later, rtol=0, atol=1e-12)
+
+
+def test_simulate_refuses_a_standstill_and_a_negative_settle():
+    with pytest.raises(ValueError, match="speed = 0.0: must be > 0 rad/s"):
+        simulate(table1_params(), 0.0, revolutions=1)
+    with pytest.raises(ValueError, match="settle_revolutions must be >= 0"):
+        simulate(table1_params(), 550.0, settle_revolutions=-1, revolutions=1)
+    assert len(simulate(table1_params(), 550.0, settle_revolutions=0, revolutions=0.1).block) == \
+        int(np.ceil(0.1 * 2 * np.pi / 550.0 * 10_000.0))
