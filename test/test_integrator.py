@@ -1105,3 +1105,71 @@ def test_simulate_refuses_a_standstill_and_a_negative_settle():
         simulate(table1_params(), 550.0, settle_revolutions=-1, revolutions=1)
     assert len(simulate(table1_params(), 550.0, settle_revolutions=0, revolutions=0.1).block) == \
         int(np.ceil(0.1 * 2 * np.pi / 550.0 * 10_000.0))
+
+
+# ------------------------------------------ the Radau reference's own parts, by hand
+
+def test_radau_reference_unbalance_is_each_disc_s_m_e_omega_squared_force():
+    """_Rhs at rest (y = 0, contact off): M times its acceleration is the unbalance
+    force alone, m e Omega^2 (cos, sin)(Omega t + phi) at each disc (phi = 0 at the
+    compressor, the phase difference at the turbine), nothing elsewhere; no velocity
+    change of the displacements."""
+    from rotor_rub_sim.core.reference import _Rhs
+    p = apply_overrides(table1_params(), NO_CONTACT)
+    speed = 400.0
+    rhs = _Rhs(p, speed, 1)
+    n, m = rhs.n, rhs.model
+    xi = p["unbalance_phase_difference"]
+    for t in (0.0, 1.3e-3, 7.77e-3):
+        dy = rhs(t, np.zeros(2 * n))
+        assert np.array_equal(dy[:n], np.zeros(n))
+        want = np.zeros(n)
+        for disc, phi in (("compressor", 0.0), ("turbine", xi)):
+            me = p["discs"][disc]["mass"] * p["discs"][disc]["eccentricity"]
+            ix, iy = m.disc_dofs(disc)
+            want[ix] = me * speed**2 * np.cos(speed * t + phi)
+            want[iy] = me * speed**2 * np.sin(speed * t + phi)
+        np.testing.assert_allclose(m.M @ dy[n:], want, rtol=0, atol=1e-9 * np.abs(want).max())
+
+
+def test_radau_reference_with_contact_off_is_the_frequency_domain_steady_state():
+    """Contact off, the reference starts on the linear steady state and stays on it: its
+    samples (k / fs, k = 1 .. floor(T fs)) and its Poincare sections (2 pi k / Omega,
+    k = 1 .. floor(revolutions)) are the closed-form frequency-domain solution at those
+    times, to 1e-9 of the orbit (measured 1.2e-11 at rtol 1e-10); no onset, no force."""
+    p = apply_overrides(table1_params(), NO_CONTACT)
+    speed = 550.0
+    ref = reference_simulate(p, speed, revolutions=2.5)
+    T = 2.5 * 2 * np.pi / speed
+    assert np.allclose(ref.t, np.arange(1, int(T * 10_000.0) + 1) / 10_000.0, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(ref.poincare_t, [2 * np.pi / speed, 4 * np.pi / speed],
+                               rtol=1e-15)
+    for times, u, v in ((ref.t, ref.u, ref.v), (ref.poincare_t, ref.poincare_u, ref.poincare_v)):
+        u_ss, v_ss = steady_state(ref.model, speed, times)
+        assert np.abs(u - u_ss).max() < 1e-9 * np.abs(u_ss).max()
+        assert np.abs(v - v_ss).max() < 1e-9 * np.abs(v_ss).max()
+    assert ref.onsets == [] and not ref.normal.any() and not ref.friction.any() and ref.nfev > 0
+    # whole revolutions: the last section is at T (clamped there, never a hair past)
+    two = reference_simulate(p, speed, revolutions=2)
+    assert len(two.poincare_t) == 2 and two.poincare_t[-1] <= 2 * 2 * np.pi / speed
+    assert two.poincare_t[-1] == pytest.approx(4 * np.pi / speed, rel=1e-15)
+
+
+def test_radau_reference_events_watch_the_enabled_points_for_the_next_mode_change():
+    """One terminal event per enabled convex point: the gap y - clearance, crossed upwards
+    (+1) while out of contact, downwards (-1) while in contact; a disabled point has
+    none."""
+    from rotor_rub_sim.core.reference import _Rhs
+    p = apply_overrides(table1_params(), {"contact.convex_points.1.enabled": False})
+    rhs = _Rhs(p, 300.0, 1)
+    (ev,) = rhs.events()
+    pt = rhs.points[0]
+    assert ev.point == 0 and ev.terminal and ev.direction == 1.0
+    y = np.zeros(2 * rhs.n)
+    y[pt["iy"]] = pt["clear"] + 3e-6
+    assert ev(0.0, y) == pytest.approx(3e-6, rel=1e-9)
+    rhs.mode[0] = True
+    (ev,) = rhs.events()
+    assert ev.direction == -1.0
+    both = _Rhs(table1_params(), 300.0, 1)
+    assert [e.point for e in both.events()] == [0, 1]
