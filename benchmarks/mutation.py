@@ -341,6 +341,15 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
         "scan_file sets magic_ok from those same bytes, so a full-length start never "
         "equals MAGIC there and '<=' is '<'", "len(start) <= len(MAGIC)")
        for line in (73, 75)},
+    # bag@held-out4
+    ("rotor_rub_sim/bag/scan.py", 336, "core/ReplaceComparisonOperator_Eq_LtE"):
+        ("scan_file's 'size <= 0' for 'size == 0': size is os.stat's st_size of the file, "
+         "which is never negative", "if size <= 0:"),
+    ("rotor_rub_sim/bag/recover.py", 123, "core/NumberReplacer"):
+        ("_outcome's 'message_count=stats.message_count if stats else -1' for 'else 0': its "
+         "three callers all pass a FileStats (_summary_stats', _write_salvage's), a "
+         "dataclass with no __len__ / __bool__, always true: the else never runs",
+         ("if stats else -1", "if stats else 1")),
     ("rotor_rub_sim/core/contact/dispatch.py", 34, "core/ReplaceComparisonOperator_Eq_LtE"):
         "law_id <= first in the dispatch chain: the step of law k is reached only by ids "
         ">= k (the earlier steps returned), so <= is ==",
