@@ -388,6 +388,9 @@ def test_fault_onset_and_capture_restore():
     other = Simulator(p, 300.0)
     other.restore_state(snap)
     assert np.array_equal(other.advance(300).probes, tail.probes)
+    # backwards: the simulator past the onset (crack acting) restored to before it
+    later.restore_state(state)
+    assert np.array_equal(later.advance(1500).probes, rest.probes)
 
 
 def test_onset_between_samples_acts_from_the_next_sample():

@@ -1173,3 +1173,54 @@ def test_radau_reference_events_watch_the_enabled_points_for_the_next_mode_chang
     assert ev.direction == -1.0
     both = _Rhs(table1_params(), 300.0, 1)
     assert [e.point for e in both.events()] == [0, 1]
+
+
+# ------------------------------------------- simulator@held-out4's survivors answered
+
+def test_set_state_refuses_a_longer_or_two_dimensional_velocity():
+    """The shape check is for equality: a v one longer, or (n, 1), is refused with the
+    same message as a shorter one (not a numpy broadcasting error, nor taken)."""
+    sim = Simulator(table1_params(), 250.0)
+    n = sim.model.ndof
+    for v in (np.zeros(n + 1), np.zeros((n, 1)), np.zeros((1, n))):
+        with pytest.raises(ValueError, match=rf"state: u and v must have shape \({n},\)"):
+            sim.set_state(np.zeros(n), v)
+
+
+def test_default_poincare_sections_are_at_whole_turns_of_the_shaft():
+    """poincare_phase defaults to 0: the sections are at theta = 2 pi k, t = 2 pi k / Omega."""
+    blk = Simulator(table1_params(), 550.0).advance(1200)
+    k = np.arange(1, len(blk.poincare_t) + 1)
+    assert len(k) == int(1200 / 10_000.0 * 550.0 / (2 * np.pi))
+    np.testing.assert_allclose(blk.poincare_t, 2 * np.pi * k / 550.0, rtol=0, atol=1e-12)
+
+
+def test_max_poincare_caps_the_sections_only_not_the_contact_events():
+    """max_poincare = 0 or 1 over a rubbing stretch (46 contact onsets and separations in
+    1200 samples at 550 rad/s): the events are all recorded, the same as uncapped."""
+    free = Simulator(table1_params(), 550.0).advance(1200)
+    assert len(free.events) > 40
+    for cap in (0, 1):
+        blk = Simulator(table1_params(), 550.0).advance(1200, max_poincare=cap)
+        assert len(blk.poincare_t) == cap
+        assert np.array_equal(blk.events, free.events)
+
+
+@pytest.mark.parametrize("vx", [-0.05, 0.05])
+def test_friction_at_standstill_opposes_the_disc_s_own_sliding(vx):
+    """At 0 rad/s the sliding speed at a convex point is the disc's x velocity alone
+    (v_s = x' - Omega R = x'): a disc 2 um into its point and moving at x' = vx feels
+    friction -mu F_n sign(vx) (|vx| far above the regularisation), the other disc, out
+    of contact, none."""
+    p = apply_overrides(table1_params(), {"contact.law": "piecewise_linear"})
+    sim = Simulator(p, 0.0, initial="rest")
+    n = sim.model.ndof
+    ix, iy = sim.model.disc_dofs("compressor")
+    u, v = np.zeros(n), np.zeros(n)
+    u[iy] = p["contact"]["convex_points"][0]["clearance"] + 2e-6
+    v[ix] = vx
+    sim.set_state(u, v)
+    blk = sim.advance(1)
+    fn = blk.normal[0, 0]
+    assert fn > 0 and blk.normal[0, 1] == 0 and blk.friction[0, 1] == 0
+    assert blk.friction[0, 0] == pytest.approx(-0.1 * fn * np.sign(vx), rel=1e-12)
