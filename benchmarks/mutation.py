@@ -639,6 +639,12 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "'hold' or 'ramp' (signals.segments.SpeedSegment, the only maker of them), and "
          "'ramp' <= 'hold' is False ('r' > 'h'), so <= is ==",
          's["kind"] <= "hold" else'),
+    # reference@held-out2
+    ("rotor_rub_sim/core/reference.py", 92, "core/ReplaceUnaryOperator_USub_Not"):
+        ("the crack's map T with T[1, 1] = not 1 = 0 for -1: the cracked stiffness k differs "
+         "from the intact Ko in k[0, 0] only, so K_intact - T k T^T = (Ko - k)[0, 0] "
+         "T[:, 0] T[:, 0]^T, which does not read T's second column (in floating point: the "
+         "same to round-off of K)", "[-L, not 1]"),
     # simulator@held-out4
     ("rotor_rub_sim/core/simulator.py", 264, "core/NumberReplacer"):
         ("set_state's finiteness test of z[n:] for z[2 n:] (the angle states): z[n:2 n] is "
@@ -666,9 +672,10 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
 
 # Keys judged on a line that has moved since, and the line the same text is on now (each
 # moved entry carries a text guard, so it judges only that text there)
-_MOVED = {("rotor_rub_sim/core/simulator.py", old): new for old, new in (
+_MOVED = {**{("rotor_rub_sim/core/simulator.py", old): new for old, new in (
     (326, 388), (358, 388), (377, 407), (447, 505), (316, 346), (243, 273), (502, 560),
-    (511, 569), (476, 534), (146, 150))}
+    (511, 569), (476, 534), (146, 150))},
+    **{("rotor_rub_sim/core/reference.py", old): new for old, new in ((249, 250), (226, 227))}}
 for (_mod, _old), _new in _MOVED.items():
     for (_m, _line, _op), _why in list(EQUIVALENT.items()):
         if (_m, _line) == (_mod, _old):
