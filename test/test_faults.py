@@ -459,3 +459,47 @@ def test_misalignment_inputs_during_a_rub_are_the_coupling_force_at_the_shaft_an
         assert sim.f[2 * P:2 * P + 2] == pytest.approx(want, rel=1e-9, abs=1e-9 * abs(want).max())
         seen += 1
     assert seen > 20
+
+
+def test_enabling_and_disabling_a_fault_mid_run_carries_the_contact_inputs():
+    """update_params switching misalignment on while both discs rub: the input vector
+    grows by the fault's two columns, the contact columns (forces and their rates) carry
+    over unchanged, the new columns are faults.misalignment's force at the shaft angle
+    (direct form) with rate 0; switching it off shrinks it back, the contact columns
+    again carried."""
+    sim = Simulator(table1_params(), 550.0)
+    sim.advance(400)
+    for _ in range(300):            # to a sample that ends in contact
+        if sim.advance(1).contact[-1].any():
+            break
+    mc = 2 * len(sim.points)
+    assert sim.f.shape == (mc,) and np.any(sim.f != 0) and np.any(sim._fdot != 0)
+    f0, fdot0 = sim.f.copy(), sim._fdot.copy()
+    sim.update_params({"faults.misalignment.enabled": True})
+    want = misalignment_force(sim.params["faults"]["misalignment"],
+                              sim.params["shaft"]["outer_radius"], sim.theta)[:, 0]
+    assert sim.f.shape == sim._fdot.shape == (mc + 2,)
+    assert np.array_equal(sim.f[:mc], f0) and np.array_equal(sim._fdot[:mc], fdot0)
+    assert sim.f[mc:] == pytest.approx(want, rel=1e-9) and not sim._fdot[mc:].any()
+    sim.advance(13)
+    f1, fdot1 = sim.f[:mc].copy(), sim._fdot[:mc].copy()
+    sim.update_params({"faults.misalignment.enabled": False})
+    assert sim.f.shape == sim._fdot.shape == (mc,)
+    assert np.array_equal(sim.f, f1) and np.array_equal(sim._fdot, fdot1)
+
+
+def test_two_onsets_each_act_at_their_own_sample():
+    """Misalignment from sample 300 and a crack from sample 700: up to sample 700 the run
+    is, bit for bit, the one with the misalignment alone (its onset not delayed to the
+    later one's), and it differs from the fault-free run from sample 301 on; after 700
+    the crack acts too."""
+    base = apply_overrides(table1_params(), NO_CONTACT)
+    mis = {"faults.misalignment.enabled": True, "faults.misalignment.onset_time": 0.03}
+    both = {**mis, "faults.crack.enabled": True, "faults.crack.onset_time": 0.07,
+            "faults.crack.depth_ratio": 0.4}
+    a = Simulator(apply_overrides(base, both), 300.0).advance(1000).probes
+    b = Simulator(apply_overrides(base, mis), 300.0).advance(1000).probes
+    plain = Simulator(base, 300.0).advance(1000).probes
+    assert np.array_equal(a[:700], b[:700])
+    assert np.array_equal(a[:300], plain[:300]) and not np.array_equal(a[300:310], plain[300:310])
+    assert not np.allclose(a[750:], b[750:], rtol=0, atol=1e-7)
