@@ -645,6 +645,17 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "from the intact Ko in k[0, 0] only, so K_intact - T k T^T = (Ko - k)[0, 0] "
          "T[:, 0] T[:, 0]^T, which does not read T's second column (in floating point: the "
          "same to round-off of K)", "[-L, not 1]"),
+    # simulator@held-out5
+    ("rotor_rub_sim/core/simulator.py", 148, "core/ReplaceBinaryOperator_Mul_Add"):
+        ("the input vector sized 2 + P + columns for 2 * P + columns: the schema fixes P = 2 "
+         "convex points (params.CONTAINERS), and 2 + 2 == 2 * 2 (as the 2 ** P entry)",
+         "np.zeros(2 + len(self.points) + self.faults.columns)"),
+    ("rotor_rub_sim/core/simulator.py", 416, "core/NumberReplacer"):
+        ("_new_segment's 'ramp_rate == -1.0 or gap == 0.0' for 'ramp_rate == 0.0 or ...': "
+         "ramp_rate is validated >= 0, so the first test is never true; and whenever "
+         "ramp_rate is 0 the gap is 0 too (set_speed without a ramp sets speed = target, the "
+         "constructor both, restore_state a captured pair), so the 'gap == 0.0' half decides "
+         "the same", "if self.ramp_rate == -1.0 or gap == 0.0:"),
     # simulator@held-out4
     ("rotor_rub_sim/core/simulator.py", 264, "core/NumberReplacer"):
         ("set_state's finiteness test of z[n:] for z[2 n:] (the angle states): z[n:2 n] is "

@@ -1224,3 +1224,41 @@ def test_friction_at_standstill_opposes_the_disc_s_own_sliding(vx):
     fn = blk.normal[0, 0]
     assert fn > 0 and blk.normal[0, 1] == 0 and blk.friction[0, 1] == 0
     assert blk.friction[0, 0] == pytest.approx(-0.1 * fn * np.sign(vx), rel=1e-12)
+
+
+# ------------------------------------------- simulator@held-out5's survivors answered
+
+def test_keyphasor_marks_in_a_ramp_are_where_the_angle_makes_whole_turns():
+    """Run-up 200 -> 260 rad/s at 1500 rad/s^2: each mark is the instant the shaft angle,
+    quadratic between samples (theta_k + w_k tau + a tau^2 / 2 with the recorded angle,
+    speed and acceleration of that interval), reaches 2 pi n: n = 1, 2, ... once each."""
+    p = apply_overrides(table1_params(), NO_CONTACT)
+    sim = Simulator(p, 200.0)
+    sim.set_speed(260.0, 1500.0)
+    blk = sim.advance(600)
+    t = np.concatenate([[0.0], blk.t])
+    th = np.concatenate([[0.0], blk.theta])
+    w = np.concatenate([[200.0], blk.speed])
+    marks = blk.keyphasor
+    assert len(marks) == int(th[-1] / (2 * np.pi)) and blk.speed[-1] == 260.0
+    k = np.searchsorted(t, marks, side="right") - 1
+    tau = marks - t[k]
+    angle = th[k] + w[k] * tau + 0.5 * blk.accel[k] * tau**2
+    np.testing.assert_allclose(angle, 2 * np.pi * np.arange(1, len(marks) + 1), rtol=0, atol=1e-9)
+    assert np.any(blk.accel[k] != 0)         # marks inside the ramp, not only after it
+
+
+def test_a_hold_after_a_ramp_is_the_steady_run_at_the_target_bit_for_bit():
+    """A ramp 300 -> 305 rad/s at 500 rad/s^2 ends on sample 100 exactly at the target;
+    the hold after it is one constant-speed segment: the same samples, bit for bit, as a
+    simulator given that state and the speed at once (no ramp)."""
+    a = Simulator(table1_params(), 300.0)
+    a.set_speed(305.0, 500.0)
+    a.advance(100)
+    assert a.speed == 305.0
+    b = Simulator(table1_params(), 305.0)
+    b.restore_state(a.capture_state())
+    b.set_speed(305.0)
+    ha, hb = a.advance(400), b.advance(400)
+    for name in ("probes", "u", "normal", "theta", "poincare_t", "keyphasor", "events"):
+        assert np.array_equal(getattr(ha, name), getattr(hb, name)), name
