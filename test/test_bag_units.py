@@ -967,7 +967,8 @@ def test_a_chunk_header_may_claim_up_to_4_gib_uncompressed(compression, claim, o
     got = chunk_at(rec, 0, len(rec))
     assert (got is not None) == ok
     if ok:
-        assert got[1] == len(rec) and [(r.log_time, r.data) for r in got[2]] == [(30, _string("big"))]
+        assert got[1] == len(rec)
+        assert [(r.log_time, r.data) for r in got[2]] == [(30, _string("big"))]
 
 
 # ------------------------------------ the scan's small parts at their exact boundaries
