@@ -202,21 +202,26 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "is 0, which chunk_at refuses anyway; the - 1 variants are killed",
          ("= 9 + 8 + 8 + 4 + 4 + 8", "= 8 + 9 + 8 + 4 + 4 + 8", "= 8 + 8 + 9 + 4 + 4 + 8",
           "= 8 + 8 + 8 + 5 + 4 + 8", "= 8 + 8 + 8 + 4 + 5 + 8", "= 8 + 8 + 8 + 4 + 4 + 9")),
-    ("rotor_rub_sim/bag/scan.py", 355, "core/NumberReplacer"):
-        ("_next_chunk from pos instead of pos + 1: it is called only where _head(pos) found "
-         "no plausible record, and chunk_at(pos) needs the same (chunk opcode, end within "
-         "the limit), so the search fails at pos and goes on at pos + 1 anyway",
-         "_next_chunk(buf, pos + 0, limit)"),
-    ("rotor_rub_sim/bag/recover.py", 161, "core/NumberReplacer"):
-        ("scans[-1] for scans[0] where the bag is one file: files = [path], one scan",
-         "scans[ -1]"),
-    ("rotor_rub_sim/bag/metadata.py", 120, "core/NumberReplacer"):
-        "FileStats.size_bytes default: every FileStats whose size is read gets it set first "
+    # 355: the line in the first bag run; 360: where it is now
+    **{("rotor_rub_sim/bag/scan.py", line, "core/NumberReplacer"):
+       ("_next_chunk from pos instead of pos + 1: it is called only where _head(pos) found "
+        "no plausible record, and chunk_at(pos) needs the same (chunk opcode, end within "
+        "the limit), so the search fails at pos and goes on at pos + 1 anyway",
+        "_next_chunk(buf, pos + 0, limit)") for line in (355, 360)},
+    # bag keys as judged (first line) and where the same text is now (second); the text
+    # guards keep a key from judging whatever else moved onto its old line
+    **{("rotor_rub_sim/bag/recover.py", line, "core/NumberReplacer"):
+       ("scans[-1] for scans[0] where the bag is one file: files = [path], one scan",
+        "scans[ -1]") for line in (161, 165, 166)},
+    **{("rotor_rub_sim/bag/metadata.py", line, "core/NumberReplacer"):
+       ("FileStats.size_bytes default: every FileStats whose size is read gets it set first "
         "(writer close, recover's salvage, info.file_summary); recover's _summary_stats "
-        "leaves it unset but only its counts are used",
-    ("rotor_rub_sim/bag/metadata.py", 222, "core/ReplaceUnaryOperator_USub_Invert"):
-        "split_index of a name without _<i>: ~1 = -2 instead of -1; only its order against "
-        "the split numbers >= 0 matters, and both sort first",
+        "leaves it unset but only its counts are used", "size_bytes: int = ")
+       for line in (120, 124)},
+    **{("rotor_rub_sim/bag/metadata.py", line, "core/ReplaceUnaryOperator_USub_Invert"):
+       ("split_index of a name without _<i>: ~1 = -2 instead of -1; only its order against "
+        "the split numbers >= 0 matters, and both sort first", "if match else ~1")
+       for line in (222, 226)},
     ("rotor_rub_sim/signals/tracking.py", 130, "core/NumberReplacer"):
         ("reshape(-2, nc): numpy (2.x here) takes any negative size as the unknown one, "
          "like -1", "reshape(- 2, nc)"),
@@ -321,17 +326,30 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/bag/reader.py", 66, "core/ReplaceComparisonOperator_Eq_LtE"):
         ("statistics.message_count <= 0 for == 0: MCAP's message_count is a uint64, read "
          "unsigned, never below 0", "message_count <= 0"),
-    ("rotor_rub_sim/bag/scan.py", 341, "core/ReplaceComparisonOperator_Eq_GtE"):
-        "head[0] >= DATA_END: DATA_END (0x0F) is the largest MCAP opcode and _head returns "
-        "None for unknown opcodes, so >= is ==",
-    ("rotor_rub_sim/bag/metadata.py", 133, "core/NumberReplacer"):
-        ("end_ns: 'message_count == -1 or stamp > end_ns' on the first message: end_ns "
-         "starts at 0 and MCAP log times are unsigned, so stamp > 0 or stamp == 0 = end_ns "
-         "give the same end", "message_count == -1 or stamp_ns > self.end_ns"),
-    ("rotor_rub_sim/bag/recover.py", 73, "core/ReplaceComparisonOperator_Lt_LtE"):
-        "_is_mcap reads the first len(MAGIC) bytes only when scan.magic_ok is False; "
+    # 341 when judged; the line is 346 now (the key was stale)
+    **{("rotor_rub_sim/bag/scan.py", line, "core/ReplaceComparisonOperator_Eq_GtE"):
+       ("head[0] >= DATA_END: DATA_END (0x0F) is the largest MCAP opcode and _head returns "
+        "None for unknown opcodes, so >= is ==", "head[0] >= Opcode.DATA_END")
+       for line in (341, 346)},
+    **{("rotor_rub_sim/bag/metadata.py", line, "core/NumberReplacer"):
+       ("end_ns: 'message_count == -1 or stamp > end_ns' on the first message: end_ns "
+        "starts at 0 and MCAP log times are unsigned, so stamp > 0 or stamp == 0 = end_ns "
+        "give the same end", "message_count == -1 or stamp_ns > self.end_ns")
+       for line in (133, 137)},
+    **{("rotor_rub_sim/bag/recover.py", line, "core/ReplaceComparisonOperator_Lt_LtE"):
+       ("_is_mcap reads the first len(MAGIC) bytes only when scan.magic_ok is False; "
         "scan_file sets magic_ok from those same bytes, so a full-length start never "
-        "equals MAGIC there and '<=' is '<'",
+        "equals MAGIC there and '<=' is '<'", "len(start) <= len(MAGIC)")
+       for line in (73, 75)},
+    # bag@held-out4
+    ("rotor_rub_sim/bag/scan.py", 336, "core/ReplaceComparisonOperator_Eq_LtE"):
+        ("scan_file's 'size <= 0' for 'size == 0': size is os.stat's st_size of the file, "
+         "which is never negative", "if size <= 0:"),
+    ("rotor_rub_sim/bag/recover.py", 123, "core/NumberReplacer"):
+        ("_outcome's 'message_count=stats.message_count if stats else -1' for 'else 0': its "
+         "three callers all pass a FileStats (_summary_stats', _write_salvage's), a "
+         "dataclass with no __len__ / __bool__, always true: the else never runs",
+         ("if stats else -1", "if stats else 1")),
     ("rotor_rub_sim/core/contact/dispatch.py", 34, "core/ReplaceComparisonOperator_Eq_LtE"):
         "law_id <= first in the dispatch chain: the step of law k is reached only by ids "
         ">= k (the earlier steps returned), so <= is ==",
@@ -621,7 +639,59 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "'hold' or 'ramp' (signals.segments.SpeedSegment, the only maker of them), and "
          "'ramp' <= 'hold' is False ('r' > 'h'), so <= is ==",
          's["kind"] <= "hold" else'),
+    # reference@held-out2
+    ("rotor_rub_sim/core/reference.py", 92, "core/ReplaceUnaryOperator_USub_Not"):
+        ("the crack's map T with T[1, 1] = not 1 = 0 for -1: the cracked stiffness k differs "
+         "from the intact Ko in k[0, 0] only, so K_intact - T k T^T = (Ko - k)[0, 0] "
+         "T[:, 0] T[:, 0]^T, which does not read T's second column (in floating point: the "
+         "same to round-off of K)", "[-L, not 1]"),
+    # simulator@held-out5
+    ("rotor_rub_sim/core/simulator.py", 148, "core/ReplaceBinaryOperator_Mul_Add"):
+        ("the input vector sized 2 + P + columns for 2 * P + columns: the schema fixes P = 2 "
+         "convex points (params.CONTAINERS), and 2 + 2 == 2 * 2 (as the 2 ** P entry)",
+         "np.zeros(2 + len(self.points) + self.faults.columns)"),
+    ("rotor_rub_sim/core/simulator.py", 416, "core/NumberReplacer"):
+        ("_new_segment's 'ramp_rate == -1.0 or gap == 0.0' for 'ramp_rate == 0.0 or ...': "
+         "ramp_rate is validated >= 0, so the first test is never true; and whenever "
+         "ramp_rate is 0 the gap is 0 too (set_speed without a ramp sets speed = target, the "
+         "constructor both, restore_state a captured pair), so the 'gap == 0.0' half decides "
+         "the same", "if self.ramp_rate == -1.0 or gap == 0.0:"),
+    # simulator@held-out4
+    ("rotor_rub_sim/core/simulator.py", 264, "core/NumberReplacer"):
+        ("set_state's finiteness test of z[n:] for z[2 n:] (the angle states): z[n:2 n] is "
+         "the v just set; for a finite v both tests are the same; for a non-finite v the "
+         "state is not finite either way (the next advance raises DivergenceError) and the "
+         "angle states are reset to (cos, sin) theta, which they equal to round-off",
+         "np.isfinite(self.z[ 1 * n:])"),
+    ("rotor_rub_sim/core/simulator.py", 241, "core/NumberReplacer"):
+        ("_sync_fault_inputs' _fdot[mc:] = 1.0 for 0.0: the kernel reads fdot only for the "
+         "contact columns k < mc (the force-rate predictor f + fdot tau, kernel.py); the "
+         "fault columns' rate is only ever written (on each accepted step)",
+         "self._fdot[mc:] = 1.0"),
+    ("rotor_rub_sim/core/simulator.py", 269, "core/NumberReplacer"):
+        ("set_state's f[:] = -1.0 for 0.0: every entry is written right after it (kernel "
+         "_forces sets both contact columns of every point, 0 out of contact; the fault "
+         "columns are faults.forces(z))", "self.f[:] = -1.0"),
+    ("rotor_rub_sim/core/simulator.py", 560, "core/NumberReplacer"):
+        ("the ramp-end snap's 'accel != -1.0' for 'accel != 0.0': a segment with an end "
+         "(k_end not None) is a ramp, whose accel is never 0 (_new_segment), so the original "
+         "test is always true; the mutant differs only for a last piece of exactly -1 rad/s^2, "
+         "which then ends on the target to round-off and, unsnapped, takes a one-sample "
+         "segment of the remaining round-off to it (as the 'accel > 0' entry): the same speeds",
+         "and accel != -1.0 \\"),
 }
+
+# Keys judged on a line that has moved since, and the line the same text is on now (each
+# moved entry carries a text guard, so it judges only that text there)
+_MOVED = {**{("rotor_rub_sim/core/simulator.py", old): new for old, new in (
+    (326, 388), (358, 388), (377, 407), (447, 505), (316, 346), (243, 273), (502, 560),
+    (511, 569), (476, 534), (146, 150))},
+    **{("rotor_rub_sim/core/reference.py", old): new for old, new in ((249, 250), (226, 227))}}
+for (_mod, _old), _new in _MOVED.items():
+    for (_m, _line, _op), _why in list(EQUIVALENT.items()):
+        if (_m, _line) == (_mod, _old):
+            assert isinstance(_why, tuple), (_m, _line, _op)
+            EQUIVALENT.setdefault((_m, _new, _op), _why)
 
 
 def _scratch_copy() -> Path:

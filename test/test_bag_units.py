@@ -867,3 +867,213 @@ def test_recovered_custom_data_comes_from_the_open_metadata_record_only():
         user = NS(name=other, metadata={"operator": "me"})
         assert _custom_data_of_records([NS(metadata=[user, own])]) == {"rotor_rub_sim.run": "7"}
         assert _custom_data_of_records([NS(metadata=[user])]) == {}
+
+
+# ------------------------------------------- bag@held-out3's survivors: crafted files
+
+def _record(opcode: int, body: bytes) -> bytes:
+    """An MCAP record by hand (spec): opcode u8, content length u64, content."""
+    return bytes([opcode]) + len(body).to_bytes(8, "little") + body
+
+
+def _chunk_of(text: str, stamp: int, compression: str = "", claim: int | None = None) -> bytes:
+    """A chunk record holding one Message (channel 1) with a good CRC of its records;
+    ``claim``: the uncompressed size its header states (default the true one)."""
+    import zlib
+    from mcap.data_stream import RecordBuilder
+    from mcap.records import Chunk, Message
+    b = RecordBuilder()
+    Message(channel_id=1, log_time=stamp, publish_time=stamp, sequence=0,
+            data=_string(text)).write(b)
+    inner = b.end()
+    data = inner
+    if compression == "zstd":
+        import zstandard
+        data = zstandard.ZstdCompressor().compress(inner)
+    Chunk(compression=compression, data=data, message_start_time=stamp, message_end_time=stamp,
+          uncompressed_crc=zlib.crc32(inner),
+          uncompressed_size=len(inner) if claim is None else claim).write(b)
+    return b.end()
+
+
+def _header_record(library: str) -> bytes:
+    def s(t):
+        raw = t.encode("latin-1")
+        return len(raw).to_bytes(4, "little") + raw
+    return _record(0x01, s("ros2") + s(library))
+
+
+def test_the_resync_search_starts_after_the_damaged_byte_not_inside_the_record_before(tmp_path):
+    """A header record whose last byte happens to be the chunk opcode (0x06), followed by
+    a chunk that lost its own opcode byte: read from the header's last byte on, the
+    bytes ARE a CRC-valid chunk, but that byte belongs to the header, which the walk
+    has read; the search for the next chunk starts after the damaged position, so the
+    damage runs from the header's end to the next intact chunk (no stretch of negative
+    size, no chunk overlapping a record already read) and the chunk without its
+    opcode is lost."""
+    from rotor_rub_sim.bag.scan import MAGIC as magic
+    head = _header_record("rrs\x06")
+    lost, kept = _chunk_of("lost", 10), _chunk_of("kept", 20)
+    data = magic + head + lost[1:] + kept + _record(0x0F, bytes(4))   # + DataEnd (CRC 0)
+    f = tmp_path / "r.mcap"
+    f.write_bytes(data)
+    s = scan_file(f)
+    at = len(magic) + len(head)
+    kept_at = at + len(lost) - 1
+    assert s.header.library == "rrs\x06"
+    assert [(d.offset, d.end, d.reason) for d in s.damage] == [
+        (at, kept_at, "unreadable record (damaged record header)")]
+    assert [(c.offset, c.end, c.start_ns, c.counts) for c in s.chunks] == [
+        (kept_at, kept_at + len(kept), 20, {1: 1})]
+    assert not s.torn_tail and not s.summary_ok
+
+
+def test_an_empty_summary_section_starting_at_the_footer_is_a_complete_file(tmp_path):
+    """A writer that writes no summary record may still point summary_start at the
+    footer (the summary section is then empty) with a good summary CRC: by the spec
+    that CRC covers the bytes from summary_start to the footer's summary_offset_start
+    field, i.e. here the footer's first 25 bytes. The file is complete: read_summary
+    gives (that offset, no record), the scan finds it intact."""
+    import zlib
+    from rotor_rub_sim.bag.scan import read_summary
+    body = MAGIC + _header_record("rrs") + _chunk_of("only", 10) + _record(0x0F, bytes(4))
+    footer_at = len(body)
+    fields = footer_at.to_bytes(8, "little") + (0).to_bytes(8, "little")
+    covered = bytes([0x02]) + (20).to_bytes(8, "little") + fields
+    data = body + covered + zlib.crc32(covered).to_bytes(4, "little") + MAGIC
+    assert read_summary(data) == (footer_at, [])
+    f = tmp_path / "e.mcap"
+    f.write_bytes(data)
+    s = scan_file(f)
+    assert s.summary_ok and s.ok and s.damage == [] and s.torn_tail == 0
+    assert [(c.start_ns, c.counts) for c in s.chunks] == [(10, {1: 1})]
+    # a summary_start one past the footer is outside the file's summary range: no summary
+    fields = (footer_at + 1).to_bytes(8, "little") + (0).to_bytes(8, "little")
+    covered = bytes([0x02]) + (20).to_bytes(8, "little") + fields
+    assert read_summary(body + covered + zlib.crc32(covered).to_bytes(4, "little") + MAGIC) is None
+
+
+@pytest.mark.parametrize("compression", ["", "zstd"])
+@pytest.mark.parametrize("claim,ok", [(3 << 30, True), (1 << 32, True), ((1 << 32) + 1, False),
+                                      (1 << 40, False)])
+def test_a_chunk_header_may_claim_up_to_4_gib_uncompressed(compression, claim, ok):
+    """The uncompressed size in a chunk header only sizes the decompression (the records
+    are checked by their CRC): a CRC-valid chunk whose header claims up to 4 GiB
+    (scan.MAX_UNCOMPRESSED; 3 GiB is past a signed 32-bit size) is read with its one
+    message, one claiming more is taken for a look-alike and refused before anything
+    is decompressed (no buffer of that size is made)."""
+    from rotor_rub_sim.bag.scan import chunk_at
+    rec = _chunk_of("big", 30, compression, claim)
+    got = chunk_at(rec, 0, len(rec))
+    assert (got is not None) == ok
+    if ok:
+        assert got[1] == len(rec)
+        assert [(r.log_time, r.data) for r in got[2]] == [(30, _string("big"))]
+
+
+# ------------------------------------ the scan's small parts at their exact boundaries
+
+def test_record_heads_at_the_limit():
+    """_head: a record whose header fits and whose end is exactly the limit is a record;
+    one byte short of either, or an opcode MCAP does not define (0x00, 0x10), is not."""
+    from rotor_rub_sim.bag.scan import _head
+    empty = bytes([0x01]) + (0).to_bytes(8, "little")            # a Header, no content
+    assert _head(empty, 0, 9) == (0x01, 9)
+    assert _head(empty, 0, 8) is None                             # the header does not fit
+    three = bytes([0x0F]) + (3).to_bytes(8, "little") + bytes(3)  # DataEnd (largest opcode)
+    assert _head(three, 0, 12) == (0x0F, 12)
+    assert _head(three, 0, 11) is None                            # ends past the limit
+    assert _head(b"xx" + three, 2, 14) == (0x0F, 14)              # offsets from pos
+    for op in (0x00, 0x10, 0xEE):
+        assert _head(bytes([op]) + bytes(8), 0, 9) is None
+
+
+def test_a_chunk_must_end_within_the_limit_and_fill_its_record():
+    """chunk_at takes the chunk record that ends exactly at the limit, not one the limit
+    cuts by a byte; a record whose length holds one byte more than its fields and data
+    is no chunk (the data length must account for the rest of the record); a CRC-valid
+    chunk is taken on a resync too."""
+    from rotor_rub_sim.bag.scan import chunk_at
+    rec = _chunk_of("c", 7)
+    assert chunk_at(rec, 0, len(rec))[1] == len(rec)
+    assert chunk_at(rec, 0, len(rec), resync=True)[1] == len(rec)
+    assert chunk_at(rec, 0, len(rec) - 1) is None
+    padded = bytearray(rec + b"\0")
+    padded[1:9] = (len(rec) - 9 + 1).to_bytes(8, "little")
+    assert chunk_at(bytes(padded), 0, len(padded)) is None
+    assert chunk_at(b"\0" * 3 + rec, 3, 3 + len(rec))[1] == 3 + len(rec)
+
+
+def test_chunk_header_times_need_an_ordered_range_and_a_chunk():
+    """The log times a damaged chunk's header still gives: start <= end (a one-instant
+    chunk gives start = end), none from a header claiming end < start, from a record
+    that is not a chunk, or from a header cut before its two time fields end."""
+    from rotor_rub_sim.bag.scan import _chunk_header_times
+    def head(op, start, end):
+        return bytes([op]) + bytes(8) + start.to_bytes(8, "little") + end.to_bytes(8, "little")
+    assert _chunk_header_times(head(0x06, 5, 9), 0, 25) == (5, 9)
+    assert _chunk_header_times(head(0x06, 7, 7), 0, 25) == (7, 7)
+    assert _chunk_header_times(head(0x06, 9, 5), 0, 25) is None
+    assert _chunk_header_times(head(0x07, 5, 9), 0, 25) is None
+    assert _chunk_header_times(head(0x06, 5, 9), 0, 24) is None
+
+
+def test_damage_stretches_merge_only_where_they_touch():
+    """_add_damage: a stretch starting where the last one ended extends it (and a torn
+    tail's reason wins); one starting a byte later is a stretch of its own."""
+    from rotor_rub_sim.bag.scan import Damage, FileScan, _add_damage
+    s = FileScan(Path("x"), 100)
+    first = _add_damage(s, Damage(10, 20, "unreadable record (damaged record header)"))
+    assert _add_damage(s, Damage(20, 30, "chunk fails its CRC / decompression")) is first
+    assert [(d.offset, d.end, d.reason) for d in s.damage] == [
+        (10, 30, "unreadable record (damaged record header)")]
+    _add_damage(s, Damage(30, 40, "torn tail (the writer stopped mid-record)"))
+    assert [(d.offset, d.end, d.reason) for d in s.damage] == [
+        (10, 40, "torn tail (the writer stopped mid-record)")]
+    _add_damage(s, Damage(41, 50, "r"))
+    assert [(d.offset, d.end) for d in s.damage] == [(10, 40), (41, 50)]
+
+
+def test_lost_counts_from_statistics_from_indexes_or_unknown():
+    """FileScan.lost_counts: with summary statistics, per channel what they count minus
+    what the good chunks hold, channels with nothing lost left out; else the damaged
+    stretches' message-index counts added up over the stretches; else None when there
+    is damage or a torn tail (nothing says), {} for an undamaged file."""
+    from mcap.records import Statistics
+    from rotor_rub_sim.bag.scan import Damage, FileScan, GoodChunk
+    s = FileScan(Path("x"), 100)
+    s.chunks = [GoodChunk(8, 50, 0, 1, "", {1: 3, 2: 4}), GoodChunk(50, 90, 2, 3, "", {1: 2})]
+    assert s.salvaged_counts() == {1: 5, 2: 4}
+    assert s.lost_counts() == {}
+    s.torn_tail = 3
+    assert s.lost_counts() is None
+    s.torn_tail = 0
+    s.damage = [Damage(90, 95, "r", counts={1: 2}), Damage(96, 99, "r", counts={1: 1, 3: 4})]
+    assert s.lost_counts() == {1: 3, 3: 4}
+    s.damage = [Damage(90, 95, "r")]
+    assert s.lost_counts() is None
+    s.statistics = Statistics(message_count=16, schema_count=1, channel_count=3,
+                              attachment_count=0, metadata_count=0, chunk_count=3,
+                              message_start_time=0, message_end_time=4,
+                              channel_message_counts={1: 6, 2: 4, 3: 6})
+    assert s.lost_counts() == {1: 1, 3: 6}
+
+
+def test_times_of_a_damaged_stretch_from_the_chunk_indexes_inside_it():
+    """_times_from_index: the chunk indexes whose chunk starts in [offset, end) of the
+    stretch give its log-time range (min start, max end); a chunk starting at the
+    stretch's end is the next one, not in it."""
+    from mcap.records import ChunkIndex
+    from rotor_rub_sim.bag.scan import Damage, FileScan, _times_from_index
+    def ci(at, t0, t1):
+        return ChunkIndex(message_start_time=t0, message_end_time=t1, chunk_start_offset=at,
+                          chunk_length=10, message_index_offsets={}, message_index_length=0,
+                          compression="", compressed_size=0, uncompressed_size=0)
+    s = FileScan(Path("x"), 100)
+    s.chunk_indexes = [ci(10, 5, 9), ci(30, 3, 12), ci(50, 1, 40), ci(9, 0, 99)]
+    d = Damage(10, 50, "r")
+    _times_from_index(s, d)
+    assert (d.start_ns, d.end_ns) == (3, 12)
+    none = Damage(60, 70, "r")
+    _times_from_index(s, none)
+    assert (none.start_ns, none.end_ns) == (None, None)
