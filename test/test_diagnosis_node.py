@@ -274,18 +274,21 @@ def test_rotor_params_file_of_the_location_model(tmp_path):
     """location_model 'rotor': '' is the package's default rotor (the one rotor_sim runs);
     a file that cannot be read or is invalid is a ValueError naming the parameter."""
     from rotor_rub_sim.core.fe import RotorModel
-    from rotor_rub_sim.core.frequency import coupling_receptance, disc_receptance
+    from rotor_rub_sim.core.frequency import coupling_receptance, crack_receptance, \
+        disc_receptance
     from rotor_rub_sim.nodes.diagnosis_node import _rotor_compliance, _rotor_model
     model = RotorModel.from_params(default_params())
     expected = model.disc_y_compliance()
     np.testing.assert_allclose(_rotor_compliance(""), expected)
     settings = _rotor_model("")                           # the 2X test's, same rotor
-    assert set(settings) == {"compliance", "receptance", "coupling"}
+    assert set(settings) == {"compliance", "receptance", "coupling", "crack"}
     np.testing.assert_allclose(settings["compliance"], expected)
     np.testing.assert_allclose(settings["receptance"](300.0, 600.0),
                                disc_receptance(model, 300.0, 600.0))
     np.testing.assert_allclose(settings["coupling"](300.0, 600.0),
                                coupling_receptance(model, 300.0, 600.0))
+    np.testing.assert_allclose(settings["crack"](300.0, 600.0),
+                               crack_receptance(model, 300.0, 600.0))
     bad = tmp_path / "bad.yaml"
     bad.write_text("discs: 3\n")
     for path in (str(tmp_path / "missing.yaml"), str(bad)):

@@ -1081,3 +1081,136 @@ def test_the_coupling_pattern_is_a_misalignment_at_the_discs_not_rubbing():
     cfg, res = _coupled_pair(p=(0.98 * LIMIT, 0.98 * LIMIT), f2=0.0)
     res.rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
     assert all(misalignment.coupled(d) is None for d in res.discs.values())
+
+
+# ---- a crack's loads explain the window (round 9: rub.crack_reading) --------------------
+#: the crack of the synthetic rotor: a unit crack load in x (y) moves the compressor by
+#: 0.4 um and the turbine by 1 um along x (y), at every frequency (b_e = C^-1 g_e =
+#: (0.4, 1): both discs pushed the same way, as the middle element of the default rotor)
+CRACK_PATTERN = np.array([0.4, 1.0])
+CRACK = np.array([[0.4, 0], [0, 0.4], [1, 0], [0, 1]], dtype=complex) * H_UNIT
+
+
+def _cracked_pair(sag=5.0, drag=0.5, s2=(0.2, -2.0), extra=(0.0, 0.0), extra_x=(0.0, 0.0),
+                  extra_2x=(0j, 0j, 0j, 0j), crack_model=True, a1=50.0):
+    """A crack's mean loads ``sag`` (y, pushing both discs away from their points) and
+    ``drag`` (x) and its 2X loads ``s2`` (x, y; N) through CRACK, plus ``extra`` normal and
+    ``extra_x`` lateral forces (N) at the compressor and turbine and an ``extra_2x`` 2X
+    force (N at x, y of both discs). Compliance and receptance 1 um/N on every DOF."""
+    a = sag * CRACK_PATTERN + np.asarray(extra)
+    lat = drag * CRACK_PATTERN + np.asarray(extra_x)
+    comp = _disc("compressor", lat[0], -a[0], a1=a1)
+    turb = _disc("turbine", lat[1], -a[1], a1=a1)
+    u2 = CRACK @ np.asarray(s2, dtype=complex) / H_UNIT + np.asarray(extra_2x)   # um
+    comp.vectors = {"1X": (complex(a1), complex(a1)), "2X": (u2[0], u2[1])}
+    turb.vectors = {"1X": (complex(a1), complex(a1)), "2X": (u2[2], u2[3])}
+    for d in (comp, turb):
+        d.harmonic_ratio = 0.02
+        d.dc_significant = True
+    res = _result([comp, turb])
+    cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)), noise_floor=1e-9,
+                          receptance=lambda speed, omega: H_UNIT * np.eye(4),
+                          crack=(lambda speed, omega: CRACK[None]) if crack_model else None)
+    return cfg, res
+
+
+def test_a_crack_alone_is_read_as_a_crack_not_a_rub():
+    """The discs pushed 2 / 5 N in the crack's pattern with its drag and a 2X of its
+    shape (impact harmonics and the position both there): without the crack receptance
+    a rub at both discs; with it, the crack's: no position, no impact harmonics, no rub,
+    and crack at both discs (crack.fitted)."""
+    cfg, res = _cracked_pair(crack_model=False)
+    assert rub_rule.assess(cfg, res, {"compressor": True, "turbine": True}).suspected
+    cfg, res = _cracked_pair()
+    out = rub_rule.crack_reading(cfg, res)
+    assert out["element"] == 0 and out["push"] == pytest.approx(5.0 * np.linalg.norm(
+        CRACK_PATTERN))
+    res.rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert not res.rub.suspected
+    assert any("a crack's" in e for e in res.rub.evidence), res.rub.evidence
+    for d in res.discs.values():
+        found = crack.own(cfg, d, res)
+        assert found.cls == "crack" and found.confidence == crack.FIT_CONFIDENCE
+        assert "shaft element 0" in found.evidence[0]
+
+
+#: the limits of _cracked_pair: dc_shift_threshold x 1X (0.002 x 50 um) through the 1 um/N
+#: compliance is 0.1 N across the pattern (w unit)
+CRACK_LIMIT = 0.1
+
+
+def _across(extra_at_compressor):
+    """|w . a| of an extra normal force at the compressor (w perpendicular to the crack's
+    pattern)."""
+    return abs(CRACK_PATTERN[1] * extra_at_compressor) / float(np.linalg.norm(CRACK_PATTERN))
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_crack_reading_static_boundary(factor, expect):
+    """A contact's push at the compressor beside the crack's sag, across the crack's
+    pattern by just less / just more than its limit plus MODEL_TOL of the largest normal
+    force: the crack alone explains the centres only within it; beyond, the rub reading
+    stands (here the rub, with the impact harmonics)."""
+    sag = 5.0
+    for sign in (1.0, -1.0):
+        # the largest normal force is the turbine's, sag x 1
+        bound = CRACK_LIMIT + rub_rule.MODEL_TOL * sag * CRACK_PATTERN[1]
+        extra = sign * factor * bound / _across(1.0)
+        cfg, res = _cracked_pair(sag=sag, extra=(extra, 0.0))
+        assert (rub_rule.crack_reading(cfg, res) is not None) is expect, sign
+    cfg, res = _cracked_pair(sag=sag, extra=(factor * bound / _across(1.0), 0.0))
+    assert rub_rule.assess(cfg, res, {"compressor": True, "turbine": True}).suspected is (
+        not expect)
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_crack_reading_lateral_boundary(factor, expect):
+    """The same across the pattern in x: a drag at the compressor beyond the crack's
+    pattern by just less / just more than the limit plus MODEL_TOL of the largest lateral
+    force (the turbine's drag here)."""
+    drag = 0.5
+    bound = CRACK_LIMIT + rub_rule.MODEL_TOL * drag * CRACK_PATTERN[1]
+    cfg, res = _cracked_pair(drag=drag, extra_x=(factor * bound / _across(1.0), 0.0))
+    assert (rub_rule.crack_reading(cfg, res) is not None) is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_crack_reading_2x_boundary(factor, expect):
+    """A 2X force at the discs that no crack load makes (orthogonal to the crack's span:
+    +1 at the compressor y, -0.4 at the turbine y, times t), beside no crack 2X: within
+    MODEL_TOL of the largest 2X force plus force_threshold (the noise is negligible at
+    1 nm) the crack explains it; beyond, a contact's 2X is left and the reading is None."""
+    cfg, _ = _cracked_pair()
+    t = factor * cfg.force_threshold / (1.0 - rub_rule.MODEL_TOL)
+    cfg, res = _cracked_pair(s2=(0.0, 0.0), extra_2x=(0j, complex(t), 0j, complex(-0.4 * t)))
+    assert (rub_rule.crack_reading(cfg, res) is not None) is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_crack_reading_needs_a_push_to_explain(factor, expect):
+    """The crack reading is asked only when a disc's normal force is above its limit
+    (0.1 N here): a sag whose turbine force is just below it is left alone (no position
+    symptom anyway)."""
+    cfg, res = _cracked_pair(sag=factor * CRACK_LIMIT, drag=0.0, s2=(0.0, 0.0))
+    assert (rub_rule.crack_reading(cfg, res) is not None) is expect
+
+
+def test_no_crack_reading_without_its_model_a_probe_or_the_2x():
+    cfg, res = _cracked_pair(crack_model=False)
+    assert rub_rule.crack_reading(cfg, res) is None
+    cfg, res = _cracked_pair()
+    del res.discs["turbine"].vectors["2X"]
+    assert rub_rule.crack_reading(cfg, res) is None
+    cfg, res = _cracked_pair()
+    res.discs["turbine"].probes["x_turbine"].faults.append(("stuck", "probe x_turbine stuck"))
+    assert rub_rule.crack_reading(cfg, res) is None
+
+
+def test_a_rub_at_one_disc_is_no_crack():
+    """A contact at the compressor alone (5 N, friction 0.8 N, a contact's 2X): its push
+    is across every crack pattern of both discs pushed the same way; the rub stands."""
+    cfg, res = _cracked_pair(sag=0.0, drag=0.0, s2=(0.0, 0.0), extra=(5.0, 0.0),
+                             extra_x=(0.8, 0.0), extra_2x=(0.16 * 3 + 0j, -3 + 0j, 0j, 0j))
+    assert rub_rule.crack_reading(cfg, res) is None
+    rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert rub.suspected and rub.discs == ("compressor",)

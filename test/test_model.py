@@ -400,6 +400,56 @@ def test_disc_receptance_static_limit_and_the_simulated_contact_forces():
             assert abs(f2[2 * d] - t2[j]) < 0.01 * scale
 
 
+def test_crack_receptance_spans_the_simulated_crack_response():
+    """The crack receptance: a breathing crack (no contact) moves the discs' mean and
+    gives their 2X as the rotor's response to loads along its element's tip vector
+    (``core.faults.inputs.crack_loads``) in x and y, whatever the breathing does to their
+    size and timing: the simulated mean and 2X at the discs lie in the span of that
+    element's two columns of ``crack_receptance`` (least-squares residual under 2 % of
+    the response; the diagnosis allows MODEL_TOL, 2 %), and not in another element's
+    (over 10 %). Statically the cracked middle element's disc-equivalent pattern C^-1 g
+    pushes both discs the same way, in x as in y (the pattern the diagnosis tests,
+    docs/diagnosis.md)."""
+    import math
+    from rotor_rub_sim.core.frequency import crack_receptance, crack_receptance_of
+    from rotor_rub_sim.core.params import apply_overrides, first_pass_params
+    from rotor_rub_sim.core.simulator import Simulator
+    m = RotorModel.from_params(table1_params())
+    np.testing.assert_allclose(crack_receptance_of(m)(250.0, 500.0),
+                               crack_receptance(m, 250.0, 500.0))
+    assert crack_receptance(m, 250.0, 0.0).shape == (len(m.element_lengths), 4, 2)
+
+    def residual(h, u):
+        sol = np.linalg.lstsq(h, u, rcond=None)[0]
+        return np.abs(u - h @ sol).max() / np.abs(u).max()
+    for base, speed, element, depth in ((first_pass_params(), 400.0, 1, 0.3),
+                                        (table1_params(), 400.0, 0, 0.2)):
+        params = apply_overrides(base, {"faults.crack.enabled": True,
+                                        "faults.crack.element": element,
+                                        "faults.crack.depth_ratio": depth,
+                                        "contact.convex_points.0.clearance": 1e-3,
+                                        "contact.convex_points.1.clearance": 1e-3})
+        healthy = RotorModel.from_params(base)
+        c0 = crack_receptance(healthy, speed, 0.0)
+        b = np.linalg.solve(healthy.disc_y_compliance(), c0[1].real[[1, 3], 1])
+        assert b[0] * b[1] > 0
+        np.testing.assert_allclose(np.linalg.solve(healthy.disc_y_compliance(),
+                                                   c0[1].real[[0, 2], 0]), b)
+        sim = Simulator(params, speed, 10_000.0)
+        rev = 2 * math.pi / speed * 10_000.0
+        sim.advance(int(150 * rev), record=False)
+        blk = sim.advance(int(round(40 * rev)))
+        u = blk.probes[:, [0, 1, 6, 7]]
+        ph = np.exp(-2j * blk.theta)
+        mean_u, u2 = u.mean(axis=0), 2 * np.mean(u * ph[:, None], axis=0)
+        assert np.abs(mean_u).max() > 1e-7 and np.abs(u2).max() > 1e-8
+        c2 = crack_receptance(healthy, speed, 2 * speed)
+        assert residual(c0[element].real, mean_u) < 0.02        # the diagnosis' MODEL_TOL
+        assert residual(c2[element], u2) < 0.02
+        other = (element + 1) % len(healthy.element_lengths)
+        assert max(residual(c0[other].real, mean_u), residual(c2[other], u2)) > 0.1
+
+
 def test_coupling_receptance_gives_the_simulated_misalignment_response():
     """The coupling's receptance: the rig's misaligned coupling (no contact) moves the
     discs' mean by its static response to the mean of the coupling force pair and gives

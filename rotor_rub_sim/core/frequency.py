@@ -70,6 +70,23 @@ def coupling_receptance(model: RotorModel, speed: float, omega: float,
     return np.linalg.solve(D, coupling_pair_loads(model, element))[dofs, :]
 
 
+def crack_receptance(model: RotorModel, speed: float, omega: float) -> np.ndarray:
+    """(n_elements, 4, 2) complex: for every shaft element, the disc centres' lateral
+    displacement amplitudes (compressor x, y, turbine x, y; m) per unit amplitude of a
+    breathing crack's load there along x and along y (its tip vector,
+    ``core.faults.inputs.crack_loads``), at angular frequency ``omega`` while the rotor
+    turns at ``speed``; at ``omega`` 0 the static response. Every harmonic of a crack's
+    force has that shape in each plane, so a cracked rotor's mean and 2X change at the
+    discs lie in the span of its element's two columns; the diagnosis tests whether a
+    window's are a crack's with it (docs/diagnosis.md, "Rub")."""
+    from .faults.inputs import crack_loads
+    n_el = len(model.element_lengths)
+    loads = np.concatenate([crack_loads(model, e) for e in range(n_el)], axis=1)
+    D, dofs = _dynamic_stiffness(model, speed, omega), _disc_lateral_dofs(model)
+    resp = np.linalg.solve(D, loads)[dofs, :]
+    return resp.reshape(4, n_el, 2).transpose(1, 0, 2)
+
+
 def _dynamic_stiffness(model: RotorModel, speed: float, omega: float) -> np.ndarray:
     """K(speed) - omega^2 M + i omega (C + speed G): forced response at ``omega`` while the
     rotor turns at ``speed``."""
@@ -86,6 +103,12 @@ def coupling_receptance_of(model: RotorModel):
     """:func:`coupling_receptance` of ``model``'s coupling as a function of (speed, omega):
     the form the diagnosis takes it in (``DiagnosisConfig.coupling``)."""
     return functools.partial(coupling_receptance, model)
+
+
+def crack_receptance_of(model: RotorModel):
+    """:func:`crack_receptance` of ``model`` as a function of (speed, omega): the form the
+    diagnosis takes it in (``DiagnosisConfig.crack``)."""
+    return functools.partial(crack_receptance, model)
 
 
 def receptance_of(model: RotorModel):

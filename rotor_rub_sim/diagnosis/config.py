@@ -216,6 +216,15 @@ class DiagnosisConfig:
     contact forces are read: the net push that no coupling makes decides the position
     symptom and the 2X contact forces left beside a rotating coupling 2X locate the rub
     (``faults.rub.coupled_reading``).
+
+    ``crack`` is not a table row either: a callable (running speed, angular frequency)
+    -> the (n_elements, 4, 2) complex response of the discs' x, y DOFs to a breathing
+    crack's load (its tip vector, along x and along y) in each shaft element
+    (``core.frequency.crack_receptance``), or None. Given it with the compliance and the
+    receptance, a window whose discs' mean positions and 2X (less the band's) are, within
+    the model's error and the noise, the response to a crack's loads in one element is a
+    crack's, not a contact's: no position symptom, no impact harmonics
+    (``faults.rub.crack_reading``).
     """
 
     window_revolutions: int = _default("window_revolutions")
@@ -228,6 +237,7 @@ class DiagnosisConfig:
     compliance: tuple | None = None
     receptance: object = None
     coupling: object = None
+    crack: object = None
     force_threshold: float = _default("force_threshold")
     speed_tolerance: float = _default("speed_tolerance")
     max_displacement: float = _default("max_displacement")
@@ -259,7 +269,7 @@ class DiagnosisConfig:
             value = getattr(self, f.name)
             if f.name == "compliance":
                 values[f.name] = _valid_compliance(value)
-            elif f.name in ("receptance", "coupling"):
+            elif f.name in ("receptance", "coupling", "crack"):
                 values[f.name] = value if callable(value) else None
             else:
                 values[f.name] = sanitise(SETTING[f.name], value)
@@ -268,18 +278,21 @@ class DiagnosisConfig:
 
 
 #: DiagnosisConfig's fields (the engine rows of SETTINGS plus ``compliance``,
-#: ``receptance`` and ``coupling``)
+#: ``receptance``, ``coupling`` and ``crack``)
 ENGINE_FIELDS = tuple(f.name for f in fields(DiagnosisConfig))
 
 
 def rotor_settings(model) -> dict:
     """The DiagnosisConfig fields that come from the rotor's model (a
     ``core.fe.RotorModel``; what ``location_model: rotor`` gives the engine): the static
-    compliance between the discs' y DOFs, the disc receptance and the coupling's
-    receptance (``core.frequency``) as functions of (speed, frequency)."""
-    from rotor_rub_sim.core.frequency import coupling_receptance_of, receptance_of
+    compliance between the discs' y DOFs, the disc receptance, the coupling's receptance
+    and the crack receptance of every shaft element (``core.frequency``) as functions of
+    (speed, frequency)."""
+    from rotor_rub_sim.core.frequency import coupling_receptance_of, crack_receptance_of, \
+        receptance_of
     return {"compliance": tuple(map(tuple, model.disc_y_compliance())),
-            "receptance": receptance_of(model), "coupling": coupling_receptance_of(model)}
+            "receptance": receptance_of(model), "coupling": coupling_receptance_of(model),
+            "crack": crack_receptance_of(model)}
 
 
 def _valid_compliance(value) -> tuple | None:

@@ -278,7 +278,8 @@ def _run_case(case: dict, wall0: float) -> dict:
                       "rub_evidence": d.rub_evidence,
                       "centre_change_um": list(position_change(d)),
                       "model_forces": {k: v for k, v in d.orbit.items() if k.endswith(
-                          ("_force_N", "_2x_N", "_2x_deg", "_2x_ok"))},
+                          ("_force_N", "_2x_N", "_2x_deg", "_2x_ok", "_push_N"))
+                          or k == "crack_element"},
                       "vectors_um": {k: [[v.real, v.imag] for v in d.vectors[k]]
                                      for k in ("1X", "2X") if k in d.vectors},
                       "ref_2x_um": ([[v.real, v.imag] for v in d.baseline["ref_2x"]]

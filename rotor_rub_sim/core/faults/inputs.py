@@ -84,6 +84,19 @@ def coupling_pair_loads(model, element: int) -> np.ndarray:
     return cols
 
 
+def crack_loads(model, element: int) -> np.ndarray:
+    """(ndof, 2) load columns of a breathing crack in shaft element ``element`` (x, then
+    y): its tip vector v = (-1, -L, 1, 0) on the element's (w_A, w'_A, w_B, w'_B), the
+    one shape every harmonic of the crack's force takes in each plane (the force is
+    delta_p(theta) v^T (u + u_s) times it, docs/faults.md); the diagnosis takes the
+    rotor's response to it (``core.frequency.crack_receptance``)."""
+    v = crack.tip_vector(float(model.element_lengths[element]))
+    cols = np.zeros((model.ndof, 2))
+    for j, dofs in enumerate(model.element_dofs(element)):
+        cols[dofs, j] = v
+    return cols
+
+
 def fault_inputs(model, first_column: int) -> FaultInputs:
     """Input columns of the enabled misalignment and crack of ``model.params``."""
     faults = model.params.get("faults", {})
@@ -109,11 +122,8 @@ def fault_inputs(model, first_column: int) -> FaultInputs:
                                                   ck["depth_ratio"], ck["poisson_ratio"])
         v = crack.tip_vector(L)
         sag = static_sag(model)
-        xs, ys = model.element_dofs(e)
-        for p, dofs in enumerate((xs, ys)):
-            col = np.zeros(ndof)
-            col[dofs] = v
-            cols.append(col)
+        cols.extend(crack_loads(model, e).T)
+        for p, dofs in enumerate(model.element_dofs(e)):
             crk_rows[p] = dofs
             crk_par[4 + 4 * p:8 + 4 * p] = v
             crk_par[2 + p] = v @ sag[dofs]

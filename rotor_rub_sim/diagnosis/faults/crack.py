@@ -32,6 +32,14 @@ unknown the 2X alone says less (confidence capped at 0.7). Two routes:
   cracked element timed by the shaft angle, beside its sag; confidence capped at
   ``NO_CONTACT_CONFIDENCE`` (evaluation on the rig, tuning rotors at other speeds: such
   cracks read as a light rub before the 2X test, healthy after it);
+- with the rotor's crack receptance (``cfg.crack``), the discs' mean positions and 2X
+  are the response to a breathing crack's loads in one shaft element (the rub rule's
+  ``rub.crack_reading``: the same pattern of push in both planes, the 2X in the span of
+  that element's two load shapes, within the model's error and the noise), no rub on the
+  rotor: crack at every disc (the crack is the shaft's), confidence ``FIT_CONFIDENCE``
+  (evaluation on the rig, tuning rotors: cracks of depth 0.2 and 0.4 whose sag and 2X
+  read as a light rub at one or both discs; every one fitted the cracked element, no
+  rub did);
 - the crack is the shaft's, not one station's: its breathing force reaches every station,
   so a disc whose 2X changed from its baseline (outside the region, above
   ``harmonic_threshold``) while another disc with sound probes is a crack by one of the
@@ -51,6 +59,7 @@ VECTOR_CONFIDENCE = 0.6
 LINE_CONFIDENCE = 0.6
 SHARED_CONFIDENCE = 0.5
 NO_CONTACT_CONFIDENCE = 0.6
+FIT_CONFIDENCE = 0.8
 
 
 def assess(cfg, d, res) -> Finding | None:
@@ -74,6 +83,9 @@ def shared(cfg, d, res) -> Finding | None:
 
 def own(cfg, d, res) -> Finding | None:
     """The disc's own crack signature (every route of the module docstring but the last)."""
+    found = fitted(d, res)
+    if found is not None:
+        return found
     if not forward_2x(cfg, d):
         return (sag(cfg, d, res) or vector_change(cfg, d, res) or moved_line(cfg, d, res)
                 or no_contact_2x(cfg, d, res))
@@ -166,3 +178,16 @@ def no_contact_2x(cfg, d, res) -> Finding | None:
           f"centre sagged {dy:.3g} um, sideways {dx:+.3g} um"]
     return Finding("crack", min(NO_CONTACT_CONFIDENCE,
                                 strength(d.ratio_2x, cfg.harmonic_threshold)), ev)
+
+
+def fitted(d, res) -> Finding | None:
+    """The crack-receptance route of the module docstring: the rub rule found the discs'
+    mean positions and 2X to be a crack's (it leaves its figures in the orbit)."""
+    element = d.orbit.get("crack_element")
+    if element is None or res.rub.suspected:
+        return None
+    return Finding("crack", FIT_CONFIDENCE, [
+        f"orbit centres and 2X of both discs are the response to a breathing crack's loads "
+        f"in shaft element {int(element)} ({d.orbit.get('crack_push_N', math.nan):.3g} N "
+        f"along its pattern, 2X left over {d.orbit.get('crack_residual_2x_N', math.nan):.2g}"
+        " N): the weight breathing a crack, not a contact"])

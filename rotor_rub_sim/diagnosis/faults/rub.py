@@ -30,6 +30,10 @@ must be a contact's: the discs' 2X through the inverse of the receptance at 2X i
 2X force at each disc, and at every disc with a mean contact force that force must be
 what a contact pulse at the top of the disc's orbit makes (:func:`contact_2x`); else the
 2X is (also) another force's (a breathing crack's under the weight) and gives no symptom.
+With the rotor's crack receptance as well (``cfg.crack``), a window whose discs' mean
+positions and 2X are, within the model's error and the noise, the response to a breathing
+crack's loads in one shaft element (:func:`crack_reading`) gives neither the position nor
+the impact harmonics: a crack's loads act across its element, a contact's at its disc.
 No symptom is taken from a window whose whirl line grows
 (instability.growing: a transient). The model-based forces need the y probes only: with an x probe
 faulty the other disc keeps them; with a y probe faulty the discs left fall back to the
@@ -348,25 +352,18 @@ def coupled_reading(cfg, res) -> dict | None:
             or not (math.isfinite(speed) and speed > 0) or not x_valid(res)
             or not all(y_valid(d) for d in res.discs.values())):
         return None
-    moved = np.array([position_change(res.discs[n]) for n in names]) / UM   # (disc, x/y)
-    if not np.all(np.isfinite(moved)):
+    st = _statics(cfg, res, names)
+    if st is None:
         return None
     try:
-        cinv = np.linalg.inv(np.asarray(cfg.compliance, dtype=float))
         g = np.real(np.asarray(cpl(speed, 0.0), dtype=complex))[[1, 3], 1]
     except (ValueError, TypeError, IndexError, np.linalg.LinAlgError):
         return None
-    b = cinv @ g
+    b = st.cinv @ g
     if not (np.all(np.isfinite(b)) and b[0] * b[1] < 0):
         return None                       # no opposite-sign pattern: nothing to separate
-    a, lat = -cinv @ moved[:, 1], cinv @ moved[:, 0]
-    n = max(res.n_samples, 1)
-    a1 = np.array([(res.discs[k].orders["1X"].amplitude_y if "1X" in res.discs[k].orders
-                    else 0.0) for k in names]) / UM
-    sigma = np.sqrt((cinv ** 2).sum(axis=1)) * cfg.noise_floor / math.sqrt(n)
-    spread = np.sqrt(((cinv * (cfg.dc_shift_threshold * a1)) ** 2).sum(axis=1))
-    limit = np.maximum(np.maximum(cfg.force_threshold, SIGNIFICANCE * sigma), spread)
-    sb, noise = np.sign(b), SIGNIFICANCE * sigma
+    a, lat, limit, n = st.a, st.lat, st.limit, st.n
+    sb, noise = np.sign(b), SIGNIFICANCE * st.sigma
 
     def pattern(v, tol):        # + the model's error: MODEL_TOL of the plane's largest
         tol = tol + MODEL_TOL * float(np.abs(v).max())
@@ -381,10 +378,7 @@ def coupled_reading(cfg, res) -> dict | None:
         return None                       # the coupling's pattern is not seen
     w = np.array([-b[1], b[0]]) / float(np.linalg.norm(b))
     w = w if w.sum() > 0 else -w
-    wc = w @ cinv
-    s_sigma = float(np.linalg.norm(wc)) * cfg.noise_floor / math.sqrt(n)
-    s_limit = max(cfg.force_threshold, SIGNIFICANCE * s_sigma,
-                  float(np.sqrt(((wc * cfg.dc_shift_threshold * a1) ** 2).sum())))
+    s_limit = _across_limit(cfg, st, w)
     net, net_lat = float(w @ a), float(w @ lat)
     if not (net >= -s_limit and -s_limit <= net_lat <= LATERAL_LIMIT * max(net, 0.0) + s_limit):
         return None         # no coupling with contacts moves the centres so: not a coupling
@@ -441,6 +435,133 @@ def coupled_reading(cfg, res) -> dict | None:
     return out
 
 
+class _Statics:
+    """The discs' mean positions read as forces at the discs (``_statics``)."""
+
+    def __init__(self, cinv, a, lat, limit, sigma, n, a1):
+        self.cinv, self.a, self.lat, self.limit = cinv, a, lat, limit
+        self.sigma, self.n, self.a1 = sigma, n, a1
+
+
+def _statics(cfg, res, names) -> _Statics | None:
+    """The discs' mean x and y (from their reference) through the inverse static
+    compliance: a = -C^-1 mean(y) (normal, positive away from the convex points) and
+    l = C^-1 mean(x) (lateral), with each disc's force limit (as :func:`contact_forces`:
+    ``force_threshold``, 5 sigma of the probe noise, the non-whole-period spread), or None
+    when a position is missing or the compliance singular."""
+    moved = np.array([position_change(res.discs[k]) for k in names]) / UM   # (disc, x/y)
+    if not np.all(np.isfinite(moved)):
+        return None
+    try:
+        cinv = np.linalg.inv(np.asarray(cfg.compliance, dtype=float))
+    except (ValueError, TypeError, np.linalg.LinAlgError):
+        return None
+    n = max(res.n_samples, 1)
+    a1 = np.array([(res.discs[k].orders["1X"].amplitude_y if "1X" in res.discs[k].orders
+                    else 0.0) for k in names]) / UM
+    sigma = np.sqrt((cinv ** 2).sum(axis=1)) * cfg.noise_floor / math.sqrt(n)
+    spread = np.sqrt(((cinv * (cfg.dc_shift_threshold * a1)) ** 2).sum(axis=1))
+    limit = np.maximum(np.maximum(cfg.force_threshold, SIGNIFICANCE * sigma), spread)
+    return _Statics(cinv, -cinv @ moved[:, 1], cinv @ moved[:, 0], limit, sigma, n, a1)
+
+
+def _across_limit(cfg, st: _Statics, w) -> float:
+    """The limit of a combination w . a of the discs' static forces (unit w):
+    ``force_threshold``, 5 sigma of the probe noise and the non-whole-period spread, both
+    through w . C^-1."""
+    wc = w @ st.cinv
+    s_sigma = float(np.linalg.norm(wc)) * cfg.noise_floor / math.sqrt(st.n)
+    return max(cfg.force_threshold, SIGNIFICANCE * s_sigma,
+               float(np.sqrt(((wc * cfg.dc_shift_threshold * st.a1) ** 2).sum())))
+
+
+def crack_reading(cfg, res) -> dict | None:
+    """A breathing crack that alone explains the discs' mean positions and 2X
+    (``cfg.crack``: the rotor's response to a crack's loads in each shaft element), or
+    None (no element does, no significant mean force to explain, or the model, a speed,
+    a probe or the 2X vectors missing).
+
+    A crack's force is delta_p(theta) v^T (u + u_s) along the cracked element's tip
+    vector v in each plane p (docs/faults.md; the weight's sag u_s breathes it open and
+    shut once a turn): whatever its depth, speed or timing, every harmonic of it has that
+    one shape per plane, two complex unknowns per harmonic for the four disc DOFs. So
+    statically the discs' equivalent forces (a normal, l lateral, as
+    :func:`coupled_reading`) are a multiple of one pattern b_e = C^-1 g_e in both planes
+    (g_e: the discs' static y per unit crack load; both discs pushed the same way, in the
+    element's ratio: (0.09, 0.21) for the middle element of the default rotor), and the
+    discs' 2X (less the band's) is H_e(2 Omega) s with s the crack's 2X loads in x and y.
+    A contact acts *at* its disc (a force there, no moment): a rub at one disc leaves
+    the push w_e . a (w_e perpendicular to b_e) that no crack in element e makes, and a
+    contact's 2X at a disc leaves a residual beside the crack's 2X.
+
+    The crack explains the window at element e when (1) |w_e . a| and |w_e . l| are within
+    the limit of that combination (:func:`_across_limit`) plus ``MODEL_TOL`` of the
+    plane's largest force, and (2) the residual 2X force H^-1 (U_2 - H_e s) at every disc
+    DOF, s fitted by least squares, is within 5 sigma of the probe noise through the
+    fit's residual map, ``MODEL_TOL`` of the largest 2X force and ``force_threshold``.
+    It is only asked when some disc's normal force is above its limit (a position
+    symptom to explain). The element with the smallest residual (relative to its
+    allowances) is returned."""
+    crk, rec = getattr(cfg, "crack", None), getattr(cfg, "receptance", None)
+    speed, names = res.speed, tuple(res.discs)
+    if (crk is None or rec is None or cfg.compliance is None or len(names) != 2
+            or not (math.isfinite(speed) and speed > 0) or not x_valid(res)
+            or not all(y_valid(d) for d in res.discs.values())):
+        return None
+    st = _statics(cfg, res, names)
+    if st is None or not np.any(st.a > st.limit):
+        return None
+    u = _change_2x(res, names)
+    if u is None:
+        return None
+    try:
+        c0 = np.real(np.asarray(crk(speed, 0.0), dtype=complex))
+        c2 = np.asarray(crk(speed, 2.0 * speed), dtype=complex)
+        hinv = np.linalg.inv(np.asarray(rec(speed, 2.0 * speed), dtype=complex))
+        if c0.ndim != 3 or c0.shape[1:] != (4, 2) or c2.shape != c0.shape:
+            return None
+    except (ValueError, TypeError, np.linalg.LinAlgError):
+        return None
+    f2 = hinv @ u
+    sigma_u = cfg.noise_floor * math.sqrt(2.0 / st.n)
+    model_2x = MODEL_TOL * float(np.abs(f2).max())
+    tol_y = MODEL_TOL * float(np.abs(st.a).max())
+    tol_x = MODEL_TOL * float(np.abs(st.lat).max())
+    best = None
+    for e in range(c0.shape[0]):
+        b = st.cinv @ c0[e][[1, 3], 1]
+        norm = float(np.linalg.norm(b))
+        if not (math.isfinite(norm) and norm > 0):
+            continue
+        w = np.array([-b[1], b[0]]) / norm
+        lim = _across_limit(cfg, st, w)
+        ry, rx = float(w @ st.a), float(w @ st.lat)
+        if abs(ry) > lim + tol_y or abs(rx) > lim + tol_x:
+            continue
+        hc = c2[e]
+        try:
+            resid_map = hinv @ (np.eye(4) - hc @ np.linalg.pinv(hc))
+        except np.linalg.LinAlgError:
+            continue
+        r = resid_map @ u
+        allow = (SIGNIFICANCE * sigma_u * np.linalg.norm(resid_map, axis=1) + model_2x
+                 + cfg.force_threshold)
+        if np.any(np.abs(r) > allow):
+            continue
+        score = max(abs(ry) / (lim + tol_y), abs(rx) / (lim + tol_x),
+                    float(np.max(np.abs(r) / allow)))
+        if best is None or score < best["score"]:
+            best = {"element": e, "score": score, "push": float(b @ st.a) / norm,
+                    "drag": float(b @ st.lat) / norm, "across": (ry, rx), "limit": lim,
+                    "residual_2x": float(np.abs(r).max()), "force_2x": float(np.abs(f2).max())}
+    if best is not None:
+        for k in names:
+            res.discs[k].orbit["crack_element"] = float(best["element"])
+            res.discs[k].orbit["crack_push_N"] = best["push"]
+            res.discs[k].orbit["crack_residual_2x_N"] = best["residual_2x"]
+    return best
+
+
 def friction_force_ok(normal: float, lateral: float, noise: float) -> bool:
     """The mean lateral (x) force that goes with a normal force at a convex point is a
     rub's friction: on the friction side (+x, :func:`friction_side`, within ``noise``)
@@ -480,7 +601,19 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
               else {})
     forces = {n: f for n, f in forces.items() if n in discs}
     vetoed = []
-    coupled = coupled_reading(cfg, res) if len(discs) == len(res.discs) else None
+    whole = len(discs) == len(res.discs)
+    cracked = crack_reading(cfg, res) if whole else None
+    if cracked is not None:     # a crack's loads alone moved the centres and made the 2X
+        for per in fam.values():
+            per.pop("position", None)
+        forces, rejected = {}, set()
+        vetoed.append(f"centres and 2X a crack's: the response to a breathing crack's loads "
+                      f"in shaft element {cracked['element']} ({cracked['push']:.3g} N "
+                      f"along its pattern; left over {cracked['across'][0]:+.2g} N across "
+                      f"it, 2X {cracked['residual_2x']:.2g} N of {cracked['force_2x']:.3g} N)")
+        if any("impact harmonics" in per for per in fam.values()):
+            _veto_impact_harmonics(fam, vetoed, {n: "a crack's 2X" for n in fam})
+    coupled = coupled_reading(cfg, res) if whole and cracked is None else None
     uncertain = False
     if coupled is not None:     # a coupling's preload moved the centres: read past it
         for per in fam.values():
@@ -530,6 +663,8 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
         if pooled:
             rub.evidence = [f"not a rub: only {', '.join(pooled)} (a rub needs {need} symptom "
                             "families, one of them position or period-n)"] + vetoed
+        elif cracked is not None:
+            rub.evidence = ["not a rub: no symptom left"] + vetoed
         return rub
     ranked = sorted(pooled.values(), key=lambda e: -e[1])
     rub.suspected = True
