@@ -365,10 +365,11 @@ def test_one_settings_table_drives_the_config_and_the_node_parameters():
             lo = DiagnosisConfig(**{s.path: s.low - 1 - abs(s.low) * 10}).validated()
             assert getattr(hi, s.path) == s.high and getattr(lo, s.path) == s.low, s.path
             assert str(s.high * 10 + 1) in check(s, s.high * 10 + 1)
-    assert set(ENGINE_FIELDS) - {"compliance", "receptance", "coupling"} == {
+    assert set(ENGINE_FIELDS) - {"compliance", "receptance", "coupling", "crack"} == {
         s.path for s in ENGINE_SETTINGS}
     assert DiagnosisConfig(receptance=3).validated().receptance is None
     assert DiagnosisConfig(coupling=3).validated().coupling is None
+    assert DiagnosisConfig(crack=3).validated().crack is None
     assert DiagnosisConfig(min_revolutions=500, window_revolutions=40).validated() \
         .min_revolutions == 40
     assert SETTING["window_revolutions"].default == 120

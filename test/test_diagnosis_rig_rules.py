@@ -1214,3 +1214,89 @@ def test_a_rub_at_one_disc_is_no_crack():
     assert rub_rule.crack_reading(cfg, res) is None
     rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
     assert rub.suspected and rub.discs == ("compressor",)
+
+
+# ---- a contact's 2X beside a crack's (round 9: rub.contact_2x_beside_crack) -------------
+def _rub_beside_crack(n2=3.0, s2=(0.0, 50.0), extra_2x=(0j, 0j, 0j, 0j), crack_model=True):
+    """A 5 N contact at the compressor (friction 0.8 N: mu 0.16) with a 2X normal force
+    ``n2`` (N, at the top) beside a crack's 2X loads ``s2`` (N, x and y, through CRACK; no
+    crack mean: the push is across its pattern, so the crack alone explains nothing) and
+    an ``extra_2x`` force (N at x, y of both discs)."""
+    line = np.array([0.16 * n2, -n2, 0.0, 0.0], dtype=complex)
+    return _cracked_pair(sag=0.0, drag=0.0, s2=s2, extra=(5.0, 0.0), extra_x=(0.8, 0.0),
+                         extra_2x=tuple(line + np.asarray(extra_2x)), crack_model=crack_model)
+
+
+def test_a_rub_beside_a_cracks_2x_keeps_its_impact_harmonics():
+    """The crack's 2X (20 N at the compressor) breaks the plain contact test there (above
+    twice the 5 N mean): without the crack receptance the impact harmonics are no symptom
+    and the rub is missed (the position alone); with it the 2X is a crack's plus a 3 N
+    contact pulse at the compressor: a rub there."""
+    cfg, res = _rub_beside_crack(crack_model=False)
+    assert not rub_rule.assess(cfg, res, {"compressor": True, "turbine": True}).suspected
+    cfg, res = _rub_beside_crack()
+    assert rub_rule.crack_reading(cfg, res) is None
+    forces = rub_rule.contact_forces(cfg, res)
+    assert set(forces) == {"compressor"} and rub_rule.contact_2x(cfg, res, forces)[1]
+    out = rub_rule.contact_2x_beside_crack(cfg, res, forces)
+    assert out["element"] == 0 and out["located"] == ["compressor"]
+    assert out["n2"]["compressor"] == pytest.approx(3.0)
+    rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert rub.suspected and rub.discs == ("compressor",)
+    assert any("beside a crack's 2X" in e for e in rub.evidence), rub.evidence
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_a_contacts_2x_beside_a_crack_must_be_significant(factor, expect):
+    """The contact's N_2 beside the crack's 2X just below / above MODEL_TOL of it plus
+    force_threshold (noise negligible): below, the 2X is the crack's alone and the impact
+    harmonics are no symptom (no rub); above, a rub."""
+    cfg, _ = _rub_beside_crack()
+    n2 = factor * cfg.force_threshold / (1.0 - rub_rule.MODEL_TOL)
+    cfg, res = _rub_beside_crack(n2=n2)
+    forces = rub_rule.contact_forces(cfg, res)
+    assert (rub_rule.contact_2x_beside_crack(cfg, res, forces) is not None) is expect
+    assert rub_rule.assess(cfg, res, {"compressor": True, "turbine": True}).suspected is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_a_contacts_2x_beside_a_crack_pulse_bound(factor, expect):
+    """The contact's N_2 at most PULSE_BOUND x (mean + limit) + its allowance (MODEL_TOL
+    of it): beyond, no contact pulse (None)."""
+    cfg, res = _rub_beside_crack()
+    mean, limit = rub_rule.contact_forces(cfg, res)["compressor"]
+    n2 = factor * rub_rule.PULSE_BOUND * (mean + limit) / (1.0 - rub_rule.MODEL_TOL)
+    cfg, res = _rub_beside_crack(n2=n2)
+    forces = rub_rule.contact_forces(cfg, res)
+    assert (rub_rule.contact_2x_beside_crack(cfg, res, forces) is not None) is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_a_contacts_2x_beside_a_crack_residual_boundary(factor, expect):
+    """A 2X force that neither the crack's loads nor the contact's line force makes
+    (t (1, 0.16, -0.4, -0.064), orthogonal to all three) of just less / just more than
+    MODEL_TOL of the largest 2X force plus force_threshold: beyond it no element explains
+    the 2X (None)."""
+    v = np.array([1.0, 0.16, -0.4, -0.064])
+    cfg, _ = _rub_beside_crack()
+    t = cfg.force_threshold
+    for _ in range(50):              # the largest 2X force depends a little on t
+        cfg, res = _rub_beside_crack(extra_2x=tuple(t * v + 0j))
+        u = np.array([*res.discs["compressor"].vectors["2X"], *res.discs["turbine"].vectors["2X"]])
+        t = rub_rule.MODEL_TOL * float(np.abs(u).max()) + cfg.force_threshold
+    cfg, res = _rub_beside_crack(extra_2x=tuple(factor * t * v + 0j))
+    forces = rub_rule.contact_forces(cfg, res)
+    assert (rub_rule.contact_2x_beside_crack(cfg, res, forces) is not None) is expect
+
+
+def test_a_crack_that_explains_the_centres_leaves_no_rub_even_with_period_n():
+    """A deep crack's parametric sub-harmonics (period-n, 1/2X at 5 % of 1X) beside its
+    sag: without the crack receptance a rub (period-n is an anchor); with it the crack's
+    loads leave no contact's mean force at either disc, so no rub whatever else is left."""
+    for crack_model, expect in ((False, True), (True, False)):
+        cfg, res = _cracked_pair(crack_model=crack_model)
+        res.discs["compressor"].subharmonic_ratio = 0.05
+        rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+        assert rub.suspected is expect, rub.evidence
+        if not expect:
+            assert "leave no contact force" in rub.evidence[0]

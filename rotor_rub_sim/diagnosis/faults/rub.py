@@ -562,6 +562,92 @@ def crack_reading(cfg, res) -> dict | None:
     return best
 
 
+def contact_2x_beside_crack(cfg, res, forces: dict) -> dict | None:
+    """The discs' 2X as a crack's plus the contacts' (``forces``: {disc: (N, limit)}, the
+    discs with a mean contact force), when :func:`contact_2x` found it no contact's alone:
+    the element, each contact's N_2 and the discs whose N_2 is significant ("located"),
+    or None (no element fits, no contact's 2X is significant, or the crack receptance,
+    the receptance, a speed or the 2X vectors are missing).
+
+    A rub beside a crack: the discs' 2X (less the band's) is the crack's, H_e(2 Omega) s
+    (two complex loads across element e, :func:`crack_reading`), plus each contact's line
+    force N_2 (mu, -1) at its disc (mu its mean lateral / normal force, within 0 ..
+    ``LATERAL_LIMIT``), fitted by least squares for every element. An element explains it
+    when the residual force H^-1 (U_2 - fit) is within the allowance of
+    :func:`crack_reading` at every disc DOF (with two contacts the fit is exact), every
+    N_2 is a contact pulse's beside its mean force (:func:`contact_2x`'s bound and floor;
+    allowance 5 sigma of the noise through the fit and ``MODEL_TOL`` of the largest N_2),
+    and at least one N_2 is above that allowance plus ``force_threshold`` (a contact's 2X
+    is there, not the crack's alone). The element with the smallest residual is
+    returned; then the impact harmonics stay a rub symptom (evaluation on the rig, tuning
+    rotors: rubs beside a depth-0.2 crack near its 2X resonance, whose 2X is mostly the
+    crack's, broke the plain test and were missed)."""
+    crk, rec = getattr(cfg, "crack", None), getattr(cfg, "receptance", None)
+    speed, names = res.speed, tuple(res.discs)
+    if (crk is None or rec is None or not forces or len(names) != 2
+            or not (math.isfinite(speed) and speed > 0)):
+        return None
+    u = _change_2x(res, names)
+    if u is None:
+        return None
+    try:
+        c2 = np.asarray(crk(speed, 2.0 * speed), dtype=complex)
+        H = np.asarray(rec(speed, 2.0 * speed), dtype=complex)
+        hinv = np.linalg.inv(H)
+        if c2.ndim != 3 or c2.shape[1:] != (4, 2):
+            return None
+    except (ValueError, TypeError, np.linalg.LinAlgError):
+        return None
+    f2 = hinv @ u
+    sigma_u = cfg.noise_floor * math.sqrt(2.0 / max(res.n_samples, 1))
+    model_2x = MODEL_TOL * float(np.abs(f2).max())
+    contacts = [k for k in names if k in forces]
+    lines = []
+    for k in contacts:
+        j = names.index(k)
+        mean = forces[k][0]
+        lateral = res.discs[k].orbit.get("mean_lateral_force_N")
+        mu = min(max(lateral / mean, 0.0), LATERAL_LIMIT) if (
+            lateral is not None and mean > 0 and x_valid(res)) else 0.0
+        col = np.zeros(4, dtype=complex)
+        col[2 * j], col[2 * j + 1] = mu, -1.0
+        lines.append(H @ col)
+    best = None
+    for e in range(c2.shape[0]):
+        A = np.column_stack([c2[e][:, 0], c2[e][:, 1]] + lines)
+        try:
+            pinv = np.linalg.pinv(A)
+        except np.linalg.LinAlgError:
+            continue
+        sol = pinv @ u
+        resid_map = hinv @ (np.eye(4) - A @ pinv)
+        r = resid_map @ u
+        allow_r = (SIGNIFICANCE * sigma_u * np.linalg.norm(resid_map, axis=1) + model_2x
+                   + cfg.force_threshold)
+        if np.any(np.abs(r) > allow_r):
+            continue
+        n2 = sol[2:]
+        model = MODEL_TOL * float(np.abs(n2).max())
+        ok, located = True, []
+        for i, k in enumerate(contacts):
+            allow = SIGNIFICANCE * sigma_u * float(np.linalg.norm(pinv[2 + i])) + model
+            mean, limit = forces[k]
+            _, too_large, below_floor = _pulse_test(complex(n2[i]), res.discs[k],
+                                                    mean + limit, allow)
+            if too_large or below_floor:
+                ok = False
+                break
+            if abs(n2[i]) > allow + cfg.force_threshold:
+                located.append(k)
+        if not ok or not located:
+            continue
+        score = float(np.max(np.abs(r) / allow_r))
+        if best is None or score < best["score"]:
+            best = {"element": e, "score": score, "located": located,
+                    "n2": {k: complex(n2[i]) for i, k in enumerate(contacts)}}
+    return best
+
+
 def friction_force_ok(normal: float, lateral: float, noise: float) -> bool:
     """The mean lateral (x) force that goes with a normal force at a convex point is a
     rub's friction: on the friction side (+x, :func:`friction_side`, within ``noise``)
@@ -645,8 +731,16 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
                                  strength(f, limit))
     if coupled is None and forces and any("impact harmonics" in per for per in fam.values()):
         ok, why = contact_2x(cfg, res, forces)
-        if why:              # a disc with a contact force whose 2X is no contact's
+        beside = contact_2x_beside_crack(cfg, res, forces) if why else None
+        if why and beside is None:     # a disc with a contact force whose 2X is no contact's
             _veto_impact_harmonics(fam, vetoed, why)
+        elif beside is not None:       # a contact's 2X beside a crack's: still a symptom
+            for name in beside["located"]:
+                if "impact harmonics" in fam.get(name, {}):
+                    text, st = fam[name]["impact harmonics"]
+                    fam[name]["impact harmonics"] = (
+                        f"{text}; a contact's 2X {abs(beside['n2'][name]):.3g} N beside a "
+                        f"crack's 2X in shaft element {beside['element']}", st)
     for name, d in res.discs.items():      # what locates it first, then by strength
         per = fam.get(name, {})
         d.rub_evidence = [t for f, (t, _) in sorted(per.items(), key=lambda e: (
@@ -659,6 +753,10 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
     rub = RubDiagnosis()
     need = cfg.rub_symptoms
     anchored = need == 1 or any(a in pooled for a in ANCHORS)
+    if cracked is not None and pooled:   # the crack leaves no contact's mean force: no rub
+        rub.evidence = [f"not a rub: the crack's loads leave no contact force (only "
+                        f"{', '.join(pooled)} left)"] + vetoed
+        return rub
     if len(pooled) < need or not anchored:
         if pooled:
             rub.evidence = [f"not a rub: only {', '.join(pooled)} (a rub needs {need} symptom "
