@@ -602,14 +602,15 @@ def test_small_preload_takes_a_rotating_2x_below_the_harmonic_threshold():
 @pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
 def test_a_force_against_the_friction_takes_the_centre_shift_position_away(factor, expect):
     """Compliance 1e-6 m/N on each disc (1 N per um), 10,000 samples, 0.5 um noise: the
-    lateral-force noise is 5 x 0.005 N. The compressor pushed 20 um down (20 N normal) and
-    moved to -x by just less / just more than that noise (in N): its force locates it; beyond
-    it the model says no contact moved the centre, and the model-free centre shift (whose
-    own noise, 0.1 um, the move is well inside) gives no position symptom either (a crack's
-    sag on the tuning rotors was read as the push of a rub this way)."""
+    lateral-force noise is 5 x 0.005 N, and the model's error MODEL_TOL of the 20 N normal
+    force (round 9). The compressor pushed 20 um down (20 N normal) and moved to -x by just
+    less / just more than both (in N): its force locates it; beyond them the model says no
+    contact moved the centre, and the model-free centre shift (whose own noise, 0.5 um
+    here, the move is inside) gives no position symptom either (a crack's sag on the
+    tuning rotors was read as the push of a rub this way)."""
     cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)), noise_floor=0.5e-6)
-    noise_n = 5 * 1e6 * 0.5e-6 / math.sqrt(10_000)
-    comp = _disc("compressor", -factor * noise_n, -20.0)
+    noise_n = 5 * 1e6 * 0.5e-6 / math.sqrt(10_000) + rub_rule.MODEL_TOL * 20.0
+    comp = _disc("compressor", -factor * noise_n, -20.0, noise=0.5)
     assert rub_rule.friction_side(comp)                   # the centre test alone passes
     res = _result([comp, _disc("turbine", 0.0, 0.0)])
     rejected = set()
@@ -1300,3 +1301,19 @@ def test_a_crack_that_explains_the_centres_leaves_no_rub_even_with_period_n():
         assert rub.suspected is expect, rub.evidence
         if not expect:
             assert "leave no contact force" in rub.evidence[0]
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_the_friction_test_allows_the_models_error_of_a_heavy_push(factor, expect):
+    """A 1 kN push (a deep crack driving the turbine into its clearance on a tuning rotor:
+    1,048 N normal, -12 N lateral) dragged to -x by just less / just more than MODEL_TOL of
+    it (+ 5 sigma of the noise, negligible at 1 nm): the static compliance's own error
+    makes a lateral force that small no sign of a force against the friction."""
+    cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)), noise_floor=1e-9)
+    noise_n = 5 * 1e6 * 1e-9 / math.sqrt(10_000)
+    lateral = factor * (rub_rule.MODEL_TOL * 1000.0 + noise_n)
+    comp = _disc("compressor", -lateral, -1000.0)
+    res = _result([comp, _disc("turbine", 0.0, 0.0)])
+    rejected = set()
+    forces = rub_rule.contact_forces(cfg, res, rejected)
+    assert ("compressor" in forces) is expect and ("compressor" in rejected) is (not expect)

@@ -155,8 +155,10 @@ def contact_forces(cfg, res, rejected: set | None = None) -> dict[str, tuple[flo
     Returns {disc: (force, limit)} of those above ``force_threshold``, 5 sigma of the probe
     noise and the spread a non-whole period of motion leaves in a window mean, whose
     lateral force (the same compliance applied to the mean x: the supports taken
-    isotropic) is a friction's (:func:`friction_force_ok`; not checked with an x probe
-    faulty). The lateral test is in forces, not centres: a disc lifted by the other's
+    isotropic) is a friction's (:func:`friction_force_ok`, within 5 sigma of the noise
+    plus ``MODEL_TOL`` of the disc's normal force, the compliance's own error; not
+    checked with an x probe faulty). The lateral test is in forces, not centres: a disc
+    lifted by the other's
     rub moves sideways through the cross compliance too. ``rejected`` (if given) gets the
     discs whose normal force is above its limit but whose lateral force is no friction's:
     the model says their centres were moved by something that is not a contact."""
@@ -182,8 +184,8 @@ def contact_forces(cfg, res, rejected: set | None = None) -> dict[str, tuple[flo
         if friction is not None:
             res.discs[name].orbit["mean_lateral_force_N"] = float(friction[j])
         if force[j] > limit:
-            if friction is None or friction_force_ok(force[j], friction[j],
-                                                     SIGNIFICANCE * sigma[j]):
+            if friction is None or friction_force_ok(
+                    force[j], friction[j], SIGNIFICANCE * sigma[j] + MODEL_TOL * force[j]):
                 out[name] = (float(force[j]), float(limit))
             elif rejected is not None:
                 rejected.add(name)
