@@ -1317,3 +1317,72 @@ def test_the_friction_test_allows_the_models_error_of_a_heavy_push(factor, expec
     rejected = set()
     forces = rub_rule.contact_forces(cfg, res, rejected)
     assert ("compressor" in forces) is expect and ("compressor" in rejected) is (not expect)
+
+
+def _crack_pull_beside_a_contact(crack_model=True, coupling_2x=0.0, crack_2x=1.0):
+    """The compressor pushed by a 5 N contact (friction 0.8 N) with a 2 N contact 2X, the
+    turbine pulled 1 N towards its point (a deep crack's mean load can pull): the
+    coupling's sign pattern. The 2X: a crack's loads (0.5, 3 N through CRACK) beside the
+    contact's (times ``crack_2x``), plus ``coupling_2x`` N of the coupling's rotating
+    pair."""
+    cfg, res = _coupled_pair(p=(0.0, 0.0), n=(5.0, -1.0), mu=0.16, f2=coupling_2x,
+                             n2=(2.0, 0.0))
+    extra = crack_2x * CRACK @ np.array([0.5, 3.0], dtype=complex) / H_UNIT
+    comp, turb = res.discs["compressor"], res.discs["turbine"]
+    comp.vectors["2X"] = (comp.vectors["2X"][0] + extra[0], comp.vectors["2X"][1] + extra[1])
+    turb.vectors["2X"] = (turb.vectors["2X"][0] + extra[2], turb.vectors["2X"][1] + extra[3])
+    turb.orbit["mean_x_um"] = 0.0
+    if crack_model:
+        import dataclasses
+        cfg = dataclasses.replace(cfg, crack=lambda speed, omega: CRACK[None])
+    return cfg, res
+
+
+def test_a_cracks_pull_beside_one_contact_is_no_coupling():
+    """One disc pushed, the other pulled (the coupling's pattern) with a 2X that a crack
+    and the one contact make exactly: without the crack receptance the coupled reading
+    takes it (a coupling's preload); with it the crack beside the contact leaves the
+    smaller 2X residual, the coupling is not read past and the plain reading locates the
+    pushed disc alone. A genuine coupling (its rotating 2X, no crack 2X) is still read."""
+    cfg, res = _crack_pull_beside_a_contact(crack_model=False)
+    assert rub_rule.coupled_reading(cfg, res) is not None
+    cfg, res = _crack_pull_beside_a_contact()
+    assert rub_rule.coupled_reading(cfg, res) is None
+    assert "coupled_net_force_N" not in res.discs["turbine"].orbit
+    rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert rub.suspected and rub.discs == ("compressor",)
+    import dataclasses
+    cfg, res = _coupled_pair(p=(2.0, 2.0), n=(5.0, 0.0), f2=3.0, n2=(1.0, 0.0))
+    cfg = dataclasses.replace(cfg, crack=lambda speed, omega: CRACK[None])
+    out = rub_rule.coupled_reading(cfg, res)
+    assert out is not None and out["residual_2x"] == pytest.approx(0.0, abs=1e-6)
+
+
+@pytest.mark.parametrize("side", ["coupling", "crack"])
+def test_coupling_or_crack_by_the_smaller_2x_residual(side):
+    """The comparison has no threshold of its own: the 2X is a mixture of the crack's loads
+    and the coupling's rotating pair (weights 1 - t, t); the coupled reading stands exactly
+    when its fit leaves the smaller residual. Either side of the crossing (found by
+    bisection on the two residuals) the decision follows it."""
+    from rotor_rub_sim.diagnosis.faults.rub import _crack_and_one_contact_2x
+
+    def residuals(t):
+        cfg, res = _crack_pull_beside_a_contact(coupling_2x=0.0)
+        cfg2, res2 = _crack_pull_beside_a_contact(coupling_2x=3.0, crack_2x=0.0)
+        for name in ("compressor", "turbine"):            # mix the two 2X vectors
+            v1, v2 = res.discs[name].vectors["2X"], res2.discs[name].vectors["2X"]
+            res.discs[name].vectors["2X"] = tuple((1 - t) * a + t * b
+                                                  for a, b in zip(v1, v2))
+        return cfg, res
+    lo, hi = 0.0, 1.0
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        cfg, res = residuals(mid)
+        if rub_rule.coupled_reading(cfg, res) is None:
+            lo = mid
+        else:
+            hi = mid
+    assert 0.0 < lo < 1.0
+    t = lo * 0.98 if side == "crack" else min(1.0, hi * 1.02)
+    cfg, res = residuals(t)
+    assert (rub_rule.coupled_reading(cfg, res) is None) is (side == "crack")
