@@ -602,14 +602,15 @@ def test_small_preload_takes_a_rotating_2x_below_the_harmonic_threshold():
 @pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
 def test_a_force_against_the_friction_takes_the_centre_shift_position_away(factor, expect):
     """Compliance 1e-6 m/N on each disc (1 N per um), 10,000 samples, 0.5 um noise: the
-    lateral-force noise is 5 x 0.005 N. The compressor pushed 20 um down (20 N normal) and
-    moved to -x by just less / just more than that noise (in N): its force locates it; beyond
-    it the model says no contact moved the centre, and the model-free centre shift (whose
-    own noise, 0.1 um, the move is well inside) gives no position symptom either (a crack's
-    sag on the tuning rotors was read as the push of a rub this way)."""
+    lateral-force noise is 5 x 0.005 N, and the model's error MODEL_TOL of the 20 N normal
+    force (round 9). The compressor pushed 20 um down (20 N normal) and moved to -x by just
+    less / just more than both (in N): its force locates it; beyond them the model says no
+    contact moved the centre, and the model-free centre shift (whose own noise, 0.5 um
+    here, the move is inside) gives no position symptom either (a crack's sag on the
+    tuning rotors was read as the push of a rub this way)."""
     cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)), noise_floor=0.5e-6)
-    noise_n = 5 * 1e6 * 0.5e-6 / math.sqrt(10_000)
-    comp = _disc("compressor", -factor * noise_n, -20.0)
+    noise_n = 5 * 1e6 * 0.5e-6 / math.sqrt(10_000) + rub_rule.MODEL_TOL * 20.0
+    comp = _disc("compressor", -factor * noise_n, -20.0, noise=0.5)
     assert rub_rule.friction_side(comp)                   # the centre test alone passes
     res = _result([comp, _disc("turbine", 0.0, 0.0)])
     rejected = set()
@@ -1081,3 +1082,307 @@ def test_the_coupling_pattern_is_a_misalignment_at_the_discs_not_rubbing():
     cfg, res = _coupled_pair(p=(0.98 * LIMIT, 0.98 * LIMIT), f2=0.0)
     res.rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
     assert all(misalignment.coupled(d) is None for d in res.discs.values())
+
+
+# ---- a crack's loads explain the window (round 9: rub.crack_reading) --------------------
+#: the crack of the synthetic rotor: a unit crack load in x (y) moves the compressor by
+#: 0.4 um and the turbine by 1 um along x (y), at every frequency (b_e = C^-1 g_e =
+#: (0.4, 1): both discs pushed the same way, as the middle element of the default rotor)
+CRACK_PATTERN = np.array([0.4, 1.0])
+CRACK = np.array([[0.4, 0], [0, 0.4], [1, 0], [0, 1]], dtype=complex) * H_UNIT
+
+
+def _cracked_pair(sag=5.0, drag=0.5, s2=(0.2, -2.0), extra=(0.0, 0.0), extra_x=(0.0, 0.0),
+                  extra_2x=(0j, 0j, 0j, 0j), crack_model=True, a1=50.0):
+    """A crack's mean loads ``sag`` (y, pushing both discs away from their points) and
+    ``drag`` (x) and its 2X loads ``s2`` (x, y; N) through CRACK, plus ``extra`` normal and
+    ``extra_x`` lateral forces (N) at the compressor and turbine and an ``extra_2x`` 2X
+    force (N at x, y of both discs). Compliance and receptance 1 um/N on every DOF."""
+    a = sag * CRACK_PATTERN + np.asarray(extra)
+    lat = drag * CRACK_PATTERN + np.asarray(extra_x)
+    comp = _disc("compressor", lat[0], -a[0], a1=a1)
+    turb = _disc("turbine", lat[1], -a[1], a1=a1)
+    u2 = CRACK @ np.asarray(s2, dtype=complex) / H_UNIT + np.asarray(extra_2x)   # um
+    comp.vectors = {"1X": (complex(a1), complex(a1)), "2X": (u2[0], u2[1])}
+    turb.vectors = {"1X": (complex(a1), complex(a1)), "2X": (u2[2], u2[3])}
+    for d in (comp, turb):
+        d.harmonic_ratio = 0.02
+        d.dc_significant = True
+    res = _result([comp, turb])
+    cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)), noise_floor=1e-9,
+                          receptance=lambda speed, omega: H_UNIT * np.eye(4),
+                          crack=(lambda speed, omega: CRACK[None]) if crack_model else None)
+    return cfg, res
+
+
+def test_a_crack_alone_is_read_as_a_crack_not_a_rub():
+    """The discs pushed 2 / 5 N in the crack's pattern with its drag and a 2X of its
+    shape (impact harmonics and the position both there): without the crack receptance
+    a rub at both discs; with it, the crack's: no position, no impact harmonics, no rub,
+    and crack at both discs (crack.fitted)."""
+    cfg, res = _cracked_pair(crack_model=False)
+    assert rub_rule.assess(cfg, res, {"compressor": True, "turbine": True}).suspected
+    cfg, res = _cracked_pair()
+    out = rub_rule.crack_reading(cfg, res)
+    assert out["element"] == 0 and out["push"] == pytest.approx(5.0 * np.linalg.norm(
+        CRACK_PATTERN))
+    res.rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert not res.rub.suspected
+    assert any("a crack's" in e for e in res.rub.evidence), res.rub.evidence
+    for d in res.discs.values():
+        found = crack.own(cfg, d, res)
+        assert found.cls == "crack" and found.confidence == crack.FIT_CONFIDENCE
+        assert "shaft element 0" in found.evidence[0]
+
+
+#: the limits of _cracked_pair: dc_shift_threshold x 1X (0.002 x 50 um) through the 1 um/N
+#: compliance is 0.1 N across the pattern (w unit)
+CRACK_LIMIT = 0.1
+
+
+def _across(extra_at_compressor):
+    """|w . a| of an extra normal force at the compressor (w perpendicular to the crack's
+    pattern)."""
+    return abs(CRACK_PATTERN[1] * extra_at_compressor) / float(np.linalg.norm(CRACK_PATTERN))
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_crack_reading_static_boundary(factor, expect):
+    """A contact's push at the compressor beside the crack's sag, across the crack's
+    pattern by just less / just more than its limit plus MODEL_TOL of the largest normal
+    force: the crack alone explains the centres only within it; beyond, the rub reading
+    stands (here the rub, with the impact harmonics)."""
+    sag = 5.0
+    for sign in (1.0, -1.0):
+        # the largest normal force is the turbine's, sag x 1
+        bound = CRACK_LIMIT + rub_rule.MODEL_TOL * sag * CRACK_PATTERN[1]
+        extra = sign * factor * bound / _across(1.0)
+        cfg, res = _cracked_pair(sag=sag, extra=(extra, 0.0))
+        assert (rub_rule.crack_reading(cfg, res) is not None) is expect, sign
+    cfg, res = _cracked_pair(sag=sag, extra=(factor * bound / _across(1.0), 0.0))
+    assert rub_rule.assess(cfg, res, {"compressor": True, "turbine": True}).suspected is (
+        not expect)
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_crack_reading_lateral_boundary(factor, expect):
+    """The same across the pattern in x: a drag at the compressor beyond the crack's
+    pattern by just less / just more than the limit plus MODEL_TOL of the largest lateral
+    force (the turbine's drag here)."""
+    drag = 0.5
+    bound = CRACK_LIMIT + rub_rule.MODEL_TOL * drag * CRACK_PATTERN[1]
+    cfg, res = _cracked_pair(drag=drag, extra_x=(factor * bound / _across(1.0), 0.0))
+    assert (rub_rule.crack_reading(cfg, res) is not None) is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_crack_reading_2x_boundary(factor, expect):
+    """A 2X force at the discs that no crack load makes (orthogonal to the crack's span:
+    +1 at the compressor y, -0.4 at the turbine y, times t), beside no crack 2X: within
+    MODEL_TOL of the largest 2X force plus force_threshold (the noise is negligible at
+    1 nm) the crack explains it; beyond, a contact's 2X is left and the reading is None."""
+    cfg, _ = _cracked_pair()
+    t = factor * cfg.force_threshold / (1.0 - rub_rule.MODEL_TOL)
+    cfg, res = _cracked_pair(s2=(0.0, 0.0), extra_2x=(0j, complex(t), 0j, complex(-0.4 * t)))
+    assert (rub_rule.crack_reading(cfg, res) is not None) is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_crack_reading_needs_a_push_to_explain(factor, expect):
+    """The crack reading is asked only when a disc's normal force is above its limit
+    (0.1 N here): a sag whose turbine force is just below it is left alone (no position
+    symptom anyway)."""
+    cfg, res = _cracked_pair(sag=factor * CRACK_LIMIT, drag=0.0, s2=(0.0, 0.0))
+    assert (rub_rule.crack_reading(cfg, res) is not None) is expect
+
+
+def test_no_crack_reading_without_its_model_a_probe_or_the_2x():
+    cfg, res = _cracked_pair(crack_model=False)
+    assert rub_rule.crack_reading(cfg, res) is None
+    cfg, res = _cracked_pair()
+    del res.discs["turbine"].vectors["2X"]
+    assert rub_rule.crack_reading(cfg, res) is None
+    cfg, res = _cracked_pair()
+    res.discs["turbine"].probes["x_turbine"].faults.append(("stuck", "probe x_turbine stuck"))
+    assert rub_rule.crack_reading(cfg, res) is None
+
+
+def test_a_rub_at_one_disc_is_no_crack():
+    """A contact at the compressor alone (5 N, friction 0.8 N, a contact's 2X): its push
+    is across every crack pattern of both discs pushed the same way; the rub stands."""
+    cfg, res = _cracked_pair(sag=0.0, drag=0.0, s2=(0.0, 0.0), extra=(5.0, 0.0),
+                             extra_x=(0.8, 0.0), extra_2x=(0.16 * 3 + 0j, -3 + 0j, 0j, 0j))
+    assert rub_rule.crack_reading(cfg, res) is None
+    rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert rub.suspected and rub.discs == ("compressor",)
+
+
+# ---- a contact's 2X beside a crack's (round 9: rub.contact_2x_beside_crack) -------------
+def _rub_beside_crack(n2=3.0, s2=(0.0, 50.0), extra_2x=(0j, 0j, 0j, 0j), crack_model=True):
+    """A 5 N contact at the compressor (friction 0.8 N: mu 0.16) with a 2X normal force
+    ``n2`` (N, at the top) beside a crack's 2X loads ``s2`` (N, x and y, through CRACK; no
+    crack mean: the push is across its pattern, so the crack alone explains nothing) and
+    an ``extra_2x`` force (N at x, y of both discs)."""
+    line = np.array([0.16 * n2, -n2, 0.0, 0.0], dtype=complex)
+    return _cracked_pair(sag=0.0, drag=0.0, s2=s2, extra=(5.0, 0.0), extra_x=(0.8, 0.0),
+                         extra_2x=tuple(line + np.asarray(extra_2x)), crack_model=crack_model)
+
+
+def test_a_rub_beside_a_cracks_2x_keeps_its_impact_harmonics():
+    """The crack's 2X (20 N at the compressor) breaks the plain contact test there (above
+    twice the 5 N mean): without the crack receptance the impact harmonics are no symptom
+    and the rub is missed (the position alone); with it the 2X is a crack's plus a 3 N
+    contact pulse at the compressor: a rub there."""
+    cfg, res = _rub_beside_crack(crack_model=False)
+    assert not rub_rule.assess(cfg, res, {"compressor": True, "turbine": True}).suspected
+    cfg, res = _rub_beside_crack()
+    assert rub_rule.crack_reading(cfg, res) is None
+    forces = rub_rule.contact_forces(cfg, res)
+    assert set(forces) == {"compressor"} and rub_rule.contact_2x(cfg, res, forces)[1]
+    out = rub_rule.contact_2x_beside_crack(cfg, res, forces)
+    assert out["element"] == 0 and out["located"] == ["compressor"]
+    assert out["n2"]["compressor"] == pytest.approx(3.0)
+    rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert rub.suspected and rub.discs == ("compressor",)
+    assert any("beside a crack's 2X" in e for e in rub.evidence), rub.evidence
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_a_contacts_2x_beside_a_crack_must_be_significant(factor, expect):
+    """The contact's N_2 beside the crack's 2X just below / above MODEL_TOL of it plus
+    force_threshold (noise negligible): below, the 2X is the crack's alone and the impact
+    harmonics are no symptom (no rub); above, a rub."""
+    cfg, _ = _rub_beside_crack()
+    n2 = factor * cfg.force_threshold / (1.0 - rub_rule.MODEL_TOL)
+    cfg, res = _rub_beside_crack(n2=n2)
+    forces = rub_rule.contact_forces(cfg, res)
+    assert (rub_rule.contact_2x_beside_crack(cfg, res, forces) is not None) is expect
+    assert rub_rule.assess(cfg, res, {"compressor": True, "turbine": True}).suspected is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_a_contacts_2x_beside_a_crack_pulse_bound(factor, expect):
+    """The contact's N_2 at most PULSE_BOUND x (mean + limit) + its allowance (MODEL_TOL
+    of it): beyond, no contact pulse (None)."""
+    cfg, res = _rub_beside_crack()
+    mean, limit = rub_rule.contact_forces(cfg, res)["compressor"]
+    n2 = factor * rub_rule.PULSE_BOUND * (mean + limit) / (1.0 - rub_rule.MODEL_TOL)
+    cfg, res = _rub_beside_crack(n2=n2)
+    forces = rub_rule.contact_forces(cfg, res)
+    assert (rub_rule.contact_2x_beside_crack(cfg, res, forces) is not None) is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_a_contacts_2x_beside_a_crack_residual_boundary(factor, expect):
+    """A 2X force that neither the crack's loads nor the contact's line force makes
+    (t (1, 0.16, -0.4, -0.064), orthogonal to all three) of just less / just more than
+    MODEL_TOL of the largest 2X force plus force_threshold: beyond it no element explains
+    the 2X (None)."""
+    v = np.array([1.0, 0.16, -0.4, -0.064])
+    cfg, _ = _rub_beside_crack()
+    t = cfg.force_threshold
+    for _ in range(50):              # the largest 2X force depends a little on t
+        cfg, res = _rub_beside_crack(extra_2x=tuple(t * v + 0j))
+        u = np.array([*res.discs["compressor"].vectors["2X"], *res.discs["turbine"].vectors["2X"]])
+        t = rub_rule.MODEL_TOL * float(np.abs(u).max()) + cfg.force_threshold
+    cfg, res = _rub_beside_crack(extra_2x=tuple(factor * t * v + 0j))
+    forces = rub_rule.contact_forces(cfg, res)
+    assert (rub_rule.contact_2x_beside_crack(cfg, res, forces) is not None) is expect
+
+
+def test_a_crack_that_explains_the_centres_leaves_no_rub_even_with_period_n():
+    """A deep crack's parametric sub-harmonics (period-n, 1/2X at 5 % of 1X) beside its
+    sag: without the crack receptance a rub (period-n is an anchor); with it the crack's
+    loads leave no contact's mean force at either disc, so no rub whatever else is left."""
+    for crack_model, expect in ((False, True), (True, False)):
+        cfg, res = _cracked_pair(crack_model=crack_model)
+        res.discs["compressor"].subharmonic_ratio = 0.05
+        rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+        assert rub.suspected is expect, rub.evidence
+        if not expect:
+            assert "leave no contact force" in rub.evidence[0]
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_the_friction_test_allows_the_models_error_of_a_heavy_push(factor, expect):
+    """A 1 kN push (a deep crack driving the turbine into its clearance on a tuning rotor:
+    1,048 N normal, -12 N lateral) dragged to -x by just less / just more than MODEL_TOL of
+    it (+ 5 sigma of the noise, negligible at 1 nm): the static compliance's own error
+    makes a lateral force that small no sign of a force against the friction."""
+    cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)), noise_floor=1e-9)
+    noise_n = 5 * 1e6 * 1e-9 / math.sqrt(10_000)
+    lateral = factor * (rub_rule.MODEL_TOL * 1000.0 + noise_n)
+    comp = _disc("compressor", -lateral, -1000.0)
+    res = _result([comp, _disc("turbine", 0.0, 0.0)])
+    rejected = set()
+    forces = rub_rule.contact_forces(cfg, res, rejected)
+    assert ("compressor" in forces) is expect and ("compressor" in rejected) is (not expect)
+
+
+def _crack_pull_beside_a_contact(crack_model=True, coupling_2x=0.0, crack_2x=1.0):
+    """The compressor pushed by a 5 N contact (friction 0.8 N) with a 2 N contact 2X, the
+    turbine pulled 1 N towards its point (a deep crack's mean load can pull): the
+    coupling's sign pattern. The 2X: a crack's loads (0.5, 3 N through CRACK) beside the
+    contact's (times ``crack_2x``), plus ``coupling_2x`` N of the coupling's rotating
+    pair."""
+    cfg, res = _coupled_pair(p=(0.0, 0.0), n=(5.0, -1.0), mu=0.16, f2=coupling_2x,
+                             n2=(2.0, 0.0))
+    extra = crack_2x * CRACK @ np.array([0.5, 3.0], dtype=complex) / H_UNIT
+    comp, turb = res.discs["compressor"], res.discs["turbine"]
+    comp.vectors["2X"] = (comp.vectors["2X"][0] + extra[0], comp.vectors["2X"][1] + extra[1])
+    turb.vectors["2X"] = (turb.vectors["2X"][0] + extra[2], turb.vectors["2X"][1] + extra[3])
+    turb.orbit["mean_x_um"] = 0.0
+    if crack_model:
+        import dataclasses
+        cfg = dataclasses.replace(cfg, crack=lambda speed, omega: CRACK[None])
+    return cfg, res
+
+
+def test_a_cracks_pull_beside_one_contact_is_no_coupling():
+    """One disc pushed, the other pulled (the coupling's pattern) with a 2X that a crack
+    and the one contact make exactly: without the crack receptance the coupled reading
+    takes it (a coupling's preload); with it the crack beside the contact leaves the
+    smaller 2X residual, the coupling is not read past and the plain reading locates the
+    pushed disc alone. A genuine coupling (its rotating 2X, no crack 2X) is still read."""
+    cfg, res = _crack_pull_beside_a_contact(crack_model=False)
+    assert rub_rule.coupled_reading(cfg, res) is not None
+    cfg, res = _crack_pull_beside_a_contact()
+    assert rub_rule.coupled_reading(cfg, res) is None
+    assert "coupled_net_force_N" not in res.discs["turbine"].orbit
+    rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert rub.suspected and rub.discs == ("compressor",)
+    import dataclasses
+    cfg, res = _coupled_pair(p=(2.0, 2.0), n=(5.0, 0.0), f2=3.0, n2=(1.0, 0.0))
+    cfg = dataclasses.replace(cfg, crack=lambda speed, omega: CRACK[None])
+    out = rub_rule.coupled_reading(cfg, res)
+    assert out is not None and out["residual_2x"] == pytest.approx(0.0, abs=1e-6)
+
+
+@pytest.mark.parametrize("side", ["coupling", "crack"])
+def test_coupling_or_crack_by_the_smaller_2x_residual(side):
+    """The comparison has no threshold of its own: the 2X is a mixture of the crack's loads
+    and the coupling's rotating pair (weights 1 - t, t); the coupled reading stands exactly
+    when its fit leaves the smaller residual. Either side of the crossing (found by
+    bisection on the two residuals) the decision follows it."""
+    from rotor_rub_sim.diagnosis.faults.rub import _crack_and_one_contact_2x
+
+    def residuals(t):
+        cfg, res = _crack_pull_beside_a_contact(coupling_2x=0.0)
+        cfg2, res2 = _crack_pull_beside_a_contact(coupling_2x=3.0, crack_2x=0.0)
+        for name in ("compressor", "turbine"):            # mix the two 2X vectors
+            v1, v2 = res.discs[name].vectors["2X"], res2.discs[name].vectors["2X"]
+            res.discs[name].vectors["2X"] = tuple((1 - t) * a + t * b
+                                                  for a, b in zip(v1, v2))
+        return cfg, res
+    lo, hi = 0.0, 1.0
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        cfg, res = residuals(mid)
+        if rub_rule.coupled_reading(cfg, res) is None:
+            lo = mid
+        else:
+            hi = mid
+    assert 0.0 < lo < 1.0
+    t = lo * 0.98 if side == "crack" else min(1.0, hi * 1.02)
+    cfg, res = residuals(t)
+    assert (rub_rule.coupled_reading(cfg, res) is None) is (side == "crack")
