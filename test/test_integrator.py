@@ -1046,3 +1046,250 @@ def test_friction_opposes_the_slip_through_a_speed_ramp(target):
     on = blk.normal > 1e-3
     assert on[:, 0].any() and on[:, 1].any()
     assert blk.friction[on] == pytest.approx(mu * blk.normal[on], rel=1e-9)
+
+
+# ------------------------------------------------ the Simulator's settings and its API
+
+@pytest.mark.parametrize("kwargs,match", [
+    (dict(max_step=0.0), r"max_step = 0.0: must be > 0 \(s\)"),
+    (dict(max_step=float("nan")), r"max_step = nan: must be > 0"),
+    (dict(speed=-1.0), r"speed = -1.0: must be >= 0 \(rad/s\)"),
+    (dict(speed=float("inf")), r"speed = inf: must be >= 0"),
+    (dict(initial="zero"), r"initial = 'zero': must be 'linear' or 'rest'"),
+    (dict(keep_band=0.0), r"keep_band = 0.0: must be > 0 \(rad/s\)"),
+    (dict(keep_band=-3.0), r"keep_band = -3.0: must be > 0"),
+    (dict(record="velocities"), r"record = 'velocities': 'probes', 'readings', 'all'"),
+])
+def test_simulator_settings_out_of_range_are_refused_naming_them(kwargs, match):
+    args = dict(speed=250.0)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        Simulator(table1_params(), **args)
+
+
+def test_simulator_settings_at_their_bounds_are_taken():
+    """speed 0 (standstill) and a tiny positive keep_band / max_step are in range."""
+    assert Simulator(table1_params(), 0.0).speed == 0.0
+    sim = Simulator(table1_params(), 250.0, keep_band=1e-3, max_step=2.5e-5)
+    assert sim.keep_band == 1e-3 and sim.steps_per_sample == 4 and sim.h == 2.5e-5
+
+
+def test_advance_refuses_negative_counts_and_empty_pieces():
+    sim = Simulator(table1_params(), 250.0)
+    with pytest.raises(ValueError, match="n_samples = -1: must be >= 0"):
+        sim.advance(-1)
+    with pytest.raises(ValueError, match="piece = 0: must be >= 1 sample"):
+        sim.advance(5, piece=0)
+    assert len(sim.advance(0)) == 0 and sim.sample_index == 0
+    assert len(sim.advance(3, piece=1)) == 3 and sim.sample_index == 3
+
+
+def test_advance_in_pieces_reports_progress_between_pieces_and_gives_the_same_samples():
+    """piece = 5 over 23 samples: kernel calls of 5, 5, 5, 5, 3, progress after each
+    (done, total); the samples bit for bit those of one call. advance_in_pieces(0)
+    reports (0, 0) once; unrecorded it returns None."""
+    from rotor_rub_sim.core.runs import advance_in_pieces
+    a, b = Simulator(table1_params(), 550.0), Simulator(table1_params(), 550.0)
+    calls = []
+    pieced = a.advance(23, piece=5, progress=lambda d, n: calls.append((d, n)))
+    whole = b.advance(23)
+    assert calls == [(5, 23), (10, 23), (15, 23), (20, 23), (23, 23)]
+    assert np.array_equal(pieced.t, whole.t) and np.array_equal(pieced.probes, whole.probes)
+    assert np.array_equal(a.z, b.z)
+    calls.clear()
+    assert len(advance_in_pieces(a, 0, progress=lambda d, n: calls.append((d, n)))) == 0
+    assert calls == [(0, 0)]
+    assert advance_in_pieces(a, 4, record=False) is None and a.sample_index == 27
+
+
+def test_a_transducer_only_update_keeps_the_rotor_model_and_its_tables():
+    """Overrides that only touch transducers.* change what the probes read, not the
+    rotor: the model and its cached tables are kept (the same objects); one rotor key
+    among them rebuilds the model."""
+    sim = Simulator(table1_params(), 550.0)
+    sim.advance(10)
+    model, tables = sim.model, dict(sim._tables)
+    sim.update_params({"transducers.scale_factor": 7.0})
+    assert sim.params["transducers"]["scale_factor"] == 7.0
+    assert sim.model is model and sim._tables == tables and tables
+    sim.update_params({"transducers.scale_factor": 8.0, "contact.friction": 0.2})
+    assert sim.model is not model and sim.params["contact"]["friction"] == 0.2
+
+
+def test_max_poincare_caps_the_sections_and_the_next_advance_keeps_the_phase():
+    """advance(n, max_poincare=1) keeps the first section only; the next advance's
+    sections are at the shaft phase again (the next target resynchronised past the
+    sections not kept): the same times as one uncapped run's in that stretch."""
+    capped, free = Simulator(table1_params(), 550.0), Simulator(table1_params(), 550.0)
+    first = capped.advance(600, max_poincare=1)
+    ref = free.advance(1200)
+    assert len(first.poincare_t) == 1 and first.poincare_t[0] == ref.poincare_t[0]
+    second = capped.advance(600)
+    later = ref.poincare_t[ref.poincare_t > 600 / 10_000.0]
+    assert len(later) == 5 and np.allclose(second.poincare_t, later, rtol=0, atol=1e-12)
+
+
+def test_simulate_refuses_a_standstill_and_a_negative_settle():
+    with pytest.raises(ValueError, match="speed = 0.0: must be > 0 rad/s"):
+        simulate(table1_params(), 0.0, revolutions=1)
+    with pytest.raises(ValueError, match="settle_revolutions must be >= 0"):
+        simulate(table1_params(), 550.0, settle_revolutions=-1, revolutions=1)
+    assert len(simulate(table1_params(), 550.0, settle_revolutions=0, revolutions=0.1).block) == \
+        int(np.ceil(0.1 * 2 * np.pi / 550.0 * 10_000.0))
+
+
+# ------------------------------------------ the Radau reference's own parts, by hand
+
+def test_radau_reference_unbalance_is_each_disc_s_m_e_omega_squared_force():
+    """_Rhs at rest (y = 0, contact off): M times its acceleration is the unbalance
+    force alone, m e Omega^2 (cos, sin)(Omega t + phi) at each disc (phi = 0 at the
+    compressor, the phase difference at the turbine), nothing elsewhere; no velocity
+    change of the displacements."""
+    from rotor_rub_sim.core.reference import _Rhs
+    p = apply_overrides(table1_params(), NO_CONTACT)
+    speed = 400.0
+    rhs = _Rhs(p, speed, 1)
+    n, m = rhs.n, rhs.model
+    xi = p["unbalance_phase_difference"]
+    for t in (0.0, 1.3e-3, 7.77e-3):
+        dy = rhs(t, np.zeros(2 * n))
+        assert np.array_equal(dy[:n], np.zeros(n))
+        want = np.zeros(n)
+        for disc, phi in (("compressor", 0.0), ("turbine", xi)):
+            me = p["discs"][disc]["mass"] * p["discs"][disc]["eccentricity"]
+            ix, iy = m.disc_dofs(disc)
+            want[ix] = me * speed**2 * np.cos(speed * t + phi)
+            want[iy] = me * speed**2 * np.sin(speed * t + phi)
+        np.testing.assert_allclose(m.M @ dy[n:], want, rtol=0, atol=1e-9 * np.abs(want).max())
+
+
+def test_radau_reference_with_contact_off_is_the_frequency_domain_steady_state():
+    """Contact off, the reference starts on the linear steady state and stays on it: its
+    samples (k / fs, k = 1 .. floor(T fs)) and its Poincare sections (2 pi k / Omega,
+    k = 1 .. floor(revolutions)) are the closed-form frequency-domain solution at those
+    times, to 1e-9 of the orbit (measured 1.2e-11 at rtol 1e-10); no onset, no force."""
+    p = apply_overrides(table1_params(), NO_CONTACT)
+    speed = 550.0
+    ref = reference_simulate(p, speed, revolutions=2.5)
+    T = 2.5 * 2 * np.pi / speed
+    assert np.allclose(ref.t, np.arange(1, int(T * 10_000.0) + 1) / 10_000.0, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(ref.poincare_t, [2 * np.pi / speed, 4 * np.pi / speed],
+                               rtol=1e-15)
+    for times, u, v in ((ref.t, ref.u, ref.v), (ref.poincare_t, ref.poincare_u, ref.poincare_v)):
+        u_ss, v_ss = steady_state(ref.model, speed, times)
+        assert np.abs(u - u_ss).max() < 1e-9 * np.abs(u_ss).max()
+        assert np.abs(v - v_ss).max() < 1e-9 * np.abs(v_ss).max()
+    assert ref.onsets == [] and not ref.normal.any() and not ref.friction.any() and ref.nfev > 0
+    # whole revolutions: the last section is at T (clamped there, never a hair past)
+    two = reference_simulate(p, speed, revolutions=2)
+    assert len(two.poincare_t) == 2 and two.poincare_t[-1] <= 2 * 2 * np.pi / speed
+    assert two.poincare_t[-1] == pytest.approx(4 * np.pi / speed, rel=1e-15)
+
+
+def test_radau_reference_events_watch_the_enabled_points_for_the_next_mode_change():
+    """One terminal event per enabled convex point: the gap y - clearance, crossed upwards
+    (+1) while out of contact, downwards (-1) while in contact; a disabled point has
+    none."""
+    from rotor_rub_sim.core.reference import _Rhs
+    p = apply_overrides(table1_params(), {"contact.convex_points.1.enabled": False})
+    rhs = _Rhs(p, 300.0, 1)
+    (ev,) = rhs.events()
+    pt = rhs.points[0]
+    assert ev.point == 0 and ev.terminal and ev.direction == 1.0
+    y = np.zeros(2 * rhs.n)
+    y[pt["iy"]] = pt["clear"] + 3e-6
+    assert ev(0.0, y) == pytest.approx(3e-6, rel=1e-9)
+    rhs.mode[0] = True
+    (ev,) = rhs.events()
+    assert ev.direction == -1.0
+    both = _Rhs(table1_params(), 300.0, 1)
+    assert [e.point for e in both.events()] == [0, 1]
+
+
+# ------------------------------------------- simulator@held-out4's survivors answered
+
+def test_set_state_refuses_a_longer_or_two_dimensional_velocity():
+    """The shape check is for equality: a v one longer, or (n, 1), is refused with the
+    same message as a shorter one (not a numpy broadcasting error, nor taken)."""
+    sim = Simulator(table1_params(), 250.0)
+    n = sim.model.ndof
+    for v in (np.zeros(n + 1), np.zeros((n, 1)), np.zeros((1, n))):
+        with pytest.raises(ValueError, match=rf"state: u and v must have shape \({n},\)"):
+            sim.set_state(np.zeros(n), v)
+
+
+def test_default_poincare_sections_are_at_whole_turns_of_the_shaft():
+    """poincare_phase defaults to 0: the sections are at theta = 2 pi k, t = 2 pi k / Omega."""
+    blk = Simulator(table1_params(), 550.0).advance(1200)
+    k = np.arange(1, len(blk.poincare_t) + 1)
+    assert len(k) == int(1200 / 10_000.0 * 550.0 / (2 * np.pi))
+    np.testing.assert_allclose(blk.poincare_t, 2 * np.pi * k / 550.0, rtol=0, atol=1e-12)
+
+
+def test_max_poincare_caps_the_sections_only_not_the_contact_events():
+    """max_poincare = 0 or 1 over a rubbing stretch (46 contact onsets and separations in
+    1200 samples at 550 rad/s): the events are all recorded, the same as uncapped."""
+    free = Simulator(table1_params(), 550.0).advance(1200)
+    assert len(free.events) > 40
+    for cap in (0, 1):
+        blk = Simulator(table1_params(), 550.0).advance(1200, max_poincare=cap)
+        assert len(blk.poincare_t) == cap
+        assert np.array_equal(blk.events, free.events)
+
+
+@pytest.mark.parametrize("vx", [-0.05, 0.05])
+def test_friction_at_standstill_opposes_the_disc_s_own_sliding(vx):
+    """At 0 rad/s the sliding speed at a convex point is the disc's x velocity alone
+    (v_s = x' - Omega R = x'): a disc 2 um into its point and moving at x' = vx feels
+    friction -mu F_n sign(vx) (|vx| far above the regularisation), the other disc, out
+    of contact, none."""
+    p = apply_overrides(table1_params(), {"contact.law": "piecewise_linear"})
+    sim = Simulator(p, 0.0, initial="rest")
+    n = sim.model.ndof
+    ix, iy = sim.model.disc_dofs("compressor")
+    u, v = np.zeros(n), np.zeros(n)
+    u[iy] = p["contact"]["convex_points"][0]["clearance"] + 2e-6
+    v[ix] = vx
+    sim.set_state(u, v)
+    blk = sim.advance(1)
+    fn = blk.normal[0, 0]
+    assert fn > 0 and blk.normal[0, 1] == 0 and blk.friction[0, 1] == 0
+    assert blk.friction[0, 0] == pytest.approx(-0.1 * fn * np.sign(vx), rel=1e-12)
+
+
+# ------------------------------------------- simulator@held-out5's survivors answered
+
+def test_keyphasor_marks_in_a_ramp_are_where_the_angle_makes_whole_turns():
+    """Run-up 200 -> 260 rad/s at 1500 rad/s^2: each mark is the instant the shaft angle,
+    quadratic between samples (theta_k + w_k tau + a tau^2 / 2 with the recorded angle,
+    speed and acceleration of that interval), reaches 2 pi n: n = 1, 2, ... once each."""
+    p = apply_overrides(table1_params(), NO_CONTACT)
+    sim = Simulator(p, 200.0)
+    sim.set_speed(260.0, 1500.0)
+    blk = sim.advance(600)
+    t = np.concatenate([[0.0], blk.t])
+    th = np.concatenate([[0.0], blk.theta])
+    w = np.concatenate([[200.0], blk.speed])
+    marks = blk.keyphasor
+    assert len(marks) == int(th[-1] / (2 * np.pi)) and blk.speed[-1] == 260.0
+    k = np.searchsorted(t, marks, side="right") - 1
+    tau = marks - t[k]
+    angle = th[k] + w[k] * tau + 0.5 * blk.accel[k] * tau**2
+    np.testing.assert_allclose(angle, 2 * np.pi * np.arange(1, len(marks) + 1), rtol=0, atol=1e-9)
+    assert np.any(blk.accel[k] != 0)         # marks inside the ramp, not only after it
+
+
+def test_a_hold_after_a_ramp_is_the_steady_run_at_the_target_bit_for_bit():
+    """A ramp 300 -> 305 rad/s at 500 rad/s^2 ends on sample 100 exactly at the target;
+    the hold after it is one constant-speed segment: the same samples, bit for bit, as a
+    simulator given that state and the speed at once (no ramp)."""
+    a = Simulator(table1_params(), 300.0)
+    a.set_speed(305.0, 500.0)
+    a.advance(100)
+    assert a.speed == 305.0
+    b = Simulator(table1_params(), 305.0)
+    b.restore_state(a.capture_state())
+    b.set_speed(305.0)
+    ha, hb = a.advance(400), b.advance(400)
+    for name in ("probes", "u", "normal", "theta", "poincare_t", "keyphasor", "events"):
+        assert np.array_equal(getattr(ha, name), getattr(hb, name)), name
