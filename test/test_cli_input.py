@@ -1,6 +1,7 @@
 """Bad command-line values (issue 15 item 3): one line naming the option and exit 2
 before any work starts, nothing written; long runs interruptible within a second with a
 valid partial bag or no file; unknown keys of a params file named."""
+import re
 import signal
 import subprocess
 import sys
@@ -157,7 +158,8 @@ def test_a_diverging_simulation_is_one_line_exit_3_and_nothing_written(tmp_path)
 def test_a_diverging_record_run_keeps_a_complete_bag_up_to_the_divergence(tmp_path):
     """record-run of the same unstable case: one error line, exit 3, and the bag of the
     blocks before the divergence, closed properly (statistics agree with the chunks),
-    every recorded probe sample finite, ending at the last whole block before ~2.6 s."""
+    every recorded probe sample finite, ending at the last whole block before the time the
+    error names (~2.6 s: the growth is chaotic, so its last digits follow the round-off)."""
     from rotor_rub_sim.bag.analysis import load_bag
     bag = tmp_path / "bag"
     r = _cli("record-run", "--speed", "700", "--set", "faults.crack.enabled=true",
@@ -170,4 +172,6 @@ def test_a_diverging_record_run_keeps_a_complete_bag_up_to_the_divergence(tmp_pa
     assert info.returncode == 0 and "Integrity:         OK" in info.stdout, info.stdout
     run = load_bag(bag)
     assert len(run.t) > 0 and np.isfinite(run.probes).all()
-    assert 2.0 < run.t[-1] < 2.61
+    t_div = float(re.search(r"not finite at t = ([0-9.]+) s", r.stderr).group(1))
+    assert 2.0 < t_div < 3.0
+    assert t_div - 0.1 < run.t[-1] <= t_div

@@ -382,7 +382,8 @@ def test_polled_receive_publishes_at_the_due_time_with_few_wakes(domain, steady_
         data_results = [v for v in results if v["trigger"] == "data"]
         assert len(data_results) >= elapsed * 2.0 - 2, (len(results), elapsed)
         # one block (10 ms) plus the evaluation, with room for a loaded machine
-        latencies = sorted(float(v["latency_ms"]) for v in data_results[1:])
+        # (the first result may carry the window's fill; when the stream gave only one, it)
+        latencies = sorted(float(v["latency_ms"]) for v in data_results[1:] or data_results)
         assert latencies[len(latencies) // 2] < 10.0 + 100.0, latencies
         rate = len([w for w in wakes if start <= w <= start + elapsed]) / elapsed
         print(f"poll wakes {rate:.1f}/s, latency p50 {latencies[len(latencies) // 2]:.1f} ms")
