@@ -299,6 +299,20 @@ def contact_2x(cfg, res, forces: dict) -> tuple[list, dict]:
     return ok, why
 
 
+def _model_window(cfg, res, setting: str):
+    """(the rotor-model setting ``setting`` of cfg, the disc receptance, speed, disc names,
+    the statics) of a two-disc window at a positive speed whose probes are all valid, with
+    the compliance known; else None (what coupled_reading and crack_reading both need)."""
+    model, rec = getattr(cfg, setting, None), getattr(cfg, "receptance", None)
+    speed, names = res.speed, tuple(res.discs)
+    if (model is None or rec is None or cfg.compliance is None or len(names) != 2
+            or not (math.isfinite(speed) and speed > 0) or not x_valid(res)
+            or not all(y_valid(d) for d in res.discs.values())):
+        return None
+    st = _statics(cfg, res, names)
+    return None if st is None else (model, rec, speed, names, st)
+
+
 def coupled_reading(cfg, res) -> dict | None:
     """The contact forces read beside a coupling's preload (``cfg.coupling``: the rotor's
     response to a force pair across its coupling), or None when no coupling is seen (or
@@ -358,15 +372,10 @@ def coupled_reading(cfg, res) -> dict | None:
     plain reading stands; evaluation on the rig, tuning rotors: every one of 334
     misaligned windows read this way fitted the coupling better, every one of 12 one-disc
     rubs beside a deep crack read as a coupling the crack better)."""
-    cpl, rec = getattr(cfg, "coupling", None), getattr(cfg, "receptance", None)
-    speed, names = res.speed, tuple(res.discs)
-    if (cpl is None or rec is None or cfg.compliance is None or len(names) != 2
-            or not (math.isfinite(speed) and speed > 0) or not x_valid(res)
-            or not all(y_valid(d) for d in res.discs.values())):
+    got = _model_window(cfg, res, "coupling")
+    if got is None:
         return None
-    st = _statics(cfg, res, names)
-    if st is None:
-        return None
+    cpl, rec, speed, names, st = got
     try:
         g = np.real(np.asarray(cpl(speed, 0.0), dtype=complex))[[1, 3], 1]
     except (ValueError, TypeError, IndexError, np.linalg.LinAlgError):
@@ -552,15 +561,10 @@ def crack_reading(cfg, res) -> dict | None:
     It is only asked when some disc's normal force is above its limit (a position
     symptom to explain). The element with the smallest residual (relative to its
     allowances) is returned."""
-    crk, rec = getattr(cfg, "crack", None), getattr(cfg, "receptance", None)
-    speed, names = res.speed, tuple(res.discs)
-    if (crk is None or rec is None or cfg.compliance is None or len(names) != 2
-            or not (math.isfinite(speed) and speed > 0) or not x_valid(res)
-            or not all(y_valid(d) for d in res.discs.values())):
+    got = _model_window(cfg, res, "crack")
+    if got is None or not np.any(got[4].a > got[4].limit):
         return None
-    st = _statics(cfg, res, names)
-    if st is None or not np.any(st.a > st.limit):
-        return None
+    crk, rec, speed, names, st = got
     u = _change_2x(res, names)
     if u is None:
         return None
