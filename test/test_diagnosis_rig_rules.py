@@ -235,6 +235,19 @@ def _result(discs):
     return res
 
 
+def _two_disc_window(comp, turb, dc=True, **models):
+    """The window of the two discs (a 2X ratio of 2 %, the mean positions significant
+    unless ``dc`` is False) and a rotor-model config: compliance 1 um/N in each plane,
+    receptance H_UNIT per DOF, 1 nm noise, and the further model settings ``models``."""
+    for d in (comp, turb):
+        d.harmonic_ratio = 0.02
+        if dc:
+            d.dc_significant = True
+    cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)), noise_floor=1e-9,
+                          receptance=lambda speed, omega: H_UNIT * np.eye(4), **models)
+    return _result([comp, turb]), cfg
+
+
 def test_forces_need_only_the_y_probes():
     """A rub at the compressor (mean y pushed 20 um, +x by friction). The turbine's x
     probe faulty: the forces still locate it (before, any faulty probe disabled them).
@@ -732,11 +745,7 @@ def _contact_pair(n2, x2=None, mu=0.16, a1=50.0):
     comp.vectors = {"1X": (complex(a1), complex(a1)), "2X": (x2 * H_UNIT / 1e-6,
                                                              -n2 * H_UNIT / 1e-6)}
     turb.vectors = {"1X": (complex(a1), complex(a1)), "2X": (0j, 0j)}
-    for d in (comp, turb):
-        d.harmonic_ratio = 0.02
-    res = _result([comp, turb])
-    cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)), noise_floor=1e-9,
-                          receptance=lambda speed, omega: H_UNIT * np.eye(4))
+    res, cfg = _two_disc_window(comp, turb, dc=False)
     forces = rub_rule.contact_forces(cfg, res)
     assert set(forces) == {"compressor"}
     return cfg, res, forces
@@ -893,13 +902,7 @@ def _coupled_pair(p=(2.0, 2.0), n=(0.0, 0.0), mu=0.16, f2=1.0, n2=(0.0, 0.0), la
     fy = sense * 1j * f2
     comp.vectors = {"1X": (complex(a1), complex(a1)), "2X": (f2 + mu * n2[0], fy - n2[0])}
     turb.vectors = {"1X": (complex(a1), complex(a1)), "2X": (-f2 + mu * n2[1], -fy - n2[1])}
-    for d in (comp, turb):
-        d.harmonic_ratio = 0.02
-        d.dc_significant = True
-    res = _result([comp, turb])
-    cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)), noise_floor=1e-9,
-                          receptance=lambda speed, omega: H_UNIT * np.eye(4),
-                          coupling=lambda speed, omega: COUPLING)
+    res, cfg = _two_disc_window(comp, turb, coupling=lambda speed, omega: COUPLING)
     return cfg, res
 
 
@@ -1105,13 +1108,8 @@ def _cracked_pair(sag=5.0, drag=0.5, s2=(0.2, -2.0), extra=(0.0, 0.0), extra_x=(
     u2 = CRACK @ np.asarray(s2, dtype=complex) / H_UNIT + np.asarray(extra_2x)   # um
     comp.vectors = {"1X": (complex(a1), complex(a1)), "2X": (u2[0], u2[1])}
     turb.vectors = {"1X": (complex(a1), complex(a1)), "2X": (u2[2], u2[3])}
-    for d in (comp, turb):
-        d.harmonic_ratio = 0.02
-        d.dc_significant = True
-    res = _result([comp, turb])
-    cfg = DiagnosisConfig(compliance=((1e-6, 0.0), (0.0, 1e-6)), noise_floor=1e-9,
-                          receptance=lambda speed, omega: H_UNIT * np.eye(4),
-                          crack=(lambda speed, omega: CRACK[None]) if crack_model else None)
+    res, cfg = _two_disc_window(
+        comp, turb, crack=(lambda speed, omega: CRACK[None]) if crack_model else None)
     return cfg, res
 
 

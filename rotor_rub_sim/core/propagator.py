@@ -128,7 +128,6 @@ def build_tables(model: RotorModel, speed: float, accel: float, h: float,
         base_len *= 16
     Phi[0], Gam0[0], Gam1[0] = base
     Gd = Gam0 - Gam1
-    q = 0 if input_loads is None else input_loads.shape[1]
-    fgd = np.ascontiguousarray(Gd[:, :, :].transpose(0, 2, 1))
-    fg1 = np.ascontiguousarray(Gam1[:, :, :].transpose(0, 2, 1))
-    return Tables(Phi, Gam0, Gam1, Gd, h, speed, accel, fgd, fg1)
+    return Tables(Phi, Gam0, Gam1, Gd, h, speed, accel,
+                  np.ascontiguousarray(Gd.transpose(0, 2, 1)),
+                  np.ascontiguousarray(Gam1.transpose(0, 2, 1)))

@@ -190,9 +190,7 @@ def full_spectrum(x: np.ndarray, y: np.ndarray, sample_rate: float, window: Wind
     """
     z, n = orbit_dft(x, y, window, remove_mean=remove_mean)
     k = np.arange(n // 2 + 1)
-    forward = np.abs(z[k])
-    backward = np.abs(z[-k])
-    backward[0] = 0.0
+    forward, backward = whirl_lines(z, k)
     freq = k * (sample_rate / n)
     return FullSpectrum(Spectrum(freq, forward, window, n, speed),
                         Spectrum(freq, backward, window, n, speed))
@@ -204,6 +202,15 @@ def orbit_dft(x: np.ndarray, y: np.ndarray, window: WindowSpec = "hann", *,
     forward whirl at +k bins, line -k the backward (:func:`full_spectrum`)."""
     windowed, gain = _prepare(np.asarray(x) + 1j * np.asarray(y), window, remove_mean)
     return np.fft.fft(windowed) / gain, windowed.shape[0]
+
+
+def whirl_lines(z: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(forward, backward) whirl amplitudes at the bins ``k`` (0, 1, ...) of an orbit's
+    DFT ``z`` (:func:`orbit_dft`): |z[k]| and |z[-k]|, no backward line at 0 Hz."""
+    forward = np.abs(z[k])
+    backward = np.abs(z[-k])
+    backward[0] = 0.0
+    return forward, backward
 
 
 @lru_cache(maxsize=32)

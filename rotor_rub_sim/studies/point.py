@@ -16,7 +16,7 @@ from rotor_rub_sim.core.runs import simulate
 from rotor_rub_sim.core.slots import DISC_PROBE_COLUMNS, PROBE_CHANNELS, STAT_FP_FAILURES
 from rotor_rub_sim.signals.classify import ClassifierConfig, classify
 from rotor_rub_sim.signals.spectrum import (amplitude_spectrum, dominant_lines, orbit_dft,
-                                            order_amplitude)
+                                            order_amplitude, whirl_lines)
 
 #: the order grid of a point's full spectrum (signed: backward whirl < 0 < forward):
 #: bins of 1/40 X up to 4X, each holding the largest line inside it, so points at
@@ -48,9 +48,7 @@ def binned_full_spectrum(x: np.ndarray, y: np.ndarray, sample_rate: float,
                                      / (sample_rate / n))) + 1)
     k = np.arange(k_max + 1)
     f = k * (sample_rate / n)
-    forward = np.abs(z[k])
-    backward = np.abs(z[-k])
-    backward[0] = 0.0
+    forward, backward = whirl_lines(z, k)
     order = np.r_[-f[:0:-1], f] * (2 * np.pi / speed)
     amp = np.r_[backward[:0:-1], forward]
     idx = np.round((order - centres[0]) / (2 * half)).astype(np.int64)
