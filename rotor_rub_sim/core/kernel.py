@@ -45,6 +45,17 @@ FP_RTOL = 1e-7   # relative tolerance of the implicit end force: far below the O
 TINY = 1e-200    # |modal coordinate| flushed to zero (the states are ~1e-9..1e2 in SI units)
 
 
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def _dot(a, x):
+    """a . x (a at least as long as x). Reassociation lets LLVM vectorise the sum: a
+    strict left-to-right sum is one chain of dependent adds, ~2x slower for the record
+    map's 16 rows x 38 (measured); the order changes the result by round-off only."""
+    acc = 0.0
+    for i in range(x.shape[0]):
+        acc += a[i] * x[i]
+    return acc
+
+
 @njit(cache=True)
 def _point_force(law, y, ydot, xdot, clearance, k_h, radius, v_impact, c_e, mu, k_lin, v_reg,
                  speed_now):
@@ -346,6 +357,10 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
         for k in range(m):
             if Dout[r, k] != 0.0:
                 has_d = True
+    for r in range(Drec.shape[0]):
+        for k in range(m):
+            if Drec[r, k] != 0.0:
+                has_d = True
     z1 = np.empty(N)
     f1 = np.empty(m)
     fnew = np.empty(m)
@@ -353,12 +368,7 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
     o0 = np.empty(nout)         # outputs of the accepted state
     o1 = np.empty(nout)         # outputs of the sub-step end (rows < hi_row)
     for r in range(nout):
-        acc = 0.0
-        for i in range(N):
-            acc += Cout[r, i] * z[i]
-        for k in range(m):
-            acc += Dout[r, k] * f[k]
-        o0[r] = acc
+        o0[r] = _dot(Cout[r], z) + _dot(Dout[r], f)
     orec = np.empty(Crec.shape[0])
     flags = np.zeros(P, np.int64)
     n_rec = n_rec0
@@ -390,12 +400,7 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                 if n_pc < pc_buf.shape[0]:
                     nz = Tz.shape[0]
                     for r in range(nz):
-                        acc = 0.0
-                        for i in range(N):
-                            acc += Tz[r, i] * z[i]
-                        for k in range(m):
-                            acc += Rz[r, k] * f[k]
-                        pc_buf[n_pc, r] = acc
+                        pc_buf[n_pc, r] = _dot(Tz[r], z) + _dot(Rz[r], f)
                     nd = (nz - 2) // 2
                     for r in range(nd):
                         pc_buf[n_pc, r] += pc_buf[n_pc, nd + r] * rem
@@ -459,10 +464,7 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
             elif any_contact:
                 hi_row = ang
             for r in range(hi_row):
-                acc = 0.0
-                for i in range(N):
-                    acc += Cout[r, i] * z1[i]
-                o1[r] = acc
+                o1[r] = _dot(Cout[r], z1)
             if any_contact or n_flt > 0:
                 # implicit end forces: outputs o = o_free + CG1 f1, fixed point for f1
                 # from the force-rate predictor f + fdot tau
@@ -605,12 +607,7 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                     # finest unit: switch modes at its start, then take it in the new mode
                     t_ev = t_start + pos * unit
                     for r in range(nout):
-                        acc = 0.0
-                        for i in range(N):
-                            acc += Cout[r, i] * z[i]
-                        for k in range(m):
-                            acc += Dout[r, k] * f[k]
-                        o0[r] = acc
+                        o0[r] = _dot(Cout[r], z) + _dot(Dout[r], f)
                     n_ev = _switch_modes(o0, flags, cstate, pt_int, pt_real, glob, t_ev, ev_buf,
                                          n_ev, stats)
                     speed_ev = speed + accel * (t_ev - t0)
@@ -625,12 +622,7 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
                     if has_d:
                         # the feed-through sees the new forces
                         for r in range(nout):
-                            acc = 0.0
-                            for i in range(N):
-                                acc += Cout[r, i] * z[i]
-                            for k in range(m):
-                                acc += Dout[r, k] * f[k]
-                            o0[r] = acc
+                            o0[r] = _dot(Cout[r], z) + _dot(Dout[r], f)
                     for k in range(m):
                         fdot[k] = 0.0
                     cap = unit_total
@@ -652,12 +644,9 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
             step_counter[0] = 0
             if n_rec < rec.shape[0]:
                 for r in range(Crec.shape[0]):
-                    acc = 0.0
-                    for i in range(N):
-                        acc += Crec[r, i] * z[i]
-                    for k in range(m):
-                        acc += Drec[r, k] * f[k]
-                    orec[r] = acc
+                    orec[r] = _dot(Crec[r], z)
+                    if has_d:
+                        orec[r] += _dot(Drec[r], f)
                 for c in range(rec_inv.shape[0]):
                     rec[n_rec, c] = orec[rec_inv[c]]
                 for j in range(P):
