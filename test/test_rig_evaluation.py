@@ -97,11 +97,34 @@ def test_the_package_default_is_a_report_only_rig_rotor_after_the_others():
     from rotor_rub_sim.core.params import default_params
     from rotor_rub_sim.studies.diagnosis_eval import BASES, RIG_ROTORS, ROLES
     from rotor_rub_sim.studies.rig_cases import rig_grid
-    assert RIG_ROTORS[-1] == "calibrated" and ROLES["calibrated"] == "report"
+    from rotor_rub_sim.studies.diagnosis_eval import FRESH_ROTORS
+    n_fresh = len(FRESH_ROTORS)
+    assert RIG_ROTORS[-1 - n_fresh] == "calibrated" and ROLES["calibrated"] == "report"
     assert BASES["calibrated"] is default_params
     assert [r for r in RIG_ROTORS if ROLES[r] == "tune"] == ["default", "table1"]
-    before = rig_grid(RIG_ROTORS[:-1], False, 120, ROLES)
+    before = rig_grid(RIG_ROTORS[:-1 - n_fresh], False, 120, ROLES)
     assert rig_grid(RIG_ROTORS, False, 120, ROLES)[:len(before)] == before
+
+
+def test_the_fresh_rotors_come_last_report_only_and_leave_the_others_cases():
+    """The rotors drawn blind in round 10 are report-only, after every other rig rotor
+    (so the other rotors' cases and seeds are as before), valid parameter sets, and each
+    differs from its base (an override the draw made is not lost)."""
+    from rotor_rub_sim.core.params import apply_overrides, validate
+    from rotor_rub_sim.studies.diagnosis_eval import (BASES, FRESH_ROTORS, PARAMETER_SETS,
+                                                      RIG_ROTORS, ROLES)
+    from rotor_rub_sim.studies.rig_cases import rig_grid
+    assert RIG_ROTORS[-len(FRESH_ROTORS):] == FRESH_ROTORS
+    assert all(ROLES[r] == "report" for r in FRESH_ROTORS)
+    before = rig_grid(RIG_ROTORS[:-len(FRESH_ROTORS)], True, 120, ROLES)
+    after = rig_grid(RIG_ROTORS, True, 120, ROLES)
+    assert after[:len(before)] == before
+    assert {c["pset"] for c in after[len(before):]} == set(FRESH_ROTORS)
+    for rotor in FRESH_ROTORS:
+        base, overrides = PARAMETER_SETS[rotor]
+        params = validate(apply_overrides(BASES[base](), overrides))
+        assert params != BASES[base]()
+        assert params["contact"]["friction"] == overrides["contact.friction"]
 
 
 def test_a_diverging_case_is_an_unscored_row_not_a_crash():

@@ -112,12 +112,45 @@ PARAMETER_SETS = {
     # the package default since the second calibration pass (data/calibrated.yaml): it
     # came after every threshold was chosen and was never looked at while tuning
     "calibrated": ("calibrated", {}),
+    # fresh report-only rotors (round 10): the report rotors above had been run once a
+    # round since round 5, and their misses chose what the next round worked on; these
+    # were drawn blind, before any diagnosis ran on them, by numpy's default_rng(20261221):
+    # a base among (default, table1, calibrated), each support's stiffness x U(0.6, 1.6)
+    # and damping x U(0.6, 1.5), each disc's mass x U(0.85, 1.2) and eccentricity
+    # x U(0.8, 1.25), each clearance U(15, 30) um, friction U(0.1, 0.3), 3 significant
+    # digits (inertias as the base's)
+    "fresh 1": ("calibrated", {"supports.0.stiffness": 442000.0, "supports.0.damping": 1200.0,
+                               "supports.1.stiffness": 5220000.0, "supports.1.damping": 463.0,
+                               "discs.compressor.mass": 11.2,
+                               "discs.compressor.eccentricity": 3.71e-05,
+                               "discs.turbine.mass": 11.2, "discs.turbine.eccentricity": 3.84e-05,
+                               "contact.convex_points.0.clearance": 1.79e-05,
+                               "contact.convex_points.1.clearance": 2.2e-05,
+                               "contact.friction": 0.173}),
+    "fresh 2": ("calibrated", {"supports.0.stiffness": 536000.0, "supports.0.damping": 972.0,
+                               "supports.1.stiffness": 4530000.0, "supports.1.damping": 465.0,
+                               "discs.compressor.mass": 11.6,
+                               "discs.compressor.eccentricity": 3.76e-05,
+                               "discs.turbine.mass": 10.7, "discs.turbine.eccentricity": 3.22e-05,
+                               "contact.convex_points.0.clearance": 2.3e-05,
+                               "contact.convex_points.1.clearance": 1.89e-05,
+                               "contact.friction": 0.261}),
+    "fresh 3": ("default", {"supports.0.stiffness": 525000.0, "supports.0.damping": 633.0,
+                            "supports.1.stiffness": 4600000.0, "supports.1.damping": 680.0,
+                            "discs.compressor.mass": 10.2,
+                            "discs.compressor.eccentricity": 2.94e-05,
+                            "discs.turbine.mass": 10.1, "discs.turbine.eccentricity": 3.34e-05,
+                            "contact.convex_points.0.clearance": 1.91e-05,
+                            "contact.convex_points.1.clearance": 1.51e-05,
+                            "contact.friction": 0.11}),
 }
+#: the rotors drawn blind in round 10 (above), report-only
+FRESH_ROTORS = ("fresh 1", "fresh 2", "fresh 3")
 #: the report-only rotors; every other set was looked at while the thresholds were chosen
-REPORT_ROTORS = ("soft supports", "heavy discs", "table1 stiff,wide", "calibrated")
+REPORT_ROTORS = ("soft supports", "heavy discs", "table1 stiff,wide", "calibrated") + FRESH_ROTORS
 ROLES = {name: "report" if name in REPORT_ROTORS else "tune" for name in PARAMETER_SETS}
-#: the rotors of the rig-fault grid: the two tuning bases and the four report-only ones
-#: (the package default "calibrated" last: the other rotors' cases keep their seeds)
+#: the rotors of the rig-fault grid: the two tuning bases and the report-only ones (each
+#: added rotor after the others: the other rotors' cases keep their seeds)
 RIG_ROTORS = ("default", "table1") + REPORT_ROTORS
 BASES = {"default": first_pass_params, "table1": table1_params, "calibrated": default_params}
 CONFIGS = {
