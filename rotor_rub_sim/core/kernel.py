@@ -332,8 +332,8 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
     Fault inputs (faults/inputs.py: flt_int, mis_par, crk_rows, crk_par) are the columns
     of f after the contacts' (GdT, G1T: Gd and G1 with each input column contiguous, so
     an input's term is one axpy and an unloaded column costs nothing): misalignment
-    explicit in the end shaft angle, the crack implicit in the end state (its 2x2 system solved exactly, alternated with the
-    contact fixed point when both act).
+    explicit in the end shaft angle, the crack implicit in the end state (its 2x2 system
+    solved exactly, alternated with the contact fixed point when both act).
     Returns (n_rec, n_pc, n_ev).
     """
     N = z.shape[0]

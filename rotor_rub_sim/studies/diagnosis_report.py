@@ -9,7 +9,7 @@ from collections import Counter, defaultdict
 
 from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig
 
-from .diagnosis_eval import CLASSES, CONFIGS, NO_RUB_CLEARANCE, PARAMETER_SETS, \
+from .diagnosis_eval import CLASSES, CONFIGS, FRESH_ROTORS, NO_RUB_CLEARANCE, PARAMETER_SETS, \
     SETTLE_REVOLUTIONS, SPEEDS, STEADY_RMS_CHANGE
 
 #: rotor-level class: rub if any disc rubs, else the first of these found at a disc
@@ -87,6 +87,12 @@ def summarise(rows: list[dict]) -> dict:
               ("noise 0.5 um", [r for r in rows if r["noise"] > 0])]
     splits += [(f"role {role}", [r for r in rows if r["role"] == role])
                for role in ("tune", "report") if any(r["role"] == role for r in rows)]
+    # the report rotors apart: those run once a round since round 5 (their misses chose
+    # later rounds' work) and those drawn blind in round 10
+    if any(r["pset"] in FRESH_ROTORS for r in rows):
+        splits += [("report rotors before round 10",
+                    [r for r in rows if r["role"] == "report" and r["pset"] not in FRESH_ROTORS]),
+                   ("fresh rotors (round 10)", [r for r in rows if r["pset"] in FRESH_ROTORS])]
     for name, sel in splits:
         tp = sum(1 for r in sel if any(r["truth"]) and r["suspected"])
         fn = sum(1 for r in sel if any(r["truth"]) and not r["suspected"])
