@@ -116,6 +116,8 @@ def main(argv=None) -> int:
     command = ("scripts/evaluate_diagnosis.py" + (" --quick" if args.quick else "")
                + (" --rig" if args.rig else "") + (" --full" if args.full else "")
                + (f" --role {args.role}" if args.role else "")
+               + (f" --cases {args.cases}" if args.cases else "")
+               + (f" --add-cases {args.add_cases}" if args.add_cases else "")
                + "".join(f" --engine {e}" for e in args.engine))
     meta = {"command": command, "cases": len(rows), "wall_s": wall, "workers": args.workers,
             "window": args.window, "location_model": args.location,

@@ -90,9 +90,10 @@ def summarise(rows: list[dict]) -> dict:
     # the report rotors apart: those run once a round since round 5 (their misses chose
     # later rounds' work) and those drawn blind in round 10
     if any(r["pset"] in FRESH_ROTORS for r in rows):
-        splits += [("report rotors before round 10",
-                    [r for r in rows if r["role"] == "report" and r["pset"] not in FRESH_ROTORS]),
-                   ("fresh rotors (round 10)", [r for r in rows if r["pset"] in FRESH_ROTORS])]
+        groups = [("report rotors before round 10",
+                   [r for r in rows if r["role"] == "report" and r["pset"] not in FRESH_ROTORS]),
+                  ("fresh rotors (round 10)", [r for r in rows if r["pset"] in FRESH_ROTORS])]
+        splits += [(name, sel) for name, sel in groups if sel]
     for name, sel in splits:
         tp = sum(1 for r in sel if any(r["truth"]) and r["suspected"])
         fn = sum(1 for r in sel if any(r["truth"]) and not r["suspected"])
