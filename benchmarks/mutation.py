@@ -96,9 +96,12 @@ GROUPS = {
     # with the speed-change terms and the contact laws written again from the paper;
     # test_speed_change: run-ups and coast-downs against it) are the suite's own check of
     # the kernel's physics and run too (~60 s CPU interpreted); before, a kernel mutant
-    # met only the integrator, fault and modal tests
+    # met only the integrator, fault and modal tests. First (round 10, ~2 s): the kernel
+    # on point masses against walls (test_kernel_masses: closed-form bounce, a point at
+    # rest in contact, friction in a ramp, events, sections, buffers, sub-step counts)
     "kernel": (["rotor_rub_sim/core/kernel.py"],
-               f"{PYTEST} test/test_faults.py test/test_modal.py test/test_integrator.py "
+               f"{PYTEST} test/test_kernel_masses.py test/test_faults.py test/test_modal.py "
+               "test/test_integrator.py "
                "test/test_independent.py test/test_speed_change.py "
                "-k 'not matches_ross and (not radau or faults_match_radau or "
                "independent_radau) and "
