@@ -245,20 +245,21 @@ def test_friction_in_a_speed_ramp_follows_the_sub_step_s_speed():
     so its friction mu F_N (Omega(t) R - x') / v_reg is a damper plus a drive linear in time
     while the shaft accelerates. On its x spring the mass then moves on the straight line
     x = a + b t with k_x b = c R alpha, k_x a = c R Omega(t0) - c b (c = mu F_N / v_reg),
-    which the exponential step follows exactly (its inputs are linear over each step).
-    The call starts 100 steps into a segment begun at t0 = 0.5 s (so every speed is
-    Omega0 + alpha (t - t0) of the absolute time), and its sections are where the ramped
-    angle reaches each target."""
+    which the exponential step follows exactly (its inputs are linear over each step),
+    also through point 1's touch and separation meanwhile (each mode switch restarts point
+    0's friction at the speed of the switch's own time). The call starts 100 steps into a
+    segment begun at t0 = 0.5 s (so every speed is Omega0 + alpha (t - t0) of the absolute
+    time), and its sections are where the ramped angle reaches each target."""
     R, v_reg, alpha, w0 = 1e-4, 2.0, 4.0e4, 3000.0
-    sys_ = _system(radius=(R, 0.01), v_reg=v_reg, enabled=(1, 0))
+    sys_ = _system(radius=(R, 0.01), v_reg=v_reg)
     k = sys_.kernel_inputs()
     fn = K_LIN * (Y0_EQ - C0)
     c = MU * fn / v_reg
     b = c * R * alpha / 1e6
-    t0, step0, n_steps = 0.5, 100, 400
+    t0, step0, n_steps = 0.5, 100, 500
     t_first = step0 * sys_.h
     a = (c * R * w0 - c * b) / 1e6
-    z = np.array([a + b * t_first, Y0_EQ, 0.0, -1.0, b, 0.0, 0.0, 0.0, 1.0, 0.0])
+    z = np.array([a + b * t_first, Y0_EQ, 0.0, C1 - V * 1e-3, b, 0.0, 0.0, V, 1.0, 0.0])
     f = np.array([c * (R * (w0 + alpha * t_first) - b), -fn, 0.0, 0.0])
     cstate = np.array([[1.0, 1e-4], [0.0, 1e-4]])
     theta0 = 0.25
@@ -274,7 +275,7 @@ def test_friction_in_a_speed_ramp_follows_the_sub_step_s_speed():
         k["Rz"], rec, forces, np.zeros((n_steps, 2)), 0, pc_buf, pc_t, 0, np.zeros((8, 5)), 0,
         np.zeros(5, np.int64), np.zeros(1, np.int64), np.zeros(4), np.array([0, 0, 0, 4]),
         np.zeros(22), np.zeros((2, 4), np.int64), np.zeros(12))
-    assert (n_rec, n_ev) == (n_steps, 0)
+    assert (n_rec, n_ev) == (n_steps, 2)
     t_rel = (step0 + np.arange(1, n_steps + 1)) * sys_.h
     assert np.allclose(rec[:, 0], a + b * t_rel, rtol=1e-6, atol=0)
     assert np.allclose(rec[:, 4], b, rtol=1e-6, atol=0)
