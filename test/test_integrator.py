@@ -1293,3 +1293,104 @@ def test_a_hold_after_a_ramp_is_the_steady_run_at_the_target_bit_for_bit():
     ha, hb = a.advance(400), b.advance(400)
     for name in ("probes", "u", "normal", "theta", "poincare_t", "keyphasor", "events"):
         assert np.array_equal(getattr(ha, name), getattr(hb, name)), name
+
+
+# ------------------------------- round 10: simulator / runs paths no test pinned yet
+def test_the_run_summary_reports_the_block_s_own_figures():
+    """SimulationResult.summary (the CLI's JSON) and contact_summary, by hand from the
+    run's block and counters: each point's disc and enabled flag from the params, peak
+    force and contact fraction of the recorded samples, the Poincare y and y' of each
+    disc, the step 1 / (rate x steps per sample), the integrator's events (settle
+    included) and fixed-point failures; a disabled point reports zeros; with no wall time
+    the real-time factor is infinite."""
+    from dataclasses import replace
+
+    from rotor_rub_sim.core.slots import STAT_EVENTS
+    p = apply_overrides(table1_params(), {"contact.convex_points.1.enabled": False})
+    res = simulate(p, 250.0, settle_revolutions=2, revolutions=3, sample_rate=5000.0)
+    b = res.block
+    rows = res.contact_summary()
+    assert [(r["disc"], r["enabled"]) for r in rows] == [
+        (cp["disc"], cp["enabled"]) for cp in p["contact"]["convex_points"]]
+    assert rows[0]["peak_force"] == float(b.normal[:, 0].max()) > 0.0
+    assert rows[0]["contact_fraction"] == pytest.approx(float(b.contact[:, 0].mean()))
+    assert 0.0 < rows[0]["contact_fraction"] < 1.0
+    assert {k: rows[1][k] for k in ("peak_force", "mean_force", "contact_fraction", "impacts",
+                                    "mean_impact_velocity")} == dict.fromkeys(
+        ("peak_force", "mean_force", "contact_fraction", "impacts", "mean_impact_velocity"), 0)
+    s = res.summary()
+    assert (s["speed"], s["revolutions"], s["settle_revolutions"], s["sample_rate"]) == \
+        (250.0, 3, 2, 5000.0)
+    for disc in ("compressor", "turbine"):
+        y, yd = res.poincare(disc)
+        assert len(y) == 3 and s["discs"][disc] == {"poincare_y": y.tolist(),
+                                                   "poincare_ydot": yd.tolist()}
+    assert s["contacts"] == rows
+    integ = s["integrator"]
+    assert integ["step_s"] == res.step == 1.0 / 5000.0 / 2   # 2 steps a sample at 5 kHz
+    assert integ["events"] == int(res.stats[STAT_EVENTS]) >= len(b.events) > 0
+    assert integ["fixed_point_failures"] == 0
+    assert s["realtime_factor"] == res.simulated_time_s / res.wall_time_s
+    assert replace(res, wall_time_s=0.0).realtime_factor == float("inf")
+
+
+def test_simulate_continues_a_given_simulator_at_its_rate_and_the_new_speed():
+    """simulate(simulator=sim) (the sweeps' path): the simulator's own sample rate (not the
+    argument), its speed set at once, settle unrecorded then the record, continuing its
+    state and sample clock: the samples of the same steps done by hand on a copy; the
+    params it was made with taken as they are (not validated again)."""
+    p = table1_params()
+    sim = Simulator(p, 500.0, sample_rate=5000.0)
+    sim.advance(40)
+    twin = Simulator(p, 500.0, sample_rate=5000.0)
+    twin.restore_state(sim.capture_state())
+    res = simulate(p, 550.0, settle_revolutions=1, revolutions=2, sample_rate=10_000.0,
+                   simulator=sim)
+    per_rev = 2 * np.pi / 550.0 * 5000.0
+    settle, recorded = int(round(per_rev)), int(np.ceil(2 * per_rev))
+    twin.set_speed(550.0)
+    twin.advance(settle, record=False)
+    ref = twin.advance(recorded)
+    assert res.sample_rate == 5000.0 and sim.speed == 550.0
+    assert len(res.block) == recorded
+    assert res.block.t[0] == pytest.approx((40 + settle + 1) / 5000.0, abs=1e-12)
+    assert np.array_equal(res.block.probes, ref.probes)
+    assert np.array_equal(res.block.poincare_t, ref.poincare_t)
+    assert res.params is sim.params and res.model is sim.model
+
+
+def test_each_ramp_segment_ends_with_the_shaft_angle_states_on_the_closed_form_angle():
+    """The tables of a ramp segment turn the shaft-angle states (cos, sin) at one speed,
+    the segment's mean: over the segment that is exactly the angle theta0 + w0 T + a T^2 / 2
+    of the constant acceleration (tables at its first or last speed would be a T^2 / 2 =
+    1.25e-4 rad off here), so at each segment's end the propagated states are cos and sin of
+    the closed-form angle (segments of 0.5 rad/s: 5 samples at 1000 rad/s^2)."""
+    sim = Simulator(table1_params(), 300.0)
+    sim.set_speed(310.0, 1000.0)
+    for _ in range(4):
+        sim.advance(5)
+        assert sim.sample_index == sim._seg[4]   # at the segment's end
+        assert sim.z[-2] == pytest.approx(np.cos(sim.theta), abs=1e-9)
+        assert sim.z[-1] == pytest.approx(np.sin(sim.theta), abs=1e-9)
+    assert sim.speed == pytest.approx(302.0, abs=1e-9)
+
+
+def test_a_divergence_names_the_kernel_call_and_the_largest_finite_reading():
+    """The DivergenceError of an advance in pieces whose second kernel call overflows (the
+    state made to overflow between the calls, from the progress callback): its time is the
+    first non-finite sample's, its text names that call's start, the speed and the largest
+    probe reading (mm) of the finite samples before it, which its block holds."""
+    from rotor_rub_sim.core.simulator import DivergenceError
+    sim = Simulator(table1_params(), 400.0)
+    sim.advance(50)
+    with pytest.raises(DivergenceError) as exc:
+        sim.advance(200, piece=10, progress=lambda done, n: _overflowing(sim))
+    err = exc.value
+    finite = np.isfinite(err.block.probes).all(axis=1)
+    assert finite[:10].all() and not finite[10:].any() and len(finite) == 20
+    assert err.t == pytest.approx(61 / 10_000.0, abs=1e-12)
+    largest = np.abs(err.block.probes[:10]).max() * 1e3
+    text = str(err)
+    assert f"not finite at t = {61 / 10_000.0:.6g} s" in text
+    assert f"(speed {400.0:.6g} rad/s; the kernel call from t = {60 / 10_000.0:.6g} s)" in text
+    assert f"largest finite probe reading {largest:.4g} mm" in text
