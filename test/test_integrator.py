@@ -1359,6 +1359,25 @@ def test_simulate_continues_a_given_simulator_at_its_rate_and_the_new_speed():
     assert res.params is sim.params and res.model is sim.model
 
 
+def test_simulate_reports_its_progress_by_stage(monkeypatch):
+    """simulate's progress(stage, done, total): the settle stage, then the record stage,
+    after each kernel call of at most PIECE_SAMPLES samples (100 here); no settle
+    reports (0, 0) once."""
+    from rotor_rub_sim.core import runs
+    monkeypatch.setattr(runs, "PIECE_SAMPLES", 100)
+    per_rev = 2 * np.pi / 550.0 * 10_000.0
+    for settle_revs, settle_calls in ((1, [(100, 114), (114, 114)]), (0, [(0, 0)])):
+        calls = []
+        res = simulate(table1_params(), 550.0, settle_revolutions=settle_revs, revolutions=2,
+                       progress=lambda *a: calls.append(a))
+        assert round(settle_revs * per_rev) == settle_calls[-1][1]
+        n = len(res.block)
+        assert n == int(np.ceil(2 * per_rev)) == 229
+        assert calls == [("settle", *c) for c in settle_calls] + [
+            ("record", 100, n), ("record", 200, n), ("record", n, n)]
+
+
+
 def test_each_ramp_segment_ends_with_the_shaft_angle_states_on_the_closed_form_angle():
     """The tables of a ramp segment turn the shaft-angle states (cos, sin) at one speed,
     the segment's mean: over the segment that is exactly the angle theta0 + w0 T + a T^2 / 2
