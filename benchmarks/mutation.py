@@ -660,6 +660,14 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "from the intact Ko in k[0, 0] only, so K_intact - T k T^T = (Ko - k)[0, 0] "
          "T[:, 0] T[:, 0]^T, which does not read T's second column (in floating point: the "
          "same to round-off of K)", "[-L, not 1]"),
+    # simulator@held-out6
+    ("rotor_rub_sim/core/simulator.py", 464, "core/ReplaceComparisonOperator_NotEq_Gt"):
+        ("advance's fault-onset test 'active_at(k) > active' (a proper superset) for '!=': "
+         "_active is set by _configure to the faults active at the sample index of the "
+         "time, the index only grows inside advance (restore_state, the one other place that "
+         "moves it, reconfigures itself on '!='), so at each kernel call the active set is "
+         "the configured one or a proper superset of it, where both tests agree",
+         "self._active_at(self.sample_index) > self._active:"),
     # simulator@held-out5
     ("rotor_rub_sim/core/simulator.py", 148, "core/ReplaceBinaryOperator_Mul_Add"):
         ("the input vector sized 2 + P + columns for 2 * P + columns: the schema fixes P = 2 "
