@@ -12,4 +12,7 @@ disagreement instead of being reproduced on both sides.
 - :mod:`.laws`: the contact laws and Hertz's Eq. 2, from the papers.
 - :mod:`.integrate`: SciPy ``solve_ivp`` (Radau) at tight tolerance with contact
   events, constant speed or a constant-acceleration ramp.
+- :mod:`.masses`: point masses against walls as the kernel's inputs (exponential
+  tables by SciPy's block exponential), whose bounce has a closed form
+  (test_kernel_masses.py).
 """
