@@ -96,9 +96,12 @@ GROUPS = {
     # with the speed-change terms and the contact laws written again from the paper;
     # test_speed_change: run-ups and coast-downs against it) are the suite's own check of
     # the kernel's physics and run too (~60 s CPU interpreted); before, a kernel mutant
-    # met only the integrator, fault and modal tests
+    # met only the integrator, fault and modal tests. First (round 10, ~2 s): the kernel
+    # on point masses against walls (test_kernel_masses: closed-form bounce, a point at
+    # rest in contact, friction in a ramp, events, sections, buffers, sub-step counts)
     "kernel": (["rotor_rub_sim/core/kernel.py"],
-               f"{PYTEST} test/test_faults.py test/test_modal.py test/test_integrator.py "
+               f"{PYTEST} test/test_kernel_masses.py test/test_faults.py test/test_modal.py "
+               "test/test_integrator.py "
                "test/test_independent.py test/test_speed_change.py "
                "-k 'not matches_ross and (not radau or faults_match_radau or "
                "independent_radau) and "
@@ -657,6 +660,14 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "from the intact Ko in k[0, 0] only, so K_intact - T k T^T = (Ko - k)[0, 0] "
          "T[:, 0] T[:, 0]^T, which does not read T's second column (in floating point: the "
          "same to round-off of K)", "[-L, not 1]"),
+    # simulator@held-out6
+    ("rotor_rub_sim/core/simulator.py", 464, "core/ReplaceComparisonOperator_NotEq_Gt"):
+        ("advance's fault-onset test 'active_at(k) > active' (a proper superset) for '!=': "
+         "_active is set by _configure to the faults active at the sample index of the "
+         "time, the index only grows inside advance (restore_state, the one other place that "
+         "moves it, reconfigures itself on '!='), so at each kernel call the active set is "
+         "the configured one or a proper superset of it, where both tests agree",
+         "self._active_at(self.sample_index) > self._active:"),
     # simulator@held-out5
     ("rotor_rub_sim/core/simulator.py", 148, "core/ReplaceBinaryOperator_Mul_Add"):
         ("the input vector sized 2 + P + columns for 2 * P + columns: the schema fixes P = 2 "
