@@ -1384,3 +1384,88 @@ def test_coupling_or_crack_by_the_smaller_2x_residual(side):
     t = lo * 0.98 if side == "crack" else min(1.0, hi * 1.02)
     cfg, res = residuals(t)
     assert (rub_rule.coupled_reading(cfg, res) is None) is (side == "crack")
+
+
+# ---- a contact beside a crack's drag against the friction (round 10) --------------------
+def _rub_beside_crack_drag(n2=3.0, contact_lateral=0.8, push=5.0, drag=-3.0, sag=5.0,
+                           crack_model=True):
+    """A contact of ``push`` N at the compressor (lateral ``contact_lateral`` N, its 2X
+    normal force ``n2`` at the top, mu = lateral / push) beside a crack's mean loads
+    ``sag`` (y) and ``drag`` (x, against the friction: to -x) and its 2X loads (0.5, 3 N)
+    through CRACK: the drag takes both discs' pushes to the friction side's wrong side."""
+    mu = contact_lateral / push if push > 0 else 0.0
+    line = np.array([mu * n2, -n2, 0.0, 0.0], dtype=complex)
+    return _cracked_pair(sag=sag, drag=drag, s2=(0.5, 3.0), extra=(push, 0.0),
+                         extra_x=(contact_lateral, 0.0), extra_2x=tuple(line),
+                         crack_model=crack_model)
+
+
+def test_a_rub_beside_a_cracks_drag_against_the_friction_is_a_rub_at_its_disc():
+    """The crack drags both discs to -x: the friction test takes every position away and
+    the plain reading leaves the impact harmonics alone (no rub, before this round, and
+    still without the crack receptance). A crack in element 0 beside a contact at the
+    compressor explains the four mean forces with the contact's 5 N push and 0.8 N
+    friction, and the 2X with its 3 N pulse: a rub at the compressor."""
+    cfg, res = _rub_beside_crack_drag(crack_model=False)
+    assert not rub_rule.assess(cfg, res, {"compressor": True, "turbine": True}).suspected
+    cfg, res = _rub_beside_crack_drag()
+    assert rub_rule.crack_reading(cfg, res) is None
+    rejected = set()
+    assert rub_rule.contact_forces(cfg, res, rejected) == {}
+    assert rejected == {"compressor", "turbine"}
+    out = rub_rule.crack_beside_contact(cfg, res)
+    assert out["disc"] == "compressor" and out["element"] == 0
+    assert out["push"] == pytest.approx(5.0) and out["lateral"] == pytest.approx(0.8)
+    assert out["n2"] == pytest.approx(3.0)
+    res.rub = rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert rub.suspected and rub.discs == ("compressor",)
+    assert any("beside a breathing crack's loads" in e for e in rub.evidence), rub.evidence
+    found = crack.own(cfg, res.discs["turbine"], res)       # the crack's disc: in that crack
+    assert found.cls == "crack" and found.confidence == crack.BESIDE_CONTACT_CONFIDENCE
+    assert crack.beside_contact(res.discs["compressor"], res) is None   # the rubbing disc
+
+
+def test_a_crack_alone_dragging_against_the_friction_is_no_rub():
+    """The crack's drag alone (no contact: push 0, no contact 2X): the crack reading takes
+    it, and the reading beside a contact finds no push either."""
+    cfg, res = _rub_beside_crack_drag(push=0.0, contact_lateral=0.0, n2=0.0)
+    assert rub_rule.crack_reading(cfg, res) is not None
+    assert rub_rule.crack_beside_contact(cfg, res) is None
+    assert not rub_rule.assess(cfg, res, {"compressor": True, "turbine": True}).suspected
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_a_contact_beside_a_cracks_drag_needs_a_contacts_2x(factor, expect):
+    """The contact's N_2 beside the crack's 2X just below / above its allowance (MODEL_TOL
+    of it) plus force_threshold (noise negligible at 1 nm): below, the 2X is the crack's
+    alone and no contact is read beside it (no rub); above, a rub at the compressor."""
+    cfg, _ = _rub_beside_crack_drag()
+    n2 = factor * cfg.force_threshold / (1.0 - rub_rule.MODEL_TOL)
+    cfg, res = _rub_beside_crack_drag(n2=n2)
+    assert (rub_rule.crack_beside_contact(cfg, res) is not None) is expect
+    assert rub_rule.assess(cfg, res, {"compressor": True, "turbine": True}).suspected is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_a_contact_beside_a_cracks_drag_has_a_friction(factor, expect):
+    """The contact's own lateral force (after the crack's drag) at most LATERAL_LIMIT of
+    its push plus its tolerance (MODEL_TOL of the push; noise negligible): just within, a
+    rub; just beyond, no friction makes it and no contact is read."""
+    push = 5.0
+    lateral = factor * (rub_rule.LATERAL_LIMIT + rub_rule.MODEL_TOL) * push
+    cfg, res = _rub_beside_crack_drag(contact_lateral=lateral, push=push)
+    assert (rub_rule.crack_beside_contact(cfg, res) is not None) is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_a_contact_beside_a_cracks_drag_must_push_above_its_limit(factor, expect):
+    """The contact's push beside the crack just below / above the disc's force limit
+    (the non-whole-period spread, 0.1 N here; its 2X 0.3 N, a pulse's beside it): below,
+    no contact is read."""
+    cfg, res = _rub_beside_crack_drag(push=1.0, contact_lateral=0.16, n2=0.5)
+    limit = float(rub_rule._statics(cfg, res, ("compressor", "turbine")).limit[0])
+    push = factor * limit
+    cfg, res = _rub_beside_crack_drag(push=push, contact_lateral=0.16 * push, n2=0.3)
+    out = rub_rule.crack_beside_contact(cfg, res)
+    assert (out is not None) is expect
+

@@ -40,6 +40,12 @@ unknown the 2X alone says less (confidence capped at 0.7). Two routes:
   (evaluation on the rig, tuning rotors: cracks of depth 0.2 and 0.4 whose sag and 2X
   read as a light rub at one or both discs; every one fitted the cracked element, no
   rub did);
+- with the crack receptance, the rub rule read a contact at the other disc beside a
+  breathing crack's loads whose drag is against the friction (``rub.crack_beside_contact``:
+  the crack's sag and drag and the contact's push explain the four mean forces, the
+  crack's two 2X loads and the contact's pulse the 2X): crack at this disc, not rubbing,
+  confidence ``BESIDE_CONTACT_CONFIDENCE`` (evaluation on the rig, tuning rotors: the
+  crack's disc beside such a rub read healthy);
 - the crack is the shaft's, not one station's: its breathing force reaches every station,
   so a disc whose 2X changed from its baseline (outside the region, above
   ``harmonic_threshold``) while another disc with sound probes is a crack by one of the
@@ -60,6 +66,7 @@ LINE_CONFIDENCE = 0.6
 SHARED_CONFIDENCE = 0.5
 NO_CONTACT_CONFIDENCE = 0.6
 FIT_CONFIDENCE = 0.8
+BESIDE_CONTACT_CONFIDENCE = 0.6
 
 
 def assess(cfg, d, res) -> Finding | None:
@@ -83,7 +90,7 @@ def shared(cfg, d, res) -> Finding | None:
 
 def own(cfg, d, res) -> Finding | None:
     """The disc's own crack signature (every route of the module docstring but the last)."""
-    found = fitted(d, res)
+    found = fitted(d, res) or beside_contact(d, res)
     if found is not None:
         return found
     if not forward_2x(cfg, d):
@@ -191,3 +198,17 @@ def fitted(d, res) -> Finding | None:
         f"in shaft element {int(element)} ({d.orbit.get('crack_push_N', math.nan):.3g} N "
         f"along its pattern, 2X left over {d.orbit.get('crack_residual_2x_N', math.nan):.2g}"
         " N): the weight breathing a crack, not a contact"])
+
+
+def beside_contact(d, res) -> Finding | None:
+    """The crack-beside-a-contact route of the module docstring: the rub rule read the
+    rub at the other disc beside a breathing crack's loads (``rub.crack_beside_contact``:
+    the crack's sag and drag and its 2X fitted with the contact's); this disc, not
+    rubbing, is in that crack."""
+    element = d.orbit.get("beside_crack_element")
+    if element is None or d.rub or not res.rub.suspected:
+        return None
+    return Finding("crack", BESIDE_CONTACT_CONFIDENCE, [
+        f"a breathing crack's loads in shaft element {int(element)} beside the contact at "
+        f"{', '.join(res.rub.discs)} explain the centres and the 2X of both discs (its drag "
+        "against the rub's friction)"])

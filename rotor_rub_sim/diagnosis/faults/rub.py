@@ -34,6 +34,10 @@ With the rotor's crack receptance as well (``cfg.crack``), a window whose discs'
 positions and 2X are, within the model's error and the noise, the response to a breathing
 crack's loads in one shaft element (:func:`crack_reading`) gives neither the position nor
 the impact harmonics: a crack's loads act across its element, a contact's at its disc.
+When the friction test took every disc's push away, a crack in one element beside a
+contact at one disc (:func:`crack_beside_contact`: the four mean forces exactly, the 2X
+with one complex residual and the contact's pulse) gives that disc its position back: a
+deep crack's drag can be against the friction of the disc that rubs.
 No symptom is taken from a window whose whirl line grows
 (instability.growing: a transient). The model-based forces need the y probes only: with an x probe
 faulty the other disc keeps them; with a y probe faulty the discs left fall back to the
@@ -467,6 +471,18 @@ def coupled_reading(cfg, res) -> dict | None:
     return out
 
 
+def _crack_contact_fit(c2e, H, hinv, u, j: int, mu: float):
+    """The discs' 2X ``u`` fitted by least squares as a crack's two loads across one
+    element (``c2e``: its 4 x 2 response at 2X) beside a contact's line force N_2 (mu, -1)
+    at disc ``j``: (the fitted loads (s_x, s_y, N_2), the pseudo-inverse, the residual
+    force map H^-1 (I - A A^+))."""
+    col = np.zeros(4, dtype=complex)
+    col[2 * j], col[2 * j + 1] = mu, -1.0
+    A = np.column_stack([c2e[:, 0], c2e[:, 1], H @ col])
+    pinv = np.linalg.pinv(A)
+    return pinv @ u, pinv, hinv @ (np.eye(4) - A @ pinv)
+
+
 def _crack_and_one_contact_2x(cfg, res, names, u, H, hinv, a, lat) -> float | None:
     """The least 2X residual force (largest over the disc DOFs, N) of a crack in one shaft
     element (its two loads, :func:`crack_reading`) beside a contact's line force at one
@@ -482,12 +498,9 @@ def _crack_and_one_contact_2x(cfg, res, names, u, H, hinv, a, lat) -> float | No
         best = None
         for j in range(len(names)):
             mu = min(max(lat[j] / a[j], 0.0), LATERAL_LIMIT) if a[j] > 0 else 0.0
-            col = np.zeros(4, dtype=complex)
-            col[2 * j], col[2 * j + 1] = mu, -1.0
-            contact = H @ col
             for e in range(c2.shape[0]):
-                A = np.column_stack([c2[e][:, 0], c2[e][:, 1], contact])
-                left = float(np.abs(hinv @ (u - A @ (np.linalg.pinv(A) @ u))).max())
+                _, _, resid_map = _crack_contact_fit(c2[e], H, hinv, u, j, mu)
+                left = float(np.abs(resid_map @ u).max())
                 best = left if best is None else min(best, left)
         return best
     except (ValueError, TypeError, np.linalg.LinAlgError):
@@ -613,6 +626,91 @@ def crack_reading(cfg, res) -> dict | None:
             res.discs[k].orbit["crack_element"] = float(best["element"])
             res.discs[k].orbit["crack_push_N"] = best["push"]
             res.discs[k].orbit["crack_residual_2x_N"] = best["residual_2x"]
+    return best
+
+
+def crack_beside_contact(cfg, res) -> dict | None:
+    """A contact at one disc beside a breathing crack whose mean load drags the discs
+    against the friction (``cfg.crack``), when the plain reading lost every disc's
+    position to the friction test: {"disc", "element", "push", "lateral", "limit", "n2",
+    "sag", "residual_2x"} of the best fit, or None (no element and disc fit, the model,
+    a speed, a probe or the 2X vectors missing).
+
+    A deep crack's mean load moves both discs in its element's one pattern b_e in both
+    planes (:func:`crack_reading`), sideways too: its drag can be against a rub's friction
+    at the disc that rubs, and the friction test then takes that disc's push away. A crack
+    in element e and a contact at disc j (N, T at j) explain the four mean forces exactly,
+    a = b_e s_y + N e_j, l = b_e s_x + T e_j (s from the other disc k: s = a_k / b_k), so
+    the statics test the contact alone: its push N above the disc's limit (as
+    :func:`contact_forces`) and its lateral force T a friction's
+    (:func:`friction_force_ok`, within 5 sigma of the noise plus ``MODEL_TOL`` of N).
+    The 2X is what decides: the crack's two loads and the contact's line force
+    N_2 (mu, -1) at j (mu = T / N) are three complex unknowns for the four 2X vectors, and
+    the fit must leave a residual within :func:`crack_reading`'s allowance, an N_2 that is
+    a contact pulse's beside N (:func:`contact_2x`'s bound and floor) and above its
+    allowance plus ``force_threshold`` (a contact's 2X is there, not the crack's alone).
+    Asked only when no disc has a position symptom and some disc's push was rejected by
+    the friction test. The fit with the smallest residual (relative to its allowance)
+    is returned."""
+    got = _model_window(cfg, res, "crack")
+    if got is None:
+        return None
+    crk, rec, speed, names, st = got
+    u = _change_2x(res, names)
+    if u is None:
+        return None
+    try:
+        c0 = np.real(np.asarray(crk(speed, 0.0), dtype=complex))
+        c2 = np.asarray(crk(speed, 2.0 * speed), dtype=complex)
+        H = np.asarray(rec(speed, 2.0 * speed), dtype=complex)
+        hinv = np.linalg.inv(H)
+        if c0.ndim != 3 or c0.shape[1:] != (4, 2) or c2.shape != c0.shape:
+            return None
+    except (ValueError, TypeError, np.linalg.LinAlgError):
+        return None
+    sigma_u = cfg.noise_floor * math.sqrt(2.0 / st.n)
+    model_2x = MODEL_TOL * float(np.abs(hinv @ u).max())
+    best = None
+    for e in range(c0.shape[0]):
+        b = st.cinv @ c0[e][[1, 3], 1]
+        for j, k in ((0, 1), (1, 0)):
+            if not (math.isfinite(b[k]) and abs(b[k]) > 1e-9 * float(np.abs(b).max())):
+                continue
+            push = float(st.a[j] - b[j] * st.a[k] / b[k])
+            lateral = float(st.lat[j] - b[j] * st.lat[k] / b[k])
+            noise = SIGNIFICANCE * float(st.sigma[j]) * math.hypot(1.0, b[j] / b[k])
+            limit = max(float(st.limit[j]), noise)
+            if not (push > limit and friction_force_ok(push, lateral,
+                                                       noise + MODEL_TOL * push)):
+                continue
+            mu = min(max(lateral / push, 0.0), LATERAL_LIMIT)
+            try:
+                sol, pinv, resid_map = _crack_contact_fit(c2[e], H, hinv, u, j, mu)
+            except np.linalg.LinAlgError:
+                continue
+            r = resid_map @ u
+            allow_r = (SIGNIFICANCE * sigma_u * np.linalg.norm(resid_map, axis=1) + model_2x
+                       + cfg.force_threshold)
+            if np.any(np.abs(r) > allow_r):
+                continue
+            n2 = complex(sol[2])
+            allow = (SIGNIFICANCE * sigma_u * float(np.linalg.norm(pinv[2]))
+                     + MODEL_TOL * abs(n2))
+            _, too_large, below_floor = _pulse_test(n2, res.discs[names[j]], push + limit,
+                                                    allow)
+            if too_large or below_floor or abs(n2) <= allow + cfg.force_threshold:
+                continue
+            score = float(np.max(np.abs(r) / allow_r))
+            if best is None or score < best["score"]:
+                best = {"disc": names[j], "element": e, "score": score, "push": push,
+                        "lateral": lateral, "limit": limit, "n2": n2,
+                        "sag": float(st.a[k] / b[k]), "residual_2x": float(np.abs(r).max())}
+    if best is not None:
+        d = res.discs[best["disc"]]
+        d.orbit["beside_crack_push_N"] = best["push"]
+        d.orbit["beside_crack_2x_N"] = abs(best["n2"])
+        for k in names:
+            res.discs[k].orbit["beside_crack_element"] = float(best["element"])
     return best
 
 
@@ -779,11 +877,26 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
             vetoed.append(f"centre of {name} moved by {d.orbit['mean_contact_force_N']:.3g} N "
                           f"normal, {d.orbit['mean_lateral_force_N']:+.3g} N lateral: "
                           "against a rub's friction, no contact push")
-    for name, (f, limit) in (forces.items() if coupled is None else ()):
+    dragged = None
+    if (whole and coupled is None and cracked is None and rejected and not forces
+            and not any("position" in per for per in fam.values())
+            and any("impact harmonics" in per for per in fam.values())):
+        dragged = crack_beside_contact(cfg, res)
+    if dragged is not None:    # a contact's push and 2X beside a crack's drag
+        name = dragged["disc"]
+        fam[name]["position"] = (
+            f"contact force at {name} {dragged['push']:.3g} N, lateral "
+            f"{dragged['lateral']:+.3g} N, beside a breathing crack's loads in shaft element "
+            f"{dragged['element']} (its sag {dragged['sag']:.3g} N drags the centres against "
+            f"the friction); a contact's 2X {abs(dragged['n2']):.3g} N there; > "
+            f"{dragged['limit']:.2g} N", strength(dragged["push"], dragged["limit"]))
+        forces = {name: (dragged["push"], dragged["limit"])}
+    for name, (f, limit) in (forces.items() if coupled is None and dragged is None else ()):
         fam[name]["position"] = (f"mean contact force at {name} {f:.3g} N (static compliance "
                                  f"x mean centre positions; > {limit:.2g} N)",
                                  strength(f, limit))
-    if coupled is None and forces and any("impact harmonics" in per for per in fam.values()):
+    if (coupled is None and dragged is None and forces
+            and any("impact harmonics" in per for per in fam.values())):
         ok, why = contact_2x(cfg, res, forces)
         beside = contact_2x_beside_crack(cfg, res, forces) if why else None
         if why and beside is None:     # a disc with a contact force whose 2X is no contact's
