@@ -1469,3 +1469,92 @@ def test_a_contact_beside_a_cracks_drag_must_push_above_its_limit(factor, expect
     out = rub_rule.crack_beside_contact(cfg, res)
     assert (out is not None) is expect
 
+
+# ---- a graze's contact pulse (round 10: rub.contact_pulses) -----------------------------
+def _graze(n2=0.04, angle_deg=0.0, mu=0.16, mean=0.02, turbine_2x=0j):
+    """A graze at the compressor: a mean push of ``mean`` N (below its limit, 0.1 N: the
+    non-whole-period spread) and a 2X normal force ``n2`` N turned by ``angle_deg`` from
+    the orbit's top (Z's angle), its lateral 2X mu x the normal; the turbine untouched but
+    for a 2X force ``turbine_2x`` (N, y) that is no pulse of its own."""
+    z = n2 * np.exp(1j * math.radians(angle_deg))
+    comp = _disc("compressor", 0.16 * mean, -mean)
+    turb = _disc("turbine", 0.0, 0.0)
+    comp.vectors = {"1X": (50j, 50 + 0j), "2X": (mu * z, -z)}
+    turb.vectors = {"1X": (50j, 50 + 0j), "2X": (0j, complex(turbine_2x))}
+    res, cfg = _two_disc_window(comp, turb)
+    return cfg, res
+
+
+def test_a_graze_is_a_rub_by_its_pulse():
+    """A graze at the compressor: its mean push (0.02 N) below its limit and no
+    model-free position either, only the impact harmonics (before this round: no rub).
+    Its 2X is a contact pulse's at the top of its orbit (0.04 N, twice the mean, friction
+    0.16): a rub there. Without the rotor model, none."""
+    cfg, res = _graze()
+    assert rub_rule.contact_forces(cfg, res) == {}
+    out = rub_rule.contact_pulses(cfg, res)
+    assert set(out) == {"compressor"} and out["compressor"]["n2"] == pytest.approx(0.04)
+    rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert rub.suspected and rub.discs == ("compressor",), rub.evidence
+    assert any("a contact pulse at compressor" in e for e in rub.evidence)
+    cfg = DiagnosisConfig(noise_floor=1e-9)
+    assert not rub_rule.assess(cfg, res, {"compressor": True, "turbine": True}).suspected
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_a_grazes_pulse_is_timed_at_the_orbits_top(factor, expect):
+    """Z's angle just within / beyond PULSE_TIMING_DEG of the top, either side."""
+    for sign in (1.0, -1.0):
+        cfg, res = _graze(angle_deg=sign * factor * rub_rule.PULSE_TIMING_DEG)
+        assert ("compressor" in rub_rule.contact_pulses(cfg, res)) is expect, sign
+        assert rub_rule.assess(cfg, res, {"compressor": True,
+                                          "turbine": True}).suspected is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_a_grazes_pulse_has_the_friction_law(factor, expect):
+    """The lateral 2X mu x the normal with mu beyond LATERAL_LIMIT by just less / more
+    than FRICTION_LAW_TOL plus MODEL_TOL (of the largest 2X force, the normal one here)."""
+    excess = factor * (rub_rule.FRICTION_LAW_TOL + rub_rule.MODEL_TOL)
+    cfg, res = _graze(mu=rub_rule.LATERAL_LIMIT + excess)
+    assert ("compressor" in rub_rule.contact_pulses(cfg, res)) is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_a_grazes_pulse_is_bounded_by_its_mean(factor, expect):
+    """|N_2| at most PULSE_BOUND x (mean + limit) plus its allowance (MODEL_TOL of it):
+    a force that never pulls."""
+    cfg, res = _graze()
+    limit = float(rub_rule._statics(cfg, res, ("compressor", "turbine")).limit[0])
+    n2 = factor * rub_rule.PULSE_BOUND * (0.02 + limit) / (1.0 - rub_rule.MODEL_TOL)
+    cfg, res = _graze(n2=n2)
+    assert ("compressor" in rub_rule.contact_pulses(cfg, res)) is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_a_grazes_pulse_must_be_significant(factor, expect):
+    """With 0.5 um probe noise the graze's N_2 just below / above 5 sigma of it through
+    H^-1 (1e6 N/m here) plus MODEL_TOL of the largest 2X force (its own)."""
+    import dataclasses
+    cfg, _ = _graze()
+    cfg = dataclasses.replace(cfg, noise_floor=0.5e-6)
+    noise = rub_rule.SIGNIFICANCE * 0.5e-6 * math.sqrt(2.0 / 10_000) / H_UNIT
+    _, res = _graze(n2=factor * noise / (1.0 - rub_rule.MODEL_TOL))
+    out = rub_rule.contact_pulses(cfg, res)
+    assert ("compressor" in out) is expect and "turbine" not in out
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_every_2x_force_at_a_disc_must_be_a_pulse(factor, expect):
+    """A 2X normal force at the turbine too, at its top, with no mean push there: within
+    PULSE_BOUND x its limit (plus MODEL_TOL of it) it is a graze's pulse too (a rub at
+    both discs); beyond, it is no contact's, and then neither disc's 2X is read as a
+    pulse (a crack's 2X reaches both discs: no rub)."""
+    cfg, res = _graze()
+    limit = float(rub_rule._statics(cfg, res, ("compressor", "turbine")).limit[1])
+    t = factor * rub_rule.PULSE_BOUND * limit / (1.0 - rub_rule.MODEL_TOL)
+    cfg, res = _graze(turbine_2x=-t)
+    out = rub_rule.contact_pulses(cfg, res)
+    assert (set(out) == {"compressor", "turbine"}) is expect and (out == {}) is (not expect)
+    rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert rub.suspected is expect

@@ -37,7 +37,11 @@ the impact harmonics: a crack's loads act across its element, a contact's at its
 When the friction test took every disc's push away, a crack in one element beside a
 contact at one disc (:func:`crack_beside_contact`: the four mean forces exactly, the 2X
 with one complex residual and the contact's pulse) gives that disc its position back: a
-deep crack's drag can be against the friction of the disc that rubs.
+deep crack's drag can be against the friction of the disc that rubs. When no disc has a
+position at all beside the impact harmonics, a graze too light for its mean push to pass
+the limit still shows its pulse (:func:`contact_pulses`): a 2X normal force at the top of
+one disc's orbit with the friction law's lateral 2X and at most twice the mean push; that
+is the position symptom there.
 No symptom is taken from a window whose whirl line grows
 (instability.growing: a transient). The model-based forces need the y probes only: with an x probe
 faulty the other disc keeps them; with a y probe faulty the discs left fall back to the
@@ -301,6 +305,75 @@ def contact_2x(cfg, res, forces: dict) -> tuple[list, dict]:
         else:
             ok.append(name)
     return ok, why
+
+
+#: a graze's pulse (:func:`contact_pulses`): the 2X normal force turned to the top of the
+#: orbit within this angle of the real axis (2 x the contact's angle from the top: a
+#: contact within 22.5 degrees of the orbit's highest point)
+PULSE_TIMING_DEG = 45.0
+
+
+def contact_pulses(cfg, res, names=None) -> dict[str, dict]:
+    """{disc: figures} of the discs whose 2X force is a graze's contact pulse, with the
+    rotor's receptance and compliance (else {}): a contact too light for its mean push to
+    pass the disc's limit (:func:`contact_forces`) still makes a pulse once a turn at the
+    top of the orbit, whose 2X normal force N_2 (:func:`contact_2x`: H(2 Omega)^-1 U_2,
+    the change from the band) is
+
+    - significant: above 5 sigma of the probe noise through H^-1 and ``MODEL_TOL`` of the
+      largest 2X force;
+    - timed at the orbit's top: Z = N_2 exp(-2i arg Y_1) within ``PULSE_TIMING_DEG`` of
+      the real positive axis (a short pulse centred on the top has Z = |N_2|, whatever
+      its duration up to a quarter turn);
+    - a friction's in x: the lateral 2X F_x2 = mu N_2 with mu in 0 .. ``LATERAL_LIMIT``
+      (within ``FRICTION_LAW_TOL`` of |N_2| and the noise);
+    - a pulse's beside the mean push: |N_2| <= ``PULSE_BOUND`` x (mean + limit) + its
+      allowance (a force that never pulls; the mean below its limit is allowed).
+
+    Every disc with a significant 2X force (normal or lateral) must pass, else {}: a
+    contact puts its 2X at its own disc, while a crack's 2X acts across its element and
+    reaches both discs at the timing of the shaft angle (a crack in the compressor's
+    overhang put a pulse-like 2X at the compressor and 0.2 N of no pulse's at the turbine:
+    tuning rotors), a coupling's turns (|F_x2| = |N_2|) and a runout's is the band's."""
+    rec = getattr(cfg, "receptance", None)
+    speed = res.speed
+    names = tuple(res.discs) if names is None else names
+    if (rec is None or cfg.compliance is None or len(names) != 2
+            or not (math.isfinite(speed) and speed > 0) or not x_valid(res)):
+        return {}
+    st = _statics(cfg, res, names)
+    u = _change_2x(res, names)
+    if st is None or u is None:
+        return {}
+    try:
+        hinv = np.linalg.inv(np.asarray(rec(speed, 2.0 * speed), dtype=complex))
+    except (ValueError, TypeError, np.linalg.LinAlgError):
+        return {}
+    f2 = hinv @ u
+    sigma_u = cfg.noise_floor * math.sqrt(2.0 / st.n)
+    model = MODEL_TOL * float(np.abs(f2).max())
+    out = {}
+    for j, name in enumerate(names):
+        d = res.discs[name]
+        fx, n2 = complex(f2[2 * j]), complex(-f2[2 * j + 1])
+        allow = SIGNIFICANCE * sigma_u * float(np.linalg.norm(hinv[2 * j + 1])) + model
+        noise_x = SIGNIFICANCE * sigma_u * float(np.linalg.norm(hinv[2 * j])) + model
+        if abs(n2) <= allow and abs(fx) <= noise_x:
+            continue                      # no 2X force at this disc
+        y1 = d.vectors["1X"][1]
+        z = n2 * np.exp(-2j * np.angle(y1)) if abs(y1) > 0 else n2
+        mu = min(max((fx / n2).real, 0.0), LATERAL_LIMIT) if abs(n2) > 0 else 0.0
+        mean, limit = float(st.a[j]), float(st.limit[j])
+        if (abs(n2) <= allow
+                or z.real < math.cos(math.radians(PULSE_TIMING_DEG)) * abs(z)
+                or abs(fx - mu * n2) > FRICTION_LAW_TOL * abs(n2) + noise_x
+                or _pulse_test(n2, d, max(mean, 0.0) + limit, allow)[1]):
+            return {}       # a 2X force at a disc that is no pulse's: (also) another force's
+        out[name] = {"n2": abs(n2), "deg": math.degrees(float(np.angle(z))), "mu": mu,
+                     "mean": mean, "limit": limit}
+    for name, p in out.items():
+        res.discs[name].orbit["contact_pulse_2x_N"] = p["n2"]
+    return out
 
 
 def _model_window(cfg, res, setting: str):
@@ -895,6 +968,15 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
         fam[name]["position"] = (f"mean contact force at {name} {f:.3g} N (static compliance "
                                  f"x mean centre positions; > {limit:.2g} N)",
                                  strength(f, limit))
+    if (whole and coupled is None and cracked is None and not forces and not rejected
+            and not any("position" in per for per in fam.values())
+            and any("impact harmonics" in per for per in fam.values())):
+        for name, p in contact_pulses(cfg, res).items():   # a graze: its pulse, not its mean
+            fam[name]["position"] = (
+                f"a contact pulse at {name}: 2X normal force {p['n2']:.3g} N at the orbit's "
+                f"top ({p['deg']:+.0f} deg), friction {p['mu']:.2f}, beside a mean push of "
+                f"{p['mean']:.3g} N (below its limit {p['limit']:.2g} N: a graze)",
+                strength(p["n2"], 2.0 * p["limit"]))
     if (coupled is None and dragged is None and forces
             and any("impact harmonics" in per for per in fam.values())):
         ok, why = contact_2x(cfg, res, forces)
