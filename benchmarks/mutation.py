@@ -610,6 +610,14 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "loop's last digit d = digits has base 16^0 = 1, so j = limit // 1 = limit >= 1 "
          "(every caller passes limit >= 1) returns inside the loop",
          "return np.int64(1), 1 + (digits - 1) * 16"),
+    # kernel@held-out6
+    ("rotor_rub_sim/core/kernel.py", 482, "core/ReplaceComparisonOperator_Gt_GtE"):
+        ("'if n_mis >= 0' for 'n_mis > 0' inside 'if n_flt > 0': it differs only with the "
+         "crack alone (n_mis = 0), where fc0 is the crack's first column ck; the two values "
+         "it writes there (the coupling force of the all-zero mis_par: misalignment off "
+         "leaves PARAM_LEN zeros) are overwritten before any read: f1[ck], f1[ck + 1] by "
+         "the crack's f[ck], f[ck + 1] right below, fnew[ck], fnew[ck + 1] by the crack's "
+         "2x2 solve at the top of every fixed-point iteration", "if n_mis >= 0:"),
     ("rotor_rub_sim/core/transducers.py", 147, "core/ReplaceComparisonOperator_Eq_Lt"):
         ("ProbeNoise.apply's 'len(probes) < 0' (never) for '== 0': an empty block then gets "
          "probes + normal(size=(0, 8)), an empty array again, and numpy's Generator draws "
