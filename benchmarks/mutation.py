@@ -668,6 +668,11 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "from the intact Ko in k[0, 0] only, so K_intact - T k T^T = (Ko - k)[0, 0] "
          "T[:, 0] T[:, 0]^T, which does not read T's second column (in floating point: the "
          "same to round-off of K)", "[-L, not 1]"),
+    # simulator@held-out7
+    ("rotor_rub_sim/core/simulator.py", 221, "core/ReplaceBinaryOperator_Mul_Pow"):
+        ("the x' output slots 2 ** P + j for 2 * P + j: the schema fixes P = 2 convex points "
+         "(params.CONTAINERS), and 2 ** 2 == 2 * 2 (as the other 2 ** P entries)",
+         "self.kpt_int[:, 3] = 2 ** P + np.arange(P)"),
     # simulator@held-out6
     ("rotor_rub_sim/core/simulator.py", 464, "core/ReplaceComparisonOperator_NotEq_Gt"):
         ("advance's fault-onset test 'active_at(k) > active' (a proper superset) for '!=': "
@@ -716,7 +721,7 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
 # moved entry carries a text guard, so it judges only that text there)
 _MOVED = {**{("rotor_rub_sim/core/simulator.py", old): new for old, new in (
     (326, 388), (358, 388), (377, 407), (447, 505), (316, 346), (243, 273), (502, 560),
-    (511, 569), (476, 534), (146, 150))},
+    (511, 569), (476, 534), (146, 150), (505, 506))},
     **{("rotor_rub_sim/core/reference.py", old): new for old, new in ((249, 250), (226, 227))}}
 for (_mod, _old), _new in _MOVED.items():
     for (_m, _line, _op), _why in list(EQUIVALENT.items()):

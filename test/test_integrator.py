@@ -845,8 +845,9 @@ def test_record_refuses_dof_indices_outside_the_model():
 
 def test_load_kernel_loads_the_compiled_kernel_once_in_a_fresh_process():
     """In a new process the jit engine's kernel is not loaded until used: load_kernel
-    loads it (taking > 0 s), after which the dispatcher holds a signature and a second
-    call has nothing to do (0.0); the python engine never loads it."""
+    loads it, after which the dispatcher holds a signature and a second call has nothing
+    to do (0.0); the python engine never loads it. The seconds it returns are the clock's
+    difference across the load (a stand-in clock reading 1000.0 then 1002.5 s: 2.5)."""
     import subprocess
     import sys
     if os.environ.get("NUMBA_DISABLE_JIT", "0") != "0":
@@ -858,9 +859,13 @@ def test_load_kernel_loads_the_compiled_kernel_once_in_a_fresh_process():
         "from rotor_rub_sim.core.simulator import Simulator\n"
         "py = Simulator(table1_params(), 400.0, engine='python')\n"
         "assert py.load_kernel() == 0.0 and not jit.compiled(run_segment).signatures\n"
+        "import types\n"
+        "from rotor_rub_sim.core import simulator\n"
+        "ticks = iter((1000.0, 1002.5))\n"
+        "simulator.time = types.SimpleNamespace(perf_counter=lambda: next(ticks))\n"
         "sim = Simulator(table1_params(), 400.0)\n"
         "first = sim.load_kernel()\n"
-        "assert first > 0.0 and jit.compiled(run_segment).signatures, first\n"
+        "assert first == 2.5 and jit.compiled(run_segment).signatures, first\n"
         "assert sim.load_kernel() == 0.0 and sim.sample_index == 0\n")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        timeout=240)
@@ -1235,6 +1240,17 @@ def test_max_poincare_caps_the_sections_only_not_the_contact_events():
         blk = Simulator(table1_params(), 550.0).advance(1200, max_poincare=cap)
         assert len(blk.poincare_t) == cap
         assert np.array_equal(blk.events, free.events)
+
+
+def test_max_poincare_leaves_room_for_every_contact_event_of_a_long_advance():
+    """max_poincare = 0 over 4000 rubbing samples at 550 rad/s (~140 contact onsets and
+    separations): every event the kernel located is in the block (its counter), as many as
+    uncapped; the event rows once followed the capped section count (room for 128)."""
+    from rotor_rub_sim.core.slots import STAT_EVENTS
+    sim = Simulator(table1_params(), 550.0)
+    blk = sim.advance(4000, max_poincare=0)
+    assert len(blk.poincare_t) == 0
+    assert len(blk.events) == sim.stats[STAT_EVENTS] > 130
 
 
 @pytest.mark.parametrize("vx", [-0.05, 0.05])

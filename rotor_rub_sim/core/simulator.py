@@ -497,14 +497,14 @@ class Simulator:
 
     def _buffers(self, n_samples: int, record: bool, max_poincare: int | None) -> Buffers:
         """Output buffers of one advance: sized for every sample and for the Poincare
-        crossings and contact events the speeds can give (none if not recording)."""
+        crossings (at most ``max_poincare``) and contact events the speeds can give (none
+        if not recording); the events' room follows the turns, whatever max_poincare caps."""
         N, P = self.z.shape[0], len(self.points)
         cap = n_samples if record else 0
         dur = n_samples / self.sample_rate
-        n_pc_max = max_poincare if max_poincare is not None else int(
+        n_rev = int(
             (max(self.speed, self.target_speed) + self.ramp_rate * dur) * dur / (2 * np.pi)) + 4
-        if not record:
-            n_pc_max = 0
+        n_pc_max = (n_rev if max_poincare is None else max_poincare) if record else 0
         # every per-sample array of the advance in one allocation: a fresh 4 KiB page costs
         # ~2 us to fault in on this VM (0.1 us a sample over the separate arrays), while an
         # allocation of >= 4 MiB is given huge pages (NumPy madvises them)
@@ -518,7 +518,7 @@ class Simulator:
         rec, rec_force, rec_flag, probes, probe_velocities = parts
         return Buffers(record, rec, rec_force, rec_flag, np.empty((n_pc_max, N)),
                        np.empty(n_pc_max),
-                       np.empty((8 * (n_pc_max + 4) * P + 64, 5)) if record
+                       np.empty((8 * (n_rev + 4) * P + 64, 5)) if record
                        else np.empty((0, 5)), probes=probes,
                        probe_velocities=probe_velocities)
 
