@@ -668,6 +668,14 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "from the intact Ko in k[0, 0] only, so K_intact - T k T^T = (Ko - k)[0, 0] "
          "T[:, 0] T[:, 0]^T, which does not read T's second column (in floating point: the "
          "same to round-off of K)", "[-L, not 1]"),
+    # simulator@held-out8
+    ("rotor_rub_sim/core/simulator.py", 273, "core/ReplaceBinaryOperator_Mul_Pow"):
+        ("set_state's output buffer for _forces sized 3 ** P for 3 P (9 for 6 at the schema's "
+         "P = 2): _forces reads o[3 j .. 3 j + 2] only (as the 4 P entry)",
+         "np.zeros(3 ** len(self.points))"),
+    ("rotor_rub_sim/core/simulator.py", 202, "core/ReplaceComparisonOperator_Eq_LtE"):
+        ("the record DOF list's 'dofs.size <= 0' for '== 0': an array's size is never "
+         "negative", "if dofs.size <= 0 or dofs.min() < 0"),
     # simulator@held-out7
     ("rotor_rub_sim/core/simulator.py", 221, "core/ReplaceBinaryOperator_Mul_Pow"):
         ("the x' output slots 2 ** P + j for 2 * P + j: the schema fixes P = 2 convex points "
