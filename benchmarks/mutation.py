@@ -610,6 +610,14 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "loop's last digit d = digits has base 16^0 = 1, so j = limit // 1 = limit >= 1 "
          "(every caller passes limit >= 1) returns inside the loop",
          "return np.int64(1), 1 + (digits - 1) * 16"),
+    # kernel@held-out6
+    ("rotor_rub_sim/core/kernel.py", 482, "core/ReplaceComparisonOperator_Gt_GtE"):
+        ("'if n_mis >= 0' for 'n_mis > 0' inside 'if n_flt > 0': it differs only with the "
+         "crack alone (n_mis = 0), where fc0 is the crack's first column ck; the two values "
+         "it writes there (the coupling force of the all-zero mis_par: misalignment off "
+         "leaves PARAM_LEN zeros) are overwritten before any read: f1[ck], f1[ck + 1] by "
+         "the crack's f[ck], f[ck + 1] right below, fnew[ck], fnew[ck + 1] by the crack's "
+         "2x2 solve at the top of every fixed-point iteration", "if n_mis >= 0:"),
     ("rotor_rub_sim/core/transducers.py", 147, "core/ReplaceComparisonOperator_Eq_Lt"):
         ("ProbeNoise.apply's 'len(probes) < 0' (never) for '== 0': an empty block then gets "
          "probes + normal(size=(0, 8)), an empty array again, and numpy's Generator draws "
@@ -660,6 +668,19 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "from the intact Ko in k[0, 0] only, so K_intact - T k T^T = (Ko - k)[0, 0] "
          "T[:, 0] T[:, 0]^T, which does not read T's second column (in floating point: the "
          "same to round-off of K)", "[-L, not 1]"),
+    # simulator@held-out8
+    ("rotor_rub_sim/core/simulator.py", 273, "core/ReplaceBinaryOperator_Mul_Pow"):
+        ("set_state's output buffer for _forces sized 3 ** P for 3 P (9 for 6 at the schema's "
+         "P = 2): _forces reads o[3 j .. 3 j + 2] only (as the 4 P entry)",
+         "np.zeros(3 ** len(self.points))"),
+    ("rotor_rub_sim/core/simulator.py", 202, "core/ReplaceComparisonOperator_Eq_LtE"):
+        ("the record DOF list's 'dofs.size <= 0' for '== 0': an array's size is never "
+         "negative", "if dofs.size <= 0 or dofs.min() < 0"),
+    # simulator@held-out7
+    ("rotor_rub_sim/core/simulator.py", 221, "core/ReplaceBinaryOperator_Mul_Pow"):
+        ("the x' output slots 2 ** P + j for 2 * P + j: the schema fixes P = 2 convex points "
+         "(params.CONTAINERS), and 2 ** 2 == 2 * 2 (as the other 2 ** P entries)",
+         "self.kpt_int[:, 3] = 2 ** P + np.arange(P)"),
     # simulator@held-out6
     ("rotor_rub_sim/core/simulator.py", 464, "core/ReplaceComparisonOperator_NotEq_Gt"):
         ("advance's fault-onset test 'active_at(k) > active' (a proper superset) for '!=': "
@@ -708,7 +729,7 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
 # moved entry carries a text guard, so it judges only that text there)
 _MOVED = {**{("rotor_rub_sim/core/simulator.py", old): new for old, new in (
     (326, 388), (358, 388), (377, 407), (447, 505), (316, 346), (243, 273), (502, 560),
-    (511, 569), (476, 534), (146, 150))},
+    (511, 569), (476, 534), (146, 150), (505, 506))},
     **{("rotor_rub_sim/core/reference.py", old): new for old, new in ((249, 250), (226, 227))}}
 for (_mod, _old), _new in _MOVED.items():
     for (_m, _line, _op), _why in list(EQUIVALENT.items()):
