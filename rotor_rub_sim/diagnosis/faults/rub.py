@@ -620,6 +620,30 @@ def _across_limit(cfg, st: _Statics, w) -> float:
                float(np.sqrt(((wc * cfg.dc_shift_threshold * st.a1) ** 2).sum())))
 
 
+def _crack_window(cfg, res, need_push: bool):
+    """The crack setting's window for a 2X reading: (names, statics, the 2X change u, the
+    crack loads' static and 2X shapes c0 (real) / c2, the receptance H at 2X and its
+    inverse), or None (no model, no 2X change, a singular H; with ``need_push`` also when
+    no disc's normal force is above its limit)."""
+    got = _model_window(cfg, res, "crack")
+    if got is None or (need_push and not np.any(got[4].a > got[4].limit)):
+        return None
+    crk, rec, speed, names, st = got
+    u = _change_2x(res, names)
+    if u is None:
+        return None
+    try:
+        c0 = np.real(np.asarray(crk(speed, 0.0), dtype=complex))
+        c2 = np.asarray(crk(speed, 2.0 * speed), dtype=complex)
+        H = np.asarray(rec(speed, 2.0 * speed), dtype=complex)
+        hinv = np.linalg.inv(H)
+        if c0.ndim != 3 or c0.shape[1:] != (4, 2) or c2.shape != c0.shape:
+            return None
+    except (ValueError, TypeError, np.linalg.LinAlgError):
+        return None
+    return names, st, u, c0, c2, H, hinv
+
+
 def crack_reading(cfg, res) -> dict | None:
     """A breathing crack that alone explains the discs' mean positions and 2X
     (``cfg.crack``: the rotor's response to a crack's loads in each shaft element), or
@@ -647,21 +671,10 @@ def crack_reading(cfg, res) -> dict | None:
     It is only asked when some disc's normal force is above its limit (a position
     symptom to explain). The element with the smallest residual (relative to its
     allowances) is returned."""
-    got = _model_window(cfg, res, "crack")
-    if got is None or not np.any(got[4].a > got[4].limit):
+    got = _crack_window(cfg, res, need_push=True)
+    if got is None:
         return None
-    crk, rec, speed, names, st = got
-    u = _change_2x(res, names)
-    if u is None:
-        return None
-    try:
-        c0 = np.real(np.asarray(crk(speed, 0.0), dtype=complex))
-        c2 = np.asarray(crk(speed, 2.0 * speed), dtype=complex)
-        hinv = np.linalg.inv(np.asarray(rec(speed, 2.0 * speed), dtype=complex))
-        if c0.ndim != 3 or c0.shape[1:] != (4, 2) or c2.shape != c0.shape:
-            return None
-    except (ValueError, TypeError, np.linalg.LinAlgError):
-        return None
+    names, st, u, c0, c2, _H, hinv = got
     f2 = hinv @ u
     sigma_u = cfg.noise_floor * math.sqrt(2.0 / st.n)
     model_2x = MODEL_TOL * float(np.abs(f2).max())
@@ -725,22 +738,10 @@ def crack_beside_contact(cfg, res) -> dict | None:
     Asked only when no disc has a position symptom and some disc's push was rejected by
     the friction test. The fit with the smallest residual (relative to its allowance)
     is returned."""
-    got = _model_window(cfg, res, "crack")
+    got = _crack_window(cfg, res, need_push=False)
     if got is None:
         return None
-    crk, rec, speed, names, st = got
-    u = _change_2x(res, names)
-    if u is None:
-        return None
-    try:
-        c0 = np.real(np.asarray(crk(speed, 0.0), dtype=complex))
-        c2 = np.asarray(crk(speed, 2.0 * speed), dtype=complex)
-        H = np.asarray(rec(speed, 2.0 * speed), dtype=complex)
-        hinv = np.linalg.inv(H)
-        if c0.ndim != 3 or c0.shape[1:] != (4, 2) or c2.shape != c0.shape:
-            return None
-    except (ValueError, TypeError, np.linalg.LinAlgError):
-        return None
+    names, st, u, c0, c2, H, hinv = got
     sigma_u = cfg.noise_floor * math.sqrt(2.0 / st.n)
     model_2x = MODEL_TOL * float(np.abs(hinv @ u).max())
     best = None
