@@ -618,6 +618,11 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "leaves PARAM_LEN zeros) are overwritten before any read: f1[ck], f1[ck + 1] by "
          "the crack's f[ck], f[ck + 1] right below, fnew[ck], fnew[ck + 1] by the crack's "
          "2x2 solve at the top of every fixed-point iteration", "if n_mis >= 0:"),
+    # kernel@main10 (the kernel of round 10's main: lines after its _dot helper)
+    ("rotor_rub_sim/core/kernel.py", 480, "core/NumberReplacer"):
+        ("'if n_flt > 1' for 'n_flt > 0': n_flt = n_mis + (2 if the crack is on) and n_mis "
+         "is 0 or 2 (faults/inputs.py: misalignment takes two columns), so n_flt is 0, 2 "
+         "or 4 and never 1", "if n_flt > 1:"),
     ("rotor_rub_sim/core/transducers.py", 147, "core/ReplaceComparisonOperator_Eq_Lt"):
         ("ProbeNoise.apply's 'len(probes) < 0' (never) for '== 0': an empty block then gets "
          "probes + normal(size=(0, 8)), an empty array again, and numpy's Generator draws "
@@ -730,7 +735,10 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
 _MOVED = {**{("rotor_rub_sim/core/simulator.py", old): new for old, new in (
     (326, 388), (358, 388), (377, 407), (447, 505), (316, 346), (243, 273), (502, 560),
     (511, 569), (476, 534), (146, 150), (505, 506))},
-    **{("rotor_rub_sim/core/reference.py", old): new for old, new in ((249, 250), (226, 227))}}
+    **{("rotor_rub_sim/core/reference.py", old): new for old, new in ((249, 250), (226, 227))},
+    # round 10: kernel.py's lines after the _dot helper and the collapsed output loops
+    **{("rotor_rub_sim/core/kernel.py", old): new for old, new in (
+        (93, 104), (185, 196), (262, 273), (482, 484))}}
 for (_mod, _old), _new in _MOVED.items():
     for (_m, _line, _op), _why in list(EQUIVALENT.items()):
         if (_m, _line) == (_mod, _old):

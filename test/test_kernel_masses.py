@@ -189,6 +189,25 @@ def test_a_point_resting_in_contact_stays_at_rest_through_the_other_point_s_even
     assert r["f"][1] == pytest.approx(-K_LIN * (Y0_EQ - C0), rel=1e-12)
 
 
+def test_the_mirrored_pair_keeps_the_resting_point_1_at_rest_through_point_0_s_events():
+    """The same with the roles swapped (point 1 at rest in contact, point 0 bouncing): a
+    mode switch restarts the forces of point 1's slots too (kernel@main10: a force
+    written to another point's slot, for the unit after the switch, moved only point 1)."""
+    sys_ = _system(kx=(0.0, 1e6), ky=(0.0, KY0), clearance=(C1, C0), radius=(0.01, 0.0))
+    r = _run(sys_, [0.0, Y1, 0.0, Y0_EQ, 0.0, V, 0.0, 0.0, 1.0, 0.0], 620,
+             in_contact=(0.0, 1.0))
+    rec = r["rec"]
+    assert r["n_ev"] == 2
+    assert np.abs(rec[:, 3] - Y0_EQ).max() < 1e-12 * abs(Y0_EQ)
+    assert np.abs(rec[:, 7]).max() < 1e-12
+    assert np.all(rec[:, [2, 6]] == 0.0)
+    assert r["f"][3] == pytest.approx(-K_LIN * (Y0_EQ - C0), rel=1e-12)
+    assert r["f"][2] == 0.0
+    # and point 0 bounces as point 1 did (the closed form, mirrored)
+    x, y, xd, yd, fn, t_on, t_off = _bounce(r["t"])
+    assert np.abs(rec[:, 1] - y).max() < 1e-9
+
+
 def test_poincare_sections_are_at_the_shaft_phase_with_the_state_there(bounce):
     """Sections at theta = 0.3 + 2 pi k: times exact; positions carried from the unit's
     start to the section by the velocity (exact in free flight before the touch, to the
