@@ -49,7 +49,7 @@ TINY = 1e-200    # |modal coordinate| flushed to zero (the states are ~1e-9..1e2
 def _dot(a, x):
     """a . x (a at least as long as x). Reassociation lets LLVM vectorise the sum: a
     strict left-to-right sum is one chain of dependent adds, ~2x slower for the record
-    map's 16 rows x 38 (measured); the order changes the result by round-off only."""
+    map's 16 rows x 34 (measured); the order changes the result by round-off only."""
     acc = 0.0
     for i in range(x.shape[0]):
         acc += a[i] * x[i]
@@ -357,10 +357,11 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
         for k in range(m):
             if Dout[r, k] != 0.0:
                 has_d = True
+    has_drec = False            # the recorded rows' feed-through (zero if untruncated)
     for r in range(Drec.shape[0]):
         for k in range(m):
             if Drec[r, k] != 0.0:
-                has_d = True
+                has_drec = True
     z1 = np.empty(N)
     f1 = np.empty(m)
     fnew = np.empty(m)
@@ -645,7 +646,7 @@ def run_segment(law, step0, n_steps, steps_per_sample, levels, hstep, z, f, csta
             if n_rec < rec.shape[0]:
                 for r in range(Crec.shape[0]):
                     orec[r] = _dot(Crec[r], z)
-                    if has_d:
+                    if has_drec:
                         orec[r] += _dot(Drec[r], f)
                 for c in range(rec_inv.shape[0]):
                     rec[n_rec, c] = orec[rec_inv[c]]

@@ -951,10 +951,14 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
             vetoed.append(f"centre of {name} moved by {d.orbit['mean_contact_force_N']:.3g} N "
                           f"normal, {d.orbit['mean_lateral_force_N']:+.3g} N lateral: "
                           "against a rub's friction, no contact push")
+    def no_position_but_harmonics() -> bool:
+        # the window's model readings found nothing, and the impact harmonics are there
+        return (whole and coupled is None and cracked is None
+                and not any("position" in per for per in fam.values())
+                and any("impact harmonics" in per for per in fam.values()))
+
     dragged = None
-    if (whole and coupled is None and cracked is None and rejected and not forces
-            and not any("position" in per for per in fam.values())
-            and any("impact harmonics" in per for per in fam.values())):
+    if rejected and not forces and no_position_but_harmonics():
         dragged = crack_beside_contact(cfg, res)
     if dragged is not None:    # a contact's push and 2X beside a crack's drag
         name = dragged["disc"]
@@ -969,9 +973,7 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
         fam[name]["position"] = (f"mean contact force at {name} {f:.3g} N (static compliance "
                                  f"x mean centre positions; > {limit:.2g} N)",
                                  strength(f, limit))
-    if (whole and coupled is None and cracked is None and not forces and not rejected
-            and not any("position" in per for per in fam.values())
-            and any("impact harmonics" in per for per in fam.values())):
+    if not forces and not rejected and no_position_but_harmonics():
         for name, p in contact_pulses(cfg, res).items():   # a graze: its pulse, not its mean
             fam[name]["position"] = (
                 f"a contact pulse at {name}: 2X normal force {p['n2']:.3g} N at the orbit's "
