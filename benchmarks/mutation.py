@@ -673,6 +673,30 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "from the intact Ko in k[0, 0] only, so K_intact - T k T^T = (Ko - k)[0, 0] "
          "T[:, 0] T[:, 0]^T, which does not read T's second column (in floating point: the "
          "same to round-off of K)", "[-L, not 1]"),
+    # round 11: the event log's room is a first allocation only (a call that fills it
+    # is repeated with more: test_a_call_that_overflows_the_event_log_is_repeated...)
+    ("rotor_rub_sim/core/simulator.py", 41, "core/NumberReplacer"):
+        ("the event log's first room per turn and point 9 or 7 for 8: only how often a "
+         "call is repeated changes (the test with no room at all gets the same blocks)",
+         ("EVENT_ROOM_PER_TURN = 9", "EVENT_ROOM_PER_TURN = 7")),
+    ("rotor_rub_sim/core/simulator.py", 42, "core/NumberReplacer"):
+        ("the event log's first margin 65 or 63 for 64: only how often a call is repeated "
+         "changes", ("EVENT_ROOM_MARGIN = 65", "EVENT_ROOM_MARGIN = 63")),
+    ("rotor_rub_sim/core/simulator.py", 525, "core/NumberReplacer"):
+        ("the event log's first room counted from n_rev + 5 or + 3 turns for + 4: only how "
+         "often a call is repeated changes", ("(n_rev + 5)", "(n_rev + 3)")),
+    # 484: the line in simulator@held-out8; 488: where it is now
+    **{("rotor_rub_sim/core/simulator.py", line, "core/ReplaceBinaryOperator_BitOr_Pow"):
+       ("the divergence time's mask ~(finite ** ~u_ok) (int8: -1 where both are non-finite, "
+         "-2 elsewhere) for ~finite | ~u_ok; argmax finds the first sample where probes and "
+         "u are both non-finite, which is the first non-finite sample: every recorded row "
+         "(u and probes alike) is a dot product over the whole propagated state "
+         "(rec = Crec z, kernel _dot), so one non-finite state entry makes every row "
+         "non-finite at once (0 * inf is NaN); with u unrecorded (record='probes') u_ok is "
+         "all True and both masks are ~finite. A call that ends non-finite ends on a "
+         "recorded non-finite sample, so the mutant's all--2 case (argmax 0) never arises "
+         "where the original had no bad sample",
+         "bad = ~finite ** ~np.isfinite(block.u).all(axis=1)") for line in (484, 488)},
     # simulator@held-out8
     ("rotor_rub_sim/core/simulator.py", 273, "core/ReplaceBinaryOperator_Mul_Pow"):
         ("set_state's output buffer for _forces sized 3 ** P for 3 P (9 for 6 at the schema's "
@@ -739,11 +763,26 @@ _MOVED = {**{("rotor_rub_sim/core/simulator.py", old): new for old, new in (
     # round 10: kernel.py's lines after the _dot helper and the collapsed output loops
     **{("rotor_rub_sim/core/kernel.py", old): new for old, new in (
         (93, 104), (185, 196), (262, 273), (482, 484))}}
-for (_mod, _old), _new in _MOVED.items():
-    for (_m, _line, _op), _why in list(EQUIVALENT.items()):
-        if (_m, _line) == (_mod, _old):
-            assert isinstance(_why, tuple), (_m, _line, _op)
-            EQUIVALENT.setdefault((_m, _new, _op), _why)
+# round 11: simulator.py's lines below the event log's room constants and the kernel
+# call that is repeated when the log overflows (applied after the moves above)
+_MOVED_ROUND11 = {("rotor_rub_sim/core/simulator.py", old): new for old, new in (
+    (146, 150), (148, 152), (150, 154), (202, 206), (221, 225), (241, 245), (243, 247),
+    (264, 268), (269, 273), (273, 277), (316, 320), (326, 330), (346, 350), (358, 362),
+    (377, 381), (388, 392), (407, 411), (416, 420), (447, 451), (464, 468), (476, 480),
+    (484, 488), (502, 506), (505, 509), (506, 510), (511, 515), (534, 539), (560, 583),
+    (569, 592))}
+
+
+def _move(moves: dict) -> None:
+    for (_mod, _old), _new in moves.items():
+        for (_m, _line, _op), _why in list(EQUIVALENT.items()):
+            if (_m, _line) == (_mod, _old):
+                assert isinstance(_why, tuple), (_m, _line, _op)
+                EQUIVALENT.setdefault((_m, _new, _op), _why)
+
+
+_move(_MOVED)
+_move(_MOVED_ROUND11)
 
 
 def _scratch_copy() -> Path:

@@ -734,6 +734,10 @@ def test_a_non_finite_state_is_a_divergence_error_not_nan_samples(record):
         bad = ~np.isfinite(err.block.probes).all(axis=1)
         assert bad.any() and err.t == err.block.t[np.argmax(bad)]
         assert np.isfinite(err.block.probes[:np.argmax(bad)]).all()
+        # every recorded row is a product over the whole state: u turns non-finite at
+        # the probes' sample (what the divergence time's two masks rely on)
+        assert err.block.u.shape[1] > 0
+        np.testing.assert_array_equal(~np.isfinite(err.block.u).all(axis=1), bad)
     with pytest.raises(DivergenceError, match="diverged earlier"):
         sim.advance(1)
     n = sim.model.ndof
@@ -1253,6 +1257,33 @@ def test_max_poincare_leaves_room_for_every_contact_event_of_a_long_advance():
     assert len(blk.events) == sim.stats[STAT_EVENTS] > 130
 
 
+@pytest.mark.parametrize("room", [(0, 0), (0, 3)])
+def test_a_call_that_overflows_the_event_log_is_repeated_with_room_for_every_event(
+        monkeypatch, room):
+    """The event log's first room is only a guess: with none (or 3 rows) for ~140 contact
+    events, every kernel call that fills it is repeated from its start with more room.
+    The blocks (samples, forces, sections, events) and the counters are then the ones
+    of the default room bit for bit, over several calls and a fault-free rub."""
+    import rotor_rub_sim.core.simulator as simulator_module
+    from rotor_rub_sim.core.slots import STAT_EVENTS
+
+    def run():
+        sim = Simulator(table1_params(), 550.0)
+        return sim, [sim.advance(n, piece=700) for n in (1500, 2500)]
+
+    ref_sim, ref = run()
+    monkeypatch.setattr(simulator_module, "EVENT_ROOM_PER_TURN", room[0])
+    monkeypatch.setattr(simulator_module, "EVENT_ROOM_MARGIN", room[1])
+    sim, got = run()
+    assert sum(len(b.events) for b in got) == sim.stats[STAT_EVENTS] > 130
+    np.testing.assert_array_equal(sim.stats, ref_sim.stats)
+    np.testing.assert_array_equal(sim.z, ref_sim.z)
+    for b, r in zip(got, ref):
+        for name in ("t", "u", "v", "probes", "normal", "friction", "contact",
+                     "poincare_t", "poincare_z", "events", "keyphasor"):
+            np.testing.assert_array_equal(getattr(b, name), getattr(r, name), err_msg=name)
+
+
 @pytest.mark.parametrize("vx", [-0.05, 0.05])
 def test_friction_at_standstill_opposes_the_disc_s_own_sliding(vx):
     """At 0 rad/s the sliding speed at a convex point is the disc's x velocity alone
@@ -1348,6 +1379,25 @@ def test_the_run_summary_reports_the_block_s_own_figures():
     assert integ["fixed_point_failures"] == 0
     assert s["realtime_factor"] == res.simulated_time_s / res.wall_time_s
     assert replace(res, wall_time_s=0.0).realtime_factor == float("inf")
+
+
+def test_simulate_refuses_params_that_are_not_the_given_simulator_s():
+    """simulate(params, simulator=sim) runs sim's own model: params (or overrides) that
+    validate to another model are refused, naming the field, before anything runs; the
+    simulator's params given again unvalidated (a copy) are accepted."""
+    import copy
+    p = table1_params()
+    sim = Simulator(p, 500.0, sample_rate=5000.0)
+    state = sim.capture_state()
+    other = apply_overrides(p, {"contact.friction": 0.2})
+    for kwargs in ({"params": other}, {"params": p, "overrides": {"contact.friction": 0.2}}):
+        with pytest.raises(ValueError, match="params .with overrides.: differ"):
+            simulate(kwargs["params"], 550.0, settle_revolutions=1, revolutions=1,
+                     overrides=kwargs.get("overrides"), simulator=sim)
+    assert sim.capture_state() == state
+    res = simulate(copy.deepcopy(sim.params), 550.0, settle_revolutions=0, revolutions=1,
+                   simulator=sim)
+    assert res.params == sim.params
 
 
 def test_simulate_continues_a_given_simulator_at_its_rate_and_the_new_speed():

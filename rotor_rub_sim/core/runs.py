@@ -121,6 +121,12 @@ def simulate(params: dict, speed: float, settle_revolutions: float = 100,
         p = simulator.params   # validated when the simulator was made (sweeps: every point)
     else:
         p = apply_overrides(params, overrides) if overrides else validate(params)
+        if simulator is not None and p != simulator.params:
+            # it would run the simulator's own model and report these params as its own
+            raise ValueError(
+                "params (with overrides): differ from the given simulator's, which runs "
+                "the model it was made with; pass simulator.params, or make a new "
+                "Simulator for these params")
     rate = float(sample_rate) if simulator is None else simulator.sample_rate
     rev_samples = 2 * np.pi / speed * rate
     settle = int(round(settle_revolutions * rev_samples))

@@ -29,13 +29,17 @@ from .params import apply_overrides, validate
 from .propagator import build_tables
 from .slots import (GLOB_FRICTION, GLOB_FRICTION_REG, GLOB_LINEAR_STIFFNESS, GLOB_RESTITUTION,
                     GLOB_SIZE, GLOB_VELOCITY_FLOOR, PROBE_CHANNELS,  # noqa: F401
-                    STATS_SIZE)
+                    STAT_EVENTS, STATS_SIZE)
 
 DEFAULT_MAX_STEP = 1.0e-4      # s; contact episodes last ~1-5 ms at 200-800 rad/s
 DEFAULT_LEVELS = 12            # contact onset located to max_step / 2**12 (24 ns at 1e-4 s)
 RAMP_SEGMENT_DSPEED = 0.5      # rad/s: linear-part tables are rebuilt after this speed change
 RAMP_SEGMENT_MAX = 0.02        # s
 TABLE_CACHE_SIZE = 8           # propagation table sets kept (LRU)
+# the contact-event log's first room: this many events a turn and point, plus a margin.
+# Only a first guess (a call that fills it is repeated with more room, _run_segment)
+EVENT_ROOM_PER_TURN = 8
+EVENT_ROOM_MARGIN = 64
 # Default modal band: modes up to one period per main step (|lambda| <= 2 pi / h) are
 # propagated, faster ones replaced by their static response to the inputs. The inputs
 # are held linear over a step (ETD2), contact episodes last 1-5 ms (~10-50 steps) and
@@ -518,7 +522,8 @@ class Simulator:
         rec, rec_force, rec_flag, probes, probe_velocities = parts
         return Buffers(record, rec, rec_force, rec_flag, np.empty((n_pc_max, N)),
                        np.empty(n_pc_max),
-                       np.empty((8 * (n_rev + 4) * P + 64, 5)) if record
+                       np.empty((EVENT_ROOM_PER_TURN * (n_rev + 4) * P + EVENT_ROOM_MARGIN, 5))
+                       if record
                        else np.empty((0, 5)), probes=probes,
                        probe_velocities=probe_velocities)
 
@@ -545,16 +550,34 @@ class Simulator:
             # are in R f: quasi-static)
             self._q = self.z.copy() if not tab.modal else tab.Tinv @ (self.z - tab.R @ self.f)
             self._basis = key
-        buf.n_rec, buf.n_pc, buf.n_ev = self._jitted(run_segment)(
-            self.law, (self.sample_index - k0) * self.steps_per_sample,
-            k * self.steps_per_sample, self.steps_per_sample, self.levels, self.h,
-            self._q, self.f, self.cstate, k0 / self.sample_rate, th0, w0, accel,
-            self._next_target, tab.modal, tab.Pb, tab.GdT, tab.G1T, tab.C, tab.D, tab.CG1,
-            self.kpt_int, self.pt_real, self.glob, tab.Crec, tab.Drec, self._rec_inverse,
-            tab.T, tab.R, buf.rec, buf.rec_force, buf.rec_flag,
-            buf.n_rec, buf.pc_buf, buf.pc_t, buf.n_pc, buf.ev_buf, buf.n_ev, self.stats,
-            self._step_counter, self._fdot, self.faults.flt_int, self.faults.mis_par,
-            self.kcrk_rows, self.faults.crk_par)
+        # what the kernel call mutates, kept so that a call whose contact events overflow
+        # the log can be repeated bit for bit with more room (~3 us; only when recording)
+        mutated = (self._q, self.f, self.cstate, self._next_target, self.stats,
+                   self._step_counter, self._fdot)
+        before = [a.copy() for a in mutated] if buf.record else None
+        counts = (buf.n_rec, buf.n_pc, buf.n_ev)
+        while True:
+            buf.n_rec, buf.n_pc, buf.n_ev = self._jitted(run_segment)(
+                self.law, (self.sample_index - k0) * self.steps_per_sample,
+                k * self.steps_per_sample, self.steps_per_sample, self.levels, self.h,
+                self._q, self.f, self.cstate, k0 / self.sample_rate, th0, w0, accel,
+                self._next_target, tab.modal, tab.Pb, tab.GdT, tab.G1T, tab.C, tab.D,
+                tab.CG1, self.kpt_int, self.pt_real, self.glob, tab.Crec, tab.Drec,
+                self._rec_inverse, tab.T, tab.R, buf.rec, buf.rec_force, buf.rec_flag,
+                buf.n_rec, buf.pc_buf, buf.pc_t, buf.n_pc, buf.ev_buf, buf.n_ev, self.stats,
+                self._step_counter, self._fdot, self.faults.flt_int, self.faults.mis_par,
+                self.kcrk_rows, self.faults.crk_par)
+            if before is None:
+                break
+            n_events = int(self.stats[STAT_EVENTS] - before[4][STAT_EVENTS])
+            if buf.n_ev - counts[2] == n_events:   # every event of the call logged
+                break
+            for a, b in zip(mutated, before):
+                a[...] = b
+            buf.n_rec, buf.n_pc, buf.n_ev = counts
+            room = max(2 * len(buf.ev_buf), counts[2] + n_events)
+            buf.ev_buf = np.concatenate([buf.ev_buf[:counts[2]],
+                                         np.empty((room - counts[2], 5))])
         if tab.modal:    # the physical state (same shapes every call: the same bits)
             np.dot(tab.T, self._q, out=self.z)
             if tab.truncated:

@@ -20,7 +20,7 @@ STAT_EVENTS = 0               # contact onsets and separations located
 STAT_FP_FAILURES = 1          # fixed-point solves that did not converge
 STAT_FP_MAX = 2               # most fixed-point iterations of one solve
 STAT_FP_TOTAL = 3             # fixed-point iterations in all
-STAT_SUBSTEPS = 4             # accepted sub-steps
+STAT_SUBSTEPS = 4             # sub-steps taken, with those an event cut back
 STATS_SIZE = 5
 #: the counters by name (the nodes' status keys), in slot order
 STAT_NAMES = ("contact_events", "fixed_point_failures", "max_fixed_point_iterations",
