@@ -682,9 +682,11 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
     ("rotor_rub_sim/core/simulator.py", 42, "core/NumberReplacer"):
         ("the event log's first margin 65 or 63 for 64: only how often a call is repeated "
          "changes", ("EVENT_ROOM_MARGIN = 65", "EVENT_ROOM_MARGIN = 63")),
-    ("rotor_rub_sim/core/simulator.py", 525, "core/NumberReplacer"):
-        ("the event log's first room counted from n_rev + 5 or + 3 turns for + 4: only how "
-         "often a call is repeated changes", ("(n_rev + 5)", "(n_rev + 3)")),
+    ("rotor_rub_sim/core/simulator.py", 525, "core/*"):
+        ("any change of the event log's first room that still allocates (an int >= 0: the "
+         "others raise) with its 5 columns (the guard), e.g. n_rev + 5 or n_rev * 4 turns "
+         "for n_rev + 4 (simulator@held-out9): only how often a call is repeated changes "
+         "(the test with no room at all gets the same blocks)", "EVENT_ROOM_MARGIN, 5))"),
     # 484: the line in simulator@held-out8; 488: where it is now
     **{("rotor_rub_sim/core/simulator.py", line, "core/ReplaceBinaryOperator_BitOr_Pow"):
        ("the divergence time's mask ~(finite ** ~u_ok) (int8: -1 where both are non-finite, "

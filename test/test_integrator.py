@@ -1381,6 +1381,27 @@ def test_the_run_summary_reports_the_block_s_own_figures():
     assert replace(res, wall_time_s=0.0).realtime_factor == float("inf")
 
 
+def test_simulate_s_defaults_are_the_documented_ones():
+    """simulate(params, speed) with every keyword left out is the run with the documented
+    defaults written out (settle 100 and record 50 revolutions at 10 kHz, one element a
+    segment, 1e-4 s steps, probes recorded, the linear steady state to start, sections
+    at phase 0, all modes kept), sample for sample."""
+    p = table1_params()
+    got = simulate(p, 800.0)
+    want = simulate(p, 800.0, settle_revolutions=100, revolutions=50, sample_rate=10_000.0,
+                    elements_per_segment=1, max_step=1.0e-4, record="probes",
+                    initial="linear", poincare_phase=0.0, keep_band=None, engine="auto")
+    assert (got.revolutions, got.settle_revolutions, got.sample_rate, got.step) == \
+        (50, 100, 10_000.0, 1.0e-4)
+    assert len(got.block.t) == int(np.ceil(50 * 2 * np.pi / 800.0 * 10_000.0))
+    assert got.model.ndof == want.model.ndof
+    for name in ("t", "u", "v", "probes", "probe_velocities", "normal", "friction", "contact", "poincare_t", "poincare_z",
+                 "events", "keyphasor"):
+        np.testing.assert_array_equal(getattr(got.block, name), getattr(want.block, name),
+                                      err_msg=name)
+    np.testing.assert_array_equal(got.stats, want.stats)
+
+
 def test_simulate_refuses_params_that_are_not_the_given_simulator_s():
     """simulate(params, simulator=sim) runs sim's own model: params (or overrides) that
     validate to another model are refused, naming the field, before anything runs; the
