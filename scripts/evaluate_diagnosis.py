@@ -12,7 +12,8 @@ noise level per case in turn (360 cases, a few minutes); ``--rig --full``: every
 case at every speed and noise level (6 x more, for a quiet machine). ``--role tune``
 (or ``report``): only the cases of that role's rotors, the same cases as in the whole
 grid (a fast loop while tuning: look only at the tune rotors); the results then go to
-``..._tune.json`` and no markdown unless ``--markdown`` is given.
+``..._tune.json`` and no markdown unless ``--markdown`` is given; so do the results of
+``--cases FILE`` (``..._cases_<FILE's stem>.json``).
 
 Usage:
     .venv/bin/python scripts/evaluate_diagnosis.py            # full rub grid, 2 processes
@@ -55,6 +56,18 @@ def _load_cases(path: str) -> list[dict]:
         raise ValueError(f"--cases {path}: {exc}") from None
 
 
+def output_paths(args) -> tuple[str, str | None]:
+    """(json, markdown or None) of a run: the given ones, else the committed results of
+    the whole grid; a part of the grid (``--role``) or a case file (``--cases``) is not
+    the committed results: its own JSON beside them and no docs unless asked."""
+    stem = "diagnosis_rig_eval" if args.rig else "diagnosis_eval"
+    part = (f"_{args.role}" if args.role else "") + (
+        f"_cases_{Path(args.cases).stem}" if args.cases else "")
+    json_path = args.json or str(ROOT / f"benchmarks/results/{stem}{part}.json")
+    markdown_path = args.markdown or (None if part else str(ROOT / f"docs/{stem}.md"))
+    return json_path, markdown_path
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -76,14 +89,9 @@ def main(argv=None) -> int:
     ap.add_argument("--json", help="output (default benchmarks/results/diagnosis_eval.json, "
                     "with --rig diagnosis_rig_eval.json)")
     ap.add_argument("--markdown", help="output (default docs/diagnosis_eval.md, with --rig "
-                    "docs/diagnosis_rig_eval.md)")
+                    "docs/diagnosis_rig_eval.md; none with --role or --cases)")
     args = ap.parse_args(argv)
-    stem = "diagnosis_rig_eval" if args.rig else "diagnosis_eval"
-    if args.role:       # a part of the grid: not the committed results, no docs by default
-        args.json = args.json or str(ROOT / f"benchmarks/results/{stem}_{args.role}.json")
-    args.json = args.json or str(ROOT / f"benchmarks/results/{stem}.json")
-    if not args.role:
-        args.markdown = args.markdown or str(ROOT / f"docs/{stem}.md")
+    args.json, args.markdown = output_paths(args)
     if args.full and not args.rig:
         ap.error("--full: only with --rig (the rub grid is full without --quick)")
     if args.workers < 1:

@@ -4,6 +4,8 @@ transducer checks or the evaluation's ground truth is caught. The full grid:
 ``scripts/evaluate_diagnosis.py --rig`` (docs/diagnosis_rig_eval.md)."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from rotor_rub_sim.core.params import apply_overrides, default_params, first_pass_params
@@ -138,3 +140,34 @@ def test_a_diverging_case_is_an_unscored_row_not_a_crash():
     assert row["status"].startswith("simulation diverged at t = ")
     ok = run_case(CASES[0][0])
     assert summarise([row, ok])["all"]["cases"] == 1
+
+
+def test_a_part_of_the_grid_or_a_case_file_never_overwrites_the_committed_results():
+    """evaluate_diagnosis.py's outputs: the whole grid writes the committed JSON and docs;
+    --role and --cases FILE each write their own JSON beside it and no markdown unless
+    asked (a --cases run once replaced docs/diagnosis_eval.md); given paths are kept."""
+    import argparse
+    import importlib.util
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("evaluate_diagnosis",
+                                                  root / "scripts/evaluate_diagnosis.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+
+    def paths(**kw):
+        args = argparse.Namespace(**{"rig": False, "role": None, "cases": None,
+                                     "json": None, "markdown": None, **kw})
+        j, m = script.output_paths(args)
+        return (str(Path(j).relative_to(root)), m and str(Path(m).relative_to(root)))
+
+    assert paths() == ("benchmarks/results/diagnosis_eval.json", "docs/diagnosis_eval.md")
+    assert paths(rig=True) == ("benchmarks/results/diagnosis_rig_eval.json",
+                               "docs/diagnosis_rig_eval.md")
+    assert paths(rig=True, role="tune") == ("benchmarks/results/diagnosis_rig_eval_tune.json",
+                                            None)
+    assert paths(cases="benchmarks/cases/rig_crack_rub_tune.json") == (
+        "benchmarks/results/diagnosis_eval_cases_rig_crack_rub_tune.json", None)
+    assert paths(rig=True, role="tune", cases="x/my.json") == (
+        "benchmarks/results/diagnosis_rig_eval_tune_cases_my.json", None)
+    assert paths(cases="my.json", json=str(root / "a.json"), markdown=str(root / "b.md")) \
+        == ("a.json", "b.md")
