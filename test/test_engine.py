@@ -227,3 +227,16 @@ def test_auto_counts_kernel_steps_not_samples(monkeypatch):
     two = simulate(default_params(), 550.0, 0, 2, max_step=2.5e-5)    # 229 x 4 = 916 steps
     assert two.summary()["integrator"]["engine"] == "jit"
     assert steps_per_sample(10_000.0, 2.5e-5) == 4 and steps_per_sample(10_000.0, 1e-4) == 1
+
+
+@pytest.mark.parametrize("rate, max_step, want", [
+    (10_000.0, 1e-4, 1), (10_000.0, 2.5e-5, 4), (10_000.0, 3e-5, 4), (10_000.0, 1e-4 / 3, 3),
+    (10_000.0, 1e-3, 1), (10_000.0, 1e6, 1), (1.0, 1e12, 1), (48_000.0, 1e-5, 3)])
+def test_steps_per_sample_is_the_fewest_whole_steps_within_max_step(rate, max_step, want):
+    """The kernel steps of a sample: the fewest n >= 1 with 1 / (rate n) <= max_step (to
+    1e-9 of a step, so 1e-4 / 3 is 3, not 4); a max_step far above the sample period (even
+    1e9 periods, where the ratio's ceiling would be 0) is one step a sample."""
+    n = steps_per_sample(rate, max_step)
+    assert n == want and isinstance(n, int)
+    assert 1 / (rate * n) <= max_step * (1 + 1e-8)
+    assert n == 1 or 1 / (rate * (n - 1)) > max_step
