@@ -1558,3 +1558,256 @@ def test_every_2x_force_at_a_disc_must_be_a_pulse(factor, expect):
     assert (set(out) == {"compressor", "turbine"}) is expect and (out == {}) is (not expect)
     rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
     assert rub.suspected is expect
+
+
+# ---- a graze beside a faulty probe at the other disc (round 11) -------------------------
+def _graze_beside_faulty(faulty="y_turbine", cross=0.0, **kw):
+    """The graze of :func:`_graze` at the compressor with the turbine's probe ``faulty``
+    (stuck) and a static compliance with the cross term ``cross`` (um/N)."""
+    import dataclasses
+    cfg, res = _graze(**kw)
+    cfg = dataclasses.replace(cfg, compliance=((1e-6, cross * 1e-6), (cross * 1e-6, 1e-6)))
+    if faulty:
+        res.discs["turbine"].probes[faulty].faults.append(("stuck", f"probe {faulty} stuck"))
+    return cfg, res
+
+
+@pytest.mark.parametrize("faulty", ["y_turbine", "x_turbine"])
+def test_a_graze_beside_a_faulty_probe_is_read_at_its_disc_alone(faulty):
+    """The turbine's probe faulty: before this round no model reading at all (the forces
+    and the 2X inversion need both discs) and the graze's impact harmonics alone were no
+    rub. Read at the compressor alone (its own rows of the model, the turbine's forces
+    taken zero), its pulse is there: a rub at the compressor, the turbine left out (its
+    verdict the transducer fault); the turbine's own 2X, faulty, is not asked, whatever it
+    is (a 2X that is no pulse's there would veto the pulse with sound probes)."""
+    valid = {"compressor": True, "turbine": False}
+    for turbine_2x in (0j, -5.0):
+        cfg, res = _graze_beside_faulty(faulty, turbine_2x=turbine_2x)
+        out = rub_rule.contact_pulses(cfg, res, ("compressor",))
+        assert set(out) == {"compressor"} and out["compressor"]["n2"] == pytest.approx(0.04)
+        assert rub_rule.contact_pulses(cfg, res, ("turbine",)) == {}    # its probe faulty
+        rub = rub_rule.assess(cfg, res, valid)
+        assert rub.suspected and rub.discs == ("compressor",), rub.evidence
+        assert any("the other disc's probes faulty" in e for e in rub.evidence)
+        assert not res.discs["turbine"].rub
+    cfg, res = _graze_beside_faulty(faulty, turbine_2x=-5.0)
+    res.discs["turbine"].probes[faulty].faults.clear()       # sound: the turbine's 2X vetoes
+    assert not rub_rule.assess(cfg, res, {"compressor": True, "turbine": True}).suspected
+    cfg, res = _graze_beside_faulty(faulty)
+    cfg = DiagnosisConfig(noise_floor=1e-9)                   # without the rotor model: none
+    assert not rub_rule.assess(cfg, res, valid).suspected
+
+
+def test_a_graze_beside_a_faulty_probe_needs_its_impact_harmonics():
+    """The sound disc's own impact harmonics must be there (the pulse is the second
+    family): with its 2X whirling forward (a coupling's or crack's), no rub."""
+    cfg, res = _graze_beside_faulty()
+    res.discs["compressor"].reverse_fraction = 0.98 * cfg.reverse_fraction
+    assert not rub_rule.assess(cfg, res, {"compressor": True, "turbine": False}).suspected
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_a_graze_beside_a_faulty_probe_is_bounded_by_its_own_mean(factor, expect):
+    """Read alone, the disc's mean push and its limit come from its own direct compliance
+    (the cross term, here -0.3 um/N, left out: the other disc's force is unknown); |N_2|
+    at most PULSE_BOUND x (mean + limit) plus MODEL_TOL of it."""
+    cfg, res = _graze_beside_faulty(cross=-0.3)
+    st = rub_rule._statics(cfg, res, ("compressor",))
+    assert st.a[0] == pytest.approx(0.02)          # mean y / direct compliance (1 um/N)
+    n2 = factor * rub_rule.PULSE_BOUND * (0.02 + float(st.limit[0])) / (
+        1.0 - rub_rule.MODEL_TOL)
+    cfg, res = _graze_beside_faulty(cross=-0.3, n2=n2)
+    assert ("compressor" in rub_rule.contact_pulses(cfg, res, ("compressor",))) is expect
+    assert rub_rule.assess(cfg, res, {"compressor": True,
+                                      "turbine": False}).suspected is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_a_graze_beside_a_faulty_probe_is_timed_at_the_orbits_top(factor, expect):
+    """Read alone, the same timing as with both discs: Z within PULSE_TIMING_DEG."""
+    cfg, res = _graze_beside_faulty(angle_deg=factor * rub_rule.PULSE_TIMING_DEG)
+    assert rub_rule.assess(cfg, res, {"compressor": True,
+                                      "turbine": False}).suspected is expect
+
+
+# ---- a second contact beside a drag (round 11: rub.dragged_contacts) ---------------------
+def _second_contact_dragged(n2t=4.0, mu_t=0.1, lateral_t=-1.0, push_t=5.0, n2c=3.0,
+                            push_c=10.0):
+    """A contact at the compressor located by its mean push ``push_c`` (friction 0.16) with
+    its 2X pulse ``n2c`` at the top; the turbine pushed ``push_t`` N but dragged to
+    ``lateral_t`` N (against the friction: another force's drag), its 2X normal force
+    ``n2t`` (complex: its angle from the top) with the lateral 2X mu_t x it. Compliance
+    and receptance 1 um/N on every DOF, 1 nm noise."""
+    comp = _disc("compressor", 0.16 * push_c, -push_c)
+    turb = _disc("turbine", lateral_t, -push_t)
+    comp.vectors = {"1X": (50j, 50 + 0j), "2X": (0.16 * n2c + 0j, -n2c + 0j)}
+    turb.vectors = {"1X": (50j, 50 + 0j), "2X": (mu_t * complex(n2t), -complex(n2t))}
+    res, cfg = _two_disc_window(comp, turb)
+    return cfg, res
+
+
+def test_a_second_contact_beside_a_drag_is_located_by_its_2x():
+    """The turbine's push is dragged against the friction (rejected by the friction test:
+    before this round the rub was located at the compressor alone); its 2X is a contact
+    pulse's beside its push: located there too."""
+    cfg, res = _second_contact_dragged()
+    rejected = set()
+    assert set(rub_rule.contact_forces(cfg, res, rejected)) == {"compressor"}
+    assert rejected == {"turbine"}
+    out = rub_rule.dragged_contacts(cfg, res, {"compressor": (10.0, 0.1)}, rejected)
+    assert set(out) == {"turbine"} and out["turbine"]["n2"] == pytest.approx(4.0)
+    assert out["turbine"]["mu"] == pytest.approx(0.1)
+    rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert rub.suspected and set(rub.discs) == {"compressor", "turbine"}, rub.evidence
+    assert any("another force's drag" in e for e in rub.evidence)
+
+
+def test_a_drag_alone_beside_a_contact_is_not_located():
+    """No 2X at the turbine (the drag's disc does not rub): the rub stays at the
+    compressor; and a turbine's 2X without a located contact at the other disc is not
+    asked here (the compressor's push zero: no located contact to stand beside)."""
+    cfg, res = _second_contact_dragged(n2t=0.0)
+    rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert rub.discs == ("compressor",)
+    cfg, res = _second_contact_dragged(push_c=0.0, n2c=0.0)
+    assert rub_rule.dragged_contacts(cfg, res, {}, {"turbine"}) == {}
+    assert "turbine" not in rub_rule.assess(cfg, res, {"compressor": True,
+                                                       "turbine": True}).discs
+
+
+def test_a_second_contact_needs_the_first_ones_2x_a_contacts():
+    """The compressor's 2X no contact's (above PULSE_BOUND x its mean): the impact
+    harmonics are vetoed and no second contact is read from the 2X."""
+    cfg, res = _second_contact_dragged(n2c=30.0)
+    rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert "turbine" not in rub.discs
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_a_second_contacts_2x_must_be_significant(factor, expect):
+    """N_2 just below / above MODEL_TOL of the largest 2X force (the compressor's 3 N) plus
+    force_threshold (noise negligible at 1 nm)."""
+    cfg, _ = _second_contact_dragged()
+    n2t = factor * (rub_rule.MODEL_TOL * 3.0 + cfg.force_threshold)
+    cfg, res = _second_contact_dragged(n2t=n2t)
+    out = rub_rule.dragged_contacts(cfg, res, {"compressor": (10.0, 0.1)}, {"turbine"})
+    assert ("turbine" in out) is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_a_second_contacts_2x_is_bounded_by_its_push(factor, expect):
+    """|N_2| at most PULSE_BOUND x (push + limit) plus MODEL_TOL of it (the largest)."""
+    cfg, res = _second_contact_dragged()
+    limit = float(rub_rule._statics(cfg, res, ("compressor", "turbine")).limit[1])
+    n2t = factor * rub_rule.PULSE_BOUND * (5.0 + limit) / (1.0 - rub_rule.MODEL_TOL)
+    cfg, res = _second_contact_dragged(n2t=n2t)
+    out = rub_rule.dragged_contacts(cfg, res, {"compressor": (10.0, 0.1)}, {"turbine"})
+    assert ("turbine" in out) is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_a_second_contacts_2x_has_a_pulses_floor(factor, expect):
+    """N_2 at the bottom of the orbit (Z real negative): at most -PULSE_FLOOR x (push +
+    limit) plus MODEL_TOL of the largest 2X force (the compressor's 3 N)."""
+    cfg, res = _second_contact_dragged()
+    limit = float(rub_rule._statics(cfg, res, ("compressor", "turbine")).limit[1])
+    x = factor * (-rub_rule.PULSE_FLOOR * (5.0 + limit) + rub_rule.MODEL_TOL * 3.0)
+    cfg, res = _second_contact_dragged(n2t=-x)
+    out = rub_rule.dragged_contacts(cfg, res, {"compressor": (10.0, 0.1)}, {"turbine"})
+    assert ("turbine" in out) is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_a_second_contacts_2x_has_the_friction_law(factor, expect):
+    """The lateral 2X mu x the normal with mu beyond LATERAL_LIMIT by just less / more
+    than FRICTION_LAW_TOL plus MODEL_TOL (of the largest 2X force, the turbine's)."""
+    excess = factor * (rub_rule.FRICTION_LAW_TOL + rub_rule.MODEL_TOL)
+    cfg, res = _second_contact_dragged(mu_t=rub_rule.LATERAL_LIMIT + excess)
+    out = rub_rule.dragged_contacts(cfg, res, {"compressor": (10.0, 0.1)}, {"turbine"})
+    assert ("turbine" in out) is expect
+
+
+def _second_contact_beside_crack_2x(extra=0.0, crack_model=True):
+    """:func:`_second_contact_dragged`, but the turbine's 2X is a crack's: loads
+    (0.4, -4) N through CRACK (the compressor gets 0.4 of them), plus an ``extra`` 2X
+    normal force (N) at the turbine alone."""
+    import dataclasses
+    cfg, res = _second_contact_dragged(n2t=4.0, mu_t=0.1)
+    u2 = CRACK @ np.array([0.4, -4.0], dtype=complex) / H_UNIT
+    comp, turb = res.discs["compressor"], res.discs["turbine"]
+    comp.vectors["2X"] = (0.16 * 3.0 + u2[0], -3.0 + u2[1])
+    turb.vectors["2X"] = (u2[2], u2[3] - extra)
+    if crack_model:
+        cfg = dataclasses.replace(cfg, crack=lambda speed, omega: CRACK[None])
+    return cfg, res
+
+
+def test_a_second_contact_is_not_read_where_a_crack_beside_the_first_explains_the_2x():
+    """The turbine's pulse-like 2X is a crack's (beside the compressor's contact): without
+    the crack receptance it reads as a second contact, with it the crack's two loads
+    beside the compressor's line force explain every disc's 2X and the turbine is not
+    read (a deep crack's 2X at the disc it drags: tuning rotors)."""
+    forces, rejected = {"compressor": (10.0, 0.1)}, {"turbine"}
+    cfg, res = _second_contact_beside_crack_2x(crack_model=False)
+    assert set(rub_rule.dragged_contacts(cfg, res, forces, rejected)) == {"turbine"}
+    cfg, res = _second_contact_beside_crack_2x()
+    assert rub_rule.crack_reading(cfg, res) is None           # the pushes are no crack's
+    assert rub_rule.dragged_contacts(cfg, res, forces, rejected) == {}
+    assert rub_rule.assess(cfg, res, {"compressor": True, "turbine": True}).discs == (
+        "compressor",)
+
+
+def test_a_second_contact_beside_a_crack_needs_a_2x_the_crack_leaves():
+    """A 2X normal force at the turbine alone on top of the crack's: the crack and the
+    first contact explain it up to their residual allowance (found by bisection, between
+    0 and 4 N: the crack's loads take most of a turbine force, the first contact's line
+    the rest but for its friction); just beyond it a second contact is read, just within
+    not, and there it is the crack's explanation that keeps it out (without the crack
+    receptance it is read)."""
+    forces, rejected = {"compressor": (10.0, 0.1)}, {"turbine"}
+
+    def read(extra, crack_model=True):
+        cfg, res = _second_contact_beside_crack_2x(extra, crack_model)
+        return bool(rub_rule.dragged_contacts(cfg, res, forces, rejected))
+    lo, hi = 0.0, 4.0
+    assert not read(lo) and read(hi)
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if read(mid) else (mid, hi)
+    assert 0.0 < lo < 4.0
+    assert not read(0.98 * lo) and read(1.02 * hi)
+    assert read(0.98 * lo, crack_model=False)
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_a_second_contacts_push_is_above_the_first_ones_model_error(factor, expect):
+    """The dragged disc's push just below / above its limit plus MODEL_TOL of the larger
+    push (the compressor's 10 N): within it, the push may be the compliance's error on the
+    other disc's, and no second contact is read."""
+    cfg, res = _second_contact_dragged()
+    limit = float(rub_rule._statics(cfg, res, ("compressor", "turbine")).limit[1])
+    push = factor * (limit + rub_rule.MODEL_TOL * 10.0)
+    cfg, res = _second_contact_dragged(push_t=push, n2t=push)
+    out = rub_rule.dragged_contacts(cfg, res, {"compressor": (10.0, 0.1)}, {"turbine"})
+    assert ("turbine" in out) is expect
+
+
+@pytest.mark.parametrize("lift, expect", [(0.5, False), (-0.5, True)])
+def test_a_second_contacts_centre_is_pushed_away_from_its_point(lift, expect):
+    """A cross compliance (-0.5 um/N) makes the turbine's mean force 6-7 N whether its
+    centre is lifted 0.5 um (the lever of the compressor's push) or pushed 0.5 um down:
+    lifted, no second contact is read; pushed, it is. Not significant, neither."""
+    import dataclasses
+
+    def case(significant=True):
+        cfg, res = _second_contact_dragged()
+        cfg = dataclasses.replace(cfg, compliance=((1e-6, -0.5e-6), (-0.5e-6, 1e-6)))
+        turb = res.discs["turbine"]
+        turb.orbit["mean_y_um"] = lift
+        turb.dc_significant = significant
+        rejected = set()
+        forces = rub_rule.contact_forces(cfg, res, rejected)
+        assert set(forces) == {"compressor"} and rejected == {"turbine"}
+        return rub_rule.dragged_contacts(cfg, res, forces, rejected)
+    assert ("turbine" in case()) is expect
+    assert case(significant=False) == {}

@@ -104,6 +104,14 @@ def symptoms(cfg, d, res) -> dict[str, tuple[str, float]]:
             st = strength(value, cfg.harmonic_threshold)
             if prev is None or st > prev[1]:
                 out["impact harmonics"] = (text, st)
+    if "impact harmonics" not in out and not new_2x:
+        change = changed_2x(cfg, d, res.n_samples)
+        if change is not None:      # beside the band's own 2X (a runout): a new line 2X
+            ratio, share = change
+            out["impact harmonics"] = (
+                f"2X at {name} changed from the baseline's by {ratio:.3g} of 1X (> "
+                f"{cfg.harmonic_threshold:g}; backward share of the change {share:.2f})",
+                strength(ratio, cfg.harmonic_threshold))
     top, bottom = d.orbit.get("top_dwell", math.nan), d.orbit.get("bottom_dwell", math.nan)
     if finite(top, bottom) and bottom > 0 and top / bottom > TRUNCATION_DWELL:
         out["truncated orbit"] = (f"orbit of {name} flattened towards its convex point (dwell "
@@ -127,10 +135,42 @@ def symptoms(cfg, d, res) -> dict[str, tuple[str, float]]:
     return out
 
 
+def changed_2x(cfg, d, n_samples: int) -> tuple[float, float] | None:
+    """(|dY_2| / 1X, backward share of the change) of the disc's 2X change from its
+    baseline band's 2X (``ref_2x``: the probes' runout or notch, which a healthy linear
+    rotor adds nothing to), or None when there is no band, the change of the y probe is
+    within its noise (5 sigma of the two estimates, the window's and the band's: sqrt 2 x
+    sigma sqrt(2 / n) each), at most ``harmonic_threshold`` of the 1X, or whirls with less
+    than ``reverse_fraction`` backward (a contact's pulses push along a line: half forward,
+    half backward; a coupling's or a crack's rotating 2X forward). The band's acceptance
+    region (``outside_2x``) is relative to the band's 2X: beside a runout's 1 um 2X a
+    graze's 0.03 um change stays inside it (round 11, docs/diagnosis.md)."""
+    if not d.baseline or "ref_2x" not in d.baseline or "2X" not in d.vectors:
+        return None
+    a1 = d.orders["1X"].amplitude_y if "1X" in d.orders else math.nan
+    (x2, y2), (rx, ry) = d.vectors["2X"], d.baseline["ref_2x"]
+    dx, dy = x2 - rx, y2 - ry
+    noise = (SIGNIFICANCE * math.sqrt(2.0) * cfg.noise_floor
+             * math.sqrt(2.0 / max(n_samples, 1)) * UM)
+    if not (finite(a1) and a1 > 0) or abs(dy) <= noise:
+        return None
+    fwd = abs(dx + 1j * dy) / 2.0
+    bwd = abs(dx.conjugate() + 1j * dy.conjugate()) / 2.0
+    ratio, share = abs(dy) / a1, bwd / (fwd + bwd) if fwd + bwd > 0 else 0.0
+    if ratio <= cfg.harmonic_threshold or share < cfg.reverse_fraction:
+        return None
+    return ratio, share
+
+
+def probe_ok(d, axis: int) -> bool:
+    """The disc's x (``axis`` 0) or y (1) probe passed the transducer checks."""
+    check = d.probes.get(DISC_CHANNELS[d.disc][axis]) if d.disc in DISC_CHANNELS else None
+    return check is None or check.ok
+
+
 def y_valid(d) -> bool:
     """The disc's y probe (along its convex point) passed the transducer checks."""
-    check = d.probes.get(DISC_CHANNELS[d.disc][1]) if d.disc in DISC_CHANNELS else None
-    return check is None or check.ok
+    return probe_ok(d, 1)
 
 
 def along_point(d) -> bool:
@@ -307,6 +347,125 @@ def contact_2x(cfg, res, forces: dict) -> tuple[list, dict]:
     return ok, why
 
 
+def dragged_contacts(cfg, res, forces: dict, rejected: set) -> dict[str, dict]:
+    """{disc: figures} of the discs whose push the friction test rejected (``rejected``)
+    but whose 2X force is a contact's, beside a contact located by its mean force at the
+    other disc (``forces``, whose 2X :func:`contact_2x` found a contact's); {} without the
+    receptance, a speed, the 2X vectors or the discs' probes.
+
+    A disc pushed away from its point whose mean lateral force is against a rub's friction
+    was dragged sideways by something else: a breathing crack's sag, a coupling's preload.
+    That takes its mean lateral force away as a friction's, not its contact: a second
+    contact beside the drag still puts a line force at its own disc, once a turn (a crack's
+    2X acts across its element, a coupling's turns with the shaft). The disc's 2X normal
+    force N_2 (H(2 Omega)^-1 U_2, both discs, the change from the band) is read when the
+    disc is pushed: its mean normal force above its limit plus ``MODEL_TOL`` of the larger
+    push (the compliance's error on the other disc's: a turbine pushed 7.6 N "pushed" the
+    lifted compressor 0.41 N through the inverse, tuning rotors) and its centre moved away
+    from its point, significantly (the model-free sign of a push: the lever of the other
+    disc's push lifts a disc that does not rub); and N_2 must be
+
+    - significant: above 5 sigma of the probe noise through H^-1, ``MODEL_TOL`` of the
+      largest 2X force and ``force_threshold``;
+    - a contact pulse's beside the disc's mean push a (:func:`contact_2x`'s bound and
+      floor, a + its limit: |N_2| <= PULSE_BOUND (a + limit), Re Z >= PULSE_FLOOR (a +
+      limit), Z = N_2 turned to the top of the disc's 1X orbit);
+    - a friction's in x: F_x2 = mu N_2 with mu in 0 .. ``LATERAL_LIMIT`` (within
+      ``FRICTION_LAW_TOL`` of |N_2| and the noise; mu from the 2X itself, the mean lateral
+      force being the drag's);
+    - needed: the located contact beside a crack's two loads in any shaft element
+      (``cfg.crack``) or beside the coupling's rotating pair (``cfg.coupling``) does not
+      explain the discs' 2X within :func:`crack_reading`'s residual allowance
+      (:func:`_one_contact_explains_2x`): the drag's own 2X, a crack's or a coupling's,
+      reaches the dragged disc too (a deep crack that drove the turbine into its clearance
+      put 235 N of pulse-like 2X at the compressor beside its 347 N sag: tuning rotors).
+
+    Round 11 (docs/diagnosis.md, "A second contact beside a drag"): on the tuning rotors a
+    two-disc rub beside a depth-0.2 crack (table1, 300 rad/s) had the turbine's 6 N push
+    dragged to -0.16 N lateral, its 2X 7.1 N at 75 deg from the top, friction 0.08."""
+    rec = getattr(cfg, "receptance", None)
+    speed, names = res.speed, tuple(res.discs)
+    asked = [n for n in names if n in rejected and n not in forces]
+    if (rec is None or not asked or not forces or len(names) != 2 or cfg.compliance is None
+            or not (math.isfinite(speed) and speed > 0)
+            or not all(probe_ok(d, axis) for d in res.discs.values() for axis in (0, 1))):
+        return {}
+    st = _statics(cfg, res, names)
+    u = _change_2x(res, names)
+    if st is None or u is None:
+        return {}
+    try:
+        H = np.asarray(rec(speed, 2.0 * speed), dtype=complex)
+        hinv = np.linalg.inv(H)
+    except (ValueError, TypeError, np.linalg.LinAlgError):
+        return {}
+    f2 = hinv @ u
+    sigma_u = cfg.noise_floor * math.sqrt(2.0 / st.n)
+    model = MODEL_TOL * float(np.abs(f2).max())
+    if _one_contact_explains_2x(cfg, res, names, forces, u, H, hinv, st, sigma_u, model):
+        return {}
+    out = {}
+    for name in asked:
+        j = names.index(name)
+        d = res.discs[name]
+        fx, n2 = complex(f2[2 * j]), complex(-f2[2 * j + 1])
+        allow = SIGNIFICANCE * sigma_u * float(np.linalg.norm(hinv[2 * j + 1])) + model
+        noise_x = SIGNIFICANCE * sigma_u * float(np.linalg.norm(hinv[2 * j])) + model
+        mean, limit = float(st.a[j]), float(st.limit[j])
+        dy = position_change(d)[1]
+        if (abs(n2) <= allow + cfg.force_threshold
+                or mean <= limit + MODEL_TOL * float(np.abs(st.a).max())
+                or not (d.dc_significant and finite(dy) and dy < 0)):
+            continue
+        mu = min(max((fx / n2).real, 0.0), LATERAL_LIMIT)
+        z, too_large, below_floor = _pulse_test(n2, d, mean + limit, allow)
+        if too_large or below_floor or abs(fx - mu * n2) > FRICTION_LAW_TOL * abs(n2) + noise_x:
+            continue
+        out[name] = {"n2": abs(n2), "deg": math.degrees(float(np.angle(z))), "mu": mu,
+                     "mean": mean, "lateral": float(st.lat[j]), "limit": limit}
+        d.orbit["dragged_contact_2x_N"] = abs(n2)
+    return out
+
+
+def _one_contact_explains_2x(cfg, res, names, forces, u, H, hinv, st, sigma_u, model) -> bool:
+    """The discs' 2X ``u`` is, within :func:`crack_reading`'s residual allowance (5 sigma
+    of the noise through the residual map, ``model`` and ``force_threshold`` at every disc
+    DOF), the located contact's line force (at the one disc of ``forces``, mu its mean
+    lateral / normal force) beside a breathing crack's two loads in one shaft element
+    (``cfg.crack``) or beside the coupling's rotating 2X pair (``cfg.coupling``, either
+    sense): then a second contact is not needed to explain it (:func:`dragged_contacts`)."""
+    located = [n for n in names if n in forces]
+    if len(located) != 1:
+        return False
+    j = names.index(located[0])
+    mu = min(max(float(st.lat[j]) / float(st.a[j]), 0.0), LATERAL_LIMIT) if st.a[j] > 0 \
+        else 0.0
+    col = np.zeros(4, dtype=complex)
+    col[2 * j], col[2 * j + 1] = mu, -1.0
+    line = H @ col
+    shapes = []
+    crk, cpl = getattr(cfg, "crack", None), getattr(cfg, "coupling", None)
+    try:
+        if crk is not None:
+            c2 = np.asarray(crk(res.speed, 2.0 * res.speed), dtype=complex)
+            if c2.ndim == 3 and c2.shape[1:] == (4, 2):
+                shapes += [np.column_stack([c2[e][:, 0], c2[e][:, 1], line])
+                           for e in range(c2.shape[0])]
+        if cpl is not None:
+            hp = np.asarray(cpl(res.speed, 2.0 * res.speed), dtype=complex)
+            shapes += [np.column_stack([hp @ np.array([1.0, sense * 1j]), line])
+                       for sense in (1.0, -1.0)]
+        for A in shapes:
+            resid_map = hinv @ (np.eye(4) - A @ np.linalg.pinv(A))
+            allow = (SIGNIFICANCE * sigma_u * np.linalg.norm(resid_map, axis=1) + model
+                     + cfg.force_threshold)
+            if np.all(np.abs(resid_map @ u) <= allow):
+                return True
+    except (ValueError, TypeError, IndexError, np.linalg.LinAlgError):
+        return False
+    return False
+
+
 #: a graze's pulse (:func:`contact_pulses`): the 2X normal force turned to the top of the
 #: orbit within this angle of the real axis (2 x the contact's angle from the top: a
 #: contact within 22.5 degrees of the orbit's highest point)
@@ -334,20 +493,31 @@ def contact_pulses(cfg, res, names=None) -> dict[str, dict]:
     contact puts its 2X at its own disc, while a crack's 2X acts across its element and
     reaches both discs at the timing of the shaft angle (a crack in the compressor's
     overhang put a pulse-like 2X at the compressor and 0.2 N of no pulse's at the turbine:
-    tuning rotors), a coupling's turns (|F_x2| = |N_2|) and a runout's is the band's."""
+    tuning rotors), a coupling's turns (|F_x2| = |N_2|) and a runout's is the band's.
+
+    ``names``: the discs read (default both). One disc alone (the other's probes faulty:
+    round 11, docs/diagnosis.md "A graze beside a faulty probe") is read through its own
+    rows of the model: its 2X through the inverse of its own 2 x 2 block of H(2 Omega) and
+    its mean push through its own direct compliance, the other disc's forces taken zero
+    (unknown: no probe to read them); that disc's probes must all be sound."""
     rec = getattr(cfg, "receptance", None)
     speed = res.speed
-    names = tuple(res.discs) if names is None else names
-    if (rec is None or cfg.compliance is None or len(names) != 2
-            or not (math.isfinite(speed) and speed > 0) or not x_valid(res)):
+    every = tuple(res.discs)
+    names = every if names is None else tuple(names)
+    if (rec is None or cfg.compliance is None or len(every) != 2 or not names
+            or any(n not in every for n in names)
+            or not (math.isfinite(speed) and speed > 0)
+            or not all(probe_ok(res.discs[n], axis) for n in names for axis in (0, 1))):
         return {}
     st = _statics(cfg, res, names)
     u = _change_2x(res, names)
     if st is None or u is None:
         return {}
+    rows = [r for n in names for r in (2 * every.index(n), 2 * every.index(n) + 1)]
     try:
-        hinv = np.linalg.inv(np.asarray(rec(speed, 2.0 * speed), dtype=complex))
-    except (ValueError, TypeError, np.linalg.LinAlgError):
+        hinv = np.linalg.inv(np.asarray(rec(speed, 2.0 * speed), dtype=complex)[
+            np.ix_(rows, rows)])
+    except (ValueError, TypeError, IndexError, np.linalg.LinAlgError):
         return {}
     f2 = hinv @ u
     sigma_u = cfg.noise_floor * math.sqrt(2.0 / st.n)
@@ -593,13 +763,16 @@ def _statics(cfg, res, names) -> _Statics | None:
     compliance: a = -C^-1 mean(y) (normal, positive away from the convex points) and
     l = C^-1 mean(x) (lateral), with each disc's force limit (as :func:`contact_forces`:
     ``force_threshold``, 5 sigma of the probe noise, the non-whole-period spread), or None
-    when a position is missing or the compliance singular."""
+    when a position is missing or the compliance singular. ``names``: the discs read, in
+    the window's order (one disc alone: its own direct compliance, the other's force taken
+    zero)."""
     moved = np.array([position_change(res.discs[k]) for k in names]) / UM   # (disc, x/y)
     if not np.all(np.isfinite(moved)):
         return None
+    idx = [tuple(res.discs).index(k) for k in names]
     try:
-        cinv = np.linalg.inv(np.asarray(cfg.compliance, dtype=float))
-    except (ValueError, TypeError, np.linalg.LinAlgError):
+        cinv = np.linalg.inv(np.asarray(cfg.compliance, dtype=float)[np.ix_(idx, idx)])
+    except (ValueError, TypeError, IndexError, np.linalg.LinAlgError):
         return None
     n = max(res.n_samples, 1)
     a1 = np.array([(res.discs[k].orders["1X"].amplitude_y if "1X" in res.discs[k].orders
@@ -980,12 +1153,29 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
                 f"top ({p['deg']:+.0f} deg), friction {p['mu']:.2f}, beside a mean push of "
                 f"{p['mean']:.3g} N (below its limit {p['limit']:.2g} N: a graze)",
                 strength(p["n2"], 2.0 * p["limit"]))
+    sound = tuple(discs)
+    if (not whole and len(sound) == 1 and not forces and sound[0] not in rejected
+            and "position" not in fam[sound[0]] and "impact harmonics" in fam[sound[0]]):
+        for name, p in contact_pulses(cfg, res, sound).items():   # the other's probes faulty
+            fam[name]["position"] = (
+                f"a contact pulse at {name}: 2X normal force {p['n2']:.3g} N at the orbit's "
+                f"top ({p['deg']:+.0f} deg), friction {p['mu']:.2f}, beside a mean push of "
+                f"{p['mean']:.3g} N (read at {name} alone, the other disc's probes faulty: "
+                "its forces taken zero)", strength(p["n2"], 2.0 * p["limit"]))
     if (coupled is None and dragged is None and forces
             and any("impact harmonics" in per for per in fam.values())):
         ok, why = contact_2x(cfg, res, forces)
         beside = contact_2x_beside_crack(cfg, res, forces) if why else None
         if why and beside is None:     # a disc with a contact force whose 2X is no contact's
             _veto_impact_harmonics(fam, vetoed, why)
+        elif not why:                  # a contact's 2X: a second one beside a drag?
+            for name, p in dragged_contacts(cfg, res, forces, rejected).items():
+                fam[name]["position"] = (
+                    f"a contact's 2X at {name}: {p['n2']:.3g} N ({p['deg']:+.0f} deg from the "
+                    f"orbit's top, friction {p['mu']:.2f}) beside its push {p['mean']:.3g} N, "
+                    f"whose lateral {p['lateral']:+.3g} N is another force's drag",
+                    strength(p["mean"], p["limit"]))
+                forces[name] = (p["mean"], p["limit"])
         elif beside is not None:       # a contact's 2X beside a crack's: still a symptom
             for name in beside["located"]:
                 if "impact harmonics" in fam.get(name, {}):
