@@ -1811,3 +1811,77 @@ def test_a_second_contacts_centre_is_pushed_away_from_its_point(lift, expect):
         return rub_rule.dragged_contacts(cfg, res, forces, rejected)
     assert ("turbine" in case()) is expect
     assert case(significant=False) == {}
+
+
+# ---- a new 2X beside the band's (round 11: rub.changed_2x) -------------------------------
+RUNOUT_2X = (1.0 + 0.5j, -0.5 + 1.0j)       # the band's 2X (um, x and y): a probe runout
+
+
+def _beside_runout(dx, dy, a1=50.0, noise_floor=1e-9):
+    """A disc whose 2X is the band's (RUNOUT_2X, inside its acceptance region) plus a
+    change (dx, dy) um; 1X ``a1`` um."""
+    import dataclasses
+    d = _disc("compressor", 0.0, 0.0, a1=a1,
+              baseline={"ref_2x": RUNOUT_2X, "outside_2x": False})
+    d.vectors = {"1X": (1j * a1, a1 + 0j), "2X": (RUNOUT_2X[0] + dx, RUNOUT_2X[1] + dy)}
+    cfg = dataclasses.replace(DiagnosisConfig(), noise_floor=noise_floor)
+    return cfg, d
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_a_new_2x_beside_the_bands_is_above_the_harmonic_threshold(factor, expect):
+    """A line change along y (backward share 0.5) of just below / above
+    harmonic_threshold x 1X; noise negligible at 1 nm."""
+    cfg, d = _beside_runout(0j, factor * cfg_threshold() * 50.0)
+    out = rub_rule.changed_2x(cfg, d, 10_000)
+    assert (out is not None) is expect
+    if expect:
+        assert out[0] == pytest.approx(factor * cfg_threshold()) and out[1] == pytest.approx(0.5)
+
+
+def cfg_threshold():
+    return DiagnosisConfig().harmonic_threshold
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_a_new_2x_beside_the_bands_is_outside_both_estimates_noise(factor, expect):
+    """0.5 um probe noise: the change of the y probe just below / above 5 sigma x sqrt 2
+    of sigma sqrt(2 / n) (the window's and the band's estimates), 1X 10 um (the change
+    well above harmonic_threshold of it)."""
+    noise = rub_rule.SIGNIFICANCE * math.sqrt(2.0) * 0.5e-6 * math.sqrt(2.0 / 10_000) * 1e6
+    cfg, d = _beside_runout(0j, factor * noise, a1=10.0, noise_floor=0.5e-6)
+    assert (rub_rule.changed_2x(cfg, d, 10_000) is not None) is expect
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, False), (1.02, True)])
+def test_a_new_2x_beside_the_bands_whirls_as_a_line(factor, expect):
+    """A change of forward part f and backward part b (x = f + b, y = -i f + i b) whose
+    backward share b / (f + b) is just below / above reverse_fraction: a coupling's or a
+    crack's rotating 2X is mostly forward, a contact's line half backward."""
+    share = factor * DiagnosisConfig().reverse_fraction
+    f, b = 1.0 - share, share
+    cfg, d = _beside_runout(f + b + 0j, -1j * f + 1j * b)
+    out = rub_rule.changed_2x(cfg, d, 10_000)
+    assert (out is not None) is expect
+    if expect:
+        assert out[1] == pytest.approx(share)
+
+
+def test_a_graze_beside_a_runout_is_a_rub_by_its_2x_change_and_its_pulse():
+    """The graze of :func:`_graze` on top of a runout's 2X that its band already has (the
+    2X inside the band's acceptance region): before this round no impact harmonics, no
+    rub; the change from the band's 2X is the impact harmonics, its pulse the position.
+    The runout alone (no change): no rub. (N_2 0.1 N: 0.1 um of 2X, 0.002 of the 1X.)"""
+    cfg, res = _graze(n2=0.1)
+    for d in res.discs.values():
+        d.baseline = {"ref_2x": RUNOUT_2X, "outside_2x": False}
+        d.vectors["2X"] = (d.vectors["2X"][0] + RUNOUT_2X[0], d.vectors["2X"][1] + RUNOUT_2X[1])
+    comp = res.discs["compressor"]
+    assert "impact harmonics" in rub_rule.symptoms(cfg, comp, res)
+    rub = rub_rule.assess(cfg, res, {"compressor": True, "turbine": True})
+    assert rub.suspected and rub.discs == ("compressor",), rub.evidence
+    assert any("changed from the baseline's" in e for e in rub.evidence)
+    for d in res.discs.values():
+        d.vectors["2X"] = RUNOUT_2X
+    assert "impact harmonics" not in rub_rule.symptoms(cfg, comp, res)
+    assert not rub_rule.assess(cfg, res, {"compressor": True, "turbine": True}).suspected
