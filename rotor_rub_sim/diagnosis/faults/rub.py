@@ -41,7 +41,13 @@ deep crack's drag can be against the friction of the disc that rubs. When no dis
 position at all beside the impact harmonics, a graze too light for its mean push to pass
 the limit still shows its pulse (:func:`contact_pulses`): a 2X normal force at the top of
 one disc's orbit with the friction law's lateral 2X and at most twice the mean push; that
-is the position symptom there.
+is the position symptom there; with one disc's probes faulty, the sound disc's pulse read
+through its own rows of the model alone (the faulty disc's forces taken zero). Beside a
+contact located by its mean force, a disc whose push the friction test rejected (a crack's
+or a coupling's drag) is located too when its own 2X is a contact's and no crack or
+coupling beside the first contact explains the 2X (:func:`dragged_contacts`). With a
+baseline band, the 2X change from the band's (a runout's), significant, above
+``harmonic_threshold`` and a line, is the impact harmonics (:func:`changed_2x`).
 No symptom is taken from a window whose whirl line grows
 (instability.growing: a transient). The model-based forces need the y probes only: with an x probe
 faulty the other disc keeps them; with a y probe faulty the discs left fall back to the
