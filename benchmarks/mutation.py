@@ -673,6 +673,11 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "from the intact Ko in k[0, 0] only, so K_intact - T k T^T = (Ko - k)[0, 0] "
          "T[:, 0] T[:, 0]^T, which does not read T's second column (in floating point: the "
          "same to round-off of K)", "[-L, not 1]"),
+    # bag_rest@fifth
+    ("rotor_rub_sim/bag/analysis.py", 358, "core/NumberReplacer"):
+        ("cascade's window starts range(0, max(len - n + 1, -1)) for max(..., 0): range(0, "
+         "e) is empty for every e <= 0, so a record shorter than a window has no window "
+         "either way", "max(len(sig) - n + 1, -1)"),
     # round 11: the event log's room is a first allocation only (a call that fills it
     # is repeated with more: test_a_call_that_overflows_the_event_log_is_repeated...)
     ("rotor_rub_sim/core/simulator.py", 41, "core/NumberReplacer"):

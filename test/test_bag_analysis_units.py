@@ -388,3 +388,124 @@ def test_slice_block_keeps_the_events_of_its_span():
     np.testing.assert_array_equal(second.poincare_t, [8.8e-4])
     np.testing.assert_array_equal(first.events, events[:2])
     np.testing.assert_array_equal(second.events, events[2:])
+
+
+# ------------------------------------------- bag_rest@fifth's survivors, by class
+def test_publish_blocks_end_each_piece_on_the_absolute_grid():
+    """A 200-sample block from sample index 37 (t = k / fs) cut for B = 50: pieces end
+    after k = 50, 100, 150, 200 and the rest, so 14, 50, 50, 50 and 36 samples, in order,
+    every sample once; a block already on the grid gives whole pieces."""
+    from rotor_rub_sim.bag.direct import publish_blocks
+    from rotor_rub_sim.core.blocks import SampleBlock
+    n, k0 = 200, 37
+    t = (k0 + np.arange(n)) / FS
+    rows = {name: np.zeros((n, 8)) for name in ("u", "v", "probes", "probe_velocities")}
+    block = SampleBlock(t=t, theta=t * 300.0, speed=np.full(n, 300.0), normal=np.zeros((n, 2)),
+                        friction=np.zeros((n, 2)), contact=np.zeros((n, 2), bool),
+                        poincare_t=np.zeros(0), poincare_z=np.zeros((0, 2)),
+                        keyphasor=np.zeros(0), events=np.zeros((0, 5)), accel=np.zeros(n),
+                        **rows)
+    pieces = list(publish_blocks(block, 50, FS))
+    assert [len(p) for p in pieces] == [14, 50, 50, 50, 36]
+    assert [round(p.t[-1] * FS) for p in pieces] == [50, 100, 150, 200, 236]
+    np.testing.assert_array_equal(np.concatenate([p.t for p in pieces]), t)
+    on_grid = SampleBlock(**{**block.__dict__, "t": (51 + np.arange(n)) / FS})
+    assert [len(p) for p in publish_blocks(on_grid, 50, FS)] == [50, 50, 50, 50]
+
+
+def test_a_speed_profile_is_an_immutable_value():
+    """SpeedProfile is frozen (a recording keeps the profile it was given, and it can be a
+    dict key); constant(speed, duration) is that speed, no ramp, no hold, no lead."""
+    import dataclasses
+    p = SpeedProfile.constant(550.0, 2.0)
+    assert (p.start, p.end, p.rate, p.hold, p.duration_s, p.lead) == (550.0, 550.0, 0.0, 0.0,
+                                                                     2.0, 0.0)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        p.start = 600.0
+    assert {p: 1}[SpeedProfile.constant(550.0, 2.0)] == 1
+
+
+def test_record_run_settles_whole_blocks_of_the_given_revolutions(tmp_path):
+    """record_run settles round(revolutions x 2 pi / speed x fs / B) whole blocks: 2
+    revolutions at 400 rad/s are 314.2 samples, 3 blocks of 100, so the recorded samples
+    start at index 301 (t = 0.0301 s) and the bag says 300 settle samples."""
+    from rotor_rub_sim.bag.analysis import load_bag
+    from rotor_rub_sim.bag.direct import record_run
+    from rotor_rub_sim.core.params import default_params
+    record_run(default_params(), tmp_path / "b", SpeedProfile.constant(400.0, 0.02),
+               settle_revolutions=2)
+    run = load_bag(tmp_path / "b")
+    assert run.custom_data["rotor_rub_sim.settle_samples"] == "300"
+    assert run.t[0] == pytest.approx(301 / FS, abs=1e-9)
+    assert len(run.t) == 200
+
+
+def test_fault_labels_are_stamped_in_seconds():
+    """fault_labels' t is the labels message's stamp in s: a bag of a simulate run
+    recorded from 0.0229 s has its labels with the first published block, whose last
+    sample is on the 100 Hz grid at 0.03 s."""
+    import tempfile
+    from rotor_rub_sim.bag.analysis import fault_labels, load_bag
+    from rotor_rub_sim.core.params import default_params
+    from rotor_rub_sim.core.runs import simulate
+    res = simulate(default_params(), 550.0, settle_revolutions=2, revolutions=2)
+    with tempfile.TemporaryDirectory() as d:
+        write_run_bag(res, Path(d) / "b")
+        labels = fault_labels(Path(d) / "b")
+        run = load_bag(Path(d) / "b")
+    assert run.t[0] == pytest.approx(0.0229, abs=1e-12)
+    assert [f["t"] for f in labels] == [pytest.approx(0.03, abs=1e-12)]
+
+
+def test_disc_summary_poincare_points_in_um_and_mm_per_s():
+    """disc_summary's Poincare lists are poincare_points' y in um and y' in mm/s: a 50 Hz
+    tone y = 5 um sin(W t) with marks at each turn's quarter reads 5 um and 0 mm/s there,
+    marks at each turn's start 0 um and 5e-6 W m/s = 1.5708 mm/s."""
+    from rotor_rub_sim.bag.analysis import poincare_points
+    w = 2 * np.pi * 50.0
+    t = np.arange(2000) / FS
+    probes = np.zeros((len(t), 8))
+    probes[:, PROBE_FIELDS.index("y_turbine")] = 5e-6 * np.sin(w * t)
+    for offset, y_um, ydot in ((0.25, 5.0, 0.0), (0.0, 0.0, 5e-6 * w * 1e3)):
+        keys = (np.arange(1, 9) + offset) / 50.0
+        run = _synthetic_run(t, probes, keys, w)
+        d = disc_summary(run, "turbine")
+        pts = poincare_points(run, "turbine")
+        assert d["poincare_points"] == len(pts.t) == 8
+        np.testing.assert_allclose(d["poincare_y_um"], pts.y * 1e6, rtol=1e-12)
+        np.testing.assert_allclose(d["poincare_ydot_mm_s"], pts.ydot * 1e3, rtol=1e-12)
+        np.testing.assert_allclose(d["poincare_y_um"], y_um, atol=1e-3)
+        np.testing.assert_allclose(d["poincare_ydot_mm_s"], ydot, atol=2e-3)
+
+
+def test_cascade_windows_step_one_sample_when_they_overlap_wholly():
+    """overlap 1 (or so close to it that the step rounds to 0): the windows move one
+    sample at a time, never zero: 120 samples of 100-sample windows give 21 windows."""
+    from rotor_rub_sim.bag.analysis import cascade
+    t = np.arange(120) / FS
+    run = _synthetic_run(t, np.zeros((len(t), 8)), [], 300.0)
+    for overlap in (1.0, 0.996):
+        c = cascade(run, "turbine", window_s=0.01, overlap=overlap)
+        np.testing.assert_allclose(c.t, (np.arange(21) + 50) / FS)
+
+
+def test_ramp_disc_figures_by_hand():
+    """_ramp_discs of a hand-made 1X track: per disc and axis the largest 1X (um) and its
+    speed, and the phase lag of the first and of the last window (deg)."""
+    from rotor_rub_sim.bag.segments import _ramp_discs
+    from rotor_rub_sim.signals.tracking import OneXTrack
+    channels = tuple(PROBE_FIELDS)
+    amp = np.array([1.0, 4.0, 2.0])[:, None] * (1.0 + np.arange(8))[None, :] * 1e-6
+    lag = np.array([10.0, 50.0, 80.0])[:, None] + 3.0 * np.arange(8)[None, :]
+    track = OneXTrack(t=np.array([0.1, 0.2, 0.3]), speed=np.array([300.0, 350.0, 400.0]),
+                      vector=amp * np.exp(-1j * np.radians(lag)), mean=np.zeros((3, 8)),
+                      channels=channels)
+    got = _ramp_discs(track)
+    for disc in ("compressor", "turbine"):
+        for ax in "xy":
+            i = channels.index(f"{ax}_{disc}")
+            d = got[disc]
+            assert d[f"peak_1x_{ax}_um"] == pytest.approx(4.0 * (1 + i), rel=1e-12)
+            assert d[f"peak_1x_{ax}_speed"] == 350.0
+            assert d[f"phase_lag_{ax}_deg_start"] == pytest.approx(10.0 + 3 * i, abs=1e-9)
+            assert d[f"phase_lag_{ax}_deg_end"] == pytest.approx(80.0 + 3 * i, abs=1e-9)
