@@ -674,7 +674,7 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "T[:, 0] T[:, 0]^T, which does not read T's second column (in floating point: the "
          "same to round-off of K)", "[-L, not 1]"),
     # bag_rest@fifth
-    ("rotor_rub_sim/bag/analysis.py", 358, "core/NumberReplacer"):
+    ("rotor_rub_sim/bag/analysis.py", 360, "core/NumberReplacer"):
         ("cascade's window starts range(0, max(len - n + 1, -1)) for max(..., 0): range(0, "
          "e) is empty for every e <= 0, so a record shorter than a window has no window "
          "either way", "max(len(sig) - n + 1, -1)"),
