@@ -509,3 +509,19 @@ def test_ramp_disc_figures_by_hand():
             assert d[f"peak_1x_{ax}_speed"] == 350.0
             assert d[f"phase_lag_{ax}_deg_start"] == pytest.approx(10.0 + 3 * i, abs=1e-9)
             assert d[f"phase_lag_{ax}_deg_end"] == pytest.approx(80.0 + 3 * i, abs=1e-9)
+
+
+def test_the_bag_summaries_of_two_fixed_recordings_are_the_stored_ones():
+    """A characterisation of the whole bag layer above the file format: a steady rub
+    (table 1, 550 rad/s) and a noisy run-up with a lead and a hold (default rotor,
+    300 -> 450 rad/s) recorded by record_run, then summary_dict (bag facts, discs,
+    contacts, segments with their Bode data, windows) and a cascade: every figure equal
+    to test/data/bag_summaries.json to 1e-7 (the tests above say the figures are right;
+    this says none moved). After a deliberate change: `python test/bag_summary_golden.py`
+    rewrites it, and its diff is the change to review."""
+    import json
+    from bag_summary_golden import GOLDEN, differences, summaries
+    want = json.loads(GOLDEN.read_text(encoding="utf-8"))
+    got = json.loads(json.dumps(summaries()))
+    diff = differences(got, want)
+    assert not diff, f"{len(diff)} figures differ from {GOLDEN.name}:\n" + "\n".join(diff[:20])

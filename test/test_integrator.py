@@ -1395,7 +1395,8 @@ def test_simulate_s_defaults_are_the_documented_ones():
         (50, 100, 10_000.0, 1.0e-4)
     assert len(got.block.t) == int(np.ceil(50 * 2 * np.pi / 800.0 * 10_000.0))
     assert got.model.ndof == want.model.ndof
-    for name in ("t", "u", "v", "probes", "probe_velocities", "normal", "friction", "contact", "poincare_t", "poincare_z",
+    for name in ("t", "u", "v", "probes", "probe_velocities", "normal", "friction", "contact",
+                 "poincare_t", "poincare_z",
                  "events", "keyphasor"):
         np.testing.assert_array_equal(getattr(got.block, name), getattr(want.block, name),
                                       err_msg=name)
