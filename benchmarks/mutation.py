@@ -673,6 +673,22 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "from the intact Ko in k[0, 0] only, so K_intact - T k T^T = (Ko - k)[0, 0] "
          "T[:, 0] T[:, 0]^T, which does not read T's second column (in floating point: the "
          "same to round-off of K)", "[-L, not 1]"),
+    # kernel@held-out7
+    ("rotor_rub_sim/core/kernel.py", 644, "core/ReplaceComparisonOperator_GtE_Eq"):
+        ("the sample counter's 'step_counter == steps_per_sample' for '>=': the counter "
+         "starts every call below steps_per_sample (0 at construction, and every call is "
+         "whole samples: n_steps = k sps from step0 = (index - k0) sps, so it ends where it "
+         "began; a captured state holds it between calls) and grows by 1, so it meets "
+         "steps_per_sample exactly", "if step_counter[0] == steps_per_sample:"),
+    ("rotor_rub_sim/core/kernel.py", 353, "core/NumberReplacer"):
+        ("n_flt counting the crack as 1 column for 2: n_flt is read as n_flt > 0 (the same) "
+         "and in mc = m - n_flt, which then takes one fault column into the contact "
+         "columns' predictor loops (k < mc): that column (ck with the crack alone, fc0 "
+         "beside a misalignment) is written again by its own fault branch (f1[ck] = f[ck], "
+         "or _misalignment) before anything reads it", "n_flt = n_mis + ( 1 if crk_on"),
+    ("rotor_rub_sim/core/kernel.py", 596, "core/NumberReplacer"):
+        ("a crossing flagged 2 for 1: flags are only read as flags[j] == 0 (_event_hint, "
+         "_switch_modes)", "flags[j] = 2"),
     # bag_rest@fifth
     ("rotor_rub_sim/bag/analysis.py", 360, "core/NumberReplacer"):
         ("cascade's window starts range(0, max(len - n + 1, -1)) for max(..., 0): range(0, "
