@@ -171,3 +171,24 @@ def test_a_part_of_the_grid_or_a_case_file_never_overwrites_the_committed_result
         "benchmarks/results/diagnosis_rig_eval_tune_cases_my.json", None)
     assert paths(cases="my.json", json=str(root / "a.json"), markdown=str(root / "b.md")) \
         == ("a.json", "b.md")
+
+
+def test_the_round_11_fresh_rotors_are_the_seeded_draw():
+    """fresh 4 - fresh 6 are scripts/draw_fresh_rotors.py's draw from default_rng(20261222)
+    (so anyone can redo it), report-only, valid, after the round-10 ones."""
+    import importlib.util
+    from rotor_rub_sim.core.params import apply_overrides, validate
+    from rotor_rub_sim.studies.diagnosis_eval import (BASES, FRESH_ROTORS_ROUND10,
+                                                      FRESH_ROTORS_ROUND11, PARAMETER_SETS,
+                                                      RIG_ROTORS, ROLES)
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("draw_fresh_rotors",
+                                                  root / "scripts/draw_fresh_rotors.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    assert [PARAMETER_SETS[r] for r in FRESH_ROTORS_ROUND11] == script.draw(20261222, 3)
+    assert RIG_ROTORS[-6:] == FRESH_ROTORS_ROUND10 + FRESH_ROTORS_ROUND11
+    for rotor in FRESH_ROTORS_ROUND11:
+        base, overrides = PARAMETER_SETS[rotor]
+        assert ROLES[rotor] == "report"
+        assert validate(apply_overrides(BASES[base](), overrides)) != BASES[base]()

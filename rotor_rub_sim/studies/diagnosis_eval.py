@@ -143,9 +143,38 @@ PARAMETER_SETS = {
                             "contact.convex_points.0.clearance": 1.91e-05,
                             "contact.convex_points.1.clearance": 1.51e-05,
                             "contact.friction": 0.11}),
+    # round 11: three more drawn blind the same way, by scripts/draw_fresh_rotors.py
+    # --seed 20261222 --first 4 (the recipe in code; tested), committed before any
+    # diagnosis ran on them
+    "fresh 4": ("default", {"supports.0.stiffness": 753000.0, "supports.0.damping": 440.0,
+                            "supports.1.stiffness": 7610000.0, "supports.1.damping": 701.0,
+                            "discs.compressor.mass": 8.89,
+                            "discs.compressor.eccentricity": 2.71e-05, "discs.turbine.mass": 12.4,
+                            "discs.turbine.eccentricity": 3.02e-05,
+                            "contact.convex_points.0.clearance": 2.65e-05,
+                            "contact.convex_points.1.clearance": 2.78e-05,
+                            "contact.friction": 0.197}),
+    "fresh 5": ("table1", {"supports.0.stiffness": 7500000.0, "supports.0.damping": 2100.0,
+                           "supports.1.stiffness": 7800000.0, "supports.1.damping": 1530.0,
+                           "discs.compressor.mass": 9.16,
+                           "discs.compressor.eccentricity": 9.24e-05, "discs.turbine.mass": 7.18,
+                           "discs.turbine.eccentricity": 0.00011,
+                           "contact.convex_points.0.clearance": 2.98e-05,
+                           "contact.convex_points.1.clearance": 2.09e-05,
+                           "contact.friction": 0.16}),
+    "fresh 6": ("calibrated", {"supports.0.stiffness": 385000.0, "supports.0.damping": 607.0,
+                               "supports.1.stiffness": 8770000.0, "supports.1.damping": 434.0,
+                               "discs.compressor.mass": 11.5,
+                               "discs.compressor.eccentricity": 3.13e-05,
+                               "discs.turbine.mass": 11.8, "discs.turbine.eccentricity": 3.52e-05,
+                               "contact.convex_points.0.clearance": 1.84e-05,
+                               "contact.convex_points.1.clearance": 2.82e-05,
+                               "contact.friction": 0.277}),
 }
-#: the rotors drawn blind in round 10 (above), report-only
-FRESH_ROTORS = ("fresh 1", "fresh 2", "fresh 3")
+#: the rotors drawn blind in round 10 and in round 11 (above), report-only
+FRESH_ROTORS_ROUND10 = ("fresh 1", "fresh 2", "fresh 3")
+FRESH_ROTORS_ROUND11 = ("fresh 4", "fresh 5", "fresh 6")
+FRESH_ROTORS = FRESH_ROTORS_ROUND10 + FRESH_ROTORS_ROUND11
 #: the report-only rotors; every other set was looked at while the thresholds were chosen
 REPORT_ROTORS = ("soft supports", "heavy discs", "table1 stiff,wide", "calibrated") + FRESH_ROTORS
 ROLES = {name: "report" if name in REPORT_ROTORS else "tune" for name in PARAMETER_SETS}

@@ -9,7 +9,8 @@ from collections import Counter, defaultdict
 
 from rotor_rub_sim.diagnosis.engine import DISCS, DiagnosisConfig
 
-from .diagnosis_eval import CLASSES, CONFIGS, FRESH_ROTORS, NO_RUB_CLEARANCE, PARAMETER_SETS, \
+from .diagnosis_eval import CLASSES, CONFIGS, FRESH_ROTORS, FRESH_ROTORS_ROUND10, \
+    FRESH_ROTORS_ROUND11, NO_RUB_CLEARANCE, PARAMETER_SETS, \
     SETTLE_REVOLUTIONS, SPEEDS, STEADY_RMS_CHANGE
 
 #: rotor-level class: rub if any disc rubs, else the first of these found at a disc
@@ -88,11 +89,14 @@ def summarise(rows: list[dict]) -> dict:
     splits += [(f"role {role}", [r for r in rows if r["role"] == role])
                for role in ("tune", "report") if any(r["role"] == role for r in rows)]
     # the report rotors apart: those run once a round since round 5 (their misses chose
-    # later rounds' work) and those drawn blind in round 10
+    # later rounds' work) and those drawn blind in rounds 10 and 11
     if any(r["pset"] in FRESH_ROTORS for r in rows):
         groups = [("report rotors before round 10",
                    [r for r in rows if r["role"] == "report" and r["pset"] not in FRESH_ROTORS]),
-                  ("fresh rotors (round 10)", [r for r in rows if r["pset"] in FRESH_ROTORS])]
+                  ("fresh rotors (round 10)",
+                   [r for r in rows if r["pset"] in FRESH_ROTORS_ROUND10]),
+                  ("fresh rotors (round 11)",
+                   [r for r in rows if r["pset"] in FRESH_ROTORS_ROUND11])]
         splits += [(name, sel) for name, sel in groups if sel]
     for name, sel in splits:
         tp = sum(1 for r in sel if any(r["truth"]) and r["suspected"])
