@@ -1623,6 +1623,23 @@ def test_a_graze_beside_a_faulty_probe_is_bounded_by_its_own_mean(factor, expect
 
 
 @pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
+def test_a_graze_beside_a_faulty_probe_does_not_pull_its_centre(factor, expect):
+    """Read alone, the other disc's forces are taken zero: a mean push below -limit (the
+    centre pulled from its point: the other disc's force, e.g. its own rub hidden by the
+    faulty probe, bending this disc away) breaks that premise, and the pulse is not read;
+    just above -limit it is (the pulse bound then counts the mean as 0). Read with both
+    discs the same mean is no premise and changes nothing."""
+    cfg, res = _graze_beside_faulty()
+    limit = float(rub_rule._statics(cfg, res, ("compressor",)).limit[0])
+    cfg, res = _graze_beside_faulty(mean=-factor * limit)
+    assert ("compressor" in rub_rule.contact_pulses(cfg, res, ("compressor",))) is expect
+    assert rub_rule.assess(cfg, res, {"compressor": True,
+                                      "turbine": False}).suspected is expect
+    cfg, res = _graze_beside_faulty(faulty=None, mean=-1.02 * limit)
+    assert "compressor" in rub_rule.contact_pulses(cfg, res)
+
+
+@pytest.mark.parametrize("factor, expect", [(0.98, True), (1.02, False)])
 def test_a_graze_beside_a_faulty_probe_is_timed_at_the_orbits_top(factor, expect):
     """Read alone, the same timing as with both discs: Z within PULSE_TIMING_DEG."""
     cfg, res = _graze_beside_faulty(angle_deg=factor * rub_rule.PULSE_TIMING_DEG)

@@ -505,7 +505,9 @@ def contact_pulses(cfg, res, names=None) -> dict[str, dict]:
     round 11, docs/diagnosis.md "A graze beside a faulty probe") is read through its own
     rows of the model: its 2X through the inverse of its own 2 x 2 block of H(2 Omega) and
     its mean push through its own direct compliance, the other disc's forces taken zero
-    (unknown: no probe to read them); that disc's probes must all be sound."""
+    (unknown: no probe to read them); that disc's probes must all be sound, and its mean
+    must not pull beyond its limit (mean < -limit: the premise fails, the other disc
+    carries a force, e.g. its own rub bending this disc away from its point)."""
     rec = getattr(cfg, "receptance", None)
     speed = res.speed
     every = tuple(res.discs)
@@ -520,6 +522,7 @@ def contact_pulses(cfg, res, names=None) -> dict[str, dict]:
     if st is None or u is None:
         return {}
     rows = [r for n in names for r in (2 * every.index(n), 2 * every.index(n) + 1)]
+    alone = len(names) < len(every)
     try:
         hinv = np.linalg.inv(np.asarray(rec(speed, 2.0 * speed), dtype=complex)[
             np.ix_(rows, rows)])
@@ -540,6 +543,11 @@ def contact_pulses(cfg, res, names=None) -> dict[str, dict]:
         z = n2 * np.exp(-2j * np.angle(y1)) if abs(y1) > 0 else n2
         mu = min(max((fx / n2).real, 0.0), LATERAL_LIMIT) if abs(n2) > 0 else 0.0
         mean, limit = float(st.a[j]), float(st.limit[j])
+        if alone and mean < -limit:
+            # read alone, the other disc's forces were taken zero; a centre pulled from
+            # its point beyond the limit says they are not (its rub, seen through the
+            # shaft, bends this disc away): a contact here only pushes
+            return {}
         if (abs(n2) <= allow
                 or z.real < math.cos(math.radians(PULSE_TIMING_DEG)) * abs(z)
                 or abs(fx - mu * n2) > FRICTION_LAW_TOL * abs(n2) + noise_x
