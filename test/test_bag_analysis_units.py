@@ -525,3 +525,81 @@ def test_the_bag_summaries_of_two_fixed_recordings_are_the_stored_ones():
     got = json.loads(json.dumps(summaries()))
     diff = differences(got, want)
     assert not diff, f"{len(diff)} figures differ from {GOLDEN.name}:\n" + "\n".join(diff[:20])
+
+
+# ------------------------------------------- bag_rest@sixth's survivors, by class
+def _bag_with_gap_and_repeat(tmp_path, topics=None):
+    """Blocks 0 1 3 3 4 of five 100-sample blocks at 550 rad/s: block 2 missing (a gap of
+    its 100 samples) and block 3 written twice (a looped recording repeats samples)."""
+    blocks, disc_z = simulated_blocks(550.0, n_blocks=5, settle_blocks=1)
+    kw = {} if topics is None else {"topics": topics}
+    write_run_bag([blocks[i] for i in (0, 1, 3, 3, 4)], tmp_path / "b", sample_rate=FS,
+                  disc_z=disc_z, **kw)
+    return blocks
+
+
+def test_load_bag_drops_repeated_samples_and_names_the_gap(tmp_path):
+    """load_bag of a bag with a missing block and a repeated one: the samples once each,
+    increasing (the repeats dropped, the forces aligned on them), the sample rate of the
+    grid, and one gap from the missing block's neighbours' samples."""
+    from rotor_rub_sim.bag.analysis import load_bag
+    blocks = _bag_with_gap_and_repeat(tmp_path)
+    run = load_bag(tmp_path / "b")
+    want_t = np.concatenate([blocks[i].t for i in (0, 1, 3, 4)])
+    np.testing.assert_allclose(run.t, want_t, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(run.normal, np.concatenate([blocks[i].normal
+                                                           for i in (0, 1, 3, 4)]), atol=1e-9)
+    assert run.sample_rate == pytest.approx(FS, rel=1e-9)
+    assert len(run.gaps) == 1
+    assert run.gaps[0] == pytest.approx((blocks[1].t[-1], blocks[3].t[0]), abs=1e-12)
+
+
+def test_a_window_keeps_the_speed_samples_marks_and_gaps_inside_it(tmp_path):
+    """BagRun.window(t0, t1): every sample, keyphasor mark and speed sample with
+    t0 <= t <= t1 (the ones at both ends included), and the gaps starting within it, the
+    one starting exactly at t1 too."""
+    from rotor_rub_sim.bag.analysis import load_bag
+    _bag_with_gap_and_repeat(tmp_path)
+    run = load_bag(tmp_path / "b")
+    t0, t1 = float(run.speed_t[0]), run.gaps[0][0]      # ~0.02 s and 0.03 s: block ends
+    w = run.window(t0, t1)
+    for times, got in ((run.t, w.t), (run.keyphasor, w.keyphasor), (run.speed_t, w.speed_t)):
+        np.testing.assert_array_equal(got, times[(times >= t0) & (times <= t1)])
+    np.testing.assert_array_equal(w.speed, run.speed[:len(w.speed_t)])
+    assert len(w.speed_t) >= 1 and len(w.keyphasor) == 1 and w.t[-1] == t1
+    assert w.gaps == run.gaps
+    assert run.window(t0, t1 - 1e-6).gaps == []
+
+
+def test_a_topic_the_bag_lacks_reads_as_no_rows_of_its_fields(tmp_path):
+    """_blocks of a topic not recorded: no times and (0, fields - 1) data (its fields but
+    the time); load_bag then gives zero forces and no contact at every sample."""
+    from rotor_rub_sim.bag.analysis import _blocks, load_bag
+    from rotor_rub_sim.wire.contract import load_contract
+    _bag_with_gap_and_repeat(tmp_path, topics=["probes", "keyphasor", "speed"])
+    t, data = _blocks(tmp_path / "b", "contact_forces")
+    assert t.shape == (0,)
+    assert data.shape == (0, len(load_contract()["contact_forces"].field_names) - 1)
+    run = load_bag(tmp_path / "b")
+    assert run.normal.shape == (len(run.t), 2) and not run.normal.any()
+    assert not run.contact.any()
+
+
+def test_a_speed_profile_takes_any_positive_speed():
+    """Slow-roll speeds below 1 rad/s are speeds: 0.5 rad/s constant, a 0.2 -> 0.8 ramp."""
+    assert SpeedProfile.constant(0.5, 1.0).start == 0.5
+    assert SpeedProfile(0.2, 0.8, 0.1).duration == pytest.approx(6.0)
+
+
+def test_contact_summary_of_a_single_sample_has_no_rate_per_revolution():
+    """One sample in contact: one impact, no duration, so no revolutions and an impact
+    rate of 0 (not a negative or infinite one)."""
+    from rotor_rub_sim.bag.analysis import contact_summary
+    t = np.array([0.1])
+    run = _synthetic_run(t, np.zeros((1, 8)), [], 300.0)
+    run.contact[0, 0] = True
+    run.normal[0, 0] = 2.0
+    (first, second) = contact_summary(run)
+    assert (first["impacts"], first["impacts_per_revolution"]) == (1, 0.0)
+    assert (second["impacts"], second["impacts_per_revolution"]) == (0, 0.0)
+    assert first["peak_normal_N"] == first["mean_normal_N"] == 2.0
