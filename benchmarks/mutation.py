@@ -673,6 +673,11 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
          "from the intact Ko in k[0, 0] only, so K_intact - T k T^T = (Ko - k)[0, 0] "
          "T[:, 0] T[:, 0]^T, which does not read T's second column (in floating point: the "
          "same to round-off of K)", "[-L, not 1]"),
+    # bag_rest@seventh
+    ("rotor_rub_sim/bag/segments.py", 145, "core/NumberReplacer"):
+        ("the segments table's confidence default -1 for 0 where a hold's motion has no "
+         "'confidence': every motion dict the analysis makes has one (disc_summary's, "
+         "SEGMENTED), so the default is never read", "m.get('confidence', -1)"),
     # kernel@held-out7
     ("rotor_rub_sim/core/kernel.py", 644, "core/ReplaceComparisonOperator_GtE_Eq"):
         ("the sample counter's 'step_counter == steps_per_sample' for '>=': the counter "

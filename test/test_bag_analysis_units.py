@@ -603,3 +603,36 @@ def test_contact_summary_of_a_single_sample_has_no_rate_per_revolution():
     assert (first["impacts"], first["impacts_per_revolution"]) == (1, 0.0)
     assert (second["impacts"], second["impacts_per_revolution"]) == (0, 0.0)
     assert first["peak_normal_N"] == first["mean_normal_N"] == 2.0
+
+
+# ------------------------------------------- bag_rest@seventh's survivors, by class
+def test_the_bag_layers_results_are_immutable_values():
+    """The value types the bag layer returns are frozen dataclasses (a caller cannot
+    change a result another holds): SpeedProfile, PoincarePoints, Cascade."""
+    import dataclasses
+    from rotor_rub_sim.bag.analysis import Cascade, PoincarePoints
+    for cls in (SpeedProfile, PoincarePoints, Cascade):
+        assert dataclasses.is_dataclass(cls) and cls.__dataclass_params__.frozen, cls
+    c = Cascade("turbine", "y", np.zeros(1), np.zeros(1), np.zeros(2), np.zeros((1, 2)))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        c.disc = "compressor"
+
+
+def test_force_samples_beyond_the_last_probe_sample_are_dropped(tmp_path, monkeypatch):
+    """load_bag aligns the contact forces on the probe times: a force sample after the
+    last probe sample (a recording whose probe topic lost its last block) is left out,
+    the others land on their probe samples."""
+    import rotor_rub_sim.bag.analysis as analysis
+    _bag_with_gap_and_repeat(tmp_path)
+    real = analysis._blocks
+    t_probe = real(tmp_path / "b", analysis.probes_key(tmp_path / "b"))[0]
+
+    def fewer_probes(path, key):
+        t, data = real(path, key)
+        return (t[:-100], data[:-100]) if key != "contact_forces" else (t, data)
+
+    monkeypatch.setattr(analysis, "_blocks", fewer_probes)
+    run = analysis.load_bag(tmp_path / "b")
+    tf, forces = real(tmp_path / "b", "contact_forces")
+    assert len(run.t) == len(t_probe) - 100 and tf[-1] > run.t[-1]
+    np.testing.assert_allclose(run.normal[:, 0], forces[:len(run.t), 0], atol=1e-12)
