@@ -5,10 +5,11 @@ speeds and noise levels of rotor_rub_sim.studies.diagnosis_eval; ``--cases FILE`
 the cases from a JSON list instead (``--add-cases FILE``: after the grid).
 
 ``--rig``: the rig-fault grid instead (rotor_rub_sim.studies.rig_cases: every fault
-and transducer effect of the rig at two levels, alone and with rub, on the nine rotors
+and transducer effect of the rig at two levels, alone and with rub, on the twelve rotors
 of RIG_ROTORS; tuning rotors default and table1, report-only the others, the package
-default "calibrated" and three rotors drawn blind in round 10 among them), one speed and
-noise level per case in turn (360 cases, a few minutes); ``--rig --full``: every
+default "calibrated" and three rotors drawn blind in round 10 and three in round 11
+among them), one speed and noise level per case in turn (480 cases, a few minutes);
+``--rig --full``: every
 case at every speed and noise level (6 x more, for a quiet machine). ``--role tune``
 (or ``report``): only the cases of that role's rotors, the same cases as in the whole
 grid (a fast loop while tuning: look only at the tune rotors); the results then go to
@@ -73,7 +74,7 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="small grid (for a smoke run)")
     ap.add_argument("--rig", action="store_true",
-                    help="the rig-fault grid (faults and transducer effects, nine rotors)")
+                    help="the rig-fault grid (faults and transducer effects, twelve rotors)")
     ap.add_argument("--full", action="store_true",
                     help="with --rig: every case at every speed and noise level")
     ap.add_argument("--role", choices=("tune", "report"),

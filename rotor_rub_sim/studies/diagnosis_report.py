@@ -332,7 +332,7 @@ def _body(lines, summary, rows, classes, missing: bool) -> str:
     lines += ["", "## The rig's own faults", "",
               "This grid holds only healthy and rub cases, all on tuning rotors (the "
               "thresholds were chosen looking at them). The rig's faults and transducer "
-              "effects, on nine rotors with report-only ones: `--rig` "
+              "effects, on twelve rotors with report-only ones: `--rig` "
               "(docs/diagnosis_rig_eval.md). New cases are data: `--cases FILE` (a JSON "
               "list of case dicts, fields in rotor_rub_sim/studies/diagnosis_eval.py).", ""]
     return "\n".join(lines) + "\n"

@@ -1,6 +1,6 @@
 """The rig-fault cases of the diagnosis evaluation (issue 13): the rig's own faults and
 transducer effects (``faults.*`` and ``transducers.*`` parameters, docs/faults.md), alone
-and with rub, on nine rotors, with their ground truth from the core's labels.
+and with rub, on twelve rotors, with their ground truth from the core's labels.
 
 A case's ``rig_faults`` is a mapping of dotted ``faults.*`` / ``transducers.*``
 overrides (validated by the parameter schema), or ``{"fault": NAME, ...}`` naming an
