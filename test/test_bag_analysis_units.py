@@ -636,3 +636,59 @@ def test_force_samples_beyond_the_last_probe_sample_are_dropped(tmp_path, monkey
     tf, forces = real(tmp_path / "b", "contact_forces")
     assert len(run.t) == len(t_probe) - 100 and tf[-1] > run.t[-1]
     np.testing.assert_allclose(run.normal[:, 0], forces[:len(run.t), 0], atol=1e-12)
+
+
+# ------------------------------------------- bag_rest@eighth's survivors, by class
+@pytest.mark.parametrize("bad", [0.0, -0.5, -100.0, math.inf, math.nan])
+def test_block_samples_refuses_a_publish_rate_that_is_not_positive_and_finite(bad):
+    """The samples per published block need a publish rate > 0 and finite: each other
+    value is a ValueError naming the field (not a division by zero, nor a block of one
+    sample from a negative rate)."""
+    from rotor_rub_sim.bag.direct import block_samples
+    with pytest.raises(ValueError, match=r"publish_rate = .*must be > 0 Hz"):
+        block_samples(FS, bad)
+    assert block_samples(FS, 100.0) == 100 and block_samples(FS, 3e4) == 1
+
+
+def test_classify_points_hands_the_classifier_the_signal_lazily(monkeypatch):
+    """classify_points passes the points, speed and settings, and the y signal as a
+    callable giving (signal, sample rate) (the spectral vote asks for it only for an
+    aperiodic answer); without a signal, None."""
+    import rotor_rub_sim.bag.analysis as analysis
+    seen = []
+    monkeypatch.setattr(analysis, "classify",
+                        lambda points, signal, speed, config: seen.append(
+                            (points, signal, speed, config)) or "label")
+    pts, y, cfg = np.zeros((3, 2)), np.arange(5.0), analysis.ClassifierConfig()
+    assert analysis.classify_points(pts, y, FS, 300.0, cfg) == "label"
+    points, signal, speed, config = seen[-1]
+    assert points is pts and speed == 300.0 and config is cfg
+    got_signal, got_rate = signal()
+    assert got_signal is y and got_rate == FS
+    analysis.classify_points(pts, None, FS, 300.0, cfg)
+    assert seen[-1][1] is None
+
+
+def test_poincare_points_take_every_mark_strictly_inside_the_record():
+    """Marks strictly between the first and the last sample, the one in the last sample
+    interval too; none at or outside the ends. y = 5 um sin(W t) at each."""
+    from rotor_rub_sim.bag.analysis import poincare_points
+    w = 2 * np.pi * 50.0
+    t = np.arange(1000) / FS
+    probes = np.zeros((len(t), 8))
+    probes[:, PROBE_FIELDS.index("y_turbine")] = 5e-6 * np.sin(w * t)
+    keys = np.array([t[0], 0.5 * (t[0] + t[1]), 0.05, 0.5 * (t[-2] + t[-1]), t[-1], 1.0])
+    pts = poincare_points(_synthetic_run(t, probes, keys, w), "turbine")
+    np.testing.assert_array_equal(pts.t, keys[1:4])
+    np.testing.assert_allclose(pts.y, 5e-6 * np.sin(w * keys[1:4]), atol=1e-10)
+
+
+def test_poincare_points_of_a_one_sample_window_are_empty():
+    """A window holding one sample has no mark strictly inside it: empty times, y and
+    y' (no spline through a single point is asked for)."""
+    from rotor_rub_sim.bag.analysis import poincare_points
+    t = np.arange(100) / FS
+    run = _synthetic_run(t, np.zeros((100, 8)), [t[50]], 300.0).window(t[50], t[50])
+    assert len(run) == 1
+    pts = poincare_points(run, "turbine")
+    assert pts.t.shape == pts.y.shape == pts.ydot.shape == (0,)
