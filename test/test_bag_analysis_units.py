@@ -692,3 +692,47 @@ def test_poincare_points_of_a_one_sample_window_are_empty():
     assert len(run) == 1
     pts = poincare_points(run, "turbine")
     assert pts.t.shape == pts.y.shape == pts.ydot.shape == (0,)
+
+
+# ------------------------------------------- bag_rest@ninth's survivors, by class
+@pytest.mark.parametrize("n, step", [(10, 1), (None, 1), ("max+1", 2), ("3max+1", 4)])
+def test_bode_data_is_decimated_to_at_most_its_point_budget(n, step):
+    """_bode_dict keeps every ceil(len / BODE_MAX_POINTS)-th window: a track within the
+    budget whole, one window over it every second, 3 budgets + 1 every fourth; the
+    first window always kept."""
+    from rotor_rub_sim.bag.segments import BODE_MAX_POINTS, _bode_dict
+    from rotor_rub_sim.signals.tracking import OneXTrack
+    size = {None: BODE_MAX_POINTS, "max+1": BODE_MAX_POINTS + 1,
+            "3max+1": 3 * BODE_MAX_POINTS + 1}.get(n, n)
+    channels = tuple(PROBE_FIELDS)
+    track = OneXTrack(t=np.arange(size) * 0.01, speed=200.0 + np.arange(size),
+                      vector=np.ones((size, 8), complex), mean=np.zeros((size, 8)),
+                      channels=channels)
+    d = _bode_dict(track)
+    np.testing.assert_array_equal(d["speed"], (200.0 + np.arange(size))[::step])
+    assert len(d["t"]) == len(d["channels"]["y_turbine"]["amplitude_um"]) <= BODE_MAX_POINTS
+
+
+def test_a_bags_clearance_is_its_own_discs_whatever_the_point_order():
+    """BagRun.clearance(disc) is the clearance of the first convex point on that disc,
+    also when the stored params list the turbine's point first; None without params or
+    without a point on the disc."""
+    t = np.arange(10) / FS
+    run = _synthetic_run(t, np.zeros((10, 8)), [], 300.0)
+    assert run.clearance("compressor") is None
+    run.params = {"contact": {"convex_points": [{"disc": "turbine", "clearance": 3e-5},
+                                                {"disc": "compressor", "clearance": 2e-5}]}}
+    assert (run.clearance("compressor"), run.clearance("turbine")) == (2e-5, 3e-5)
+    run.params = {"contact": {"convex_points": [{"disc": "turbine", "clearance": 3e-5}]}}
+    assert run.clearance("compressor") is None
+
+
+def test_a_bag_without_a_speed_topic_has_no_speed_samples(tmp_path):
+    """load_bag of a bag recorded without /rotor/speed: no speed samples (not a phantom
+    one at t = 0), so the running speed is unknown (NaN) at any time."""
+    from rotor_rub_sim.bag.analysis import load_bag
+    _bag_with_gap_and_repeat(tmp_path, topics=["probes", "keyphasor"])
+    run = load_bag(tmp_path / "b")
+    for a in (run.speed_t, run.speed, run.theta, run.accel):
+        assert a.shape == (0,)
+    assert np.isnan(run.speed_at(0.02))
