@@ -678,6 +678,11 @@ EQUIVALENT: dict[tuple[str, int, str], str | tuple[str, str]] = {
         ("the segments table's confidence default -1 for 0 where a hold's motion has no "
          "'confidence': every motion dict the analysis makes has one (disc_summary's, "
          "SEGMENTED), so the default is never read", "m.get('confidence', -1)"),
+    # kernel@held-out8
+    ("rotor_rub_sim/core/kernel.py", 595, "core/ReplaceComparisonOperator_NotEq_Gt"):
+        ("the crossing test's in-contact flag 'cstate[j, 0] > 0.0' for '!= 0.0': the flag is "
+         "only ever 0.0 or 1.0 (_switch_modes, the simulator's state set-up and resets, a "
+         "restored state of those)", "cstate[j, 0] > 0.0):"),
     # kernel@held-out7
     ("rotor_rub_sim/core/kernel.py", 644, "core/ReplaceComparisonOperator_GtE_Eq"):
         ("the sample counter's 'step_counter == steps_per_sample' for '>=': the counter "
