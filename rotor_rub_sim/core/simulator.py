@@ -551,11 +551,11 @@ class Simulator:
             self._q = self.z.copy() if not tab.modal else tab.Tinv @ (self.z - tab.R @ self.f)
             self._basis = key
         # what the kernel call mutates, kept so that a call whose contact events overflow
-        # the log can be repeated bit for bit with more room (~3 us; only when recording)
+        # the log can be repeated bit for bit with more room (2 us; only when recording)
         mutated = (self._q, self.f, self.cstate, self._next_target, self.stats,
                    self._step_counter, self._fdot)
         before = [a.copy() for a in mutated] if buf.record else None
-        counts = (buf.n_rec, buf.n_pc, buf.n_ev)
+        counts, events0 = (buf.n_rec, buf.n_pc, buf.n_ev), self.stats[STAT_EVENTS]
         while True:
             buf.n_rec, buf.n_pc, buf.n_ev = self._jitted(run_segment)(
                 self.law, (self.sample_index - k0) * self.steps_per_sample,
@@ -569,7 +569,7 @@ class Simulator:
                 self.kcrk_rows, self.faults.crk_par)
             if before is None:
                 break
-            n_events = int(self.stats[STAT_EVENTS] - before[4][STAT_EVENTS])
+            n_events = int(self.stats[STAT_EVENTS] - events0)
             if buf.n_ev - counts[2] == n_events:   # every event of the call logged
                 break
             for a, b in zip(mutated, before):

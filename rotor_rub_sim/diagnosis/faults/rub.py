@@ -1160,22 +1160,23 @@ def assess(cfg, res, valid: dict[str, bool]) -> RubDiagnosis:
         fam[name]["position"] = (f"mean contact force at {name} {f:.3g} N (static compliance "
                                  f"x mean centre positions; > {limit:.2g} N)",
                                  strength(f, limit))
+    def pulse_position(name: str, p: dict, why: str) -> tuple:
+        # a graze's pulse as the disc's position symptom (both readings of contact_pulses)
+        return (f"a contact pulse at {name}: 2X normal force {p['n2']:.3g} N at the orbit's "
+                f"top ({p['deg']:+.0f} deg), friction {p['mu']:.2f}, beside a mean push of "
+                f"{p['mean']:.3g} N ({why})", strength(p["n2"], 2.0 * p["limit"]))
+
     if not forces and not rejected and no_position_but_harmonics():
         for name, p in contact_pulses(cfg, res).items():   # a graze: its pulse, not its mean
-            fam[name]["position"] = (
-                f"a contact pulse at {name}: 2X normal force {p['n2']:.3g} N at the orbit's "
-                f"top ({p['deg']:+.0f} deg), friction {p['mu']:.2f}, beside a mean push of "
-                f"{p['mean']:.3g} N (below its limit {p['limit']:.2g} N: a graze)",
-                strength(p["n2"], 2.0 * p["limit"]))
+            fam[name]["position"] = pulse_position(
+                name, p, f"below its limit {p['limit']:.2g} N: a graze")
     sound = tuple(discs)
     if (not whole and len(sound) == 1 and not forces and sound[0] not in rejected
             and "position" not in fam[sound[0]] and "impact harmonics" in fam[sound[0]]):
         for name, p in contact_pulses(cfg, res, sound).items():   # the other's probes faulty
-            fam[name]["position"] = (
-                f"a contact pulse at {name}: 2X normal force {p['n2']:.3g} N at the orbit's "
-                f"top ({p['deg']:+.0f} deg), friction {p['mu']:.2f}, beside a mean push of "
-                f"{p['mean']:.3g} N (read at {name} alone, the other disc's probes faulty: "
-                "its forces taken zero)", strength(p["n2"], 2.0 * p["limit"]))
+            fam[name]["position"] = pulse_position(
+                name, p, f"read at {name} alone, the other disc's probes faulty: its forces "
+                "taken zero")
     if (coupled is None and dragged is None and forces
             and any("impact harmonics" in per for per in fam.values())):
         ok, why = contact_2x(cfg, res, forces)
