@@ -138,11 +138,16 @@ def test_live_bag_holds_measured_true_and_labels(tmp_path):
     ref = core.advance(len(k))
     got_true = np.column_stack([np.concatenate([c[n] for c in true]) for n in PROBE_CHANNELS])
     np.testing.assert_allclose(got_true, ref.probes, rtol=1e-7, atol=1e-12)
-    n = min(len(meas), len(true))
-    got = np.column_stack([np.concatenate([c[ch] for c in meas[:n]]) for ch in PROBE_CHANNELS])
-    want = Transducers(p["transducers"], FS).apply(ref.t, ref.theta, ref.probes)[:len(got)]
+    # the two topics' subscriptions may match a block apart (discovery): compare the
+    # samples both hold, by their sample index (these transducer effects hold no state)
+    k_meas = np.rint(np.concatenate([c["t"] for c in meas]) * FS).astype(np.int64)
+    both = np.isin(k_meas, k)
+    assert both.sum() >= len(k) - 1000 and np.all(np.diff(k_meas) == 1)
+    got = np.column_stack([np.concatenate([c[ch] for c in meas]) for ch in PROBE_CHANNELS])[both]
+    rows = k_meas[both] - k[0]
+    want = Transducers(p["transducers"], FS).apply(ref.t, ref.theta, ref.probes)[rows]
     np.testing.assert_allclose(got, want, rtol=1e-7, atol=1e-12)
-    x, y = got_true[:len(got), 0], got_true[:len(got), 1]
+    x, y = got_true[rows, 0], got_true[rows, 1]
     np.testing.assert_allclose(got[:, 0], (x + y) / np.sqrt(2), rtol=1e-6, atol=1e-12)
     (faults,) = msgs["/rotor/truth/faults"]
     labels = m.decode_faults(faults.data)[1]
